@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(parterra VERSION 0.1.0 LANGUAGES CXX)
+
+option(PARTERRA_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(PARTERRA_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# One place that sets the language level and warnings for every parterra target.
+function(parterra_target target)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                           -Wno-sign-conversion)
+  if(PARTERRA_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+find_package(Threads REQUIRED)
+find_package(GDAL CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(zstd REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(GEOLIB REQUIRED IMPORTED_TARGET geographiclib)
+
+add_subdirectory(terrain)
+add_subdirectory(data-tools)
+
+if(PARTERRA_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,54 @@
+#pragma once
+// DemSource: one or more GDAL rasters read as a single grid of raw samples.
+//
+// Several inputs become one mosaic: they must share CRS, sample spacing,
+// sample type and grid alignment, cover a full rectangle without gaps, and
+// agree wherever they overlap (SRTM neighbours share one edge row or column:
+// it appears once in the mosaic, taken from whichever input has it valid).
+// Reading is windowed; the object is safe to read from several threads (GDAL
+// access is serialised inside).
+
+#include <terrain/Result.h>
+#include <terrain/StoreFormat.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace datatools {
+
+struct SourceOptions {
+  double spacing = 0;      // metres between samples; required for unreferenced rasters
+  double heightScale = 0;  // metres per raw unit; 0 = from the band's scale and unit type
+  double heightOffset = 0; // metres added after scaling (with heightScale)
+};
+
+class DemSource {
+public:
+  static terrain::Result<DemSource> open(const std::vector<std::string>& paths, const SourceOptions& options);
+  DemSource(DemSource&&) noexcept;
+  DemSource& operator=(DemSource&&) noexcept;
+  ~DemSource();
+
+  int width() const;
+  int height() const;
+  // The georeferencing, units and sample type of the mosaic, as manifest fields
+  // (sources, crsWkt, geoTransform, frame, frameOrigin, spacing, linearUnit,
+  // heightScale, heightOffset, sampleType, width, height, sourceBounds).
+  const terrain::Manifest& description() const;
+  // True when any input declares a no-data value (voids are possible).
+  bool mayHaveVoids() const;
+
+  // Reads the window [x0, x0+w) x [y0, y0+h) (inside the raster) as raw
+  // values into `raw` (w*h, row-major); `voids[i]` is set to 1 where no input
+  // holds a valid sample, else 0.
+  terrain::Result<void> read(int x0, int y0, int w, int h, float* raw, std::uint8_t* voids) const;
+
+private:
+  struct State;
+  explicit DemSource(std::unique_ptr<State> s);
+  std::unique_ptr<State> state_;
+};
+
+} // namespace datatools

@@ -1,0 +1,43 @@
+#pragma once
+// Inspection, verification and export of a tile store.
+
+#include <datatools/Relief.h>
+#include <datatools/Tiler.h>
+#include <terrain/Result.h>
+#include <terrain/TileStore.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace datatools {
+
+// A human-readable summary: source, frame, grid, and per level the tiles,
+// stored bytes, heights and the largest geometric error.
+std::string describeStore(const terrain::TileStore& store);
+
+struct VerifyReport {
+  std::int64_t tilesChecked = 0;
+  std::int64_t failures = 0;
+  std::vector<std::string> problems; // the first few, each naming the tile
+};
+
+// Reads every tile (checksums, decoding) and checks the invariants: each
+// tile's samples lie within its [min, max]; a parent's [min, max] holds its
+// children's and its error is never below theirs; a parent's samples are its
+// children's even samples; neighbours share identical border samples; index
+// entries lie inside the pack and do not overlap.
+VerifyReport verifyStore(const terrain::TileStore& store, int threads, const Progress& progress);
+
+// Writes level `level` as a GeoTIFF of its samples (the leaf level is the
+// source grid), through a temporary name renamed when complete.
+terrain::Result<void> exportLevel(const terrain::TileStore& store, int level, const std::string& path, bool force,
+                                  const Progress& progress);
+
+// Level `level` as a height grid in metres (data samples only).
+terrain::Result<HeightGrid> levelHeights(const terrain::TileStore& store, int level);
+
+// The finest level with at most maxSide samples per side.
+int overviewLevel(const terrain::TileStore& store, int maxSide);
+
+} // namespace datatools

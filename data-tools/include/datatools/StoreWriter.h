@@ -1,0 +1,47 @@
+#pragma once
+// StoreWriter: writes a tile store atomically. Everything goes into a
+// temporary sibling directory "<store>.partial-<pid>"; finish() writes the
+// index and, last, the manifest, syncs, and renames the directory into place
+// (replacing an existing store only when `replace` is set). A writer that is
+// destroyed before finish() removes its temporary directory, so a failed run
+// leaves no store behind, and a killed one leaves only a "*.partial-*"
+// directory without a manifest, which no reader opens.
+// Not thread-safe: one thread appends.
+
+#include <terrain/Result.h>
+#include <terrain/StoreFormat.h>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace datatools {
+
+class StoreWriter {
+public:
+  static terrain::Result<StoreWriter> create(const std::string& storePath, bool replace);
+  StoreWriter(StoreWriter&&) noexcept;
+  StoreWriter& operator=(StoreWriter&&) = delete;
+  StoreWriter(const StoreWriter&) = delete;
+  ~StoreWriter();
+
+  // Appends one tile payload; fills entry.offset and entry.storedBytes.
+  terrain::Result<void> append(terrain::TileEntry entry, const std::vector<std::uint8_t>& payload);
+  const std::vector<terrain::TileEntry>& entries() const { return entries_; }
+  std::uint64_t packBytes() const { return packBytes_; }
+  terrain::Result<void> finish(const terrain::Manifest& manifest);
+
+private:
+  StoreWriter(std::string storePath, std::string tempPath, bool replace, std::FILE* pack);
+  void abandon();
+
+  std::string storePath_;
+  std::string tempPath_;
+  bool replace_ = false;
+  std::FILE* pack_ = nullptr;
+  std::uint64_t packBytes_ = 0;
+  std::vector<terrain::TileEntry> entries_;
+  bool done_ = false;
+};
+
+} // namespace datatools

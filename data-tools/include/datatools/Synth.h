@@ -1,0 +1,39 @@
+#pragma once
+// Procedural DEM generator behind "parterra-tile synth": a realistic-looking, deterministic
+// Int16 GeoTIFF (ridged multifractal mountain ranges blended with fBm hills, plains and a few
+// shallow seas), written strip by strip so that any size fits in a small, bounded amount of memory.
+
+#include <terrain/Result.h>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace datatools {
+
+// Options of the procedural DEM ("parterra-tile synth").
+struct SynthOptions {
+  int size = 4097;        // samples per side (e.g. 2049, 4097, 8193, 16385, 32769)
+  std::uint64_t seed = 1; // same seed and size -> same bytes
+  double spacing = 30.0;  // metres between samples
+  int threads = 2;        // worker threads generating rows
+};
+
+// Writes a procedural, realistic-looking Int16 GeoTIFF DEM to `path` through GDAL:
+// projected CRS EPSG:32610 (UTM 10N, metres), north-up geotransform with the given spacing
+// (top-left corner of sample (0,0) at x=500000, y=5300000; PixelIsArea, so the centre of sample
+// (col,row) is at x = 500000 + (col + 0.5) * spacing, y = 5300000 - (row + 0.5) * spacing),
+// nodata not set. Written in strips of rows (never the whole raster in memory), BIGTIFF=IF_SAFER,
+// TILED=NO, uncompressed; written to `path + ".partial"` and renamed to `path` only when complete
+// (the partial file is removed on failure). `progress(fraction)` is called from the calling thread
+// after each strip (may be empty). Errors name the path and what failed. Deterministic: the samples
+// depend only on size and seed (spacing only changes the georeferencing), never on the thread count.
+terrain::Result<void> synthesize(const std::string& path, const SynthOptions& options,
+                                 const std::function<void(double)>& progress);
+
+// The height in metres at sample (col,row) — the same function synthesize() writes; the file holds
+// std::lround(std::clamp(synthHeight(options, col, row), -32768.0, 32767.0)).
+// Exposed so tests can check the written file.
+double synthHeight(const SynthOptions& options, double col, double row);
+
+} // namespace datatools

@@ -1,0 +1,52 @@
+#pragma once
+// The DEM tiler: GDAL rasters in, a quadtree LOD tile store out
+// (doc/tile-store.md describes the store, doc/tiler.md the algorithm).
+//
+// The raster is cut into blocks that fit the memory budget. Each block is read
+// in one window (with a margin for void filling), filled, and reduced level by
+// level up to its block root; the levels above the blocks are reduced from the
+// block roots. Parent samples are the even samples of the level below
+// (decimation), so every parent vertex is a true source sample, and the child
+// triangulation refines the parent's: the geometric error of a tile is bounded
+// by max over children (child error + largest child-vertex deviation from the
+// parent surface), which is conservative and never below a child's error.
+
+#include <datatools/DemSource.h>
+#include <terrain/Result.h>
+#include <terrain/StoreFormat.h>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace datatools {
+
+struct TilerOptions {
+  int tileSize = 256;                          // cells per tile side, a power of two in [16, 4096]
+  terrain::Codec codec = terrain::Codec::Zstd; // tile compression
+  std::uint64_t memoryBytes = 1024ull << 20;   // peak memory budget of the whole process
+  int threads = 2;                             // tile-encoding threads
+  bool force = false;                          // replace an existing store
+  int voidRadius = 256;                        // void-fill search radius, samples
+  SourceOptions source;                        // spacing and height scale for unreferenced rasters
+};
+
+struct TilerReport {
+  terrain::Manifest manifest;
+  int blockLevel = 0;     // level of the block roots
+  int blockSide = 0;      // leaf samples per block side (cells)
+  int blocks = 0;
+  std::uint64_t packBytes = 0;
+};
+
+// fraction in [0,1] and a short description of the stage.
+using Progress = std::function<void(double fraction, const std::string& stage)>;
+
+terrain::Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
+                                        const TilerOptions& options, const Progress& progress);
+
+// Peak resident memory of this process so far (VmHWM), bytes.
+std::uint64_t peakResidentBytes();
+
+} // namespace datatools

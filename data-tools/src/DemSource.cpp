@@ -1,0 +1,371 @@
+#include <datatools/DemSource.h>
+
+#include <terrain/GeoFrame.h>
+
+#include <cpl_conv.h>
+#include <cpl_error.h>
+#include <gdal_priv.h>
+#include <ogr_spatialref.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <set>
+
+namespace datatools {
+
+using terrain::fail;
+using terrain::Result;
+
+namespace {
+
+// Collects GDAL's messages for the error we return instead of printing them.
+class GdalErrors {
+public:
+  GdalErrors() {
+    CPLErrorReset();
+    CPLPushErrorHandler(CPLQuietErrorHandler);
+  }
+  ~GdalErrors() { CPLPopErrorHandler(); }
+  GdalErrors(const GdalErrors&) = delete;
+  GdalErrors& operator=(const GdalErrors&) = delete;
+  static std::string last() {
+    const char* msg = CPLGetLastErrorMsg();
+    return msg != nullptr && *msg != 0 ? std::string(" (GDAL: ") + msg + ")" : std::string();
+  }
+};
+
+struct Input {
+  std::string path;
+  std::unique_ptr<GDALDataset> ds;
+  GDALRasterBand* band = nullptr;
+  int width = 0;
+  int height = 0;
+  std::array<double, 6> gt{};
+  bool hasGeoTransform = false;
+  int ox = 0; // pixel offset in the mosaic
+  int oy = 0;
+  bool hasNodata = false;
+  double nodata = 0;
+  GDALDataType type = GDT_Unknown;
+
+  bool isVoid(float v) const {
+    if (std::isnan(v)) {
+      return true;
+    }
+    if (hasNodata && static_cast<double>(v) == nodata) {
+      return true;
+    }
+    // No terrain lies 32 km below the sea: SRTM's -32768 and EarthExplorer's
+    // -32767 are voids even where a file forgets to declare them.
+    return type == GDT_Int16 && v <= -32767.0f;
+  }
+};
+
+bool nearlyEqual(double a, double b, double rel) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
+
+} // namespace
+
+struct DemSource::State {
+  std::vector<Input> inputs;
+  terrain::Manifest description;
+  int width = 0;
+  int height = 0;
+  bool mayHaveVoids = false;
+  mutable std::mutex gdal;
+
+  // Reads the part of window (x0,y0,w,h) that input `in` covers, compositing
+  // valid samples into raw/voids where no earlier input was valid.
+  Result<void> readInto(const Input& in, int x0, int y0, int w, int h, float* raw, std::uint8_t* voids,
+                        std::vector<float>& scratch) const {
+    const int ix0 = std::max(x0, in.ox), iy0 = std::max(y0, in.oy);
+    const int ix1 = std::min(x0 + w, in.ox + in.width), iy1 = std::min(y0 + h, in.oy + in.height);
+    if (ix0 >= ix1 || iy0 >= iy1) {
+      return {};
+    }
+    const int iw = ix1 - ix0, ih = iy1 - iy0;
+    scratch.resize(std::size_t(iw) * ih);
+    CPLErr err = CE_None;
+    std::string gdalMessage;
+    {
+      std::lock_guard lock(gdal);
+      GdalErrors errors;
+      err = in.band->RasterIO(GF_Read, ix0 - in.ox, iy0 - in.oy, iw, ih, scratch.data(), iw, ih, GDT_Float32, 0, 0,
+                              nullptr);
+      gdalMessage = GdalErrors::last();
+    }
+    if (err != CE_None) {
+      return fail(in.path + ": cannot read samples " + std::to_string(ix0 - in.ox) + ".." +
+                  std::to_string(ix1 - in.ox - 1) + " x " + std::to_string(iy0 - in.oy) + ".." +
+                  std::to_string(iy1 - in.oy - 1) + " (truncated or damaged file?)" + gdalMessage);
+    }
+    for (int r = 0; r < ih; ++r) {
+      const float* src = scratch.data() + std::size_t(r) * iw;
+      const std::size_t base = std::size_t(iy0 - y0 + r) * w + (ix0 - x0);
+      for (int c = 0; c < iw; ++c) {
+        if (voids[base + c] != 0 && !in.isVoid(src[c])) {
+          raw[base + c] = src[c];
+          voids[base + c] = 0;
+        }
+      }
+    }
+    return {};
+  }
+};
+
+DemSource::DemSource(std::unique_ptr<State> s) : state_(std::move(s)) {}
+DemSource::DemSource(DemSource&&) noexcept = default;
+DemSource& DemSource::operator=(DemSource&&) noexcept = default;
+DemSource::~DemSource() = default;
+
+int DemSource::width() const { return state_->width; }
+int DemSource::height() const { return state_->height; }
+const terrain::Manifest& DemSource::description() const { return state_->description; }
+bool DemSource::mayHaveVoids() const { return state_->mayHaveVoids; }
+
+Result<void> DemSource::read(int x0, int y0, int w, int h, float* raw, std::uint8_t* voids) const {
+  std::fill(voids, voids + std::size_t(w) * h, std::uint8_t{1});
+  std::fill(raw, raw + std::size_t(w) * h, 0.0f);
+  std::vector<float> scratch;
+  for (const Input& in : state_->inputs) {
+    auto r = state_->readInto(in, x0, y0, w, h, raw, voids, scratch);
+    if (!r) {
+      return r;
+    }
+  }
+  return {};
+}
+
+Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const SourceOptions& options) {
+  GDALAllRegister();
+  if (paths.empty()) {
+    return fail("no input rasters given");
+  }
+  auto s = std::make_unique<State>();
+  for (const auto& path : paths) {
+    Input in;
+    in.path = path;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      return fail(path + ": no such file");
+    }
+    GdalErrors errors;
+    in.ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+    if (!in.ds) {
+      return fail(path + ": not a raster GDAL can read" + GdalErrors::last());
+    }
+    if (in.ds->GetRasterCount() < 1) {
+      return fail(path + ": has no raster band (expected a one-band elevation raster)");
+    }
+    in.band = in.ds->GetRasterBand(1);
+    in.width = in.ds->GetRasterXSize();
+    in.height = in.ds->GetRasterYSize();
+    if (in.width < 2 || in.height < 2) {
+      return fail(path + ": raster of " + std::to_string(in.width) + "x" + std::to_string(in.height) +
+                  " samples (expected at least 2x2)");
+    }
+    in.type = in.band->GetRasterDataType();
+    if (GDALDataTypeIsComplex(in.type) != 0) {
+      return fail(path + ": complex samples (expected real elevation values)");
+    }
+    int has = 0;
+    in.nodata = in.band->GetNoDataValue(&has);
+    in.hasNodata = has != 0;
+    in.hasGeoTransform = in.ds->GetGeoTransform(in.gt.data()) == CE_None;
+    if (in.hasGeoTransform && (in.gt[2] != 0 || in.gt[4] != 0)) {
+      return fail(path + ": rotated geotransform (expected a north-up raster)");
+    }
+    if (in.hasGeoTransform && (in.gt[1] <= 0 || in.gt[5] >= 0)) {
+      return fail(path + ": geotransform is not north-up (pixel size " + std::to_string(in.gt[1]) + " x " +
+                  std::to_string(in.gt[5]) + ")");
+    }
+    s->mayHaveVoids = s->mayHaveVoids || in.hasNodata || in.type == GDT_Int16 || in.type == GDT_Float32 ||
+                      in.type == GDT_Float64;
+    s->inputs.push_back(std::move(in));
+  }
+
+  const Input& first = s->inputs.front();
+  const OGRSpatialReference* firstSrs = first.ds->GetSpatialRef();
+  const bool referenced = firstSrs != nullptr && !firstSrs->IsEmpty() && first.hasGeoTransform;
+  for (std::size_t i = 1; i < s->inputs.size(); ++i) {
+    const Input& in = s->inputs[i];
+    const OGRSpatialReference* srs = in.ds->GetSpatialRef();
+    const bool ref = srs != nullptr && !srs->IsEmpty() && in.hasGeoTransform;
+    if (!referenced || !ref) {
+      return fail(in.path + ": cannot mosaic with " + first.path +
+                  ": mosaic inputs must be georeferenced (CRS and geotransform)");
+    }
+    if (!srs->IsSame(firstSrs)) {
+      return fail(in.path + ": CRS differs from " + first.path + "'s (mosaic inputs must share one CRS)");
+    }
+    if (!nearlyEqual(in.gt[1], first.gt[1], 1e-9) || !nearlyEqual(in.gt[5], first.gt[5], 1e-9)) {
+      return fail(in.path + ": sample spacing " + std::to_string(in.gt[1]) + " x " + std::to_string(-in.gt[5]) +
+                  " differs from " + first.path + "'s " + std::to_string(first.gt[1]) + " x " +
+                  std::to_string(-first.gt[5]) + " (mosaic inputs must share one resolution)");
+    }
+    if (in.type != first.type) {
+      return fail(in.path + ": sample type " + GDALGetDataTypeName(in.type) + " differs from " + first.path + "'s " +
+                  GDALGetDataTypeName(first.type));
+    }
+  }
+
+  // Place every input on the mosaic grid.
+  double west = first.gt[0], north = first.gt[3];
+  for (const Input& in : s->inputs) {
+    west = std::min(west, in.gt[0]);
+    north = std::max(north, in.gt[3]);
+  }
+  int mosaicW = 0, mosaicH = 0;
+  for (Input& in : s->inputs) {
+    const double fx = (in.gt[0] - west) / first.gt[1];
+    const double fy = (in.gt[3] - north) / first.gt[5];
+    if (std::abs(fx - std::round(fx)) > 1e-3 || std::abs(fy - std::round(fy)) > 1e-3) {
+      return fail(in.path + ": not aligned with the other inputs' sample grid (offset of " + std::to_string(fx) +
+                  " x " + std::to_string(fy) + " samples)");
+    }
+    in.ox = static_cast<int>(std::lround(fx));
+    in.oy = static_cast<int>(std::lround(fy));
+    mosaicW = std::max(mosaicW, in.ox + in.width);
+    mosaicH = std::max(mosaicH, in.oy + in.height);
+  }
+
+  // No gaps: every cell of the grid of input edges is covered by some input.
+  std::set<int> xs{0, mosaicW}, ys{0, mosaicH};
+  for (const Input& in : s->inputs) {
+    xs.insert({in.ox, in.ox + in.width});
+    ys.insert({in.oy, in.oy + in.height});
+  }
+  for (auto x = xs.begin(); std::next(x) != xs.end(); ++x) {
+    for (auto y = ys.begin(); std::next(y) != ys.end(); ++y) {
+      const bool covered = std::any_of(s->inputs.begin(), s->inputs.end(), [&](const Input& in) {
+        return in.ox <= *x && *std::next(x) <= in.ox + in.width && in.oy <= *y && *std::next(y) <= in.oy + in.height;
+      });
+      if (!covered) {
+        return fail("inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." + std::to_string(*std::next(x) - 1) +
+                    " x " + std::to_string(*y) + ".." + std::to_string(*std::next(y) - 1) +
+                    " are in no input (the inputs must cover a full rectangle)");
+      }
+    }
+  }
+
+  // Overlaps must agree wherever both inputs are valid.
+  for (std::size_t i = 0; i < s->inputs.size(); ++i) {
+    for (std::size_t j = i + 1; j < s->inputs.size(); ++j) {
+      const Input& a = s->inputs[i];
+      const Input& b = s->inputs[j];
+      const int x0 = std::max(a.ox, b.ox), y0 = std::max(a.oy, b.oy);
+      const int x1 = std::min(a.ox + a.width, b.ox + b.width), y1 = std::min(a.oy + a.height, b.oy + b.height);
+      if (x0 >= x1 || y0 >= y1) {
+        continue;
+      }
+      const int w = x1 - x0, h = y1 - y0;
+      std::vector<float> ra(std::size_t(w) * h), rb(ra.size());
+      std::vector<std::uint8_t> va(ra.size()), vb(ra.size());
+      std::vector<float> scratch;
+      std::fill(va.begin(), va.end(), std::uint8_t{1});
+      std::fill(vb.begin(), vb.end(), std::uint8_t{1});
+      auto r1 = s->readInto(a, x0, y0, w, h, ra.data(), va.data(), scratch);
+      if (!r1) {
+        return fail(r1.error());
+      }
+      auto r2 = s->readInto(b, x0, y0, w, h, rb.data(), vb.data(), scratch);
+      if (!r2) {
+        return fail(r2.error());
+      }
+      std::size_t compared = 0, differ = 0, firstAt = 0;
+      for (std::size_t k = 0; k < ra.size(); ++k) {
+        if (va[k] == 0 && vb[k] == 0) {
+          ++compared;
+          if (ra[k] != rb[k]) {
+            if (differ++ == 0) {
+              firstAt = k;
+            }
+          }
+        }
+      }
+      if (differ > 0) {
+        return fail(a.path + " and " + b.path + " overlap in " + std::to_string(w) + "x" + std::to_string(h) +
+                    " samples and disagree at " + std::to_string(differ) + " of " + std::to_string(compared) +
+                    " valid samples (first at mosaic sample " + std::to_string(x0 + firstAt % w) + ", " +
+                    std::to_string(y0 + firstAt / w) + ")");
+      }
+    }
+  }
+  s->width = mosaicW;
+  s->height = mosaicH;
+
+  terrain::Manifest& d = s->description;
+  d.width = mosaicW;
+  d.height = mosaicH;
+  for (const Input& in : s->inputs) {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(in.path, ec);
+    d.sources.push_back({std::filesystem::absolute(in.path).string(), ec ? 0 : bytes, in.width, in.height});
+  }
+  switch (first.type) {
+  case GDT_Byte:
+  case GDT_Int16: d.sampleType = terrain::SampleType::Int16; break;
+  case GDT_UInt16: d.sampleType = terrain::SampleType::UInt16; break;
+  default: d.sampleType = terrain::SampleType::Float32; break;
+  }
+
+  // Vertical scale: the user's, else the band's scale/offset and unit.
+  if (options.heightScale != 0) {
+    d.heightScale = options.heightScale;
+    d.heightOffset = options.heightOffset;
+  } else {
+    int ok = 0;
+    const double scale = first.band->GetScale(&ok);
+    d.heightScale = ok != 0 && scale != 0 ? scale : 1.0;
+    const double offset = first.band->GetOffset(&ok);
+    d.heightOffset = ok != 0 ? offset : 0.0;
+    std::string unit = first.band->GetUnitType();
+    std::transform(unit.begin(), unit.end(), unit.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (unit == "ft" || unit == "foot" || unit == "feet" || unit == "us survey foot") {
+      d.heightScale *= 0.3048;
+      d.heightOffset *= 0.3048;
+    } else if (!(unit.empty() || unit == "m" || unit == "metre" || unit == "meter" || unit == "metres" ||
+                 unit == "meters")) {
+      return fail(first.path + ": vertical unit '" + unit + "' is not metres or feet; give --height-scale");
+    }
+  }
+
+  if (referenced) {
+    char* wkt = nullptr;
+    firstSrs->exportToWkt(&wkt);
+    d.crsWkt = wkt != nullptr ? wkt : "";
+    CPLFree(wkt);
+    d.geoTransform = {west, first.gt[1], 0.0, north, 0.0, first.gt[5]};
+    if (firstSrs->IsGeographic() != 0) {
+      d.frame = terrain::FrameKind::Geographic;
+    } else if (firstSrs->IsProjected() != 0) {
+      d.frame = terrain::FrameKind::Projected;
+      d.linearUnit = firstSrs->GetLinearUnits();
+    } else {
+      return fail(first.path + ": CRS is neither geographic nor projected (expected lon/lat or a planar CRS)");
+    }
+    if (options.spacing > 0) {
+      return fail(first.path + ": --spacing is for unreferenced rasters; this one is georeferenced");
+    }
+  } else {
+    if (options.spacing <= 0) {
+      return fail(first.path + ": has no georeference; give --spacing (metres between samples), e.g. "
+                               "--spacing 160 --height-scale 0.1 for the Puget Sound 1k heightmap");
+    }
+    d.frame = terrain::FrameKind::Unreferenced;
+    d.spacing = options.spacing;
+    d.geoTransform = {0.0, options.spacing, 0.0, 0.0, 0.0, -options.spacing};
+  }
+  d.frameOrigin = terrain::GeoFrame::centreOrigin(d.frame, d.geoTransform, d.width, d.height);
+  const terrain::GeoFrame frame(d);
+  const auto nw = frame.sourceXY(0, 0);
+  const auto se = frame.sourceXY(d.width - 1, d.height - 1);
+  d.sourceBounds = {nw[0], se[1], se[0], nw[1]};
+  if (d.frame == terrain::FrameKind::Geographic && (d.sourceBounds[1] < -90.0 || d.sourceBounds[3] > 90.0)) {
+    return fail(first.path + ": latitudes beyond +-90 degrees (bad geotransform)");
+  }
+  return DemSource(std::move(s));
+}
+
+} // namespace datatools

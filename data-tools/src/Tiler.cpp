@@ -1,0 +1,533 @@
+#include <datatools/Tiler.h>
+
+#include <datatools/StoreWriter.h>
+#include <datatools/VoidFill.h>
+#include <terrain/GeoFrame.h>
+#include <terrain/TileCodec.h>
+#include <terrain/TileGrid.h>
+
+#include <cpl_conv.h>
+#include <gdal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <thread>
+
+namespace datatools {
+
+using terrain::fail;
+using terrain::Result;
+using terrain::TileGrid;
+using terrain::TileKey;
+
+namespace {
+
+constexpr std::uint64_t kMiB = 1ull << 20;
+// Memory the process needs besides the blocks: code, GDAL, index, buffers.
+constexpr std::uint64_t kFixedOverhead = 48 * kMiB;
+// Peak bytes per sample of a block: window raw + void flags + read scratch,
+// leaf raster raw + fill flags, reduced levels, encoded output.
+constexpr std::uint64_t kBytesPerBlockSample = 18;
+
+// Runs fn(i) for i in [0, n) on up to `threads` threads.
+template <typename Fn> void parallelFor(std::size_t n, int threads, Fn&& fn) {
+  const std::size_t workers = std::min<std::size_t>(std::max(threads, 1), n);
+  if (workers <= 1) {
+    for (std::size_t i = 0; i < n; ++i) {
+      fn(i);
+    }
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < workers; ++w) {
+    pool.emplace_back([&] {
+      for (std::size_t i = next++; i < n; i = next++) {
+        fn(i);
+      }
+    });
+  }
+  for (auto& t : pool) {
+    t.join();
+  }
+}
+
+// A square piece of one level: tiles x tiles tiles whose north-west tile is
+// (level, tx0, ty0); n = tiles*T + 1 samples per side.
+struct LevelRaster {
+  int level = 0;
+  int tx0 = 0;
+  int ty0 = 0;
+  int tiles = 1;
+  int n = 0;
+  std::vector<float> raw;
+  std::vector<std::uint8_t> filled;
+
+  float at(int col, int row) const { return raw[std::size_t(row) * n + col]; }
+};
+
+// Replicates the last sample that covers data into the padding, so that every
+// sample equals the source at its clamped leaf position.
+void padRaster(LevelRaster& r, const TileGrid& g, int T) {
+  const auto vx = static_cast<int>(std::min<std::int64_t>(r.n, g.samplesX(r.level) - std::int64_t{r.tx0} * T));
+  const auto vy = static_cast<int>(std::min<std::int64_t>(r.n, g.samplesY(r.level) - std::int64_t{r.ty0} * T));
+  for (int j = 0; j < vy; ++j) {
+    for (int i = vx; i < r.n; ++i) {
+      r.raw[std::size_t(j) * r.n + i] = r.raw[std::size_t(j) * r.n + vx - 1];
+      r.filled[std::size_t(j) * r.n + i] = r.filled[std::size_t(j) * r.n + vx - 1];
+    }
+  }
+  for (int j = vy; j < r.n; ++j) {
+    std::copy_n(r.raw.begin() + std::ptrdiff_t(vy - 1) * r.n, r.n, r.raw.begin() + std::ptrdiff_t(j) * r.n);
+    std::copy_n(r.filled.begin() + std::ptrdiff_t(vy - 1) * r.n, r.n, r.filled.begin() + std::ptrdiff_t(j) * r.n);
+  }
+}
+
+// The parent level: every second sample.
+LevelRaster reduce(const LevelRaster& c, int T) {
+  LevelRaster p;
+  p.level = c.level - 1;
+  p.tx0 = c.tx0 / 2;
+  p.ty0 = c.ty0 / 2;
+  p.tiles = c.tiles / 2;
+  p.n = p.tiles * T + 1;
+  p.raw.resize(std::size_t(p.n) * p.n);
+  p.filled.resize(p.raw.size());
+  for (int j = 0; j < p.n; ++j) {
+    const std::size_t src = std::size_t(2 * j) * c.n;
+    for (int i = 0; i < p.n; ++i) {
+      p.raw[std::size_t(j) * p.n + i] = c.raw[src + 2 * i];
+      p.filled[std::size_t(j) * p.n + i] = c.filled[src + 2 * i];
+    }
+  }
+  return p;
+}
+
+// What a parent needs to know of a child tile.
+struct ChildInfo {
+  bool exists = false;
+  double errorPlusDeviation = 0; // the child's error + its deviation from the parent surface, metres
+  float minHeight = 0;           // metres, over the full-resolution data of the child
+  float maxHeight = 0;
+};
+
+struct TileOutput {
+  terrain::TileEntry entry;
+  std::vector<std::uint8_t> payload;
+  ChildInfo asChild;
+};
+
+struct Context {
+  const TileGrid& grid;
+  const TilerOptions& options;
+  const terrain::Manifest& description;
+  StoreWriter& writer;
+  std::vector<terrain::LevelStats>& stats;
+  int threads;
+};
+
+// Analyses and encodes tile (r.tx0+tx, r.ty0+ty). `child` gives what is known
+// of a child tile (by its key's x and y at the level below).
+TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
+                    const std::function<const ChildInfo&(int, int)>& child) {
+  const int T = ctx.grid.tileSize;
+  const TileKey key{r.level, r.tx0 + tx, r.ty0 + ty};
+  const int vx = ctx.grid.validX(key), vy = ctx.grid.validY(key);
+  const int ox = tx * T, oy = ty * T;
+  const double scale = std::abs(ctx.description.heightScale);
+
+  std::vector<float> samples(std::size_t(T + 1) * (T + 1));
+  for (int j = 0; j <= T; ++j) {
+    std::copy_n(r.raw.begin() + std::ptrdiff_t(oy + j) * r.n + ox, T + 1, samples.begin() + std::ptrdiff_t(j) * (T + 1));
+  }
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  std::uint32_t filled = 0;
+  double deviation = 0;
+  for (int j = 0; j < vy; ++j) {
+    const float* row = samples.data() + std::size_t(j) * (T + 1);
+    for (int i = 0; i < vx; ++i) {
+      lo = std::min(lo, row[i]);
+      hi = std::max(hi, row[i]);
+      filled += r.filled[std::size_t(oy + j) * r.n + ox + i];
+    }
+  }
+  if (r.level > 0) {
+    // Distance of every vertex to the parent surface, whose vertices are the
+    // even samples; each parent cell is split along its NW-SE diagonal.
+    auto s = [&](int i, int j) { return double(samples[std::size_t(j) * (T + 1) + i]); };
+    for (int j = 0; j < vy; ++j) {
+      for (int i = 0; i < vx; ++i) {
+        const bool oddX = (i & 1) != 0, oddY = (j & 1) != 0;
+        double parent = s(i, j);
+        if (oddX && oddY) {
+          parent = 0.5 * (s(i - 1, j - 1) + s(i + 1, j + 1));
+        } else if (oddX) {
+          parent = 0.5 * (s(i - 1, j) + s(i + 1, j));
+        } else if (oddY) {
+          parent = 0.5 * (s(i, j - 1) + s(i, j + 1));
+        }
+        deviation = std::max(deviation, std::abs(s(i, j) - parent));
+      }
+    }
+  }
+  const auto toMetres = [&](float raw) {
+    return static_cast<float>(raw * ctx.description.heightScale + ctx.description.heightOffset);
+  };
+  float minHeight = std::min(toMetres(lo), toMetres(hi));
+  float maxHeight = std::max(toMetres(lo), toMetres(hi));
+  double error = 0;
+  if (r.level < ctx.grid.leafLevel()) {
+    // The children cover this tile's data at full resolution.
+    for (int c = 0; c < 4; ++c) {
+      const ChildInfo& info = child(2 * key.x + (c & 1), 2 * key.y + (c >> 1));
+      if (info.exists) {
+        error = std::max(error, info.errorPlusDeviation);
+        minHeight = std::min(minHeight, info.minHeight);
+        maxHeight = std::max(maxHeight, info.maxHeight);
+      }
+    }
+  }
+  TileOutput out;
+  auto encoded = terrain::encodeTile(samples.data(), T + 1, T + 1, ctx.description.sampleType, ctx.options.codec);
+  out.payload = std::move(encoded.bytes);
+  out.entry.key = key;
+  out.entry.codec = ctx.options.codec;
+  out.entry.checksum = encoded.checksum;
+  out.entry.minHeight = minHeight;
+  out.entry.maxHeight = maxHeight;
+  out.entry.error = static_cast<float>(error);
+  // Round the stored error up so that the float never understates the bound.
+  if (static_cast<double>(out.entry.error) < error) {
+    out.entry.error = std::nextafter(out.entry.error, std::numeric_limits<float>::infinity());
+  }
+  out.entry.filledVoids = filled;
+  out.asChild = ChildInfo{true, error + deviation * scale, minHeight, maxHeight};
+  return out;
+}
+
+Result<void> emit(TileOutput& t, const Context& ctx) {
+  terrain::LevelStats& s = ctx.stats[t.entry.key.level];
+  if (s.tiles == 0) {
+    s.minHeight = t.entry.minHeight;
+    s.maxHeight = t.entry.maxHeight;
+  }
+  s.tiles += 1;
+  s.storedBytes += t.payload.size();
+  s.minHeight = std::min(s.minHeight, t.entry.minHeight);
+  s.maxHeight = std::max(s.maxHeight, t.entry.maxHeight);
+  s.maxError = std::max(s.maxError, t.entry.error);
+  auto r = ctx.writer.append(t.entry, t.payload);
+  t.payload = {};
+  return r;
+}
+
+// Emits every existing tile of raster `r` in Z-order; returns what its parent
+// needs of each local tile.
+Result<std::vector<ChildInfo>> emitLevel(const LevelRaster& r, const std::vector<ChildInfo>& children,
+                                         const Context& ctx) {
+  std::vector<std::pair<std::uint64_t, int>> order;
+  for (int ty = 0; ty < r.tiles; ++ty) {
+    for (int tx = 0; tx < r.tiles; ++tx) {
+      if (ctx.grid.contains({r.level, r.tx0 + tx, r.ty0 + ty})) {
+        order.emplace_back(terrain::mortonCode(tx, ty), ty * r.tiles + tx);
+      }
+    }
+  }
+  std::sort(order.begin(), order.end());
+  const int childTiles = r.tiles * 2;
+  auto child = [&](int cx, int cy) -> const ChildInfo& {
+    const int lx = cx - 2 * r.tx0, ly = cy - 2 * r.ty0;
+    return children[std::size_t(ly) * childTiles + lx];
+  };
+  std::vector<TileOutput> outputs(order.size());
+  parallelFor(order.size(), ctx.threads, [&](std::size_t k) {
+    const int local = order[k].second;
+    outputs[k] = makeTile(r, local % r.tiles, local / r.tiles, ctx, child);
+  });
+  std::vector<ChildInfo> info(std::size_t(r.tiles) * r.tiles);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    info[order[k].second] = outputs[k].asChild;
+    if (auto e = emit(outputs[k], ctx); !e) {
+      return fail(e.error());
+    }
+  }
+  return info;
+}
+
+struct BlockRoot {
+  LevelRaster raster; // one tile
+  ChildInfo info;
+};
+
+std::uint64_t blockBytes(const TileGrid& g, int blockLevel, int margin) {
+  const std::int64_t side = std::int64_t{g.tileSize} << (g.leafLevel() - blockLevel);
+  const std::int64_t wx = std::min<std::int64_t>(side + 1, g.width) + 2 * margin;
+  const std::int64_t wy = std::min<std::int64_t>(side + 1, g.height) + 2 * margin;
+  const std::uint64_t window = std::uint64_t(wx) * wy * 9;   // raw, flags, read scratch
+  const std::uint64_t raster = std::uint64_t(side + 1) * (side + 1) * 9; // raw, flags, levels, output
+  return window + raster;
+}
+
+std::string utcNow() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+} // namespace
+
+std::uint64_t peakResidentBytes() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) {
+      return std::stoull(line.substr(6)) * 1024;
+    }
+  }
+  return 0;
+}
+
+Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
+                               const TilerOptions& options, const Progress& progress) {
+  const int T = options.tileSize;
+  if (T < 16 || T > 4096 || (T & (T - 1)) != 0) {
+    return fail("tile size " + std::to_string(T) + " is not a power of two in [16, 4096]");
+  }
+  if (options.voidRadius < 1) {
+    return fail("void radius must be at least 1 sample");
+  }
+  // GDAL's block cache counts against the budget too.
+  GDALSetCacheMax64(static_cast<GIntBig>(std::clamp<std::uint64_t>(options.memoryBytes / 16, 4 * kMiB, 64 * kMiB)));
+  auto source = DemSource::open(inputs, options.source);
+  if (!source) {
+    return fail(source.error());
+  }
+  const terrain::Manifest& description = source->description();
+  TileGrid grid{T, TileGrid::levelsFor(source->width(), source->height(), T), source->width(), source->height()};
+  const int margin = source->mayHaveVoids() ? options.voidRadius : 0;
+
+  // The largest blocks that fit the budget.
+  int blockLevel = -1;
+  for (int b = 0; b <= grid.leafLevel(); ++b) {
+    if (kFixedOverhead + blockBytes(grid, b, margin) <= options.memoryBytes) {
+      blockLevel = b;
+      break;
+    }
+  }
+  if (blockLevel < 0) {
+    return fail("memory budget of " + std::to_string(options.memoryBytes / kMiB) + " MiB is too small: one block of " +
+                std::to_string(T) + " samples needs " +
+                std::to_string((kFixedOverhead + blockBytes(grid, grid.leafLevel(), margin)) / kMiB + 1) +
+                " MiB (raise --memory or lower --tile-size)");
+  }
+  const int blockSide = T << (grid.leafLevel() - blockLevel);
+  const int blockTiles = 1 << (grid.leafLevel() - blockLevel);
+
+  auto writer = StoreWriter::create(output, options.force);
+  if (!writer) {
+    return fail(writer.error());
+  }
+  std::vector<terrain::LevelStats> stats(grid.levels);
+  const Context ctx{grid, options, description, *writer, stats, std::max(1, options.threads)};
+
+  // Blocks in Z-order.
+  std::vector<std::pair<std::uint64_t, TileKey>> blocks;
+  for (int y = 0; y < grid.tilesY(blockLevel); ++y) {
+    for (int x = 0; x < grid.tilesX(blockLevel); ++x) {
+      blocks.emplace_back(terrain::mortonCode(x, y), TileKey{blockLevel, x, y});
+    }
+  }
+  std::sort(blocks.begin(), blocks.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+
+  std::map<std::pair<int, int>, BlockRoot> roots;
+  std::uint64_t filledTotal = 0;
+  const bool integer = description.sampleType != terrain::SampleType::Float32;
+  for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
+    const TileKey block = blocks[bi].second;
+    if (progress) {
+      progress(double(bi) / double(blocks.size() + 1),
+               "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks.size()));
+    }
+    // Leaf samples of this block, and the window read around them.
+    const std::int64_t x0 = std::int64_t{block.x} * blockSide, y0 = std::int64_t{block.y} * blockSide;
+    const std::int64_t dataX1 = std::min<std::int64_t>(x0 + blockSide, grid.width - 1);
+    const std::int64_t dataY1 = std::min<std::int64_t>(y0 + blockSide, grid.height - 1);
+    const auto wx0 = static_cast<int>(std::max<std::int64_t>(0, x0 - margin));
+    const auto wy0 = static_cast<int>(std::max<std::int64_t>(0, y0 - margin));
+    const auto wx1 = static_cast<int>(std::min<std::int64_t>(grid.width - 1, dataX1 + margin));
+    const auto wy1 = static_cast<int>(std::min<std::int64_t>(grid.height - 1, dataY1 + margin));
+    const int ww = wx1 - wx0 + 1, wh = wy1 - wy0 + 1;
+    LevelRaster leaf;
+    {
+      std::vector<float> window(std::size_t(ww) * wh);
+      std::vector<std::uint8_t> voids(window.size());
+      if (auto r = source->read(wx0, wy0, ww, wh, window.data(), voids.data()); !r) {
+        return fail(r.error());
+      }
+      const VoidFillResult fill = fillVoids(window.data(), voids.data(), ww, wh, options.voidRadius, integer);
+      if (!fill.complete) {
+        const bool whole = ww == grid.width && wh == grid.height;
+        return fail(whole ? "the input holds no valid sample (all void): nothing to tile"
+                          : "samples " + std::to_string(wx0) + ".." + std::to_string(wx1) + " x " +
+                                std::to_string(wy0) + ".." + std::to_string(wy1) +
+                                " hold no valid sample: a void wider than --void-radius " +
+                                std::to_string(options.voidRadius) + " (raise it)");
+      }
+      leaf.level = grid.leafLevel();
+      leaf.tx0 = block.x * blockTiles;
+      leaf.ty0 = block.y * blockTiles;
+      leaf.tiles = blockTiles;
+      leaf.n = blockSide + 1;
+      leaf.raw.assign(std::size_t(leaf.n) * leaf.n, 0.0f);
+      leaf.filled.assign(leaf.raw.size(), 0);
+      for (std::int64_t y = y0; y <= dataY1; ++y) {
+        const std::size_t src = std::size_t(y - wy0) * ww + std::size_t(x0 - wx0);
+        const std::size_t dst = std::size_t(y - y0) * leaf.n;
+        std::copy_n(window.begin() + std::ptrdiff_t(src), dataX1 - x0 + 1, leaf.raw.begin() + std::ptrdiff_t(dst));
+        std::copy_n(voids.begin() + std::ptrdiff_t(src), dataX1 - x0 + 1, leaf.filled.begin() + std::ptrdiff_t(dst));
+        // Count each sample once although blocks share their borders.
+        const bool ownRow = y < y0 + blockSide || y == grid.height - 1;
+        for (std::int64_t x = x0; x <= dataX1 && ownRow; ++x) {
+          const bool ownColumn = x < x0 + blockSide || x == grid.width - 1;
+          filledTotal += ownColumn ? voids[src + std::size_t(x - x0)] : 0;
+        }
+      }
+    }
+    padRaster(leaf, grid, T);
+    auto info = emitLevel(leaf, {}, ctx);
+    if (!info) {
+      return fail(info.error());
+    }
+    LevelRaster r = std::move(leaf);
+    while (r.level > blockLevel) {
+      LevelRaster parent = reduce(r, T);
+      r = std::move(parent);
+      auto next = emitLevel(r, *info, ctx);
+      if (!next) {
+        return fail(next.error());
+      }
+      info = std::move(next);
+    }
+    roots[{block.x, block.y}] = BlockRoot{std::move(r), (*info)[0]};
+  }
+
+  // Levels above the blocks, from the block roots.
+  std::function<Result<BlockRoot>(TileKey)> combine = [&](TileKey key) -> Result<BlockRoot> {
+    if (key.level == blockLevel) {
+      auto it = roots.find({key.x, key.y});
+      BlockRoot root = std::move(it->second);
+      roots.erase(it);
+      return root;
+    }
+    LevelRaster children;
+    children.level = key.level + 1;
+    children.tx0 = 2 * key.x;
+    children.ty0 = 2 * key.y;
+    children.tiles = 2;
+    children.n = 2 * T + 1;
+    children.raw.assign(std::size_t(children.n) * children.n, 0.0f);
+    children.filled.assign(children.raw.size(), 0);
+    std::vector<ChildInfo> childInfo(4);
+    for (int c = 0; c < 4; ++c) {
+      const TileKey child{key.level + 1, 2 * key.x + (c & 1), 2 * key.y + (c >> 1)};
+      if (!grid.contains(child)) {
+        continue;
+      }
+      auto sub = combine(child);
+      if (!sub) {
+        return sub;
+      }
+      childInfo[c] = sub->info;
+      const int ox = (c & 1) * T, oy = (c >> 1) * T;
+      for (int j = 0; j <= T; ++j) {
+        for (int i = 0; i <= T; ++i) {
+          children.raw[std::size_t(oy + j) * children.n + ox + i] = sub->raster.at(i, j);
+          children.filled[std::size_t(oy + j) * children.n + ox + i] =
+              sub->raster.filled[std::size_t(j) * sub->raster.n + i];
+        }
+      }
+    }
+    padRaster(children, grid, T);
+    LevelRaster parent = reduce(children, T);
+    auto info = emitLevel(parent, childInfo, ctx);
+    if (!info) {
+      return fail(info.error());
+    }
+    return BlockRoot{std::move(parent), (*info)[0]};
+  };
+  if (progress) {
+    progress(double(blocks.size()) / double(blocks.size() + 1), "upper levels");
+  }
+  if (blockLevel > 0) {
+    auto root = combine(TileKey{0, 0, 0});
+    if (!root) {
+      return fail(root.error());
+    }
+  }
+
+  terrain::Manifest m = description;
+  m.generator = "parterra-tile 0.1.0";
+  m.created = utcNow();
+  m.codec = options.codec;
+  m.tileSize = T;
+  m.levels = grid.levels;
+  m.filledVoids = filledTotal;
+  const terrain::GeoFrame frame(m);
+  for (int l = 0; l < grid.levels; ++l) {
+    stats[l].level = l;
+    stats[l].step = grid.step(l);
+    stats[l].samplesX = grid.samplesX(l);
+    stats[l].samplesY = grid.samplesY(l);
+    stats[l].tilesX = grid.tilesX(l);
+    stats[l].tilesY = grid.tilesY(l);
+    const double cx = 0.5 * (grid.width - 1), cy = 0.5 * (grid.height - 1);
+    const auto a = frame.toMetric(cx, cy, 0), b = frame.toMetric(cx + 1, cy, 0), c = frame.toMetric(cx, cy + 1, 0);
+    const double ew = std::hypot(b[0] - a[0], b[1] - a[1]), ns = std::hypot(c[0] - a[0], c[1] - a[1]);
+    stats[l].spacing = 0.5 * (ew + ns) * double(grid.step(l));
+  }
+  m.levelStats = stats;
+  // Metric bounds from a lattice of sample positions at the lowest and
+  // highest heights (the extremes of x/y lie on the edges, of z at the centre
+  // or the corners, all on the lattice).
+  std::array<double, 6> bounds{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                               std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                               -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  constexpr int kLattice = 64;
+  for (int j = 0; j <= kLattice; ++j) {
+    for (int i = 0; i <= kLattice; ++i) {
+      for (const float h : {stats[0].minHeight, stats[0].maxHeight}) { // the root's: the whole data's
+        const auto p = frame.toMetric((grid.width - 1) * double(i) / kLattice, (grid.height - 1) * double(j) / kLattice, h);
+        for (int k = 0; k < 3; ++k) {
+          bounds[k] = std::min(bounds[k], p[k]);
+          bounds[k + 3] = std::max(bounds[k + 3], p[k]);
+        }
+      }
+    }
+  }
+  m.metricBounds = bounds;
+  const std::uint64_t packBytes = writer->packBytes();
+  if (auto r = writer->finish(m); !r) {
+    return fail(r.error());
+  }
+  if (progress) {
+    progress(1.0, "done");
+  }
+  TilerReport report;
+  report.manifest = std::move(m);
+  report.blockLevel = blockLevel;
+  report.blockSide = blockSide;
+  report.blocks = static_cast<int>(blocks.size());
+  report.packBytes = packBytes;
+  return report;
+}
+
+} // namespace datatools

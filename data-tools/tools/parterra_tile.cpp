@@ -1,0 +1,234 @@
+// parterra-tile: make, inspect, verify and export quadtree LOD tile stores.
+
+#include <datatools/Relief.h>
+#include <datatools/StoreTools.h>
+#include <datatools/Synth.h>
+#include <datatools/Tiler.h>
+#include <terrain/TileStore.h>
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <unistd.h>
+
+namespace {
+
+// Progress on stderr: a rewritten line on a terminal, a line per 10 % otherwise.
+class ProgressLine {
+public:
+  explicit ProgressLine(bool quiet) : quiet_(quiet), tty_(::isatty(2) != 0) {}
+  void operator()(double fraction, const std::string& stage) {
+    if (quiet_) {
+      return;
+    }
+    const int percent = static_cast<int>(fraction * 100);
+    if (tty_) {
+      std::fprintf(stderr, "\r%3d%%  %-40s", percent, stage.c_str());
+      if (fraction >= 1.0) {
+        std::fprintf(stderr, "\n");
+      }
+    } else if (percent / 10 != last_ / 10 || fraction >= 1.0) {
+      std::fprintf(stderr, "%3d%%  %s\n", percent, stage.c_str());
+    }
+    last_ = percent;
+    std::fflush(stderr);
+  }
+
+private:
+  bool quiet_;
+  bool tty_;
+  int last_ = -100;
+};
+
+// "512M", "2G", "1048576" -> bytes.
+bool parseBytes(const std::string& text, std::uint64_t& out) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (...) {
+    return false;
+  }
+  std::string suffix = text.substr(used);
+  double mult = 1;
+  if (suffix == "K" || suffix == "KiB" || suffix == "k") {
+    mult = 1024.0;
+  } else if (suffix == "M" || suffix == "MiB") {
+    mult = 1024.0 * 1024;
+  } else if (suffix == "G" || suffix == "GiB") {
+    mult = 1024.0 * 1024 * 1024;
+  } else if (!suffix.empty()) {
+    return false;
+  }
+  if (v <= 0) {
+    return false;
+  }
+  out = static_cast<std::uint64_t>(v * mult);
+  return true;
+}
+
+int failWith(const std::string& message) {
+  std::fprintf(stderr, "parterra-tile: error: %s\n", message.c_str());
+  return 1;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"parterra-tile: turn DEM rasters (SRTM .hgt, GeoTIFF, 16-bit PNG, anything GDAL reads) into a "
+               "quadtree LOD tile store, and inspect, verify and export stores."};
+  app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "No progress output");
+
+  // build
+  auto* build = app.add_subcommand("build", "Tile one raster, or several adjacent ones as a mosaic, into a store");
+  std::vector<std::string> inputs;
+  std::string output;
+  datatools::TilerOptions options;
+  std::string codec = "zstd", memory = "1G";
+  build->add_option("inputs", inputs, "Input rasters (adjacent tiles become one mosaic)")->required();
+  build->add_option("-o,--output", output, "Store directory to write")->required();
+  build->add_option("--tile-size", options.tileSize, "Cells per tile side, a power of two")->capture_default_str();
+  build->add_option("--codec", codec, "Tile compression: zstd, lz4 or none")->capture_default_str();
+  build->add_option("--memory", memory, "Peak memory budget, e.g. 512M, 2G")->capture_default_str();
+  build->add_option("--threads", options.threads, "Encoding threads")->capture_default_str();
+  build->add_option("--spacing", options.source.spacing,
+                    "Metres between samples, for unreferenced rasters (Puget Sound 1k: 160)");
+  build->add_option("--height-scale", options.source.heightScale,
+                    "Metres per raw unit (Puget Sound: 0.1); default from the raster");
+  build->add_option("--height-offset", options.source.heightOffset, "Metres added after --height-scale");
+  build->add_option("--void-radius", options.voidRadius, "Void-fill search radius, samples")->capture_default_str();
+  build->add_flag("--force", options.force, "Replace an existing store");
+
+  // info
+  auto* info = app.add_subcommand("info", "Summarise a store: levels, tiles, bytes, error per level");
+  std::string store;
+  bool json = false;
+  info->add_option("store", store, "Store directory")->required();
+  info->add_flag("--json", json, "Print the manifest as JSON");
+
+  // verify
+  auto* verify = app.add_subcommand("verify", "Check every tile's checksum and the store's invariants");
+  verify->add_option("store", store, "Store directory")->required();
+  int verifyThreads = 2;
+  verify->add_option("--threads", verifyThreads, "Reader threads")->capture_default_str();
+
+  // export
+  auto* exportCmd = app.add_subcommand("export", "Write one level as a GeoTIFF");
+  int level = -1;
+  std::string exportPath;
+  bool exportForce = false;
+  exportCmd->add_option("--level", level, "Level to export (0 = root; default: the leaf level)");
+  exportCmd->add_option("store", store, "Store directory")->required();
+  exportCmd->add_option("output", exportPath, "GeoTIFF to write")->required();
+  exportCmd->add_flag("--force", exportForce, "Replace an existing file");
+
+  // relief
+  auto* relief = app.add_subcommand("relief", "Write a shaded-relief PNG overview of one level");
+  int maxSide = 2048;
+  relief->add_option("store", store, "Store directory")->required();
+  relief->add_option("output", exportPath, "PNG to write")->required();
+  relief->add_option("--level", level, "Level to draw (default: the finest with at most --max-side samples)");
+  relief->add_option("--max-side", maxSide, "Largest overview side, samples")->capture_default_str();
+
+  // synth
+  auto* synth = app.add_subcommand("synth", "Write a procedural, realistic-looking DEM as an Int16 GeoTIFF");
+  datatools::SynthOptions synthOptions;
+  std::string synthPath;
+  synth->add_option("--size", synthOptions.size, "Samples per side (e.g. 4097, 16385, 32769)")->capture_default_str();
+  synth->add_option("--seed", synthOptions.seed, "Random seed")->capture_default_str();
+  synth->add_option("--spacing", synthOptions.spacing, "Metres between samples")->capture_default_str();
+  synth->add_option("--threads", synthOptions.threads, "Generator threads")->capture_default_str();
+  synth->add_option("output", synthPath, "GeoTIFF to write")->required();
+
+  CLI11_PARSE(app, argc, argv);
+  ProgressLine progressLine(quiet);
+  const datatools::Progress progress = [&](double f, const std::string& s) { progressLine(f, s); };
+
+  if (*build) {
+    auto parsedCodec = terrain::parseCodec(codec);
+    if (!parsedCodec) {
+      return failWith("--codec: " + parsedCodec.error());
+    }
+    options.codec = *parsedCodec;
+    if (!parseBytes(memory, options.memoryBytes)) {
+      return failWith("--memory: '" + memory + "' is not a size (expected e.g. 512M or 2G)");
+    }
+    const auto start = std::chrono::steady_clock::now();
+    auto report = datatools::buildStore(inputs, output, options, progress);
+    if (!report) {
+      return failWith(report.error());
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double samples = double(report->manifest.width) * report->manifest.height;
+    std::printf("wrote %s: %dx%d samples, %d levels, blocks of %d cells at level %d (%d blocks)\n", output.c_str(),
+                report->manifest.width, report->manifest.height, report->manifest.levels, report->blockSide,
+                report->blockLevel, report->blocks);
+    std::printf("tiler: %.3f s, %.1f Msamples/s, peak memory %.1f MiB (budget %.0f MiB), pack %.1f MiB\n", seconds,
+                samples / seconds / 1e6, double(datatools::peakResidentBytes()) / (1 << 20),
+                double(options.memoryBytes) / (1 << 20), double(report->packBytes) / (1 << 20));
+    return 0;
+  }
+
+  if (*synth) {
+    const auto start = std::chrono::steady_clock::now();
+    auto r = datatools::synthesize(synthPath, synthOptions, [&](double f) { progressLine(f, "synth"); });
+    if (!r) {
+      return failWith(r.error());
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("wrote %s: %dx%d Int16 samples, seed %llu, %.1f s\n", synthPath.c_str(), synthOptions.size,
+                synthOptions.size, static_cast<unsigned long long>(synthOptions.seed), seconds);
+    return 0;
+  }
+
+  auto opened = terrain::TileStore::open(store);
+  if (!opened) {
+    return failWith(opened.error());
+  }
+  const terrain::TileStore& s = *opened;
+
+  if (*info) {
+    std::fputs(json ? terrain::manifestToJson(s.manifest()).c_str() : datatools::describeStore(s).c_str(), stdout);
+    return 0;
+  }
+  if (*verify) {
+    const auto report = datatools::verifyStore(s, verifyThreads, progress);
+    for (const auto& p : report.problems) {
+      std::fprintf(stderr, "parterra-tile: verify: %s\n", p.c_str());
+    }
+    if (report.failures > 0) {
+      std::fprintf(stderr, "parterra-tile: verify: %s: %lld problem(s) in %lld tiles\n", store.c_str(),
+                   static_cast<long long>(report.failures), static_cast<long long>(report.tilesChecked));
+      return 1;
+    }
+    std::printf("%s: %lld tiles verified: checksums, min/max, errors, borders, decimation all consistent\n",
+                store.c_str(), static_cast<long long>(report.tilesChecked));
+    return 0;
+  }
+  if (*exportCmd) {
+    const int l = level < 0 ? s.grid().leafLevel() : level;
+    if (auto r = datatools::exportLevel(s, l, exportPath, exportForce, progress); !r) {
+      return failWith(r.error());
+    }
+    std::printf("wrote %s: level %d, %lldx%lld samples\n", exportPath.c_str(), l,
+                static_cast<long long>(s.grid().samplesX(l)), static_cast<long long>(s.grid().samplesY(l)));
+    return 0;
+  }
+  if (*relief) {
+    const int l = level < 0 ? datatools::overviewLevel(s, maxSide) : level;
+    auto grid = datatools::levelHeights(s, l);
+    if (!grid) {
+      return failWith(grid.error());
+    }
+    if (auto r = datatools::writeShadedRelief(*grid, exportPath); !r) {
+      return failWith(r.error());
+    }
+    std::printf("wrote %s: shaded relief of level %d (%dx%d)\n", exportPath.c_str(), l, grid->width, grid->height);
+    return 0;
+  }
+  return 0;
+}

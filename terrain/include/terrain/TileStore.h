@@ -1,0 +1,61 @@
+#pragma once
+// TileStore: the reader of a tile store directory (see StoreFormat.h).
+//
+// open() reads and checks the manifest and the index; read() fetches one
+// tile with a single positioned read, decodes it and checks its checksum.
+// Every failure is an error value that names the store and the tile; a
+// damaged store never crashes the reader. After open() the object is
+// immutable: read() may be called from any number of threads at once.
+
+#include <terrain/Result.h>
+#include <terrain/StoreFormat.h>
+#include <terrain/TileGrid.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace terrain {
+
+struct Tile {
+  TileKey key;
+  int size = 0;           // samples per side, T+1
+  int validX = 0;         // samples per axis whose cells hold data; the rest is padding
+  int validY = 0;
+  std::vector<float> raw; // size*size raw samples, row-major from the north-west
+  float rawAt(int col, int row) const { return raw[std::size_t(row) * size + col]; }
+};
+
+class TileStore {
+public:
+  static Result<TileStore> open(const std::string& directory);
+
+  TileStore(TileStore&&) noexcept;
+  TileStore& operator=(TileStore&&) noexcept;
+  ~TileStore();
+
+  const std::string& path() const;
+  const Manifest& manifest() const;
+  const TileGrid& grid() const;
+  // All entries, in pack order.
+  const std::vector<TileEntry>& entries() const;
+  // The entry of `key`, or nullptr when the store has no such tile.
+  const TileEntry* find(const TileKey& key) const;
+  std::uint64_t packBytes() const;
+
+  // Reads, decodes and checks one tile.
+  Result<Tile> read(const TileKey& key) const;
+  // The stored (compressed) bytes of one entry, checked against the pack size.
+  Result<std::vector<std::uint8_t>> readPayload(const TileEntry& entry) const;
+
+  double toMetres(float raw) const {
+    return raw * manifest().heightScale + manifest().heightOffset;
+  }
+
+private:
+  struct State;
+  explicit TileStore(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
+
+} // namespace terrain

@@ -1,0 +1,65 @@
+#include <terrain/GeoFrame.h>
+
+#include <GeographicLib/LocalCartesian.hpp>
+
+namespace terrain {
+
+GeoFrame::GeoFrame(const Manifest& m)
+    : kind_(m.frame), gt_(m.geoTransform), origin_(m.frameOrigin), spacing_(m.spacing),
+      linearUnit_(m.linearUnit), centreCol_(0.5 * (m.width - 1)), centreRow_(0.5 * (m.height - 1)) {
+  if (kind_ == FrameKind::Geographic) {
+    enu_ = std::make_unique<GeographicLib::LocalCartesian>(origin_[0], origin_[1], origin_[2]);
+  }
+}
+
+GeoFrame::~GeoFrame() = default;
+
+GeoFrame::GeoFrame(const GeoFrame& o)
+    : kind_(o.kind_), gt_(o.gt_), origin_(o.origin_), spacing_(o.spacing_), linearUnit_(o.linearUnit_),
+      centreCol_(o.centreCol_), centreRow_(o.centreRow_),
+      enu_(o.enu_ ? std::make_unique<GeographicLib::LocalCartesian>(*o.enu_) : nullptr) {}
+
+std::array<double, 2> GeoFrame::sourceXY(double col, double row) const {
+  // Samples are pixel centres: +0.5.
+  const double px = col + 0.5;
+  const double py = row + 0.5;
+  return {gt_[0] + px * gt_[1] + py * gt_[2], gt_[3] + px * gt_[4] + py * gt_[5]};
+}
+
+std::array<double, 3> GeoFrame::toMetric(double col, double row, double height) const {
+  switch (kind_) {
+  case FrameKind::Geographic: {
+    const auto [lon, lat] = sourceXY(col, row);
+    return geographicToMetric(lat, lon, height);
+  }
+  case FrameKind::Projected: {
+    const auto [x, y] = sourceXY(col, row);
+    return {(x - origin_[0]) * linearUnit_, (y - origin_[1]) * linearUnit_, height};
+  }
+  case FrameKind::Unreferenced:
+    return {(col - centreCol_) * spacing_, (centreRow_ - row) * spacing_, height};
+  }
+  return {};
+}
+
+std::array<double, 3> GeoFrame::geographicToMetric(double lat, double lon, double height) const {
+  std::array<double, 3> p{};
+  if (enu_) {
+    enu_->Forward(lat, lon, height, p[0], p[1], p[2]);
+  }
+  return p;
+}
+
+std::array<double, 3> GeoFrame::centreOrigin(FrameKind kind, const std::array<double, 6>& gt, int width,
+                                             int height) {
+  const double px = 0.5 * (width - 1) + 0.5;
+  const double py = 0.5 * (height - 1) + 0.5;
+  const double x = gt[0] + px * gt[1] + py * gt[2];
+  const double y = gt[3] + px * gt[4] + py * gt[5];
+  if (kind == FrameKind::Geographic) {
+    return {y, x, 0.0}; // lat, lon, h
+  }
+  return {x, y, 0.0};
+}
+
+} // namespace terrain

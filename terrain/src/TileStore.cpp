@@ -1,0 +1,191 @@
+#include <terrain/TileCodec.h>
+#include <terrain/TileStore.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <fstream>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace terrain {
+
+namespace {
+
+Result<std::vector<std::uint8_t>> readWholeFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return fail(path + ": cannot open (" + std::strerror(errno) + ")");
+  }
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) {
+    return fail(path + ": read error");
+  }
+  return bytes;
+}
+
+} // namespace
+
+struct TileStore::State {
+  std::string path;
+  Manifest manifest;
+  TileGrid grid;
+  std::vector<TileEntry> entries;
+  std::vector<std::vector<int>> lookup; // per level, tilesX*tilesY entry indices or -1
+  int fd = -1;
+  std::uint64_t packBytes = 0;
+
+  ~State() {
+    if (fd >= 0) {
+      ::close(fd);
+    }
+  }
+  std::string where(const TileKey& k) const { return "store " + path + ", tile " + k.str(); }
+};
+
+TileStore::TileStore(std::unique_ptr<State> state) : state_(std::move(state)) {}
+TileStore::TileStore(TileStore&&) noexcept = default;
+TileStore& TileStore::operator=(TileStore&&) noexcept = default;
+TileStore::~TileStore() = default;
+
+Result<TileStore> TileStore::open(const std::string& directory) {
+  auto s = std::make_unique<State>();
+  s->path = directory;
+  struct stat st {};
+  if (::stat(directory.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    return fail(directory + ": not a tile store (no such directory)");
+  }
+  const std::string manifestPath = directory + "/" + kManifestFile;
+  auto manifestBytes = readWholeFile(manifestPath);
+  if (!manifestBytes) {
+    return fail("store " + directory + ": " + manifestBytes.error());
+  }
+  auto manifest = manifestFromJson(std::string(manifestBytes->begin(), manifestBytes->end()), manifestPath);
+  if (!manifest) {
+    return fail(manifest.error());
+  }
+  s->manifest = std::move(*manifest);
+  s->grid = s->manifest.grid();
+
+  const std::string indexPath = directory + "/" + kIndexFile;
+  auto indexBytes = readWholeFile(indexPath);
+  if (!indexBytes) {
+    return fail("store " + directory + ": " + indexBytes.error());
+  }
+  auto entries = decodeIndex(*indexBytes, indexPath);
+  if (!entries) {
+    return fail(entries.error());
+  }
+  s->entries = std::move(*entries);
+
+  s->lookup.resize(s->grid.levels);
+  for (int l = 0; l < s->grid.levels; ++l) {
+    s->lookup[l].assign(std::size_t(s->grid.tilesX(l)) * s->grid.tilesY(l), -1);
+  }
+  for (std::size_t i = 0; i < s->entries.size(); ++i) {
+    const TileEntry& e = s->entries[i];
+    const std::string where = indexPath + ": entry " + std::to_string(i) + " (tile " + e.key.str() + ")";
+    if (!s->grid.contains(e.key)) {
+      return fail(where + " is outside the store's grid of " + std::to_string(s->grid.levels) + " levels");
+    }
+    if (e.codec != Codec::None && e.codec != Codec::Lz4 && e.codec != Codec::Zstd) {
+      return fail(where + " has unknown codec id " + std::to_string(static_cast<int>(e.codec)));
+    }
+    int& slot = s->lookup[e.key.level][std::size_t(e.key.y) * s->grid.tilesX(e.key.level) + e.key.x];
+    if (slot >= 0) {
+      return fail(where + " duplicates entry " + std::to_string(slot));
+    }
+    slot = static_cast<int>(i);
+  }
+  if (static_cast<std::int64_t>(s->entries.size()) != s->grid.tileCount()) {
+    return fail(indexPath + ": " + std::to_string(s->entries.size()) + " entries, the grid has " +
+                std::to_string(s->grid.tileCount()) + " tiles (incomplete store)");
+  }
+
+  const std::string packPath = directory + "/" + kPackFile;
+  s->fd = ::open(packPath.c_str(), O_RDONLY | O_CLOEXEC);
+  if (s->fd < 0) {
+    return fail("store " + directory + ": " + packPath + ": cannot open (" + std::strerror(errno) + ")");
+  }
+  if (::fstat(s->fd, &st) != 0) {
+    return fail(packPath + ": cannot stat (" + std::strerror(errno) + ")");
+  }
+  s->packBytes = static_cast<std::uint64_t>(st.st_size);
+  std::array<char, kPackHeaderBytes> header{};
+  if (::pread(s->fd, header.data(), header.size(), 0) != static_cast<ssize_t>(header.size()) ||
+      std::memcmp(header.data(), kPackMagic.data(), kPackMagic.size()) != 0) {
+    return fail(packPath + ": not a parterra tile pack (bad magic or shorter than its header)");
+  }
+  return TileStore(std::move(s));
+}
+
+const std::string& TileStore::path() const { return state_->path; }
+const Manifest& TileStore::manifest() const { return state_->manifest; }
+const TileGrid& TileStore::grid() const { return state_->grid; }
+const std::vector<TileEntry>& TileStore::entries() const { return state_->entries; }
+std::uint64_t TileStore::packBytes() const { return state_->packBytes; }
+
+const TileEntry* TileStore::find(const TileKey& key) const {
+  if (!state_->grid.contains(key)) {
+    return nullptr;
+  }
+  const int i = state_->lookup[key.level][std::size_t(key.y) * state_->grid.tilesX(key.level) + key.x];
+  return i < 0 ? nullptr : &state_->entries[i];
+}
+
+Result<std::vector<std::uint8_t>> TileStore::readPayload(const TileEntry& e) const {
+  const std::string where = state_->where(e.key);
+  if (e.offset < kPackHeaderBytes || e.offset + e.storedBytes > state_->packBytes) {
+    return fail(where + ": bytes " + std::to_string(e.offset) + ".." + std::to_string(e.offset + e.storedBytes) +
+                " lie outside the pack of " + std::to_string(state_->packBytes) + " bytes (truncated pack)");
+  }
+  std::vector<std::uint8_t> bytes(e.storedBytes);
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t got = ::pread(state_->fd, bytes.data() + done, bytes.size() - done,
+                                static_cast<off_t>(e.offset + done));
+    if (got < 0 && errno == EINTR) {
+      continue;
+    }
+    if (got <= 0) {
+      return fail(where + ": read failed at byte " + std::to_string(e.offset + done) + " (" +
+                  (got < 0 ? std::strerror(errno) : "unexpected end of pack") + ")");
+    }
+    done += static_cast<std::size_t>(got);
+  }
+  return bytes;
+}
+
+Result<Tile> TileStore::read(const TileKey& key) const {
+  const TileGrid& g = state_->grid;
+  if (!g.contains(key)) {
+    std::string range = key.level >= 0 && key.level < g.levels
+                            ? "level " + std::to_string(key.level) + " has " + std::to_string(g.tilesX(key.level)) +
+                                  "x" + std::to_string(g.tilesY(key.level)) + " tiles"
+                            : "the store has levels 0.." + std::to_string(g.levels - 1);
+    return fail(state_->where(key) + ": index out of range (" + range + ")");
+  }
+  const TileEntry* e = find(key);
+  if (e == nullptr) {
+    return fail(state_->where(key) + ": missing from the index");
+  }
+  auto payload = readPayload(*e);
+  if (!payload) {
+    return fail(payload.error());
+  }
+  Tile tile;
+  tile.key = key;
+  tile.size = g.tileSize + 1;
+  tile.validX = g.validX(key);
+  tile.validY = g.validY(key);
+  auto raw = decodeTile(payload->data(), payload->size(), tile.size, tile.size, state_->manifest.sampleType, e->codec,
+                        e->checksum, state_->where(key));
+  if (!raw) {
+    return fail(raw.error());
+  }
+  tile.raw = std::move(*raw);
+  return tile;
+}
+
+} // namespace terrain

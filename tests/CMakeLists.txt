@@ -1,0 +1,29 @@
+include(GoogleTest)
+
+add_library(test_support INTERFACE)
+target_include_directories(test_support INTERFACE support)
+target_compile_definitions(test_support INTERFACE
+  PARTERRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PARTERRA_TILE_EXE="$<TARGET_FILE:parterra-tile>")
+target_link_libraries(test_support INTERFACE GTest::gtest_main)
+
+function(parterra_test name)
+  add_executable(${name} ${ARGN})
+  parterra_target(${name})
+  target_link_libraries(${name} PRIVATE datatools terrain test_support)
+  add_dependencies(${name} parterra-tile)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+parterra_test(terrain_tests
+  terrain/GeoFrameTest.cpp
+  terrain/StoreFormatTest.cpp
+  terrain/TileCodecTest.cpp
+  terrain/TileGridTest.cpp)
+target_link_libraries(terrain_tests PRIVATE PkgConfig::GEOLIB)
+
+parterra_test(datatools_tests
+  data-tools/BadInputTest.cpp
+  data-tools/SynthTest.cpp
+  data-tools/TilerRealDataTest.cpp
+  data-tools/VoidFillTest.cpp)

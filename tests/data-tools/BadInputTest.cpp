@@ -1,0 +1,266 @@
+// Bad input through the CLI: a clear error naming the file, a non-zero exit,
+// and nothing half-written.
+
+#include <terrain/TileStore.h>
+
+#include "RasterFiles.h"
+#include "TestSupport.h"
+
+#include <fstream>
+
+using namespace parterra::test;
+
+namespace {
+
+void copyPrefix(const std::string& from, const std::string& to, std::size_t bytes) {
+  std::ifstream in(from, std::ios::binary);
+  std::vector<char> buf(bytes);
+  in.read(buf.data(), static_cast<std::streamsize>(bytes));
+  std::ofstream out(to, std::ios::binary);
+  out.write(buf.data(), in.gcount());
+}
+
+void expectFailure(const CommandResult& r, const std::vector<std::string>& mentions) {
+  EXPECT_NE(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
+  for (const auto& m : mentions) {
+    EXPECT_NE(r.output.find(m), std::string::npos) << "expected '" << m << "' in: " << r.output;
+  }
+}
+
+// Only the inputs remain: no store, no temporary directory.
+void expectOnly(const ScratchDir& dir, std::vector<std::string> names) {
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(dir.list(), names);
+}
+
+std::string buildCommand(const std::vector<std::string>& inputs, const std::string& out) {
+  std::string cmd = "build";
+  for (const auto& i : inputs) {
+    cmd += " " + quote(i);
+  }
+  return cmd + " -o " + quote(out);
+}
+
+// A damaged copy of the N57E011 store.
+std::string makeStore(const ScratchDir& dir, const std::string& name) {
+  const std::string src = (dataDir() / "srtm/N57E011.hgt").string();
+  const auto r = runTile(buildCommand({src}, dir / name));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  return dir / name;
+}
+
+} // namespace
+
+TEST(BadInput, TruncatedHgtIsRefused) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N27E086.hgt");
+  ScratchDir dir;
+  copyPrefix(hgt, dir / "N27E086.hgt", 1'000'000);
+  const auto r = runTile(buildCommand({dir / "N27E086.hgt"}, dir / "out"));
+  expectFailure(r, {"N27E086.hgt"});
+  expectOnly(dir, {"N27E086.hgt"});
+}
+
+TEST(BadInput, TextFileNamedTifIsRefused) {
+  ScratchDir dir;
+  std::ofstream(dir / "elevation.tif") << "this is not a GeoTIFF\n";
+  const auto r = runTile(buildCommand({dir / "elevation.tif"}, dir / "out"));
+  expectFailure(r, {"elevation.tif", "not a raster GDAL can read"});
+  expectOnly(dir, {"elevation.tif"});
+}
+
+TEST(BadInput, MissingInputIsRefused) {
+  ScratchDir dir;
+  const auto r = runTile(buildCommand({dir / "nothing.hgt"}, dir / "out"));
+  expectFailure(r, {"nothing.hgt", "no such file"});
+  expectOnly(dir, {});
+}
+
+TEST(BadInput, AllVoidRasterIsRefusedAndLeavesNoStore) {
+  ScratchDir dir;
+  Raster r;
+  r.width = r.height = 300;
+  r.values.assign(300 * 300, -32768.0);
+  r.nodata = -32768;
+  r.geoTransform = {10.0, 1.0 / 1200, 0, 50.0, 0, -1.0 / 1200};
+  ASSERT_TRUE(writeRaster(dir / "void.tif", r, GDT_Int16, 4326, true));
+  const auto out = runTile(buildCommand({dir / "void.tif"}, dir / "out"));
+  expectFailure(out, {"all void"});
+  expectOnly(dir, {"void.tif"});
+}
+
+TEST(BadInput, MosaicWithAGapIsRefused) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(everest, "srtm/N46E008.tif");
+  ScratchDir dir;
+  const auto r = runTile(buildCommand({west, everest}, dir / "out"));
+  expectFailure(r, {"gap"});
+  expectOnly(dir, {});
+}
+
+TEST(BadInput, MosaicOfDifferentResolutionsIsRefused) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  ScratchDir dir;
+  Raster coarse = readRaster(east);
+  Raster half;
+  half.width = half.height = 601;
+  half.geoTransform = coarse.geoTransform;
+  half.geoTransform[1] *= 2;
+  half.geoTransform[5] *= 2;
+  for (int y = 0; y < 601; ++y) {
+    for (int x = 0; x < 601; ++x) {
+      half.values.push_back(coarse.at(2 * x, 2 * y));
+    }
+  }
+  ASSERT_TRUE(writeRaster(dir / "coarse.tif", half, GDT_Int16, 4326));
+  const auto r = runTile(buildCommand({west, dir / "coarse.tif"}, dir / "out"));
+  expectFailure(r, {"coarse.tif", "resolution"});
+  expectOnly(dir, {"coarse.tif"});
+}
+
+TEST(BadInput, MosaicOfDifferentCrsIsRefused) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  ScratchDir dir;
+  Raster utm;
+  utm.width = utm.height = 64;
+  utm.values.assign(64 * 64, 5.0);
+  utm.geoTransform = {500000, 30, 0, 5500000, 0, -30};
+  ASSERT_TRUE(writeRaster(dir / "utm.tif", utm, GDT_Int16, 32610));
+  const auto r = runTile(buildCommand({west, dir / "utm.tif"}, dir / "out"));
+  expectFailure(r, {"utm.tif", "CRS"});
+}
+
+TEST(BadInput, MosaicWhoseOverlapDisagreesIsRefused) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  ScratchDir dir;
+  Raster edited = readRaster(east);
+  for (int y = 100; y < 200; ++y) {
+    if (edited.at(0, y) != edited.nodata) {
+      edited.values[std::size_t(y) * edited.width] += 50; // the shared west column
+    }
+  }
+  edited.hasNodata = true;
+  ASSERT_TRUE(writeRaster(dir / "edited.tif", edited, GDT_Int16, 4326, true));
+  const auto r = runTile(buildCommand({west, dir / "edited.tif"}, dir / "out"));
+  expectFailure(r, {"edited.tif", "disagree"});
+  expectOnly(dir, {"edited.tif"});
+}
+
+TEST(BadInput, UnreferencedRasterWithoutSpacingIsRefused) {
+  PARTERRA_REQUIRE_DATA(ps, "puget_sound/ps_height_1k.png");
+  ScratchDir dir;
+  const auto r = runTile(buildCommand({ps}, dir / "out"));
+  expectFailure(r, {"ps_height_1k.png", "--spacing"});
+  expectOnly(dir, {});
+}
+
+TEST(BadInput, ExistingStoreIsOnlyReplacedWithForce) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  const auto again = runTile(buildCommand({hgt}, store));
+  expectFailure(again, {"already exists", "--force"});
+  const auto forced = runTile(buildCommand({hgt}, store) + " --force");
+  EXPECT_EQ(forced.exitCode, 0) << forced.output;
+  expectOnly(dir, {"store"});
+  EXPECT_TRUE(terrain::TileStore::open(store).ok());
+}
+
+TEST(BadInput, TooSmallMemoryBudgetIsRefused) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const auto r = runTile(buildCommand({hgt}, dir / "out") + " --memory 8M");
+  expectFailure(r, {"memory budget"});
+  expectOnly(dir, {});
+}
+
+TEST(BadInput, CorruptedTileIsReportedByReaderVerifyAndExport) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  terrain::TileKey victim;
+  {
+    auto s = terrain::TileStore::open(store);
+    ASSERT_TRUE(s.ok()) << s.error();
+    const auto& e = s->entries().back(); // the root, written last
+    victim = e.key;
+    std::fstream pack(store + "/tiles.pack", std::ios::in | std::ios::out | std::ios::binary);
+    pack.seekg(static_cast<std::streamoff>(e.offset + e.storedBytes / 2));
+    char c = 0;
+    pack.read(&c, 1);
+    c = static_cast<char>(c ^ 0x40);
+    pack.seekp(static_cast<std::streamoff>(e.offset + e.storedBytes / 2));
+    pack.write(&c, 1);
+  }
+  auto s = terrain::TileStore::open(store);
+  ASSERT_TRUE(s.ok());
+  auto tile = s->read(victim);
+  ASSERT_FALSE(tile.ok());
+  EXPECT_NE(tile.error().find("tile " + victim.str()), std::string::npos) << tile.error();
+  EXPECT_NE(tile.error().find(store), std::string::npos) << tile.error();
+
+  const auto verify = runTile("verify " + quote(store));
+  expectFailure(verify, {"tile " + victim.str()});
+  const auto exported = runTile("export --level 0 " + quote(store) + " " + quote(dir / "root.tif"));
+  expectFailure(exported, {"tile " + victim.str()});
+  expectOnly(dir, {"store"});
+}
+
+TEST(BadInput, TruncatedPackIsReportedPerTile) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  std::filesystem::resize_file(store + "/tiles.pack", std::filesystem::file_size(store + "/tiles.pack") / 2);
+  auto s = terrain::TileStore::open(store);
+  ASSERT_TRUE(s.ok()) << s.error();
+  auto last = s->read(s->entries().back().key);
+  ASSERT_FALSE(last.ok());
+  EXPECT_NE(last.error().find("truncated pack"), std::string::npos) << last.error();
+  EXPECT_TRUE(s->read(s->entries().front().key).ok()); // the intact part still reads
+  expectFailure(runTile("verify " + quote(store)), {"truncated pack"});
+}
+
+TEST(BadInput, StoreOfAnotherVersionOrWithoutIndexIsRefused) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  {
+    std::ifstream in(store + "/manifest.json");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = text.find("\"version\": 1");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 12, "\"version\": 7");
+    std::ofstream(store + "/manifest.json") << text;
+  }
+  expectFailure(runTile("info " + quote(store)), {"manifest.json", "version 7"});
+  const std::string second = makeStore(dir, "second");
+  std::filesystem::remove(second + "/tiles.idx");
+  expectFailure(runTile("info " + quote(second)), {"tiles.idx"});
+  expectFailure(runTile("verify " + quote(dir / "nowhere")), {"nowhere"});
+}
+
+TEST(BadInput, IndexPointingOutsideTheGridIsRefused) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  std::ifstream in(store + "/tiles.idx", std::ios::binary);
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  auto entries = terrain::decodeIndex(bytes, "idx");
+  ASSERT_TRUE(entries.ok());
+  (*entries)[3].key.x = 1000;
+  terrain::encodeIndex(*entries, bytes);
+  std::ofstream(store + "/tiles.idx", std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                              static_cast<std::streamsize>(bytes.size()));
+  auto s = terrain::TileStore::open(store);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().find("outside the store's grid"), std::string::npos) << s.error();
+  // Reading a key outside the grid of a good store is an error value too.
+  auto good = terrain::TileStore::open(makeStore(dir, "good"));
+  ASSERT_TRUE(good.ok());
+  auto r = good->read({0, 5, 5});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("index out of range"), std::string::npos) << r.error();
+}

@@ -1,0 +1,65 @@
+#include <datatools/Synth.h>
+#include <datatools/Tiler.h>
+#include <terrain/TileStore.h>
+
+#include "RasterFiles.h"
+#include "TestSupport.h"
+
+#include <cmath>
+#include <fstream>
+
+using namespace parterra::test;
+
+TEST(Synth, WritesADeterministicProjectedInt16Dem) {
+  ScratchDir dir;
+  datatools::SynthOptions o;
+  o.size = 513;
+  o.seed = 3;
+  ASSERT_TRUE(datatools::synthesize(dir / "a.tif", o, {}).ok());
+  o.threads = 1;
+  ASSERT_TRUE(datatools::synthesize(dir / "b.tif", o, {}).ok());
+  const Raster a = readRaster(dir / "a.tif"), b = readRaster(dir / "b.tif");
+  ASSERT_EQ(a.width, 513);
+  ASSERT_EQ(a.height, 513);
+  EXPECT_EQ(a.values, b.values) << "thread count must not change the terrain";
+  EXPECT_DOUBLE_EQ(a.geoTransform[1], 30.0);
+  // The file holds synthHeight, rounded.
+  for (const auto& [x, y] : {std::pair{0, 0}, std::pair{100, 200}, std::pair{512, 512}}) {
+    EXPECT_NEAR(a.at(x, y), datatools::synthHeight(o, x, y), 0.5 + 1e-9);
+  }
+  // Real relief, not a plane.
+  double mean = 0;
+  for (double v : a.values) {
+    mean += v;
+  }
+  mean /= double(a.values.size());
+  double var = 0;
+  for (double v : a.values) {
+    var += (v - mean) * (v - mean);
+  }
+  EXPECT_GT(std::sqrt(var / double(a.values.size())), 50.0);
+  o.seed = 4;
+  ASSERT_TRUE(datatools::synthesize(dir / "c.tif", o, {}).ok());
+  EXPECT_NE(readRaster(dir / "c.tif").values, a.values);
+  EXPECT_EQ(dir.list(), (std::vector<std::string>{"a.tif", "b.tif", "c.tif"})); // no partial files left
+}
+
+TEST(Synth, TilesIntoAProjectedStore) {
+  ScratchDir dir;
+  datatools::SynthOptions o;
+  o.size = 1025;
+  ASSERT_TRUE(datatools::synthesize(dir / "dem.tif", o, {}).ok());
+  auto r = datatools::buildStore({dir / "dem.tif"}, dir / "store", {}, {});
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->manifest.frame, terrain::FrameKind::Projected);
+  EXPECT_NEAR(r->manifest.metricBounds[3] - r->manifest.metricBounds[0], 1024 * 30.0, 1e-6);
+  EXPECT_EQ(r->manifest.filledVoids, 0u);
+}
+
+TEST(Synth, UnwritablePathIsAnError) {
+  datatools::SynthOptions o;
+  o.size = 65;
+  auto r = datatools::synthesize("/nonexistent-dir/x.tif", o, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("/nonexistent-dir/x.tif"), std::string::npos) << r.error();
+}

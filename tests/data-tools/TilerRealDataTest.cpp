@@ -1,0 +1,323 @@
+// The tiler on the real DEMs in $PARTERRA_DATA.
+
+#include <datatools/StoreTools.h>
+#include <datatools/Tiler.h>
+#include <terrain/GeoFrame.h>
+#include <terrain/TileStore.h>
+
+#include "RasterFiles.h"
+#include "TestSupport.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <queue>
+
+using namespace parterra::test;
+using terrain::TileKey;
+using terrain::TileStore;
+
+namespace {
+
+TileStore build(const std::vector<std::string>& inputs, const std::string& out, datatools::TilerOptions o = {}) {
+  auto r = datatools::buildStore(inputs, out, o, {});
+  EXPECT_TRUE(r.ok()) << r.error();
+  auto s = TileStore::open(out);
+  EXPECT_TRUE(s.ok()) << s.error();
+  return std::move(*s);
+}
+
+void expectVerified(const TileStore& s) {
+  const auto report = datatools::verifyStore(s, 2, {});
+  EXPECT_EQ(report.failures, 0);
+  for (const auto& p : report.problems) {
+    ADD_FAILURE() << p;
+  }
+  EXPECT_EQ(report.tilesChecked, static_cast<std::int64_t>(s.entries().size()));
+}
+
+// Largest distance between the leaf samples under tile `k` and the
+// triangulated surface the tile draws (cells split NW-SE).
+double trueError(const TileStore& s, const Raster& leaf, const TileKey& k) {
+  const auto& g = s.grid();
+  auto tile = s.read(k);
+  EXPECT_TRUE(tile.ok());
+  const std::int64_t step = g.step(k.level);
+  const std::int64_t x0 = g.leafX(k), y0 = g.leafY(k);
+  double worst = 0;
+  for (std::int64_t y = y0; y <= std::min<std::int64_t>(y0 + g.tileSize * step, g.height - 1); ++y) {
+    for (std::int64_t x = x0; x <= std::min<std::int64_t>(x0 + g.tileSize * step, g.width - 1); ++x) {
+      const double fx = double(x - x0) / double(step), fy = double(y - y0) / double(step);
+      const int cx = std::min(static_cast<int>(fx), g.tileSize - 1), cy = std::min(static_cast<int>(fy), g.tileSize - 1);
+      const double u = fx - cx, v = fy - cy;
+      const double a = tile->rawAt(cx, cy), b = tile->rawAt(cx + 1, cy), c = tile->rawAt(cx, cy + 1),
+                   d = tile->rawAt(cx + 1, cy + 1);
+      // NW-SE diagonal: upper-right triangle (u >= v) is a, b, d; lower-left a, c, d.
+      const double surface = u >= v ? a + u * (b - a) + v * (d - b) : a + v * (c - a) + u * (d - c);
+      worst = std::max(worst, std::abs(leaf.at(int(x), int(y)) - surface) * std::abs(s.manifest().heightScale));
+    }
+  }
+  return worst;
+}
+
+} // namespace
+
+TEST(TilerRealData, MosaicLeafLevelExportsBackToEveryValidSourceSample) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  ScratchDir dir;
+  const TileStore s = build({west, east}, dir / "n49");
+  EXPECT_EQ(s.manifest().width, 2401); // the shared column appears once
+  EXPECT_EQ(s.manifest().height, 1201);
+  EXPECT_EQ(s.manifest().frame, terrain::FrameKind::Geographic);
+  EXPECT_NEAR(s.manifest().sourceBounds[0], -124.0, 1e-9);
+  EXPECT_NEAR(s.manifest().sourceBounds[2], -122.0, 1e-9);
+  auto exported = datatools::exportLevel(s, s.grid().leafLevel(), dir / "leaf.tif", false, {});
+  ASSERT_TRUE(exported.ok()) << exported.error();
+  const Raster leaf = readRaster(dir / "leaf.tif");
+  ASSERT_EQ(leaf.width, 2401);
+  ASSERT_EQ(leaf.height, 1201);
+  const Raster w = readRaster(west), e = readRaster(east);
+  EXPECT_NEAR(leaf.geoTransform[0], w.geoTransform[0], 1e-9);
+  EXPECT_NEAR(leaf.geoTransform[3], w.geoTransform[3], 1e-9);
+  std::size_t compared = 0, voids = 0;
+  for (const auto& [src, ox] : {std::pair{&w, 0}, std::pair{&e, 1200}}) {
+    for (int y = 0; y < src->height; ++y) {
+      for (int x = 0; x < src->width; ++x) {
+        const double v = src->at(x, y);
+        if (v == src->nodata) {
+          ++voids;
+          continue;
+        }
+        ASSERT_EQ(leaf.at(ox + x, y), v) << "sample " << x << "," << y << " of source at offset " << ox;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 2'800'000u);
+  EXPECT_GT(voids, 60'000u);
+  // Every void of the mosaic was filled and counted once (the shared column's
+  // voids are filled from the neighbour where it is valid).
+  EXPECT_GT(s.manifest().filledVoids, 59'000u);
+  EXPECT_LE(s.manifest().filledVoids, voids);
+  expectVerified(s);
+}
+
+TEST(TilerRealData, VoidsAreFilledWithinTheRangeOfTheirValidNeighbours) {
+  PARTERRA_REQUIRE_DATA(alps, "srtm/N46E008.tif");
+  ScratchDir dir;
+  const TileStore s = build({alps}, dir / "alps");
+  const Raster src = readRaster(alps);
+  EXPECT_EQ(s.manifest().filledVoids, 103'743u); // 7.2 % of the tile
+  ASSERT_TRUE(datatools::exportLevel(s, s.grid().leafLevel(), dir / "leaf.tif", false, {}).ok());
+  const Raster leaf = readRaster(dir / "leaf.tif");
+  // Label 8-connected voids; each filled value lies within the range of the
+  // valid samples that border its void.
+  const int w = src.width, h = src.height;
+  std::vector<int> label(std::size_t(w) * h, -1);
+  int components = 0;
+  std::size_t checked = 0;
+  for (int start = 0; start < w * h; ++start) {
+    if (src.values[start] != src.nodata || label[start] >= 0) {
+      continue;
+    }
+    std::vector<int> members;
+    double lo = 1e30, hi = -1e30;
+    std::queue<int> todo;
+    todo.push(start);
+    label[start] = components;
+    while (!todo.empty()) {
+      const int p = todo.front();
+      todo.pop();
+      members.push_back(p);
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = p % w + dx, y = p / w + dy;
+          if (x < 0 || y < 0 || x >= w || y >= h) {
+            continue;
+          }
+          const int q = y * w + x;
+          if (src.values[q] == src.nodata) {
+            if (label[q] < 0) {
+              label[q] = components;
+              todo.push(q);
+            }
+          } else {
+            lo = std::min(lo, src.values[q]);
+            hi = std::max(hi, src.values[q]);
+          }
+        }
+      }
+    }
+    for (int p : members) {
+      ASSERT_GE(leaf.values[p], lo) << "void sample " << p % w << "," << p / w;
+      ASSERT_LE(leaf.values[p], hi) << "void sample " << p % w << "," << p / w;
+      ++checked;
+    }
+    ++components;
+  }
+  EXPECT_EQ(checked, 103'743u);
+  EXPECT_GT(components, 10);
+  EXPECT_GE(s.manifest().levelStats.back().minHeight, 187.0f - 1e-3f);
+  EXPECT_LE(s.manifest().levelStats.back().maxHeight, 4173.0f + 1e-3f);
+}
+
+TEST(TilerRealData, PugetSoundHeightmapAt160mSpacingAndDecimetreHeights) {
+  PARTERRA_REQUIRE_DATA(ps, "puget_sound/ps_height_1k.png");
+  ScratchDir dir;
+  datatools::TilerOptions o;
+  o.source.spacing = 160;
+  o.source.heightScale = 0.1;
+  const TileStore s = build({ps}, dir / "ps", o);
+  const auto& m = s.manifest();
+  EXPECT_EQ(m.frame, terrain::FrameKind::Unreferenced);
+  EXPECT_EQ(m.sampleType, terrain::SampleType::UInt16);
+  EXPECT_EQ(m.width, 1025);
+  EXPECT_NEAR(m.levelStats.back().maxHeight, 4379.8, 0.01); // Mt Rainier
+  EXPECT_NEAR(m.levelStats.back().minHeight, 0.0, 1e-6);
+  EXPECT_NEAR(m.metricBounds[3] - m.metricBounds[0], 1024 * 160.0, 1e-6); // 163.84 km
+  EXPECT_NEAR(m.metricBounds[4] - m.metricBounds[1], 1024 * 160.0, 1e-6);
+  EXPECT_EQ(m.filledVoids, 0u);
+  expectVerified(s);
+}
+
+TEST(TilerRealData, EverestIsTheHighestSample) {
+  PARTERRA_REQUIRE_DATA(everest, "srtm/N27E086.hgt");
+  ScratchDir dir;
+  const TileStore s = build({everest}, dir / "everest");
+  EXPECT_EQ(s.manifest().levelStats.back().maxHeight, 8840.0f);
+  EXPECT_EQ(s.manifest().levelStats.front().maxHeight, 8840.0f); // the root stands for the full data
+  // The highest leaf sample sits at 86.925E 27.988N.
+  float best = -1e9f;
+  std::array<double, 2> where{};
+  const terrain::GeoFrame frame(s.manifest());
+  for (const auto& e : s.entries()) {
+    if (e.key.level != s.grid().leafLevel() || e.maxHeight < 8840.0f) {
+      continue;
+    }
+    auto t = s.read(e.key);
+    ASSERT_TRUE(t.ok());
+    for (int j = 0; j < t->validY; ++j) {
+      for (int i = 0; i < t->validX; ++i) {
+        if (t->rawAt(i, j) > best) {
+          best = t->rawAt(i, j);
+          where = frame.sourceXY(double(s.grid().leafX(e.key) + i), double(s.grid().leafY(e.key) + j));
+        }
+      }
+    }
+  }
+  EXPECT_EQ(best, 8840.0f);
+  EXPECT_NEAR(where[0], 86.925, 0.002);
+  EXPECT_NEAR(where[1], 27.988, 0.002);
+  expectVerified(s);
+}
+
+TEST(TilerRealData, SouthernHemisphereTileHasCorrectBounds) {
+  PARTERRA_REQUIRE_DATA(canberra, "srtm/S36E149.tif");
+  ScratchDir dir;
+  const TileStore s = build({canberra}, dir / "s36");
+  const auto& b = s.manifest().sourceBounds;
+  EXPECT_NEAR(b[0], 149.0, 1e-9);
+  EXPECT_NEAR(b[1], -36.0, 1e-9);
+  EXPECT_NEAR(b[2], 150.0, 1e-9);
+  EXPECT_NEAR(b[3], -35.0, 1e-9);
+  EXPECT_NEAR(s.manifest().frameOrigin[0], -35.5, 1e-9);
+  // North is +y in the ENU frame, also south of the equator.
+  const auto& mb = s.manifest().metricBounds;
+  EXPECT_NEAR(mb[4] - mb[1], 111'000, 1'000); // one degree of latitude
+  EXPECT_NEAR(mb[3] - mb[0], 91'000, 1'500);  // one degree of longitude at 35.5S
+  EXPECT_EQ(s.manifest().levelStats.back().minHeight, 7.0f);
+  EXPECT_EQ(s.manifest().levelStats.back().maxHeight, 1604.0f);
+}
+
+TEST(TilerRealData, MostlySeaTileHasCorrectBoundsAndFlatSeaTilesHaveZeroError) {
+  PARTERRA_REQUIRE_DATA(kattegat, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const TileStore s = build({kattegat}, dir / "n57");
+  const auto& b = s.manifest().sourceBounds;
+  EXPECT_NEAR(b[0], 11.0, 1e-9);
+  EXPECT_NEAR(b[1], 57.0, 1e-9);
+  EXPECT_NEAR(b[2], 12.0, 1e-9);
+  EXPECT_NEAR(b[3], 58.0, 1e-9);
+  EXPECT_EQ(s.manifest().levelStats.back().minHeight, -6.0f);
+  EXPECT_EQ(s.manifest().levelStats.back().maxHeight, 163.0f);
+  int flatParents = 0;
+  for (const auto& e : s.entries()) {
+    if (e.minHeight == 0.0f && e.maxHeight == 0.0f) {
+      EXPECT_EQ(e.error, 0.0f) << "flat sea tile " << e.key.str();
+      flatParents += e.key.level < s.grid().leafLevel() ? 1 : 0;
+    }
+  }
+  EXPECT_GE(flatParents, 1);
+  expectVerified(s);
+}
+
+TEST(TilerRealData, GeometricErrorBoundsTheTrueDeviationAndGrowsUpTheTree) {
+  PARTERRA_REQUIRE_DATA(everest, "srtm/N27E086.hgt");
+  ScratchDir dir;
+  const TileStore s = build({everest}, dir / "everest");
+  const Raster leaf = readRaster(everest);
+  int checked = 0;
+  for (const auto& e : s.entries()) {
+    if (e.key.level == s.grid().leafLevel()) {
+      EXPECT_EQ(e.error, 0.0f);
+      continue;
+    }
+    const double actual = trueError(s, leaf, e.key);
+    EXPECT_LE(actual, e.error + 1e-3) << "tile " << e.key.str();
+    EXPECT_GT(e.error, 0.0f);
+    ++checked;
+    for (int c = 0; c < 4; ++c) {
+      const auto* child = s.find({e.key.level + 1, 2 * e.key.x + (c & 1), 2 * e.key.y + (c >> 1)});
+      if (child != nullptr) {
+        EXPECT_GE(e.error, child->error);
+      }
+    }
+  }
+  EXPECT_EQ(checked, 1 + 4 + 16); // levels 0..2 of a 1201^2 store
+  // The coarse levels of the Himalaya are far from the data.
+  EXPECT_GT(s.manifest().levelStats.front().maxError, 500.0f);
+}
+
+TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  ScratchDir dir;
+  const TileStore whole = build({west, east}, dir / "whole");
+  datatools::TilerOptions small;
+  small.memoryBytes = 64ull << 20;
+  auto report = datatools::buildStore({west, east}, dir / "blocks", small, {});
+  ASSERT_TRUE(report.ok()) << report.error();
+  EXPECT_GT(report->blocks, 4);
+  auto blocks = TileStore::open(dir / "blocks");
+  ASSERT_TRUE(blocks.ok()) << blocks.error();
+  ASSERT_EQ(blocks->entries().size(), whole.entries().size());
+  EXPECT_EQ(blocks->manifest().filledVoids, whole.manifest().filledVoids);
+  for (const auto& e : whole.entries()) {
+    const auto* other = blocks->find(e.key);
+    ASSERT_NE(other, nullptr);
+    EXPECT_EQ(other->checksum, e.checksum) << "tile " << e.key.str();
+    EXPECT_EQ(other->error, e.error) << "tile " << e.key.str();
+    EXPECT_EQ(other->minHeight, e.minHeight);
+    EXPECT_EQ(other->maxHeight, e.maxHeight);
+    EXPECT_EQ(other->filledVoids, e.filledVoids);
+  }
+  expectVerified(*blocks);
+}
+
+TEST(TilerRealData, EveryCodecAndTileSizeMakesAValidStore) {
+  PARTERRA_REQUIRE_DATA(canberra, "srtm/S36E149.tif");
+  ScratchDir dir;
+  for (const auto codec : {terrain::Codec::None, terrain::Codec::Lz4, terrain::Codec::Zstd}) {
+    for (const int size : {64, 512}) {
+      datatools::TilerOptions o;
+      o.codec = codec;
+      o.tileSize = size;
+      const std::string out = dir / ("s-" + terrain::toString(codec) + "-" + std::to_string(size));
+      const TileStore s = build({canberra}, out, o);
+      EXPECT_EQ(s.manifest().codec, codec);
+      EXPECT_EQ(s.manifest().tileSize, size);
+      expectVerified(s);
+    }
+  }
+}

@@ -1,0 +1,99 @@
+#pragma once
+// Shared helpers of the test suites: the real-data folder, scratch
+// directories and running the CLI.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+namespace parterra::test {
+
+namespace fs = std::filesystem;
+
+// The real DEMs: $PARTERRA_DATA, default ../shared/data beside the checkout.
+inline fs::path dataDir() {
+  const char* env = std::getenv("PARTERRA_DATA");
+  return env != nullptr && *env != 0 ? fs::path(env) : fs::path(PARTERRA_SOURCE_DIR) / ".." / "shared" / "data";
+}
+
+inline bool inCi() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && std::string(ci) == "true";
+}
+
+// Path of a real data file; skips the test when it is missing, or fails it in CI.
+#define PARTERRA_REQUIRE_DATA(var, relative)                                                                       \
+  const std::string var = (parterra::test::dataDir() / (relative)).string();                                       \
+  if (!std::filesystem::exists(var)) {                                                                             \
+    if (parterra::test::inCi()) {                                                                                  \
+      FAIL() << "real test data missing in CI: " << var << " (set PARTERRA_DATA)";                                 \
+    }                                                                                                              \
+    GTEST_SKIP() << "real test data missing: " << var << " (set PARTERRA_DATA)";                                   \
+  }
+
+// A fresh scratch directory per test, removed afterwards.
+class ScratchDir {
+public:
+  ScratchDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::path(::testing::TempDir()) /
+            ("parterra-" + std::string(info->test_suite_name()) + "-" + info->name() + "-" + std::to_string(::getpid()));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+  const fs::path& path() const { return path_; }
+  // Entries of the directory, for "nothing half-written" checks.
+  std::vector<std::string> list() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(path_)) {
+      names.push_back(e.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+private:
+  fs::path path_;
+};
+
+struct CommandResult {
+  int exitCode = -1;
+  std::string output; // stdout and stderr together
+};
+
+// Runs parterra-tile with `args` (already shell-quoted where needed).
+inline CommandResult runTile(const std::string& args) {
+  const std::string command = std::string(PARTERRA_TILE_EXE) + " --quiet " + args + " 2>&1";
+  CommandResult r;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) {
+    return r;
+  }
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) {
+    r.output.append(buf.data(), n);
+  }
+  const int status = ::pclose(pipe);
+  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+inline std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+} // namespace parterra::test

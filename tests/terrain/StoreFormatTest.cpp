@@ -1,0 +1,95 @@
+#include <terrain/StoreFormat.h>
+
+#include <gtest/gtest.h>
+
+using namespace terrain;
+
+namespace {
+
+Manifest sampleManifest() {
+  Manifest m;
+  m.generator = "test";
+  m.created = "2026-01-01T00:00:00Z";
+  m.sources = {{"/data/a.tif", 123, 1201, 1201}};
+  m.crsWkt = "GEOGCS[\"WGS 84\"]";
+  m.geoTransform = {-124.0004, 1.0 / 1200, 0, 50.0004, 0, -1.0 / 1200};
+  m.frame = FrameKind::Geographic;
+  m.frameOrigin = {49.5, -123.5, 0};
+  m.sampleType = SampleType::Int16;
+  m.codec = Codec::Lz4;
+  m.width = 1201;
+  m.height = 1201;
+  m.tileSize = 256;
+  m.levels = 4;
+  m.filledVoids = 42;
+  m.levelStats = {LevelStats{0, 8, 151, 151, 1, 1, 1, 1000, -5, 2000, 300, 600}};
+  return m;
+}
+
+} // namespace
+
+TEST(StoreFormat, ManifestRoundTripsThroughJson) {
+  const Manifest m = sampleManifest();
+  auto back = manifestFromJson(manifestToJson(m), "m.json");
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back->sources[0].path, "/data/a.tif");
+  EXPECT_EQ(back->geoTransform, m.geoTransform);
+  EXPECT_EQ(back->frame, FrameKind::Geographic);
+  EXPECT_EQ(back->codec, Codec::Lz4);
+  EXPECT_EQ(back->filledVoids, 42u);
+  ASSERT_EQ(back->levelStats.size(), 1u);
+  EXPECT_EQ(back->levelStats[0].maxError, 300.0f);
+}
+
+TEST(StoreFormat, RejectsManifestsThatAreNotOursOrInconsistent) {
+  EXPECT_FALSE(manifestFromJson("not json", "m.json").ok());
+  EXPECT_FALSE(manifestFromJson("{\"format\": \"other\"}", "m.json").ok());
+  Manifest m = sampleManifest();
+  m.version = 99;
+  auto future = manifestFromJson(manifestToJson(m), "m.json");
+  ASSERT_FALSE(future.ok());
+  EXPECT_NE(future.error().find("version 99"), std::string::npos) << future.error();
+  m = sampleManifest();
+  m.levels = 7;
+  auto wrong = manifestFromJson(manifestToJson(m), "m.json");
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.error().find("m.json"), std::string::npos);
+  m = sampleManifest();
+  m.tileSize = 100;
+  EXPECT_FALSE(manifestFromJson(manifestToJson(m), "m.json").ok());
+}
+
+TEST(StoreFormat, IndexRoundTripsAndDetectsDamage) {
+  std::vector<TileEntry> entries(3);
+  for (int i = 0; i < 3; ++i) {
+    entries[i].key = {2, i, 3 - i};
+    entries[i].codec = Codec::Zstd;
+    entries[i].offset = 16 + 1000u * i;
+    entries[i].storedBytes = 999;
+    entries[i].checksum = 0xdeadbeefu + i;
+    entries[i].minHeight = -1.5f * static_cast<float>(i);
+    entries[i].maxHeight = 100.25f * static_cast<float>(i);
+    entries[i].error = 3.5f;
+    entries[i].filledVoids = 7;
+  }
+  std::vector<std::uint8_t> bytes;
+  encodeIndex(entries, bytes);
+  auto back = decodeIndex(bytes, "i");
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_EQ(back->size(), 3u);
+  EXPECT_EQ((*back)[2].key, (TileKey{2, 2, 1}));
+  EXPECT_EQ((*back)[1].checksum, 0xdeadbeefu + 1);
+  EXPECT_EQ((*back)[2].maxHeight, 200.5f);
+
+  auto flipped = bytes;
+  flipped[kIndexHeaderBytes + 5] ^= 1;
+  EXPECT_FALSE(decodeIndex(flipped, "i").ok());
+  auto truncated = bytes;
+  truncated.resize(bytes.size() - 10);
+  auto t = decodeIndex(truncated, "tiles.idx");
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.error().find("truncated"), std::string::npos) << t.error();
+  auto badMagic = bytes;
+  badMagic[0] = 'X';
+  EXPECT_FALSE(decodeIndex(badMagic, "i").ok());
+}
