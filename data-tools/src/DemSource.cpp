@@ -180,8 +180,8 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
       return fail(path + ": geotransform is not north-up (pixel size " + std::to_string(in.gt[1]) + " x " +
                   std::to_string(in.gt[5]) + ")");
     }
-    s->mayHaveVoids = s->mayHaveVoids || in.hasNodata || in.type == GDT_Int16 || in.type == GDT_Float32 ||
-                      in.type == GDT_Float64;
+    s->mayHaveVoids =
+        s->mayHaveVoids || in.hasNodata || in.type == GDT_Int16 || in.type == GDT_Float32 || in.type == GDT_Float64;
     s->inputs.push_back(std::move(in));
   }
 
@@ -242,9 +242,9 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
         return in.ox <= *x && *std::next(x) <= in.ox + in.width && in.oy <= *y && *std::next(y) <= in.oy + in.height;
       });
       if (!covered) {
-        return fail("inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." + std::to_string(*std::next(x) - 1) +
-                    " x " + std::to_string(*y) + ".." + std::to_string(*std::next(y) - 1) +
-                    " are in no input (the inputs must cover a full rectangle)");
+        return fail("inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." +
+                    std::to_string(*std::next(x) - 1) + " x " + std::to_string(*y) + ".." +
+                    std::to_string(*std::next(y) - 1) + " are in no input (the inputs must cover a full rectangle)");
       }
     }
   }

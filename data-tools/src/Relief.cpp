@@ -73,9 +73,7 @@ ColourStop landColour(double t) {
   return kLandRamp.back();
 }
 
-std::uint8_t toByte(double v) {
-  return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
-}
+std::uint8_t toByte(double v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0))); }
 
 terrain::Result<void> writeImpl(const HeightGrid& grid, const std::string& pngPath) {
   const int w = grid.width;
@@ -116,8 +114,8 @@ terrain::Result<void> writeImpl(const HeightGrid& grid, const std::string& pngPa
     const int rn = std::max(row - 1, 0); // north neighbour
     const int rs = std::min(row + 1, h - 1);
     for (int col = 0; col < w; ++col) {
-      std::uint8_t* px = &rgb[(static_cast<std::size_t>(row) * static_cast<std::size_t>(w) +
-                               static_cast<std::size_t>(col)) * 3];
+      std::uint8_t* px =
+          &rgb[(static_cast<std::size_t>(row) * static_cast<std::size_t>(w) + static_cast<std::size_t>(col)) * 3];
       const double centre = at(col, row);
       if (!std::isfinite(centre)) {
         px[0] = px[1] = px[2] = 0;
@@ -168,20 +166,20 @@ terrain::Result<void> writeImpl(const HeightGrid& grid, const std::string& pngPa
 
 terrain::Result<void> writeShadedRelief(const HeightGrid& grid, const std::string& pngPath) {
   if (grid.width <= 0 || grid.height <= 0) {
-    return terrain::fail("relief " + pngPath + ": empty height grid (" + std::to_string(grid.width) +
-                         "x" + std::to_string(grid.height) + ")");
+    return terrain::fail("relief " + pngPath + ": empty height grid (" + std::to_string(grid.width) + "x" +
+                         std::to_string(grid.height) + ")");
   }
   const std::size_t count = static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height);
   if (grid.heights.size() != count) {
     return terrain::fail("relief " + pngPath + ": height grid is " + std::to_string(grid.width) + "x" +
-                         std::to_string(grid.height) + " but holds " +
-                         std::to_string(grid.heights.size()) + " heights");
+                         std::to_string(grid.height) + " but holds " + std::to_string(grid.heights.size()) +
+                         " heights");
   }
   // stb_image_write encodes the whole PNG in memory with int sizes.
   if ((static_cast<std::size_t>(grid.width) * 3 + 1) * static_cast<std::size_t>(grid.height) >
       static_cast<std::size_t>(INT_MAX / 2)) {
-    return terrain::fail("relief " + pngPath + ": " + std::to_string(grid.width) + "x" +
-                         std::to_string(grid.height) + " is too large for a PNG preview (downsample first)");
+    return terrain::fail("relief " + pngPath + ": " + std::to_string(grid.width) + "x" + std::to_string(grid.height) +
+                         " is too large for a PNG preview (downsample first)");
   }
   try {
     return writeImpl(grid, pngPath);

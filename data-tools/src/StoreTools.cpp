@@ -52,8 +52,7 @@ std::string describeStore(const TileStore& store) {
     o << "source     " << s.path << " (" << s.width << "x" << s.height << ", " << humanBytes(double(s.bytes)) << ")\n";
   }
   o << "raster     " << m.width << "x" << m.height << " samples, " << toString(m.sampleType) << ", height = raw * "
-    << m.heightScale << " + " << m.heightOffset << " " << m.verticalUnits << ", " << m.filledVoids
-    << " voids filled\n";
+    << m.heightScale << " + " << m.heightOffset << " " << m.verticalUnits << ", " << m.filledVoids << " voids filled\n";
   o << "frame      " << toString(m.frame);
   if (m.frame == terrain::FrameKind::Geographic) {
     o << format(" (ENU origin lat %.6f, lon %.6f)", m.frameOrigin[0], m.frameOrigin[1]);
@@ -66,8 +65,8 @@ std::string describeStore(const TileStore& store) {
   o << format("metric     x %.1f..%.1f  y %.1f..%.1f  z %.1f..%.1f m\n", m.metricBounds[0], m.metricBounds[3],
               m.metricBounds[1], m.metricBounds[4], m.metricBounds[2], m.metricBounds[5]);
   o << "tiles      " << m.tileSize << " cells (" << m.tileSize + 1 << "^2 samples), " << m.levels << " levels, "
-    << store.entries().size() << " tiles, codec " << toString(m.codec) << ", pack " << humanBytes(double(store.packBytes()))
-    << "\n\n";
+    << store.entries().size() << " tiles, codec " << toString(m.codec) << ", pack "
+    << humanBytes(double(store.packBytes())) << "\n\n";
   o << format("%5s %6s %13s %9s %7s %11s %10s %10s %11s\n", "level", "step", "samples", "tiles", "stored", "spacing_m",
               "min_m", "max_m", "max_error_m");
   for (const auto& l : m.levelStats) {
@@ -75,7 +74,8 @@ std::string describeStore(const TileStore& store) {
                 (long long)l.samplesX, (long long)l.samplesY, (long long)l.tiles,
                 humanBytes(double(l.storedBytes)).c_str(), l.spacing, l.minHeight, l.maxHeight, l.maxError);
   }
-  const double raw = double(store.entries().size()) * (m.tileSize + 1) * (m.tileSize + 1) * double(terrain::sampleBytes(m.sampleType));
+  const double raw =
+      double(store.entries().size()) * (m.tileSize + 1) * (m.tileSize + 1) * double(terrain::sampleBytes(m.sampleType));
   o << format("\ncompression ratio %.2f (raw tiles %s)\n", raw / std::max(1.0, double(store.packBytes())),
               humanBytes(raw).c_str());
   return o.str();
@@ -106,7 +106,7 @@ VerifyReport verifyStore(const TileStore& store, int threads, const Progress& pr
     const auto& e = entries[spans[k].second];
     if (e.offset + e.storedBytes > store.packBytes()) {
       problem(where + e.key.str() + ": payload ends at byte " + std::to_string(e.offset + e.storedBytes) +
-              ", past the end of the pack (" + std::to_string(store.packBytes()) + " bytes)");
+              ", past the end of the pack (" + std::to_string(store.packBytes()) + " bytes): truncated pack");
     }
     if (k + 1 < spans.size() && e.offset + e.storedBytes > spans[k + 1].first) {
       problem(where + e.key.str() + ": payload overlaps tile " + entries[spans[k + 1].second].key.str());
@@ -288,8 +288,8 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
   // about the centre of leaf pixel 0.
   const double step = double(g.step(level));
   const auto& gt = m.geoTransform;
-  double levelGt[6] = {gt[0] + 0.5 * gt[1] * (1 - step), gt[1] * step, 0, gt[3] + 0.5 * gt[5] * (1 - step), 0,
-                       gt[5] * step};
+  double levelGt[6] = {
+      gt[0] + 0.5 * gt[1] * (1 - step), gt[1] * step, 0, gt[3] + 0.5 * gt[5] * (1 - step), 0, gt[5] * step};
   ds->SetGeoTransform(levelGt);
   if (!m.crsWkt.empty()) {
     OGRSpatialReference srs;

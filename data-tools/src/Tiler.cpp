@@ -31,10 +31,6 @@ namespace {
 constexpr std::uint64_t kMiB = 1ull << 20;
 // Memory the process needs besides the blocks: code, GDAL, index, buffers.
 constexpr std::uint64_t kFixedOverhead = 48 * kMiB;
-// Peak bytes per sample of a block: window raw + void flags + read scratch,
-// leaf raster raw + fill flags, reduced levels, encoded output.
-constexpr std::uint64_t kBytesPerBlockSample = 18;
-
 // Runs fn(i) for i in [0, n) on up to `threads` threads.
 template <typename Fn> void parallelFor(std::size_t n, int threads, Fn&& fn) {
   const std::size_t workers = std::min<std::size_t>(std::max(threads, 1), n);
@@ -144,7 +140,8 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
 
   std::vector<float> samples(std::size_t(T + 1) * (T + 1));
   for (int j = 0; j <= T; ++j) {
-    std::copy_n(r.raw.begin() + std::ptrdiff_t(oy + j) * r.n + ox, T + 1, samples.begin() + std::ptrdiff_t(j) * (T + 1));
+    std::copy_n(r.raw.begin() + std::ptrdiff_t(oy + j) * r.n + ox, T + 1,
+                samples.begin() + std::ptrdiff_t(j) * (T + 1));
   }
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
   std::uint32_t filled = 0;
@@ -269,7 +266,7 @@ std::uint64_t blockBytes(const TileGrid& g, int blockLevel, int margin) {
   const std::int64_t side = std::int64_t{g.tileSize} << (g.leafLevel() - blockLevel);
   const std::int64_t wx = std::min<std::int64_t>(side + 1, g.width) + 2 * margin;
   const std::int64_t wy = std::min<std::int64_t>(side + 1, g.height) + 2 * margin;
-  const std::uint64_t window = std::uint64_t(wx) * wy * 9;   // raw, flags, read scratch
+  const std::uint64_t window = std::uint64_t(wx) * wy * 9;               // raw, flags, read scratch
   const std::uint64_t raster = std::uint64_t(side + 1) * (side + 1) * 9; // raw, flags, levels, output
   return window + raster;
 }
@@ -376,11 +373,11 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
       const VoidFillResult fill = fillVoids(window.data(), voids.data(), ww, wh, options.voidRadius, integer);
       if (!fill.complete) {
         const bool whole = ww == grid.width && wh == grid.height;
-        return fail(whole ? "the input holds no valid sample (all void): nothing to tile"
-                          : "samples " + std::to_string(wx0) + ".." + std::to_string(wx1) + " x " +
-                                std::to_string(wy0) + ".." + std::to_string(wy1) +
-                                " hold no valid sample: a void wider than --void-radius " +
-                                std::to_string(options.voidRadius) + " (raise it)");
+        return fail(whole
+                        ? "the input holds no valid sample (all void): nothing to tile"
+                        : "samples " + std::to_string(wx0) + ".." + std::to_string(wx1) + " x " + std::to_string(wy0) +
+                              ".." + std::to_string(wy1) + " hold no valid sample: a void wider than --void-radius " +
+                              std::to_string(options.voidRadius) + " (raise it)");
       }
       leaf.level = grid.leafLevel();
       leaf.tx0 = block.x * blockTiles;
@@ -498,14 +495,15 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   // Metric bounds from a lattice of sample positions at the lowest and
   // highest heights (the extremes of x/y lie on the edges, of z at the centre
   // or the corners, all on the lattice).
-  std::array<double, 6> bounds{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
-                               std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+  std::array<double, 6> bounds{std::numeric_limits<double>::infinity(),  std::numeric_limits<double>::infinity(),
+                               std::numeric_limits<double>::infinity(),  -std::numeric_limits<double>::infinity(),
                                -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
   constexpr int kLattice = 64;
   for (int j = 0; j <= kLattice; ++j) {
     for (int i = 0; i <= kLattice; ++i) {
       for (const float h : {stats[0].minHeight, stats[0].maxHeight}) { // the root's: the whole data's
-        const auto p = frame.toMetric((grid.width - 1) * double(i) / kLattice, (grid.height - 1) * double(j) / kLattice, h);
+        const auto p =
+            frame.toMetric((grid.width - 1) * double(i) / kLattice, (grid.height - 1) * double(j) / kLattice, h);
         for (int k = 0; k < 3; ++k) {
           bounds[k] = std::min(bounds[k], p[k]);
           bounds[k + 3] = std::max(bounds[k + 3], p[k]);

@@ -198,10 +198,10 @@ int main(int argc, char** argv) {
   if (*verify) {
     const auto report = datatools::verifyStore(s, verifyThreads, progress);
     for (const auto& p : report.problems) {
-      std::fprintf(stderr, "parterra-tile: verify: %s\n", p.c_str());
+      std::fprintf(stderr, "parterra-tile: error: verify: %s\n", p.c_str());
     }
     if (report.failures > 0) {
-      std::fprintf(stderr, "parterra-tile: verify: %s: %lld problem(s) in %lld tiles\n", store.c_str(),
+      std::fprintf(stderr, "parterra-tile: error: verify: %s: %lld problem(s) in %lld tiles\n", store.c_str(),
                    static_cast<long long>(report.failures), static_cast<long long>(report.tilesChecked));
       return 1;
     }

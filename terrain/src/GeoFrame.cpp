@@ -5,8 +5,8 @@
 namespace terrain {
 
 GeoFrame::GeoFrame(const Manifest& m)
-    : kind_(m.frame), gt_(m.geoTransform), origin_(m.frameOrigin), spacing_(m.spacing),
-      linearUnit_(m.linearUnit), centreCol_(0.5 * (m.width - 1)), centreRow_(0.5 * (m.height - 1)) {
+    : kind_(m.frame), gt_(m.geoTransform), origin_(m.frameOrigin), spacing_(m.spacing), linearUnit_(m.linearUnit),
+      centreCol_(0.5 * (m.width - 1)), centreRow_(0.5 * (m.height - 1)) {
   if (kind_ == FrameKind::Geographic) {
     enu_ = std::make_unique<GeographicLib::LocalCartesian>(origin_[0], origin_[1], origin_[2]);
   }
@@ -36,8 +36,7 @@ std::array<double, 3> GeoFrame::toMetric(double col, double row, double height) 
     const auto [x, y] = sourceXY(col, row);
     return {(x - origin_[0]) * linearUnit_, (y - origin_[1]) * linearUnit_, height};
   }
-  case FrameKind::Unreferenced:
-    return {(col - centreCol_) * spacing_, (centreRow_ - row) * spacing_, height};
+  case FrameKind::Unreferenced: return {(col - centreCol_) * spacing_, (centreRow_ - row) * spacing_, height};
   }
   return {};
 }
@@ -50,8 +49,7 @@ std::array<double, 3> GeoFrame::geographicToMetric(double lat, double lon, doubl
   return p;
 }
 
-std::array<double, 3> GeoFrame::centreOrigin(FrameKind kind, const std::array<double, 6>& gt, int width,
-                                             int height) {
+std::array<double, 3> GeoFrame::centreOrigin(FrameKind kind, const std::array<double, 6>& gt, int width, int height) {
   const double px = 0.5 * (width - 1) + 0.5;
   const double py = 0.5 * (height - 1) + 0.5;
   const double x = gt[0] + px * gt[1] + py * gt[2];

@@ -10,8 +10,7 @@ namespace terrain {
 namespace {
 
 template <typename E>
-Result<E> parseName(const std::string& s, std::initializer_list<std::pair<const char*, E>> names,
-                    const char* what) {
+Result<E> parseName(const std::string& s, std::initializer_list<std::pair<const char*, E>> names, const char* what) {
   std::string valid;
   for (const auto& [name, value] : names) {
     if (s == name) {
@@ -98,8 +97,7 @@ Result<SampleType> parseSampleType(const std::string& s) {
 }
 
 Result<Codec> parseCodec(const std::string& s) {
-  return parseName<Codec>(s, {{"none", Codec::None}, {"lz4", Codec::Lz4}, {"zstd", Codec::Zstd}},
-                          "codec");
+  return parseName<Codec>(s, {{"none", Codec::None}, {"lz4", Codec::Lz4}, {"zstd", Codec::Zstd}}, "codec");
 }
 
 Result<FrameKind> parseFrameKind(const std::string& s) {
@@ -253,9 +251,8 @@ Result<Manifest> manifestFromJson(const std::string& text, const std::string& wh
                 " samples (expected at least 2x2)");
   }
   if (m.levels != TileGrid::levelsFor(m.width, m.height, m.tileSize)) {
-    return fail(where + ": levels = " + std::to_string(m.levels) + " does not match a " +
-                std::to_string(m.width) + "x" + std::to_string(m.height) + " raster in tiles of " +
-                std::to_string(m.tileSize) + " (expected " +
+    return fail(where + ": levels = " + std::to_string(m.levels) + " does not match a " + std::to_string(m.width) +
+                "x" + std::to_string(m.height) + " raster in tiles of " + std::to_string(m.tileSize) + " (expected " +
                 std::to_string(TileGrid::levelsFor(m.width, m.height, m.tileSize)) + ")");
   }
   return m;

@@ -117,14 +117,12 @@ EncodedTile encodeTile(const float* raw, int rowLength, int rows, SampleType typ
   std::vector<std::uint8_t> filtered(size);
   filter(le.data(), rowLength, rows, type, filtered.data());
   switch (codec) {
-  case Codec::None:
-    result.bytes = std::move(filtered);
-    break;
+  case Codec::None: result.bytes = std::move(filtered); break;
   case Codec::Lz4: {
     result.bytes.resize(static_cast<std::size_t>(LZ4_compressBound(static_cast<int>(size))));
     const int written = LZ4_compress_default(reinterpret_cast<const char*>(filtered.data()),
-                                             reinterpret_cast<char*>(result.bytes.data()),
-                                             static_cast<int>(size), static_cast<int>(result.bytes.size()));
+                                             reinterpret_cast<char*>(result.bytes.data()), static_cast<int>(size),
+                                             static_cast<int>(result.bytes.size()));
     result.bytes.resize(static_cast<std::size_t>(written));
     break;
   }
@@ -140,8 +138,7 @@ EncodedTile encodeTile(const float* raw, int rowLength, int rows, SampleType typ
 }
 
 Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t bytes, int rowLength, int rows,
-                                      SampleType type, Codec codec, std::uint32_t checksum,
-                                      const std::string& where) {
+                                      SampleType type, Codec codec, std::uint32_t checksum, const std::string& where) {
   const std::size_t n = std::size_t(rowLength) * rows;
   const std::size_t size = n * sampleBytes(type);
   std::vector<std::uint8_t> filtered(size);
@@ -169,8 +166,7 @@ Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t byte
     }
     break;
   }
-  default:
-    return fail(where + ": unknown codec id " + std::to_string(static_cast<int>(codec)));
+  default: return fail(where + ": unknown codec id " + std::to_string(static_cast<int>(codec)));
   }
   std::vector<std::uint8_t> le(size);
   unfilter(filtered.data(), rowLength, rows, type, le.data());

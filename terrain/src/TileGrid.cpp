@@ -2,9 +2,7 @@
 
 namespace terrain {
 
-std::string TileKey::str() const {
-  return std::to_string(level) + "/" + std::to_string(x) + "/" + std::to_string(y);
-}
+std::string TileKey::str() const { return std::to_string(level) + "/" + std::to_string(x) + "/" + std::to_string(y); }
 
 std::uint64_t mortonCode(std::uint32_t x, std::uint32_t y) {
   auto spread = [](std::uint64_t v) {

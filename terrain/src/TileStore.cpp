@@ -143,8 +143,8 @@ Result<std::vector<std::uint8_t>> TileStore::readPayload(const TileEntry& e) con
   std::vector<std::uint8_t> bytes(e.storedBytes);
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t got = ::pread(state_->fd, bytes.data() + done, bytes.size() - done,
-                                static_cast<off_t>(e.offset + done));
+    const ssize_t got =
+        ::pread(state_->fd, bytes.data() + done, bytes.size() - done, static_cast<off_t>(e.offset + done));
     if (got < 0 && errno == EINTR) {
       continue;
     }

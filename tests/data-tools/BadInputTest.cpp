@@ -252,8 +252,8 @@ TEST(BadInput, IndexPointingOutsideTheGridIsRefused) {
   ASSERT_TRUE(entries.ok());
   (*entries)[3].key.x = 1000;
   terrain::encodeIndex(*entries, bytes);
-  std::ofstream(store + "/tiles.idx", std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
-                                                              static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(store + "/tiles.idx", std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   auto s = terrain::TileStore::open(store);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().find("outside the store's grid"), std::string::npos) << s.error();

@@ -48,7 +48,8 @@ double trueError(const TileStore& s, const Raster& leaf, const TileKey& k) {
   for (std::int64_t y = y0; y <= std::min<std::int64_t>(y0 + g.tileSize * step, g.height - 1); ++y) {
     for (std::int64_t x = x0; x <= std::min<std::int64_t>(x0 + g.tileSize * step, g.width - 1); ++x) {
       const double fx = double(x - x0) / double(step), fy = double(y - y0) / double(step);
-      const int cx = std::min(static_cast<int>(fx), g.tileSize - 1), cy = std::min(static_cast<int>(fy), g.tileSize - 1);
+      const int cx = std::min(static_cast<int>(fx), g.tileSize - 1),
+                cy = std::min(static_cast<int>(fy), g.tileSize - 1);
       const double u = fx - cx, v = fy - cy;
       const double a = tile->rawAt(cx, cy), b = tile->rawAt(cx + 1, cy), c = tile->rawAt(cx, cy + 1),
                    d = tile->rawAt(cx + 1, cy + 1);
@@ -274,7 +275,7 @@ TEST(TilerRealData, GeometricErrorBoundsTheTrueDeviationAndGrowsUpTheTree) {
       }
     }
   }
-  EXPECT_EQ(checked, 1 + 4 + 16); // levels 0..2 of a 1201^2 store
+  EXPECT_EQ(checked, 1 + 4 + 9); // levels 0..2 of a 1201^2 store
   // The coarse levels of the Himalaya are far from the data.
   EXPECT_GT(s.manifest().levelStats.front().maxError, 500.0f);
 }

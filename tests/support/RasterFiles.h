@@ -45,8 +45,7 @@ inline Raster readRaster(const std::string& path) {
 }
 
 // Writes a one-band GeoTIFF; epsg 0 leaves it unreferenced.
-inline bool writeRaster(const std::string& path, const Raster& r, GDALDataType type, int epsg,
-                        bool setNodata = false) {
+inline bool writeRaster(const std::string& path, const Raster& r, GDALDataType type, int epsg, bool setNodata = false) {
   GDALAllRegister();
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
   std::unique_ptr<GDALDataset> ds(driver->Create(path.c_str(), r.width, r.height, 1, type, nullptr));

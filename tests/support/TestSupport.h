@@ -30,22 +30,24 @@ inline bool inCi() {
 }
 
 // Path of a real data file; skips the test when it is missing, or fails it in CI.
-#define PARTERRA_REQUIRE_DATA(var, relative)                                                                       \
-  const std::string var = (parterra::test::dataDir() / (relative)).string();                                       \
-  if (!std::filesystem::exists(var)) {                                                                             \
-    if (parterra::test::inCi()) {                                                                                  \
-      FAIL() << "real test data missing in CI: " << var << " (set PARTERRA_DATA)";                                 \
-    }                                                                                                              \
-    GTEST_SKIP() << "real test data missing: " << var << " (set PARTERRA_DATA)";                                   \
+// NOLINTBEGIN(bugprone-macro-parentheses): `var` names a declaration
+#define PARTERRA_REQUIRE_DATA(var, relative)                                                                           \
+  const std::string var = (parterra::test::dataDir() / (relative)).string();                                           \
+  if (!std::filesystem::exists(var)) {                                                                                 \
+    if (parterra::test::inCi()) {                                                                                      \
+      FAIL() << "real test data missing in CI: " << var << " (set PARTERRA_DATA)";                                     \
+    }                                                                                                                  \
+    GTEST_SKIP() << "real test data missing: " << var << " (set PARTERRA_DATA)";                                       \
   }
+// NOLINTEND(bugprone-macro-parentheses)
 
 // A fresh scratch directory per test, removed afterwards.
 class ScratchDir {
 public:
   ScratchDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::path(::testing::TempDir()) /
-            ("parterra-" + std::string(info->test_suite_name()) + "-" + info->name() + "-" + std::to_string(::getpid()));
+    path_ = fs::path(::testing::TempDir()) / ("parterra-" + std::string(info->test_suite_name()) + "-" + info->name() +
+                                              "-" + std::to_string(::getpid()));
     fs::remove_all(path_);
     fs::create_directories(path_);
   }

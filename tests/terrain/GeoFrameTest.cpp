@@ -50,17 +50,21 @@ TEST(GeoFrame, EnuOriginIsTheDatasetCentre) {
 TEST(GeoFrame, MetricDistancesMatchGeodesicsAcrossTheMosaic) {
   const GeoFrame f(n49Mosaic());
   const auto& wgs84 = GeographicLib::Geodesic::WGS84();
-  // West edge to east edge along 49.5N: about 145 km.
+  // A chord is shorter than the geodesic by about s^3 / (24 R^2): 3.1 m over
+  // the 145 km from the west to the east edge along 49.5N.
+  auto chord = [](double s) { return s - s * s * s / (24 * 6.38e6 * 6.38e6); };
   const auto a = f.toMetric(0, 600, 0), b = f.toMetric(2400, 600, 0);
   double geodesic = 0;
   wgs84.Inverse(49.5, -124.0, 49.5, -122.0, geodesic);
-  // A chord is shorter than the geodesic by s^3 / (24 R^2): ~3 mm here.
-  EXPECT_NEAR(distance(a, b), geodesic, 0.05);
   EXPECT_GT(geodesic, 144000);
-  // Diagonal, corner to corner.
+  EXPECT_NEAR(distance(a, b), chord(geodesic), 0.1);
+  // Corner to corner, 183 km.
   const auto c = f.toMetric(0, 0, 0), d = f.toMetric(2400, 1200, 0);
   wgs84.Inverse(50.0, -124.0, 49.0, -122.0, geodesic);
-  EXPECT_NEAR(distance(c, d), geodesic, 0.1);
+  EXPECT_NEAR(distance(c, d), chord(geodesic), 0.1);
+  // Neighbouring samples: 60 m apart east-west at 49.5N, 93 m north-south.
+  wgs84.Inverse(49.5, -123.0, 49.5, -123.0 + 1.0 / 1200, geodesic);
+  EXPECT_NEAR(distance(f.toMetric(1200, 600, 0), f.toMetric(1201, 600, 0)), geodesic, 1e-6);
 }
 
 TEST(GeoFrame, EarthCurvatureDropsTheCornersBelowTheOriginPlane) {

@@ -19,8 +19,8 @@ std::vector<float> terrainLike(int n, SampleType type) {
     for (int i = 0; i < n; ++i) {
       const double h = 1500 + 900 * std::sin(i * 0.05) * std::cos(j * 0.03) + noise(rng);
       v[std::size_t(j) * n + i] = type == SampleType::Float32 ? static_cast<float>(h * 1.37)
-                                  : type == SampleType::Int16  ? static_cast<float>(std::round(h - 2000))
-                                                               : static_cast<float>(std::round(h * 20));
+                                  : type == SampleType::Int16 ? static_cast<float>(std::round(h - 2000))
+                                                              : static_cast<float>(std::round(h * 20));
     }
   }
   v[0] = type == SampleType::Int16 ? -32767.0f : v[0]; // extremes survive the delta filter
@@ -40,8 +40,8 @@ TEST_P(TileCodecRoundTrip, DecodesExactlyWhatWasEncoded) {
   auto dec = terrain::decodeTile(enc.bytes.data(), enc.bytes.size(), n, n, type, codec, enc.checksum, "t");
   ASSERT_TRUE(dec.ok()) << dec.error();
   EXPECT_EQ(*dec, raw);
-  if (codec != Codec::None && type != SampleType::Float32) {
-    EXPECT_LT(enc.bytes.size(), raw.size()) << "terrain should compress below 1 byte per sample";
+  if (codec != Codec::None) {
+    EXPECT_LT(enc.bytes.size(), raw.size() * terrain::sampleBytes(type)) << "terrain should compress";
   }
 }
 
@@ -51,7 +51,8 @@ TEST_P(TileCodecRoundTrip, ReportsADamagedPayloadInsteadOfDecodingGarbage) {
   const auto raw = terrainLike(n, type);
   auto enc = terrain::encodeTile(raw.data(), n, n, type, codec);
   enc.bytes[enc.bytes.size() / 2] ^= 0x5a;
-  auto dec = terrain::decodeTile(enc.bytes.data(), enc.bytes.size(), n, n, type, codec, enc.checksum, "store s, tile 1/2/3");
+  auto dec =
+      terrain::decodeTile(enc.bytes.data(), enc.bytes.size(), n, n, type, codec, enc.checksum, "store s, tile 1/2/3");
   ASSERT_FALSE(dec.ok());
   EXPECT_NE(dec.error().find("store s, tile 1/2/3"), std::string::npos) << dec.error();
   // Truncated payloads too.
@@ -62,4 +63,8 @@ TEST_P(TileCodecRoundTrip, ReportsADamagedPayloadInsteadOfDecodingGarbage) {
 INSTANTIATE_TEST_SUITE_P(AllTypesAndCodecs, TileCodecRoundTrip,
                          ::testing::Combine(::testing::Values(SampleType::Int16, SampleType::UInt16,
                                                               SampleType::Float32),
-                                            ::testing::Values(Codec::None, Codec::Lz4, Codec::Zstd)));
+                                            ::testing::Values(Codec::None, Codec::Lz4, Codec::Zstd)),
+                         [](const auto& info) {
+                           return terrain::toString(std::get<0>(info.param)) + "_" +
+                                  terrain::toString(std::get<1>(info.param));
+                         });

@@ -8,8 +8,8 @@ using terrain::TileKey;
 TEST(TileGrid, LevelsReachASingleRootTile) {
   EXPECT_EQ(TileGrid::levelsFor(257, 257, 256), 1);
   EXPECT_EQ(TileGrid::levelsFor(258, 257, 256), 2);
-  EXPECT_EQ(TileGrid::levelsFor(1201, 1201, 256), 4);  // 1200 cells -> 2048
-  EXPECT_EQ(TileGrid::levelsFor(2401, 1201, 256), 5);  // 2400 cells -> 4096
+  EXPECT_EQ(TileGrid::levelsFor(1201, 1201, 256), 4);   // 1200 cells -> 2048
+  EXPECT_EQ(TileGrid::levelsFor(2401, 1201, 256), 5);   // 2400 cells -> 4096
   EXPECT_EQ(TileGrid::levelsFor(32769, 32769, 256), 8); // 32768 = 256 * 2^7
 }
 

@@ -34,8 +34,8 @@ struct TilerOptions {
 
 struct TilerReport {
   terrain::Manifest manifest;
-  int blockLevel = 0;     // level of the block roots
-  int blockSide = 0;      // leaf samples per block side (cells)
+  int blockLevel = 0; // level of the block roots
+  int blockSide = 0;  // leaf samples per block side (cells)
   int blocks = 0;
   std::uint64_t packBytes = 0;
 };

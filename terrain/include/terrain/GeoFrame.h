@@ -39,8 +39,8 @@ public:
 
   // The origin to use for a frame of this source: the centre sample's
   // lat/lon (Geographic) or source x/y (others).
-  static std::array<double, 3> centreOrigin(FrameKind kind, const std::array<double, 6>& geoTransform,
-                                            int width, int height);
+  static std::array<double, 3> centreOrigin(FrameKind kind, const std::array<double, 6>& geoTransform, int width,
+                                            int height);
 
 private:
   FrameKind kind_;

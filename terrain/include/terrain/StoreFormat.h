@@ -26,7 +26,7 @@ inline constexpr std::array<char, 8> kIndexMagic = {'P', 'T', 'I', 'D', 'X', '\r
 inline constexpr std::array<char, 8> kPackMagic = {'P', 'T', 'P', 'A', 'C', 'K', '\n', '\x1a'};
 inline constexpr std::size_t kIndexHeaderBytes = 24; // magic, version, count, entry size, crc
 inline constexpr std::size_t kIndexEntryBytes = 48;
-inline constexpr std::size_t kPackHeaderBytes = 16;  // magic, version, reserved
+inline constexpr std::size_t kPackHeaderBytes = 16; // magic, version, reserved
 
 // How raw samples are stored; height in metres = raw * heightScale + heightOffset.
 enum class SampleType : std::uint8_t { Int16 = 1, UInt16 = 2, Float32 = 3 };
@@ -57,37 +57,37 @@ struct SourceFile {
 
 struct LevelStats {
   int level = 0;
-  std::int64_t step = 1;        // leaf samples per sample of this level
-  std::int64_t samplesX = 0;    // samples covering the data
+  std::int64_t step = 1;     // leaf samples per sample of this level
+  std::int64_t samplesX = 0; // samples covering the data
   std::int64_t samplesY = 0;
   int tilesX = 0;
   int tilesY = 0;
-  std::int64_t tiles = 0;       // tiles stored
+  std::int64_t tiles = 0; // tiles stored
   std::uint64_t storedBytes = 0;
-  float minHeight = 0;          // metres
+  float minHeight = 0; // metres
   float maxHeight = 0;
-  float maxError = 0;           // largest geometric error of a tile of this level, metres
-  double spacing = 0;           // approximate metres between samples at the centre
+  float maxError = 0; // largest geometric error of a tile of this level, metres
+  double spacing = 0; // approximate metres between samples at the centre
 };
 
 struct Manifest {
   int version = kFormatVersion;
-  std::string generator;              // tool and version that wrote the store
-  std::string created;                // UTC, ISO 8601
+  std::string generator; // tool and version that wrote the store
+  std::string created;   // UTC, ISO 8601
   std::vector<SourceFile> sources;
-  std::string crsWkt;                 // empty when unreferenced
-  std::array<double, 6> geoTransform{}; // GDAL convention: pixel (0,0) corner
+  std::string crsWkt;                        // empty when unreferenced
+  std::array<double, 6> geoTransform{};      // GDAL convention: pixel (0,0) corner
   std::string registration = "pixel-center"; // sample (i,j) sits at the centre of pixel (i,j)
   FrameKind frame = FrameKind::Unreferenced;
   std::array<double, 3> frameOrigin{}; // Geographic: lat, lon, h of the ENU origin; else centre x, y, 0
-  double spacing = 0;                 // Unreferenced: metres between samples
-  double linearUnit = 1;              // Projected: metres per CRS unit
+  double spacing = 0;                  // Unreferenced: metres between samples
+  double linearUnit = 1;               // Projected: metres per CRS unit
   std::string verticalUnits = "metre";
-  double heightScale = 1;             // metres per raw unit
+  double heightScale = 1; // metres per raw unit
   double heightOffset = 0;
   SampleType sampleType = SampleType::Int16;
   Codec codec = Codec::Zstd;
-  int width = 0;                      // leaf samples
+  int width = 0; // leaf samples
   int height = 0;
   int tileSize = 256;
   int levels = 1;
@@ -108,18 +108,17 @@ Result<Manifest> manifestFromJson(const std::string& text, const std::string& wh
 struct TileEntry {
   TileKey key;
   Codec codec = Codec::Zstd;
-  std::uint64_t offset = 0;     // byte offset in tiles.pack
+  std::uint64_t offset = 0; // byte offset in tiles.pack
   std::uint32_t storedBytes = 0;
-  std::uint32_t checksum = 0;   // CRC-32 of the decoded raw samples (little-endian)
-  float minHeight = 0;          // metres, over the tile's data samples
+  std::uint32_t checksum = 0; // CRC-32 of the decoded raw samples (little-endian)
+  float minHeight = 0;        // metres, over the tile's data samples
   float maxHeight = 0;
-  float error = 0;              // geometric error bound, metres
+  float error = 0; // geometric error bound, metres
   std::uint32_t filledVoids = 0;
 };
 
 void encodeIndex(const std::vector<TileEntry>& entries, std::vector<std::uint8_t>& out);
-Result<std::vector<TileEntry>> decodeIndex(const std::vector<std::uint8_t>& bytes,
-                                           const std::string& where);
+Result<std::vector<TileEntry>> decodeIndex(const std::vector<std::uint8_t>& bytes, const std::string& where);
 std::vector<std::uint8_t> packHeader();
 
 std::uint32_t crc32(const void* data, std::size_t bytes, std::uint32_t crc = 0);

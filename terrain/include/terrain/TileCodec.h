@@ -28,7 +28,6 @@ EncodedTile encodeTile(const float* raw, int rowLength, int rows, SampleType typ
 
 // Decodes into rowLength*rows raw values; `where` names the store and tile.
 Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t bytes, int rowLength, int rows,
-                                      SampleType type, Codec codec, std::uint32_t checksum,
-                                      const std::string& where);
+                                      SampleType type, Codec codec, std::uint32_t checksum, const std::string& where);
 
 } // namespace terrain

@@ -48,8 +48,7 @@ struct TileGrid {
   int tilesX(int level) const { return static_cast<int>(ceilDiv(samplesX(level) - 1, tileSize)); }
   int tilesY(int level) const { return static_cast<int>(ceilDiv(samplesY(level) - 1, tileSize)); }
   bool contains(const TileKey& k) const {
-    return k.level >= 0 && k.level < levels && k.x >= 0 && k.y >= 0 && k.x < tilesX(k.level) &&
-           k.y < tilesY(k.level);
+    return k.level >= 0 && k.level < levels && k.x >= 0 && k.y >= 0 && k.x < tilesX(k.level) && k.y < tilesY(k.level);
   }
   // Samples of tile `k` (per axis, <= T+1) whose cells intersect the data;
   // the rest of the (T+1)^2 samples are padding.

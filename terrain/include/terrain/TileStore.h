@@ -19,8 +19,8 @@ namespace terrain {
 
 struct Tile {
   TileKey key;
-  int size = 0;           // samples per side, T+1
-  int validX = 0;         // samples per axis whose cells hold data; the rest is padding
+  int size = 0;   // samples per side, T+1
+  int validX = 0; // samples per axis whose cells hold data; the rest is padding
   int validY = 0;
   std::vector<float> raw; // size*size raw samples, row-major from the north-west
   float rawAt(int col, int row) const { return raw[std::size_t(row) * size + col]; }
@@ -48,9 +48,7 @@ public:
   // The stored (compressed) bytes of one entry, checked against the pack size.
   Result<std::vector<std::uint8_t>> readPayload(const TileEntry& entry) const;
 
-  double toMetres(float raw) const {
-    return raw * manifest().heightScale + manifest().heightOffset;
-  }
+  double toMetres(float raw) const { return raw * manifest().heightScale + manifest().heightOffset; }
 
 private:
   struct State;
