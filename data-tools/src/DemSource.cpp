@@ -125,6 +125,28 @@ const terrain::Manifest& DemSource::description() const { return state_->descrip
 bool DemSource::mayHaveVoids() const { return state_->mayHaveVoids; }
 
 Result<void> DemSource::read(int x0, int y0, int w, int h, float* raw, std::uint8_t* voids) const {
+  const Input& only = state_->inputs.front();
+  if (state_->inputs.size() == 1) {
+    // One input: read straight into `raw`, no compositing.
+    CPLErr err = CE_None;
+    std::string gdalMessage;
+    {
+      std::lock_guard lock(state_->gdal);
+      GdalErrors errors;
+      err = only.band->RasterIO(GF_Read, x0, y0, w, h, raw, w, h, GDT_Float32, 0, 0, nullptr);
+      gdalMessage = GdalErrors::last();
+    }
+    if (err != CE_None) {
+      return fail(only.path + ": cannot read samples " + std::to_string(x0) + ".." + std::to_string(x0 + w - 1) +
+                  " x " + std::to_string(y0) + ".." + std::to_string(y0 + h - 1) + " (truncated or damaged file?)" +
+                  gdalMessage);
+    }
+    const std::size_t n = std::size_t(w) * h;
+    for (std::size_t i = 0; i < n; ++i) {
+      voids[i] = only.isVoid(raw[i]) ? 1 : 0;
+    }
+    return {};
+  }
   std::fill(voids, voids + std::size_t(w) * h, std::uint8_t{1});
   std::fill(raw, raw + std::size_t(w) * h, 0.0f);
   std::vector<float> scratch;

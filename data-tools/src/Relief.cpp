@@ -26,7 +26,6 @@
 #pragma GCC diagnostic ignored "-Wdouble-promotion"
 #endif
 #define STB_IMAGE_WRITE_IMPLEMENTATION
-#define STB_IMAGE_WRITE_STATIC
 #include <stb/stb_image_write.h>
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop

@@ -15,10 +15,10 @@
 
 #include <datatools/Synth.h>
 
-#include <gdal.h>
 #include <cpl_conv.h>
 #include <cpl_error.h>
 #include <cpl_string.h>
+#include <gdal.h>
 #include <ogr_srs_api.h>
 
 #include <algorithm>
@@ -27,10 +27,10 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
-#include <string>
 #include <exception>
 #include <filesystem>
 #include <mutex>
+#include <string>
 #include <system_error>
 #include <thread>
 #include <utility>
@@ -65,9 +65,7 @@ inline I4 vfloor(F4 v) {
   const I4 i = __builtin_convertvector(v, I4); // truncates
   return i + (v < toF4(i));                    // true lanes are -1
 }
-inline bool anyLane(I4 mask) {
-  return (mask[0] | mask[1] | mask[2] | mask[3]) != 0;
-}
+inline bool anyLane(I4 mask) { return (mask[0] | mask[1] | mask[2] | mask[3]) != 0; }
 
 // ---------------------------------------------------------------------------------------------
 // Noise primitives.
@@ -97,8 +95,7 @@ inline G4 gradient(U4 hx, U4 hy, std::uint32_t seed) {
   h *= 0x297A2D39u;
   h ^= h >> 15;
   constexpr float kToUnit = 1.0f / 2147483648.0f;
-  return {toF4(reinterpret_cast<I4>(h & 0xFFFF0000u)) * kToUnit,
-          toF4(reinterpret_cast<I4>(h << 16)) * kToUnit};
+  return {toF4(reinterpret_cast<I4>(h & 0xFFFF0000u)) * kToUnit, toF4(reinterpret_cast<I4>(h << 16)) * kToUnit};
 }
 
 inline F4 fade(F4 t) { return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f); }
@@ -170,11 +167,11 @@ inline NoiseD gradientNoiseD(F4 x, F4 y, std::uint32_t seed) {
   const F4 uv = u * v;
   NoiseD r;
   r.value = (n00 + u * k1 + v * k2 + uv * k3) * kNoiseScale;
-  r.dx = (c.g00.x + u * (c.g10.x - c.g00.x) + v * (c.g01.x - c.g00.x) +
-          uv * (c.g00.x - c.g10.x - c.g01.x + c.g11.x) + du * (k1 + v * k3)) *
+  r.dx = (c.g00.x + u * (c.g10.x - c.g00.x) + v * (c.g01.x - c.g00.x) + uv * (c.g00.x - c.g10.x - c.g01.x + c.g11.x) +
+          du * (k1 + v * k3)) *
          kNoiseScale;
-  r.dy = (c.g00.y + u * (c.g10.y - c.g00.y) + v * (c.g01.y - c.g00.y) +
-          uv * (c.g00.y - c.g10.y - c.g01.y + c.g11.y) + dv * (k2 + u * k3)) *
+  r.dy = (c.g00.y + u * (c.g10.y - c.g00.y) + v * (c.g01.y - c.g00.y) + uv * (c.g00.y - c.g10.y - c.g01.y + c.g11.y) +
+          dv * (k2 + u * k3)) *
          kNoiseScale;
   return r;
 }
@@ -285,8 +282,8 @@ struct Params {
   Layer belts;   // where the mountain ranges run (at warped coordinates)
   Layer valleys; // long valleys carved through everything (at warped coordinates)
   // Per-sample fields (at warped coordinates).
-  Layer ridges; // mountain ranges, down to ~2.5 samples
-  Layer hills;  // rolling hills, down to ~4 samples
+  Layer ridges;               // mountain ranges, down to ~2.5 samples
+  Layer hills;                // rolling hills, down to ~4 samples
   float warpAmplitude = 0.0f; // samples
   int lowStep = 1;            // samples between nodes of the low-frequency grid (power of two)
 };
@@ -308,8 +305,8 @@ double shortestWavelength(const Layer& layer) {
 constexpr double kErosion = 25.0;
 
 // `erosionHeight`: metres per normalised unit used for the damping (0: none).
-Layer makeLayer(std::uint64_t seed, std::uint64_t layerId, double wavelength, int octaves,
-                double gain, double erosionHeight = 0.0) {
+Layer makeLayer(std::uint64_t seed, std::uint64_t layerId, double wavelength, int octaves, double gain,
+                double erosionHeight = 0.0) {
   Layer layer;
   layer.octaves = std::clamp(octaves, 1, kMaxOctaves);
   layer.frequency = static_cast<float>(1.0 / std::max(wavelength, 1.0));
@@ -321,8 +318,8 @@ Layer makeLayer(std::uint64_t seed, std::uint64_t layerId, double wavelength, in
     norm += amplitude;
     amplitude *= static_cast<double>(layer.gain);
     layer.jacobians[i] = jac;
-    jac = {kRotA * jac.a00 - kRotB * jac.a10, kRotA * jac.a01 - kRotB * jac.a11,
-           kRotB * jac.a00 + kRotA * jac.a10, kRotB * jac.a01 + kRotA * jac.a11};
+    jac = {kRotA * jac.a00 - kRotB * jac.a10, kRotA * jac.a01 - kRotB * jac.a11, kRotB * jac.a00 + kRotA * jac.a10,
+           kRotB * jac.a01 + kRotA * jac.a11};
   }
   layer.invNorm = static_cast<float>(1.0 / norm);
   const double slopeScale = erosionHeight / norm / 30.0;
@@ -333,7 +330,7 @@ Layer makeLayer(std::uint64_t seed, std::uint64_t layerId, double wavelength, in
   }
   // Small offsets (in lattice cells) keep float coordinates precise.
   const std::uint64_t off = splitMix64(base ^ 0xA0761D6478BD642Full);
-  layer.offsetX = static_cast<float>(off & 0xFFFu) / 256.0f + 0.5f;          // [0.5, 16.5)
+  layer.offsetX = static_cast<float>(off & 0xFFFu) / 256.0f + 0.5f; // [0.5, 16.5)
   layer.offsetY = static_cast<float>((off >> 12) & 0xFFFu) / 256.0f + 0.5f;
   return layer;
 }
@@ -360,14 +357,13 @@ Params makeParams(const SynthOptions& options) {
   p.belts = makeLayer(options.seed, 4, std::min(half, std::max(1536.0, 0.25 * half)), 2, 0.5);
   p.valleys = makeLayer(options.seed, 5, std::min(2.0 * half, 1200.0), 3, 0.45);
   p.ridges = makeLayer(options.seed, 6, ridgeWavelength, octavesBetween(ridgeWavelength, 2.5), 0.5);
-  p.hills = makeLayer(options.seed, 7, 0.5 * ridgeWavelength,
-                      octavesBetween(0.5 * ridgeWavelength, 4.0), 0.5, 5.0 * kHillHeight);
+  p.hills = makeLayer(options.seed, 7, 0.5 * ridgeWavelength, octavesBetween(0.5 * ridgeWavelength, 4.0), 0.5,
+                      5.0 * kHillHeight);
   p.warpAmplitude = static_cast<float>(0.2 * ridgeWavelength);
 
   // Node spacing of the low-frequency grid: >= 32 nodes per shortest low-frequency wavelength.
-  const double shortestLow =
-      std::min({shortestWavelength(p.continent), shortestWavelength(p.warpX),
-                shortestWavelength(p.belts), shortestWavelength(p.valleys)});
+  const double shortestLow = std::min({shortestWavelength(p.continent), shortestWavelength(p.warpX),
+                                       shortestWavelength(p.belts), shortestWavelength(p.valleys)});
   p.lowStep = 1;
   while (p.lowStep < 8 && 2.0 * p.lowStep * 32.0 <= shortestLow) {
     p.lowStep *= 2;
@@ -396,8 +392,9 @@ struct Low4 {
 // (i, j) * lowStep), written to out[0..3].
 [[gnu::noinline]] void lowNodes(const Params& p, int i0, int j, Low* out) {
   const float step = static_cast<float>(p.lowStep);
-  const F4 x = F4{static_cast<float>(i0), static_cast<float>(i0 + 1), static_cast<float>(i0 + 2),
-                  static_cast<float>(i0 + 3)} * step;
+  const F4 x =
+      F4{static_cast<float>(i0), static_cast<float>(i0 + 1), static_cast<float>(i0 + 2), static_cast<float>(i0 + 3)} *
+      step;
   const F4 y = splat(static_cast<float>(j) * step);
   const F4 continent = fbm(p.continent, x, y);
   const F4 warpX = fbm(p.warpX, x, y);
@@ -425,14 +422,13 @@ struct GridPos {
   const float t = static_cast<float>((v - s * static_cast<double>(step)) / static_cast<double>(step));
   const float t2 = t * t;
   const float t3 = t2 * t;
-  g.weights = {0.5f * (-t3 + 2.0f * t2 - t), 0.5f * (3.0f * t3 - 5.0f * t2 + 2.0f),
-               0.5f * (-3.0f * t3 + 4.0f * t2 + t), 0.5f * (t3 - t2)};
+  g.weights = {0.5f * (-t3 + 2.0f * t2 - t), 0.5f * (3.0f * t3 - 5.0f * t2 + 2.0f), 0.5f * (-3.0f * t3 + 4.0f * t2 + t),
+               0.5f * (t3 - t2)};
   return g;
 }
 
 // sum_k w[k] * v[k], in this order (shared by both paths, so the rounding is identical).
-[[gnu::noinline]] Low blend(const Low& a, const Low& b, const Low& c, const Low& d,
-                            const std::array<float, 4>& w) {
+[[gnu::noinline]] Low blend(const Low& a, const Low& b, const Low& c, const Low& d, const std::array<float, 4>& w) {
   Low r;
   r.continent = w[0] * a.continent + w[1] * b.continent + w[2] * c.continent + w[3] * d.continent;
   r.warpX = w[0] * a.warpX + w[1] * b.warpX + w[2] * c.warpX + w[3] * d.warpX;
@@ -460,13 +456,10 @@ Low4 pack(const Low* lanes) {
   const F4 qy = y + p.warpAmplitude * low.warpY;
   const F4 mountains = smoothstep(-0.35f, 0.45f, 1.2f * low.continent + 0.5f * low.belt);
   const I4 hasMountains = mountains > 1e-4f;
-  const F4 ridge = anyLane(hasMountains)
-                       ? select(hasMountains, ridged(p.ridges, qx, qy), splat(0.0f))
-                       : splat(0.0f);
+  const F4 ridge = anyLane(hasMountains) ? select(hasMountains, ridged(p.ridges, qx, qy), splat(0.0f)) : splat(0.0f);
   const F4 hill = erodedFbm(p.hills, qx, qy);
   const F4 carve = 0.4f + 0.6f * smoothstep(0.0f, 0.08f, vabs(low.valley));
-  const F4 h = kBase + kContinent * low.continent +
-               carve * mountains * (kUplift + kRidgeHeight * ridge) +
+  const F4 h = kBase + kContinent * low.continent + carve * mountains * (kUplift + kRidgeHeight * ridge) +
                (1.0f - 0.6f * mountains) * kHillHeight * hill * (0.5f + 0.5f * carve);
   for (int k = 0; k < 4; ++k) {
     double v = static_cast<double>(h[k]);
@@ -489,8 +482,7 @@ struct StripScratch {
 };
 
 // Generates rows [row0, row0 + rows) of a size x size DEM into out (row-major, `size` per row).
-void generateStrip(const Params& p, int size, int row0, int rows, std::int16_t* out,
-                   StripScratch& scratch) {
+void generateStrip(const Params& p, int size, int row0, int rows, std::int16_t* out, StripScratch& scratch) {
   const int step = p.lowStep;
   std::vector<Low>& nodes = scratch.nodes;
   std::vector<Low>& columns = scratch.columns;
@@ -519,13 +511,12 @@ void generateStrip(const Params& p, int size, int row0, int rows, std::int16_t* 
     const GridPos gy = gridPos(static_cast<double>(row), step);
     const std::size_t j0 = static_cast<std::size_t>(gy.node - 1 - firstJ);
     for (int i = 0; i < nI; ++i) {
-      columns[static_cast<std::size_t>(i)] =
-          blend(nodes[j0 * nI + i], nodes[(j0 + 1) * nI + i], nodes[(j0 + 2) * nI + i],
-                nodes[(j0 + 3) * nI + i], gy.weights);
+      columns[static_cast<std::size_t>(i)] = blend(nodes[j0 * nI + i], nodes[(j0 + 1) * nI + i],
+                                                   nodes[(j0 + 2) * nI + i], nodes[(j0 + 3) * nI + i], gy.weights);
     }
     std::int16_t* line = out + static_cast<std::size_t>(r) * static_cast<std::size_t>(size);
     for (int c = 0; c < size; c += 4) {
-      F4 x;
+      F4 x{};
       for (int k = 0; k < 4; ++k) {
         const int col = std::min(c + k, size - 1); // lanes past the edge repeat the last column
         const GridPos& gx = scratch.columnPos[static_cast<std::size_t>(col)];
@@ -559,8 +550,7 @@ double heightAt(const Params& p, double col, double row) {
   std::array<Low, 4> lanes{};
   lanes.fill(blend(columns[0], columns[1], columns[2], columns[3], gx.weights));
   std::array<double, 4> h{};
-  heights(p, pack(lanes.data()), splat(static_cast<float>(col)), splat(static_cast<float>(row)),
-          h.data());
+  heights(p, pack(lanes.data()), splat(static_cast<float>(col)), splat(static_cast<float>(row)), h.data());
   return h[0];
 }
 
@@ -610,9 +600,8 @@ struct PartialRemover {
 class StripPipeline {
 public:
   StripPipeline(const Params& params, int size, int rowsPerStrip, int threads)
-      : params_(params), size_(size), rowsPerStrip_(rowsPerStrip),
-        strips_((size + rowsPerStrip - 1) / rowsPerStrip), ring_(threads + 2),
-        slots_(static_cast<std::size_t>(ring_)), ready_(static_cast<std::size_t>(ring_), 0) {
+      : params_(params), size_(size), rowsPerStrip_(rowsPerStrip), strips_((size + rowsPerStrip - 1) / rowsPerStrip),
+        ring_(threads + 2), slots_(static_cast<std::size_t>(ring_)), ready_(static_cast<std::size_t>(ring_), 0) {
     for (auto& slot : slots_) {
       slot.resize(static_cast<std::size_t>(rowsPerStrip) * static_cast<std::size_t>(size));
     }
@@ -800,8 +789,8 @@ terrain::Result<void> synthesizeImpl(const std::string& path, const SynthOptions
       }
       const int row0 = pipeline.firstRow(s);
       const int rows = pipeline.rows(s);
-      CPLErr err = GDALRasterIO(band, GF_Write, 0, row0, size, rows,
-                                const_cast<std::int16_t*>(data), size, rows, GDT_Int16, 0, 0);
+      CPLErr err = GDALRasterIO(band, GF_Write, 0, row0, size, rows, const_cast<std::int16_t*>(data), size, rows,
+                                GDT_Int16, 0, 0);
       if (err == CE_None) {
         // Write the dirty blocks now and drop them from GDAL's block cache, which would otherwise
         // grow to GDAL_CACHEMAX (5 % of RAM by default) before flushing anything.
@@ -826,8 +815,7 @@ terrain::Result<void> synthesizeImpl(const std::string& path, const SynthOptions
   std::error_code ec;
   std::filesystem::rename(partial, path, ec);
   if (ec) {
-    return terrain::fail("synth " + path + ": cannot rename " + partial + " to " + path + ": " +
-                         ec.message());
+    return terrain::fail("synth " + path + ": cannot rename " + partial + " to " + path + ": " + ec.message());
   }
   remover.armed = false;
   return {};
@@ -841,9 +829,8 @@ terrain::Result<void> synthesize(const std::string& path, const SynthOptions& op
     return terrain::fail("synth: empty output path");
   }
   if (options.size < 2 || options.size > kMaxSize) {
-    return terrain::fail("synth " + path + ": size " + std::to_string(options.size) +
-                         " out of range (expected 2.." + std::to_string(kMaxSize) +
-                         " samples per side)");
+    return terrain::fail("synth " + path + ": size " + std::to_string(options.size) + " out of range (expected 2.." +
+                         std::to_string(kMaxSize) + " samples per side)");
   }
   if (!(options.spacing > 0.0) || !std::isfinite(options.spacing)) {
     return terrain::fail("synth " + path + ": spacing must be a positive number of metres");

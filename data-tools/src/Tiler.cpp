@@ -85,9 +85,8 @@ void padRaster(LevelRaster& r, const TileGrid& g, int T) {
   }
 }
 
-// The parent level: every second sample.
-LevelRaster reduce(const LevelRaster& c, int T) {
-  LevelRaster p;
+// The parent level: every second sample, into `p` (whose buffers are reused).
+void reduce(const LevelRaster& c, int T, LevelRaster& p) {
   p.level = c.level - 1;
   p.tx0 = c.tx0 / 2;
   p.ty0 = c.ty0 / 2;
@@ -102,7 +101,6 @@ LevelRaster reduce(const LevelRaster& c, int T) {
       p.filled[std::size_t(j) * p.n + i] = c.filled[src + 2 * i];
     }
   }
-  return p;
 }
 
 // What a parent needs to know of a child tile.
@@ -346,6 +344,10 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   std::sort(blocks.begin(), blocks.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
 
   std::map<std::pair<int, int>, BlockRoot> roots;
+  // Buffers reused from block to block: fresh pages cost more than the work.
+  std::vector<float> window;
+  std::vector<std::uint8_t> voids;
+  std::vector<LevelRaster> pyramid(grid.levels);
   std::uint64_t filledTotal = 0;
   const bool integer = description.sampleType != terrain::SampleType::Float32;
   for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
@@ -363,10 +365,10 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     const auto wx1 = static_cast<int>(std::min<std::int64_t>(grid.width - 1, dataX1 + margin));
     const auto wy1 = static_cast<int>(std::min<std::int64_t>(grid.height - 1, dataY1 + margin));
     const int ww = wx1 - wx0 + 1, wh = wy1 - wy0 + 1;
-    LevelRaster leaf;
+    LevelRaster& leaf = pyramid[grid.leafLevel()];
     {
-      std::vector<float> window(std::size_t(ww) * wh);
-      std::vector<std::uint8_t> voids(window.size());
+      window.resize(std::size_t(ww) * wh);
+      voids.resize(window.size());
       if (auto r = source->read(wx0, wy0, ww, wh, window.data(), voids.data()); !r) {
         return fail(r.error());
       }
@@ -384,8 +386,8 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
       leaf.ty0 = block.y * blockTiles;
       leaf.tiles = blockTiles;
       leaf.n = blockSide + 1;
-      leaf.raw.assign(std::size_t(leaf.n) * leaf.n, 0.0f);
-      leaf.filled.assign(leaf.raw.size(), 0);
+      leaf.raw.resize(std::size_t(leaf.n) * leaf.n); // every sample is written below
+      leaf.filled.resize(leaf.raw.size());
       for (std::int64_t y = y0; y <= dataY1; ++y) {
         const std::size_t src = std::size_t(y - wy0) * ww + std::size_t(x0 - wx0);
         const std::size_t dst = std::size_t(y - y0) * leaf.n;
@@ -404,17 +406,15 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     if (!info) {
       return fail(info.error());
     }
-    LevelRaster r = std::move(leaf);
-    while (r.level > blockLevel) {
-      LevelRaster parent = reduce(r, T);
-      r = std::move(parent);
-      auto next = emitLevel(r, *info, ctx);
+    for (int l = grid.leafLevel() - 1; l >= blockLevel; --l) {
+      reduce(pyramid[l + 1], T, pyramid[l]);
+      auto next = emitLevel(pyramid[l], *info, ctx);
       if (!next) {
         return fail(next.error());
       }
       info = std::move(next);
     }
-    roots[{block.x, block.y}] = BlockRoot{std::move(r), (*info)[0]};
+    roots[{block.x, block.y}] = BlockRoot{pyramid[blockLevel], (*info)[0]};
   }
 
   // Levels above the blocks, from the block roots.
@@ -454,7 +454,8 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
       }
     }
     padRaster(children, grid, T);
-    LevelRaster parent = reduce(children, T);
+    LevelRaster parent;
+    reduce(children, T, parent);
     auto info = emitLevel(parent, childInfo, ctx);
     if (!info) {
       return fail(info.error());

@@ -1,5 +1,6 @@
 #include <datatools/VoidFill.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -15,6 +16,9 @@ constexpr int kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 VoidFillResult fillVoids(float* raw, const std::uint8_t* voids, int w, int h, int radius, bool roundToInteger) {
   VoidFillResult result;
   const std::size_t n = std::size_t(w) * h;
+  if (std::find(voids, voids + n, std::uint8_t{1}) == voids + n) {
+    return result; // nothing to fill: the common case, kept cheap
+  }
   // known[i]: usable as a source in the current pass.
   std::vector<std::uint8_t> known(n);
   std::vector<std::size_t> pending;

@@ -12,6 +12,28 @@ namespace {
 
 constexpr int kZstdLevel = 1; // fast; the filter does most of the work
 
+// Per-thread codec state and scratch, reused from tile to tile: allocating a
+// zstd context (and touching fresh pages) per tile costs more than the work.
+struct Scratch {
+  ZSTD_CCtx* cctx = ZSTD_createCCtx();
+  ZSTD_DCtx* dctx = ZSTD_createDCtx();
+  std::vector<std::uint8_t> le;
+  std::vector<std::uint8_t> filtered;
+  std::vector<std::uint8_t> compressed;
+  Scratch() = default;
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  ~Scratch() {
+    ZSTD_freeCCtx(cctx);
+    ZSTD_freeDCtx(dctx);
+  }
+};
+
+Scratch& scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
 void toLittleEndian(const float* raw, std::size_t n, SampleType type, std::uint8_t* out) {
   switch (type) {
   case SampleType::Int16:
@@ -76,12 +98,19 @@ void filter(const std::uint8_t* le, int rowLength, int rows, SampleType type, st
     }
     return;
   }
-  auto at = [&](std::size_t i) { return static_cast<std::uint16_t>(le[2 * i] | (le[2 * i + 1] << 8)); };
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t prev = i % rowLength != 0 ? i - 1 : (i >= std::size_t(rowLength) ? i - rowLength : n);
-    const std::uint16_t d = static_cast<std::uint16_t>(at(i) - (prev == n ? 0 : at(prev)));
-    out[i] = static_cast<std::uint8_t>(d);
-    out[n + i] = static_cast<std::uint8_t>(d >> 8);
+  auto at = [le](std::size_t i) { return static_cast<std::uint16_t>(le[2 * i] | (le[2 * i + 1] << 8)); };
+  std::uint8_t* lo = out;
+  std::uint8_t* hi = out + n;
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row = std::size_t(r) * rowLength;
+    std::uint16_t prev = r == 0 ? 0 : at(row - rowLength);
+    for (int c = 0; c < rowLength; ++c) {
+      const std::uint16_t v = at(row + c);
+      const auto d = static_cast<std::uint16_t>(v - prev);
+      lo[row + c] = static_cast<std::uint8_t>(d);
+      hi[row + c] = static_cast<std::uint8_t>(d >> 8);
+      prev = v;
+    }
   }
 }
 
@@ -95,42 +124,53 @@ void unfilter(const std::uint8_t* in, int rowLength, int rows, SampleType type, 
     }
     return;
   }
-  auto at = [&](std::size_t i) { return static_cast<std::uint16_t>(le[2 * i] | (le[2 * i + 1] << 8)); };
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t prev = i % rowLength != 0 ? i - 1 : (i >= std::size_t(rowLength) ? i - rowLength : n);
-    const auto d = static_cast<std::uint16_t>(in[i] | (in[n + i] << 8));
-    const auto v = static_cast<std::uint16_t>(d + (prev == n ? 0 : at(prev)));
-    le[2 * i] = static_cast<std::uint8_t>(v);
-    le[2 * i + 1] = static_cast<std::uint8_t>(v >> 8);
+  const std::uint8_t* lo = in;
+  const std::uint8_t* hi = in + n;
+  std::uint16_t rowStart = 0;
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row = std::size_t(r) * rowLength;
+    std::uint16_t prev = rowStart;
+    for (int c = 0; c < rowLength; ++c) {
+      const auto d = static_cast<std::uint16_t>(lo[row + c] | (hi[row + c] << 8));
+      const auto v = static_cast<std::uint16_t>(c == 0 ? rowStart + d : prev + d);
+      le[2 * (row + c)] = static_cast<std::uint8_t>(v);
+      le[2 * (row + c) + 1] = static_cast<std::uint8_t>(v >> 8);
+      prev = v;
+      if (c == 0) {
+        rowStart = v;
+      }
+    }
   }
 }
 
 } // namespace
 
 EncodedTile encodeTile(const float* raw, int rowLength, int rows, SampleType type, Codec codec) {
+  Scratch& sc = scratch();
   const std::size_t n = std::size_t(rowLength) * rows;
   const std::size_t size = n * sampleBytes(type);
-  std::vector<std::uint8_t> le(size);
-  toLittleEndian(raw, n, type, le.data());
+  sc.le.resize(size);
+  toLittleEndian(raw, n, type, sc.le.data());
   EncodedTile result;
-  result.checksum = crc32(le.data(), size);
-  std::vector<std::uint8_t> filtered(size);
-  filter(le.data(), rowLength, rows, type, filtered.data());
+  result.checksum = crc32(sc.le.data(), size);
+  sc.filtered.resize(size);
+  filter(sc.le.data(), rowLength, rows, type, sc.filtered.data());
   switch (codec) {
-  case Codec::None: result.bytes = std::move(filtered); break;
+  case Codec::None: result.bytes = sc.filtered; break;
   case Codec::Lz4: {
-    result.bytes.resize(static_cast<std::size_t>(LZ4_compressBound(static_cast<int>(size))));
-    const int written = LZ4_compress_default(reinterpret_cast<const char*>(filtered.data()),
-                                             reinterpret_cast<char*>(result.bytes.data()), static_cast<int>(size),
-                                             static_cast<int>(result.bytes.size()));
-    result.bytes.resize(static_cast<std::size_t>(written));
+    sc.compressed.resize(static_cast<std::size_t>(LZ4_compressBound(static_cast<int>(size))));
+    const int written = LZ4_compress_default(reinterpret_cast<const char*>(sc.filtered.data()),
+                                             reinterpret_cast<char*>(sc.compressed.data()), static_cast<int>(size),
+                                             static_cast<int>(sc.compressed.size()));
+    result.bytes.assign(sc.compressed.begin(), sc.compressed.begin() + std::max(written, 0));
     break;
   }
   case Codec::Zstd: {
-    result.bytes.resize(ZSTD_compressBound(size));
+    sc.compressed.resize(ZSTD_compressBound(size));
     const std::size_t written =
-        ZSTD_compress(result.bytes.data(), result.bytes.size(), filtered.data(), size, kZstdLevel);
-    result.bytes.resize(ZSTD_isError(written) ? 0 : written);
+        ZSTD_compressCCtx(sc.cctx, sc.compressed.data(), sc.compressed.size(), sc.filtered.data(), size, kZstdLevel);
+    result.bytes.assign(sc.compressed.begin(),
+                        sc.compressed.begin() + static_cast<std::ptrdiff_t>(ZSTD_isError(written) ? 0 : written));
     break;
   }
   }
@@ -141,17 +181,19 @@ Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t byte
                                       SampleType type, Codec codec, std::uint32_t checksum, const std::string& where) {
   const std::size_t n = std::size_t(rowLength) * rows;
   const std::size_t size = n * sampleBytes(type);
-  std::vector<std::uint8_t> filtered(size);
+  Scratch& sc = scratch();
+  sc.filtered.resize(size);
+  std::uint8_t* filtered = sc.filtered.data();
   switch (codec) {
   case Codec::None:
     if (bytes != size) {
       return fail(where + ": uncompressed payload of " + std::to_string(bytes) + " bytes (expected " +
                   std::to_string(size) + ")");
     }
-    std::memcpy(filtered.data(), data, size);
+    std::memcpy(filtered, data, size);
     break;
   case Codec::Lz4: {
-    const int got = LZ4_decompress_safe(reinterpret_cast<const char*>(data), reinterpret_cast<char*>(filtered.data()),
+    const int got = LZ4_decompress_safe(reinterpret_cast<const char*>(data), reinterpret_cast<char*>(filtered),
                                         static_cast<int>(bytes), static_cast<int>(size));
     if (got != static_cast<int>(size)) {
       return fail(where + ": lz4 payload does not decode to " + std::to_string(size) + " bytes (damaged tile)");
@@ -159,7 +201,7 @@ Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t byte
     break;
   }
   case Codec::Zstd: {
-    const std::size_t got = ZSTD_decompress(filtered.data(), size, data, bytes);
+    const std::size_t got = ZSTD_decompressDCtx(sc.dctx, filtered, size, data, bytes);
     if (ZSTD_isError(got) || got != size) {
       return fail(where + ": zstd payload does not decode to " + std::to_string(size) + " bytes (" +
                   (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "wrong size") + "; damaged tile)");
@@ -168,13 +210,14 @@ Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t byte
   }
   default: return fail(where + ": unknown codec id " + std::to_string(static_cast<int>(codec)));
   }
-  std::vector<std::uint8_t> le(size);
-  unfilter(filtered.data(), rowLength, rows, type, le.data());
-  if (crc32(le.data(), size) != checksum) {
+  sc.le.resize(size);
+  std::uint8_t* le = sc.le.data();
+  unfilter(filtered, rowLength, rows, type, le);
+  if (crc32(le, size) != checksum) {
     return fail(where + ": checksum mismatch (damaged tile)");
   }
   std::vector<float> raw(n);
-  fromLittleEndian(le.data(), n, type, raw.data());
+  fromLittleEndian(le, n, type, raw.data());
   return raw;
 }
 

@@ -64,7 +64,7 @@ INSTANTIATE_TEST_SUITE_P(AllTypesAndCodecs, TileCodecRoundTrip,
                          ::testing::Combine(::testing::Values(SampleType::Int16, SampleType::UInt16,
                                                               SampleType::Float32),
                                             ::testing::Values(Codec::None, Codec::Lz4, Codec::Zstd)),
-                         [](const auto& info) {
-                           return terrain::toString(std::get<0>(info.param)) + "_" +
-                                  terrain::toString(std::get<1>(info.param));
+                         [](const auto& param) {
+                           return terrain::toString(std::get<0>(param.param)) + "_" +
+                                  terrain::toString(std::get<1>(param.param));
                          });

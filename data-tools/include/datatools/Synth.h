@@ -26,14 +26,18 @@ struct SynthOptions {
 // nodata not set. Written in strips of rows (never the whole raster in memory), BIGTIFF=IF_SAFER,
 // TILED=NO, uncompressed; written to `path + ".partial"` and renamed to `path` only when complete
 // (the partial file is removed on failure). `progress(fraction)` is called from the calling thread
-// after each strip (may be empty). Errors name the path and what failed. Deterministic: the samples
-// depend only on size and seed (spacing only changes the georeferencing), never on the thread count.
+// after each strip (may be empty). Errors name the path and what failed (size outside 2..262145,
+// spacing not positive, GDAL create/write/close, rename). threads is clamped to 1..64; memory is
+// about (threads + 2) strips of ~4 MB plus GDAL's own (~75 MB peak RSS for any size at 2 threads).
+// Deterministic: the samples depend only on size and seed (spacing only changes the
+// georeferencing), never on the thread count.
 terrain::Result<void> synthesize(const std::string& path, const SynthOptions& options,
                                  const std::function<void(double)>& progress);
 
 // The height in metres at sample (col,row) — the same function synthesize() writes; the file holds
 // std::lround(std::clamp(synthHeight(options, col, row), -32768.0, 32767.0)).
-// Exposed so tests can check the written file.
+// Exposed so tests can check the written file (each call rebuilds the parameters: a few
+// microseconds, fine for spot checks, not for whole rasters).
 double synthHeight(const SynthOptions& options, double col, double row);
 
 } // namespace datatools
