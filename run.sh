@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 . .ci/setup.sh
-parterra_setup default
+parterra_setup default parterra-tile
 
 out=${PARTERRA_OUT:-out/run}
 size=${PARTERRA_SIZE:-4097}

@@ -1,6 +1,6 @@
 # Shared set-up of run.sh and test.sh (sourced, not run): installs missing
 # Debian packages when run as root, then configures and builds with CMake.
-# Usage: parterra_setup <preset>
+# Usage: parterra_setup <preset> [target...]
 
 PARTERRA_PACKAGES="cmake ninja-build g++ ccache pkg-config libgdal-dev gdal-bin libglfw3-dev libosmesa6-dev \
 libglm-dev libopenmpi-dev openmpi-bin libgeographiclib-dev libstb-dev libgtest-dev libbenchmark-dev xvfb \
@@ -24,7 +24,12 @@ parterra_install_packages() {
 
 parterra_setup() {
   local preset=$1
+  shift
   parterra_install_packages
   cmake --preset "$preset" >/dev/null
-  cmake --build --preset "$preset"
+  if [ $# -gt 0 ]; then
+    cmake --build --preset "$preset" --target "$@"
+  else
+    cmake --build --preset "$preset"
+  fi
 }

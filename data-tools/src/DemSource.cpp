@@ -75,6 +75,25 @@ struct DemSource::State {
   bool mayHaveVoids = false;
   mutable std::mutex gdal;
 
+  // Reads samples [x0, x0+w) x [y0, y0+h) of input `in` (its own pixel
+  // coordinates) as floats.
+  Result<void> readWindow(const Input& in, int x0, int y0, int w, int h, float* out) const {
+    CPLErr err = CE_None;
+    std::string gdalMessage;
+    {
+      std::lock_guard lock(gdal);
+      GdalErrors errors;
+      err = in.band->RasterIO(GF_Read, x0, y0, w, h, out, w, h, GDT_Float32, 0, 0, nullptr);
+      gdalMessage = GdalErrors::last();
+    }
+    if (err != CE_None) {
+      return fail(in.path + ": cannot read samples " + std::to_string(x0) + ".." + std::to_string(x0 + w - 1) + " x " +
+                  std::to_string(y0) + ".." + std::to_string(y0 + h - 1) + " (truncated or damaged file?)" +
+                  gdalMessage);
+    }
+    return {};
+  }
+
   // Reads the part of window (x0,y0,w,h) that input `in` covers, compositing
   // valid samples into raw/voids where no earlier input was valid.
   Result<void> readInto(const Input& in, int x0, int y0, int w, int h, float* raw, std::uint8_t* voids,
@@ -86,19 +105,8 @@ struct DemSource::State {
     }
     const int iw = ix1 - ix0, ih = iy1 - iy0;
     scratch.resize(std::size_t(iw) * ih);
-    CPLErr err = CE_None;
-    std::string gdalMessage;
-    {
-      std::lock_guard lock(gdal);
-      GdalErrors errors;
-      err = in.band->RasterIO(GF_Read, ix0 - in.ox, iy0 - in.oy, iw, ih, scratch.data(), iw, ih, GDT_Float32, 0, 0,
-                              nullptr);
-      gdalMessage = GdalErrors::last();
-    }
-    if (err != CE_None) {
-      return fail(in.path + ": cannot read samples " + std::to_string(ix0 - in.ox) + ".." +
-                  std::to_string(ix1 - in.ox - 1) + " x " + std::to_string(iy0 - in.oy) + ".." +
-                  std::to_string(iy1 - in.oy - 1) + " (truncated or damaged file?)" + gdalMessage);
+    if (auto r = readWindow(in, ix0 - in.ox, iy0 - in.oy, iw, ih, scratch.data()); !r) {
+      return r;
     }
     for (int r = 0; r < ih; ++r) {
       const float* src = scratch.data() + std::size_t(r) * iw;
@@ -128,18 +136,8 @@ Result<void> DemSource::read(int x0, int y0, int w, int h, float* raw, std::uint
   const Input& only = state_->inputs.front();
   if (state_->inputs.size() == 1) {
     // One input: read straight into `raw`, no compositing.
-    CPLErr err = CE_None;
-    std::string gdalMessage;
-    {
-      std::lock_guard lock(state_->gdal);
-      GdalErrors errors;
-      err = only.band->RasterIO(GF_Read, x0, y0, w, h, raw, w, h, GDT_Float32, 0, 0, nullptr);
-      gdalMessage = GdalErrors::last();
-    }
-    if (err != CE_None) {
-      return fail(only.path + ": cannot read samples " + std::to_string(x0) + ".." + std::to_string(x0 + w - 1) +
-                  " x " + std::to_string(y0) + ".." + std::to_string(y0 + h - 1) + " (truncated or damaged file?)" +
-                  gdalMessage);
+    if (auto r = state_->readWindow(only, x0, y0, w, h, raw); !r) {
+      return r;
     }
     const std::size_t n = std::size_t(w) * h;
     for (std::size_t i = 0; i < n; ++i) {

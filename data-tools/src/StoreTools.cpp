@@ -1,5 +1,7 @@
 #include <datatools/StoreTools.h>
 
+#include <terrain/GeoFrame.h>
+
 #include <cpl_conv.h>
 #include <cpl_error.h>
 #include <gdal_priv.h>
@@ -39,6 +41,14 @@ std::string humanBytes(double b) {
     ++u;
   }
   return format("%.1f %s", b, units[u]);
+}
+
+Result<void> checkLevel(const TileStore& store, int level) {
+  if (level < 0 || level >= store.grid().levels) {
+    return fail("store " + store.path() + ": no level " + std::to_string(level) + " (levels 0.." +
+                std::to_string(store.grid().levels - 1) + ")");
+  }
+  return {};
 }
 
 } // namespace
@@ -206,6 +216,9 @@ VerifyReport verifyStore(const TileStore& store, int threads, const Progress& pr
   for (auto& t : pool) {
     t.join();
   }
+  if (progress) {
+    progress(1.0, "verify");
+  }
   report.tilesChecked = static_cast<std::int64_t>(entries.size());
   return report;
 }
@@ -223,15 +236,15 @@ int overviewLevel(const TileStore& store, int maxSide) {
 
 Result<HeightGrid> levelHeights(const TileStore& store, int level) {
   const auto& g = store.grid();
-  if (level < 0 || level >= g.levels) {
-    return fail("store " + store.path() + ": no level " + std::to_string(level) + " (levels 0.." +
-                std::to_string(g.levels - 1) + ")");
+  if (auto r = checkLevel(store, level); !r) {
+    return fail(r.error());
   }
   HeightGrid out;
   out.width = static_cast<int>(g.samplesX(level));
   out.height = static_cast<int>(g.samplesY(level));
-  const double spacing = store.manifest().levelStats.empty() ? 1.0 : store.manifest().levelStats[level].spacing;
-  out.spacingX = out.spacingY = spacing;
+  const auto spacing = terrain::GeoFrame(store.manifest()).sampleSpacing(0.5 * (g.width - 1), 0.5 * (g.height - 1));
+  out.spacingX = spacing[0] * double(g.step(level));
+  out.spacingY = spacing[1] * double(g.step(level));
   out.heights.assign(std::size_t(out.width) * out.height, 0.0f);
   const int T = g.tileSize;
   for (int ty = 0; ty < g.tilesY(level); ++ty) {
@@ -256,9 +269,8 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
   GDALAllRegister();
   const auto& g = store.grid();
   const auto& m = store.manifest();
-  if (level < 0 || level >= g.levels) {
-    return fail("store " + store.path() + ": no level " + std::to_string(level) + " (levels 0.." +
-                std::to_string(g.levels - 1) + ")");
+  if (auto r = checkLevel(store, level); !r) {
+    return r;
   }
   std::error_code ec;
   if (std::filesystem::exists(path, ec) && !force) {

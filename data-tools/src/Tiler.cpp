@@ -487,10 +487,8 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     stats[l].samplesY = grid.samplesY(l);
     stats[l].tilesX = grid.tilesX(l);
     stats[l].tilesY = grid.tilesY(l);
-    const double cx = 0.5 * (grid.width - 1), cy = 0.5 * (grid.height - 1);
-    const auto a = frame.toMetric(cx, cy, 0), b = frame.toMetric(cx + 1, cy, 0), c = frame.toMetric(cx, cy + 1, 0);
-    const double ew = std::hypot(b[0] - a[0], b[1] - a[1]), ns = std::hypot(c[0] - a[0], c[1] - a[1]);
-    stats[l].spacing = 0.5 * (ew + ns) * double(grid.step(l));
+    const auto spacing = frame.sampleSpacing(0.5 * (grid.width - 1), 0.5 * (grid.height - 1));
+    stats[l].spacing = 0.5 * (spacing[0] + spacing[1]) * double(grid.step(l));
   }
   m.levelStats = stats;
   // Metric bounds from a lattice of sample positions at the lowest and

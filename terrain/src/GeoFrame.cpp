@@ -2,6 +2,8 @@
 
 #include <GeographicLib/LocalCartesian.hpp>
 
+#include <cmath>
+
 namespace terrain {
 
 GeoFrame::GeoFrame(const Manifest& m)
@@ -39,6 +41,14 @@ std::array<double, 3> GeoFrame::toMetric(double col, double row, double height) 
   case FrameKind::Unreferenced: return {(col - centreCol_) * spacing_, (centreRow_ - row) * spacing_, height};
   }
   return {};
+}
+
+std::array<double, 2> GeoFrame::sampleSpacing(double col, double row) const {
+  const auto a = toMetric(col, row, 0), east = toMetric(col + 1, row, 0), south = toMetric(col, row + 1, 0);
+  auto dist = [](const std::array<double, 3>& p, const std::array<double, 3>& q) {
+    return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+  };
+  return {dist(a, east), dist(a, south)};
 }
 
 std::array<double, 3> GeoFrame::geographicToMetric(double lat, double lon, double height) const {

@@ -34,6 +34,8 @@ public:
   std::array<double, 2> sourceXY(double col, double row) const;
   // Metric position of leaf sample (col,row) at `height` metres.
   std::array<double, 3> toMetric(double col, double row, double height) const;
+  // Metres between leaf sample (col,row) and its east and its south neighbour.
+  std::array<double, 2> sampleSpacing(double col, double row) const;
   // Metric position of a geographic point (Geographic frames only).
   std::array<double, 3> geographicToMetric(double lat, double lon, double height) const;
 
