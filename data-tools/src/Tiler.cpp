@@ -126,10 +126,53 @@ struct Context {
   int threads;
 };
 
+// The exact geometric error of tile `key` (whose samples are `samples`): the
+// largest distance, in raw units, between the leaf samples under it and the
+// surface it draws. The leaf triangulation refines every coarser one, so the
+// largest distance between the two surfaces lies on a leaf sample.
+double exactError(const std::vector<float>& samples, const TileKey& key, const LevelRaster& leaf,
+                  const TileGrid& grid) {
+  const int T = grid.tileSize;
+  const auto step = static_cast<int>(grid.step(key.level));
+  const std::int64_t x0 = grid.leafX(key) - std::int64_t{leaf.tx0} * T;
+  const std::int64_t y0 = grid.leafY(key) - std::int64_t{leaf.ty0} * T;
+  // Leaf samples of the tile that lie on the data.
+  const auto nx = static_cast<int>(std::min<std::int64_t>(std::int64_t{T} * step, grid.width - 1 - grid.leafX(key)));
+  const auto ny = static_cast<int>(std::min<std::int64_t>(std::int64_t{T} * step, grid.height - 1 - grid.leafY(key)));
+  const double inv = 1.0 / step;
+  double worst = 0;
+  for (int y = 0; y <= ny; ++y) {
+    const int cy = std::min(y / step, T - 1);
+    const int oy = y - cy * step; // leaf rows below the cell's top edge
+    const double v = oy * inv;
+    const float* top = samples.data() + std::size_t(cy) * (T + 1);
+    const float* bottom = top + (T + 1);
+    const float* row = leaf.raw.data() + std::size_t(y0 + y) * leaf.n + x0;
+    for (int cx = 0; cx * step <= nx && cx < T; ++cx) {
+      const double a = top[cx], b = top[cx + 1], c = bottom[cx], d = bottom[cx + 1];
+      const float* cell = row + std::ptrdiff_t(cx) * step;
+      const int last = std::min(step, nx - cx * step); // inclusive: the shared edge is checked twice
+      // Cells split along the NW-SE diagonal: left of it (u < v) lies
+      // triangle (a, c, d), right of it (a, b, d).
+      const double leftBase = a + v * (c - a), leftSlope = (d - c) * inv;
+      const double rightBase = a + v * (d - b), rightSlope = (b - a) * inv;
+      const int split = std::min(oy, last + 1);
+      for (int ox = 0; ox < split; ++ox) {
+        worst = std::max(worst, std::abs(double(cell[ox]) - (leftBase + ox * leftSlope)));
+      }
+      for (int ox = split; ox <= last; ++ox) {
+        worst = std::max(worst, std::abs(double(cell[ox]) - (rightBase + ox * rightSlope)));
+      }
+    }
+  }
+  return worst;
+}
+
 // Analyses and encodes tile (r.tx0+tx, r.ty0+ty). `child` gives what is known
-// of a child tile (by its key's x and y at the level below).
+// of a child tile (by its key's x and y at the level below); `leaf`, when
+// given, holds the leaf samples under the tile.
 TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
-                    const std::function<const ChildInfo&(int, int)>& child) {
+                    const std::function<const ChildInfo&(int, int)>& child, const LevelRaster* leaf) {
   const int T = ctx.grid.tileSize;
   const TileKey key{r.level, r.tx0 + tx, r.ty0 + ty};
   const int vx = ctx.grid.validX(key), vy = ctx.grid.validY(key);
@@ -187,6 +230,12 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
         maxHeight = std::max(maxHeight, info.maxHeight);
       }
     }
+    if (leaf != nullptr) {
+      // Inside a block the leaf samples are at hand: the exact error.
+      error = exactError(samples, key, *leaf, ctx.grid) * scale;
+    }
+    // Both surfaces lie within the tile's height range.
+    error = std::min(error, double(maxHeight) - double(minHeight));
   }
   TileOutput out;
   auto encoded = terrain::encodeTile(samples.data(), T + 1, T + 1, ctx.description.sampleType, ctx.options.codec);
@@ -223,9 +272,9 @@ Result<void> emit(TileOutput& t, const Context& ctx) {
 }
 
 // Emits every existing tile of raster `r` in Z-order; returns what its parent
-// needs of each local tile.
+// needs of each local tile. `leaf`: the block's leaf samples, if at hand.
 Result<std::vector<ChildInfo>> emitLevel(const LevelRaster& r, const std::vector<ChildInfo>& children,
-                                         const Context& ctx) {
+                                         const Context& ctx, const LevelRaster* leaf) {
   std::vector<std::pair<std::uint64_t, int>> order;
   for (int ty = 0; ty < r.tiles; ++ty) {
     for (int tx = 0; tx < r.tiles; ++tx) {
@@ -243,7 +292,7 @@ Result<std::vector<ChildInfo>> emitLevel(const LevelRaster& r, const std::vector
   std::vector<TileOutput> outputs(order.size());
   parallelFor(order.size(), ctx.threads, [&](std::size_t k) {
     const int local = order[k].second;
-    outputs[k] = makeTile(r, local % r.tiles, local / r.tiles, ctx, child);
+    outputs[k] = makeTile(r, local % r.tiles, local / r.tiles, ctx, child, leaf);
   });
   std::vector<ChildInfo> info(std::size_t(r.tiles) * r.tiles);
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -402,13 +451,13 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
       }
     }
     padRaster(leaf, grid, T);
-    auto info = emitLevel(leaf, {}, ctx);
+    auto info = emitLevel(leaf, {}, ctx, nullptr);
     if (!info) {
       return fail(info.error());
     }
     for (int l = grid.leafLevel() - 1; l >= blockLevel; --l) {
       reduce(pyramid[l + 1], T, pyramid[l]);
-      auto next = emitLevel(pyramid[l], *info, ctx);
+      auto next = emitLevel(pyramid[l], *info, ctx, &leaf);
       if (!next) {
         return fail(next.error());
       }
@@ -456,7 +505,7 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     padRaster(children, grid, T);
     LevelRaster parent;
     reduce(children, T, parent);
-    auto info = emitLevel(parent, childInfo, ctx);
+    auto info = emitLevel(parent, childInfo, ctx, nullptr);
     if (!info) {
       return fail(info.error());
     }

@@ -253,7 +253,7 @@ TEST(TilerRealData, MostlySeaTileHasCorrectBoundsAndFlatSeaTilesHaveZeroError) {
   expectVerified(s);
 }
 
-TEST(TilerRealData, GeometricErrorBoundsTheTrueDeviationAndGrowsUpTheTree) {
+TEST(TilerRealData, GeometricErrorIsTheTrueDeviationAndGrowsUpTheTree) {
   PARTERRA_REQUIRE_DATA(everest, "srtm/N27E086.hgt");
   ScratchDir dir;
   const TileStore s = build({everest}, dir / "everest");
@@ -266,6 +266,8 @@ TEST(TilerRealData, GeometricErrorBoundsTheTrueDeviationAndGrowsUpTheTree) {
     }
     const double actual = trueError(s, leaf, e.key);
     EXPECT_LE(actual, e.error + 1e-3) << "tile " << e.key.str();
+    // One block holds the whole tile, so the error is exact, not only a bound.
+    EXPECT_NEAR(e.error, actual, 1e-3) << "tile " << e.key.str();
     EXPECT_GT(e.error, 0.0f);
     ++checked;
     for (int c = 0; c < 4; ++c) {
@@ -298,7 +300,12 @@ TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
     const auto* other = blocks->find(e.key);
     ASSERT_NE(other, nullptr);
     EXPECT_EQ(other->checksum, e.checksum) << "tile " << e.key.str();
-    EXPECT_EQ(other->error, e.error) << "tile " << e.key.str();
+    // Inside a block errors are exact; above the blocks they are bounds.
+    if (e.key.level >= report->blockLevel) {
+      EXPECT_EQ(other->error, e.error) << "tile " << e.key.str();
+    } else {
+      EXPECT_GE(other->error, e.error) << "tile " << e.key.str();
+    }
     EXPECT_EQ(other->minHeight, e.minHeight);
     EXPECT_EQ(other->maxHeight, e.maxHeight);
     EXPECT_EQ(other->filledVoids, e.filledVoids);
