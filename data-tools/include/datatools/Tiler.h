@@ -6,10 +6,12 @@
 // in one window (with a margin for void filling), filled, and reduced level by
 // level up to its block root; the levels above the blocks are reduced from the
 // block roots. Parent samples are the even samples of the level below
-// (decimation), so every parent vertex is a true source sample, and the child
-// triangulation refines the parent's: the geometric error of a tile is bounded
-// by max over children (child error + largest child-vertex deviation from the
-// parent surface), which is conservative and never below a child's error.
+// (decimation), so every parent vertex is a true source sample and the leaf
+// triangulation refines every coarser one. A tile's geometric error is exact
+// (the largest deviation over the leaf samples under it) inside a block, and a
+// conservative bound above the blocks (max over children of child error +
+// largest child-vertex deviation from the parent surface); it never falls
+// below a child's error. doc/tile-store.md has the details.
 
 #include <datatools/DemSource.h>
 #include <terrain/Result.h>
