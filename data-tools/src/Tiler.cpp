@@ -1,5 +1,6 @@
 #include <datatools/Tiler.h>
 
+#include "LargeBuffer.h"
 #include <datatools/StoreWriter.h>
 #include <datatools/VoidFill.h>
 #include <terrain/GeoFrame.h>
@@ -62,8 +63,8 @@ struct LevelRaster {
   int ty0 = 0;
   int tiles = 1;
   int n = 0;
-  std::vector<float> raw;
-  std::vector<std::uint8_t> filled;
+  LargeBuffer<float> raw;
+  LargeBuffer<std::uint8_t> filled;
 
   float at(int col, int row) const { return raw[std::size_t(row) * n + col]; }
 };
@@ -179,7 +180,9 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
   const int ox = tx * T, oy = ty * T;
   const double scale = std::abs(ctx.description.heightScale);
 
-  std::vector<float> samples(std::size_t(T + 1) * (T + 1));
+  // Reused per thread: a fresh 264 KB buffer per tile costs page faults.
+  thread_local std::vector<float> samples;
+  samples.resize(std::size_t(T + 1) * (T + 1));
   for (int j = 0; j <= T; ++j) {
     std::copy_n(r.raw.begin() + std::ptrdiff_t(oy + j) * r.n + ox, T + 1,
                 samples.begin() + std::ptrdiff_t(j) * (T + 1));
@@ -394,8 +397,8 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
 
   std::map<std::pair<int, int>, BlockRoot> roots;
   // Buffers reused from block to block: fresh pages cost more than the work.
-  std::vector<float> window;
-  std::vector<std::uint8_t> voids;
+  LargeBuffer<float> window;
+  LargeBuffer<std::uint8_t> voids;
   std::vector<LevelRaster> pyramid(grid.levels);
   std::uint64_t filledTotal = 0;
   const bool integer = description.sampleType != terrain::SampleType::Float32;
