@@ -47,12 +47,17 @@ public:
   void resize(std::size_t n) {
     if (n > capacity_) {
       constexpr std::size_t kHuge = std::size_t{2} << 20;
-      const std::size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
-      void* p = std::aligned_alloc(kHuge, bytes);
+      // Small buffers (a block root tile) stay exact: rounding them up to a
+      // huge page would multiply the memory of the many that are kept.
+      const bool huge = n * sizeof(T) >= 4 * kHuge;
+      const std::size_t bytes = huge ? (n * sizeof(T) + kHuge - 1) / kHuge * kHuge : n * sizeof(T);
+      void* p = huge ? std::aligned_alloc(kHuge, bytes) : std::malloc(bytes);
       if (p == nullptr) {
         throw std::bad_alloc();
       }
-      ::madvise(p, bytes, MADV_HUGEPAGE); // a hint: ignored where THP is off
+      if (huge) {
+        ::madvise(p, bytes, MADV_HUGEPAGE); // a hint: ignored where THP is off
+      }
       if (size_ > 0) {
         std::memcpy(p, data_, size_ * sizeof(T));
       }

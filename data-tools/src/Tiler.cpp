@@ -14,6 +14,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <limits>
@@ -30,8 +31,6 @@ using terrain::TileKey;
 namespace {
 
 constexpr std::uint64_t kMiB = 1ull << 20;
-// Memory the process needs besides the blocks: code, GDAL, index, buffers.
-constexpr std::uint64_t kFixedOverhead = 48 * kMiB;
 // Runs fn(i) for i in [0, n) on up to `threads` threads.
 template <typename Fn> void parallelFor(std::size_t n, int threads, Fn&& fn) {
   const std::size_t workers = std::min<std::size_t>(std::max(threads, 1), n);
@@ -312,13 +311,21 @@ struct BlockRoot {
   ChildInfo info;
 };
 
-std::uint64_t blockBytes(const TileGrid& g, int blockLevel, int margin) {
+// Peak memory of tiling with blocks at `blockLevel`, on top of what the
+// process already holds (`base`: libraries, GDAL and its cache, the source).
+std::uint64_t plannedBytes(const TileGrid& g, int blockLevel, int margin, int threads, std::uint64_t base) {
+  const std::uint64_t T1 = std::uint64_t(g.tileSize) + 1, T2 = 2 * std::uint64_t(g.tileSize) + 1;
   const std::int64_t side = std::int64_t{g.tileSize} << (g.leafLevel() - blockLevel);
   const std::int64_t wx = std::min<std::int64_t>(side + 1, g.width) + 2 * margin;
   const std::int64_t wy = std::min<std::int64_t>(side + 1, g.height) + 2 * margin;
-  const std::uint64_t window = std::uint64_t(wx) * wy * 9;               // raw, flags, read scratch
-  const std::uint64_t raster = std::uint64_t(side + 1) * (side + 1) * 9; // raw, flags, levels, output
-  return window + raster;
+  const std::uint64_t window = std::uint64_t(wx) * wy * 5;                // raw + void flags
+  const std::uint64_t pyramid = std::uint64_t(side + 1) * (side + 1) * 7; // raw + fill flags, all levels
+  const std::uint64_t output = std::uint64_t(side + 1) * (side + 1);      // one level's encoded tiles
+  // Kept block roots, the recursion above them, per-thread codec scratch.
+  const std::uint64_t roots = std::uint64_t(g.tilesX(blockLevel)) * g.tilesY(blockLevel) * T1 * T1 * 5;
+  const std::uint64_t upper = std::uint64_t(blockLevel) * (T2 * T2 + T1 * T1) * 5;
+  const std::uint64_t scratch = std::uint64_t(threads + 1) * (T1 * T1 * 12 + 2 * kMiB);
+  return base + window + pyramid + output + roots + upper + scratch;
 }
 
 std::string utcNow() {
@@ -332,16 +339,24 @@ std::string utcNow() {
 
 } // namespace
 
-std::uint64_t peakResidentBytes() {
+namespace {
+
+// A "Vm...:  N kB" line of /proc/self/status, in bytes.
+std::uint64_t procStatusBytes(const char* key) {
   std::ifstream status("/proc/self/status");
   std::string line;
+  const std::size_t n = std::strlen(key);
   while (std::getline(status, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) {
-      return std::stoull(line.substr(6)) * 1024;
+    if (line.compare(0, n, key) == 0) {
+      return std::stoull(line.substr(n)) * 1024;
     }
   }
   return 0;
 }
+
+} // namespace
+
+std::uint64_t peakResidentBytes() { return procStatusBytes("VmHWM:"); }
 
 Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
                                const TilerOptions& options, const Progress& progress) {
@@ -362,19 +377,24 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   TileGrid grid{T, TileGrid::levelsFor(source->width(), source->height(), T), source->width(), source->height()};
   const int margin = source->mayHaveVoids() ? options.voidRadius : 0;
 
-  // The largest blocks that fit the budget.
+  // The largest blocks that fit the budget, counting what the process
+  // already holds (measured, not guessed).
+  const int threads = std::max(1, options.threads);
+  const std::uint64_t base = procStatusBytes("VmRSS:") + static_cast<std::uint64_t>(GDALGetCacheMax64());
   int blockLevel = -1;
+  std::uint64_t smallest = std::numeric_limits<std::uint64_t>::max();
   for (int b = 0; b <= grid.leafLevel(); ++b) {
-    if (kFixedOverhead + blockBytes(grid, b, margin) <= options.memoryBytes) {
+    const std::uint64_t need = plannedBytes(grid, b, margin, threads, base);
+    smallest = std::min(smallest, need);
+    if (need <= options.memoryBytes) {
       blockLevel = b;
       break;
     }
   }
   if (blockLevel < 0) {
-    return fail("memory budget of " + std::to_string(options.memoryBytes / kMiB) + " MiB is too small: one block of " +
-                std::to_string(T) + " samples needs " +
-                std::to_string((kFixedOverhead + blockBytes(grid, grid.leafLevel(), margin)) / kMiB + 1) +
-                " MiB (raise --memory or lower --tile-size)");
+    return fail("memory budget of " + std::to_string(options.memoryBytes / kMiB) + " MiB is too small for " +
+                std::to_string(grid.width) + "x" + std::to_string(grid.height) + " samples: it needs at least " +
+                std::to_string(smallest / kMiB + 1) + " MiB (raise --memory, or lower --tile-size or --threads)");
   }
   const int blockSide = T << (grid.leafLevel() - blockLevel);
   const int blockTiles = 1 << (grid.leafLevel() - blockLevel);
@@ -384,7 +404,7 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     return fail(writer.error());
   }
   std::vector<terrain::LevelStats> stats(grid.levels);
-  const Context ctx{grid, options, description, *writer, stats, std::max(1, options.threads)};
+  const Context ctx{grid, options, description, *writer, stats, threads};
 
   // Blocks in Z-order.
   std::vector<std::pair<std::uint64_t, TileKey>> blocks;

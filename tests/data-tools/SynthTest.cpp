@@ -63,3 +63,24 @@ TEST(Synth, UnwritablePathIsAnError) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("/nonexistent-dir/x.tif"), std::string::npos) << r.error();
 }
+
+TEST(Synth, TilerStaysWithinItsMemoryBudgetOutOfCore) {
+  ScratchDir dir;
+  datatools::SynthOptions o;
+  o.size = 4097;
+  ASSERT_TRUE(datatools::synthesize(dir / "dem.tif", o, {}).ok());
+  for (const int budget : {96, 160}) {
+    const auto r = runTile("build " + quote(dir / "dem.tif") + " -o " + quote(dir / "store") + " --force --memory " +
+                           std::to_string(budget) + "M");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    double peak = 0, reported = 0;
+    const auto at = r.output.find("peak memory ");
+    ASSERT_NE(at, std::string::npos) << r.output;
+    ASSERT_EQ(std::sscanf(r.output.c_str() + at, "peak memory %lf MiB (budget %lf MiB)", &peak, &reported), 2);
+    EXPECT_EQ(reported, budget);
+    EXPECT_LE(peak, budget) << r.output;
+    EXPECT_NE(r.output.find("blocks"), std::string::npos);
+  }
+  // And the store is whole.
+  EXPECT_EQ(runTile("verify " + quote(dir / "store")).exitCode, 0);
+}

@@ -288,7 +288,7 @@ TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
   ScratchDir dir;
   const TileStore whole = build({west, east}, dir / "whole");
   datatools::TilerOptions small;
-  small.memoryBytes = 64ull << 20;
+  small.memoryBytes = 100ull << 20; // blocks of 1024 or 512 cells
   auto report = datatools::buildStore({west, east}, dir / "blocks", small, {});
   ASSERT_TRUE(report.ok()) << report.error();
   EXPECT_GT(report->blocks, 4);
