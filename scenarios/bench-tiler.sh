@@ -22,7 +22,7 @@ median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] 
 measure() { /usr/bin/time -f "%e %M" -o "$work/time.txt" "$@" >/dev/null 2>"$work/stderr.txt" || {
   cat "$work/stderr.txt" >&2; exit 1; }; cat "$work/time.txt"; }
 
-printf '%-7s %12s %8s %10s %9s %12s %13s %10s %8s\n' size samples cp_s gdaladdo_s tiler_s tiler_Ms/s tiler_peak_MiB budget ratio
+printf '%-7s %12s %7s %8s %10s %9s %12s %13s %10s %8s\n' size samples levels cp_s gdaladdo_s tiler_s tiler_Ms/s tiler_peak_MiB budget ratio
 for n in "${sizes[@]}"; do
   dem="$work/synth-$n.tif"
   [ -f "$dem" ] || "$tile" --quiet synth --size "$n" --seed 1 "$dem" >/dev/null
@@ -44,8 +44,8 @@ for n in "${sizes[@]}"; do
   addo_s=$(printf '%s\n' "${addo_t[@]}" | median)
   tile_s=$(printf '%s\n' "${tile_t[@]}" | median)
   peak=$(printf '%s\n' "${tile_m[@]}" | sort -g | tail -1)
-  awk -v n="$n" -v c="$cp_s" -v a="$addo_s" -v t="$tile_s" -v p="$peak" -v b="$memory" 'BEGIN {
-    s = n * n; printf "%-7d %12d %8.2f %10.2f %9.2f %12.1f %13.1f %10s %8.2f\n", n, s, c, a, t, s / t / 1e6, p / 1024, b, t / a }'
+  awk -v n="$n" -v l="$levels" -v c="$cp_s" -v a="$addo_s" -v t="$tile_s" -v p="$peak" -v b="$memory" 'BEGIN {
+    s = n * n; printf "%-7d %12d %7d %8.2f %10.2f %9.2f %12.1f %13.1f %10s %8.2f\n", n, s, l, c, a, t, s / t / 1e6, p / 1024, b, t / a }'
 done
-echo "(medians of $reps runs; peak = largest of them; ratio = tiler / gdaladdo; overview levels: $factors)"
+echo "(medians of $reps runs; peak = largest of them; ratio = tiler / gdaladdo; gdaladdo builds levels-1 overviews, factors 2..2^(levels-1))"
 rm -rf "$work/probe.store" "$work/bench.store" "$work/time.txt" "$work/stderr.txt"
