@@ -1,4 +1,6 @@
 add_library(terrain
+  src/Camera.cpp
+  src/LodSelector.cpp
   src/GeoFrame.cpp
   src/StoreFormat.cpp
   src/TileCodec.cpp
@@ -7,5 +9,6 @@ add_library(terrain
 add_library(parterra::terrain ALIAS terrain)
 parterra_target(terrain)
 target_include_directories(terrain PUBLIC include)
+target_link_libraries(terrain PUBLIC glm::glm)
 target_link_libraries(terrain
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::GEOLIB)

@@ -17,6 +17,7 @@ endfunction()
 
 parterra_test(terrain_tests
   terrain/GeoFrameTest.cpp
+  terrain/LodSelectorTest.cpp
   terrain/StoreFormatTest.cpp
   terrain/TileCodecTest.cpp
   terrain/TileGridTest.cpp)

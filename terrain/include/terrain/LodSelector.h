@@ -1,0 +1,99 @@
+#pragma once
+// LOD selection and view-frustum culling (pure code: no GL, no I/O).
+//
+// select() walks the quadtree from the root: tiles whose bounding box lies
+// outside the frustum are culled; a visible tile is refined while its
+// screen-space error (geometric error projected at its distance for the
+// viewport height and field of view) exceeds the pixel threshold. Tiles are
+// refined largest error first, so the triangle and memory budgets cap the
+// selection where it matters least. A tile is only replaced by its children
+// when all its visible children are resident; otherwise the tile itself is
+// drawn and the children go on the fetch list. So the rendering set covers
+// the visible terrain exactly once and never waits for the disk.
+//
+// A LodSelector is immutable after construction; select() may be called from
+// any thread.
+
+#include <terrain/Camera.h>
+#include <terrain/TileGrid.h>
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace terrain {
+
+class TileStore;
+
+// What selection needs to know of one tile.
+struct TileInfo {
+  Box bounds;                 // metric frame, from the stored min/max heights
+  float error = 0;            // geometric error, metres
+  std::int64_t triangles = 0; // what drawing it costs, skirts included
+  std::uint64_t bytes = 0;    // its GPU footprint
+  bool exists = false;
+};
+
+// Bounding boxes and costs of every tile of a store.
+class TileTable {
+public:
+  // `bytesPerVertex`: GPU bytes of one vertex (for the memory budget).
+  static TileTable fromStore(const TileStore& store, std::uint64_t bytesPerVertex = 32);
+  TileTable(TileGrid grid, std::vector<std::vector<TileInfo>> levels);
+
+  const TileGrid& grid() const { return grid_; }
+  const TileInfo& at(const TileKey& k) const {
+    return levels_[k.level][std::size_t(k.y) * grid_.tilesX(k.level) + k.x];
+  }
+  bool contains(const TileKey& k) const { return grid_.contains(k) && at(k).exists; }
+
+private:
+  TileGrid grid_;
+  std::vector<std::vector<TileInfo>> levels_;
+};
+
+struct SelectionOptions {
+  double pixelThreshold = 1.0;     // largest screen-space error allowed, pixels
+  std::int64_t triangleBudget = 0; // 0: no limit
+  std::uint64_t memoryBudget = 0;  // bytes of the selected tiles, 0: no limit
+};
+
+struct RenderTile {
+  TileKey key;
+  std::int64_t triangles = 0;
+  ScreenRect rect;        // screen-space bounding rectangle
+  double screenError = 0; // pixels
+  double distance = 0;    // metres from the camera to the box
+};
+
+struct FetchRequest {
+  TileKey key;
+  double priority = 0; // larger first: the screen-space error it would remove
+};
+
+struct RenderingSet {
+  std::vector<RenderTile> tiles;   // spatially coherent (Z) order; disjoint, covering the visible terrain
+  std::vector<FetchRequest> fetch; // wanted but not resident, by priority
+  std::int64_t triangles = 0;
+  std::uint64_t bytes = 0;
+  double maxScreenError = 0;      // over the drawn tiles, pixels
+  std::vector<int> tilesPerLevel; // drawn tiles per level
+  bool budgetLimited = false;     // a budget stopped a refinement
+};
+
+class LodSelector {
+public:
+  explicit LodSelector(TileTable table);
+  const TileTable& table() const { return table_; }
+
+  // `resident(key)`: whether a tile can be drawn now (empty: all are).
+  RenderingSet select(const Camera& camera, const SelectionOptions& options,
+                      const std::function<bool(const TileKey&)>& resident = {}) const;
+  // Screen-space error of tile `k` seen by `camera`, pixels.
+  double screenError(const Camera& camera, const TileKey& k) const;
+
+private:
+  TileTable table_;
+};
+
+} // namespace terrain

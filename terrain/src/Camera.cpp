@@ -1,0 +1,109 @@
+#include <terrain/Camera.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace terrain {
+
+double Box::distance(const glm::dvec3& p) const {
+  const glm::dvec3 q = glm::clamp(p, lo, hi);
+  return glm::length(p - q);
+}
+
+glm::dvec3 Camera::forward() const { return glm::normalize(target - position); }
+
+glm::dvec3 Camera::right() const {
+  glm::dvec3 r = glm::cross(forward(), up);
+  if (glm::length(r) < 1e-12) { // looking straight along `up`: any right will do
+    r = glm::cross(forward(), glm::dvec3(0.0, 1.0, 0.0));
+  }
+  return glm::normalize(r);
+}
+
+glm::dvec3 Camera::trueUp() const { return glm::cross(right(), forward()); }
+
+glm::dmat4 Camera::view() const {
+  const glm::dvec3 f = forward(), r = right(), u = trueUp();
+  glm::dmat4 m(1.0);
+  m[0][0] = r.x;
+  m[1][0] = r.y;
+  m[2][0] = r.z;
+  m[0][1] = u.x;
+  m[1][1] = u.y;
+  m[2][1] = u.z;
+  m[0][2] = -f.x;
+  m[1][2] = -f.y;
+  m[2][2] = -f.z;
+  m[3][0] = -glm::dot(r, position);
+  m[3][1] = -glm::dot(u, position);
+  m[3][2] = glm::dot(f, position);
+  return m;
+}
+
+glm::dmat4 Camera::projection() const {
+  const double t = 1.0 / std::tan(0.5 * fovY);
+  const double aspect = double(width) / double(height);
+  glm::dmat4 p(0.0);
+  p[0][0] = t / aspect;
+  p[1][1] = t;
+  // Reversed-Z, infinite far: z_clip = near, w_clip = -z_eye, so depth = near / distance.
+  p[2][3] = -1.0;
+  p[3][2] = nearPlane;
+  return p;
+}
+
+double Camera::pixelsPerMetre(double distance) const {
+  return double(height) / (2.0 * std::max(distance, nearPlane) * std::tan(0.5 * fovY));
+}
+
+Frustum::Frustum(const Camera& camera) : camera_(camera), viewProjection_(camera.projection() * camera.view()) {
+  const glm::dvec3 f = camera.forward(), r = camera.right(), u = camera.trueUp();
+  const double tanY = std::tan(0.5 * camera.fovY);
+  const double tanX = tanY * double(camera.width) / double(camera.height);
+  auto plane = [&](const glm::dvec3& n) {
+    const glm::dvec3 unit = glm::normalize(n);
+    return glm::dvec4(unit, -glm::dot(unit, camera.position));
+  };
+  planes_[0] = plane(f * tanX + r);
+  planes_[1] = plane(f * tanX - r);
+  planes_[2] = plane(f * tanY + u);
+  planes_[3] = plane(f * tanY - u);
+  planes_[4] = glm::dvec4(f, -glm::dot(f, camera.position) - camera.nearPlane);
+}
+
+bool Frustum::intersects(const Box& box) const {
+  for (const auto& p : planes_) {
+    // The box corner furthest along the plane normal.
+    const glm::dvec3 v(p.x >= 0 ? box.hi.x : box.lo.x, p.y >= 0 ? box.hi.y : box.lo.y, p.z >= 0 ? box.hi.z : box.lo.z);
+    if (glm::dot(glm::dvec3(p), v) + p.w < 0) {
+      return false;
+    }
+  }
+  return true;
+}
+
+ScreenRect Frustum::screenRect(const Box& box) const {
+  const ScreenRect full{0, 0, camera_.width, camera_.height};
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec3 p((c & 1) != 0 ? box.hi.x : box.lo.x, (c & 2) != 0 ? box.hi.y : box.lo.y,
+                       (c & 4) != 0 ? box.hi.z : box.lo.z);
+    const glm::dvec4 clip = viewProjection_ * glm::dvec4(p, 1.0);
+    if (clip.w < camera_.nearPlane) {
+      return full; // behind or at the near plane: no finite projection
+    }
+    const double sx = (clip.x / clip.w * 0.5 + 0.5) * camera_.width;
+    const double sy = (0.5 - clip.y / clip.w * 0.5) * camera_.height;
+    x0 = std::min(x0, sx);
+    x1 = std::max(x1, sx);
+    y0 = std::min(y0, sy);
+    y1 = std::max(y1, sy);
+  }
+  auto clampTo = [](double v, int hi) { return static_cast<int>(std::clamp(v, 0.0, double(hi))); };
+  return ScreenRect{clampTo(std::floor(x0), camera_.width), clampTo(std::floor(y0), camera_.height),
+                    clampTo(std::ceil(x1), camera_.width), clampTo(std::ceil(y1), camera_.height)};
+}
+
+} // namespace terrain

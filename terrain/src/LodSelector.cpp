@@ -1,0 +1,175 @@
+#include <terrain/GeoFrame.h>
+#include <terrain/LodSelector.h>
+#include <terrain/TileStore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+
+namespace terrain {
+
+namespace {
+
+constexpr double kEarthRadius = 6.371e6;
+
+// Key of the tile's north-west leaf sample on the Z-order curve: sorting by it
+// orders disjoint tiles of mixed levels spatially.
+std::uint64_t leafMorton(const TileGrid& g, const TileKey& k) {
+  const int shift = g.leafLevel() - k.level;
+  return mortonCode(static_cast<std::uint32_t>(k.x) << shift, static_cast<std::uint32_t>(k.y) << shift);
+}
+
+} // namespace
+
+TileTable::TileTable(TileGrid grid, std::vector<std::vector<TileInfo>> levels)
+    : grid_(grid), levels_(std::move(levels)) {}
+
+TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVertex) {
+  const TileGrid& g = store.grid();
+  const GeoFrame frame(store.manifest());
+  std::vector<std::vector<TileInfo>> levels(g.levels);
+  for (int l = 0; l < g.levels; ++l) {
+    levels[l].resize(std::size_t(g.tilesX(l)) * g.tilesY(l));
+  }
+  const int T = g.tileSize;
+  for (const TileEntry& e : store.entries()) {
+    TileInfo& info = levels[e.key.level][std::size_t(e.key.y) * g.tilesX(e.key.level) + e.key.x];
+    info.exists = true;
+    info.error = e.error;
+    const int vx = g.validX(e.key), vy = g.validY(e.key);
+    // Cells, plus a skirt around the tile's four edges.
+    info.triangles = 2LL * (vx - 1) * (vy - 1) + 4LL * (vx - 1) + 4LL * (vy - 1);
+    info.bytes = std::uint64_t(T + 1) * (T + 1) * bytesPerVertex + std::uint64_t(T) * T * 6 * 4;
+    // Box of a lattice of the tile's data area at its lowest and highest
+    // heights, padded for the curvature between lattice points.
+    const double step = double(g.step(e.key.level));
+    const double x0 = double(g.leafX(e.key)), y0 = double(g.leafY(e.key));
+    const double x1 = std::min(x0 + (vx - 1) * step, double(g.width - 1));
+    const double y1 = std::min(y0 + (vy - 1) * step, double(g.height - 1));
+    constexpr int kLattice = 8;
+    Box b{glm::dvec3(1e300), glm::dvec3(-1e300)};
+    for (int j = 0; j <= kLattice; ++j) {
+      for (int i = 0; i <= kLattice; ++i) {
+        for (const float h : {e.minHeight, e.maxHeight}) {
+          const auto p = frame.toMetric(x0 + (x1 - x0) * i / kLattice, y0 + (y1 - y0) * j / kLattice, h);
+          b.lo = glm::min(b.lo, glm::dvec3(p[0], p[1], p[2]));
+          b.hi = glm::max(b.hi, glm::dvec3(p[0], p[1], p[2]));
+        }
+      }
+    }
+    if (frame.kind() == FrameKind::Geographic) {
+      const double span = std::max(b.hi.x - b.lo.x, b.hi.y - b.lo.y) / kLattice;
+      const double pad = span * span / (4 * kEarthRadius) + 1.0;
+      b.lo -= glm::dvec3(pad);
+      b.hi += glm::dvec3(pad);
+    }
+    info.bounds = b;
+  }
+  return TileTable(g, std::move(levels));
+}
+
+LodSelector::LodSelector(TileTable table) : table_(std::move(table)) {}
+
+double LodSelector::screenError(const Camera& camera, const TileKey& k) const {
+  const TileInfo& info = table_.at(k);
+  return info.error * camera.pixelsPerMetre(info.bounds.distance(camera.position));
+}
+
+RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& options,
+                                 const std::function<bool(const TileKey&)>& resident) const {
+  const TileGrid& g = table_.grid();
+  const Frustum frustum(camera);
+  auto isResident = [&](const TileKey& k) { return !resident || resident(k); };
+  RenderingSet set;
+  set.tilesPerLevel.assign(g.levels, 0);
+
+  struct Candidate {
+    TileKey key;
+    double error;
+    bool operator<(const Candidate& o) const { return error < o.error; }
+  };
+  const TileKey root{0, 0, 0};
+  if (!table_.contains(root) || !frustum.intersects(table_.at(root).bounds)) {
+    return set;
+  }
+  if (!isResident(root)) {
+    set.fetch.push_back({root, 1e30});
+    return set;
+  }
+  std::priority_queue<Candidate> open;
+  open.push({root, screenError(camera, root)});
+  std::vector<Candidate> drawn;
+  std::int64_t triangles = table_.at(root).triangles;
+  std::uint64_t bytes = table_.at(root).bytes;
+
+  while (!open.empty()) {
+    const Candidate c = open.top();
+    open.pop();
+    if (c.error <= options.pixelThreshold || c.key.level == g.leafLevel()) {
+      drawn.push_back(c);
+      continue;
+    }
+    std::vector<TileKey> children;
+    for (int q = 0; q < 4; ++q) {
+      const TileKey child{c.key.level + 1, 2 * c.key.x + (q & 1), 2 * c.key.y + (q >> 1)};
+      if (table_.contains(child) && frustum.intersects(table_.at(child).bounds)) {
+        children.push_back(child);
+      }
+    }
+    if (children.empty()) {
+      continue; // only the parent's looser box reached into the frustum
+    }
+    std::int64_t moreTriangles = -table_.at(c.key).triangles;
+    std::int64_t moreBytes = -static_cast<std::int64_t>(table_.at(c.key).bytes);
+    bool allResident = true;
+    for (const TileKey& k : children) {
+      moreTriangles += table_.at(k).triangles;
+      moreBytes += static_cast<std::int64_t>(table_.at(k).bytes);
+      allResident = allResident && isResident(k);
+    }
+    const bool overTriangles = options.triangleBudget > 0 && triangles + moreTriangles > options.triangleBudget;
+    const bool overBytes = options.memoryBudget > 0 && static_cast<std::int64_t>(bytes) + moreBytes >
+                                                           static_cast<std::int64_t>(options.memoryBudget);
+    if (overTriangles || overBytes) {
+      set.budgetLimited = true;
+      drawn.push_back(c);
+      continue;
+    }
+    if (!allResident) {
+      for (const TileKey& k : children) {
+        if (!isResident(k)) {
+          set.fetch.push_back({k, c.error});
+        }
+      }
+      drawn.push_back(c); // the best available ancestor stands in meanwhile
+      continue;
+    }
+    triangles += moreTriangles;
+    bytes = static_cast<std::uint64_t>(static_cast<std::int64_t>(bytes) + moreBytes);
+    for (const TileKey& k : children) {
+      open.push({k, screenError(camera, k)});
+    }
+  }
+
+  std::sort(drawn.begin(), drawn.end(),
+            [&](const Candidate& a, const Candidate& b) { return leafMorton(g, a.key) < leafMorton(g, b.key); });
+  for (const Candidate& c : drawn) {
+    const TileInfo& info = table_.at(c.key);
+    RenderTile t;
+    t.key = c.key;
+    t.triangles = info.triangles;
+    t.rect = frustum.screenRect(info.bounds);
+    t.screenError = c.error;
+    t.distance = info.bounds.distance(camera.position);
+    set.triangles += t.triangles;
+    set.bytes += info.bytes;
+    set.maxScreenError = std::max(set.maxScreenError, c.error);
+    set.tilesPerLevel[c.key.level] += 1;
+    set.tiles.push_back(t);
+  }
+  std::stable_sort(set.fetch.begin(), set.fetch.end(),
+                   [](const FetchRequest& a, const FetchRequest& b) { return a.priority > b.priority; });
+  return set;
+}
+
+} // namespace terrain
