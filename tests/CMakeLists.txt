@@ -19,6 +19,7 @@ parterra_test(terrain_tests
   terrain/GeoFrameTest.cpp
   terrain/LodSelectorTest.cpp
   terrain/StoreFormatTest.cpp
+  terrain/TileCacheTest.cpp
   terrain/TileCodecTest.cpp
   terrain/TileGridTest.cpp)
 target_link_libraries(terrain_tests PRIVATE PkgConfig::GEOLIB)

@@ -134,7 +134,7 @@ const TileEntry* TileStore::find(const TileKey& key) const {
   return i < 0 ? nullptr : &state_->entries[i];
 }
 
-Result<std::vector<std::uint8_t>> TileStore::readPayload(const TileEntry& e) const {
+Result<std::vector<std::uint8_t>> TileStore::readPayload(const TileEntry& e, Cache cache) const {
   const std::string where = state_->where(e.key);
   if (e.offset < kPackHeaderBytes || e.offset + e.storedBytes > state_->packBytes) {
     return fail(where + ": bytes " + std::to_string(e.offset) + ".." + std::to_string(e.offset + e.storedBytes) +
@@ -154,10 +154,13 @@ Result<std::vector<std::uint8_t>> TileStore::readPayload(const TileEntry& e) con
     }
     done += static_cast<std::size_t>(got);
   }
+  if (cache == Cache::Drop) {
+    ::posix_fadvise(state_->fd, static_cast<off_t>(e.offset), static_cast<off_t>(e.storedBytes), POSIX_FADV_DONTNEED);
+  }
   return bytes;
 }
 
-Result<Tile> TileStore::read(const TileKey& key) const {
+Result<Tile> TileStore::read(const TileKey& key, Cache cache) const {
   const TileGrid& g = state_->grid;
   if (!g.contains(key)) {
     std::string range = key.level >= 0 && key.level < g.levels
@@ -170,7 +173,7 @@ Result<Tile> TileStore::read(const TileKey& key) const {
   if (e == nullptr) {
     return fail(state_->where(key) + ": missing from the index");
   }
-  auto payload = readPayload(*e);
+  auto payload = readPayload(*e, cache);
   if (!payload) {
     return fail(payload.error());
   }

@@ -43,10 +43,15 @@ public:
   const TileEntry* find(const TileKey& key) const;
   std::uint64_t packBytes() const;
 
+  // How a read treats the OS page cache.
+  enum class Cache {
+    Keep, // normal buffered read
+    Drop, // evict the bytes from the page cache afterwards, so the next read is cold
+  };
   // Reads, decodes and checks one tile.
-  Result<Tile> read(const TileKey& key) const;
+  Result<Tile> read(const TileKey& key, Cache cache = Cache::Keep) const;
   // The stored (compressed) bytes of one entry, checked against the pack size.
-  Result<std::vector<std::uint8_t>> readPayload(const TileEntry& entry) const;
+  Result<std::vector<std::uint8_t>> readPayload(const TileEntry& entry, Cache cache = Cache::Keep) const;
 
   double toMetres(float raw) const { return raw * manifest().heightScale + manifest().heightOffset; }
 

@@ -1,0 +1,118 @@
+#pragma once
+// TileCache: the RAM pool of decoded tiles (the thesis's RAM pool and
+// loaders, chapter 6), shared by every consumer of one store.
+//
+//  - A byte budget with least-recently-used eviction. The budget bounds the
+//    bytes the pool holds; a tile evicted while a consumer still holds its
+//    shared_ptr lives on until that consumer lets go.
+//  - One copy of each tile however many consumers ask for it: a tile is
+//    loaded once, and a tile being loaded is never loaded again meanwhile.
+//  - Loader threads read from the store asynchronously, highest priority
+//    first across all consumers.
+//  - Each consumer has one request queue; request() replaces it, so requests
+//    the view has moved away from are cancelled before they are read.
+//  - A storage model (bandwidth, per-read latency, one device) can make the
+//    store behave like an HDD or a slow network share, and reads can drop
+//    their bytes from the OS page cache so cold reads stay cold.
+// All methods are thread-safe.
+
+#include <terrain/LodSelector.h>
+#include <terrain/TileStore.h>
+
+#include <condition_variable>
+#include <cstdint>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+namespace terrain {
+
+struct StorageModel {
+  double bandwidth = 0; // bytes per second, 0: as fast as the real disk
+  double latency = 0;   // seconds per read (seek + rotation)
+  // The thesis's local HDD: 140 MB/s, 8 ms per read.
+  static StorageModel hdd() { return {140e6, 0.008}; }
+  // A share on a 1 Gbit network: 110 MB/s, 2 ms per read.
+  static StorageModel network() { return {110e6, 0.002}; }
+};
+
+struct CacheOptions {
+  std::uint64_t budgetBytes = 512ull << 20; // decoded tiles held by the pool
+  int loaderThreads = 2;                    // asynchronous readers
+  StorageModel storage;                     // default: no model
+  bool dropPageCache = false;               // evict read bytes from the OS page cache
+};
+
+struct CacheStats {
+  std::vector<std::int64_t> hits;   // get() found the tile, per level
+  std::vector<std::int64_t> misses; // get() did not, per level
+  std::int64_t loads = 0;           // tiles read from the store
+  std::int64_t evictions = 0;
+  std::int64_t cancelled = 0;  // requests dropped before they were read
+  std::int64_t failures = 0;   // reads that failed (see errors())
+  std::uint64_t bytesRead = 0; // stored (compressed) bytes read
+  double modelledSeconds = 0;  // device time the storage model charged
+};
+
+class TileCache {
+public:
+  TileCache(const TileStore& store, CacheOptions options);
+  ~TileCache();
+  TileCache(const TileCache&) = delete;
+  TileCache& operator=(const TileCache&) = delete;
+
+  // A new consumer (a renderer, a rank's frame loop); returns its id.
+  int addConsumer();
+  // Replaces the consumer's wanted tiles; those no longer wanted are cancelled.
+  void request(int consumer, const std::vector<FetchRequest>& wanted);
+  // The tile if resident (a hit, which refreshes its LRU position), else
+  // nullptr (a miss). Never blocks on the disk.
+  std::shared_ptr<const Tile> get(const TileKey& key);
+  // Whether the tile is resident, without touching LRU order or statistics.
+  bool resident(const TileKey& key) const;
+  // Blocks until no request is pending or being read (tests, warm-up).
+  void waitIdle();
+
+  CacheStats stats() const;
+  std::uint64_t residentBytes() const;
+  std::size_t residentTiles() const;
+  // Messages of failed reads, each naming the store and the tile.
+  std::vector<std::string> errors() const;
+  static std::uint64_t tileBytes(const Tile& tile);
+
+private:
+  struct Entry {
+    std::shared_ptr<const Tile> tile;
+    std::list<std::uint64_t>::iterator lru;
+  };
+  static std::uint64_t code(const TileKey& k);
+  static TileKey decode(std::uint64_t code);
+  void loaderLoop();
+  // Device time for one read under the storage model (serialised like one disk).
+  void chargeStorage(std::uint64_t bytes);
+
+  const TileStore& store_;
+  const CacheOptions options_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::condition_variable idle_;
+  std::unordered_map<std::uint64_t, Entry> resident_;
+  std::list<std::uint64_t> lru_; // front: most recently used
+  std::uint64_t bytes_ = 0;
+  std::vector<std::vector<FetchRequest>> queues_; // per consumer, by priority
+  std::unordered_set<std::uint64_t> inFlight_;
+  std::unordered_set<std::uint64_t> failed_;
+  CacheStats stats_;
+  std::vector<std::string> errors_;
+  std::mutex device_;
+  double deviceFreeAt_ = 0; // steady-clock seconds
+  bool stop_ = false;
+  std::vector<std::thread> loaders_;
+};
+
+} // namespace terrain
