@@ -51,10 +51,12 @@ struct Input {
   GDALDataType type = GDT_Unknown;
 
   bool isVoid(float v) const {
-    if (std::isnan(v)) {
-      return true;
+    if (!std::isfinite(v)) {
+      return true; // NaN or infinite: no height at all
     }
-    if (hasNodata && static_cast<double>(v) == nodata) {
+    // Compared as the samples are read (float): a double no-data value such
+    // as -3.40282346639e+38 or -2147483647 is not exact in float.
+    if (hasNodata && v == static_cast<float>(nodata)) {
       return true;
     }
     // No terrain lies 32 km below the sea: SRTM's -32768 and EarthExplorer's
@@ -62,6 +64,19 @@ struct Input {
     return type == GDT_Int16 && v <= -32767.0f;
   }
 };
+
+// Metres per unit of a band's unit type; 0 when unknown. No unit is taken
+// for metres, as every DEM format here means it.
+double metreFactor(std::string unit) {
+  std::transform(unit.begin(), unit.end(), unit.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (unit.empty() || unit == "m" || unit == "metre" || unit == "meter" || unit == "metres" || unit == "meters") {
+    return 1.0;
+  }
+  if (unit == "ft" || unit == "foot" || unit == "feet" || unit == "us survey foot") {
+    return 0.3048;
+  }
+  return 0.0;
+}
 
 bool nearlyEqual(double a, double b, double rel) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
 
@@ -224,6 +239,15 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
                   " differs from " + first.path + "'s " + std::to_string(first.gt[1]) + " x " +
                   std::to_string(-first.gt[5]) + " (mosaic inputs must share one resolution)");
     }
+    int okA = 0, okB = 0;
+    const double scaleA = first.band->GetScale(&okA), scaleB = in.band->GetScale(&okB);
+    const double offsetA = first.band->GetOffset(&okA), offsetB = in.band->GetOffset(&okB);
+    if (scaleA != scaleB || offsetA != offsetB ||
+        metreFactor(first.band->GetUnitType()) != metreFactor(in.band->GetUnitType())) {
+      return fail(in.path + ": vertical unit, scale or offset (" + in.band->GetUnitType() + ", " +
+                  std::to_string(scaleB) + ", " + std::to_string(offsetB) + ") differ from " + first.path + "'s (" +
+                  first.band->GetUnitType() + ", " + std::to_string(scaleA) + ", " + std::to_string(offsetA) + ")");
+    }
     if (in.type != first.type) {
       return fail(in.path + ": sample type " + GDALGetDataTypeName(in.type) + " differs from " + first.path + "'s " +
                   GDALGetDataTypeName(first.type));
@@ -262,7 +286,11 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
         return in.ox <= *x && *std::next(x) <= in.ox + in.width && in.oy <= *y && *std::next(y) <= in.oy + in.height;
       });
       if (!covered) {
-        return fail("inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." +
+        std::string names;
+        for (const Input& in : s->inputs) {
+          names += (names.empty() ? "" : ", ") + in.path;
+        }
+        return fail(names + ": the inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." +
                     std::to_string(*std::next(x) - 1) + " x " + std::to_string(*y) + ".." +
                     std::to_string(*std::next(y) - 1) + " are in no input (the inputs must cover a full rectangle)");
       }
@@ -280,26 +308,30 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
         continue;
       }
       const int w = x1 - x0, h = y1 - y0;
-      std::vector<float> ra(std::size_t(w) * h), rb(ra.size());
-      std::vector<std::uint8_t> va(ra.size()), vb(ra.size());
-      std::vector<float> scratch;
-      std::fill(va.begin(), va.end(), std::uint8_t{1});
-      std::fill(vb.begin(), vb.end(), std::uint8_t{1});
-      auto r1 = s->readInto(a, x0, y0, w, h, ra.data(), va.data(), scratch);
-      if (!r1) {
-        return fail(r1.error());
-      }
-      auto r2 = s->readInto(b, x0, y0, w, h, rb.data(), vb.data(), scratch);
-      if (!r2) {
-        return fail(r2.error());
-      }
-      std::size_t compared = 0, differ = 0, firstAt = 0;
-      for (std::size_t k = 0; k < ra.size(); ++k) {
-        if (va[k] == 0 && vb[k] == 0) {
-          ++compared;
-          if (ra[k] != rb[k]) {
-            if (differ++ == 0) {
-              firstAt = k;
+      // In strips of rows, so that large overlaps need little memory.
+      const int rowsPerStrip = std::max(1, (1 << 22) / w);
+      std::vector<float> ra, rb, scratch;
+      std::vector<std::uint8_t> va, vb;
+      std::size_t compared = 0, differ = 0;
+      std::int64_t firstX = 0, firstY = 0;
+      for (int sy = y0; sy < y1; sy += rowsPerStrip) {
+        const int sh = std::min(rowsPerStrip, y1 - sy);
+        ra.resize(std::size_t(w) * sh);
+        rb.resize(ra.size());
+        va.assign(ra.size(), 1);
+        vb.assign(ra.size(), 1);
+        if (auto r = s->readInto(a, x0, sy, w, sh, ra.data(), va.data(), scratch); !r) {
+          return fail(r.error());
+        }
+        if (auto r = s->readInto(b, x0, sy, w, sh, rb.data(), vb.data(), scratch); !r) {
+          return fail(r.error());
+        }
+        for (std::size_t k = 0; k < ra.size(); ++k) {
+          if (va[k] == 0 && vb[k] == 0) {
+            ++compared;
+            if (ra[k] != rb[k] && differ++ == 0) {
+              firstX = x0 + std::int64_t(k % std::size_t(w));
+              firstY = sy + std::int64_t(k / std::size_t(w));
             }
           }
         }
@@ -307,8 +339,8 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
       if (differ > 0) {
         return fail(a.path + " and " + b.path + " overlap in " + std::to_string(w) + "x" + std::to_string(h) +
                     " samples and disagree at " + std::to_string(differ) + " of " + std::to_string(compared) +
-                    " valid samples (first at mosaic sample " + std::to_string(x0 + firstAt % w) + ", " +
-                    std::to_string(y0 + firstAt / w) + ")");
+                    " valid samples (first at mosaic sample " + std::to_string(firstX) + ", " + std::to_string(firstY) +
+                    ")");
       }
     }
   }
@@ -340,15 +372,13 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
     d.heightScale = ok != 0 && scale != 0 ? scale : 1.0;
     const double offset = first.band->GetOffset(&ok);
     d.heightOffset = ok != 0 ? offset : 0.0;
-    std::string unit = first.band->GetUnitType();
-    std::transform(unit.begin(), unit.end(), unit.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (unit == "ft" || unit == "foot" || unit == "feet" || unit == "us survey foot") {
-      d.heightScale *= 0.3048;
-      d.heightOffset *= 0.3048;
-    } else if (!(unit.empty() || unit == "m" || unit == "metre" || unit == "meter" || unit == "metres" ||
-                 unit == "meters")) {
-      return fail(first.path + ": vertical unit '" + unit + "' is not metres or feet; give --height-scale");
+    const double factor = metreFactor(first.band->GetUnitType());
+    if (factor == 0.0) {
+      return fail(first.path + ": vertical unit '" + first.band->GetUnitType() +
+                  "' is not metres or feet; give --height-scale");
     }
+    d.heightScale *= factor;
+    d.heightOffset *= factor;
   }
 
   if (referenced) {

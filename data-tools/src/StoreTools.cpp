@@ -168,7 +168,7 @@ VerifyReport verifyStore(const TileStore& store, int threads, const Progress& pr
     // Children: error, heights and decimated samples.
     if (e.key.level < grid.leafLevel()) {
       for (int c = 0; c < 4; ++c) {
-        const TileKey ck{e.key.level + 1, 2 * e.key.x + (c & 1), 2 * e.key.y + (c >> 1)};
+        const TileKey ck = e.key.child(c);
         const terrain::TileEntry* ce = store.find(ck);
         if (ce == nullptr) {
           continue;

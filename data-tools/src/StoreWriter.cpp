@@ -1,6 +1,7 @@
 #include <datatools/StoreWriter.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
@@ -139,28 +140,25 @@ Result<void> StoreWriter::finish(const terrain::Manifest& manifest) {
     return r;
   }
   std::error_code ec;
-  std::string old;
   if (fs::exists(storePath_, ec)) {
     if (!replace_) {
       return fail(storePath_ + ": appeared while tiling; not replacing it (use --force)");
     }
-    old = tempPath_ + ".old";
-    fs::rename(storePath_, old, ec);
-    if (ec) {
-      return fail(storePath_ + ": cannot move the old store aside (" + ec.message() + ")");
+    // Swap in one step: at every moment the path holds a whole store.
+    if (::renameat2(AT_FDCWD, tempPath_.c_str(), AT_FDCWD, storePath_.c_str(), RENAME_EXCHANGE) != 0) {
+      return fail(storePath_ + ": cannot swap the finished store into place (" + std::strerror(errno) + ")");
     }
-  }
-  fs::rename(tempPath_, storePath_, ec);
-  if (ec) {
-    if (!old.empty()) {
-      std::error_code ignore;
-      fs::rename(old, storePath_, ignore);
-    }
-    return fail(storePath_ + ": cannot rename the finished store into place (" + ec.message() + ")");
+    fs::remove_all(tempPath_, ec); // now the old store
+  } else if (::renameat2(AT_FDCWD, tempPath_.c_str(), AT_FDCWD, storePath_.c_str(), RENAME_NOREPLACE) != 0) {
+    return fail(storePath_ + ": cannot rename the finished store into place (" + std::strerror(errno) + ")");
   }
   done_ = true;
-  if (!old.empty()) {
-    fs::remove_all(old, ec);
+  // Make the rename itself durable.
+  const std::string parent = fs::absolute(storePath_).parent_path().string();
+  const int dir = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir >= 0) {
+    ::fsync(dir);
+    ::close(dir);
   }
   return {};
 }

@@ -106,6 +106,7 @@ void reduce(const LevelRaster& c, int T, LevelRaster& p) {
 // What a parent needs to know of a child tile.
 struct ChildInfo {
   bool exists = false;
+  double error = 0;              // the child's geometric error, metres
   double errorPlusDeviation = 0; // the child's error + its deviation from the parent surface, metres
   float minHeight = 0;           // metres, over the full-resolution data of the child
   float maxHeight = 0;
@@ -115,6 +116,7 @@ struct TileOutput {
   terrain::TileEntry entry;
   std::vector<std::uint8_t> payload;
   ChildInfo asChild;
+  std::string failure; // set when the tile could not be encoded
 };
 
 struct Context {
@@ -224,27 +226,34 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
   double error = 0;
   if (r.level < ctx.grid.leafLevel()) {
     // The children cover this tile's data at full resolution.
+    double bound = 0, childError = 0;
     for (int c = 0; c < 4; ++c) {
-      const ChildInfo& info = child(2 * key.x + (c & 1), 2 * key.y + (c >> 1));
+      const TileKey ck = key.child(c);
+      const ChildInfo& info = child(ck.x, ck.y);
       if (info.exists) {
-        error = std::max(error, info.errorPlusDeviation);
+        bound = std::max(bound, info.errorPlusDeviation);
+        childError = std::max(childError, info.error);
         minHeight = std::min(minHeight, info.minHeight);
         maxHeight = std::max(maxHeight, info.maxHeight);
       }
     }
-    if (leaf != nullptr) {
-      // Inside a block the leaf samples are at hand: the exact error.
-      error = exactError(samples, key, *leaf, ctx.grid) * scale;
-    }
-    // Both surfaces lie within the tile's height range.
-    error = std::min(error, double(maxHeight) - double(minHeight));
+    // Inside a block the leaf samples are at hand: the exact error; above,
+    // the bound. Both surfaces lie within the height range, and a parent's
+    // error is never below a child's (an exact parent error can be: a
+    // coarser grid may miss a zig-zag its children draw).
+    error = leaf != nullptr ? exactError(samples, key, *leaf, ctx.grid) * scale : bound;
+    error = std::max(std::min(error, double(maxHeight) - double(minHeight)), childError);
   }
   TileOutput out;
   auto encoded = terrain::encodeTile(samples.data(), T + 1, T + 1, ctx.description.sampleType, ctx.options.codec);
-  out.payload = std::move(encoded.bytes);
+  if (!encoded) {
+    out.failure = "tile " + key.str() + ": " + encoded.error();
+    return out;
+  }
+  out.payload = std::move(encoded->bytes);
   out.entry.key = key;
   out.entry.codec = ctx.options.codec;
-  out.entry.checksum = encoded.checksum;
+  out.entry.checksum = encoded->checksum;
   out.entry.minHeight = minHeight;
   out.entry.maxHeight = maxHeight;
   out.entry.error = static_cast<float>(error);
@@ -253,7 +262,7 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
     out.entry.error = std::nextafter(out.entry.error, std::numeric_limits<float>::infinity());
   }
   out.entry.filledVoids = filled;
-  out.asChild = ChildInfo{true, error + deviation * scale, minHeight, maxHeight};
+  out.asChild = ChildInfo{true, error, error + deviation * scale, minHeight, maxHeight};
   return out;
 }
 
@@ -298,6 +307,9 @@ Result<std::vector<ChildInfo>> emitLevel(const LevelRaster& r, const std::vector
   });
   std::vector<ChildInfo> info(std::size_t(r.tiles) * r.tiles);
   for (std::size_t k = 0; k < order.size(); ++k) {
+    if (!outputs[k].failure.empty()) {
+      return fail(outputs[k].failure);
+    }
     info[order[k].second] = outputs[k].asChild;
     if (auto e = emit(outputs[k], ctx); !e) {
       return fail(e.error());
@@ -311,21 +323,30 @@ struct BlockRoot {
   ChildInfo info;
 };
 
-// Peak memory of tiling with blocks at `blockLevel`, on top of what the
-// process already holds (`base`: libraries, GDAL and its cache, the source).
-std::uint64_t plannedBytes(const TileGrid& g, int blockLevel, int margin, int threads, std::uint64_t base) {
+struct PlanInputs {
+  int margin = 0;                    // void-fill margin (0: the source has no voids)
+  bool mosaic = false;               // several inputs: a compositing scratch window
+  std::uint64_t outputPerSample = 1; // encoded bytes per sample, at most
+  int threads = 1;
+  std::uint64_t base = 0; // resident already: libraries, GDAL and its cache, the source
+};
+
+// Peak memory of tiling with blocks at `blockLevel`.
+std::uint64_t plannedBytes(const TileGrid& g, int blockLevel, const PlanInputs& in) {
   const std::uint64_t T1 = std::uint64_t(g.tileSize) + 1, T2 = 2 * std::uint64_t(g.tileSize) + 1;
   const std::int64_t side = std::int64_t{g.tileSize} << (g.leafLevel() - blockLevel);
-  const std::int64_t wx = std::min<std::int64_t>(side + 1, g.width) + 2 * margin;
-  const std::int64_t wy = std::min<std::int64_t>(side + 1, g.height) + 2 * margin;
-  const std::uint64_t window = std::uint64_t(wx) * wy * 5;                // raw + void flags
+  const std::int64_t wx = std::min<std::int64_t>(side + 1, g.width) + 2 * in.margin;
+  const std::int64_t wy = std::min<std::int64_t>(side + 1, g.height) + 2 * in.margin;
+  // Window: raw + void flags, void-fill scratch (8 bytes per void, all void
+  // at worst), the mosaic's per-input scratch.
+  const std::uint64_t window = std::uint64_t(wx) * wy * (5 + (in.margin > 0 ? 8 : 0) + (in.mosaic ? 4 : 0));
   const std::uint64_t pyramid = std::uint64_t(side + 1) * (side + 1) * 7; // raw + fill flags, all levels
-  const std::uint64_t output = std::uint64_t(side + 1) * (side + 1);      // one level's encoded tiles
+  const std::uint64_t output = std::uint64_t(side + 1) * (side + 1) * in.outputPerSample; // one level's tiles
   // Kept block roots, the recursion above them, per-thread codec scratch.
   const std::uint64_t roots = std::uint64_t(g.tilesX(blockLevel)) * g.tilesY(blockLevel) * T1 * T1 * 5;
   const std::uint64_t upper = std::uint64_t(blockLevel) * (T2 * T2 + T1 * T1) * 5;
-  const std::uint64_t scratch = std::uint64_t(threads + 1) * (T1 * T1 * 12 + 2 * kMiB);
-  return base + window + pyramid + output + roots + upper + scratch;
+  const std::uint64_t scratch = std::uint64_t(in.threads + 1) * (T1 * T1 * 12 + 2 * kMiB);
+  return in.base + window + pyramid + output + roots + upper + scratch;
 }
 
 std::string utcNow() {
@@ -373,6 +394,10 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   if (!source) {
     return fail(source.error());
   }
+  std::string inputList;
+  for (const auto& in : inputs) {
+    inputList += (inputList.empty() ? "" : " + ") + in;
+  }
   const terrain::Manifest& description = source->description();
   TileGrid grid{T, TileGrid::levelsFor(source->width(), source->height(), T), source->width(), source->height()};
   const int margin = source->mayHaveVoids() ? options.voidRadius : 0;
@@ -380,11 +405,16 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   // The largest blocks that fit the budget, counting what the process
   // already holds (measured, not guessed).
   const int threads = std::max(1, options.threads);
-  const std::uint64_t base = procStatusBytes("VmRSS:") + static_cast<std::uint64_t>(GDALGetCacheMax64());
+  PlanInputs plan;
+  plan.margin = margin;
+  plan.mosaic = inputs.size() > 1;
+  plan.outputPerSample = terrain::sampleBytes(description.sampleType); // compressed is rarely more
+  plan.threads = threads;
+  plan.base = procStatusBytes("VmRSS:") + static_cast<std::uint64_t>(GDALGetCacheMax64());
   int blockLevel = -1;
   std::uint64_t smallest = std::numeric_limits<std::uint64_t>::max();
   for (int b = 0; b <= grid.leafLevel(); ++b) {
-    const std::uint64_t need = plannedBytes(grid, b, margin, threads, base);
+    const std::uint64_t need = plannedBytes(grid, b, plan);
     smallest = std::min(smallest, need);
     if (need <= options.memoryBytes) {
       blockLevel = b;
@@ -444,14 +474,31 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
       if (auto r = source->read(wx0, wy0, ww, wh, window.data(), voids.data()); !r) {
         return fail(r.error());
       }
-      const VoidFillResult fill = fillVoids(window.data(), voids.data(), ww, wh, options.voidRadius, integer);
+      // With several blocks, one pass only: its result at a sample depends on
+      // the samples within the radius, which the margin holds, so blocks
+      // agree on their shared borders. Voids one pass cannot close are refused.
+      const bool oneBlock = blocks.size() == 1;
+      const VoidFillResult fill =
+          fillVoids(window.data(), voids.data(), ww, wh, options.voidRadius, integer, oneBlock ? 0 : 1);
       if (!fill.complete) {
-        const bool whole = ww == grid.width && wh == grid.height;
-        return fail(whole
-                        ? "the input holds no valid sample (all void): nothing to tile"
-                        : "samples " + std::to_string(wx0) + ".." + std::to_string(wx1) + " x " + std::to_string(wy0) +
-                              ".." + std::to_string(wy1) + " hold no valid sample: a void wider than --void-radius " +
-                              std::to_string(options.voidRadius) + " (raise it)");
+        if (oneBlock) {
+          return fail(inputList + ": the input holds no valid sample (all void): nothing to tile");
+        }
+        for (const std::uint32_t i : fill.unfilled) {
+          const std::int64_t x = wx0 + std::int64_t(i % std::uint32_t(ww)),
+                             y = wy0 + std::int64_t(i / std::uint32_t(ww));
+          if (x >= x0 && x <= dataX1 && y >= y0 && y <= dataY1) {
+            return fail(inputList + ": the void at sample " + std::to_string(x) + ", " + std::to_string(y) +
+                        " is more than --void-radius " + std::to_string(options.voidRadius) +
+                        " samples from any valid one; at this --memory the raster is tiled in " +
+                        std::to_string(blocks.size()) +
+                        " blocks, which can only fill such voids consistently within the radius "
+                        "(raise --void-radius, or --memory to tile in one block)");
+          }
+        }
+      }
+      for (std::size_t i = 0; i < window.size(); ++i) {
+        voids[i] = voids[i] != 0 ? 1 : 0; // 1: the value was filled
       }
       leaf.level = grid.leafLevel();
       leaf.tx0 = block.x * blockTiles;
@@ -507,7 +554,7 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     children.filled.assign(children.raw.size(), 0);
     std::vector<ChildInfo> childInfo(4);
     for (int c = 0; c < 4; ++c) {
-      const TileKey child{key.level + 1, 2 * key.x + (c & 1), 2 * key.y + (c >> 1)};
+      const TileKey child = key.child(c);
       if (!grid.contains(child)) {
         continue;
       }

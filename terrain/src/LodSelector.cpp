@@ -111,7 +111,7 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     }
     std::vector<TileKey> children;
     for (int q = 0; q < 4; ++q) {
-      const TileKey child{c.key.level + 1, 2 * c.key.x + (q & 1), 2 * c.key.y + (q >> 1)};
+      const TileKey child = c.key.child(q);
       if (table_.contains(child) && frustum.intersects(table_.at(child).bounds)) {
         children.push_back(child);
       }

@@ -246,6 +246,10 @@ Result<Manifest> manifestFromJson(const std::string& text, const std::string& wh
   if (!pow2 || m.tileSize > 4096) {
     return fail(where + ": tile_size " + std::to_string(m.tileSize) + " is not a power of two in [2, 4096]");
   }
+  if (m.width > (1 << 28) || m.height > (1 << 28)) {
+    return fail(where + ": raster of " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+                " samples is beyond what a store can hold (2^28 per side)");
+  }
   if (m.width < 2 || m.height < 2) {
     return fail(where + ": raster of " + std::to_string(m.width) + "x" + std::to_string(m.height) +
                 " samples (expected at least 2x2)");

@@ -145,8 +145,11 @@ void unfilter(const std::uint8_t* in, int rowLength, int rows, SampleType type, 
 
 } // namespace
 
-EncodedTile encodeTile(const float* raw, int rowLength, int rows, SampleType type, Codec codec) {
+Result<EncodedTile> encodeTile(const float* raw, int rowLength, int rows, SampleType type, Codec codec) {
   Scratch& sc = scratch();
+  if (sc.cctx == nullptr || sc.dctx == nullptr) {
+    return fail("cannot create a zstd context (out of memory)");
+  }
   const std::size_t n = std::size_t(rowLength) * rows;
   const std::size_t size = n * sampleBytes(type);
   sc.le.resize(size);
@@ -162,15 +165,20 @@ EncodedTile encodeTile(const float* raw, int rowLength, int rows, SampleType typ
     const int written = LZ4_compress_default(reinterpret_cast<const char*>(sc.filtered.data()),
                                              reinterpret_cast<char*>(sc.compressed.data()), static_cast<int>(size),
                                              static_cast<int>(sc.compressed.size()));
-    result.bytes.assign(sc.compressed.begin(), sc.compressed.begin() + std::max(written, 0));
+    if (written <= 0) {
+      return fail("lz4 failed to compress a tile");
+    }
+    result.bytes.assign(sc.compressed.begin(), sc.compressed.begin() + written);
     break;
   }
   case Codec::Zstd: {
     sc.compressed.resize(ZSTD_compressBound(size));
     const std::size_t written =
         ZSTD_compressCCtx(sc.cctx, sc.compressed.data(), sc.compressed.size(), sc.filtered.data(), size, kZstdLevel);
-    result.bytes.assign(sc.compressed.begin(),
-                        sc.compressed.begin() + static_cast<std::ptrdiff_t>(ZSTD_isError(written) ? 0 : written));
+    if (ZSTD_isError(written) != 0) {
+      return fail(std::string("zstd failed to compress a tile: ") + ZSTD_getErrorName(written));
+    }
+    result.bytes.assign(sc.compressed.begin(), sc.compressed.begin() + static_cast<std::ptrdiff_t>(written));
     break;
   }
   }
@@ -182,6 +190,9 @@ Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t byte
   const std::size_t n = std::size_t(rowLength) * rows;
   const std::size_t size = n * sampleBytes(type);
   Scratch& sc = scratch();
+  if (sc.dctx == nullptr) {
+    return fail(where + ": cannot create a zstd context (out of memory)");
+  }
   sc.filtered.resize(size);
   std::uint8_t* filtered = sc.filtered.data();
   switch (codec) {

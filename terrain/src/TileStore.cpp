@@ -79,6 +79,11 @@ Result<TileStore> TileStore::open(const std::string& directory) {
   }
   s->entries = std::move(*entries);
 
+  // The index bounds the grid's size before anything is allocated for it.
+  if (static_cast<std::int64_t>(s->entries.size()) != s->grid.tileCount()) {
+    return fail(indexPath + ": " + std::to_string(s->entries.size()) + " entries, the grid has " +
+                std::to_string(s->grid.tileCount()) + " tiles (incomplete store or damaged manifest)");
+  }
   s->lookup.resize(s->grid.levels);
   for (int l = 0; l < s->grid.levels; ++l) {
     s->lookup[l].assign(std::size_t(s->grid.tilesX(l)) * s->grid.tilesY(l), -1);
@@ -98,10 +103,6 @@ Result<TileStore> TileStore::open(const std::string& directory) {
     }
     slot = static_cast<int>(i);
   }
-  if (static_cast<std::int64_t>(s->entries.size()) != s->grid.tileCount()) {
-    return fail(indexPath + ": " + std::to_string(s->entries.size()) + " entries, the grid has " +
-                std::to_string(s->grid.tileCount()) + " tiles (incomplete store)");
-  }
 
   const std::string packPath = directory + "/" + kPackFile;
   s->fd = ::open(packPath.c_str(), O_RDONLY | O_CLOEXEC);
@@ -116,6 +117,12 @@ Result<TileStore> TileStore::open(const std::string& directory) {
   if (::pread(s->fd, header.data(), header.size(), 0) != static_cast<ssize_t>(header.size()) ||
       std::memcmp(header.data(), kPackMagic.data(), kPackMagic.size()) != 0) {
     return fail(packPath + ": not a parterra tile pack (bad magic or shorter than its header)");
+  }
+  const auto* h = reinterpret_cast<const unsigned char*>(header.data()) + 8;
+  const std::uint32_t version = h[0] | (h[1] << 8) | (h[2] << 16) | (std::uint32_t(h[3]) << 24);
+  if (version != kFormatVersion) {
+    return fail(packPath + ": pack version " + std::to_string(version) + ", this build reads version " +
+                std::to_string(kFormatVersion));
   }
   return TileStore(std::move(s));
 }

@@ -7,6 +7,7 @@
 #include "TestSupport.h"
 
 #include <fstream>
+#include <limits>
 
 using namespace parterra::test;
 
@@ -91,10 +92,10 @@ TEST(BadInput, AllVoidRasterIsRefusedAndLeavesNoStore) {
 
 TEST(BadInput, MosaicWithAGapIsRefused) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
-  PARTERRA_REQUIRE_DATA(everest, "srtm/N46E008.tif");
+  PARTERRA_REQUIRE_DATA(alps, "srtm/N46E008.tif");
   ScratchDir dir;
-  const auto r = runTile(buildCommand({west, everest}, dir / "out"));
-  expectFailure(r, {"gap"});
+  const auto r = runTile(buildCommand({west, alps}, dir / "out"));
+  expectFailure(r, {"gap", "N49W124.tif", "N46E008.tif"});
   expectOnly(dir, {});
 }
 
@@ -129,6 +130,61 @@ TEST(BadInput, MosaicOfDifferentCrsIsRefused) {
   ASSERT_TRUE(writeRaster(dir / "utm.tif", utm, GDT_Int16, 32610));
   const auto r = runTile(buildCommand({west, dir / "utm.tif"}, dir / "out"));
   expectFailure(r, {"utm.tif", "CRS"});
+  expectOnly(dir, {"utm.tif"});
+}
+
+TEST(BadInput, TruncatedGeoTiffIsRefusedWhileTiling) {
+  PARTERRA_REQUIRE_DATA(tif, "srtm/N49W123.tif");
+  ScratchDir dir;
+  copyPrefix(tif, dir / "half.tif", 1'500'000); // the header opens; the strips run out
+  const auto r = runTile(buildCommand({dir / "half.tif"}, dir / "out"));
+  expectFailure(r, {"half.tif"});
+  expectOnly(dir, {"half.tif"});
+}
+
+TEST(BadInput, VoidTooWideForTheBlocksIsRefusedAndOneBlockFillsIt) {
+  ScratchDir dir;
+  Raster r;
+  r.width = r.height = 1025;
+  for (int y = 0; y < 1025; ++y) {
+    for (int x = 0; x < 1025; ++x) {
+      const bool hole = x >= 300 && x < 700 && y >= 300 && y < 700; // crosses block edges
+      r.values.push_back(hole ? -32768.0 : 100.0 + x * 0.5 + y * 0.25);
+    }
+  }
+  r.nodata = -32768;
+  r.geoTransform = {500000, 30, 0, 5300000, 0, -30};
+  ASSERT_TRUE(writeRaster(dir / "hole.tif", r, GDT_Int16, 32610, true));
+  const std::string cmd = buildCommand({dir / "hole.tif"}, dir / "out") + " --void-radius 16 --tile-size 64";
+  expectFailure(runTile(cmd + " --memory 70M"), {"hole.tif", "--void-radius"});
+  expectOnly(dir, {"hole.tif"});
+  const auto whole = runTile(cmd + " --memory 1G");
+  ASSERT_EQ(whole.exitCode, 0) << whole.output;
+  EXPECT_NE(whole.output.find("(1 blocks)"), std::string::npos) << whole.output;
+  EXPECT_EQ(runTile("verify " + quote(dir / "out")).exitCode, 0);
+}
+
+TEST(BadInput, FloatNoDataValuesAreVoidsNotSpikes) {
+  ScratchDir dir;
+  Raster r;
+  r.width = r.height = 300;
+  const double nodata = -3.4028234663852886e+38; // ArcGIS's float no-data, -FLT_MAX
+  for (int y = 0; y < 300; ++y) {
+    for (int x = 0; x < 300; ++x) {
+      r.values.push_back(x >= 100 && x < 110 && y >= 50 && y < 70 ? nodata : 20.0 + 0.1 * x);
+    }
+  }
+  r.values[150 * 300 + 150] = -std::numeric_limits<double>::infinity(); // no height either
+  r.nodata = nodata;
+  r.geoTransform = {500000, 30, 0, 5300000, 0, -30};
+  ASSERT_TRUE(writeRaster(dir / "float.tif", r, GDT_Float32, 32610, true));
+  const auto out = runTile(buildCommand({dir / "float.tif"}, dir / "store"));
+  ASSERT_EQ(out.exitCode, 0) << out.output;
+  auto s = terrain::TileStore::open(dir / "store");
+  ASSERT_TRUE(s.ok()) << s.error();
+  EXPECT_EQ(s->manifest().filledVoids, 200u + 1u);
+  EXPECT_GE(s->manifest().levelStats.back().minHeight, 20.0f);
+  EXPECT_LE(s->manifest().levelStats.back().maxHeight, 20.0f + 0.1f * 299 + 1e-3f);
 }
 
 TEST(BadInput, MosaicWhoseOverlapDisagreesIsRefused) {
@@ -239,6 +295,32 @@ TEST(BadInput, StoreOfAnotherVersionOrWithoutIndexIsRefused) {
   std::filesystem::remove(second + "/tiles.idx");
   expectFailure(runTile("info " + quote(second)), {"tiles.idx"});
   expectFailure(runTile("verify " + quote(dir / "nowhere")), {"nowhere"});
+}
+
+TEST(BadInput, AbsurdManifestIsAnErrorNotACrash) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  std::ifstream in(store + "/manifest.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto edit = [&](const std::string& width, const std::string& tileSize, const std::string& levels) {
+    std::string t = text;
+    auto put = [&](const std::string& key, const std::string& value) {
+      const auto at = t.find("\"" + key + "\": ");
+      ASSERT_NE(at, std::string::npos) << key;
+      const auto end = t.find_first_of(",\n", at);
+      t.replace(at, end - at, "\"" + key + "\": " + value);
+    };
+    put("width", width);
+    put("height", width);
+    put("tile_size", tileSize);
+    put("levels", levels);
+    std::ofstream(store + "/manifest.json") << t;
+  };
+  edit("2000000000", "2", "31");
+  expectFailure(runTile("info " + quote(store)), {"manifest.json"});
+  edit("100000000", "2", "27"); // consistent, but the index cannot hold that many tiles
+  expectFailure(runTile("info " + quote(store)), {"tiles.idx", "entries"});
 }
 
 TEST(BadInput, IndexPointingOutsideTheGridIsRefused) {

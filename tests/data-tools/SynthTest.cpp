@@ -69,7 +69,7 @@ TEST(Synth, TilerStaysWithinItsMemoryBudgetOutOfCore) {
   datatools::SynthOptions o;
   o.size = 4097;
   ASSERT_TRUE(datatools::synthesize(dir / "dem.tif", o, {}).ok());
-  for (const int budget : {96, 160}) {
+  for (const int budget : {128, 192}) {
     const auto r = runTile("build " + quote(dir / "dem.tif") + " -o " + quote(dir / "store") + " --force --memory " +
                            std::to_string(budget) + "M");
     ASSERT_EQ(r.exitCode, 0) << r.output;

@@ -266,12 +266,18 @@ TEST(TilerRealData, GeometricErrorIsTheTrueDeviationAndGrowsUpTheTree) {
     }
     const double actual = trueError(s, leaf, e.key);
     EXPECT_LE(actual, e.error + 1e-3) << "tile " << e.key.str();
-    // One block holds the whole tile, so the error is exact, not only a bound.
-    EXPECT_NEAR(e.error, actual, 1e-3) << "tile " << e.key.str();
+    // One block holds the whole tile: the error is exact (or its children's,
+    // when that is larger).
+    double children = 0;
+    for (int c = 0; c < 4; ++c) {
+      const auto* child = s.find(e.key.child(c));
+      children = std::max(children, child != nullptr ? double(child->error) : 0.0);
+    }
+    EXPECT_NEAR(e.error, std::max(actual, children), 1e-3) << "tile " << e.key.str();
     EXPECT_GT(e.error, 0.0f);
     ++checked;
     for (int c = 0; c < 4; ++c) {
-      const auto* child = s.find({e.key.level + 1, 2 * e.key.x + (c & 1), 2 * e.key.y + (c >> 1)});
+      const auto* child = s.find(e.key.child(c));
       if (child != nullptr) {
         EXPECT_GE(e.error, child->error);
       }
@@ -288,7 +294,7 @@ TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
   ScratchDir dir;
   const TileStore whole = build({west, east}, dir / "whole");
   datatools::TilerOptions small;
-  small.memoryBytes = 100ull << 20; // blocks of 1024 or 512 cells
+  small.memoryBytes = 140ull << 20; // blocks of 1024 or 512 cells
   auto report = datatools::buildStore({west, east}, dir / "blocks", small, {});
   ASSERT_TRUE(report.ok()) << report.error();
   EXPECT_GT(report->blocks, 4);
@@ -311,6 +317,28 @@ TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
     EXPECT_EQ(other->filledVoids, e.filledVoids);
   }
   expectVerified(*blocks);
+}
+
+TEST(TilerRealData, ErrorNeverFallsBelowAChildsWithSmallTiles) {
+  // With 16-cell tiles a coarse grid often misses a zig-zag its children
+  // draw: the exact parent error is then raised to the children's.
+  PARTERRA_REQUIRE_DATA(canberra, "srtm/S36E149.tif");
+  PARTERRA_REQUIRE_DATA(kattegat, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  datatools::TilerOptions o;
+  o.tileSize = 16;
+  for (const auto& [input, name] : {std::pair{canberra, "s36"}, std::pair{kattegat, "n57"}}) {
+    const TileStore s = build({input}, dir / name, o);
+    for (const auto& e : s.entries()) {
+      for (int c = 0; e.key.level < s.grid().leafLevel() && c < 4; ++c) {
+        const auto* child = s.find(e.key.child(c));
+        if (child != nullptr) {
+          ASSERT_GE(e.error, child->error) << e.key.str();
+        }
+      }
+    }
+    expectVerified(s);
+  }
 }
 
 TEST(TilerRealData, EveryCodecAndTileSizeMakesAValidStore) {

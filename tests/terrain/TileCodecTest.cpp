@@ -36,7 +36,9 @@ TEST_P(TileCodecRoundTrip, DecodesExactlyWhatWasEncoded) {
   const auto [type, codec] = GetParam();
   const int n = 257;
   const auto raw = terrainLike(n, type);
-  const auto enc = terrain::encodeTile(raw.data(), n, n, type, codec);
+  const auto encoded = terrain::encodeTile(raw.data(), n, n, type, codec);
+  ASSERT_TRUE(encoded.ok()) << encoded.error();
+  const auto& enc = *encoded;
   auto dec = terrain::decodeTile(enc.bytes.data(), enc.bytes.size(), n, n, type, codec, enc.checksum, "t");
   ASSERT_TRUE(dec.ok()) << dec.error();
   EXPECT_EQ(*dec, raw);
@@ -49,7 +51,9 @@ TEST_P(TileCodecRoundTrip, ReportsADamagedPayloadInsteadOfDecodingGarbage) {
   const auto [type, codec] = GetParam();
   const int n = 65;
   const auto raw = terrainLike(n, type);
-  auto enc = terrain::encodeTile(raw.data(), n, n, type, codec);
+  auto encoded = terrain::encodeTile(raw.data(), n, n, type, codec);
+  ASSERT_TRUE(encoded.ok()) << encoded.error();
+  auto enc = *encoded;
   enc.bytes[enc.bytes.size() / 2] ^= 0x5a;
   auto dec =
       terrain::decodeTile(enc.bytes.data(), enc.bytes.size(), n, n, type, codec, enc.checksum, "store s, tile 1/2/3");

@@ -1,11 +1,13 @@
 #pragma once
 // StoreWriter: writes a tile store atomically. Everything goes into a
 // temporary sibling directory "<store>.partial-<pid>"; finish() writes the
-// index and, last, the manifest, syncs, and renames the directory into place
-// (replacing an existing store only when `replace` is set). A writer that is
-// destroyed before finish() removes its temporary directory, so a failed run
-// leaves no store behind, and a killed one leaves only a "*.partial-*"
-// directory without a manifest, which no reader opens.
+// index and, last, the manifest, syncs, and renames the directory into place:
+// with renameat2(RENAME_NOREPLACE), or, replacing an existing store
+// (`replace`), with RENAME_EXCHANGE, so the path always holds a whole store.
+// A writer destroyed before finish() removes its temporary directory. A
+// killed run leaves at most a "*.partial-*" directory: without a manifest
+// (no reader opens it) unless it was killed in the instant between the
+// manifest and the rename, when it is a complete store under that name.
 // Not thread-safe: one thread appends.
 
 #include <terrain/Result.h>

@@ -5,21 +5,28 @@
 // combination of valid samples that border the same void, so it lies within
 // their range: a void never becomes a spike. Voids wider than twice the radius
 // are closed by further passes that also use the samples filled before.
-// The result at a sample depends only on samples within `radius` of it (first
-// pass), which is what lets the tiler fill windows independently and still
-// agree on shared borders.
+//
+// The first pass at a sample depends only on samples within `radius` of it.
+// The tiler relies on that to fill blocks independently and still agree on
+// shared borders: with several blocks it allows one pass only and refuses
+// voids that one pass cannot close (see `unfilled`).
 
 #include <cstdint>
+#include <vector>
 
 namespace datatools {
 
 struct VoidFillResult {
-  std::uint64_t filled = 0; // samples filled
-  bool complete = true;     // false when the window holds no valid sample at all
+  std::uint64_t filled = 0;            // samples filled
+  bool complete = true;                // every void was filled
+  std::vector<std::uint32_t> unfilled; // indices of voids left (when not complete)
 };
 
-// `raw` and `voids` are w*h, row-major; filled samples keep voids[i] = 1 (the
-// flag says "this value was filled"). With roundToInteger, fills are rounded.
-VoidFillResult fillVoids(float* raw, const std::uint8_t* voids, int w, int h, int radius, bool roundToInteger);
+// `raw` and `voids` are w*h, row-major, w*h < 2^32. voids[i] != 0 marks a
+// void; on return filled samples are marked 2, unfilled ones stay 1. With
+// roundToInteger, fills are rounded. maxPasses 0: until done or stuck.
+// Extra memory: 8 bytes per void sample.
+VoidFillResult fillVoids(float* raw, std::uint8_t* voids, int w, int h, int radius, bool roundToInteger,
+                         int maxPasses = 0);
 
 } // namespace datatools

@@ -24,7 +24,8 @@ struct EncodedTile {
 };
 
 // `raw` holds rowLength*rows raw values (exact integers for integer types).
-EncodedTile encodeTile(const float* raw, int rowLength, int rows, SampleType type, Codec codec);
+// Fails only when the compressor does.
+Result<EncodedTile> encodeTile(const float* raw, int rowLength, int rows, SampleType type, Codec codec);
 
 // Decodes into rowLength*rows raw values; `where` names the store and tile.
 Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t bytes, int rowLength, int rows,

@@ -24,6 +24,8 @@ struct TileKey {
 
   friend bool operator==(const TileKey&, const TileKey&) = default;
   std::string str() const;
+  // Child q in 0..3 (bit 0: east half, bit 1: south half) at the level below.
+  TileKey child(int q) const { return TileKey{level + 1, 2 * x + (q & 1), 2 * y + (q >> 1)}; }
 };
 
 // Interleaves the bits of x and y (x in the even bits): the Z-order curve.
