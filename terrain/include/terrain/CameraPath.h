@@ -1,0 +1,49 @@
+#pragma once
+// Camera paths defined relative to a store's bounds and heights, so that
+// each fits any DEM: the thesis's Turn (fly forward and turn in a horizontal
+// plane, horizon in view), Zoom (from high above down close to the ground)
+// and Fly Over (a larger, faster tour). Keyframes are interpolated with
+// centripetal-free uniform Catmull-Rom splines (C1: no jerks between
+// keyframes) for both the eye and the point looked at.
+//
+// Relative keyframe coordinates: u, v in [0, 1] across the store's metric
+// bounds (u east, v north); height in metres = minH + h * (maxH - minH) + m.
+
+#include <terrain/Camera.h>
+#include <terrain/Result.h>
+#include <terrain/StoreFormat.h>
+
+#include <string>
+#include <vector>
+
+namespace terrain {
+
+struct RelativePoint {
+  double u = 0.5;
+  double v = 0.5;
+  double h = 0;      // fraction of the height range
+  double metres = 0; // added after
+};
+
+struct RelativeKeyframe {
+  RelativePoint eye;
+  RelativePoint target;
+};
+
+class CameraPath {
+public:
+  // "turn", "zoom" or "flyover".
+  static Result<CameraPath> builtin(const std::string& name, const Manifest& store);
+  static CameraPath fromKeyframes(std::vector<RelativeKeyframe> keys, const Manifest& store);
+  static std::vector<std::string> builtinNames() { return {"turn", "zoom", "flyover"}; }
+
+  // The camera at t in [0, 1] along the path, for the given viewport.
+  Camera at(double t, int width, int height) const;
+  const std::vector<glm::dvec3>& eyes() const { return eyes_; }
+
+private:
+  std::vector<glm::dvec3> eyes_;
+  std::vector<glm::dvec3> targets_;
+};
+
+} // namespace terrain

@@ -1,0 +1,78 @@
+#pragma once
+// The OpenGL 4.5 core entry points parterra uses, loaded through the
+// context's own lookup (OSMesaGetProcAddress or glfwGetProcAddress): never
+// link libGL beside libOSMesa (both export gl*, and with libGL first every
+// call goes to glvnd and draws nothing).
+
+#include <terrain/Result.h>
+
+#include <GL/glcorearb.h>
+
+namespace terrain::gl {
+
+using ProcLoader = void* (*)(const char* name);
+
+#define PARTERRA_GL_FUNCTIONS(X)                                                                                       \
+  X(PFNGLGETSTRINGPROC, GetString)                                                                                     \
+  X(PFNGLGETERRORPROC, GetError)                                                                                       \
+  X(PFNGLVIEWPORTPROC, Viewport)                                                                                       \
+  X(PFNGLCLEARCOLORPROC, ClearColor)                                                                                   \
+  X(PFNGLCLEARDEPTHPROC, ClearDepth)                                                                                   \
+  X(PFNGLCLEARPROC, Clear)                                                                                             \
+  X(PFNGLENABLEPROC, Enable)                                                                                           \
+  X(PFNGLDISABLEPROC, Disable)                                                                                         \
+  X(PFNGLDEPTHFUNCPROC, DepthFunc)                                                                                     \
+  X(PFNGLCLIPCONTROLPROC, ClipControl)                                                                                 \
+  X(PFNGLPOLYGONMODEPROC, PolygonMode)                                                                                 \
+  X(PFNGLFINISHPROC, Finish)                                                                                           \
+  X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                                                                         \
+  X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                                                                   \
+  X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                                                                         \
+  X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, FramebufferRenderbuffer)                                                         \
+  X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                                                           \
+  X(PFNGLGENRENDERBUFFERSPROC, GenRenderbuffers)                                                                       \
+  X(PFNGLDELETERENDERBUFFERSPROC, DeleteRenderbuffers)                                                                 \
+  X(PFNGLBINDRENDERBUFFERPROC, BindRenderbuffer)                                                                       \
+  X(PFNGLRENDERBUFFERSTORAGEPROC, RenderbufferStorage)                                                                 \
+  X(PFNGLREADPIXELSPROC, ReadPixels)                                                                                   \
+  X(PFNGLREADBUFFERPROC, ReadBuffer)                                                                                   \
+  X(PFNGLPIXELSTOREIPROC, PixelStorei)                                                                                 \
+  X(PFNGLCREATESHADERPROC, CreateShader)                                                                               \
+  X(PFNGLSHADERSOURCEPROC, ShaderSource)                                                                               \
+  X(PFNGLCOMPILESHADERPROC, CompileShader)                                                                             \
+  X(PFNGLGETSHADERIVPROC, GetShaderiv)                                                                                 \
+  X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)                                                                       \
+  X(PFNGLDELETESHADERPROC, DeleteShader)                                                                               \
+  X(PFNGLCREATEPROGRAMPROC, CreateProgram)                                                                             \
+  X(PFNGLATTACHSHADERPROC, AttachShader)                                                                               \
+  X(PFNGLLINKPROGRAMPROC, LinkProgram)                                                                                 \
+  X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                                                                               \
+  X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)                                                                     \
+  X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                                                                             \
+  X(PFNGLUSEPROGRAMPROC, UseProgram)                                                                                   \
+  X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)                                                                   \
+  X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                                                                       \
+  X(PFNGLUNIFORM1FPROC, Uniform1f)                                                                                     \
+  X(PFNGLUNIFORM1IPROC, Uniform1i)                                                                                     \
+  X(PFNGLUNIFORM3FPROC, Uniform3f)                                                                                     \
+  X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                                                                         \
+  X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)                                                                   \
+  X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                                                                         \
+  X(PFNGLGENBUFFERSPROC, GenBuffers)                                                                                   \
+  X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                                                             \
+  X(PFNGLBINDBUFFERPROC, BindBuffer)                                                                                   \
+  X(PFNGLBUFFERDATAPROC, BufferData)                                                                                   \
+  X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)                                                                 \
+  X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)                                                         \
+  X(PFNGLDRAWELEMENTSPROC, DrawElements)
+
+struct Functions {
+#define PARTERRA_GL_MEMBER(type, name) type name = nullptr;
+  PARTERRA_GL_FUNCTIONS(PARTERRA_GL_MEMBER)
+#undef PARTERRA_GL_MEMBER
+
+  // Loads every entry point; fails naming the first one missing.
+  static Result<Functions> load(ProcLoader loader);
+};
+
+} // namespace terrain::gl

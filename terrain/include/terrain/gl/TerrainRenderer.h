@@ -1,0 +1,124 @@
+#pragma once
+// TerrainRenderer: draws a store's rendering set with OpenGL 4.5 core.
+//
+// Per frame: select (LOD + culling against what the GPU holds), upload at
+// most `maxUploadsPerFrame` tiles that the RAM pool already has, hand the
+// rest of the fetch list to the pool's loaders, draw, read back. It never
+// waits for the disk: a tile that is not on the GPU is drawn from its nearest
+// resident ancestor until it arrives.
+//
+// Precision: vertices are stored relative to their tile's centre (float);
+// each tile's model-view-projection is computed in double from the camera
+// and that centre, so a camera 2 m above a 1000 km mosaic does not jitter.
+// Depth is reversed-Z into a float buffer (see Camera.h).
+//
+// The GPU cache holds one mesh per tile within a byte budget, least recently
+// drawn evicted first. One thread (the context's) uses a renderer.
+
+#include <terrain/Camera.h>
+#include <terrain/GeoFrame.h>
+#include <terrain/LodSelector.h>
+#include <terrain/Result.h>
+#include <terrain/TileCache.h>
+#include <terrain/gl/GlFunctions.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace terrain::gl {
+
+struct RenderOptions {
+  SelectionOptions selection;                // pixel threshold and budgets
+  std::uint64_t gpuBudgetBytes = 1ull << 30; // meshes held on the GPU
+  int maxUploadsPerFrame = 8;                // so a frame never stalls on uploads
+  bool lodColours = false;                   // colour tiles by level instead of height
+  bool tileBounds = false;                   // draw tile outlines
+  bool wireframe = false;
+  bool readDepth = false; // also read the depth buffer back
+};
+
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgba; // bottom row first, as GL reads it
+  std::vector<float> depth;       // reversed-Z: 1 near, 0 at infinity and for the sky
+};
+
+// One frame's statistics (one JSON line each in parterra-render's output).
+struct FrameStats {
+  int frame = 0;
+  double selectMs = 0;
+  double fetchWaitMs = 0; // time spent waiting for tiles (only renderComplete waits)
+  double uploadMs = 0;
+  double drawMs = 0;
+  double readbackMs = 0;
+  std::int64_t triangles = 0;
+  std::vector<int> tilesPerLevel;
+  std::vector<std::int64_t> hits; // RAM pool, this frame, per level
+  std::vector<std::int64_t> misses;
+  std::uint64_t bytesRead = 0; // store bytes read by the loaders this frame
+  double maxScreenError = 0;
+  int uploads = 0;
+  std::size_t fetchPending = 0; // tiles wanted but not yet on the GPU
+  std::uint64_t gpuBytes = 0;
+  std::uint64_t ramBytes = 0;
+  std::string json() const;
+};
+
+class TerrainRenderer {
+public:
+  static Result<std::unique_ptr<TerrainRenderer>> create(const Functions& gl, const TileStore& store, TileCache& cache,
+                                                         int width, int height);
+  ~TerrainRenderer();
+  TerrainRenderer(const TerrainRenderer&) = delete;
+  TerrainRenderer& operator=(const TerrainRenderer&) = delete;
+
+  FrameStats render(const Camera& camera, const RenderOptions& options, Image* out = nullptr);
+  // Renders until everything the view wants is on the GPU (reference
+  // renderings, tests), then once more; the wait is in fetchWaitMs.
+  FrameStats renderComplete(const Camera& camera, const RenderOptions& options, Image* out = nullptr,
+                            int maxFrames = 1000);
+
+  const LodSelector& selector() const { return selector_; }
+  // Tile-relative vertex positions of a tile as the renderer uploads them
+  // (origin in double, offsets in float); for precision tests.
+  struct Mesh {
+    glm::dvec3 origin{0.0};
+    std::vector<float> vertices; // 9 floats per vertex: position, normal, height, u, v
+    std::vector<std::uint32_t> indices;
+  };
+  Mesh buildMesh(const Tile& tile) const;
+
+private:
+  TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height);
+  Result<void> init();
+  struct GpuTile {
+    std::uint32_t vao = 0, vbo = 0, ibo = 0;
+    std::int32_t indexCount = 0;
+    glm::dvec3 origin{0.0};
+    std::uint64_t bytes = 0;
+    std::uint64_t lastUsed = 0;
+  };
+  void upload(const Tile& tile);
+  void evict(std::uint64_t protectFrame, std::uint64_t budget);
+  static std::uint64_t code(const TileKey& k);
+
+  const Functions& gl_;
+  const TileStore& store_;
+  TileCache& cache_;
+  GeoFrame frame_;
+  LodSelector selector_;
+  int width_, height_;
+  int consumer_ = 0;
+  std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
+  std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uSun_ = -1;
+  std::unordered_map<std::uint64_t, GpuTile> gpu_;
+  std::uint64_t gpuBytes_ = 0;
+  std::uint64_t frameNumber_ = 0;
+  CacheStats lastStats_;
+};
+
+} // namespace terrain::gl

@@ -1,0 +1,92 @@
+#include <terrain/CameraPath.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace terrain {
+
+namespace {
+
+glm::dvec3 toMetric(const RelativePoint& p, const Manifest& m) {
+  const auto& b = m.metricBounds;
+  const double lo = m.levelStats.empty() ? 0.0 : m.levelStats.back().minHeight;
+  const double hi = m.levelStats.empty() ? 0.0 : m.levelStats.back().maxHeight;
+  return {b[0] + p.u * (b[3] - b[0]), b[1] + p.v * (b[4] - b[1]), lo + p.h * (hi - lo) + p.metres};
+}
+
+glm::dvec3 catmullRom(const std::vector<glm::dvec3>& p, double t) {
+  const int n = static_cast<int>(p.size());
+  if (n == 1) {
+    return p[0];
+  }
+  const double x = std::clamp(t, 0.0, 1.0) * (n - 1);
+  const int i = std::min(static_cast<int>(x), n - 2);
+  const double s = x - i;
+  const glm::dvec3& p0 = p[std::max(i - 1, 0)];
+  const glm::dvec3& p1 = p[i];
+  const glm::dvec3& p2 = p[i + 1];
+  const glm::dvec3& p3 = p[std::min(i + 2, n - 1)];
+  return 0.5 * ((2.0 * p1) + (-p0 + p2) * s + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * s * s +
+                (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * s * s * s);
+}
+
+} // namespace
+
+CameraPath CameraPath::fromKeyframes(std::vector<RelativeKeyframe> keys, const Manifest& store) {
+  CameraPath path;
+  for (const auto& k : keys) {
+    path.eyes_.push_back(toMetric(k.eye, store));
+    path.targets_.push_back(toMetric(k.target, store));
+  }
+  return path;
+}
+
+Result<CameraPath> CameraPath::builtin(const std::string& name, const Manifest& store) {
+  std::vector<RelativeKeyframe> k;
+  if (name == "turn") {
+    // Low over the southern part, flying north, then turning east: the
+    // horizon stays in view, as in the thesis's Figure 4.10 (top row).
+    for (int i = 0; i <= 8; ++i) {
+      const double a = i / 8.0;       // 0..1
+      const double heading = a * 1.4; // radians turned, north to about east-north-east
+      const double u = 0.35 + 0.25 * std::sin(heading) * a;
+      const double v = 0.15 + 0.35 * a;
+      k.push_back({{u, v, 0.9, 300.0}, {u + 0.3 * std::sin(heading), v + 0.3 * std::cos(heading), 0.3, 0.0}});
+    }
+  } else if (name == "zoom") {
+    // From high above the centre down to close over the ground (Figure 4.10,
+    // bottom row), looking down and slightly ahead.
+    const double heights[] = {6.0, 3.5, 2.0, 1.2, 0.8, 0.55};
+    for (int i = 0; i < 6; ++i) {
+      const double a = i / 5.0;
+      k.push_back({{0.5, 0.42 + 0.05 * a, heights[i], 150.0}, {0.5, 0.5 + 0.05 * a, 0.3, 0.0}});
+    }
+  } else if (name == "flyover") {
+    // A larger, faster loop around the whole terrain.
+    for (int i = 0; i <= 12; ++i) {
+      const double a = 2.0 * 3.14159265358979 * i / 12.0;
+      const double u = 0.5 + 0.35 * std::sin(a), v = 0.5 - 0.35 * std::cos(a);
+      k.push_back({{u, v, 1.2, 500.0}, {0.5 + 0.1 * std::sin(a + 0.8), 0.5 - 0.1 * std::cos(a + 0.8), 0.2, 0.0}});
+    }
+  } else {
+    return fail("unknown camera path '" + name + "' (expected turn, zoom or flyover)");
+  }
+  return fromKeyframes(std::move(k), store);
+}
+
+Camera CameraPath::at(double t, int width, int height) const {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  c.position = catmullRom(eyes_, t);
+  c.target = catmullRom(targets_, t);
+  if (glm::length(c.target - c.position) < 1e-6) {
+    c.target = c.position + glm::dvec3(0, 1, 0);
+  }
+  // Reversed-Z float depth keeps far terrain ordered even with a near plane
+  // this close, so a camera just above the ground does not clip it.
+  c.nearPlane = 0.5;
+  return c;
+}
+
+} // namespace terrain

@@ -1,0 +1,35 @@
+#include <terrain/gl/ImageFile.h>
+
+#define STB_IMAGE_WRITE_STATIC // private to this file: data-tools has its own copy
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb/stb_image_write.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+namespace terrain::gl {
+
+Result<void> writePng(const Image& image, const std::string& path) {
+  if (image.width <= 0 || image.height <= 0 || image.rgba.size() != std::size_t(image.width) * image.height * 4) {
+    return fail(path + ": no image to write");
+  }
+  const std::string temp = path + ".partial-" + std::to_string(::getpid());
+  // GL's rows run bottom-up; PNG's top-down.
+  const int stride = image.width * 4;
+  const auto* last = image.rgba.data() + std::size_t(image.height - 1) * stride;
+  if (stbi_write_png(temp.c_str(), image.width, image.height, 4, last, -stride) == 0) {
+    std::error_code ec;
+    std::filesystem::remove(temp, ec);
+    return fail(path + ": cannot write PNG");
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::filesystem::remove(temp, ec);
+    return fail(path + ": cannot rename into place (" + ec.message() + ")");
+  }
+  return {};
+}
+
+} // namespace terrain::gl

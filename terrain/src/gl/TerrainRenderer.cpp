@@ -1,0 +1,442 @@
+#include <terrain/gl/TerrainRenderer.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace terrain::gl {
+
+namespace {
+
+constexpr int kFloatsPerVertex = 9;
+
+const char* kVertexShader = R"(#version 450 core
+layout(location = 0) in vec3 aPos;
+layout(location = 1) in vec3 aNormal;
+layout(location = 2) in float aHeight;
+layout(location = 3) in vec2 aUv;
+uniform mat4 uMvp;
+out vec3 vNormal;
+out float vHeight;
+out vec2 vUv;
+void main() {
+  gl_Position = uMvp * vec4(aPos, 1.0);
+  vNormal = aNormal;
+  vHeight = aHeight;
+  vUv = aUv;
+}
+)";
+
+const char* kFragmentShader = R"(#version 450 core
+in vec3 vNormal;
+in float vHeight;
+in vec2 vUv;
+uniform float uMinH;
+uniform float uMaxH;
+uniform int uLevel;
+uniform int uFlags; // 1: colour by level, 2: tile bounds
+uniform vec3 uSun;
+out vec4 fragColor;
+vec3 ramp(float t) {
+  const vec3 c0 = vec3(0.18, 0.42, 0.20), c1 = vec3(0.47, 0.60, 0.30), c2 = vec3(0.62, 0.50, 0.32);
+  const vec3 c3 = vec3(0.52, 0.45, 0.42), c4 = vec3(0.96, 0.96, 0.98);
+  if (t < 0.25) return mix(c0, c1, t / 0.25);
+  if (t < 0.5) return mix(c1, c2, (t - 0.25) / 0.25);
+  if (t < 0.8) return mix(c2, c3, (t - 0.5) / 0.3);
+  return mix(c3, c4, (t - 0.8) / 0.2);
+}
+const vec3 kLevels[8] = vec3[](vec3(0.90, 0.30, 0.30), vec3(0.95, 0.60, 0.20), vec3(0.90, 0.90, 0.30),
+                               vec3(0.40, 0.80, 0.35), vec3(0.30, 0.75, 0.85), vec3(0.35, 0.45, 0.90),
+                               vec3(0.65, 0.40, 0.85), vec3(0.85, 0.85, 0.85));
+void main() {
+  vec3 n = normalize(vNormal);
+  float light = 0.3 + 0.7 * max(dot(n, normalize(uSun)), 0.0);
+  vec3 base;
+  if ((uFlags & 1) != 0) {
+    base = kLevels[uLevel % 8];
+  } else if (vHeight <= 0.0) {
+    base = vec3(0.16, 0.32, 0.56);
+  } else {
+    float lo = max(uMinH, 0.0);
+    base = ramp(clamp((vHeight - lo) / max(uMaxH - lo, 1.0), 0.0, 1.0));
+  }
+  vec3 c = base * light;
+  if ((uFlags & 2) != 0) {
+    vec2 d = min(vUv, 1.0 - vUv);
+    vec2 w = fwidth(vUv) * 1.5;
+    if (d.x < w.x || d.y < w.y) c = vec3(1.0, 0.15, 0.1);
+  }
+  fragColor = vec4(c, 1.0);
+}
+)";
+
+double msSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+} // namespace
+
+std::string FrameStats::json() const {
+  std::ostringstream o;
+  o.precision(6);
+  auto list = [&](const auto& v) {
+    o << "[";
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      o << (i > 0 ? "," : "") << v[i];
+    }
+    o << "]";
+  };
+  o << "{\"frame\":" << frame << ",\"select_ms\":" << selectMs << ",\"fetch_wait_ms\":" << fetchWaitMs
+    << ",\"upload_ms\":" << uploadMs << ",\"draw_ms\":" << drawMs << ",\"readback_ms\":" << readbackMs
+    << ",\"triangles\":" << triangles << ",\"tiles_per_level\":";
+  list(tilesPerLevel);
+  o << ",\"cache_hits\":";
+  list(hits);
+  o << ",\"cache_misses\":";
+  list(misses);
+  o << ",\"bytes_read\":" << bytesRead << ",\"max_screen_error\":" << maxScreenError << ",\"uploads\":" << uploads
+    << ",\"fetch_pending\":" << fetchPending << ",\"gpu_bytes\":" << gpuBytes << ",\"ram_bytes\":" << ramBytes << "}";
+  return o.str();
+}
+
+std::uint64_t TerrainRenderer::code(const TileKey& k) {
+  return (std::uint64_t(k.level) << 56) | (std::uint64_t(std::uint32_t(k.x)) << 28) | std::uint64_t(std::uint32_t(k.y));
+}
+
+TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
+    : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()), selector_(TileTable::fromStore(store)),
+      width_(width), height_(height) {}
+
+Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions& gl, const TileStore& store,
+                                                                 TileCache& cache, int width, int height) {
+  std::unique_ptr<TerrainRenderer> r(new TerrainRenderer(gl, store, cache, width, height));
+  if (auto ok = r->init(); !ok) {
+    return fail(ok.error());
+  }
+  return r;
+}
+
+Result<void> TerrainRenderer::init() {
+  consumer_ = cache_.addConsumer();
+  lastStats_ = cache_.stats();
+  const Functions& g = gl_;
+  g.GenFramebuffers(1, &fbo_);
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  g.GenRenderbuffers(1, &colour_);
+  g.BindRenderbuffer(GL_RENDERBUFFER, colour_);
+  g.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width_, height_);
+  g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_);
+  g.GenRenderbuffers(1, &depth_);
+  g.BindRenderbuffer(GL_RENDERBUFFER, depth_);
+  g.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, width_, height_);
+  g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+  if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    return fail("OpenGL: the " + std::to_string(width_) + "x" + std::to_string(height_) +
+                " framebuffer (RGBA8 + float depth) is incomplete");
+  }
+  auto compile = [&](GLenum type, const char* source) -> Result<GLuint> {
+    const GLuint s = g.CreateShader(type);
+    g.ShaderSource(s, 1, &source, nullptr);
+    g.CompileShader(s);
+    GLint ok = 0;
+    g.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (ok == 0) {
+      char log[2048] = {};
+      g.GetShaderInfoLog(s, sizeof log, nullptr, log);
+      return fail(std::string("OpenGL: shader does not compile: ") + log);
+    }
+    return s;
+  };
+  auto vs = compile(GL_VERTEX_SHADER, kVertexShader);
+  if (!vs) {
+    return fail(vs.error());
+  }
+  auto fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
+  if (!fs) {
+    return fail(fs.error());
+  }
+  program_ = g.CreateProgram();
+  g.AttachShader(program_, *vs);
+  g.AttachShader(program_, *fs);
+  g.LinkProgram(program_);
+  g.DeleteShader(*vs);
+  g.DeleteShader(*fs);
+  GLint linked = 0;
+  g.GetProgramiv(program_, GL_LINK_STATUS, &linked);
+  if (linked == 0) {
+    char log[2048] = {};
+    g.GetProgramInfoLog(program_, sizeof log, nullptr, log);
+    return fail(std::string("OpenGL: program does not link: ") + log);
+  }
+  uMvp_ = g.GetUniformLocation(program_, "uMvp");
+  uLevel_ = g.GetUniformLocation(program_, "uLevel");
+  uMinH_ = g.GetUniformLocation(program_, "uMinH");
+  uMaxH_ = g.GetUniformLocation(program_, "uMaxH");
+  uFlags_ = g.GetUniformLocation(program_, "uFlags");
+  uSun_ = g.GetUniformLocation(program_, "uSun");
+  return {};
+}
+
+TerrainRenderer::~TerrainRenderer() {
+  for (auto& [k, t] : gpu_) {
+    gl_.DeleteVertexArrays(1, &t.vao);
+    gl_.DeleteBuffers(1, &t.vbo);
+    gl_.DeleteBuffers(1, &t.ibo);
+  }
+  gl_.DeleteProgram(program_);
+  gl_.DeleteRenderbuffers(1, &colour_);
+  gl_.DeleteRenderbuffers(1, &depth_);
+  gl_.DeleteFramebuffers(1, &fbo_);
+}
+
+TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile) const {
+  const TileGrid& g = store_.grid();
+  const int T = g.tileSize;
+  const int vx = tile.validX, vy = tile.validY;
+  const double step = double(g.step(tile.key.level));
+  const double x0 = double(g.leafX(tile.key)), y0 = double(g.leafY(tile.key));
+  // Leaf position of vertex (i, j), clipped at the data edge.
+  auto col = [&](int i) { return std::min(x0 + i * step, double(g.width - 1)); };
+  auto row = [&](int j) { return std::min(y0 + j * step, double(g.height - 1)); };
+  Mesh m;
+  const auto c = frame_.toMetric(0.5 * (col(0) + col(vx - 1)), 0.5 * (row(0) + row(vy - 1)), 0.0);
+  m.origin = glm::dvec3(c[0], c[1], c[2]);
+  std::vector<glm::dvec3> p(std::size_t(vx) * vy);
+  for (int j = 0; j < vy; ++j) {
+    for (int i = 0; i < vx; ++i) {
+      const auto q = frame_.toMetric(col(i), row(j), store_.toMetres(tile.rawAt(i, j)));
+      p[std::size_t(j) * vx + i] = glm::dvec3(q[0], q[1], q[2]);
+    }
+  }
+  const TileInfo& info = selector_.table().at(tile.key);
+  // Skirts hide cracks towards coarser neighbours: as deep as a coarse
+  // neighbour's edge can deviate, and a little more.
+  const TileKey parent{tile.key.level - 1, tile.key.x / 2, tile.key.y / 2};
+  const double parentError = tile.key.level > 0 ? selector_.table().at(parent).error : info.error;
+  const double skirt = 2.0 * std::max<double>(parentError, info.error) + 0.01 * step * frame_.sampleSpacing(x0, y0)[0];
+  auto vertex = [&](const glm::dvec3& pos, const glm::dvec3& n, double h, double u, double v) {
+    const glm::dvec3 rel = pos - m.origin;
+    for (const double f : {rel.x, rel.y, rel.z, n.x, n.y, n.z, h, u, v}) {
+      m.vertices.push_back(static_cast<float>(f));
+    }
+  };
+  std::vector<glm::dvec3> normals(p.size());
+  for (int j = 0; j < vy; ++j) {
+    for (int i = 0; i < vx; ++i) {
+      const glm::dvec3 dx =
+          p[std::size_t(j) * vx + std::min(i + 1, vx - 1)] - p[std::size_t(j) * vx + std::max(i - 1, 0)];
+      const glm::dvec3 dy =
+          p[std::size_t(std::max(j - 1, 0)) * vx + i] - p[std::size_t(std::min(j + 1, vy - 1)) * vx + i];
+      normals[std::size_t(j) * vx + i] = glm::normalize(glm::cross(dx, dy));
+    }
+  }
+  for (int j = 0; j < vy; ++j) {
+    for (int i = 0; i < vx; ++i) {
+      vertex(p[std::size_t(j) * vx + i], normals[std::size_t(j) * vx + i], store_.toMetres(tile.rawAt(i, j)),
+             double(i) / T, double(j) / T);
+    }
+  }
+  for (int j = 0; j + 1 < vy; ++j) {
+    for (int i = 0; i + 1 < vx; ++i) {
+      const auto a = std::uint32_t(j * vx + i), b = a + 1, cc = a + std::uint32_t(vx), d = cc + 1;
+      m.indices.insert(m.indices.end(), {a, b, d, a, d, cc}); // NW-SE diagonal, as the store's error assumes
+    }
+  }
+  // Skirts: the border ring once more, lowered, joined to the border.
+  std::vector<std::uint32_t> ring;
+  for (int i = 0; i < vx; ++i)
+    ring.push_back(std::uint32_t(i));
+  for (int j = 1; j < vy; ++j)
+    ring.push_back(std::uint32_t(j * vx + vx - 1));
+  for (int i = vx - 2; i >= 0; --i)
+    ring.push_back(std::uint32_t((vy - 1) * vx + i));
+  for (int j = vy - 2; j >= 1; --j)
+    ring.push_back(std::uint32_t(j * vx));
+  const auto base = std::uint32_t(p.size());
+  for (const std::uint32_t r : ring) {
+    const int i = int(r) % vx, j = int(r) / vx;
+    vertex(p[r] - glm::dvec3(0, 0, skirt), normals[r], store_.toMetres(tile.rawAt(i, j)), double(i) / T, double(j) / T);
+  }
+  for (std::size_t k = 0; k < ring.size(); ++k) {
+    const std::size_t n = (k + 1) % ring.size();
+    const std::uint32_t top0 = ring[k], top1 = ring[n], low0 = base + std::uint32_t(k), low1 = base + std::uint32_t(n);
+    m.indices.insert(m.indices.end(), {top0, low0, top1, top1, low0, low1});
+  }
+  return m;
+}
+
+void TerrainRenderer::upload(const Tile& tile) {
+  const Mesh m = buildMesh(tile);
+  const Functions& g = gl_;
+  GpuTile t;
+  g.GenVertexArrays(1, &t.vao);
+  g.BindVertexArray(t.vao);
+  g.GenBuffers(1, &t.vbo);
+  g.BindBuffer(GL_ARRAY_BUFFER, t.vbo);
+  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.vertices.size() * sizeof(float)), m.vertices.data(), GL_STATIC_DRAW);
+  g.GenBuffers(1, &t.ibo);
+  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, t.ibo);
+  g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(m.indices.size() * sizeof(std::uint32_t)), m.indices.data(),
+               GL_STATIC_DRAW);
+  const GLsizei stride = kFloatsPerVertex * sizeof(float);
+  g.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(0));
+  g.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(3 * sizeof(float)));
+  g.VertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(6 * sizeof(float)));
+  g.VertexAttribPointer(3, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(7 * sizeof(float)));
+  for (GLuint a = 0; a < 4; ++a) {
+    g.EnableVertexAttribArray(a);
+  }
+  g.BindVertexArray(0);
+  t.indexCount = static_cast<std::int32_t>(m.indices.size());
+  t.origin = m.origin;
+  t.bytes = m.vertices.size() * sizeof(float) + m.indices.size() * sizeof(std::uint32_t);
+  t.lastUsed = frameNumber_;
+  gpuBytes_ += t.bytes;
+  gpu_[code(tile.key)] = t;
+}
+
+void TerrainRenderer::evict(std::uint64_t protectFrame, std::uint64_t budget) {
+  while (gpuBytes_ > budget) {
+    auto victim = gpu_.end();
+    for (auto it = gpu_.begin(); it != gpu_.end(); ++it) {
+      if (it->second.lastUsed < protectFrame &&
+          (victim == gpu_.end() || it->second.lastUsed < victim->second.lastUsed)) {
+        victim = it;
+      }
+    }
+    if (victim == gpu_.end()) {
+      return; // everything left is drawn this frame
+    }
+    gl_.DeleteVertexArrays(1, &victim->second.vao);
+    gl_.DeleteBuffers(1, &victim->second.vbo);
+    gl_.DeleteBuffers(1, &victim->second.ibo);
+    gpuBytes_ -= victim->second.bytes;
+    gpu_.erase(victim);
+  }
+}
+
+FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& options, Image* out) {
+  ++frameNumber_;
+  FrameStats stats;
+  stats.frame = static_cast<int>(frameNumber_);
+  auto t = std::chrono::steady_clock::now();
+  const RenderingSet set =
+      selector_.select(camera, options.selection, [&](const TileKey& k) { return gpu_.count(code(k)) != 0; });
+  stats.selectMs = msSince(t);
+
+  t = std::chrono::steady_clock::now();
+  for (const RenderTile& rt : set.tiles) {
+    gpu_[code(rt.key)].lastUsed = frameNumber_;
+  }
+  std::vector<FetchRequest> toLoad;
+  for (const FetchRequest& f : set.fetch) {
+    if (gpu_.count(code(f.key)) != 0) {
+      continue;
+    }
+    if (stats.uploads >= options.maxUploadsPerFrame) {
+      if (!cache_.resident(f.key)) {
+        toLoad.push_back(f);
+      }
+      continue;
+    }
+    if (auto tile = cache_.get(f.key)) {
+      upload(*tile);
+      gpu_[code(f.key)].lastUsed = frameNumber_;
+      ++stats.uploads;
+    } else {
+      toLoad.push_back(f);
+    }
+  }
+  cache_.request(consumer_, toLoad);
+  evict(frameNumber_, options.gpuBudgetBytes);
+  stats.uploadMs = msSince(t);
+  stats.fetchPending = set.fetch.size() - std::size_t(stats.uploads);
+
+  t = std::chrono::steady_clock::now();
+  const Functions& g = gl_;
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  g.Viewport(0, 0, width_, height_);
+  g.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+  g.Enable(GL_DEPTH_TEST);
+  g.DepthFunc(GL_GREATER);
+  g.Disable(GL_CULL_FACE);
+  g.ClearColor(0.62f, 0.76f, 0.92f, 1.0f);
+  g.ClearDepth(0.0);
+  g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  g.PolygonMode(GL_FRONT_AND_BACK, options.wireframe ? GL_LINE : GL_FILL);
+  g.UseProgram(program_);
+  const auto& m = store_.manifest();
+  g.Uniform1f(uMinH_, m.levelStats.empty() ? 0.0f : m.levelStats.front().minHeight);
+  g.Uniform1f(uMaxH_, m.levelStats.empty() ? 1.0f : m.levelStats.front().maxHeight);
+  g.Uniform1i(uFlags_, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
+  g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
+  const glm::dmat4 viewProjection = camera.projection() * camera.view();
+  for (const RenderTile& rt : set.tiles) {
+    const GpuTile& tile = gpu_.at(code(rt.key));
+    // In double: the translation to the tile's centre is exact here, and
+    // only the small tile-relative offsets go through float.
+    const glm::mat4 mvp = glm::mat4(viewProjection * glm::translate(glm::dmat4(1.0), tile.origin));
+    g.UniformMatrix4fv(uMvp_, 1, GL_FALSE, glm::value_ptr(mvp));
+    g.Uniform1i(uLevel_, rt.key.level);
+    g.BindVertexArray(tile.vao);
+    g.DrawElements(GL_TRIANGLES, tile.indexCount, GL_UNSIGNED_INT, nullptr);
+  }
+  g.BindVertexArray(0);
+  g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  g.Finish();
+  stats.drawMs = msSince(t);
+
+  t = std::chrono::steady_clock::now();
+  if (out != nullptr) {
+    out->width = width_;
+    out->height = height_;
+    out->rgba.resize(std::size_t(width_) * height_ * 4);
+    g.PixelStorei(GL_PACK_ALIGNMENT, 1);
+    g.ReadBuffer(GL_COLOR_ATTACHMENT0);
+    g.ReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, out->rgba.data());
+    if (options.readDepth) {
+      out->depth.resize(std::size_t(width_) * height_);
+      g.ReadPixels(0, 0, width_, height_, GL_DEPTH_COMPONENT, GL_FLOAT, out->depth.data());
+    }
+  }
+  stats.readbackMs = msSince(t);
+
+  stats.triangles = set.triangles;
+  stats.tilesPerLevel = set.tilesPerLevel;
+  stats.maxScreenError = set.maxScreenError;
+  const CacheStats now = cache_.stats();
+  stats.hits.resize(now.hits.size());
+  stats.misses.resize(now.misses.size());
+  for (std::size_t l = 0; l < now.hits.size(); ++l) {
+    stats.hits[l] = now.hits[l] - lastStats_.hits[l];
+    stats.misses[l] = now.misses[l] - lastStats_.misses[l];
+  }
+  stats.bytesRead = now.bytesRead - lastStats_.bytesRead;
+  lastStats_ = now;
+  stats.gpuBytes = gpuBytes_;
+  stats.ramBytes = cache_.residentBytes();
+  return stats;
+}
+
+FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOptions& options, Image* out,
+                                           int maxFrames) {
+  double waited = 0;
+  for (int i = 0; i < maxFrames; ++i) {
+    const FrameStats s = render(camera, options, nullptr);
+    if (s.fetchPending == 0 && s.uploads == 0) {
+      break;
+    }
+    const auto t = std::chrono::steady_clock::now();
+    cache_.waitIdle();
+    waited += msSince(t);
+  }
+  FrameStats last = render(camera, options, out);
+  last.fetchWaitMs = waited;
+  return last;
+}
+
+} // namespace terrain::gl

@@ -1,0 +1,169 @@
+// parterra-render: fly a camera path over a tile store offscreen (OSMesa),
+// write the frames as PNG and one JSON line of statistics per frame.
+
+#include <terrain/CameraPath.h>
+#include <terrain/TileCache.h>
+#include <terrain/TileStore.h>
+#include <terrain/gl/ImageFile.h>
+#include <terrain/gl/OffscreenContext.h>
+#include <terrain/gl/TerrainRenderer.h>
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace {
+
+int failWith(const std::string& message) {
+  std::fprintf(stderr, "parterra-render: error: %s\n", message.c_str());
+  return 1;
+}
+
+bool parseBytes(const std::string& text, std::uint64_t& out) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (...) {
+    return false;
+  }
+  const std::string suffix = text.substr(used);
+  const double mult = suffix == "G" ? 1073741824.0 : suffix == "M" ? 1048576.0 : suffix == "K" ? 1024.0 : 1.0;
+  if (v <= 0 || !(suffix.empty() || suffix == "G" || suffix == "M" || suffix == "K")) {
+    return false;
+  }
+  out = static_cast<std::uint64_t>(v * mult);
+  return true;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) {
+    return 0;
+  }
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"parterra-render: render a camera path over a tile store offscreen, writing PNG frames and "
+               "per-frame statistics (JSON lines)."};
+  std::string storePath, pathName = "turn", outDir = "render-out", size = "1280x1024", ramBudget = "512M",
+                         gpuBudget = "1G", storage = "none";
+  int frames = 60, every = 1, uploads = 8;
+  double threshold = 1.0;
+  bool lodColours = false, bounds = false, wireframe = false, complete = false, dropCache = false;
+  std::int64_t triangleBudget = 0;
+  app.add_option("store", storePath, "Tile store directory")->required();
+  app.add_option("--path", pathName, "Camera path: turn, zoom or flyover")->capture_default_str();
+  app.add_option("--frames", frames, "Frames along the path")->capture_default_str();
+  app.add_option("--size", size, "Viewport, WIDTHxHEIGHT")->capture_default_str();
+  app.add_option("--threshold", threshold, "Screen-space error threshold, pixels")->capture_default_str();
+  app.add_option("--triangle-budget", triangleBudget, "Most triangles per frame (0: no limit)");
+  app.add_option("--ram-budget", ramBudget, "RAM pool budget, e.g. 512M")->capture_default_str();
+  app.add_option("--gpu-budget", gpuBudget, "GPU cache budget, e.g. 1G")->capture_default_str();
+  app.add_option("--uploads", uploads, "Most tile uploads per frame")->capture_default_str();
+  app.add_option("--storage", storage, "Storage model: none, hdd (140 MB/s, 8 ms) or network")->capture_default_str();
+  app.add_flag("--drop-page-cache", dropCache, "Evict read tiles from the OS page cache (cold reads)");
+  app.add_option("--every", every, "Write every Nth frame as PNG (0: none)")->capture_default_str();
+  app.add_option("-o,--out", outDir, "Output folder")->capture_default_str();
+  app.add_flag("--lod-colours", lodColours, "Colour tiles by LOD level");
+  app.add_flag("--bounds", bounds, "Draw tile bounds");
+  app.add_flag("--wireframe", wireframe, "Draw triangles as lines");
+  app.add_flag("--complete", complete, "Wait for every wanted tile before each frame (reference renders)");
+  CLI11_PARSE(app, argc, argv);
+
+  int width = 0, height = 0;
+  if (std::sscanf(size.c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0 || width > 16384 ||
+      height > 16384) {
+    return failWith("--size '" + size + "' is not WIDTHxHEIGHT (e.g. 1280x1024)");
+  }
+  terrain::CacheOptions cacheOptions;
+  terrain::gl::RenderOptions options;
+  if (!parseBytes(ramBudget, cacheOptions.budgetBytes)) {
+    return failWith("--ram-budget '" + ramBudget + "' is not a size");
+  }
+  if (!parseBytes(gpuBudget, options.gpuBudgetBytes)) {
+    return failWith("--gpu-budget '" + gpuBudget + "' is not a size");
+  }
+  if (storage == "hdd") {
+    cacheOptions.storage = terrain::StorageModel::hdd();
+  } else if (storage == "network") {
+    cacheOptions.storage = terrain::StorageModel::network();
+  } else if (storage != "none") {
+    return failWith("--storage '" + storage + "' (expected none, hdd or network)");
+  }
+  cacheOptions.dropPageCache = dropCache;
+  options.selection.pixelThreshold = threshold;
+  options.selection.triangleBudget = triangleBudget;
+  options.maxUploadsPerFrame = uploads;
+  options.lodColours = lodColours;
+  options.tileBounds = bounds;
+  options.wireframe = wireframe;
+
+  auto store = terrain::TileStore::open(storePath);
+  if (!store) {
+    return failWith(store.error());
+  }
+  auto path = terrain::CameraPath::builtin(pathName, store->manifest());
+  if (!path) {
+    return failWith(path.error());
+  }
+  auto context = terrain::gl::OffscreenContext::create(width, height);
+  if (!context) {
+    return failWith(context.error());
+  }
+  terrain::TileCache cache(*store, cacheOptions);
+  auto renderer = terrain::gl::TerrainRenderer::create((*context)->gl(), *store, cache, width, height);
+  if (!renderer) {
+    return failWith(renderer.error());
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (ec) {
+    return failWith(outDir + ": cannot create (" + ec.message() + ")");
+  }
+  const std::string statsPath = outDir + "/stats.jsonl";
+  std::ofstream statsFile(statsPath);
+  if (!statsFile) {
+    return failWith(statsPath + ": cannot create");
+  }
+  std::fprintf(stderr, "parterra-render: %s, %s path, %d frames at %dx%d, %.2f px, on %s\n", storePath.c_str(),
+               pathName.c_str(), frames, width, height, threshold, (*context)->renderer().c_str());
+  std::vector<double> frameMs;
+  terrain::gl::Image image;
+  for (int f = 0; f < frames; ++f) {
+    const double t = frames > 1 ? double(f) / (frames - 1) : 0.0;
+    const terrain::Camera camera = path->at(t, width, height);
+    const bool write = every > 0 && f % every == 0;
+    const auto start = std::chrono::steady_clock::now();
+    terrain::gl::FrameStats s = complete ? (*renderer)->renderComplete(camera, options, write ? &image : nullptr)
+                                         : (*renderer)->render(camera, options, write ? &image : nullptr);
+    frameMs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    s.frame = f;
+    statsFile << s.json() << "\n";
+    if (write) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/frame-%04d.png", f);
+      if (auto r = terrain::gl::writePng(image, outDir + name); !r) {
+        return failWith(r.error());
+      }
+    }
+    if (f % std::max(1, frames / 10) == 0) {
+      std::fprintf(stderr, "  frame %d/%d: %.1f ms, %lld triangles, %zu pending\n", f + 1, frames, frameMs.back(),
+                   static_cast<long long>(s.triangles), s.fetchPending);
+    }
+  }
+  for (const auto& e : cache.errors()) {
+    std::fprintf(stderr, "parterra-render: warning: %s\n", e.c_str());
+  }
+  const double med = median(frameMs);
+  std::printf("%s: %d frames, median %.1f ms (%.2f fps), statistics in %s\n", pathName.c_str(), frames, med,
+              med > 0 ? 1000.0 / med : 0.0, statsPath.c_str());
+  return cache.errors().empty() ? 0 : 1;
+}
