@@ -29,3 +29,6 @@ parterra_test(datatools_tests
   data-tools/SynthTest.cpp
   data-tools/TilerRealDataTest.cpp
   data-tools/VoidFillTest.cpp)
+
+parterra_test(render_tests terrain/RenderTest.cpp)
+target_link_libraries(render_tests PRIVATE terrain_gl)

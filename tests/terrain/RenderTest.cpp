@@ -1,0 +1,269 @@
+// GL tests on OSMesa (llvmpipe): real stores rendered headless.
+
+#include <datatools/Synth.h>
+#include <datatools/Tiler.h>
+#include <terrain/CameraPath.h>
+#include <terrain/TileCache.h>
+#include <terrain/gl/OffscreenContext.h>
+#include <terrain/gl/TerrainRenderer.h>
+
+#include "TestSupport.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+using namespace parterra::test;
+using namespace terrain;
+
+namespace {
+
+constexpr int kWidth = 320, kHeight = 256;
+
+struct Scene {
+  std::unique_ptr<TileStore> store;
+  std::unique_ptr<TileCache> cache;
+  std::unique_ptr<gl::OffscreenContext> context;
+  std::unique_ptr<gl::TerrainRenderer> renderer;
+};
+
+Scene makeScene(const std::string& storePath) {
+  Scene s;
+  auto store = TileStore::open(storePath);
+  EXPECT_TRUE(store.ok()) << store.error();
+  s.store = std::make_unique<TileStore>(std::move(*store));
+  s.cache = std::make_unique<TileCache>(*s.store, CacheOptions{});
+  auto context = gl::OffscreenContext::create(kWidth, kHeight);
+  EXPECT_TRUE(context.ok()) << context.error();
+  s.context = std::move(*context);
+  auto renderer = gl::TerrainRenderer::create(s.context->gl(), *s.store, *s.cache, kWidth, kHeight);
+  EXPECT_TRUE(renderer.ok()) << renderer.error();
+  s.renderer = std::move(*renderer);
+  return s;
+}
+
+Camera camera(glm::dvec3 eye, glm::dvec3 target) {
+  Camera c;
+  c.position = eye;
+  c.target = target;
+  c.width = kWidth;
+  c.height = kHeight;
+  c.nearPlane = 0.5;
+  return c;
+}
+
+int levelsDrawn(const gl::FrameStats& s) {
+  return static_cast<int>(std::count_if(s.tilesPerLevel.begin(), s.tilesPerLevel.end(), [](int n) { return n > 0; }));
+}
+
+std::size_t skyPixels(const gl::Image& image) {
+  return static_cast<std::size_t>(std::count(image.depth.begin(), image.depth.end(), 0.0f));
+}
+
+class RenderTest : public ::testing::Test {
+protected:
+  static std::string n49() {
+    static std::string path;
+    if (path.empty()) {
+      const auto west = dataDir() / "srtm/N49W124.tif", east = dataDir() / "srtm/N49W123.tif";
+      if (!std::filesystem::exists(west)) {
+        return "";
+      }
+      path = (std::filesystem::temp_directory_path() / ("parterra-render-n49-" + std::to_string(::getpid()))).string();
+      std::filesystem::remove_all(path);
+      auto r = datatools::buildStore({west.string(), east.string()}, path, {}, {});
+      EXPECT_TRUE(r.ok()) << r.error();
+    }
+    return path;
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    std::filesystem::remove_all(
+        std::filesystem::temp_directory_path() / ("parterra-render-n49-" + std::to_string(::getpid())), ec);
+  }
+};
+
+} // namespace
+
+TEST_F(RenderTest, RendersTerrainWithValidDepthAndNoCracksBetweenLevels) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  // Looking down at 45 degrees over the Coast Mountains: the view is all
+  // terrain, so any sky pixel is a crack.
+  gl::RenderOptions o;
+  o.readDepth = true;
+  o.selection.pixelThreshold = 2.0;
+  gl::Image image;
+  const auto stats = s.renderer->renderComplete(camera({0, -25000, 24000}, {0, 0, 1000}), o, &image);
+  ASSERT_EQ(image.depth.size(), std::size_t(kWidth) * kHeight);
+  EXPECT_GE(levelsDrawn(stats), 2) << "the view should mix LOD levels, or cracks cannot show";
+  EXPECT_EQ(skyPixels(image), 0u) << "background pixels inside the terrain: cracks";
+  for (const float d : image.depth) {
+    ASSERT_GT(d, 0.0f);
+    ASSERT_LE(d, 1.0f);
+  }
+  // Relief shading: not one flat colour.
+  std::set<std::uint32_t> colours;
+  for (std::size_t i = 0; i < image.rgba.size(); i += 4 * 97) {
+    colours.insert(std::uint32_t(image.rgba[i]) << 16 | std::uint32_t(image.rgba[i + 1]) << 8 | image.rgba[i + 2]);
+  }
+  EXPECT_GT(colours.size(), 50u);
+  EXPECT_EQ(stats.fetchPending, 0u);
+}
+
+TEST_F(RenderTest, HorizonViewShowsSkyAboveTerrainAndNothingIsWaitedFor) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  gl::RenderOptions o;
+  o.readDepth = true;
+  // The very first frame: nothing is resident yet, nothing is drawn, nothing waits.
+  gl::Image first;
+  const auto cold = s.renderer->render(camera({0, -50000, 2500}, {0, 50000, 500}), o, &first);
+  EXPECT_EQ(cold.triangles, 0);
+  EXPECT_GT(cold.fetchPending, 0u);
+  EXPECT_EQ(cold.fetchWaitMs, 0.0);
+  gl::Image image;
+  s.renderer->renderComplete(camera({0, -50000, 2500}, {0, 50000, 500}), o, &image);
+  // Rows run bottom-up: the bottom row is terrain, the top row sky.
+  std::size_t bottomTerrain = 0, topSky = 0;
+  for (int x = 0; x < kWidth; ++x) {
+    bottomTerrain += image.depth[std::size_t(x)] > 0 ? 1 : 0;
+    topSky += image.depth[std::size_t(kHeight - 1) * kWidth + x] == 0 ? 1 : 0;
+  }
+  EXPECT_EQ(bottomTerrain, std::size_t(kWidth));
+  EXPECT_EQ(topSky, std::size_t(kWidth));
+  // No background inside the silhouette: every column is terrain from the
+  // bottom up to its highest terrain pixel.
+  for (int x = 0; x < kWidth; ++x) {
+    int top = -1;
+    for (int y = 0; y < kHeight; ++y) {
+      if (image.depth[std::size_t(y) * kWidth + x] > 0) {
+        top = y;
+      }
+    }
+    for (int y = 0; y < top; ++y) {
+      ASSERT_GT(image.depth[std::size_t(y) * kWidth + x], 0.0f) << "crack at column " << x << ", row " << y;
+    }
+  }
+}
+
+TEST_F(RenderTest, CameraStraightDownSeesOnlyTerrain) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  gl::RenderOptions o;
+  o.readDepth = true;
+  Camera down = camera({-20000, 10000, 9000}, {-20000, 10000, 0});
+  down.up = {0, 1, 0};
+  gl::Image image;
+  const auto stats = s.renderer->renderComplete(down, o, &image);
+  EXPECT_GT(stats.triangles, 0);
+  EXPECT_EQ(skyPixels(image), 0u);
+}
+
+TEST_F(RenderTest, TwoMetresAboveAGeographicMosaicVerticesKeepMillimetrePrecision) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  const TileStore& store = *s.store;
+  const GeoFrame frame(store.manifest());
+  // A leaf tile near the mosaic's north-east corner, 90 km from the origin.
+  const int leaf = store.grid().leafLevel();
+  const TileKey key{leaf, store.grid().tilesX(leaf) - 1, 0};
+  auto tile = store.read(key);
+  ASSERT_TRUE(tile.ok()) << tile.error();
+  const auto mesh = s.renderer->buildMesh(*tile);
+  const double step = double(store.grid().step(leaf));
+  const glm::dvec3 ground(mesh.origin);
+  double worst = 0;
+  double worstPixels = 0;
+  int onScreen = 0;
+  const auto p0 = frame.toMetric(double(store.grid().leafX(key)) + 3, 3, store.toMetres(tile->rawAt(3, 3)));
+  // Looking south-east, slightly down, over the vertices checked below.
+  Camera c = camera(glm::dvec3(p0[0], p0[1], p0[2] + 2.0), glm::dvec3(p0[0] + 300, p0[1] - 300, p0[2] - 15));
+  const glm::dmat4 vp = c.projection() * c.view();
+  const glm::mat4 mvp = glm::mat4(vp * glm::translate(glm::dmat4(1.0), mesh.origin));
+  for (int j = 0; j < 16; ++j) {
+    for (int i = 0; i < 16; ++i) {
+      const auto ref =
+          frame.toMetric(double(store.grid().leafX(key)) + i * step, j * step, store.toMetres(tile->rawAt(i, j)));
+      const float* v = &mesh.vertices[std::size_t(j * tile->validX + i) * 9];
+      const glm::dvec3 rendered = mesh.origin + glm::dvec3(v[0], v[1], v[2]);
+      worst = std::max(worst, glm::length(rendered - glm::dvec3(ref[0], ref[1], ref[2])));
+      // On screen: float MVP of the float offset against double all the way.
+      const glm::vec4 fclip = mvp * glm::vec4(v[0], v[1], v[2], 1.0f);
+      const glm::dvec4 dclip = vp * glm::dvec4(ref[0], ref[1], ref[2], 1.0);
+      const double dx = dclip.x / dclip.w, dy = dclip.y / dclip.w;
+      if (dclip.w > c.nearPlane && std::abs(dx) <= 1 && std::abs(dy) <= 1) { // on screen
+        const double fx = fclip.x / fclip.w;
+        const double fy = fclip.y / fclip.w;
+        worstPixels = std::max(worstPixels, std::hypot((fx - dx) * 0.5 * kWidth, (fy - dy) * 0.5 * kHeight));
+        ++onScreen;
+      }
+    }
+  }
+  EXPECT_LT(worst, 0.005) << "metres between the uploaded vertex and the double-precision position";
+  EXPECT_GT(onScreen, 10);
+  EXPECT_LT(worstPixels, 0.05) << "screen jitter, pixels, 2 m above the ground";
+  EXPECT_GT(glm::length(ground), 80000.0) << "the test tile should lie far from the frame origin";
+}
+
+TEST_F(RenderTest, FarTerrain200KilometresAwayKeepsItsDepthOrder) {
+  ScratchDir dir;
+  datatools::SynthOptions o;
+  o.size = 2049;
+  o.spacing = 120; // 245 km across
+  ASSERT_TRUE(datatools::synthesize(dir / "dem.tif", o, {}).ok());
+  ASSERT_TRUE(datatools::buildStore({dir / "dem.tif"}, dir / "store", {}, {}).ok());
+  Scene s = makeScene(dir / "store");
+  const auto& mb = s.store->manifest().metricBounds;
+  // 2 m above the southern edge (near its lowest ground), looking north along the whole terrain.
+  const double h = s.store->manifest().levelStats.back().maxHeight;
+  Camera c = camera({0, mb[1] + 100, h + 2.0}, {0, mb[4], h});
+  gl::RenderOptions ro;
+  ro.readDepth = true;
+  gl::Image image;
+  s.renderer->renderComplete(c, ro, &image);
+  // Distance along the view axis from reversed-Z depth: near / depth.
+  double farthest = 0;
+  for (const float d : image.depth) {
+    if (d > 0) {
+      farthest = std::max(farthest, c.nearPlane / d);
+    }
+  }
+  EXPECT_GT(farthest, 150000.0) << "terrain far away must not be clipped or collapse to the sky's depth";
+  // Depth still orders: a higher row of a column never holds nearer terrain
+  // than the silhouette's bottom. Check the centre column is farther upwards.
+  const int x = kWidth / 2;
+  double previous = 0;
+  int ordered = 0, rows = 0;
+  for (int y = 0; y < kHeight; ++y) {
+    const float d = image.depth[std::size_t(y) * kWidth + x];
+    if (d <= 0) {
+      continue;
+    }
+    const double dist = c.nearPlane / d;
+    ordered += dist + 1.0 >= previous ? 1 : 0;
+    ++rows;
+    previous = std::max(previous, dist);
+  }
+  EXPECT_GT(rows, 20);
+  EXPECT_GT(ordered, rows * 8 / 10) << "distance should mostly grow towards the horizon";
+}
+
+TEST_F(RenderTest, FlatSeaTilesAreDrawnCoarseWithZeroError) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  ASSERT_TRUE(datatools::buildStore({hgt}, dir / "store", {}, {}).ok());
+  Scene s = makeScene(dir / "store");
+  const auto& mb = s.store->manifest().metricBounds;
+  gl::RenderOptions o;
+  const auto stats = s.renderer->renderComplete(camera({mb[0] + 20000, mb[1] + 5000, 3000}, {0, 0, 0}), o);
+  const auto set = s.renderer->selector().select(camera({mb[0] + 20000, mb[1] + 5000, 3000}, {0, 0, 0}), o.selection);
+  int coarseFlat = 0;
+  for (const auto& t : set.tiles) {
+    const auto* e = s.store->find(t.key);
+    if (t.key.level < s.store->grid().leafLevel() && e->error == 0.0f) {
+      EXPECT_EQ(e->minHeight, e->maxHeight) << t.key.str();
+      ++coarseFlat;
+    }
+  }
+  EXPECT_GT(coarseFlat, 0) << "flat sea needs no refinement";
+  EXPECT_GT(stats.triangles, 0);
+}
