@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -40,6 +41,23 @@ bool parseBytes(const std::string& text, std::uint64_t& out) {
   return true;
 }
 
+// Image error of `a` against the reference `b`, over RGB: RMSE in 8-bit
+// units and PSNR in dB.
+std::pair<double, double> imageError(const terrain::gl::Image& a, const terrain::gl::Image& b) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(a.rgba[i + c]) - double(b.rgba[i + c]);
+      sum += d * d;
+      ++n;
+    }
+  }
+  const double rmse = std::sqrt(sum / double(std::max<std::size_t>(n, 1)));
+  const double psnr = rmse > 0 ? 20.0 * std::log10(255.0 / rmse) : 99.0;
+  return {rmse, psnr};
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) {
     return 0;
@@ -58,6 +76,7 @@ int main(int argc, char** argv) {
   int frames = 60, every = 1, uploads = 8;
   double threshold = 1.0;
   bool lodColours = false, bounds = false, wireframe = false, complete = false, dropCache = false;
+  std::vector<double> thresholds;
   std::int64_t triangleBudget = 0;
   app.add_option("store", storePath, "Tile store directory")->required();
   app.add_option("--path", pathName, "Camera path: turn, zoom or flyover")->capture_default_str();
@@ -76,6 +95,10 @@ int main(int argc, char** argv) {
   app.add_flag("--bounds", bounds, "Draw tile bounds");
   app.add_flag("--wireframe", wireframe, "Draw triangles as lines");
   app.add_flag("--complete", complete, "Wait for every wanted tile before each frame (reference renders)");
+  app.add_option("--thresholds", thresholds,
+                 "Speed against error: render every frame at these pixel thresholds and at full resolution "
+                 "(the reference), and report frame time, triangles and image error (RMSE, PSNR)")
+      ->delimiter(',');
   CLI11_PARSE(app, argc, argv);
 
   int width = 0, height = 0;
@@ -135,6 +158,73 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "parterra-render: %s, %s path, %d frames at %dx%d, %.2f px, on %s\n", storePath.c_str(),
                pathName.c_str(), frames, width, height, threshold, (*context)->renderer().c_str());
+  if (!thresholds.empty()) {
+    // Everything resident: the comparison measures drawing, not loading.
+    options.gpuBudgetBytes = std::max<std::uint64_t>(options.gpuBudgetBytes, 8ull << 30);
+    struct Row {
+      double threshold;
+      std::vector<double> ms, triangles, rmse, psnr;
+    };
+    std::vector<Row> rows;
+    rows.push_back({0.0, {}, {}, {}, {}}); // the full-resolution reference
+    for (const double t : thresholds) {
+      rows.push_back({t, {}, {}, {}, {}});
+    }
+    for (int f = 0; f < frames; ++f) {
+      const double t = frames > 1 ? double(f) / (frames - 1) : 0.0;
+      const terrain::Camera camera = path->at(t, width, height);
+      terrain::gl::Image reference;
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        terrain::gl::RenderOptions o = options;
+        o.selection.pixelThreshold = rows[r].threshold;
+        terrain::gl::Image image;
+        (*renderer)->renderComplete(camera, o, nullptr);
+        const auto s = (*renderer)->render(camera, o, &image); // all resident: a pure drawing frame
+        rows[r].ms.push_back(s.selectMs + s.drawMs + s.readbackMs);
+        rows[r].triangles.push_back(double(s.triangles));
+        if (r == 0) {
+          reference = image;
+        }
+        const auto [rmse, psnr] = imageError(image, reference);
+        rows[r].rmse.push_back(rmse);
+        rows[r].psnr.push_back(psnr);
+        statsFile << "{\"threshold\":" << rows[r].threshold << ",\"path_frame\":" << f << ",\"stats\":" << s.json()
+                  << ",\"rmse\":" << rmse << ",\"psnr\":" << psnr << "}\n";
+      }
+      std::fprintf(stderr, "  frame %d/%d compared\n", f + 1, frames);
+    }
+    const std::string csvPath = outDir + "/speed-vs-error.csv";
+    std::ofstream csv(csvPath);
+    csv << "threshold_px,median_frame_ms,median_triangles,mean_rmse,psnr_db\n";
+    std::printf("| threshold (px) | median frame (ms) | median triangles | RMSE (8-bit) | PSNR (dB) |\n");
+    std::printf("|---|---|---|---|---|\n");
+    auto mean = [](const std::vector<double>& v) {
+      double sum = 0;
+      for (double x : v) {
+        sum += x;
+      }
+      return v.empty() ? 0.0 : sum / double(v.size());
+    };
+    for (const Row& r : rows) {
+      // PSNR of the mean squared error over all frames.
+      double mse = 0;
+      for (const double e : r.rmse) {
+        mse += e * e / double(r.rmse.size());
+      }
+      const double psnr = mse > 0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : 99.0;
+      csv << r.threshold << "," << median(r.ms) << "," << median(r.triangles) << "," << mean(r.rmse) << ","
+          << psnr << "\n";
+      std::printf("| %s | %.1f | %.0f | %.2f | %s |\n",
+                  r.threshold == 0 ? "full resolution (reference)" : std::to_string(r.threshold).substr(0, 4).c_str(),
+                  median(r.ms), median(r.triangles), mean(r.rmse),
+                  r.threshold == 0 ? "-" : std::to_string(psnr).substr(0, 5).c_str());
+    }
+    std::printf("(%s path, %d frames at %dx%d; frame = select + draw + read-back with every tile resident; "
+                "table in %s)\n",
+                pathName.c_str(), frames, width, height, csvPath.c_str());
+    return 0;
+  }
+
   std::vector<double> frameMs;
   terrain::gl::Image image;
   for (int f = 0; f < frames; ++f) {
