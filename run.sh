@@ -1,16 +1,21 @@
 #!/usr/bin/env bash
 # parterra's main job on the embedded default terrain: make a procedural DEM
-# through GDAL, tile it into a quadtree LOD store, print the store summary,
-# verify it and write a shaded-relief overview. Prints the output folder.
+# through GDAL, tile it into a quadtree LOD store (summary, verify, relief
+# overview), fly the Turn path over it offscreen (OSMesa), and leave the
+# frames, an MP4 of them, the per-frame statistics and the speed-against-error
+# table and plot in one folder, whose path it prints.
+#   PARTERRA_OUT (out/run)  PARTERRA_SIZE (4097)  PARTERRA_FRAMES (48)
 set -euo pipefail
 cd "$(dirname "$0")"
 . .ci/setup.sh
-parterra_setup default parterra-tile
+parterra_setup default parterra-tile parterra-render
 
 out=${PARTERRA_OUT:-out/run}
 size=${PARTERRA_SIZE:-4097}
+frames=${PARTERRA_FRAMES:-48}
 mkdir -p "$out"
 tile=build/data-tools/parterra-tile
+render=build/terrain/parterra-render
 
 dem="$out/default-dem-$size.tif"
 [ -f "$dem" ] || "$tile" synth --size "$size" --seed 1 "$dem"
@@ -18,4 +23,15 @@ dem="$out/default-dem-$size.tif"
 "$tile" info "$out/default.store"
 "$tile" verify "$out/default.store"
 "$tile" relief "$out/default.store" "$out/default-relief.png"
+
+echo "== Turn path, $frames frames at 1280x1024, 1 px"
+rm -rf "$out/turn"
+"$render" "$out/default.store" --path turn --frames "$frames" --size 1280x1024 --threshold 1 -o "$out/turn"
+ffmpeg -loglevel error -y -framerate 12 -i "$out/turn/frame-%04d.png" -c:v libx264 -pix_fmt yuv420p "$out/turn.mp4"
+echo "wrote $out/turn.mp4"
+
+echo "== Speed against error (Turn path, 4 frames)"
+"$render" "$out/default.store" --path turn --frames 4 --size 1280x1024 --thresholds 0.5,1,2,4,8 \
+  -o "$out/speed-vs-error" | tee "$out/speed-vs-error.md"
+/usr/bin/python3 scenarios/plot-speed-error.py "$out/speed-vs-error/speed-vs-error.csv" "$out/speed-vs-error.png"
 echo "parterra: output in $(cd "$out" && pwd)"

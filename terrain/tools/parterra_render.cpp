@@ -212,8 +212,8 @@ int main(int argc, char** argv) {
         mse += e * e / double(r.rmse.size());
       }
       const double psnr = mse > 0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : 99.0;
-      csv << r.threshold << "," << median(r.ms) << "," << median(r.triangles) << "," << mean(r.rmse) << ","
-          << psnr << "\n";
+      csv << r.threshold << "," << median(r.ms) << "," << median(r.triangles) << "," << mean(r.rmse) << "," << psnr
+          << "\n";
       std::printf("| %s | %.1f | %.0f | %.2f | %s |\n",
                   r.threshold == 0 ? "full resolution (reference)" : std::to_string(r.threshold).substr(0, 4).c_str(),
                   median(r.ms), median(r.triangles), mean(r.rmse),
