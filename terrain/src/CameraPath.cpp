@@ -32,7 +32,7 @@ glm::dvec3 catmullRom(const std::vector<glm::dvec3>& p, double t) {
 
 } // namespace
 
-CameraPath CameraPath::fromKeyframes(std::vector<RelativeKeyframe> keys, const Manifest& store) {
+CameraPath CameraPath::fromKeyframes(const std::vector<RelativeKeyframe>& keys, const Manifest& store) {
   CameraPath path;
   for (const auto& k : keys) {
     path.eyes_.push_back(toMetric(k.eye, store));
@@ -71,7 +71,7 @@ Result<CameraPath> CameraPath::builtin(const std::string& name, const Manifest& 
   } else {
     return fail("unknown camera path '" + name + "' (expected turn, zoom or flyover)");
   }
-  return fromKeyframes(std::move(k), store);
+  return fromKeyframes(k, store);
 }
 
 Camera CameraPath::at(double t, int width, int height) const {

@@ -111,6 +111,7 @@ TEST_F(TileCacheTest, LoadsEachTileOnceUnderConcurrentRequests) {
   TileCache cache(*store_, o);
   const auto wanted = leaves(30);
   std::vector<std::thread> consumers;
+  consumers.reserve(6);
   for (int c = 0; c < 6; ++c) {
     consumers.emplace_back([&] {
       const int me = cache.addConsumer();

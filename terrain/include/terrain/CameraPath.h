@@ -34,7 +34,7 @@ class CameraPath {
 public:
   // "turn", "zoom" or "flyover".
   static Result<CameraPath> builtin(const std::string& name, const Manifest& store);
-  static CameraPath fromKeyframes(std::vector<RelativeKeyframe> keys, const Manifest& store);
+  static CameraPath fromKeyframes(const std::vector<RelativeKeyframe>& keys, const Manifest& store);
   static std::vector<std::string> builtinNames() { return {"turn", "zoom", "flyover"}; }
 
   // The camera at t in [0, 1] along the path, for the given viewport.

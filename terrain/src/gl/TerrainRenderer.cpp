@@ -248,6 +248,7 @@ TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile) const {
   }
   // Skirts: the border ring once more, lowered, joined to the border.
   std::vector<std::uint32_t> ring;
+  ring.reserve(2 * std::size_t(vx + vy));
   for (int i = 0; i < vx; ++i)
     ring.push_back(std::uint32_t(i));
   for (int j = 1; j < vy; ++j)
@@ -283,10 +284,14 @@ void TerrainRenderer::upload(const Tile& tile) {
   g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(m.indices.size() * sizeof(std::uint32_t)), m.indices.data(),
                GL_STATIC_DRAW);
   const GLsizei stride = kFloatsPerVertex * sizeof(float);
-  g.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(0));
-  g.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(3 * sizeof(float)));
-  g.VertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(6 * sizeof(float)));
-  g.VertexAttribPointer(3, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(7 * sizeof(float)));
+  // Separate attribute formats (GL 4.3): offsets are integers, not pointers.
+  g.BindVertexBuffer(0, t.vbo, 0, stride);
+  const GLint sizes[4] = {3, 3, 1, 2};
+  const GLuint offsets[4] = {0, 3 * sizeof(float), 6 * sizeof(float), 7 * sizeof(float)};
+  for (GLuint a = 0; a < 4; ++a) {
+    g.VertexAttribFormat(a, sizes[a], GL_FLOAT, GL_FALSE, offsets[a]);
+    g.VertexAttribBinding(a, 0);
+  }
   for (GLuint a = 0; a < 4; ++a) {
     g.EnableVertexAttribArray(a);
   }

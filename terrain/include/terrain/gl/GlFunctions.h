@@ -62,7 +62,9 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                                                             \
   X(PFNGLBINDBUFFERPROC, BindBuffer)                                                                                   \
   X(PFNGLBUFFERDATAPROC, BufferData)                                                                                   \
-  X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)                                                                 \
+  X(PFNGLBINDVERTEXBUFFERPROC, BindVertexBuffer)                                                                       \
+  X(PFNGLVERTEXATTRIBFORMATPROC, VertexAttribFormat)                                                                   \
+  X(PFNGLVERTEXATTRIBBINDINGPROC, VertexAttribBinding)                                                                 \
   X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)                                                         \
   X(PFNGLDRAWELEMENTSPROC, DrawElements)
 
