@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
   double threshold = 1.0;
   bool lodColours = false, bounds = false, wireframe = false, complete = false, dropCache = false;
   std::vector<double> thresholds;
+  bool selectOnly = false;
   std::int64_t triangleBudget = 0;
   app.add_option("store", storePath, "Tile store directory")->required();
   app.add_option("--path", pathName, "Camera path: turn, zoom or flyover")->capture_default_str();
@@ -99,6 +100,8 @@ int main(int argc, char** argv) {
                  "Speed against error: render every frame at these pixel thresholds and at full resolution "
                  "(the reference), and report frame time, triangles and image error (RMSE, PSNR)")
       ->delimiter(',');
+  app.add_flag("--select-only", selectOnly,
+               "No drawing: run LOD selection along the path (all tiles resident) and report triangles per frame");
   CLI11_PARSE(app, argc, argv);
 
   int width = 0, height = 0;
@@ -136,6 +139,22 @@ int main(int argc, char** argv) {
   auto path = terrain::CameraPath::builtin(pathName, store->manifest());
   if (!path) {
     return failWith(path.error());
+  }
+  if (selectOnly) {
+    const terrain::LodSelector selector(terrain::TileTable::fromStore(*store));
+    std::vector<double> triangles, tiles, errors;
+    for (int f = 0; f < frames; ++f) {
+      const auto set = selector.select(path->at(frames > 1 ? double(f) / (frames - 1) : 0.0, width, height),
+                                       options.selection);
+      triangles.push_back(double(set.triangles));
+      tiles.push_back(double(set.tiles.size()));
+      errors.push_back(set.maxScreenError);
+    }
+    std::printf("%s: %dx%d samples, %s path, %d frames at %dx%d, %.2f px: median %.0f triangles, %.0f tiles, "
+                "max screen error %.2f px\n",
+                storePath.c_str(), store->manifest().width, store->manifest().height, pathName.c_str(), frames, width,
+                height, threshold, median(triangles), median(tiles), *std::max_element(errors.begin(), errors.end()));
+    return 0;
   }
   auto context = terrain::gl::OffscreenContext::create(width, height);
   if (!context) {
