@@ -144,8 +144,8 @@ int main(int argc, char** argv) {
     const terrain::LodSelector selector(terrain::TileTable::fromStore(*store));
     std::vector<double> triangles, tiles, errors;
     for (int f = 0; f < frames; ++f) {
-      const auto set = selector.select(path->at(frames > 1 ? double(f) / (frames - 1) : 0.0, width, height),
-                                       options.selection);
+      const auto set =
+          selector.select(path->at(frames > 1 ? double(f) / (frames - 1) : 0.0, width, height), options.selection);
       triangles.push_back(double(set.triangles));
       tiles.push_back(double(set.tiles.size()));
       errors.push_back(set.maxScreenError);
