@@ -31,7 +31,6 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
   for (int l = 0; l < g.levels; ++l) {
     levels[l].resize(std::size_t(g.tilesX(l)) * g.tilesY(l));
   }
-  const int T = g.tileSize;
   for (const TileEntry& e : store.entries()) {
     TileInfo& info = levels[e.key.level][std::size_t(e.key.y) * g.tilesX(e.key.level) + e.key.x];
     info.exists = true;
@@ -39,7 +38,9 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
     const int vx = g.validX(e.key), vy = g.validY(e.key);
     // Cells, plus a skirt around the tile's four edges.
     info.triangles = 2LL * (vx - 1) * (vy - 1) + 4LL * (vx - 1) + 4LL * (vy - 1);
-    info.bytes = std::uint64_t(T + 1) * (T + 1) * bytesPerVertex + std::uint64_t(T) * T * 6 * 4;
+    // Vertices (cells and the skirt ring) and 32-bit indices (cells and skirts).
+    const std::uint64_t ring = 2ull * (vx + vy);
+    info.bytes = (std::uint64_t(vx) * vy + ring) * bytesPerVertex + (6ull * (vx - 1) * (vy - 1) + 6 * ring) * 4;
     // Box of a lattice of the tile's data area at its lowest and highest
     // heights, padded for the curvature between lattice points.
     const double step = double(g.step(e.key.level));

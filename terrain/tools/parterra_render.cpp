@@ -58,6 +58,25 @@ std::pair<double, double> imageError(const terrain::gl::Image& a, const terrain:
   return {rmse, psnr};
 }
 
+std::uint64_t peakResident() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) {
+      return std::stoull(line.substr(6)) * 1024;
+    }
+  }
+  return 0;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) {
+    return 0;
+  }
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(p * double(v.size() - 1) + 0.5)];
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) {
     return 0;
@@ -268,11 +287,32 @@ int main(int argc, char** argv) {
                    static_cast<long long>(s.triangles), s.fetchPending);
     }
   }
+  // Every fetched tile arrives: hold the last view until nothing is pending.
+  int settle = 0;
+  if (frames > 0 && !complete) {
+    const terrain::Camera last = path->at(1.0, width, height);
+    for (; settle < 1000; ++settle) {
+      const auto s = (*renderer)->render(last, options, nullptr);
+      if (s.fetchPending == 0) {
+        break;
+      }
+      cache.waitIdle();
+    }
+    std::printf("after the path: every wanted tile on the GPU after %d more frame(s)\n", settle);
+  }
+  const auto cs = cache.stats();
+  std::printf("memory: peak resident %.1f MiB; RAM pool %.1f MiB of %.1f; GPU cache %.1f MiB of %.1f; "
+              "%lld loads, %.1f MiB read, %lld evictions, %lld cancelled, modelled device time %.1f s\n",
+              double(peakResident()) / 1048576.0, double(cache.residentBytes()) / 1048576.0,
+              double(cacheOptions.budgetBytes) / 1048576.0, double((*renderer)->gpuBytes()) / 1048576.0,
+              double(options.gpuBudgetBytes) / 1048576.0, static_cast<long long>(cs.loads),
+              double(cs.bytesRead) / 1048576.0, static_cast<long long>(cs.evictions),
+              static_cast<long long>(cs.cancelled), cs.modelledSeconds);
   for (const auto& e : cache.errors()) {
     std::fprintf(stderr, "parterra-render: warning: %s\n", e.c_str());
   }
   const double med = median(frameMs);
-  std::printf("%s: %d frames, median %.1f ms (%.2f fps), statistics in %s\n", pathName.c_str(), frames, med,
-              med > 0 ? 1000.0 / med : 0.0, statsPath.c_str());
+  std::printf("%s: %d frames, median %.1f ms (%.2f fps), 99th percentile %.1f ms, statistics in %s\n", pathName.c_str(),
+              frames, med, med > 0 ? 1000.0 / med : 0.0, percentile(frameMs, 0.99), statsPath.c_str());
   return cache.errors().empty() ? 0 : 1;
 }

@@ -38,7 +38,7 @@ struct TileInfo {
 class TileTable {
 public:
   // `bytesPerVertex`: GPU bytes of one vertex (for the memory budget).
-  static TileTable fromStore(const TileStore& store, std::uint64_t bytesPerVertex = 32);
+  static TileTable fromStore(const TileStore& store, std::uint64_t bytesPerVertex = 36);
   TileTable(TileGrid grid, std::vector<std::vector<TileInfo>> levels);
 
   const TileGrid& grid() const { return grid_; }

@@ -108,8 +108,8 @@ std::uint64_t TerrainRenderer::code(const TileKey& k) {
 }
 
 TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
-    : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()), selector_(TileTable::fromStore(store)),
-      width_(width), height_(height) {}
+    : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()),
+      selector_(TileTable::fromStore(store, kFloatsPerVertex * sizeof(float))), width_(width), height_(height) {}
 
 Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions& gl, const TileStore& store,
                                                                  TileCache& cache, int width, int height) {
@@ -329,8 +329,14 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   FrameStats stats;
   stats.frame = static_cast<int>(frameNumber_);
   auto t = std::chrono::steady_clock::now();
+  // The rendering set must fit the GPU cache, or tiles of one frame would
+  // evict each other: its memory budget is at most the GPU budget.
+  SelectionOptions selection = options.selection;
+  if (selection.memoryBudget == 0 || selection.memoryBudget > options.gpuBudgetBytes) {
+    selection.memoryBudget = options.gpuBudgetBytes;
+  }
   const RenderingSet set =
-      selector_.select(camera, options.selection, [&](const TileKey& k) { return gpu_.count(code(k)) != 0; });
+      selector_.select(camera, selection, [&](const TileKey& k) { return gpu_.count(code(k)) != 0; });
   stats.selectMs = msSince(t);
 
   t = std::chrono::steady_clock::now();

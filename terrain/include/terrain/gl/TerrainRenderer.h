@@ -83,6 +83,7 @@ public:
                             int maxFrames = 1000);
 
   const LodSelector& selector() const { return selector_; }
+  std::uint64_t gpuBytes() const { return gpuBytes_; }
   // Tile-relative vertex positions of a tile as the renderer uploads them
   // (origin in double, offsets in float); for precision tests.
   struct Mesh {
