@@ -267,3 +267,42 @@ TEST_F(RenderTest, FlatSeaTilesAreDrawnCoarseWithZeroError) {
   EXPECT_GT(coarseFlat, 0) << "flat sea needs no refinement";
   EXPECT_GT(stats.triangles, 0);
 }
+
+TEST_F(RenderTest, OutOfCoreBudgetsHoldAndEveryFetchedTileArrives) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  auto store = TileStore::open(n49());
+  ASSERT_TRUE(store.ok()) << store.error();
+  CacheOptions co;
+  co.budgetBytes = 3 * 264 * 1024; // three decoded tiles of the 74
+  co.storage = StorageModel{140e6, 0.002};
+  co.dropPageCache = true;
+  TileCache cache(*store, co);
+  auto context = gl::OffscreenContext::create(kWidth, kHeight);
+  ASSERT_TRUE(context.ok()) << context.error();
+  auto renderer = gl::TerrainRenderer::create((*context)->gl(), *store, cache, kWidth, kHeight);
+  ASSERT_TRUE(renderer.ok()) << renderer.error();
+  gl::RenderOptions o;
+  o.gpuBudgetBytes = 24ull << 20; // about 6 of the 74 meshes
+  const auto path = CameraPath::builtin("flyover", store->manifest());
+  ASSERT_TRUE(path.ok());
+  std::int64_t drawn = 0;
+  for (int f = 0; f < 24; ++f) {
+    const auto s = (*renderer)->render(path->at(f / 23.0, kWidth, kHeight), o);
+    EXPECT_LE(s.gpuBytes, o.gpuBudgetBytes) << "frame " << f;
+    EXPECT_LE(s.ramBytes, co.budgetBytes) << "frame " << f;
+    EXPECT_EQ(s.fetchWaitMs, 0.0);
+    drawn += s.triangles;
+  }
+  EXPECT_GT(drawn, 0);
+  // Holding the last view, every tile it wants arrives.
+  const Camera last = path->at(1.0, kWidth, kHeight);
+  std::size_t pending = 1;
+  for (int f = 0; f < 300 && pending > 0; ++f) {
+    pending = (*renderer)->render(last, o).fetchPending;
+    cache.waitIdle();
+  }
+  EXPECT_EQ(pending, 0u);
+  EXPECT_TRUE(cache.errors().empty());
+  // More tiles went through the pool than it can hold: the budgets were tight.
+  EXPECT_GT(cache.stats().loads, 3) << "evictions " << cache.stats().evictions;
+}

@@ -354,6 +354,15 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
       }
       continue;
     }
+    // Room first: evict what this frame does not draw; a tile that still
+    // does not fit waits (its ancestor is drawn), so the budget holds.
+    const std::uint64_t need = selector_.table().at(f.key).bytes;
+    if (gpuBytes_ + need > options.gpuBudgetBytes) {
+      evict(frameNumber_, options.gpuBudgetBytes > need ? options.gpuBudgetBytes - need : 0);
+      if (gpuBytes_ + need > options.gpuBudgetBytes) {
+        continue;
+      }
+    }
     if (auto tile = cache_.get(f.key)) {
       upload(*tile);
       gpu_[code(f.key)].lastUsed = frameNumber_;
