@@ -74,7 +74,7 @@ double percentile(std::vector<double> v, double p) {
     return 0;
   }
   std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(p * double(v.size() - 1) + 0.5)];
+  return v[static_cast<std::size_t>(std::lround(p * double(v.size() - 1)))];
 }
 
 double median(std::vector<double> v) {
