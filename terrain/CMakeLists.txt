@@ -15,19 +15,29 @@ target_link_libraries(terrain PUBLIC glm::glm Threads::Threads)
 target_link_libraries(terrain
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::GEOLIB)
 
-# The GL part, in its own target: OSMesa offscreen (never libGL, see
-# ENVIRONMENT.md), entry points loaded through the context.
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# The GL part, in its own targets: terrain_gl draws through an entry-point
+# table and never links a GL library; terrain_osmesa is the headless context
+# (OSMesa, never libGL beside it: see ENVIRONMENT.md).
 add_library(terrain_gl
   src/gl/GlFunctions.cpp
   src/gl/ImageFile.cpp
-  src/gl/OffscreenContext.cpp
   src/gl/TerrainRenderer.cpp)
 add_library(parterra::terrain_gl ALIAS terrain_gl)
 parterra_target(terrain_gl)
 target_include_directories(terrain_gl PUBLIC include PRIVATE /usr/include/stb)
-target_link_libraries(terrain_gl PUBLIC terrain PRIVATE PkgConfig::OSMESA)
+target_link_libraries(terrain_gl PUBLIC terrain)
+
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+add_library(terrain_osmesa src/gl/OffscreenContext.cpp)
+parterra_target(terrain_osmesa)
+target_link_libraries(terrain_osmesa PUBLIC terrain_gl PRIVATE PkgConfig::OSMESA)
 
 add_executable(parterra-render tools/parterra_render.cpp)
 parterra_target(parterra-render)
-target_link_libraries(parterra-render PRIVATE terrain_gl CLI11::CLI11)
+target_link_libraries(parterra-render PRIVATE terrain_osmesa CLI11::CLI11)
+
+find_package(glfw3 REQUIRED)
+add_executable(parterra-view tools/parterra_view.cpp)
+parterra_target(parterra-view)
+target_include_directories(parterra-view SYSTEM PRIVATE /usr/include/stb)
+target_link_libraries(parterra-view PRIVATE terrain_gl glfw CLI11::CLI11)

@@ -4,7 +4,8 @@ add_library(test_support INTERFACE)
 target_include_directories(test_support INTERFACE support)
 target_compile_definitions(test_support INTERFACE
   PARTERRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PARTERRA_TILE_EXE="$<TARGET_FILE:parterra-tile>")
+  PARTERRA_TILE_EXE="$<TARGET_FILE:parterra-tile>"
+  PARTERRA_VIEW_EXE="$<TARGET_FILE:parterra-view>")
 target_link_libraries(test_support INTERFACE GTest::gtest_main)
 
 function(parterra_test name)
@@ -31,4 +32,7 @@ parterra_test(datatools_tests
   data-tools/VoidFillTest.cpp)
 
 parterra_test(render_tests terrain/RenderTest.cpp)
-target_link_libraries(render_tests PRIVATE terrain_gl)
+target_link_libraries(render_tests PRIVATE terrain_osmesa)
+
+parterra_test(view_tests terrain/ViewTest.cpp)
+add_dependencies(view_tests parterra-view)

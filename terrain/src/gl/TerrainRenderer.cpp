@@ -335,13 +335,18 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   if (selection.memoryBudget == 0 || selection.memoryBudget > options.gpuBudgetBytes) {
     selection.memoryBudget = options.gpuBudgetBytes;
   }
-  const RenderingSet set =
-      selector_.select(camera, selection, [&](const TileKey& k) { return gpu_.count(code(k)) != 0; });
+  if (!options.freezeSelection || !haveLastSet_) {
+    lastSet_ = selector_.select(camera, selection, [&](const TileKey& k) { return gpu_.count(code(k)) != 0; });
+    haveLastSet_ = true;
+  }
+  const RenderingSet& set = lastSet_;
   stats.selectMs = msSince(t);
 
   t = std::chrono::steady_clock::now();
   for (const RenderTile& rt : set.tiles) {
-    gpu_[code(rt.key)].lastUsed = frameNumber_;
+    if (auto it = gpu_.find(code(rt.key)); it != gpu_.end()) {
+      it->second.lastUsed = frameNumber_;
+    }
   }
   std::vector<FetchRequest> toLoad;
   for (const FetchRequest& f : set.fetch) {
@@ -396,7 +401,11 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
   const glm::dmat4 viewProjection = camera.projection() * camera.view();
   for (const RenderTile& rt : set.tiles) {
-    const GpuTile& tile = gpu_.at(code(rt.key));
+    const auto found = gpu_.find(code(rt.key));
+    if (found == gpu_.end()) {
+      continue; // a frozen set's tile that has been evicted since
+    }
+    const GpuTile& tile = found->second;
     // In double: the translation to the tile's centre is exact here, and
     // only the small tile-relative offsets go through float.
     const glm::mat4 mvp = glm::mat4(viewProjection * glm::translate(glm::dmat4(1.0), tile.origin));
@@ -440,6 +449,13 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   stats.gpuBytes = gpuBytes_;
   stats.ramBytes = cache_.residentBytes();
   return stats;
+}
+
+void TerrainRenderer::blitTo(std::uint32_t framebuffer, int w, int h) const {
+  gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+  gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
+  gl_.BlitFramebuffer(0, 0, width_, height_, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+  gl_.BindFramebuffer(GL_FRAMEBUFFER, framebuffer);
 }
 
 FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOptions& options, Image* out,

@@ -34,6 +34,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLDELETERENDERBUFFERSPROC, DeleteRenderbuffers)                                                                 \
   X(PFNGLBINDRENDERBUFFERPROC, BindRenderbuffer)                                                                       \
   X(PFNGLRENDERBUFFERSTORAGEPROC, RenderbufferStorage)                                                                 \
+  X(PFNGLBLITFRAMEBUFFERPROC, BlitFramebuffer)                                                                         \
   X(PFNGLREADPIXELSPROC, ReadPixels)                                                                                   \
   X(PFNGLREADBUFFERPROC, ReadBuffer)                                                                                   \
   X(PFNGLPIXELSTOREIPROC, PixelStorei)                                                                                 \
@@ -55,12 +56,15 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLUNIFORM1FPROC, Uniform1f)                                                                                     \
   X(PFNGLUNIFORM1IPROC, Uniform1i)                                                                                     \
   X(PFNGLUNIFORM3FPROC, Uniform3f)                                                                                     \
+  X(PFNGLUNIFORM2FPROC, Uniform2f)                                                                                     \
   X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                                                                         \
   X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)                                                                   \
   X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                                                                         \
   X(PFNGLGENBUFFERSPROC, GenBuffers)                                                                                   \
   X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                                                             \
   X(PFNGLBINDBUFFERPROC, BindBuffer)                                                                                   \
+  X(PFNGLDRAWARRAYSPROC, DrawArrays)                                                                                   \
+  X(PFNGLBLENDFUNCPROC, BlendFunc)                                                                                     \
   X(PFNGLBUFFERDATAPROC, BufferData)                                                                                   \
   X(PFNGLBINDVERTEXBUFFERPROC, BindVertexBuffer)                                                                       \
   X(PFNGLVERTEXATTRIBFORMATPROC, VertexAttribFormat)                                                                   \

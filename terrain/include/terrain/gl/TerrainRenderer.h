@@ -37,7 +37,8 @@ struct RenderOptions {
   bool lodColours = false;                   // colour tiles by level instead of height
   bool tileBounds = false;                   // draw tile outlines
   bool wireframe = false;
-  bool readDepth = false; // also read the depth buffer back
+  bool readDepth = false;       // also read the depth buffer back
+  bool freezeSelection = false; // draw the previous frame's rendering set again (inspect LOD and culling)
 };
 
 struct Image {
@@ -83,6 +84,8 @@ public:
                             int maxFrames = 1000);
 
   const LodSelector& selector() const { return selector_; }
+  // Copies the last frame into `framebuffer` (0: a window's), scaled to w x h.
+  void blitTo(std::uint32_t framebuffer, int w, int h) const;
   std::uint64_t gpuBytes() const { return gpuBytes_; }
   // Tile-relative vertex positions of a tile as the renderer uploads them
   // (origin in double, offsets in float); for precision tests.
@@ -120,6 +123,8 @@ private:
   std::uint64_t gpuBytes_ = 0;
   std::uint64_t frameNumber_ = 0;
   CacheStats lastStats_;
+  RenderingSet lastSet_;
+  bool haveLastSet_ = false;
 };
 
 } // namespace terrain::gl

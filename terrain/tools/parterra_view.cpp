@@ -1,0 +1,245 @@
+// parterra-view: fly over a tile store in a window (GLFW), with a statistics
+// overlay. Keys: W/S forward/back, A/D sideways, Q/E down/up, arrows or
+// mouse drag to look, Shift faster; 1 wireframe, 2 LOD colours, 3 tile
+// bounds, F freeze the selection, P screenshot, Esc quit.
+
+#include <terrain/CameraPath.h>
+#include <terrain/TileCache.h>
+#include <terrain/TileStore.h>
+#include <terrain/gl/ImageFile.h>
+#include <terrain/gl/TerrainRenderer.h>
+
+#include <CLI/CLI.hpp>
+#define GLFW_INCLUDE_NONE // GL comes from our entry-point table
+#include <GLFW/glfw3.h>
+#include <stb_easy_font.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace {
+
+int failWith(const std::string& message) {
+  std::fprintf(stderr, "parterra-view: error: %s\n", message.c_str());
+  return 1;
+}
+
+void* lookup(const char* name) { return reinterpret_cast<void*>(glfwGetProcAddress(name)); }
+
+// Text overlay: stb_easy_font quads drawn as triangles in pixel coordinates.
+class Overlay {
+public:
+  explicit Overlay(const terrain::gl::Functions& gl) : gl_(gl) {
+    const char* vs = "#version 450 core\nlayout(location=0) in vec2 p; uniform vec2 uSize;\n"
+                     "void main(){ gl_Position = vec4(p.x / uSize.x * 2.0 - 1.0, 1.0 - p.y / uSize.y * 2.0, 0, 1); }\n";
+    const char* fs = "#version 450 core\nuniform vec3 uColour; out vec4 c; void main(){ c = vec4(uColour, 1); }\n";
+    program_ = gl.CreateProgram();
+    for (const auto& [type, src] : {std::pair{GL_VERTEX_SHADER, vs}, std::pair{GL_FRAGMENT_SHADER, fs}}) {
+      const GLuint s = gl.CreateShader(type);
+      gl.ShaderSource(s, 1, &src, nullptr);
+      gl.CompileShader(s);
+      gl.AttachShader(program_, s);
+      gl.DeleteShader(s);
+    }
+    gl.LinkProgram(program_);
+    gl.GenVertexArrays(1, &vao_);
+    gl.GenBuffers(1, &vbo_);
+    gl.BindVertexArray(vao_);
+    gl.BindVertexBuffer(0, vbo_, 0, 2 * sizeof(float));
+    gl.VertexAttribFormat(0, 2, GL_FLOAT, GL_FALSE, 0);
+    gl.VertexAttribBinding(0, 0);
+    gl.EnableVertexAttribArray(0);
+    gl.BindVertexArray(0);
+  }
+  void draw(const std::string& text, int width, int height) {
+    std::vector<float> triangles;
+    float y = 8;
+    std::istringstream lines(text);
+    std::string line;
+    std::vector<char> quads(100000);
+    while (std::getline(lines, line)) {
+      const int n = stb_easy_font_print(8, y, line.data(), nullptr, quads.data(), static_cast<int>(quads.size()));
+      for (int q = 0; q < n; ++q) {
+        const auto* v = reinterpret_cast<const float*>(quads.data() + std::size_t(q) * 64); // 4 vertices of 16 bytes
+        for (const int k : {0, 1, 2, 0, 2, 3}) {
+          triangles.push_back(v[k * 4] * 2.0f); // scaled 2x for legibility
+          triangles.push_back(v[k * 4 + 1] * 2.0f);
+        }
+      }
+      y += 12;
+    }
+    gl_.Disable(GL_DEPTH_TEST);
+    gl_.UseProgram(program_);
+    gl_.Uniform2f(gl_.GetUniformLocation(program_, "uSize"), float(width), float(height));
+    gl_.Uniform3f(gl_.GetUniformLocation(program_, "uColour"), 1.0f, 1.0f, 0.85f);
+    gl_.BindVertexArray(vao_);
+    gl_.BindBuffer(GL_ARRAY_BUFFER, vbo_);
+    gl_.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(triangles.size() * sizeof(float)), triangles.data(), GL_STREAM_DRAW);
+    gl_.DrawArrays(GL_TRIANGLES, 0, GLsizei(triangles.size() / 2));
+    gl_.BindVertexArray(0);
+  }
+
+private:
+  const terrain::gl::Functions& gl_;
+  GLuint program_ = 0, vao_ = 0, vbo_ = 0;
+};
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"parterra-view: fly over a tile store in a window. Keys: W/S A/D Q/E move, arrows or mouse drag look, "
+               "Shift faster, 1 wireframe, 2 LOD colours, 3 tile bounds, F freeze selection, P screenshot, Esc quit."};
+  std::string storePath, screenshot = "parterra-view.png", toggles;
+  int width = 1280, height = 1024, frames = 0;
+  double threshold = 1.0;
+  app.add_option("store", storePath, "Tile store directory")->required();
+  app.add_option("--width", width, "Window width")->capture_default_str();
+  app.add_option("--height", height, "Window height")->capture_default_str();
+  app.add_option("--threshold", threshold, "Screen-space error threshold, pixels")->capture_default_str();
+  app.add_option("--screenshot", screenshot, "Where P (and --frames) writes the frame")->capture_default_str();
+  app.add_option("--frames", frames, "Quit after N frames, writing a screenshot (scripted runs, tests)");
+  app.add_option("--toggle", toggles, "Toggles to start with: any of wireframe,lod,bounds,freeze (comma-separated)");
+  CLI11_PARSE(app, argc, argv);
+
+  auto store = terrain::TileStore::open(storePath);
+  if (!store) {
+    return failWith(store.error());
+  }
+  if (glfwInit() == 0) {
+    return failWith("GLFW cannot start (no display? try xvfb-run -a)");
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  GLFWwindow* window = glfwCreateWindow(width, height, "parterra-view", nullptr, nullptr);
+  if (window == nullptr) {
+    glfwTerminate();
+    return failWith("GLFW cannot open an OpenGL 4.5 core window");
+  }
+  glfwMakeContextCurrent(window);
+  glfwSwapInterval(0);
+  auto gl = terrain::gl::Functions::load(lookup);
+  if (!gl) {
+    return failWith(gl.error());
+  }
+  terrain::TileCache cache(*store, {});
+  auto renderer = terrain::gl::TerrainRenderer::create(*gl, *store, cache, width, height);
+  if (!renderer) {
+    return failWith(renderer.error());
+  }
+  Overlay overlay(*gl);
+
+  terrain::gl::RenderOptions options;
+  options.selection.pixelThreshold = threshold;
+  std::istringstream t(toggles);
+  for (std::string name; std::getline(t, name, ',');) {
+    if (name == "wireframe") {
+      options.wireframe = true;
+    } else if (name == "lod") {
+      options.lodColours = true;
+    } else if (name == "bounds") {
+      options.tileBounds = true;
+    } else if (name == "freeze") {
+      options.freezeSelection = true;
+    } else if (!name.empty()) {
+      return failWith("--toggle: unknown '" + name + "' (expected wireframe, lod, bounds, freeze)");
+    }
+  }
+  // Start where the Turn path starts.
+  const auto path = terrain::CameraPath::builtin("turn", store->manifest());
+  terrain::Camera camera = path->at(0.0, width, height);
+  const glm::dvec3 look = camera.forward();
+  double yaw = std::atan2(look.y, look.x), pitch = std::asin(std::clamp(look.z, -1.0, 1.0));
+  const double minHeight = store->manifest().levelStats.back().minHeight;
+
+  bool previous[GLFW_KEY_LAST + 1] = {};
+  auto pressed = [&](int key) { // edge-triggered
+    const bool down = glfwGetKey(window, key) == GLFW_PRESS;
+    const bool edge = down && !previous[key];
+    previous[key] = down;
+    return edge;
+  };
+  double lastX = 0, lastY = 0;
+  glfwGetCursorPos(window, &lastX, &lastY);
+  auto last = std::chrono::steady_clock::now();
+  terrain::gl::Image image;
+  int frame = 0;
+  double fps = 0;
+  while (glfwWindowShouldClose(window) == 0) {
+    glfwPollEvents();
+    const auto now = std::chrono::steady_clock::now();
+    const double dt = std::min(0.25, std::chrono::duration<double>(now - last).count());
+    last = now;
+    fps = 0.9 * fps + 0.1 * (dt > 0 ? 1.0 / dt : 0.0);
+    if (glfwGetKey(window, GLFW_KEY_ESCAPE) == GLFW_PRESS) {
+      break;
+    }
+    options.wireframe ^= pressed(GLFW_KEY_1);
+    options.lodColours ^= pressed(GLFW_KEY_2);
+    options.tileBounds ^= pressed(GLFW_KEY_3);
+    options.freezeSelection ^= pressed(GLFW_KEY_F);
+    const bool shot = pressed(GLFW_KEY_P);
+    // Look: arrows, or drag with the left button.
+    const double turn = 1.2 * dt;
+    yaw += (glfwGetKey(window, GLFW_KEY_LEFT) == GLFW_PRESS ? turn : 0) -
+           (glfwGetKey(window, GLFW_KEY_RIGHT) == GLFW_PRESS ? turn : 0);
+    pitch += (glfwGetKey(window, GLFW_KEY_UP) == GLFW_PRESS ? turn : 0) -
+             (glfwGetKey(window, GLFW_KEY_DOWN) == GLFW_PRESS ? turn : 0);
+    double mx = 0, my = 0;
+    glfwGetCursorPos(window, &mx, &my);
+    if (glfwGetMouseButton(window, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+      yaw -= (mx - lastX) * 0.004;
+      pitch -= (my - lastY) * 0.004;
+    }
+    lastX = mx;
+    lastY = my;
+    pitch = std::clamp(pitch, -1.55, 1.55);
+    const glm::dvec3 forward(std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw), std::sin(pitch));
+    const glm::dvec3 right = glm::normalize(glm::cross(forward, glm::dvec3(0, 0, 1)));
+    // Move: faster the higher above the terrain.
+    double speed = std::max(20.0, 0.5 * (camera.position.z - minHeight));
+    if (glfwGetKey(window, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS) {
+      speed *= 5;
+    }
+    auto key = [&](int k) { return glfwGetKey(window, k) == GLFW_PRESS ? 1.0 : 0.0; };
+    camera.position += dt * speed *
+                       ((key(GLFW_KEY_W) - key(GLFW_KEY_S)) * forward + (key(GLFW_KEY_D) - key(GLFW_KEY_A)) * right +
+                        (key(GLFW_KEY_E) - key(GLFW_KEY_Q)) * glm::dvec3(0, 0, 1));
+    camera.target = camera.position + forward;
+    int fbw = 0, fbh = 0;
+    glfwGetFramebufferSize(window, &fbw, &fbh);
+    const bool last_frame = frames > 0 && frame + 1 >= frames;
+    const auto s = (*renderer)->render(camera, options, shot || last_frame ? &image : nullptr);
+    (*renderer)->blitTo(0, fbw, fbh);
+    std::ostringstream text;
+    text.precision(1);
+    text << std::fixed << "parterra-view  " << fps << " fps  draw " << s.drawMs << " ms\n"
+         << s.triangles << " triangles, max error " << s.maxScreenError << " px, " << s.fetchPending << " pending, RAM "
+         << double(s.ramBytes) / 1048576.0 << " MiB, GPU " << double(s.gpuBytes) / 1048576.0 << " MiB\n"
+         << "tiles per level:";
+    for (const int n : s.tilesPerLevel) {
+      text << " " << n;
+    }
+    text << "\n[1] wireframe " << (options.wireframe ? "on" : "off") << "  [2] LOD colours "
+         << (options.lodColours ? "on" : "off") << "  [3] bounds " << (options.tileBounds ? "on" : "off")
+         << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << "  [P] screenshot";
+    overlay.draw(text.str(), fbw, fbh);
+    glfwSwapBuffers(window);
+    if (shot || last_frame) {
+      if (auto r = terrain::gl::writePng(image, screenshot); !r) {
+        std::fprintf(stderr, "parterra-view: %s\n", r.error().c_str());
+      } else {
+        std::printf("wrote %s\n", screenshot.c_str());
+      }
+    }
+    if (++frame >= frames && frames > 0) {
+      break;
+    }
+  }
+  renderer->reset();
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return 0;
+}
