@@ -12,6 +12,7 @@ add_library(parterra::terrain ALIAS terrain)
 parterra_target(terrain)
 target_include_directories(terrain PUBLIC include)
 target_link_libraries(terrain PUBLIC glm::glm Threads::Threads)
+target_compile_definitions(terrain PRIVATE TOML_EXCEPTIONS=1)
 target_link_libraries(terrain
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::GEOLIB)
 

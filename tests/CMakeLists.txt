@@ -17,6 +17,7 @@ function(parterra_test name)
 endfunction()
 
 parterra_test(terrain_tests
+  terrain/CameraPathTest.cpp
   terrain/GeoFrameTest.cpp
   terrain/LodSelectorTest.cpp
   terrain/StoreFormatTest.cpp

@@ -1,7 +1,10 @@
 #include <terrain/CameraPath.h>
 
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 namespace terrain {
 
@@ -72,6 +75,80 @@ Result<CameraPath> CameraPath::builtin(const std::string& name, const Manifest& 
     return fail("unknown camera path '" + name + "' (expected turn, zoom or flyover)");
   }
   return fromKeyframes(k, store);
+}
+
+Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest& store) {
+  toml::table doc;
+  try {
+    doc = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    std::string where = path;
+    if (e.source().begin) {
+      where += ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column);
+    }
+    return fail(where + ": " + std::string(e.description()));
+  }
+  for (const auto& [key, value] : doc) {
+    if (key.str() != "keyframe" && key.str() != "name" && key.str() != "description") {
+      return fail(path + ": unknown key '" + std::string(key.str()) + "' (expected name, description, keyframe)");
+    }
+  }
+  const toml::array* frames = doc["keyframe"].as_array();
+  if (frames == nullptr || frames->empty()) {
+    return fail(path + ": no [[keyframe]] tables (expected at least one)");
+  }
+  std::vector<RelativeKeyframe> keys;
+  for (std::size_t i = 0; i < frames->size(); ++i) {
+    const toml::table* k = frames->get(i)->as_table();
+    const std::string where = path + ": keyframe " + std::to_string(i + 1);
+    if (k == nullptr) {
+      return fail(where + ": not a table");
+    }
+    RelativeKeyframe frame;
+    for (const auto& [name, point] : {std::pair{"eye", &frame.eye}, std::pair{"target", &frame.target}}) {
+      const toml::table* p = (*k)[name].as_table();
+      if (p == nullptr) {
+        return fail(where + ": '" + name + "' missing (expected { u = .., v = .., h = .., m = .. })");
+      }
+      for (const auto& [field, _] : *p) {
+        const auto f = field.str();
+        if (f != "u" && f != "v" && f != "h" && f != "m") {
+          return fail(where + ": " + name + "." + std::string(f) + " is not one of u, v, h, m");
+        }
+      }
+      auto number = [&](const char* field, double fallback) -> Result<double> {
+        const toml::node* n = p->get(field);
+        if (n == nullptr) {
+          return fallback;
+        }
+        if (auto v = n->value<double>()) {
+          return *v;
+        }
+        return fail(where + ": " + name + "." + field + " is not a number");
+      };
+      auto u = number("u", 0.5), v = number("v", 0.5), h = number("h", 0.0), m = number("m", 0.0);
+      for (const auto* r : {&u, &v, &h, &m}) {
+        if (!*r) {
+          return fail(r->error());
+        }
+      }
+      *point = RelativePoint{*u, *v, *h, *m};
+    }
+    keys.push_back(frame);
+  }
+  return fromKeyframes(keys, store);
+}
+
+Result<CameraPath> CameraPath::load(const std::string& nameOrFile, const Manifest& store) {
+  const auto names = builtinNames();
+  if (std::find(names.begin(), names.end(), nameOrFile) != names.end()) {
+    return builtin(nameOrFile, store);
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(nameOrFile, ec)) {
+    return fail("camera path '" + nameOrFile + "' is neither turn, zoom, flyover nor a keyframe file");
+  }
+  return fromFile(nameOrFile, store);
 }
 
 Camera CameraPath::at(double t, int width, int height) const {

@@ -99,7 +99,8 @@ int main(int argc, char** argv) {
   bool selectOnly = false;
   std::int64_t triangleBudget = 0;
   app.add_option("store", storePath, "Tile store directory")->required();
-  app.add_option("--path", pathName, "Camera path: turn, zoom or flyover")->capture_default_str();
+  app.add_option("--path", pathName, "Camera path: turn, zoom, flyover, or a keyframe file (doc/camera-paths.md)")
+      ->capture_default_str();
   app.add_option("--frames", frames, "Frames along the path")->capture_default_str();
   app.add_option("--size", size, "Viewport, WIDTHxHEIGHT")->capture_default_str();
   app.add_option("--threshold", threshold, "Screen-space error threshold, pixels")->capture_default_str();
@@ -155,7 +156,7 @@ int main(int argc, char** argv) {
   if (!store) {
     return failWith(store.error());
   }
-  auto path = terrain::CameraPath::builtin(pathName, store->manifest());
+  auto path = terrain::CameraPath::load(pathName, store->manifest());
   if (!path) {
     return failWith(path.error());
   }

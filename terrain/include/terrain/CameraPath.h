@@ -35,6 +35,11 @@ public:
   // "turn", "zoom" or "flyover".
   static Result<CameraPath> builtin(const std::string& name, const Manifest& store);
   static CameraPath fromKeyframes(const std::vector<RelativeKeyframe>& keys, const Manifest& store);
+  // A keyframe file (doc/camera-paths.md): TOML, [[keyframe]] tables with
+  // `eye` and `target` = { u, v, h, m }. Errors name the file and the key.
+  static Result<CameraPath> fromFile(const std::string& path, const Manifest& store);
+  // A built-in name, or else a keyframe file.
+  static Result<CameraPath> load(const std::string& nameOrFile, const Manifest& store);
   static std::vector<std::string> builtinNames() { return {"turn", "zoom", "flyover"}; }
 
   // The camera at t in [0, 1] along the path, for the given viewport.
