@@ -2,6 +2,7 @@ add_library(terrain
   src/Camera.cpp
   src/CameraPath.cpp
   src/LodSelector.cpp
+  src/Process.cpp
   src/GeoFrame.cpp
   src/StoreFormat.cpp
   src/TileCache.cpp

@@ -4,6 +4,7 @@
 #include <datatools/StoreWriter.h>
 #include <datatools/VoidFill.h>
 #include <terrain/GeoFrame.h>
+#include <terrain/Process.h>
 #include <terrain/TileCodec.h>
 #include <terrain/TileGrid.h>
 
@@ -360,25 +361,6 @@ std::string utcNow() {
 
 } // namespace
 
-namespace {
-
-// A "Vm...:  N kB" line of /proc/self/status, in bytes.
-std::uint64_t procStatusBytes(const char* key) {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  const std::size_t n = std::strlen(key);
-  while (std::getline(status, line)) {
-    if (line.compare(0, n, key) == 0) {
-      return std::stoull(line.substr(n)) * 1024;
-    }
-  }
-  return 0;
-}
-
-} // namespace
-
-std::uint64_t peakResidentBytes() { return procStatusBytes("VmHWM:"); }
-
 Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
                                const TilerOptions& options, const Progress& progress) {
   const int T = options.tileSize;
@@ -410,7 +392,7 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   plan.mosaic = inputs.size() > 1;
   plan.outputPerSample = terrain::sampleBytes(description.sampleType); // compressed is rarely more
   plan.threads = threads;
-  plan.base = procStatusBytes("VmRSS:") + static_cast<std::uint64_t>(GDALGetCacheMax64());
+  plan.base = terrain::residentBytes() + static_cast<std::uint64_t>(GDALGetCacheMax64());
   int blockLevel = -1;
   std::uint64_t smallest = std::numeric_limits<std::uint64_t>::max();
   for (int b = 0; b <= grid.leafLevel(); ++b) {

@@ -4,6 +4,7 @@
 #include <datatools/StoreTools.h>
 #include <datatools/Synth.h>
 #include <datatools/Tiler.h>
+#include <terrain/Process.h>
 #include <terrain/TileStore.h>
 
 #include <CLI/CLI.hpp>
@@ -41,33 +42,6 @@ private:
   bool tty_;
   int last_ = -100;
 };
-
-// "512M", "2G", "1048576" -> bytes.
-bool parseBytes(const std::string& text, std::uint64_t& out) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (...) {
-    return false;
-  }
-  std::string suffix = text.substr(used);
-  double mult = 1;
-  if (suffix == "K" || suffix == "KiB" || suffix == "k") {
-    mult = 1024.0;
-  } else if (suffix == "M" || suffix == "MiB") {
-    mult = 1024.0 * 1024;
-  } else if (suffix == "G" || suffix == "GiB") {
-    mult = 1024.0 * 1024 * 1024;
-  } else if (!suffix.empty()) {
-    return false;
-  }
-  if (v <= 0) {
-    return false;
-  }
-  out = static_cast<std::uint64_t>(v * mult);
-  return true;
-}
 
 int failWith(const std::string& message) {
   std::fprintf(stderr, "parterra-tile: error: %s\n", message.c_str());
@@ -154,7 +128,7 @@ int main(int argc, char** argv) {
       return failWith("--codec: " + parsedCodec.error());
     }
     options.codec = *parsedCodec;
-    if (!parseBytes(memory, options.memoryBytes)) {
+    if (!terrain::parseByteSize(memory, options.memoryBytes)) {
       return failWith("--memory: '" + memory + "' is not a size (expected e.g. 512M or 2G)");
     }
     const auto start = std::chrono::steady_clock::now();
@@ -168,7 +142,7 @@ int main(int argc, char** argv) {
                 report->manifest.width, report->manifest.height, report->manifest.levels, report->blockSide,
                 report->blockLevel, report->blocks);
     std::printf("tiler: %.3f s, %.1f Msamples/s, peak memory %.1f MiB (budget %.0f MiB), pack %.1f MiB\n", seconds,
-                samples / seconds / 1e6, double(datatools::peakResidentBytes()) / (1 << 20),
+                samples / seconds / 1e6, double(terrain::peakResidentBytes()) / (1 << 20),
                 double(options.memoryBytes) / (1 << 20), double(report->packBytes) / (1 << 20));
     return 0;
   }

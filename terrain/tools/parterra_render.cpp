@@ -2,6 +2,7 @@
 // write the frames as PNG and one JSON line of statistics per frame.
 
 #include <terrain/CameraPath.h>
+#include <terrain/Process.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
 #include <terrain/gl/ImageFile.h>
@@ -24,23 +25,6 @@ int failWith(const std::string& message) {
   return 1;
 }
 
-bool parseBytes(const std::string& text, std::uint64_t& out) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (...) {
-    return false;
-  }
-  const std::string suffix = text.substr(used);
-  const double mult = suffix == "G" ? 1073741824.0 : suffix == "M" ? 1048576.0 : suffix == "K" ? 1024.0 : 1.0;
-  if (v <= 0 || !(suffix.empty() || suffix == "G" || suffix == "M" || suffix == "K")) {
-    return false;
-  }
-  out = static_cast<std::uint64_t>(v * mult);
-  return true;
-}
-
 // Image error of `a` against the reference `b`, over RGB: RMSE in 8-bit
 // units and PSNR in dB.
 std::pair<double, double> imageError(const terrain::gl::Image& a, const terrain::gl::Image& b) {
@@ -56,17 +40,6 @@ std::pair<double, double> imageError(const terrain::gl::Image& a, const terrain:
   const double rmse = std::sqrt(sum / double(std::max<std::size_t>(n, 1)));
   const double psnr = rmse > 0 ? 20.0 * std::log10(255.0 / rmse) : 99.0;
   return {rmse, psnr};
-}
-
-std::uint64_t peakResident() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) {
-      return std::stoull(line.substr(6)) * 1024;
-    }
-  }
-  return 0;
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -131,10 +104,10 @@ int main(int argc, char** argv) {
   }
   terrain::CacheOptions cacheOptions;
   terrain::gl::RenderOptions options;
-  if (!parseBytes(ramBudget, cacheOptions.budgetBytes)) {
+  if (!terrain::parseByteSize(ramBudget, cacheOptions.budgetBytes)) {
     return failWith("--ram-budget '" + ramBudget + "' is not a size");
   }
-  if (!parseBytes(gpuBudget, options.gpuBudgetBytes)) {
+  if (!terrain::parseByteSize(gpuBudget, options.gpuBudgetBytes)) {
     return failWith("--gpu-budget '" + gpuBudget + "' is not a size");
   }
   if (storage == "hdd") {
@@ -304,7 +277,7 @@ int main(int argc, char** argv) {
   const auto cs = cache.stats();
   std::printf("memory: peak resident %.1f MiB; RAM pool %.1f MiB of %.1f; GPU cache %.1f MiB of %.1f; "
               "%lld loads, %.1f MiB read, %lld evictions, %lld cancelled, modelled device time %.1f s\n",
-              double(peakResident()) / 1048576.0, double(cache.residentBytes()) / 1048576.0,
+              double(terrain::peakResidentBytes()) / 1048576.0, double(cache.residentBytes()) / 1048576.0,
               double(cacheOptions.budgetBytes) / 1048576.0, double((*renderer)->gpuBytes()) / 1048576.0,
               double(options.gpuBudgetBytes) / 1048576.0, static_cast<long long>(cs.loads),
               double(cs.bytesRead) / 1048576.0, static_cast<long long>(cs.evictions),

@@ -78,9 +78,9 @@ struct CommandResult {
   std::string output; // stdout and stderr together
 };
 
-// Runs parterra-tile with `args` (already shell-quoted where needed).
-inline CommandResult runTile(const std::string& args) {
-  const std::string command = std::string(PARTERRA_TILE_EXE) + " --quiet " + args + " 2>&1";
+// Runs a shell command, stdout and stderr together.
+inline CommandResult runCommand(const std::string& commandLine) {
+  const std::string command = commandLine + " 2>&1";
   CommandResult r;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (pipe == nullptr) {
@@ -94,6 +94,11 @@ inline CommandResult runTile(const std::string& args) {
   const int status = ::pclose(pipe);
   r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// Runs parterra-tile with `args` (already shell-quoted where needed).
+inline CommandResult runTile(const std::string& args) {
+  return runCommand(std::string(PARTERRA_TILE_EXE) + " --quiet " + args);
 }
 
 inline std::string quote(const std::string& s) { return "'" + s + "'"; }

@@ -9,26 +9,6 @@
 
 using namespace parterra::test;
 
-namespace {
-
-CommandResult run(const std::string& command) {
-  CommandResult r;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) {
-    return r;
-  }
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) {
-    r.output.append(buf.data(), n);
-  }
-  const int status = ::pclose(pipe);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-} // namespace
-
 TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   PARTERRA_REQUIRE_DATA(hgt, "srtm/N27E086.hgt");
   if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) {
@@ -41,8 +21,8 @@ TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   ASSERT_TRUE(datatools::buildStore({hgt}, dir / "store", {}, {}).ok());
   const std::string view = std::string(PARTERRA_VIEW_EXE);
   const auto r =
-      run("xvfb-run -a -s '-screen 0 800x600x24' " + view + " " + quote(dir / "store") +
-          " --width 400 --height 300 --frames 25 --toggle lod,bounds --screenshot " + quote(dir / "shot.png"));
+      runCommand("xvfb-run -a -s '-screen 0 800x600x24' " + view + " " + quote(dir / "store") +
+                 " --width 400 --height 300 --frames 25 --toggle lod,bounds --screenshot " + quote(dir / "shot.png"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
   const Raster shot = readRaster(dir / "shot.png");
   ASSERT_EQ(shot.width, 400) << r.output;
@@ -53,6 +33,6 @@ TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
     differing += shot.at(200, y) != shot.at(200, 0) ? 1 : 0;
   }
   EXPECT_GT(differing, 50u) << "the bottom half of the centre column should be terrain";
-  const auto bad = run(view + " " + quote(dir / "store") + " --toggle sparkles");
+  const auto bad = runCommand(view + " " + quote(dir / "store") + " --toggle sparkles");
   EXPECT_NE(bad.exitCode, 0);
 }

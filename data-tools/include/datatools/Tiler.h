@@ -48,7 +48,4 @@ using Progress = std::function<void(double fraction, const std::string& stage)>;
 terrain::Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
                                         const TilerOptions& options, const Progress& progress);
 
-// Peak resident memory of this process so far (VmHWM), bytes.
-std::uint64_t peakResidentBytes();
-
 } // namespace datatools
