@@ -329,11 +329,13 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   FrameStats stats;
   stats.frame = static_cast<int>(frameNumber_);
   auto t = std::chrono::steady_clock::now();
-  // The rendering set must fit the GPU cache, or tiles of one frame would
-  // evict each other: its memory budget is at most the GPU budget.
+  // The rendering set must fit the GPU cache with room to spare: while a
+  // drawn parent waits for its children, both are on the GPU. Three
+  // quarters of the budget for the set leaves that room.
   SelectionOptions selection = options.selection;
-  if (selection.memoryBudget == 0 || selection.memoryBudget > options.gpuBudgetBytes) {
-    selection.memoryBudget = options.gpuBudgetBytes;
+  const std::uint64_t setBudget = options.gpuBudgetBytes / 4 * 3;
+  if (selection.memoryBudget == 0 || selection.memoryBudget > setBudget) {
+    selection.memoryBudget = setBudget;
   }
   if (!options.freezeSelection || !haveLastSet_) {
     lastSet_ = selector_.select(camera, selection, [&](const TileKey& k) { return gpu_.count(code(k)) != 0; });
