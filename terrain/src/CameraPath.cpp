@@ -105,7 +105,9 @@ Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest&
       return fail(where + ": not a table");
     }
     RelativeKeyframe frame;
-    for (const auto& [name, point] : {std::pair{"eye", &frame.eye}, std::pair{"target", &frame.target}}) {
+    for (const auto& entry : {std::pair{"eye", &frame.eye}, std::pair{"target", &frame.target}}) {
+      const char* name = entry.first; // a plain variable: lambdas below capture it
+      RelativePoint* point = entry.second;
       const toml::table* p = (*k)[name].as_table();
       if (p == nullptr) {
         return fail(where + ": '" + name + "' missing (expected { u = .., v = .., h = .., m = .. })");
