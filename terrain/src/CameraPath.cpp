@@ -19,6 +19,9 @@ glm::dvec3 toMetric(const RelativePoint& p, const Manifest& m) {
 
 glm::dvec3 catmullRom(const std::vector<glm::dvec3>& p, double t) {
   const int n = static_cast<int>(p.size());
+  if (n == 0) {
+    return glm::dvec3(0.0); // an empty path: the frame origin
+  }
   if (n == 1) {
     return p[0];
   }

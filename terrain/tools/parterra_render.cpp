@@ -97,6 +97,9 @@ int main(int argc, char** argv) {
                "No drawing: run LOD selection along the path (all tiles resident) and report triangles per frame");
   CLI11_PARSE(app, argc, argv);
 
+  if (frames < 1) {
+    return failWith("--frames must be at least 1");
+  }
   int width = 0, height = 0;
   if (std::sscanf(size.c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0 || width > 16384 ||
       height > 16384) {
@@ -266,11 +269,18 @@ int main(int argc, char** argv) {
   if (frames > 0 && !complete) {
     const terrain::Camera last = path->at(1.0, width, height);
     for (; settle < 1000; ++settle) {
+      const auto before = cache.stats();
       const auto s = (*renderer)->render(last, options, nullptr);
       if (s.fetchPending == 0) {
         break;
       }
       cache.waitIdle();
+      const auto after = cache.stats();
+      if (s.uploads == 0 && after.loads == before.loads && after.failures == before.failures) {
+        std::printf("after the path: %zu wanted tile(s) cannot arrive (failed reads or over the GPU budget)\n",
+                    s.fetchPending);
+        break;
+      }
     }
     std::printf("after the path: every wanted tile on the GPU after %d more frame(s)\n", settle);
   }

@@ -70,6 +70,7 @@ public:
       }
       y += 12;
     }
+    gl_.Viewport(0, 0, width, height);
     gl_.Disable(GL_DEPTH_TEST);
     gl_.UseProgram(program_);
     gl_.Uniform2f(gl_.GetUniformLocation(program_, "uSize"), float(width), float(height));
@@ -152,7 +153,8 @@ int main(int argc, char** argv) {
   terrain::Camera camera = path->at(0.0, width, height);
   const glm::dvec3 look = camera.forward();
   double yaw = std::atan2(look.y, look.x), pitch = std::asin(std::clamp(look.z, -1.0, 1.0));
-  const double minHeight = store->manifest().levelStats.back().minHeight;
+  const auto& levels = store->manifest().levelStats;
+  const double minHeight = levels.empty() ? 0.0 : levels.back().minHeight;
 
   bool previous[GLFW_KEY_LAST + 1] = {};
   auto pressed = [&](int key) { // edge-triggered

@@ -464,6 +464,7 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
                                            int maxFrames) {
   double waited = 0;
   for (int i = 0; i < maxFrames; ++i) {
+    const CacheStats before = cache_.stats();
     const FrameStats s = render(camera, options, nullptr);
     if (s.fetchPending == 0 && s.uploads == 0) {
       break;
@@ -471,6 +472,10 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
     const auto t = std::chrono::steady_clock::now();
     cache_.waitIdle();
     waited += msSince(t);
+    const CacheStats after = cache_.stats();
+    if (s.uploads == 0 && after.loads == before.loads && after.failures == before.failures) {
+      break; // no progress: what is left cannot arrive (a failed read, or it does not fit the GPU budget)
+    }
   }
   FrameStats last = render(camera, options, out);
   last.fetchWaitMs = waited;
