@@ -1,5 +1,7 @@
 #include <datatools/StoreTools.h>
 
+#include "Parallel.h"
+
 #include <terrain/GeoFrame.h>
 
 #include <cpl_conv.h>
@@ -204,18 +206,7 @@ VerifyReport verifyStore(const TileStore& store, int threads, const Progress& pr
       progress(double(n) / double(entries.size()), "verify");
     }
   };
-  std::atomic<std::size_t> next{0};
-  std::vector<std::thread> pool;
-  for (int t = 0; t < std::max(1, threads); ++t) {
-    pool.emplace_back([&] {
-      for (std::size_t i = next++; i < entries.size(); i = next++) {
-        check(i);
-      }
-    });
-  }
-  for (auto& t : pool) {
-    t.join();
-  }
+  parallelFor(entries.size(), threads, check);
   if (progress) {
     progress(1.0, "verify");
   }

@@ -1,6 +1,7 @@
 #include <datatools/Tiler.h>
 
 #include "LargeBuffer.h"
+#include "Parallel.h"
 #include <datatools/StoreWriter.h>
 #include <datatools/VoidFill.h>
 #include <terrain/GeoFrame.h>
@@ -32,29 +33,6 @@ using terrain::TileKey;
 namespace {
 
 constexpr std::uint64_t kMiB = 1ull << 20;
-// Runs fn(i) for i in [0, n) on up to `threads` threads.
-template <typename Fn> void parallelFor(std::size_t n, int threads, Fn&& fn) {
-  const std::size_t workers = std::min<std::size_t>(std::max(threads, 1), n);
-  if (workers <= 1) {
-    for (std::size_t i = 0; i < n; ++i) {
-      fn(i);
-    }
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  std::vector<std::thread> pool;
-  for (std::size_t w = 0; w < workers; ++w) {
-    pool.emplace_back([&] {
-      for (std::size_t i = next++; i < n; i = next++) {
-        fn(i);
-      }
-    });
-  }
-  for (auto& t : pool) {
-    t.join();
-  }
-}
-
 // A square piece of one level: tiles x tiles tiles whose north-west tile is
 // (level, tx0, ty0); n = tiles*T + 1 samples per side.
 struct LevelRaster {

@@ -13,14 +13,6 @@ double nowSeconds() {
 
 } // namespace
 
-std::uint64_t TileCache::code(const TileKey& k) {
-  return (std::uint64_t(k.level) << 56) | (std::uint64_t(std::uint32_t(k.x)) << 28) | std::uint64_t(std::uint32_t(k.y));
-}
-
-TileKey TileCache::decode(std::uint64_t c) {
-  return TileKey{static_cast<int>(c >> 56), static_cast<int>((c >> 28) & 0xfffffff), static_cast<int>(c & 0xfffffff)};
-}
-
 std::uint64_t TileCache::tileBytes(const Tile& tile) { return tile.raw.size() * sizeof(float) + sizeof(Tile); }
 
 TileCache::TileCache(const TileStore& store, CacheOptions options) : store_(store), options_(options) {
@@ -54,10 +46,10 @@ void TileCache::request(int consumer, const std::vector<FetchRequest>& wanted) {
     auto& queue = queues_.at(consumer);
     std::unordered_set<std::uint64_t> keep;
     for (const auto& r : wanted) {
-      keep.insert(code(r.key));
+      keep.insert(r.key.code());
     }
     for (const auto& old : queue) {
-      const std::uint64_t c = code(old.key);
+      const std::uint64_t c = old.key.code();
       if (keep.count(c) == 0 && resident_.count(c) == 0 && inFlight_.count(c) == 0) {
         ++stats_.cancelled;
       }
@@ -71,7 +63,7 @@ void TileCache::request(int consumer, const std::vector<FetchRequest>& wanted) {
 
 std::shared_ptr<const Tile> TileCache::get(const TileKey& key) {
   std::lock_guard lock(mutex_);
-  const auto it = resident_.find(code(key));
+  const auto it = resident_.find(key.code());
   if (it == resident_.end()) {
     if (key.level >= 0 && key.level < static_cast<int>(stats_.misses.size())) {
       ++stats_.misses[key.level];
@@ -85,7 +77,7 @@ std::shared_ptr<const Tile> TileCache::get(const TileKey& key) {
 
 bool TileCache::resident(const TileKey& key) const {
   std::lock_guard lock(mutex_);
-  return resident_.count(code(key)) != 0;
+  return resident_.count(key.code()) != 0;
 }
 
 void TileCache::waitIdle() {
@@ -96,7 +88,7 @@ void TileCache::waitIdle() {
     }
     for (const auto& q : queues_) {
       for (const auto& r : q) {
-        const std::uint64_t c = code(r.key);
+        const std::uint64_t c = r.key.code();
         if (resident_.count(c) == 0 && failed_.count(c) == 0 && store_.grid().contains(r.key)) {
           return false;
         }
@@ -153,7 +145,7 @@ void TileCache::loaderLoop() {
     for (const auto& q : queues_) {
       // Queues are sorted: the first request still to serve is the queue's best.
       const auto r = std::find_if(q.begin(), q.end(), [&](const FetchRequest& f) {
-        const std::uint64_t c = code(f.key);
+        const std::uint64_t c = f.key.code();
         return resident_.count(c) == 0 && inFlight_.count(c) == 0 && failed_.count(c) == 0 &&
                store_.grid().contains(f.key);
       });
@@ -169,7 +161,7 @@ void TileCache::loaderLoop() {
       continue;
     }
     const TileKey key = best->key;
-    const std::uint64_t c = code(key);
+    const std::uint64_t c = key.code();
     inFlight_.insert(c);
     lock.unlock();
 
@@ -182,7 +174,7 @@ void TileCache::loaderLoop() {
     // Served: the request is done, whether or not the tile stays resident (a
     // consumer that still wants an evicted tile asks again; no thrashing).
     for (auto& q : queues_) {
-      q.erase(std::remove_if(q.begin(), q.end(), [&](const FetchRequest& f) { return code(f.key) == c; }), q.end());
+      q.erase(std::remove_if(q.begin(), q.end(), [&](const FetchRequest& f) { return f.key.code() == c; }), q.end());
     }
     if (!tile) {
       failed_.insert(c);

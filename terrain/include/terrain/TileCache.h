@@ -90,8 +90,6 @@ private:
     std::shared_ptr<const Tile> tile;
     std::list<std::uint64_t>::iterator lru;
   };
-  static std::uint64_t code(const TileKey& k);
-  static TileKey decode(std::uint64_t code);
   void loaderLoop();
   // Device time for one read under the storage model (serialised like one disk).
   void chargeStorage(std::uint64_t bytes);

@@ -24,6 +24,11 @@ struct TileKey {
 
   friend bool operator==(const TileKey&, const TileKey&) = default;
   std::string str() const;
+  // A 64-bit key for hash maps: level in the top byte, then x and y (28 bits each).
+  std::uint64_t code() const {
+    return (std::uint64_t(level) << 56) | (std::uint64_t(std::uint32_t(x) & 0xfffffffu) << 28) |
+           std::uint64_t(std::uint32_t(y) & 0xfffffffu);
+  }
   // Child q in 0..3 (bit 0: east half, bit 1: south half) at the level below.
   TileKey child(int q) const { return TileKey{level + 1, 2 * x + (q & 1), 2 * y + (q >> 1)}; }
 };

@@ -103,10 +103,6 @@ std::string FrameStats::json() const {
   return o.str();
 }
 
-std::uint64_t TerrainRenderer::code(const TileKey& k) {
-  return (std::uint64_t(k.level) << 56) | (std::uint64_t(std::uint32_t(k.x)) << 28) | std::uint64_t(std::uint32_t(k.y));
-}
-
 TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
     : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()),
       selector_(TileTable::fromStore(store, kFloatsPerVertex * sizeof(float))), width_(width), height_(height) {}
@@ -301,7 +297,7 @@ void TerrainRenderer::upload(const Tile& tile) {
   t.bytes = m.vertices.size() * sizeof(float) + m.indices.size() * sizeof(std::uint32_t);
   t.lastUsed = frameNumber_;
   gpuBytes_ += t.bytes;
-  gpu_[code(tile.key)] = t;
+  gpu_[tile.key.code()] = t;
 }
 
 void TerrainRenderer::evict(std::uint64_t protectFrame, std::uint64_t budget) {
@@ -338,7 +334,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     selection.memoryBudget = setBudget;
   }
   if (!options.freezeSelection || !haveLastSet_) {
-    lastSet_ = selector_.select(camera, selection, [&](const TileKey& k) { return gpu_.count(code(k)) != 0; });
+    lastSet_ = selector_.select(camera, selection, [&](const TileKey& k) { return gpu_.count(k.code()) != 0; });
     haveLastSet_ = true;
   }
   const RenderingSet& set = lastSet_;
@@ -346,13 +342,13 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
 
   t = std::chrono::steady_clock::now();
   for (const RenderTile& rt : set.tiles) {
-    if (auto it = gpu_.find(code(rt.key)); it != gpu_.end()) {
+    if (auto it = gpu_.find(rt.key.code()); it != gpu_.end()) {
       it->second.lastUsed = frameNumber_;
     }
   }
   std::vector<FetchRequest> toLoad;
   for (const FetchRequest& f : set.fetch) {
-    if (gpu_.count(code(f.key)) != 0) {
+    if (gpu_.count(f.key.code()) != 0) {
       continue;
     }
     if (stats.uploads >= options.maxUploadsPerFrame) {
@@ -372,7 +368,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     }
     if (auto tile = cache_.get(f.key)) {
       upload(*tile);
-      gpu_[code(f.key)].lastUsed = frameNumber_;
+      gpu_[f.key.code()].lastUsed = frameNumber_;
       ++stats.uploads;
     } else {
       toLoad.push_back(f);
@@ -403,7 +399,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
   const glm::dmat4 viewProjection = camera.projection() * camera.view();
   for (const RenderTile& rt : set.tiles) {
-    const auto found = gpu_.find(code(rt.key));
+    const auto found = gpu_.find(rt.key.code());
     if (found == gpu_.end()) {
       continue; // a frozen set's tile that has been evicted since
     }

@@ -108,7 +108,6 @@ private:
   };
   void upload(const Tile& tile);
   void evict(std::uint64_t protectFrame, std::uint64_t budget);
-  static std::uint64_t code(const TileKey& k);
 
   const Functions& gl_;
   const TileStore& store_;
