@@ -27,7 +27,7 @@ for n in "${sizes[@]}"; do
   dem="$work/synth-$n.tif"
   [ -f "$dem" ] || "$tile" --quiet synth --size "$n" --seed 1 "$dem" >/dev/null
   # As many overview levels as the tiler makes above the leaf.
-  levels=$("$tile" --quiet build "$dem" -o "$work/probe.store" --force --tile-size 256 --memory "$memory" >/dev/null &&
+  levels=$("$tile" --quiet build "$dem" -o "$work/probe.store" --force --memory "$memory" >/dev/null &&
            "$tile" info --json "$work/probe.store" | sed -n 's/^ *"levels": \([0-9]*\),*$/\1/p')
   factors=""; f=2
   for ((i = 1; i < levels; i++)); do factors="$factors $f"; f=$((f * 2)); done

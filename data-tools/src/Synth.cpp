@@ -4,7 +4,7 @@
 // + mountains  ridged multifractal (Musgrave, weight feedback) masked by low-frequency belts and
 //              carved by long valleys
 // + hills      fBm whose fine octaves fade on steep slopes (a cheap erosion look)
-// with a light domain warp. Every sample is a pure function of (size, seed, col, row), so the
+// with a light domain warp. Every sample is a pure function of (size, seed, refine, col, row), so the
 // output does not depend on the thread count.
 //
 // Speed: the noise runs on 4 samples at once (GCC/Clang vector extensions; plain SSE2 on x86-64),
@@ -344,22 +344,26 @@ constexpr float kHillHeight = 600.0f;   // hill relief
 constexpr double kSeaFloor = 55.0;      // seas and lakes never go below -kSeaFloor
 
 Params makeParams(const SynthOptions& options) {
-  const double half = std::max(1.0, (static_cast<double>(options.size) - 1.0) * 0.5);
+  // Features are laid out in "landscape samples"; with refine K one landscape sample spans K samples
+  // and only the finest octaves (down to ~2.5 and ~4 samples) are new, so the DEM is the landscape
+  // of a (size - 1) / K + 1 DEM with K times the resolution.
+  const double k = static_cast<double>(std::max(options.refine, 1));
+  const double half = std::max(1.0, (static_cast<double>(options.size) - 1.0) * 0.5 / k);
   // Ridges keep a fixed size in samples (main ridges ~256 samples) and mountain belts grow slowly
   // with the DEM (1536 samples, or size/8 on large DEMs), so a large DEM holds many ranges; the
   // continent layer spans the whole DEM (~size/2) and ridge detail goes down to ~2.5 samples.
   const double ridgeWavelength = std::min(half, 256.0);
 
   Params p;
-  p.continent = makeLayer(options.seed, 1, half, std::max(3, octavesBetween(half, 1024.0)), 0.5);
-  p.warpX = makeLayer(options.seed, 2, 2.0 * ridgeWavelength, 2, 0.5);
-  p.warpY = makeLayer(options.seed, 3, 2.0 * ridgeWavelength, 2, 0.5);
-  p.belts = makeLayer(options.seed, 4, std::min(half, std::max(1536.0, 0.25 * half)), 2, 0.5);
-  p.valleys = makeLayer(options.seed, 5, std::min(2.0 * half, 1200.0), 3, 0.45);
-  p.ridges = makeLayer(options.seed, 6, ridgeWavelength, octavesBetween(ridgeWavelength, 2.5), 0.5);
-  p.hills = makeLayer(options.seed, 7, 0.5 * ridgeWavelength, octavesBetween(0.5 * ridgeWavelength, 4.0), 0.5,
-                      5.0 * kHillHeight);
-  p.warpAmplitude = static_cast<float>(0.2 * ridgeWavelength);
+  p.continent = makeLayer(options.seed, 1, k * half, std::max(3, octavesBetween(half, 1024.0)), 0.5);
+  p.warpX = makeLayer(options.seed, 2, k * 2.0 * ridgeWavelength, 2, 0.5);
+  p.warpY = makeLayer(options.seed, 3, k * 2.0 * ridgeWavelength, 2, 0.5);
+  p.belts = makeLayer(options.seed, 4, k * std::min(half, std::max(1536.0, 0.25 * half)), 2, 0.5);
+  p.valleys = makeLayer(options.seed, 5, k * std::min(2.0 * half, 1200.0), 3, 0.45);
+  p.ridges = makeLayer(options.seed, 6, k * ridgeWavelength, octavesBetween(k * ridgeWavelength, 2.5), 0.5);
+  p.hills = makeLayer(options.seed, 7, k * 0.5 * ridgeWavelength, octavesBetween(k * 0.5 * ridgeWavelength, 4.0), 0.5,
+                      5.0 * kHillHeight * k);
+  p.warpAmplitude = static_cast<float>(k * 0.2 * ridgeWavelength);
 
   // Node spacing of the low-frequency grid: >= 32 nodes per shortest low-frequency wavelength.
   const double shortestLow = std::min({shortestWavelength(p.continent), shortestWavelength(p.warpX),
@@ -834,6 +838,10 @@ terrain::Result<void> synthesize(const std::string& path, const SynthOptions& op
   }
   if (!(options.spacing > 0.0) || !std::isfinite(options.spacing)) {
     return terrain::fail("synth " + path + ": spacing must be a positive number of metres");
+  }
+  if (options.refine < 1 || options.refine > 64) {
+    return terrain::fail("synth " + path + ": refine " + std::to_string(options.refine) +
+                         " out of range (expected 1..64)");
   }
   try {
     return synthesizeImpl(path, options, progress);

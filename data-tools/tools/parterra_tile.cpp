@@ -115,6 +115,10 @@ int main(int argc, char** argv) {
   synth->add_option("--size", synthOptions.size, "Samples per side (e.g. 4097, 16385, 32769)")->capture_default_str();
   synth->add_option("--seed", synthOptions.seed, "Random seed")->capture_default_str();
   synth->add_option("--spacing", synthOptions.spacing, "Metres between samples")->capture_default_str();
+  synth
+      ->add_option("--refine", synthOptions.refine,
+                   "Same landscape as a (size-1)/K+1 DEM, K times finer (pair with --spacing 30/K)")
+      ->capture_default_str();
   synth->add_option("--threads", synthOptions.threads, "Generator threads")->capture_default_str();
   synth->add_option("output", synthPath, "GeoTIFF to write")->required();
 

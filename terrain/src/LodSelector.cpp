@@ -38,9 +38,9 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
     const int vx = g.validX(e.key), vy = g.validY(e.key);
     // Cells, plus a skirt around the tile's four edges.
     info.triangles = 2LL * (vx - 1) * (vy - 1) + 4LL * (vx - 1) + 4LL * (vy - 1);
-    // Vertices (cells and the skirt ring) and 32-bit indices (cells and skirts).
-    const std::uint64_t ring = 2ull * (vx + vy);
-    info.bytes = (std::uint64_t(vx) * vy + ring) * bytesPerVertex + (6ull * (vx - 1) * (vy - 1) + 6 * ring) * 4;
+    // Vertices (cells and the skirt ring); indices are shared by every tile of a shape.
+    const std::uint64_t ring = 2ull * (vx + vy - 2);
+    info.bytes = (std::uint64_t(vx) * vy + ring) * bytesPerVertex;
     // Box of a lattice of the tile's data area at its lowest and highest
     // heights, padded for the curvature between lattice points.
     const double step = double(g.step(e.key.level));
@@ -63,6 +63,10 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
       const double pad = span * span / (4 * kEarthRadius) + 1.0;
       b.lo -= glm::dvec3(pad);
       b.hi += glm::dvec3(pad);
+      // The local vertical leans away from the frame's z axis by the angle subtended at the
+      // Earth's centre: at most the farthest horizontal distance from the frame origin over R.
+      const double far = std::hypot(std::max(-b.lo.x, b.hi.x), std::max(-b.lo.y, b.hi.y));
+      info.verticalTilt = float(far / kEarthRadius);
     }
     info.bounds = b;
   }
@@ -71,9 +75,22 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
 
 LodSelector::LodSelector(TileTable table) : table_(std::move(table)) {}
 
+double verticalErrorFactor(const TileInfo& info, const glm::dvec3& eye) {
+  const Box& b = info.bounds;
+  const double gap = std::max({0.0, b.lo.z - eye.z, eye.z - b.hi.z});
+  if (gap <= 0.0) {
+    return 1.0; // the eye is within the tile's height range: a ray can meet the error side on
+  }
+  const double dx = std::max(std::abs(b.lo.x - eye.x), std::abs(b.hi.x - eye.x));
+  const double dy = std::max(std::abs(b.lo.y - eye.y), std::abs(b.hi.y - eye.y));
+  const double angle = std::atan2(std::hypot(dx, dy), gap) + double(info.verticalTilt);
+  return angle >= 0.5 * M_PI ? 1.0 : std::sin(angle);
+}
+
 double LodSelector::screenError(const Camera& camera, const TileKey& k) const {
   const TileInfo& info = table_.at(k);
-  return info.error * camera.pixelsPerMetre(info.bounds.distance(camera.position));
+  return info.error * verticalErrorFactor(info, camera.position) *
+         camera.pixelsPerMetre(info.bounds.distance(camera.position));
 }
 
 RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& options,

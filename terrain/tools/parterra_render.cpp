@@ -139,17 +139,32 @@ int main(int argc, char** argv) {
   if (selectOnly) {
     const terrain::LodSelector selector(terrain::TileTable::fromStore(*store));
     std::vector<double> triangles, tiles, errors;
+    const int levels = store->manifest().levels;
+    std::vector<std::vector<double>> levelTriangles(static_cast<std::size_t>(levels));
     for (int f = 0; f < frames; ++f) {
       const auto set =
           selector.select(path->at(frames > 1 ? double(f) / (frames - 1) : 0.0, width, height), options.selection);
       triangles.push_back(double(set.triangles));
       tiles.push_back(double(set.tiles.size()));
       errors.push_back(set.maxScreenError);
+      std::vector<double> perLevel(static_cast<std::size_t>(levels), 0.0);
+      for (const auto& t : set.tiles) {
+        perLevel[static_cast<std::size_t>(t.key.level)] += double(t.triangles);
+      }
+      for (int l = 0; l < levels; ++l) {
+        levelTriangles[static_cast<std::size_t>(l)].push_back(perLevel[static_cast<std::size_t>(l)]);
+      }
     }
     std::printf("%s: %dx%d samples, %s path, %d frames at %dx%d, %.2f px: median %.0f triangles, %.0f tiles, "
                 "max screen error %.2f px\n",
                 storePath.c_str(), store->manifest().width, store->manifest().height, pathName.c_str(), frames, width,
                 height, threshold, median(triangles), median(tiles), *std::max_element(errors.begin(), errors.end()));
+    std::printf("median triangles per level (spacing):");
+    for (int l = 0; l < levels; ++l) {
+      std::printf(" L%d (%.1f m) %.0f", l, store->manifest().levelStats[static_cast<std::size_t>(l)].spacing,
+                  median(levelTriangles[static_cast<std::size_t>(l)]));
+    }
+    std::printf("\n");
     return 0;
   }
   auto context = terrain::gl::OffscreenContext::create(width, height);

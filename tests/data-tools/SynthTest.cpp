@@ -6,6 +6,7 @@
 #include "TestSupport.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 using namespace parterra::test;
@@ -42,6 +43,44 @@ TEST(Synth, WritesADeterministicProjectedInt16Dem) {
   ASSERT_TRUE(datatools::synthesize(dir / "c.tif", o, {}).ok());
   EXPECT_NE(readRaster(dir / "c.tif").values, a.values);
   EXPECT_EQ(dir.list(), (std::vector<std::string>{"a.tif", "b.tif", "c.tif"})); // no partial files left
+}
+
+TEST(Synth, RefineGivesTheSameLandscapeWithFinerDetail) {
+  // 2049^2 refined 4x against 513^2: every 4th sample of the fine DEM is the coarse DEM plus only
+  // the new, finest octaves (metres of detail on a relief of hundreds of metres).
+  datatools::SynthOptions coarse;
+  coarse.size = 513;
+  datatools::SynthOptions fine = coarse;
+  fine.size = 2049;
+  fine.refine = 4;
+  double sumSq = 0, maxDiff = 0, varSum = 0, mean = 0;
+  int n = 0;
+  for (int y = 0; y < 513; y += 8) {
+    for (int x = 0; x < 513; x += 8) {
+      const double c = datatools::synthHeight(coarse, x, y);
+      const double d = datatools::synthHeight(fine, 4.0 * x, 4.0 * y) - c;
+      sumSq += d * d;
+      maxDiff = std::max(maxDiff, std::abs(d));
+      mean += c;
+      varSum += c * c;
+      ++n;
+    }
+  }
+  mean /= n;
+  const double relief = std::sqrt(varSum / n - mean * mean);
+  const double rms = std::sqrt(sumSq / n);
+  RecordProperty("rms", std::to_string(rms));
+  std::printf("refine 4: rms %.2f m, max %.2f m, relief (std) %.1f m\n", rms, maxDiff, relief);
+  EXPECT_GT(relief, 50.0);
+  EXPECT_GT(rms, 0.5) << "the refined DEM adds detail";
+  EXPECT_LT(rms, 0.01 * relief);
+  EXPECT_LT(maxDiff, 0.05 * relief);
+  fine.refine = 0;
+  ScratchDir dir;
+  auto bad = datatools::synthesize(dir / "bad.tif", fine, {});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("refine 0 out of range"), std::string::npos) << bad.error();
+  EXPECT_TRUE(dir.list().empty());
 }
 
 TEST(Synth, TilesIntoAProjectedStore) {

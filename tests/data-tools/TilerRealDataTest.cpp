@@ -283,7 +283,14 @@ TEST(TilerRealData, GeometricErrorIsTheTrueDeviationAndGrowsUpTheTree) {
       }
     }
   }
-  EXPECT_EQ(checked, 1 + 4 + 9); // levels 0..2 of a 1201^2 store
+  // Every tile above the leaves: 1 + 4 + 9 + 25 + 100 of a 1201^2 store in 64-cell tiles.
+  int above = 0;
+  for (int l = 0; l < s.grid().leafLevel(); ++l) {
+    above += s.grid().tilesX(l) * s.grid().tilesY(l);
+  }
+  EXPECT_EQ(s.grid().tileSize, 64);
+  EXPECT_EQ(checked, above);
+  EXPECT_EQ(above, 1 + 4 + 9 + 25 + 100);
   // The coarse levels of the Himalaya are far from the data.
   EXPECT_GT(s.manifest().levelStats.front().maxError, 500.0f);
 }

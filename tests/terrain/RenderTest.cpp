@@ -183,7 +183,8 @@ TEST_F(RenderTest, TwoMetresAboveAGeographicMosaicVerticesKeepMillimetrePrecisio
     for (int i = 0; i < 16; ++i) {
       const auto ref =
           frame.toMetric(double(store.grid().leafX(key)) + i * step, j * step, store.toMetres(tile->rawAt(i, j)));
-      const float* v = &mesh.vertices[std::size_t(j * tile->validX + i) * 9];
+      const auto& vertex = mesh.vertices[std::size_t(j) * std::size_t(tile->validX) + std::size_t(i)];
+      const float v[3] = {vertex.x, vertex.y, vertex.z};
       const glm::dvec3 rendered = mesh.origin + glm::dvec3(v[0], v[1], v[2]);
       worst = std::max(worst, glm::length(rendered - glm::dvec3(ref[0], ref[1], ref[2])));
       // On screen: float MVP of the float offset against double all the way.
@@ -202,6 +203,44 @@ TEST_F(RenderTest, TwoMetresAboveAGeographicMosaicVerticesKeepMillimetrePrecisio
   EXPECT_GT(onScreen, 10);
   EXPECT_LT(worstPixels, 0.05) << "screen jitter, pixels, 2 m above the ground";
   EXPECT_GT(glm::length(ground), 80000.0) << "the test tile should lie far from the frame origin";
+}
+
+TEST_F(RenderTest, CompactMeshKeepsNormalsAndSharesItsIndices) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  const TileStore& store = *s.store;
+  const GeoFrame frame(store.manifest());
+  const int leaf = store.grid().leafLevel();
+  const TileKey key{leaf, 3, 2};
+  auto tile = store.read(key);
+  ASSERT_TRUE(tile.ok()) << tile.error();
+  const auto mesh = s.renderer->buildMesh(*tile);
+  const int vx = tile->validX, vy = tile->validY;
+  ASSERT_EQ(mesh.vertices.size(), std::size_t(vx) * vy + 2 * std::size_t(vx + vy - 2)) << "grid and skirt ring";
+  const double step = double(store.grid().step(leaf));
+  auto at = [&](int i, int j) {
+    const auto q = frame.toMetric(double(store.grid().leafX(key)) + i * step,
+                                  double(store.grid().leafY(key)) + j * step, store.toMetres(tile->rawAt(i, j)));
+    return glm::dvec3(q[0], q[1], q[2]);
+  };
+  double worstDegrees = 0;
+  for (int j = 1; j + 1 < vy; ++j) {
+    for (int i = 1; i + 1 < vx; ++i) {
+      const glm::dvec3 ref = glm::normalize(glm::cross(at(i + 1, j) - at(i - 1, j), at(i, j - 1) - at(i, j + 1)));
+      const glm::dvec3 packed(
+          terrain::gl::TerrainRenderer::unpackNormal(mesh.vertices[std::size_t(j) * vx + i].normal));
+      const double cosine = glm::dot(ref, packed) / glm::length(packed);
+      worstDegrees = std::max(worstDegrees, std::acos(std::min(cosine, 1.0)) * 180.0 / M_PI);
+      EXPECT_EQ(mesh.vertices[std::size_t(j) * vx + i].height, float(store.toMetres(tile->rawAt(i, j))));
+    }
+  }
+  EXPECT_LT(worstDegrees, 0.25) << "10-bit normals against double precision";
+  // The shared triangles: every cell twice, every skirt quad twice, all inside the vertex array.
+  const auto indices = terrain::gl::TerrainRenderer::meshIndices(vx, vy);
+  EXPECT_EQ(std::int64_t(indices.size() / 3), s.renderer->selector().table().at(key).triangles);
+  EXPECT_LT(*std::max_element(indices.begin(), indices.end()), mesh.vertices.size());
+  EXPECT_EQ(s.renderer->selector().table().at(key).bytes,
+            mesh.vertices.size() * sizeof(terrain::gl::TerrainRenderer::Vertex));
 }
 
 TEST_F(RenderTest, FarTerrain200KilometresAwayKeepsItsDepthOrder) {

@@ -17,6 +17,11 @@ struct SynthOptions {
   std::uint64_t seed = 1; // same seed and size -> same bytes
   double spacing = 30.0;  // metres between samples
   int threads = 2;        // worker threads generating rows
+  // Resolution refinement K (1..64): the landscape of a (size - 1) / K + 1 DEM sampled K times
+  // finer, with only the finest octaves new. With spacing / K it is the same terrain, covering the
+  // same ground, with K^2 times the data (synth --size 16385 --refine 4 --spacing 7.5 against
+  // synth --size 4097): what "model only what a scene needs" is measured on.
+  int refine = 1;
 };
 
 // Writes a procedural, realistic-looking Int16 GeoTIFF DEM to `path` through GDAL:
@@ -29,8 +34,8 @@ struct SynthOptions {
 // after each strip (may be empty). Errors name the path and what failed (size outside 2..262145,
 // spacing not positive, GDAL create/write/close, rename). threads is clamped to 1..64; memory is
 // about (threads + 2) strips of ~4 MB plus GDAL's own (~75 MB peak RSS for any size at 2 threads).
-// Deterministic: the samples depend only on size and seed (spacing only changes the
-// georeferencing), never on the thread count.
+// Deterministic: the samples depend only on size, seed and refine (spacing only changes the
+// georeferencing), never on the thread count. Errors also name a refine outside 1..64.
 terrain::Result<void> synthesize(const std::string& path, const SynthOptions& options,
                                  const std::function<void(double)>& progress);
 

@@ -25,7 +25,7 @@
 namespace datatools {
 
 struct TilerOptions {
-  int tileSize = 256;                          // cells per tile side, a power of two in [16, 4096]
+  int tileSize = 64;                           // cells per tile side, a power of two in [16, 4096]
   terrain::Codec codec = terrain::Codec::Zstd; // tile compression
   std::uint64_t memoryBytes = 1024ull << 20;   // peak memory budget of the whole process
   int threads = 2;                             // tile-encoding threads

@@ -3,8 +3,13 @@
 //
 // select() walks the quadtree from the root: tiles whose bounding box lies
 // outside the frustum are culled; a visible tile is refined while its
-// screen-space error (geometric error projected at its distance for the
-// viewport height and field of view) exceeds the pixel threshold. Tiles are
+// screen-space error exceeds the pixel threshold. The screen-space error is
+// the geometric error, a vertical deviation, projected at the tile's distance
+// for the viewport height and field of view, times the sine of the largest
+// angle between a view ray into the tile's box and the local vertical: seen
+// from above, a vertical error moves the surface along the ray, not across
+// the screen (the view dependence of ROAM's projected "wedgie" thickness). It
+// is a bound: no point of the tile shows a larger error. Tiles are
 // refined largest error first, so the triangle and memory budgets cap the
 // selection where it matters least. A tile is only replaced by its children
 // when all its visible children are resident; otherwise the tile itself is
@@ -28,17 +33,23 @@ class TileStore;
 // What selection needs to know of one tile.
 struct TileInfo {
   Box bounds;                 // metric frame, from the stored min/max heights
-  float error = 0;            // geometric error, metres
+  float error = 0;            // geometric error (largest vertical deviation), metres
+  float verticalTilt = 0;     // radians between the frame's z axis and the local vertical (geographic)
   std::int64_t triangles = 0; // what drawing it costs, skirts included
-  std::uint64_t bytes = 0;    // its GPU footprint
+  std::uint64_t bytes = 0;    // its GPU footprint (vertices)
   bool exists = false;
 };
+
+// The sine of the largest angle between a ray from `eye` into the tile's box and
+// the local vertical (1 when the eye is within the tile's height range).
+double verticalErrorFactor(const TileInfo& info, const glm::dvec3& eye);
 
 // Bounding boxes and costs of every tile of a store.
 class TileTable {
 public:
-  // `bytesPerVertex`: GPU bytes of one vertex (for the memory budget).
-  static TileTable fromStore(const TileStore& store, std::uint64_t bytesPerVertex = 36);
+  // `bytesPerVertex`: GPU bytes of one vertex (for the memory budget; a
+  // tile's cost is its vertices, grid and skirt ring: indices are shared).
+  static TileTable fromStore(const TileStore& store, std::uint64_t bytesPerVertex = 20);
   TileTable(TileGrid grid, std::vector<std::vector<TileInfo>> levels);
 
   const TileGrid& grid() const { return grid_; }

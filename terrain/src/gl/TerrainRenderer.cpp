@@ -6,30 +6,61 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <sstream>
 
 namespace terrain::gl {
 
 namespace {
 
-constexpr int kFloatsPerVertex = 9;
-
 const char* kVertexShader = R"(#version 450 core
 layout(location = 0) in vec3 aPos;
-layout(location = 1) in vec3 aNormal;
+layout(location = 1) in vec4 aNormal; // 10-bit signed normalised components
 layout(location = 2) in float aHeight;
-layout(location = 3) in vec2 aUv;
 uniform mat4 uMvp;
+uniform vec3 uGrid; // samples across, samples down, cells per tile side
 out vec3 vNormal;
 out float vHeight;
 out vec2 vUv;
 void main() {
   gl_Position = uMvp * vec4(aPos, 1.0);
-  vNormal = aNormal;
+  vNormal = aNormal.xyz;
   vHeight = aHeight;
-  vUv = aUv;
+  // Grid vertices come row by row, so the vertex index gives the tile
+  // coordinates (for the bounds); the skirt ring after them gets none.
+  int across = int(uGrid.x);
+  vUv = gl_VertexID < across * int(uGrid.y) ? vec2(gl_VertexID % across, gl_VertexID / across) / uGrid.z : vec2(0.5);
 }
 )";
+
+std::uint32_t packNormal(const glm::dvec3& n) {
+  auto component = [](double v, int shift) {
+    const auto q = static_cast<std::int32_t>(std::lround(std::clamp(v, -1.0, 1.0) * 511.0));
+    return (static_cast<std::uint32_t>(q) & 0x3FFu) << shift;
+  };
+  return component(n.x, 0) | component(n.y, 10) | component(n.z, 20);
+}
+
+// Indices of a tile's border vertices, once round (clockwise from the north-west corner).
+std::vector<std::uint32_t> borderRing(int vx, int vy) {
+  std::vector<std::uint32_t> ring;
+  ring.reserve(2 * std::size_t(vx + vy));
+  for (int i = 0; i < vx; ++i) {
+    ring.push_back(std::uint32_t(i));
+  }
+  for (int j = 1; j < vy; ++j) {
+    ring.push_back(std::uint32_t(j * vx + vx - 1));
+  }
+  for (int i = vx - 2; i >= 0; --i) {
+    ring.push_back(std::uint32_t((vy - 1) * vx + i));
+  }
+  for (int j = vy - 2; j >= 1; --j) {
+    ring.push_back(std::uint32_t(j * vx));
+  }
+  return ring;
+}
+
+std::uint64_t shapeKey(int vx, int vy) { return std::uint64_t(std::uint32_t(vx)) << 32 | std::uint32_t(vy); }
 
 const char* kFragmentShader = R"(#version 450 core
 in vec3 vNormal;
@@ -105,7 +136,7 @@ std::string FrameStats::json() const {
 
 TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
     : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()),
-      selector_(TileTable::fromStore(store, kFloatsPerVertex * sizeof(float))), width_(width), height_(height) {}
+      selector_(TileTable::fromStore(store, sizeof(Vertex))), width_(width), height_(height) {}
 
 Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions& gl, const TileStore& store,
                                                                  TileCache& cache, int width, int height) {
@@ -174,6 +205,7 @@ Result<void> TerrainRenderer::init() {
   uMaxH_ = g.GetUniformLocation(program_, "uMaxH");
   uFlags_ = g.GetUniformLocation(program_, "uFlags");
   uSun_ = g.GetUniformLocation(program_, "uSun");
+  uGrid_ = g.GetUniformLocation(program_, "uGrid");
   return {};
 }
 
@@ -181,7 +213,9 @@ TerrainRenderer::~TerrainRenderer() {
   for (auto& [k, t] : gpu_) {
     gl_.DeleteVertexArrays(1, &t.vao);
     gl_.DeleteBuffers(1, &t.vbo);
-    gl_.DeleteBuffers(1, &t.ibo);
+  }
+  for (auto& [k, shape] : shapes_) {
+    gl_.DeleteBuffers(1, &shape.ibo);
   }
   gl_.DeleteProgram(program_);
   gl_.DeleteRenderbuffers(1, &colour_);
@@ -191,7 +225,6 @@ TerrainRenderer::~TerrainRenderer() {
 
 TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile) const {
   const TileGrid& g = store_.grid();
-  const int T = g.tileSize;
   const int vx = tile.validX, vy = tile.validY;
   const double step = double(g.step(tile.key.level));
   const double x0 = double(g.leafX(tile.key)), y0 = double(g.leafY(tile.key));
@@ -214,11 +247,9 @@ TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile) const {
   const TileKey parent{tile.key.level - 1, tile.key.x / 2, tile.key.y / 2};
   const double parentError = tile.key.level > 0 ? selector_.table().at(parent).error : info.error;
   const double skirt = 2.0 * std::max<double>(parentError, info.error) + 0.01 * step * frame_.sampleSpacing(x0, y0)[0];
-  auto vertex = [&](const glm::dvec3& pos, const glm::dvec3& n, double h, double u, double v) {
+  auto vertex = [&](const glm::dvec3& pos, const glm::dvec3& n, double h) {
     const glm::dvec3 rel = pos - m.origin;
-    for (const double f : {rel.x, rel.y, rel.z, n.x, n.y, n.z, h, u, v}) {
-      m.vertices.push_back(static_cast<float>(f));
-    }
+    m.vertices.push_back({float(rel.x), float(rel.y), float(rel.z), packNormal(n), float(h)});
   };
   std::vector<glm::dvec3> normals(p.size());
   for (int j = 0; j < vy; ++j) {
@@ -230,71 +261,101 @@ TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile) const {
       normals[std::size_t(j) * vx + i] = glm::normalize(glm::cross(dx, dy));
     }
   }
+  m.vertices.reserve(p.size() + 2 * std::size_t(vx + vy));
   for (int j = 0; j < vy; ++j) {
     for (int i = 0; i < vx; ++i) {
-      vertex(p[std::size_t(j) * vx + i], normals[std::size_t(j) * vx + i], store_.toMetres(tile.rawAt(i, j)),
-             double(i) / T, double(j) / T);
+      vertex(p[std::size_t(j) * vx + i], normals[std::size_t(j) * vx + i], store_.toMetres(tile.rawAt(i, j)));
     }
   }
+  // Skirts: the border ring once more, lowered (meshIndices joins them).
+  for (const std::uint32_t r : borderRing(vx, vy)) {
+    const int i = int(r) % vx, j = int(r) / vx;
+    vertex(p[r] - glm::dvec3(0, 0, skirt), normals[r], store_.toMetres(tile.rawAt(i, j)));
+  }
+  return m;
+}
+
+std::vector<std::uint32_t> TerrainRenderer::meshIndices(int vx, int vy) {
+  std::vector<std::uint32_t> indices;
+  const std::vector<std::uint32_t> ring = borderRing(vx, vy);
+  indices.reserve(6 * std::size_t(vx - 1) * std::size_t(vy - 1) + 6 * ring.size());
   for (int j = 0; j + 1 < vy; ++j) {
     for (int i = 0; i + 1 < vx; ++i) {
-      const auto a = std::uint32_t(j * vx + i), b = a + 1, cc = a + std::uint32_t(vx), d = cc + 1;
-      m.indices.insert(m.indices.end(), {a, b, d, a, d, cc}); // NW-SE diagonal, as the store's error assumes
+      const auto a = std::uint32_t(j * vx + i), b = a + 1, c = a + std::uint32_t(vx), d = c + 1;
+      indices.insert(indices.end(), {a, b, d, a, d, c}); // NW-SE diagonal, as the store's error assumes
     }
   }
-  // Skirts: the border ring once more, lowered, joined to the border.
-  std::vector<std::uint32_t> ring;
-  ring.reserve(2 * std::size_t(vx + vy));
-  for (int i = 0; i < vx; ++i)
-    ring.push_back(std::uint32_t(i));
-  for (int j = 1; j < vy; ++j)
-    ring.push_back(std::uint32_t(j * vx + vx - 1));
-  for (int i = vx - 2; i >= 0; --i)
-    ring.push_back(std::uint32_t((vy - 1) * vx + i));
-  for (int j = vy - 2; j >= 1; --j)
-    ring.push_back(std::uint32_t(j * vx));
-  const auto base = std::uint32_t(p.size());
-  for (const std::uint32_t r : ring) {
-    const int i = int(r) % vx, j = int(r) / vx;
-    vertex(p[r] - glm::dvec3(0, 0, skirt), normals[r], store_.toMetres(tile.rawAt(i, j)), double(i) / T, double(j) / T);
-  }
+  const auto base = std::uint32_t(vx) * std::uint32_t(vy);
   for (std::size_t k = 0; k < ring.size(); ++k) {
     const std::size_t n = (k + 1) % ring.size();
     const std::uint32_t top0 = ring[k], top1 = ring[n], low0 = base + std::uint32_t(k), low1 = base + std::uint32_t(n);
-    m.indices.insert(m.indices.end(), {top0, low0, top1, top1, low0, low1});
+    indices.insert(indices.end(), {top0, low0, top1, top1, low0, low1});
   }
-  return m;
+  return indices;
+}
+
+glm::vec3 TerrainRenderer::unpackNormal(std::uint32_t packed) {
+  auto component = [&](int shift) {
+    const std::uint32_t bits = (packed >> shift) & 0x3FFu;
+    const int v = bits >= 512 ? int(bits) - 1024 : int(bits);
+    return std::max(float(v) / 511.0f, -1.0f); // the GL rule for signed normalised integers
+  };
+  return {component(0), component(10), component(20)};
+}
+
+const TerrainRenderer::SharedIndices& TerrainRenderer::indicesFor(int vx, int vy) {
+  const std::uint64_t key = shapeKey(vx, vy);
+  if (auto it = shapes_.find(key); it != shapes_.end()) {
+    return it->second;
+  }
+  const std::vector<std::uint32_t> indices = meshIndices(vx, vy);
+  const std::uint64_t vertices = std::uint64_t(vx) * vy + 2ull * (vx + vy - 2);
+  SharedIndices shape;
+  shape.count = static_cast<std::int32_t>(indices.size());
+  const Functions& g = gl_;
+  g.GenBuffers(1, &shape.ibo);
+  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, shape.ibo);
+  std::uint64_t bytes = 0;
+  if (vertices <= 0xFFFFu) {
+    const std::vector<std::uint16_t> narrow(indices.begin(), indices.end());
+    shape.type = GL_UNSIGNED_SHORT;
+    bytes = narrow.size() * sizeof(std::uint16_t);
+    g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(bytes), narrow.data(), GL_STATIC_DRAW);
+  } else {
+    shape.type = GL_UNSIGNED_INT;
+    bytes = indices.size() * sizeof(std::uint32_t);
+    g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(bytes), indices.data(), GL_STATIC_DRAW);
+  }
+  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  gpuBytes_ += bytes; // shared, kept for the renderer's life
+  return shapes_.emplace(key, shape).first->second;
 }
 
 void TerrainRenderer::upload(const Tile& tile) {
   const Mesh m = buildMesh(tile);
   const Functions& g = gl_;
   GpuTile t;
+  t.indices = &indicesFor(tile.validX, tile.validY);
+  t.validX = tile.validX;
+  t.validY = tile.validY;
   g.GenVertexArrays(1, &t.vao);
   g.BindVertexArray(t.vao);
   g.GenBuffers(1, &t.vbo);
   g.BindBuffer(GL_ARRAY_BUFFER, t.vbo);
-  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.vertices.size() * sizeof(float)), m.vertices.data(), GL_STATIC_DRAW);
-  g.GenBuffers(1, &t.ibo);
-  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, t.ibo);
-  g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(m.indices.size() * sizeof(std::uint32_t)), m.indices.data(),
-               GL_STATIC_DRAW);
-  const GLsizei stride = kFloatsPerVertex * sizeof(float);
+  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.vertices.size() * sizeof(Vertex)), m.vertices.data(), GL_STATIC_DRAW);
+  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, t.indices->ibo); // recorded in the vertex array
   // Separate attribute formats (GL 4.3): offsets are integers, not pointers.
-  g.BindVertexBuffer(0, t.vbo, 0, stride);
-  const GLint sizes[4] = {3, 3, 1, 2};
-  const GLuint offsets[4] = {0, 3 * sizeof(float), 6 * sizeof(float), 7 * sizeof(float)};
-  for (GLuint a = 0; a < 4; ++a) {
-    g.VertexAttribFormat(a, sizes[a], GL_FLOAT, GL_FALSE, offsets[a]);
+  g.BindVertexBuffer(0, t.vbo, 0, sizeof(Vertex));
+  g.VertexAttribFormat(0, 3, GL_FLOAT, GL_FALSE, offsetof(Vertex, x));
+  g.VertexAttribFormat(1, 4, GL_INT_2_10_10_10_REV, GL_TRUE, offsetof(Vertex, normal));
+  g.VertexAttribFormat(2, 1, GL_FLOAT, GL_FALSE, offsetof(Vertex, height));
+  for (GLuint a = 0; a < 3; ++a) {
     g.VertexAttribBinding(a, 0);
-  }
-  for (GLuint a = 0; a < 4; ++a) {
     g.EnableVertexAttribArray(a);
   }
   g.BindVertexArray(0);
-  t.indexCount = static_cast<std::int32_t>(m.indices.size());
   t.origin = m.origin;
-  t.bytes = m.vertices.size() * sizeof(float) + m.indices.size() * sizeof(std::uint32_t);
+  t.bytes = m.vertices.size() * sizeof(Vertex);
   t.lastUsed = frameNumber_;
   gpuBytes_ += t.bytes;
   gpu_[tile.key.code()] = t;
@@ -314,7 +375,6 @@ void TerrainRenderer::evict(std::uint64_t protectFrame, std::uint64_t budget) {
     }
     gl_.DeleteVertexArrays(1, &victim->second.vao);
     gl_.DeleteBuffers(1, &victim->second.vbo);
-    gl_.DeleteBuffers(1, &victim->second.ibo);
     gpuBytes_ -= victim->second.bytes;
     gpu_.erase(victim);
   }
@@ -409,8 +469,9 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     const glm::mat4 mvp = glm::mat4(viewProjection * glm::translate(glm::dmat4(1.0), tile.origin));
     g.UniformMatrix4fv(uMvp_, 1, GL_FALSE, glm::value_ptr(mvp));
     g.Uniform1i(uLevel_, rt.key.level);
+    g.Uniform3f(uGrid_, float(tile.validX), float(tile.validY), float(store_.grid().tileSize));
     g.BindVertexArray(tile.vao);
-    g.DrawElements(GL_TRIANGLES, tile.indexCount, GL_UNSIGNED_INT, nullptr);
+    g.DrawElements(GL_TRIANGLES, tile.indices->count, tile.indices->type, nullptr);
   }
   g.BindVertexArray(0);
   g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);

@@ -13,7 +13,11 @@
 // Depth is reversed-Z into a float buffer (see Camera.h).
 //
 // The GPU cache holds one mesh per tile within a byte budget, least recently
-// drawn evicted first. One thread (the context's) uses a renderer.
+// drawn evicted first. A mesh is compact so that the budget buys detail: 20
+// bytes a vertex (float position, normal packed in 10-bit components, float
+// height) and no indices of its own: every tile of the same shape (samples
+// across and down) draws with one shared index buffer, 16-bit where the
+// vertices allow. One thread (the context's) uses a renderer.
 
 #include <terrain/Camera.h>
 #include <terrain/GeoFrame.h>
@@ -89,19 +93,36 @@ public:
   std::uint64_t gpuBytes() const { return gpuBytes_; }
   // Tile-relative vertex positions of a tile as the renderer uploads them
   // (origin in double, offsets in float); for precision tests.
+  struct Vertex {
+    float x, y, z;        // position relative to the mesh origin, metres
+    std::uint32_t normal; // GL_INT_2_10_10_10_REV, x in the low bits
+    float height;         // metres above the datum, for the colour ramp
+  };
+  static_assert(sizeof(Vertex) == 20);
   struct Mesh {
     glm::dvec3 origin{0.0};
-    std::vector<float> vertices; // 9 floats per vertex: position, normal, height, u, v
-    std::vector<std::uint32_t> indices;
+    std::vector<Vertex> vertices; // validX * validY grid vertices, row by row, then the skirt ring
   };
   Mesh buildMesh(const Tile& tile) const;
+  // The triangles of every tile of vx x vy samples: cells split along NW-SE,
+  // then the skirt joining the border ring to its lowered copy.
+  static std::vector<std::uint32_t> meshIndices(int vx, int vy);
+  // Decodes a packed normal (for tests).
+  static glm::vec3 unpackNormal(std::uint32_t packed);
 
 private:
   TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height);
   Result<void> init();
+  struct SharedIndices {
+    std::uint32_t ibo = 0;
+    std::int32_t count = 0;
+    std::uint32_t type = 0; // GL_UNSIGNED_SHORT or GL_UNSIGNED_INT
+  };
+  const SharedIndices& indicesFor(int vx, int vy);
   struct GpuTile {
-    std::uint32_t vao = 0, vbo = 0, ibo = 0;
-    std::int32_t indexCount = 0;
+    std::uint32_t vao = 0, vbo = 0;
+    const SharedIndices* indices = nullptr;
+    int validX = 0, validY = 0;
     glm::dvec3 origin{0.0};
     std::uint64_t bytes = 0;
     std::uint64_t lastUsed = 0;
@@ -117,8 +138,9 @@ private:
   int width_, height_;
   int consumer_ = 0;
   std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
-  std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uSun_ = -1;
+  std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uSun_ = -1, uGrid_ = -1;
   std::unordered_map<std::uint64_t, GpuTile> gpu_;
+  std::unordered_map<std::uint64_t, SharedIndices> shapes_; // by vx << 32 | vy; never evicted
   std::uint64_t gpuBytes_ = 0;
   std::uint64_t frameNumber_ = 0;
   CacheStats lastStats_;
