@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
                "per-frame statistics (JSON lines)."};
   std::string storePath, pathName = "turn", outDir = "render-out", size = "1280x1024", ramBudget = "512M",
                          gpuBudget = "1G", storage = "none";
-  int frames = 60, every = 1, uploads = 8;
+  int frames = 60, every = 1;
   double threshold = 1.0;
   bool lodColours = false, bounds = false, wireframe = false, complete = false, dropCache = false;
   std::vector<double> thresholds;
@@ -80,7 +80,9 @@ int main(int argc, char** argv) {
   app.add_option("--triangle-budget", triangleBudget, "Most triangles per frame (0: no limit)");
   app.add_option("--ram-budget", ramBudget, "RAM pool budget, e.g. 512M")->capture_default_str();
   app.add_option("--gpu-budget", gpuBudget, "GPU cache budget, e.g. 1G")->capture_default_str();
-  app.add_option("--uploads", uploads, "Most tile uploads per frame")->capture_default_str();
+  std::string uploadBudget = "16M";
+  app.add_option("--upload-budget", uploadBudget, "Most mesh bytes uploaded per frame (at least one tile), e.g. 16M")
+      ->capture_default_str();
   app.add_option("--storage", storage, "Storage model: none, hdd (140 MB/s, 8 ms) or network")->capture_default_str();
   app.add_flag("--drop-page-cache", dropCache, "Evict read tiles from the OS page cache (cold reads)");
   app.add_option("--every", every, "Write every Nth frame as PNG (0: none)")->capture_default_str();
@@ -113,6 +115,9 @@ int main(int argc, char** argv) {
   if (!terrain::parseByteSize(gpuBudget, options.gpuBudgetBytes)) {
     return failWith("--gpu-budget '" + gpuBudget + "' is not a size");
   }
+  if (!terrain::parseByteSize(uploadBudget, options.uploadBytesPerFrame)) {
+    return failWith("--upload-budget '" + uploadBudget + "' is not a size");
+  }
   if (storage == "hdd") {
     cacheOptions.storage = terrain::StorageModel::hdd();
   } else if (storage == "network") {
@@ -123,7 +128,6 @@ int main(int argc, char** argv) {
   cacheOptions.dropPageCache = dropCache;
   options.selection.pixelThreshold = threshold;
   options.selection.triangleBudget = triangleBudget;
-  options.maxUploadsPerFrame = uploads;
   options.lodColours = lodColours;
   options.tileBounds = bounds;
   options.wireframe = wireframe;

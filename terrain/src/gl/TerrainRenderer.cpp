@@ -407,11 +407,13 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     }
   }
   std::vector<FetchRequest> toLoad;
+  std::uint64_t uploaded = 0;
   for (const FetchRequest& f : set.fetch) {
     if (gpu_.count(f.key.code()) != 0) {
       continue;
     }
-    if (stats.uploads >= options.maxUploadsPerFrame) {
+    const std::uint64_t need = selector_.table().at(f.key).bytes;
+    if (stats.uploads > 0 && uploaded + need > options.uploadBytesPerFrame) {
       if (!cache_.resident(f.key)) {
         toLoad.push_back(f);
       }
@@ -419,7 +421,6 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     }
     // Room first: evict what this frame does not draw; a tile that still
     // does not fit waits (its ancestor is drawn), so the budget holds.
-    const std::uint64_t need = selector_.table().at(f.key).bytes;
     if (gpuBytes_ + need > options.gpuBudgetBytes) {
       evict(frameNumber_, options.gpuBudgetBytes > need ? options.gpuBudgetBytes - need : 0);
       if (gpuBytes_ + need > options.gpuBudgetBytes) {
@@ -430,6 +431,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
       upload(*tile);
       gpu_[f.key.code()].lastUsed = frameNumber_;
       ++stats.uploads;
+      uploaded += need;
     } else {
       toLoad.push_back(f);
     }

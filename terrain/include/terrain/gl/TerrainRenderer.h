@@ -2,7 +2,7 @@
 // TerrainRenderer: draws a store's rendering set with OpenGL 4.5 core.
 //
 // Per frame: select (LOD + culling against what the GPU holds), upload at
-// most `maxUploadsPerFrame` tiles that the RAM pool already has, hand the
+// most `uploadBytesPerFrame` of tiles that the RAM pool already has, hand the
 // rest of the fetch list to the pool's loaders, draw, read back. It never
 // waits for the disk: a tile that is not on the GPU is drawn from its nearest
 // resident ancestor until it arrives.
@@ -37,9 +37,11 @@ namespace terrain::gl {
 struct RenderOptions {
   SelectionOptions selection;                // pixel threshold and budgets
   std::uint64_t gpuBudgetBytes = 1ull << 30; // meshes held on the GPU
-  int maxUploadsPerFrame = 8;                // so a frame never stalls on uploads
-  bool lodColours = false;                   // colour tiles by level instead of height
-  bool tileBounds = false;                   // draw tile outlines
+  // Most mesh bytes uploaded per frame (at least one tile), so a frame never
+  // stalls on uploads: 16 MiB is ~180 leaf meshes of 64-cell tiles.
+  std::uint64_t uploadBytesPerFrame = 16ull << 20;
+  bool lodColours = false; // colour tiles by level instead of height
+  bool tileBounds = false; // draw tile outlines
   bool wireframe = false;
   bool readDepth = false;       // also read the depth buffer back
   bool freezeSelection = false; // draw the previous frame's rendering set again (inspect LOD and culling)
@@ -66,7 +68,7 @@ struct FrameStats {
   std::vector<std::int64_t> misses;
   std::uint64_t bytesRead = 0; // store bytes read by the loaders this frame
   double maxScreenError = 0;
-  int uploads = 0;
+  int uploads = 0;              // tiles uploaded this frame
   std::size_t fetchPending = 0; // tiles wanted but not yet on the GPU
   std::uint64_t gpuBytes = 0;
   std::uint64_t ramBytes = 0;

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Model only what a scene needs: triangles per frame at a pixel threshold on
+# the same landscape at two resolutions. synth 4097^2 at 30 m and synth
+# 16385^2 --refine 4 at 7.5 m cover the same 123 km with the same relief
+# (the finer DEM adds only its finest octaves), so the camera paths, relative
+# to bounds and heights, fly the same frames over 16x the data. Reports, per
+# path, the median triangles per frame on each store (LOD selection only,
+# every tile resident, `parterra-render --select-only`), their ratio and the
+# median triangles per level.
+#
+#   scenarios/bench-lod-growth.sh
+#   FRAMES=48 THRESHOLD=1 TILE_SIZE=64 WORK=/tmp/parterra-bench scenarios/bench-lod-growth.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tile=${PARTERRA_TILE:-build/data-tools/parterra-tile}
+render=${PARTERRA_RENDER:-build/terrain/parterra-render}
+work=${WORK:-/tmp/parterra-bench}
+frames=${FRAMES:-48}
+threshold=${THRESHOLD:-1}
+tileSize=${TILE_SIZE:-64}
+for exe in "$tile" "$render"; do
+  [ -x "$exe" ] || { echo "bench-lod-growth: $exe not built (run ./run.sh or cmake --build build)" >&2; exit 1; }
+done
+mkdir -p "$work"
+
+coarse="$work/synth-4097.tif"
+fine="$work/synth-16385-refine4.tif"
+[ -f "$coarse" ] || "$tile" --quiet synth --size 4097 --seed 1 "$coarse" >/dev/null
+[ -f "$fine" ] || "$tile" --quiet synth --size 16385 --refine 4 --spacing 7.5 --seed 1 "$fine" >/dev/null
+for dem in "$coarse" "$fine"; do
+  store="${dem%.tif}-t$tileSize.store"
+  [ -d "$store" ] || "$tile" --quiet build "$dem" -o "$store" --tile-size "$tileSize" --memory 512M >/dev/null
+done
+
+# "median N triangles" from the summary line of --select-only.
+triangles() { sed -n 's/.*: median \([0-9]*\) triangles.*/\1/p'; }
+
+echo "synth 4097^2 (30 m) against 16385^2 --refine 4 (7.5 m), $tileSize-cell tiles, $frames frames, $threshold px, 1280x1024"
+printf '%-8s %14s %14s %7s\n' path tris_4097 tris_16385 ratio
+for path in turn zoom flyover; do
+  a=$("$render" "${coarse%.tif}-t$tileSize.store" --path "$path" --frames "$frames" --threshold "$threshold" --select-only)
+  b=$("$render" "${fine%.tif}-t$tileSize.store" --path "$path" --frames "$frames" --threshold "$threshold" --select-only)
+  ta=$(echo "$a" | triangles)
+  tb=$(echo "$b" | triangles)
+  printf '%-8s %14s %14s %7s\n' "$path" "$ta" "$tb" "$(awk -v a="$ta" -v b="$tb" 'BEGIN { printf "%.2fx", b / a }')"
+  echo "  4097:  $(echo "$a" | sed -n 's/^median triangles per level (spacing): //p')"
+  echo "  16385: $(echo "$b" | sed -n 's/^median triangles per level (spacing): //p')"
+done
