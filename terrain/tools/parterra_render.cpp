@@ -90,7 +90,9 @@ int main(int argc, char** argv) {
   app.add_flag("--lod-colours", lodColours, "Colour tiles by LOD level");
   app.add_flag("--bounds", bounds, "Draw tile bounds");
   app.add_flag("--wireframe", wireframe, "Draw triangles as lines");
-  app.add_flag("--complete", complete, "Wait for every wanted tile before each frame (reference renders)");
+  app.add_flag("--complete", complete,
+               "Wait for every wanted tile before each frame (reference renders); frame time is then that of the "
+               "final, fully resident frame");
   app.add_option("--thresholds", thresholds,
                  "Speed against error: render every frame at these pixel thresholds and at full resolution "
                  "(the reference), and report frame time, triangles and image error (RMSE, PSNR)")
@@ -268,7 +270,11 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     terrain::gl::FrameStats s = complete ? (*renderer)->renderComplete(camera, options, write ? &image : nullptr)
                                          : (*renderer)->render(camera, options, write ? &image : nullptr);
-    frameMs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    // --complete: the frame is the last render, every tile resident (the wait
+    // for the tiles is fetch_wait_ms in the statistics, not frame time).
+    frameMs.push_back(complete
+                          ? s.selectMs + s.uploadMs + s.drawMs + s.readbackMs
+                          : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
     s.frame = f;
     statsFile << s.json() << "\n";
     if (write) {
