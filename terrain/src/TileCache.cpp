@@ -80,6 +80,12 @@ bool TileCache::resident(const TileKey& key) const {
   return resident_.count(key.code()) != 0;
 }
 
+std::shared_ptr<const Tile> TileCache::peek(const TileKey& key) const {
+  std::lock_guard lock(mutex_);
+  const auto it = resident_.find(key.code());
+  return it == resident_.end() ? nullptr : it->second.tile;
+}
+
 void TileCache::waitIdle() {
   std::unique_lock lock(mutex_);
   idle_.wait(lock, [&] {

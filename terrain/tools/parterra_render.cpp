@@ -272,9 +272,9 @@ int main(int argc, char** argv) {
                                          : (*renderer)->render(camera, options, write ? &image : nullptr);
     // --complete: the frame is the last render, every tile resident (the wait
     // for the tiles is fetch_wait_ms in the statistics, not frame time).
-    frameMs.push_back(complete
-                          ? s.selectMs + s.uploadMs + s.drawMs + s.readbackMs
-                          : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    frameMs.push_back(
+        complete ? s.selectMs + s.uploadMs + s.drawMs + s.readbackMs
+                 : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
     s.frame = f;
     statsFile << s.json() << "\n";
     if (write) {

@@ -243,6 +243,49 @@ TEST_F(RenderTest, CompactMeshKeepsNormalsAndSharesItsIndices) {
             mesh.vertices.size() * sizeof(terrain::gl::TerrainRenderer::Vertex));
 }
 
+TEST_F(RenderTest, NeighboursShadeTheirSharedEdgeAlike) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  const TileStore& store = *s.store;
+  using Renderer = terrain::gl::TerrainRenderer;
+  const int leaf = store.grid().leafLevel();
+  auto read = [&](const TileKey& k) {
+    auto t = store.read(k);
+    EXPECT_TRUE(t.ok()) << t.error();
+    return std::make_shared<const Tile>(std::move(*t));
+  };
+  auto around = [&](const TileKey& k) {
+    return Renderer::Neighbours{read(Renderer::neighbourKey(k, 0)), read(Renderer::neighbourKey(k, 1)),
+                                read(Renderer::neighbourKey(k, 2)), read(Renderer::neighbourKey(k, 3))};
+  };
+  const TileKey a{leaf, 3, 2}, b{leaf, 4, 2}; // b is a's east neighbour, both inside the mosaic
+  const auto ta = read(a), tb = read(b);
+  const int vx = ta->validX, vy = ta->validY;
+  ASSERT_EQ(vx, store.grid().tileSize + 1);
+  ASSERT_EQ(tb->validY, vy);
+  const auto ma = s.renderer->buildMesh(*ta, around(a)), mb = s.renderer->buildMesh(*tb, around(b));
+  EXPECT_EQ(ma.missing, 0u);
+  EXPECT_EQ(mb.missing, 0u);
+  int differ = 0;
+  for (int j = 0; j < vy; ++j) {
+    const auto& ea = ma.vertices[std::size_t(j) * vx + std::size_t(vx - 1)]; // a's east edge
+    const auto& wb = mb.vertices[std::size_t(j) * std::size_t(tb->validX)];  // b's west edge
+    EXPECT_EQ(ea.normal, wb.normal) << "row " << j;
+    EXPECT_EQ(ea.height, wb.height);
+  }
+  // Alone, each tile falls back to one-sided differences on its edges, and
+  // says which neighbours it lacked.
+  const auto alone = s.renderer->buildMesh(*ta);
+  EXPECT_EQ(alone.missing, 15u);
+  for (int j = 0; j < vy; ++j) {
+    differ += alone.vertices[std::size_t(j) * vx + std::size_t(vx - 1)].normal !=
+              ma.vertices[std::size_t(j) * vx + std::size_t(vx - 1)].normal;
+  }
+  EXPECT_GT(differ, vy / 2);
+  // Interior normals do not depend on the neighbours.
+  EXPECT_EQ(alone.vertices[std::size_t(10) * vx + 10].normal, ma.vertices[std::size_t(10) * vx + 10].normal);
+}
+
 TEST_F(RenderTest, FarTerrain200KilometresAwayKeepsItsDepthOrder) {
   ScratchDir dir;
   datatools::SynthOptions o;

@@ -75,6 +75,9 @@ public:
   std::shared_ptr<const Tile> get(const TileKey& key);
   // Whether the tile is resident, without touching LRU order or statistics.
   bool resident(const TileKey& key) const;
+  // The tile if resident, else nullptr, without touching LRU order or
+  // statistics (a look at a neighbour's samples, not a use of the tile).
+  std::shared_ptr<const Tile> peek(const TileKey& key) const;
   // Blocks until no request is pending or being read (tests, warm-up).
   void waitIdle();
 

@@ -130,7 +130,8 @@ std::string FrameStats::json() const {
   o << ",\"cache_misses\":";
   list(misses);
   o << ",\"bytes_read\":" << bytesRead << ",\"max_screen_error\":" << maxScreenError << ",\"uploads\":" << uploads
-    << ",\"fetch_pending\":" << fetchPending << ",\"gpu_bytes\":" << gpuBytes << ",\"ram_bytes\":" << ramBytes << "}";
+    << ",\"rebuilds\":" << rebuilds << ",\"fetch_pending\":" << fetchPending << ",\"gpu_bytes\":" << gpuBytes
+    << ",\"ram_bytes\":" << ramBytes << "}";
   return o.str();
 }
 
@@ -223,7 +224,24 @@ TerrainRenderer::~TerrainRenderer() {
   gl_.DeleteFramebuffers(1, &fbo_);
 }
 
-TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile) const {
+TileKey TerrainRenderer::neighbourKey(const TileKey& k, int side) {
+  static constexpr int kDx[4] = {-1, 1, 0, 0}, kDy[4] = {0, 0, -1, 1};
+  return {k.level, k.x + kDx[side], k.y + kDy[side]};
+}
+
+TerrainRenderer::Neighbours TerrainRenderer::residentNeighbours(const TileKey& key) const {
+  Neighbours n;
+  std::shared_ptr<const Tile>* sides[4] = {&n.west, &n.east, &n.north, &n.south};
+  for (int side = 0; side < 4; ++side) {
+    const TileKey k = neighbourKey(key, side);
+    if (selector_.table().contains(k)) {
+      *sides[side] = cache_.peek(k);
+    }
+  }
+  return n;
+}
+
+TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile, const Neighbours& neighbours) const {
   const TileGrid& g = store_.grid();
   const int vx = tile.validX, vy = tile.validY;
   const double step = double(g.step(tile.key.level));
@@ -251,13 +269,60 @@ TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile) const {
     const glm::dvec3 rel = pos - m.origin;
     m.vertices.push_back({float(rel.x), float(rel.y), float(rel.z), packNormal(n), float(h)});
   };
+  // The samples just beyond each edge, from the neighbour that shares it
+  // (its second column or row from that edge), where it is at hand.
+  const Tile* side[4] = {neighbours.west.get(), neighbours.east.get(), neighbours.north.get(), neighbours.south.get()};
+  for (int k = 0; k < 4; ++k) {
+    const Tile* n = side[k];
+    // A west or east neighbour shares the rows, a north or south one the
+    // columns; only a tile that ends at a full edge has a neighbour past it.
+    const bool rows = k < 2;
+    const bool fits = n != nullptr && n->validX >= 2 && n->validY >= 2 && (rows ? n->validY == vy : n->validX == vx) &&
+                      (k != 1 || vx == g.tileSize + 1) && (k != 3 || vy == g.tileSize + 1);
+    if (n == nullptr && selector_.table().contains(neighbourKey(tile.key, k))) {
+      m.missing |= 1u << k; // not at hand yet (one that is but does not fit never will)
+    }
+    if (!fits) {
+      side[k] = nullptr;
+    }
+  }
+  std::vector<glm::dvec3> beyond[4]; // west/east: one per row; north/south: one per column
+  for (int k = 0; k < 4; ++k) {
+    const Tile* n = side[k];
+    if (n == nullptr) {
+      continue;
+    }
+    const int count = k < 2 ? vy : vx;
+    beyond[k].resize(std::size_t(count));
+    for (int t = 0; t < count; ++t) {
+      const int ni = k == 0 ? n->validX - 2 : k == 1 ? 1 : t;
+      const int nj = k == 2 ? n->validY - 2 : k == 3 ? 1 : t;
+      const double lx = k == 0 ? x0 - step : k == 1 ? x0 + vx * step : col(t);
+      const double ly = k == 2 ? y0 - step : k == 3 ? y0 + vy * step : row(t);
+      const auto q = frame_.toMetric(lx, ly, store_.toMetres(n->rawAt(ni, nj)));
+      beyond[k][std::size_t(t)] = glm::dvec3(q[0], q[1], q[2]);
+    }
+  }
+  auto at = [&](int i, int j) -> const glm::dvec3& {
+    if (i < 0 && !beyond[0].empty()) {
+      return beyond[0][std::size_t(j)];
+    }
+    if (i >= vx && !beyond[1].empty()) {
+      return beyond[1][std::size_t(j)];
+    }
+    if (j < 0 && !beyond[2].empty()) {
+      return beyond[2][std::size_t(i)];
+    }
+    if (j >= vy && !beyond[3].empty()) {
+      return beyond[3][std::size_t(i)];
+    }
+    return p[std::size_t(std::clamp(j, 0, vy - 1)) * vx + std::size_t(std::clamp(i, 0, vx - 1))];
+  };
   std::vector<glm::dvec3> normals(p.size());
   for (int j = 0; j < vy; ++j) {
     for (int i = 0; i < vx; ++i) {
-      const glm::dvec3 dx =
-          p[std::size_t(j) * vx + std::min(i + 1, vx - 1)] - p[std::size_t(j) * vx + std::max(i - 1, 0)];
-      const glm::dvec3 dy =
-          p[std::size_t(std::max(j - 1, 0)) * vx + i] - p[std::size_t(std::min(j + 1, vy - 1)) * vx + i];
+      const glm::dvec3 dx = at(i + 1, j) - at(i - 1, j);
+      const glm::dvec3 dy = at(i, j - 1) - at(i, j + 1);
       normals[std::size_t(j) * vx + i] = glm::normalize(glm::cross(dx, dy));
     }
   }
@@ -331,10 +396,21 @@ const TerrainRenderer::SharedIndices& TerrainRenderer::indicesFor(int vx, int vy
   return shapes_.emplace(key, shape).first->second;
 }
 
+void TerrainRenderer::release(GpuTile& t) {
+  gl_.DeleteVertexArrays(1, &t.vao);
+  gl_.DeleteBuffers(1, &t.vbo);
+  gpuBytes_ -= t.bytes;
+  t = GpuTile{};
+}
+
 void TerrainRenderer::upload(const Tile& tile) {
-  const Mesh m = buildMesh(tile);
+  const Mesh m = buildMesh(tile, residentNeighbours(tile.key));
   const Functions& g = gl_;
+  if (auto old = gpu_.find(tile.key.code()); old != gpu_.end()) {
+    release(old->second); // a rebuild
+  }
   GpuTile t;
+  t.missing = m.missing;
   t.indices = &indicesFor(tile.validX, tile.validY);
   t.validX = tile.validX;
   t.validY = tile.validY;
@@ -373,9 +449,7 @@ void TerrainRenderer::evict(std::uint64_t protectFrame, std::uint64_t budget) {
     if (victim == gpu_.end()) {
       return; // everything left is drawn this frame
     }
-    gl_.DeleteVertexArrays(1, &victim->second.vao);
-    gl_.DeleteBuffers(1, &victim->second.vbo);
-    gpuBytes_ -= victim->second.bytes;
+    release(victim->second);
     gpu_.erase(victim);
   }
 }
@@ -434,6 +508,31 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
       uploaded += need;
     } else {
       toLoad.push_back(f);
+    }
+  }
+  // Meshes built before a neighbour arrived get its samples for their edge
+  // normals, within what is left of this frame's upload budget (the size of
+  // a mesh does not change, so the GPU budget holds).
+  for (const RenderTile& rt : set.tiles) {
+    const auto it = gpu_.find(rt.key.code());
+    if (it == gpu_.end() || it->second.missing == 0) {
+      continue;
+    }
+    if (uploaded + it->second.bytes > options.uploadBytesPerFrame) {
+      break;
+    }
+    bool arrived = false;
+    for (int side = 0; side < 4 && !arrived; ++side) {
+      arrived = (it->second.missing >> side & 1u) != 0 && cache_.resident(neighbourKey(rt.key, side));
+    }
+    if (!arrived) {
+      continue;
+    }
+    if (auto tile = cache_.peek(rt.key)) {
+      uploaded += it->second.bytes;
+      upload(*tile);
+      gpu_[rt.key.code()].lastUsed = frameNumber_;
+      ++stats.rebuilds;
     }
   }
   cache_.request(consumer_, toLoad);
@@ -525,14 +624,14 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
   for (int i = 0; i < maxFrames; ++i) {
     const CacheStats before = cache_.stats();
     const FrameStats s = render(camera, options, nullptr);
-    if (s.fetchPending == 0 && s.uploads == 0) {
+    if (s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0) {
       break;
     }
     const auto t = std::chrono::steady_clock::now();
     cache_.waitIdle();
     waited += msSince(t);
     const CacheStats after = cache_.stats();
-    if (s.uploads == 0 && after.loads == before.loads && after.failures == before.failures) {
+    if (s.uploads == 0 && s.rebuilds == 0 && after.loads == before.loads && after.failures == before.failures) {
       break; // no progress: what is left cannot arrive (a failed read, or it does not fit the GPU budget)
     }
   }

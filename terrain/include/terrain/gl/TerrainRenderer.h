@@ -69,6 +69,7 @@ struct FrameStats {
   std::uint64_t bytesRead = 0; // store bytes read by the loaders this frame
   double maxScreenError = 0;
   int uploads = 0;              // tiles uploaded this frame
+  int rebuilds = 0;             // meshes rebuilt with a neighbour's samples for their edge normals
   std::size_t fetchPending = 0; // tiles wanted but not yet on the GPU
   std::uint64_t gpuBytes = 0;
   std::uint64_t ramBytes = 0;
@@ -104,8 +105,19 @@ public:
   struct Mesh {
     glm::dvec3 origin{0.0};
     std::vector<Vertex> vertices; // validX * validY grid vertices, row by row, then the skirt ring
+    // Same-level neighbours that exist but whose samples were not at hand,
+    // so normals on that edge are one-sided (bits: 1 west, 2 east, 4 north, 8 south).
+    unsigned missing = 0;
   };
-  Mesh buildMesh(const Tile& tile) const;
+  // The tiles around one, at its level (any may be null).
+  struct Neighbours {
+    std::shared_ptr<const Tile> west, east, north, south;
+  };
+  static TileKey neighbourKey(const TileKey& k, int side); // side 0..3: west, east, north, south
+  // Normals are central differences of the heights everywhere the samples
+  // exist: across a border they use the neighbour's, so that both tiles of
+  // a shared edge shade it alike.
+  Mesh buildMesh(const Tile& tile, const Neighbours& neighbours = {}) const;
   // The triangles of every tile of vx x vy samples: cells split along NW-SE,
   // then the skirt joining the border ring to its lowered copy.
   static std::vector<std::uint32_t> meshIndices(int vx, int vy);
@@ -125,11 +137,14 @@ private:
     std::uint32_t vao = 0, vbo = 0;
     const SharedIndices* indices = nullptr;
     int validX = 0, validY = 0;
+    unsigned missing = 0; // Mesh::missing: rebuilt once those neighbours are resident
     glm::dvec3 origin{0.0};
     std::uint64_t bytes = 0;
     std::uint64_t lastUsed = 0;
   };
+  Neighbours residentNeighbours(const TileKey& key) const;
   void upload(const Tile& tile);
+  void release(GpuTile& t);
   void evict(std::uint64_t protectFrame, std::uint64_t budget);
 
   const Functions& gl_;
