@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <unordered_set>
 
 namespace terrain {
 
@@ -143,6 +144,66 @@ void TileCache::chargeStorage(std::uint64_t bytes) {
   stats_.modelledSeconds += cost;
 }
 
+std::vector<const TileEntry*> TileCache::runAround(const TileKey& key) const {
+  const TileEntry* seed = store_.find(key);
+  if (seed == nullptr) {
+    return {};
+  }
+  // What some consumer wants and nobody has or is reading.
+  std::unordered_set<std::uint64_t> wanted;
+  for (const auto& q : queues_) {
+    for (const FetchRequest& f : q) {
+      const std::uint64_t c = f.key.code();
+      if (resident_.count(c) == 0 && inFlight_.count(c) == 0 && failed_.count(c) == 0) {
+        wanted.insert(c);
+      }
+    }
+  }
+  const std::vector<TileEntry>& all = store_.entries();
+  const std::size_t at = store_.indexOf(*seed);
+  std::size_t lo = at, hi = at; // the run: wanted entries within [lo, hi]
+  std::uint64_t span = seed->storedBytes;
+  // Extends the run by wanted tiles stored next to it; the bytes of a few
+  // unwanted tiles between them are read through (cheaper than a seek).
+  auto grow = [&](bool forward) {
+    std::size_t edge = forward ? hi : lo;
+    std::uint64_t gap = 0;
+    while (forward ? edge + 1 < all.size() : edge > 0) {
+      const std::size_t next = forward ? edge + 1 : edge - 1;
+      const TileEntry& first = all[std::min(edge, next)];
+      const TileEntry& second = all[std::max(edge, next)];
+      if (second.offset != first.offset + first.storedBytes || span + gap + all[next].storedBytes > kRunBytes) {
+        return; // not back to back, or the read would grow too long
+      }
+      edge = next;
+      if (wanted.count(all[next].key.code()) == 0) {
+        gap += all[next].storedBytes;
+        if (gap > kGapBytes) {
+          return;
+        }
+        continue;
+      }
+      span += gap + all[next].storedBytes;
+      gap = 0;
+      (forward ? hi : lo) = next;
+      if (hi - lo + 1 >= std::size_t(std::max(options_.maxTilesPerRead, 1))) {
+        return;
+      }
+    }
+  };
+  if (options_.maxTilesPerRead > 1) {
+    grow(true);
+    grow(false);
+  }
+  std::vector<const TileEntry*> run;
+  for (std::size_t i = lo; i <= hi; ++i) {
+    if (i == at || wanted.count(all[i].key.code()) != 0) {
+      run.push_back(&all[i]);
+    }
+  }
+  return run;
+}
+
 void TileCache::loaderLoop() {
   std::unique_lock lock(mutex_);
   while (!stop_) {
@@ -167,28 +228,45 @@ void TileCache::loaderLoop() {
       continue;
     }
     const TileKey key = best->key;
-    const std::uint64_t c = key.code();
-    inFlight_.insert(c);
+    const std::vector<const TileEntry*> run = runAround(key);
+    std::uint64_t spanBytes = 0;
+    if (!run.empty()) {
+      spanBytes = run.back()->offset + run.back()->storedBytes - run.front()->offset;
+    }
+    for (const TileEntry* e : run) {
+      inFlight_.insert(e->key.code());
+    }
+    inFlight_.insert(key.code());
     lock.unlock();
 
-    const TileEntry* entry = store_.find(key);
-    chargeStorage(entry != nullptr ? entry->storedBytes : 0);
-    auto tile = store_.read(key, options_.dropPageCache ? TileStore::Cache::Drop : TileStore::Cache::Keep);
+    chargeStorage(spanBytes);
+    const TileStore::Cache cache = options_.dropPageCache ? TileStore::Cache::Drop : TileStore::Cache::Keep;
+    std::vector<Result<Tile>> tiles;
+    if (run.empty()) {
+      tiles.push_back(store_.read(key, cache)); // no such entry: read() names the problem
+    } else {
+      tiles = store_.readRun(run, cache);
+    }
 
     lock.lock();
-    inFlight_.erase(c);
-    // Served: the request is done, whether or not the tile stays resident (a
-    // consumer that still wants an evicted tile asks again; no thrashing).
-    for (auto& q : queues_) {
-      q.erase(std::remove_if(q.begin(), q.end(), [&](const FetchRequest& f) { return f.key.code() == c; }), q.end());
-    }
-    if (!tile) {
-      failed_.insert(c);
-      ++stats_.failures;
-      errors_.push_back(tile.error());
-    } else {
+    ++stats_.reads;
+    for (std::size_t i = 0; i < tiles.size(); ++i) {
+      const std::uint64_t c = (run.empty() ? key : run[i]->key).code();
+      inFlight_.erase(c);
+      // Served: the request is done, whether or not the tile stays resident (a
+      // consumer that still wants an evicted tile asks again; no thrashing).
+      for (auto& q : queues_) {
+        q.erase(std::remove_if(q.begin(), q.end(), [&](const FetchRequest& f) { return f.key.code() == c; }), q.end());
+      }
+      Result<Tile>& tile = tiles[i];
+      if (!tile) {
+        failed_.insert(c);
+        ++stats_.failures;
+        errors_.push_back(tile.error());
+        continue;
+      }
       ++stats_.loads;
-      stats_.bytesRead += entry != nullptr ? entry->storedBytes : 0;
+      stats_.bytesRead += run.empty() ? 0 : run[i]->storedBytes;
       auto shared = std::make_shared<const Tile>(std::move(*tile));
       bytes_ += tileBytes(*shared);
       lru_.push_front(c);
@@ -202,6 +280,7 @@ void TileCache::loaderLoop() {
         ++stats_.evictions;
       }
     }
+    inFlight_.erase(key.code());
     idle_.notify_all();
   }
 }

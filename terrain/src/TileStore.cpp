@@ -184,18 +184,58 @@ Result<Tile> TileStore::read(const TileKey& key, Cache cache) const {
   if (!payload) {
     return fail(payload.error());
   }
+  return decode(*e, payload->data(), payload->size());
+}
+
+Result<Tile> TileStore::decode(const TileEntry& e, const std::uint8_t* payload, std::size_t size) const {
+  const TileGrid& g = state_->grid;
   Tile tile;
-  tile.key = key;
+  tile.key = e.key;
   tile.size = g.tileSize + 1;
-  tile.validX = g.validX(key);
-  tile.validY = g.validY(key);
-  auto raw = decodeTile(payload->data(), payload->size(), tile.size, tile.size, state_->manifest.sampleType, e->codec,
-                        e->checksum, state_->where(key));
+  tile.validX = g.validX(e.key);
+  tile.validY = g.validY(e.key);
+  auto raw = decodeTile(payload, size, tile.size, tile.size, state_->manifest.sampleType, e.codec, e.checksum,
+                        state_->where(e.key));
   if (!raw) {
     return fail(raw.error());
   }
   tile.raw = std::move(*raw);
   return tile;
+}
+
+std::vector<Result<Tile>> TileStore::readRun(const std::vector<const TileEntry*>& run, Cache cache) const {
+  std::vector<Result<Tile>> tiles;
+  if (run.empty()) {
+    return tiles;
+  }
+  for (std::size_t i = 1; i < run.size(); ++i) {
+    if (run[i]->offset < run[i - 1]->offset + run[i - 1]->storedBytes) {
+      // Not in pack order: read them one by one (a caller's mistake, still correct).
+      for (const TileEntry* e : run) {
+        tiles.push_back(read(e->key, cache));
+      }
+      return tiles;
+    }
+  }
+  // The whole run as one pseudo-entry: readPayload checks it against the pack.
+  TileEntry span = *run.front();
+  const std::uint64_t end = run.back()->offset + run.back()->storedBytes;
+  if (end - span.offset > 0xFFFFFFFFull) {
+    for (const TileEntry* e : run) {
+      tiles.push_back(read(e->key, cache));
+    }
+    return tiles;
+  }
+  span.storedBytes = static_cast<std::uint32_t>(end - span.offset);
+  auto payload = readPayload(span, cache);
+  for (const TileEntry* e : run) {
+    if (!payload) {
+      tiles.push_back(fail(payload.error()));
+    } else {
+      tiles.push_back(decode(*e, payload->data() + (e->offset - span.offset), e->storedBytes));
+    }
+  }
+  return tiles;
 }
 
 } // namespace terrain

@@ -311,11 +311,11 @@ int main(int argc, char** argv) {
   }
   const auto cs = cache.stats();
   std::printf("memory: peak resident %.1f MiB; RAM pool %.1f MiB of %.1f; GPU cache %.1f MiB of %.1f; "
-              "%lld loads, %.1f MiB read, %lld evictions, %lld cancelled, modelled device time %.1f s\n",
+              "%lld loads in %lld reads, %.1f MiB read, %lld evictions, %lld cancelled, modelled device time %.1f s\n",
               double(terrain::peakResidentBytes()) / 1048576.0, double(cache.residentBytes()) / 1048576.0,
               double(cacheOptions.budgetBytes) / 1048576.0, double((*renderer)->gpuBytes()) / 1048576.0,
               double(options.gpuBudgetBytes) / 1048576.0, static_cast<long long>(cs.loads),
-              double(cs.bytesRead) / 1048576.0, static_cast<long long>(cs.evictions),
+              static_cast<long long>(cs.reads), double(cs.bytesRead) / 1048576.0, static_cast<long long>(cs.evictions),
               static_cast<long long>(cs.cancelled), cs.modelledSeconds);
   for (const auto& e : cache.errors()) {
     std::fprintf(stderr, "parterra-render: warning: %s\n", e.c_str());

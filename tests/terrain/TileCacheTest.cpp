@@ -136,6 +136,7 @@ TEST_F(TileCacheTest, LoadsEachTileOnceUnderConcurrentRequests) {
 TEST_F(TileCacheTest, CancelsStaleRequestsWhenTheViewMovesOn) {
   CacheOptions o;
   o.loaderThreads = 1;
+  o.maxTilesPerRead = 1;    // a read per tile
   o.storage.latency = 0.02; // 20 ms per read: the queue cannot drain at once
   TileCache cache(*store_, o);
   const int me = cache.addConsumer();
@@ -156,13 +157,58 @@ TEST_F(TileCacheTest, CancelsStaleRequestsWhenTheViewMovesOn) {
 TEST_F(TileCacheTest, StorageModelChargesBandwidthAndLatencyPerRead) {
   CacheOptions o;
   o.storage = StorageModel{1e6, 0.001}; // 1 MB/s, 1 ms
+  o.maxTilesPerRead = 1;
   TileCache cache(*store_, o);
   const int me = cache.addConsumer();
   cache.request(me, leaves(8));
   cache.waitIdle();
   const auto s = cache.stats();
   EXPECT_EQ(s.loads, 8);
+  EXPECT_EQ(s.reads, 8);
   EXPECT_NEAR(s.modelledSeconds, 8 * 0.001 + double(s.bytesRead) / 1e6, 1e-9);
+}
+
+TEST_F(TileCacheTest, OneReadBringsSiblingsStoredSideBySide) {
+  // The four children of a tile lie back to back in the Z-ordered pack.
+  const int leaf = store_->grid().leafLevel();
+  std::vector<FetchRequest> children;
+  std::uint64_t span = 0;
+  for (int c = 0; c < 4; ++c) {
+    const TileKey k = TileKey{leaf - 1, 1, 1}.child(c);
+    children.push_back({k, 1.0 - 0.1 * c});
+    const TileEntry* e = store_->find(k);
+    ASSERT_NE(e, nullptr);
+    if (c > 0) {
+      const TileEntry* before = store_->find(TileKey{leaf - 1, 1, 1}.child(c - 1));
+      ASSERT_EQ(e->offset, before->offset + before->storedBytes) << "siblings are stored side by side";
+    }
+    span += e->storedBytes;
+  }
+  CacheOptions o;
+  o.loaderThreads = 1;
+  o.storage = StorageModel{1e6, 0.001};
+  TileCache cache(*store_, o);
+  const int me = cache.addConsumer();
+  cache.request(me, children);
+  cache.waitIdle();
+  const auto s = cache.stats();
+  EXPECT_EQ(s.loads, 4);
+  EXPECT_EQ(s.reads, 1);
+  EXPECT_EQ(s.bytesRead, span);
+  EXPECT_NEAR(s.modelledSeconds, 0.001 + double(span) / 1e6, 1e-9) << "one latency for the run";
+  for (const auto& r : children) {
+    const auto t = cache.get(r.key);
+    ASSERT_NE(t, nullptr);
+    auto direct = store_->read(r.key);
+    ASSERT_TRUE(direct.ok());
+    EXPECT_EQ(t->raw, direct->raw) << r.key.str();
+  }
+  // With one tile per read, four reads.
+  o.maxTilesPerRead = 1;
+  TileCache single(*store_, o);
+  single.request(single.addConsumer(), children);
+  single.waitIdle();
+  EXPECT_EQ(single.stats().reads, 4);
 }
 
 TEST_F(TileCacheTest, ReportsTilesThatFailToLoadAndKeepsServingTheRest) {

@@ -46,6 +46,9 @@ struct CacheOptions {
   int loaderThreads = 2;                    // asynchronous readers
   StorageModel storage;                     // default: no model
   bool dropPageCache = false;               // evict read bytes from the OS page cache
+  // Most tiles one device read brings: a loader reads the wanted tiles stored
+  // next to the one it serves in the same read (1: a read per tile).
+  int maxTilesPerRead = 64;
 };
 
 struct CacheStats {
@@ -55,7 +58,8 @@ struct CacheStats {
   std::int64_t evictions = 0;
   std::int64_t cancelled = 0;  // requests dropped before they were read
   std::int64_t failures = 0;   // reads that failed (see errors())
-  std::uint64_t bytesRead = 0; // stored (compressed) bytes read
+  std::uint64_t bytesRead = 0; // stored (compressed) bytes of the tiles loaded
+  std::int64_t reads = 0;      // device reads: one read brings a run of tiles stored side by side
   double modelledSeconds = 0;  // device time the storage model charged
 };
 
@@ -94,6 +98,13 @@ private:
     std::list<std::uint64_t>::iterator lru;
   };
   void loaderLoop();
+  // The entries one read brings along with `key`'s (locked): wanted tiles
+  // stored right before and after it, in pack order, at most
+  // maxTilesPerRead and kRunBytes, reading through at most kGapBytes of
+  // unwanted ones at a time.
+  std::vector<const TileEntry*> runAround(const TileKey& key) const;
+  static constexpr std::uint64_t kRunBytes = 1u << 20;
+  static constexpr std::uint64_t kGapBytes = 64u << 10;
   // Device time for one read under the storage model (serialised like one disk).
   void chargeStorage(std::uint64_t bytes);
 

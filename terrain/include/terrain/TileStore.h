@@ -50,12 +50,21 @@ public:
   };
   // Reads, decodes and checks one tile.
   Result<Tile> read(const TileKey& key, Cache cache = Cache::Keep) const;
+  // Reads the tiles of entries given in pack order with a single positioned
+  // read of the span from the first one's start to the last one's end (the
+  // bytes of tiles between them are read and skipped), then decodes and
+  // checks each: one seek for a run of Z-ordered neighbours. A damaged tile
+  // fails alone; a failed read fails them all.
+  std::vector<Result<Tile>> readRun(const std::vector<const TileEntry*>& run, Cache cache = Cache::Keep) const;
   // The stored (compressed) bytes of one entry, checked against the pack size.
   Result<std::vector<std::uint8_t>> readPayload(const TileEntry& entry, Cache cache = Cache::Keep) const;
+  // The position of an entry in entries() (pack order).
+  std::size_t indexOf(const TileEntry& entry) const { return std::size_t(&entry - entries().data()); }
 
   double toMetres(float raw) const { return raw * manifest().heightScale + manifest().heightOffset; }
 
 private:
+  Result<Tile> decode(const TileEntry& e, const std::uint8_t* payload, std::size_t size) const;
   struct State;
   explicit TileStore(std::unique_ptr<State> state);
   std::unique_ptr<State> state_;
