@@ -5,8 +5,10 @@
 # (the finer DEM adds only its finest octaves), so the camera paths, relative
 # to bounds and heights, fly the same frames over 16x the data. Reports, per
 # path, the median triangles per frame on each store (LOD selection only,
-# every tile resident, `parterra-render --select-only`), their ratio and the
-# median triangles per level.
+# every tile resident, `parterra-render --select-only`), their ratio, the
+# median triangles per level, and the share of triangles in leaf tiles whose
+# cells span more than a pixel (where the data is coarser than the screen,
+# so more data adds visible detail).
 #
 #   scenarios/bench-lod-growth.sh
 #   FRAMES=48 THRESHOLD=1 TILE_SIZE=64 WORK=/tmp/parterra-bench scenarios/bench-lod-growth.sh
@@ -45,4 +47,6 @@ for path in turn zoom flyover; do
   printf '%-8s %14s %14s %7s\n' "$path" "$ta" "$tb" "$(awk -v a="$ta" -v b="$tb" 'BEGIN { printf "%.2fx", b / a }')"
   echo "  4097:  $(echo "$a" | sed -n 's/^median triangles per level (spacing): //p')"
   echo "  16385: $(echo "$b" | sed -n 's/^median triangles per level (spacing): //p')"
+  share() { sed -n 's/^median share of triangles where the data is coarser than the screen.*: \([0-9]* %\)$/\1/p'; }
+  echo "  triangles where the data is coarser than the screen (leaf cells over 1 px): 4097 $(echo "$a" | share), 16385 $(echo "$b" | share)"
 done

@@ -147,9 +147,18 @@ int main(int argc, char** argv) {
     std::vector<double> triangles, tiles, errors;
     const int levels = store->manifest().levels;
     std::vector<std::vector<double>> levelTriangles(static_cast<std::size_t>(levels));
+    std::vector<double> dataLimited; // share of the triangles in leaf tiles whose cells span over a pixel
+    const double leafSpacing = store->manifest().levelStats.back().spacing;
     for (int f = 0; f < frames; ++f) {
-      const auto set =
-          selector.select(path->at(frames > 1 ? double(f) / (frames - 1) : 0.0, width, height), options.selection);
+      const terrain::Camera camera = path->at(frames > 1 ? double(f) / (frames - 1) : 0.0, width, height);
+      const auto set = selector.select(camera, options.selection);
+      double limited = 0;
+      for (const auto& t : set.tiles) {
+        if (t.key.level == levels - 1 && leafSpacing * camera.pixelsPerMetre(t.distance) > 1.0) {
+          limited += double(t.triangles);
+        }
+      }
+      dataLimited.push_back(set.triangles > 0 ? limited / double(set.triangles) : 0.0);
       triangles.push_back(double(set.triangles));
       tiles.push_back(double(set.tiles.size()));
       errors.push_back(set.maxScreenError);
@@ -165,6 +174,9 @@ int main(int argc, char** argv) {
                 "max screen error %.2f px\n",
                 storePath.c_str(), store->manifest().width, store->manifest().height, pathName.c_str(), frames, width,
                 height, threshold, median(triangles), median(tiles), *std::max_element(errors.begin(), errors.end()));
+    std::printf("median share of triangles where the data is coarser than the screen (leaf cells over 1 px): "
+                "%.0f %%\n",
+                100.0 * median(dataLimited));
     std::printf("median triangles per level (spacing):");
     for (int l = 0; l < levels; ++l) {
       std::printf(" L%d (%.1f m) %.0f", l, store->manifest().levelStats[static_cast<std::size_t>(l)].spacing,
