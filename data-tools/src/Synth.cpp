@@ -360,6 +360,10 @@ Params makeParams(const SynthOptions& options) {
   p.warpY = makeLayer(options.seed, 3, k * 2.0 * ridgeWavelength, 2, 0.5);
   p.belts = makeLayer(options.seed, 4, k * std::min(half, std::max(1536.0, 0.25 * half)), 2, 0.5);
   p.valleys = makeLayer(options.seed, 5, k * std::min(2.0 * half, 1200.0), 3, 0.45);
+  // With refine, the amplitudes stay normalised over all octaves, new ones included: ridged octaves
+  // are never negative, so this keeps the landscape's mean (the existing octaves shrink by ~0.6 %);
+  // normalising over the old octaves only was measured to move the shared samples further (rms 3.8
+  // against 2.6 m).
   p.ridges = makeLayer(options.seed, 6, k * ridgeWavelength, octavesBetween(k * ridgeWavelength, 2.5), 0.5);
   p.hills = makeLayer(options.seed, 7, k * 0.5 * ridgeWavelength, octavesBetween(k * 0.5 * ridgeWavelength, 4.0), 0.5,
                       5.0 * kHillHeight * k);

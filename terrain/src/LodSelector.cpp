@@ -11,6 +11,7 @@ namespace terrain {
 namespace {
 
 constexpr double kEarthRadius = 6.371e6;
+constexpr double kMeridianRadiusAtEquator = 6.3354e6; // WGS 84: a (1 - e^2)
 
 // Key of the tile's north-west leaf sample on the Z-order curve: sorting by it
 // orders disjoint tiles of mixed levels spatially.
@@ -66,7 +67,8 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
       // The local vertical leans away from the frame's z axis by the angle subtended at the
       // Earth's centre: at most the farthest horizontal distance from the frame origin over R.
       const double far = std::hypot(std::max(-b.lo.x, b.hi.x), std::max(-b.lo.y, b.hi.y));
-      info.verticalTilt = float(far / kEarthRadius);
+      // (asin over the smallest radius of curvature, the meridian's at the equator: an upper bound.)
+      info.verticalTilt = float(std::asin(std::min(1.0, far / kMeridianRadiusAtEquator)) * 1.001);
     }
     info.bounds = b;
   }

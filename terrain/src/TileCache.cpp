@@ -163,12 +163,19 @@ std::vector<const TileEntry*> TileCache::runAround(const TileKey& key) const {
   const std::size_t at = store_.indexOf(*seed);
   std::size_t lo = at, hi = at; // the run: wanted entries within [lo, hi]
   std::uint64_t span = seed->storedBytes;
+  // Companions only fill the pool's headroom: they must not evict what is
+  // resident, nor the tile asked for (inserted last).
+  const std::uint64_t oneTile =
+      std::uint64_t(store_.grid().tileSize + 1) * (store_.grid().tileSize + 1) * sizeof(float) + sizeof(Tile);
+  const std::uint64_t headroom = options_.budgetBytes > bytes_ + oneTile ? options_.budgetBytes - bytes_ - oneTile : 0;
+  const std::size_t most =
+      std::min<std::size_t>(std::size_t(std::max(options_.maxTilesPerRead, 1)), 1 + headroom / oneTile);
   // Extends the run by wanted tiles stored next to it; the bytes of a few
   // unwanted tiles between them are read through (cheaper than a seek).
   auto grow = [&](bool forward) {
     std::size_t edge = forward ? hi : lo;
     std::uint64_t gap = 0;
-    while (forward ? edge + 1 < all.size() : edge > 0) {
+    while ((forward ? edge + 1 < all.size() : edge > 0) && hi - lo + 1 < most) {
       const std::size_t next = forward ? edge + 1 : edge - 1;
       const TileEntry& first = all[std::min(edge, next)];
       const TileEntry& second = all[std::max(edge, next)];
@@ -186,15 +193,10 @@ std::vector<const TileEntry*> TileCache::runAround(const TileKey& key) const {
       span += gap + all[next].storedBytes;
       gap = 0;
       (forward ? hi : lo) = next;
-      if (hi - lo + 1 >= std::size_t(std::max(options_.maxTilesPerRead, 1))) {
-        return;
-      }
     }
   };
-  if (options_.maxTilesPerRead > 1) {
-    grow(true);
-    grow(false);
-  }
+  grow(true);
+  grow(false);
   std::vector<const TileEntry*> run;
   for (std::size_t i = lo; i <= hi; ++i) {
     if (i == at || wanted.count(all[i].key.code()) != 0) {
@@ -250,7 +252,14 @@ void TileCache::loaderLoop() {
 
     lock.lock();
     ++stats_.reads;
-    for (std::size_t i = 0; i < tiles.size(); ++i) {
+    // The tile asked for goes in last, so its companions never evict it.
+    std::vector<std::size_t> order(tiles.size());
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      order[i] = i;
+    }
+    std::stable_partition(order.begin(), order.end(),
+                          [&](std::size_t i) { return !run.empty() && !(run[i]->key == key); });
+    for (const std::size_t i : order) {
       const std::uint64_t c = (run.empty() ? key : run[i]->key).code();
       inFlight_.erase(c);
       // Served: the request is done, whether or not the tile stays resident (a

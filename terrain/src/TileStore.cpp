@@ -229,11 +229,10 @@ std::vector<Result<Tile>> TileStore::readRun(const std::vector<const TileEntry*>
   span.storedBytes = static_cast<std::uint32_t>(end - span.offset);
   auto payload = readPayload(span, cache);
   for (const TileEntry* e : run) {
-    if (!payload) {
-      tiles.push_back(fail(payload.error()));
-    } else {
-      tiles.push_back(decode(*e, payload->data() + (e->offset - span.offset), e->storedBytes));
-    }
+    // A span that cannot be read (a truncated pack, an I/O error in bytes
+    // between the wanted tiles): each tile on its own, so only a bad one fails.
+    tiles.push_back(payload ? decode(*e, payload->data() + (e->offset - span.offset), e->storedBytes)
+                            : read(e->key, cache));
   }
   return tiles;
 }

@@ -5,6 +5,7 @@
 
 #include "TestSupport.h"
 
+#include <filesystem>
 #include <fstream>
 #include <thread>
 
@@ -203,12 +204,36 @@ TEST_F(TileCacheTest, OneReadBringsSiblingsStoredSideBySide) {
     ASSERT_TRUE(direct.ok());
     EXPECT_EQ(t->raw, direct->raw) << r.key.str();
   }
-  // With one tile per read, four reads.
-  o.maxTilesPerRead = 1;
-  TileCache single(*store_, o);
-  single.request(single.addConsumer(), children);
-  single.waitIdle();
-  EXPECT_EQ(single.stats().reads, 4);
+  // With one tile per read, four reads; with two, two.
+  for (const int most : {1, 2}) {
+    o.maxTilesPerRead = most;
+    TileCache limited(*store_, o);
+    limited.request(limited.addConsumer(), children);
+    limited.waitIdle();
+    EXPECT_EQ(limited.stats().loads, 4);
+    EXPECT_EQ(limited.stats().reads, 4 / most) << most << " tiles per read at most";
+  }
+}
+
+TEST_F(TileCacheTest, ATruncatedPackFailsOnlyTheTilesItCuts) {
+  // The last two tiles of the pack, back to back: cut the pack inside the last one.
+  const auto& all = store_->entries();
+  ASSERT_GE(all.size(), 2u);
+  const TileEntry before = all[all.size() - 2], last = all.back();
+  ASSERT_EQ(last.offset, before.offset + before.storedBytes);
+  std::filesystem::resize_file(dir_ / "store/tiles.pack", last.offset + last.storedBytes / 2);
+  auto reopened = TileStore::open(dir_ / "store");
+  ASSERT_TRUE(reopened.ok()) << reopened.error();
+  CacheOptions o;
+  o.loaderThreads = 1;
+  TileCache cache(*reopened, o);
+  cache.request(cache.addConsumer(), {{last.key, 1.0}, {before.key, 0.9}});
+  cache.waitIdle();
+  EXPECT_NE(cache.get(before.key), nullptr) << "read on its own when the run cannot be";
+  EXPECT_EQ(cache.get(last.key), nullptr);
+  EXPECT_EQ(cache.stats().failures, 1);
+  ASSERT_EQ(cache.errors().size(), 1u);
+  EXPECT_NE(cache.errors()[0].find(last.key.str()), std::string::npos) << cache.errors()[0];
 }
 
 TEST_F(TileCacheTest, ReportsTilesThatFailToLoadAndKeepsServingTheRest) {

@@ -54,7 +54,7 @@ public:
   // read of the span from the first one's start to the last one's end (the
   // bytes of tiles between them are read and skipped), then decodes and
   // checks each: one seek for a run of Z-ordered neighbours. A damaged tile
-  // fails alone; a failed read fails them all.
+  // fails alone; when the span cannot be read, each tile is read on its own.
   std::vector<Result<Tile>> readRun(const std::vector<const TileEntry*>& run, Cache cache = Cache::Keep) const;
   // The stored (compressed) bytes of one entry, checked against the pack size.
   Result<std::vector<std::uint8_t>> readPayload(const TileEntry& entry, Cache cache = Cache::Keep) const;

@@ -62,6 +62,13 @@ std::vector<std::uint32_t> borderRing(int vx, int vy) {
 
 std::uint64_t shapeKey(int vx, int vy) { return std::uint64_t(std::uint32_t(vx)) << 32 | std::uint32_t(vy); }
 
+// Bytes of the shared index buffer of a vx x vy tile (16-bit indices when its vertices allow).
+std::uint64_t indexBytes(int vx, int vy) {
+  const std::uint64_t vertices = std::uint64_t(vx) * vy + 2ull * (vx + vy - 2);
+  const std::uint64_t indices = 6ull * (vx - 1) * (vy - 1) + 6ull * 2 * (vx + vy - 2);
+  return indices * (vertices <= 0xFFFFu ? 2 : 4);
+}
+
 const char* kFragmentShader = R"(#version 450 core
 in vec3 vNormal;
 in float vHeight;
@@ -297,8 +304,9 @@ TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile, const Neighbo
     for (int t = 0; t < count; ++t) {
       const int ni = k == 0 ? n->validX - 2 : k == 1 ? 1 : t;
       const int nj = k == 2 ? n->validY - 2 : k == 3 ? 1 : t;
-      const double lx = k == 0 ? x0 - step : k == 1 ? x0 + vx * step : col(t);
-      const double ly = k == 2 ? y0 - step : k == 3 ? y0 + vy * step : row(t);
+      // Clipped at the data edge as the neighbour's own mesh clips it.
+      const double lx = k == 0 ? x0 - step : k == 1 ? std::min(x0 + vx * step, double(g.width - 1)) : col(t);
+      const double ly = k == 2 ? y0 - step : k == 3 ? std::min(y0 + vy * step, double(g.height - 1)) : row(t);
       const auto q = frame_.toMetric(lx, ly, store_.toMetres(n->rawAt(ni, nj)));
       beyond[k][std::size_t(t)] = glm::dvec3(q[0], q[1], q[2]);
     }
@@ -379,19 +387,20 @@ const TerrainRenderer::SharedIndices& TerrainRenderer::indicesFor(int vx, int vy
   shape.count = static_cast<std::int32_t>(indices.size());
   const Functions& g = gl_;
   g.GenBuffers(1, &shape.ibo);
-  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, shape.ibo);
+  // Filled through GL_ARRAY_BUFFER: the element binding belongs to a vertex array.
+  g.BindBuffer(GL_ARRAY_BUFFER, shape.ibo);
   std::uint64_t bytes = 0;
   if (vertices <= 0xFFFFu) {
     const std::vector<std::uint16_t> narrow(indices.begin(), indices.end());
     shape.type = GL_UNSIGNED_SHORT;
     bytes = narrow.size() * sizeof(std::uint16_t);
-    g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(bytes), narrow.data(), GL_STATIC_DRAW);
+    g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), narrow.data(), GL_STATIC_DRAW);
   } else {
     shape.type = GL_UNSIGNED_INT;
     bytes = indices.size() * sizeof(std::uint32_t);
-    g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(bytes), indices.data(), GL_STATIC_DRAW);
+    g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), indices.data(), GL_STATIC_DRAW);
   }
-  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  g.BindBuffer(GL_ARRAY_BUFFER, 0);
   gpuBytes_ += bytes; // shared, kept for the renderer's life
   return shapes_.emplace(key, shape).first->second;
 }
@@ -486,7 +495,10 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     if (gpu_.count(f.key.code()) != 0) {
       continue;
     }
-    const std::uint64_t need = selector_.table().at(f.key).bytes;
+    // Its vertices, and the index buffer of its shape if it is the first of that shape.
+    const int vx = store_.grid().validX(f.key), vy = store_.grid().validY(f.key);
+    const std::uint64_t need =
+        selector_.table().at(f.key).bytes + (shapes_.count(shapeKey(vx, vy)) != 0 ? 0 : indexBytes(vx, vy));
     if (stats.uploads > 0 && uploaded + need > options.uploadBytesPerFrame) {
       if (!cache_.resident(f.key)) {
         toLoad.push_back(f);
@@ -518,7 +530,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     if (it == gpu_.end() || it->second.missing == 0) {
       continue;
     }
-    if (uploaded + it->second.bytes > options.uploadBytesPerFrame) {
+    if (uploaded > 0 && uploaded + it->second.bytes > options.uploadBytesPerFrame) {
       break;
     }
     bool arrived = false;
