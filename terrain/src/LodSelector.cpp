@@ -37,8 +37,8 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
     info.exists = true;
     info.error = e.error;
     const int vx = g.validX(e.key), vy = g.validY(e.key);
-    // Cells, plus a skirt around the tile's four edges.
-    info.triangles = 2LL * (vx - 1) * (vy - 1) + 4LL * (vx - 1) + 4LL * (vy - 1);
+    // Cells, plus a two-faced skirt around the tile's four edges.
+    info.triangles = 2LL * (vx - 1) * (vy - 1) + 8LL * (vx - 1) + 8LL * (vy - 1);
     // Vertices (cells and the skirt ring); indices are shared by every tile of a shape.
     const std::uint64_t ring = 2ull * (vx + vy - 2);
     info.bytes = (std::uint64_t(vx) * vy + ring) * bytesPerVertex;

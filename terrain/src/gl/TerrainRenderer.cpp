@@ -65,7 +65,7 @@ std::uint64_t shapeKey(int vx, int vy) { return std::uint64_t(std::uint32_t(vx))
 // Bytes of the shared index buffer of a vx x vy tile (16-bit indices when its vertices allow).
 std::uint64_t indexBytes(int vx, int vy) {
   const std::uint64_t vertices = std::uint64_t(vx) * vy + 2ull * (vx + vy - 2);
-  const std::uint64_t indices = 6ull * (vx - 1) * (vy - 1) + 6ull * 2 * (vx + vy - 2);
+  const std::uint64_t indices = 6ull * (vx - 1) * (vy - 1) + 12ull * 2 * (vx + vy - 2);
   return indices * (vertices <= 0xFFFFu ? 2 : 4);
 }
 
@@ -214,6 +214,11 @@ Result<void> TerrainRenderer::init() {
   uFlags_ = g.GetUniformLocation(program_, "uFlags");
   uSun_ = g.GetUniformLocation(program_, "uSun");
   uGrid_ = g.GetUniformLocation(program_, "uGrid");
+  // Which way a cell's triangles (a, b, d) turn seen from above: east then
+  // south is clockwise in a north-up frame.
+  const auto a = frame_.toMetric(0.0, 0.0, 0.0), b = frame_.toMetric(1.0, 0.0, 0.0), d = frame_.toMetric(1.0, 1.0, 0.0);
+  const double turn = (b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]);
+  frontFace_ = turn < 0 ? GL_CW : GL_CCW;
   return {};
 }
 
@@ -351,7 +356,7 @@ TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile, const Neighbo
 std::vector<std::uint32_t> TerrainRenderer::meshIndices(int vx, int vy) {
   std::vector<std::uint32_t> indices;
   const std::vector<std::uint32_t> ring = borderRing(vx, vy);
-  indices.reserve(6 * std::size_t(vx - 1) * std::size_t(vy - 1) + 6 * ring.size());
+  indices.reserve(6 * std::size_t(vx - 1) * std::size_t(vy - 1) + 12 * ring.size());
   for (int j = 0; j + 1 < vy; ++j) {
     for (int i = 0; i + 1 < vx; ++i) {
       const auto a = std::uint32_t(j * vx + i), b = a + 1, c = a + std::uint32_t(vx), d = c + 1;
@@ -362,7 +367,8 @@ std::vector<std::uint32_t> TerrainRenderer::meshIndices(int vx, int vy) {
   for (std::size_t k = 0; k < ring.size(); ++k) {
     const std::size_t n = (k + 1) % ring.size();
     const std::uint32_t top0 = ring[k], top1 = ring[n], low0 = base + std::uint32_t(k), low1 = base + std::uint32_t(n);
-    indices.insert(indices.end(), {top0, low0, top1, top1, low0, low1});
+    // Both faces: a crack can be seen from either side of the edge.
+    indices.insert(indices.end(), {top0, low0, top1, top1, low0, low1, top0, top1, low0, top1, low1, low0});
   }
   return indices;
 }
@@ -559,7 +565,11 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   g.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
   g.Enable(GL_DEPTH_TEST);
   g.DepthFunc(GL_GREATER);
-  g.Disable(GL_CULL_FACE);
+  // Back faces (slopes turned away, the underside) are culled: the surface
+  // seen from above winds as the store's rows and columns do in metres.
+  g.Enable(GL_CULL_FACE);
+  g.CullFace(GL_BACK);
+  g.FrontFace(frontFace_);
   g.ClearColor(0.62f, 0.76f, 0.92f, 1.0f);
   g.ClearDepth(0.0);
   g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);

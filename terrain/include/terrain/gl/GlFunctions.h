@@ -23,6 +23,8 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLDISABLEPROC, Disable)                                                                                         \
   X(PFNGLDEPTHFUNCPROC, DepthFunc)                                                                                     \
   X(PFNGLCLIPCONTROLPROC, ClipControl)                                                                                 \
+  X(PFNGLFRONTFACEPROC, FrontFace)                                                                                     \
+  X(PFNGLCULLFACEPROC, CullFace)                                                                                       \
   X(PFNGLPOLYGONMODEPROC, PolygonMode)                                                                                 \
   X(PFNGLFINISHPROC, Finish)                                                                                           \
   X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                                                                         \

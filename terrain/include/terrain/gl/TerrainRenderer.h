@@ -119,7 +119,8 @@ public:
   // a shared edge shade it alike.
   Mesh buildMesh(const Tile& tile, const Neighbours& neighbours = {}) const;
   // The triangles of every tile of vx x vy samples: cells split along NW-SE,
-  // then the skirt joining the border ring to its lowered copy.
+  // then the skirt joining the border ring to its lowered copy, both faces
+  // (back faces are culled).
   static std::vector<std::uint32_t> meshIndices(int vx, int vy);
   // Decodes a packed normal (for tests).
   static glm::vec3 unpackNormal(std::uint32_t packed);
@@ -155,6 +156,7 @@ private:
   int width_, height_;
   int consumer_ = 0;
   std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
+  std::uint32_t frontFace_ = 0x0900; // GL_CW, set from the store's frame
   std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uSun_ = -1, uGrid_ = -1;
   std::unordered_map<std::uint64_t, GpuTile> gpu_;
   std::unordered_map<std::uint64_t, SharedIndices> shapes_; // by vx << 32 | vy; never evicted
