@@ -68,7 +68,7 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
       // Earth's centre: at most the farthest horizontal distance from the frame origin over R.
       const double far = std::hypot(std::max(-b.lo.x, b.hi.x), std::max(-b.lo.y, b.hi.y));
       // (asin over the smallest radius of curvature, the meridian's at the equator: an upper bound.)
-      info.verticalTilt = float(std::asin(std::min(1.0, far / kMeridianRadiusAtEquator)) * 1.001);
+      info.verticalTilt = float(std::atan2(far, kMeridianRadiusAtEquator + b.lo.z) * 1.001);
     }
     info.bounds = b;
   }

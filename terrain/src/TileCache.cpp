@@ -144,6 +144,11 @@ void TileCache::chargeStorage(std::uint64_t bytes) {
   stats_.modelledSeconds += cost;
 }
 
+std::uint64_t TileCache::oneTileBytes() const {
+  const auto side = std::uint64_t(store_.grid().tileSize) + 1;
+  return side * side * sizeof(float) + sizeof(Tile);
+}
+
 std::vector<const TileEntry*> TileCache::runAround(const TileKey& key) const {
   const TileEntry* seed = store_.find(key);
   if (seed == nullptr) {
@@ -165,9 +170,9 @@ std::vector<const TileEntry*> TileCache::runAround(const TileKey& key) const {
   std::uint64_t span = seed->storedBytes;
   // Companions only fill the pool's headroom: they must not evict what is
   // resident, nor the tile asked for (inserted last).
-  const std::uint64_t oneTile =
-      std::uint64_t(store_.grid().tileSize + 1) * (store_.grid().tileSize + 1) * sizeof(float) + sizeof(Tile);
-  const std::uint64_t headroom = options_.budgetBytes > bytes_ + oneTile ? options_.budgetBytes - bytes_ - oneTile : 0;
+  const std::uint64_t oneTile = oneTileBytes();
+  const std::uint64_t taken = bytes_ + reservedBytes_ + oneTile; // other loaders' runs count too
+  const std::uint64_t headroom = options_.budgetBytes > taken ? options_.budgetBytes - taken : 0;
   const std::size_t most =
       std::min<std::size_t>(std::size_t(std::max(options_.maxTilesPerRead, 1)), 1 + headroom / oneTile);
   // Extends the run by wanted tiles stored next to it; the bytes of a few
@@ -239,6 +244,8 @@ void TileCache::loaderLoop() {
       inFlight_.insert(e->key.code());
     }
     inFlight_.insert(key.code());
+    const std::uint64_t reserved = std::max<std::size_t>(run.size(), 1) * oneTileBytes();
+    reservedBytes_ += reserved;
     lock.unlock();
 
     chargeStorage(spanBytes);
@@ -251,6 +258,7 @@ void TileCache::loaderLoop() {
     }
 
     lock.lock();
+    reservedBytes_ -= reserved;
     ++stats_.reads;
     // The tile asked for goes in last, so its companions never evict it.
     std::vector<std::size_t> order(tiles.size());

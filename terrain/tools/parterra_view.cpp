@@ -72,6 +72,7 @@ public:
     }
     gl_.Viewport(0, 0, width, height);
     gl_.Disable(GL_DEPTH_TEST);
+    gl_.Disable(GL_CULL_FACE); // text quads wind either way
     gl_.UseProgram(program_);
     gl_.Uniform2f(gl_.GetUniformLocation(program_, "uSize"), float(width), float(height));
     gl_.Uniform3f(gl_.GetUniformLocation(program_, "uColour"), 1.0f, 1.0f, 0.85f);

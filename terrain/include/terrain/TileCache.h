@@ -103,6 +103,7 @@ private:
   // maxTilesPerRead and kRunBytes, reading through at most kGapBytes of
   // unwanted ones at a time.
   std::vector<const TileEntry*> runAround(const TileKey& key) const;
+  std::uint64_t oneTileBytes() const; // a decoded tile in the pool
   static constexpr std::uint64_t kRunBytes = 1u << 20;
   static constexpr std::uint64_t kGapBytes = 64u << 10;
   // Device time for one read under the storage model (serialised like one disk).
@@ -118,6 +119,7 @@ private:
   std::uint64_t bytes_ = 0;
   std::vector<std::vector<FetchRequest>> queues_; // per consumer, by priority
   std::unordered_set<std::uint64_t> inFlight_;
+  std::uint64_t reservedBytes_ = 0; // decoded bytes of the runs being read, not yet in the pool
   std::unordered_set<std::uint64_t> failed_;
   CacheStats stats_;
   std::vector<std::string> errors_;

@@ -215,8 +215,13 @@ Result<void> TerrainRenderer::init() {
   uSun_ = g.GetUniformLocation(program_, "uSun");
   uGrid_ = g.GetUniformLocation(program_, "uGrid");
   // Which way a cell's triangles (a, b, d) turn seen from above: east then
-  // south is clockwise in a north-up frame.
-  const auto a = frame_.toMetric(0.0, 0.0, 0.0), b = frame_.toMetric(1.0, 0.0, 0.0), d = frame_.toMetric(1.0, 1.0, 0.0);
+  // south is clockwise in a north-up frame. Measured at the centre sample,
+  // where a geographic frame's tangent plane touches the surface (far from
+  // it, x and y alone can turn the other way; the surface does not).
+  const GeoFrame& f = frame_;
+  const double cx = std::floor(0.5 * double(store_.grid().width - 1)),
+               cy = std::floor(0.5 * double(store_.grid().height - 1));
+  const auto a = f.toMetric(cx, cy, 0.0), b = f.toMetric(cx + 1.0, cy, 0.0), d = f.toMetric(cx + 1.0, cy + 1.0, 0.0);
   const double turn = (b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]);
   frontFace_ = turn < 0 ? GL_CW : GL_CCW;
   return {};
@@ -598,6 +603,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   }
   g.BindVertexArray(0);
   g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  g.Disable(GL_CULL_FACE); // left as found: a window's own drawing follows
   g.Finish();
   stats.drawMs = msSince(t);
 
