@@ -208,29 +208,23 @@ std::vector<Result<Tile>> TileStore::readRun(const std::vector<const TileEntry*>
   if (run.empty()) {
     return tiles;
   }
+  // One read of the whole run as a pseudo-entry (readPayload checks it against
+  // the pack), when the entries come in pack order and the span fits an entry.
+  bool inOrder = true;
   for (std::size_t i = 1; i < run.size(); ++i) {
-    if (run[i]->offset < run[i - 1]->offset + run[i - 1]->storedBytes) {
-      // Not in pack order: read them one by one (a caller's mistake, still correct).
-      for (const TileEntry* e : run) {
-        tiles.push_back(read(e->key, cache));
-      }
-      return tiles;
-    }
+    inOrder = inOrder && run[i]->offset >= run[i - 1]->offset + run[i - 1]->storedBytes;
   }
-  // The whole run as one pseudo-entry: readPayload checks it against the pack.
   TileEntry span = *run.front();
-  const std::uint64_t end = run.back()->offset + run.back()->storedBytes;
-  if (end - span.offset > 0xFFFFFFFFull) {
-    for (const TileEntry* e : run) {
-      tiles.push_back(read(e->key, cache));
-    }
-    return tiles;
+  const std::uint64_t spanBytes = run.back()->offset + run.back()->storedBytes - span.offset;
+  Result<std::vector<std::uint8_t>> payload = fail("not read as one span");
+  if (inOrder && spanBytes <= 0xFFFFFFFFull) {
+    span.storedBytes = static_cast<std::uint32_t>(spanBytes);
+    payload = readPayload(span, cache);
   }
-  span.storedBytes = static_cast<std::uint32_t>(end - span.offset);
-  auto payload = readPayload(span, cache);
   for (const TileEntry* e : run) {
-    // A span that cannot be read (a truncated pack, an I/O error in bytes
-    // between the wanted tiles): each tile on its own, so only a bad one fails.
+    // Otherwise (out of order, too long, or a span that cannot be read: a
+    // truncated pack, an I/O error in bytes between the wanted tiles) each
+    // tile on its own, so only a bad one fails.
     tiles.push_back(payload ? decode(*e, payload->data() + (e->offset - span.offset), e->storedBytes)
                             : read(e->key, cache));
   }

@@ -31,19 +31,13 @@ void* lookup(const char* name) { return reinterpret_cast<void*>(glfwGetProcAddre
 // Text overlay: stb_easy_font quads drawn as triangles in pixel coordinates.
 class Overlay {
 public:
-  explicit Overlay(const terrain::gl::Functions& gl) : gl_(gl) {
-    const char* vs = "#version 450 core\nlayout(location=0) in vec2 p; uniform vec2 uSize;\n"
-                     "void main(){ gl_Position = vec4(p.x / uSize.x * 2.0 - 1.0, 1.0 - p.y / uSize.y * 2.0, 0, 1); }\n";
-    const char* fs = "#version 450 core\nuniform vec3 uColour; out vec4 c; void main(){ c = vec4(uColour, 1); }\n";
-    program_ = gl.CreateProgram();
-    for (const auto& [type, src] : {std::pair{GL_VERTEX_SHADER, vs}, std::pair{GL_FRAGMENT_SHADER, fs}}) {
-      const GLuint s = gl.CreateShader(type);
-      gl.ShaderSource(s, 1, &src, nullptr);
-      gl.CompileShader(s);
-      gl.AttachShader(program_, s);
-      gl.DeleteShader(s);
-    }
-    gl.LinkProgram(program_);
+  static constexpr const char* kVertexShader =
+      "#version 450 core\nlayout(location=0) in vec2 p; uniform vec2 uSize;\n"
+      "void main(){ gl_Position = vec4(p.x / uSize.x * 2.0 - 1.0, 1.0 - p.y / uSize.y * 2.0, 0, 1); }\n";
+  static constexpr const char* kFragmentShader =
+      "#version 450 core\nuniform vec3 uColour; out vec4 c; void main(){ c = vec4(uColour, 1); }\n";
+  // `program`: buildProgram(gl, kVertexShader, kFragmentShader).
+  Overlay(const terrain::gl::Functions& gl, GLuint program) : gl_(gl), program_(program) {
     gl.GenVertexArrays(1, &vao_);
     gl.GenBuffers(1, &vbo_);
     gl.BindVertexArray(vao_);
@@ -131,7 +125,11 @@ int main(int argc, char** argv) {
   if (!renderer) {
     return failWith(renderer.error());
   }
-  Overlay overlay(*gl);
+  auto overlayProgram = terrain::gl::buildProgram(*gl, Overlay::kVertexShader, Overlay::kFragmentShader);
+  if (!overlayProgram) {
+    return failWith("overlay: " + overlayProgram.error());
+  }
+  Overlay overlay(*gl, *overlayProgram);
 
   terrain::gl::RenderOptions options;
   options.selection.pixelThreshold = threshold;

@@ -173,40 +173,11 @@ Result<void> TerrainRenderer::init() {
     return fail("OpenGL: the " + std::to_string(width_) + "x" + std::to_string(height_) +
                 " framebuffer (RGBA8 + float depth) is incomplete");
   }
-  auto compile = [&](GLenum type, const char* source) -> Result<GLuint> {
-    const GLuint s = g.CreateShader(type);
-    g.ShaderSource(s, 1, &source, nullptr);
-    g.CompileShader(s);
-    GLint ok = 0;
-    g.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (ok == 0) {
-      char log[2048] = {};
-      g.GetShaderInfoLog(s, sizeof log, nullptr, log);
-      return fail(std::string("OpenGL: shader does not compile: ") + log);
-    }
-    return s;
-  };
-  auto vs = compile(GL_VERTEX_SHADER, kVertexShader);
-  if (!vs) {
-    return fail(vs.error());
+  auto program = buildProgram(g, kVertexShader, kFragmentShader);
+  if (!program) {
+    return fail(program.error());
   }
-  auto fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
-  if (!fs) {
-    return fail(fs.error());
-  }
-  program_ = g.CreateProgram();
-  g.AttachShader(program_, *vs);
-  g.AttachShader(program_, *fs);
-  g.LinkProgram(program_);
-  g.DeleteShader(*vs);
-  g.DeleteShader(*fs);
-  GLint linked = 0;
-  g.GetProgramiv(program_, GL_LINK_STATUS, &linked);
-  if (linked == 0) {
-    char log[2048] = {};
-    g.GetProgramInfoLog(program_, sizeof log, nullptr, log);
-    return fail(std::string("OpenGL: program does not link: ") + log);
-  }
+  program_ = *program;
   uMvp_ = g.GetUniformLocation(program_, "uMvp");
   uLevel_ = g.GetUniformLocation(program_, "uLevel");
   uMinH_ = g.GetUniformLocation(program_, "uMinH");

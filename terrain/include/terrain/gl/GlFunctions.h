@@ -83,4 +83,8 @@ struct Functions {
   static Result<Functions> load(ProcLoader loader);
 };
 
+// Compiles and links a vertex and a fragment shader into a program; a failure
+// carries the driver's log.
+Result<GLuint> buildProgram(const Functions& gl, const char* vertexSource, const char* fragmentSource);
+
 } // namespace terrain::gl
