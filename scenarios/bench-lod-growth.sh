@@ -8,10 +8,13 @@
 # every tile resident, `parterra-render --select-only`), their ratio, the
 # median triangles per level, and the share of triangles in leaf tiles whose
 # cells span more than a pixel (where the data is coarser than the screen,
-# so more data adds visible detail).
+# so more data adds visible detail). Then the Turn growth again with the
+# eye raised (h, the fraction of the height range it flies at; 0.9 built in)
+# and at coarser thresholds: where the 4097^2 data stops limiting the view.
 #
 #   scenarios/bench-lod-growth.sh
-#   FRAMES=48 THRESHOLD=1 TILE_SIZE=64 WORK=/tmp/parterra-bench scenarios/bench-lod-growth.sh
+#   FRAMES=48 THRESHOLD=1 TILE_SIZE=64 ALTITUDES="0.9 1.5 2 3" THRESHOLDS="1 2 4" \
+#     WORK=/tmp/parterra-bench scenarios/bench-lod-growth.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tile=${PARTERRA_TILE:-build/data-tools/parterra-tile}
@@ -20,6 +23,8 @@ work=${WORK:-/tmp/parterra-bench}
 frames=${FRAMES:-48}
 threshold=${THRESHOLD:-1}
 tileSize=${TILE_SIZE:-64}
+altitudes=${ALTITUDES:-0.9 1.5 2 3}
+thresholds=${THRESHOLDS:-1 2 4}
 for exe in "$tile" "$render"; do
   [ -x "$exe" ] || { echo "bench-lod-growth: $exe not built (run ./run.sh or cmake --build build)" >&2; exit 1; }
 done
@@ -49,4 +54,21 @@ for path in turn zoom flyover; do
   echo "  16385: $(echo "$b" | sed -n 's/^median triangles per level (spacing): //p')"
   share() { sed -n 's/^median share of triangles where the data is coarser than the screen.*: \([0-9]* %\)$/\1/p'; }
   echo "  triangles where the data is coarser than the screen (leaf cells over 1 px): 4097 $(echo "$a" | share), 16385 $(echo "$b" | share)"
+done
+
+echo
+echo "Turn, triangle growth (16385^2 over 4097^2) with the eye at h of the height range + 300 m, by threshold"
+printf '%-6s' h
+for t in $thresholds; do printf ' %8s' "${t}px"; done
+echo
+for h in $altitudes; do
+  keys="$work/turn-h$h.toml"
+  "$render" --print-path turn | sed "/^eye = /s/h = 0\.9,/h = $h,/" >"$keys"
+  printf '%-6s' "$h"
+  for t in $thresholds; do
+    ta=$("$render" "${coarse%.tif}-t$tileSize.store" --path "$keys" --frames "$frames" --threshold "$t" --select-only | triangles)
+    tb=$("$render" "${fine%.tif}-t$tileSize.store" --path "$keys" --frames "$frames" --threshold "$t" --select-only | triangles)
+    printf ' %8s' "$(awk -v a="$ta" -v b="$tb" 'BEGIN { printf "%.2fx", b / a }')"
+  done
+  echo
 done

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <sstream>
 
 namespace terrain {
 
@@ -48,6 +50,14 @@ CameraPath CameraPath::fromKeyframes(const std::vector<RelativeKeyframe>& keys, 
 }
 
 Result<CameraPath> CameraPath::builtin(const std::string& name, const Manifest& store) {
+  auto keys = builtinKeyframes(name);
+  if (!keys) {
+    return fail(keys.error());
+  }
+  return fromKeyframes(*keys, store);
+}
+
+Result<std::vector<RelativeKeyframe>> CameraPath::builtinKeyframes(const std::string& name) {
   std::vector<RelativeKeyframe> k;
   if (name == "turn") {
     // Low over the southern part, flying north, then turning east: the
@@ -77,7 +87,23 @@ Result<CameraPath> CameraPath::builtin(const std::string& name, const Manifest& 
   } else {
     return fail("unknown camera path '" + name + "' (expected turn, zoom or flyover)");
   }
-  return fromKeyframes(k, store);
+  return k;
+}
+
+std::string CameraPath::toToml(const std::vector<RelativeKeyframe>& keys, const std::string& name) {
+  std::ostringstream out;
+  out << "# Camera path keyframes (doc/camera-paths.md): u, v across the store's metric bounds,\n"
+         "# height = lowest + h * (highest - lowest) + m metres.\n"
+      << "name = " << toml::value<std::string>(name) << "\n";
+  auto point = [](const RelativePoint& p) {
+    char text[160];
+    std::snprintf(text, sizeof text, "{ u = %.10g, v = %.10g, h = %.10g, m = %.10g }", p.u, p.v, p.h, p.metres);
+    return std::string(text);
+  };
+  for (const RelativeKeyframe& k : keys) {
+    out << "\n[[keyframe]]\neye = " << point(k.eye) << "\ntarget = " << point(k.target) << "\n";
+  }
+  return out.str();
 }
 
 Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest& store) {

@@ -74,6 +74,17 @@ int main(int argc, char** argv) {
   app.add_option("store", storePath, "Tile store directory")->required();
   app.add_option("--path", pathName, "Camera path: turn, zoom, flyover, or a keyframe file (doc/camera-paths.md)")
       ->capture_default_str();
+  app.add_option_function<std::string>(
+      "--print-path",
+      [](const std::string& name) {
+        auto keys = terrain::CameraPath::builtinKeyframes(name);
+        if (!keys) {
+          throw CLI::ValidationError("--print-path", keys.error());
+        }
+        std::fputs(terrain::CameraPath::toToml(*keys, name).c_str(), stdout);
+        throw CLI::Success();
+      },
+      "Print a built-in path (turn, zoom, flyover) as a keyframe file, to edit and fly with --path, and exit");
   app.add_option("--frames", frames, "Frames along the path")->capture_default_str();
   app.add_option("--size", size, "Viewport, WIDTHxHEIGHT")->capture_default_str();
   app.add_option("--threshold", threshold, "Screen-space error threshold, pixels")->capture_default_str();

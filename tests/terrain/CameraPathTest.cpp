@@ -79,3 +79,26 @@ TEST(CameraPath, ReadsKeyframeFilesAndNamesWhatIsWrong) {
   EXPECT_FALSE(CameraPath::load(dir / "extra.toml", store()).ok());
   EXPECT_FALSE(CameraPath::load(dir / "missing.toml", store()).ok());
 }
+
+TEST(CameraPath, BuiltinPathsWrittenAsKeyframeFilesFlyTheSame) {
+  ScratchDir dir;
+  for (const auto& name : CameraPath::builtinNames()) {
+    auto keys = CameraPath::builtinKeyframes(name);
+    ASSERT_TRUE(keys.ok()) << keys.error();
+    const std::string file = dir / (name + ".toml");
+    std::ofstream(file) << CameraPath::toToml(*keys, name);
+    auto read = CameraPath::fromFile(file, store());
+    ASSERT_TRUE(read.ok()) << read.error();
+    auto builtin = CameraPath::builtin(name, store());
+    ASSERT_TRUE(builtin.ok());
+    for (double t : {0.0, 0.3, 0.77, 1.0}) {
+      const Camera a = builtin->at(t, 1280, 1024), b = read->at(t, 1280, 1024);
+      EXPECT_LT(glm::length(a.position - b.position), 1e-3) << name << " at " << t;
+      EXPECT_LT(glm::length(a.target - b.target), 1e-3) << name << " at " << t;
+    }
+  }
+  EXPECT_FALSE(CameraPath::builtinKeyframes("loop-the-loop").ok());
+  // A name that needs quoting still gives a file that parses.
+  std::ofstream(dir / "odd.toml") << CameraPath::toToml(*CameraPath::builtinKeyframes("zoom"), "it's \"odd\"\n");
+  EXPECT_TRUE(CameraPath::fromFile(dir / "odd.toml", store()).ok());
+}

@@ -34,6 +34,10 @@ class CameraPath {
 public:
   // "turn", "zoom" or "flyover".
   static Result<CameraPath> builtin(const std::string& name, const Manifest& store);
+  // A built-in path's keyframes, relative to any store.
+  static Result<std::vector<RelativeKeyframe>> builtinKeyframes(const std::string& name);
+  // Keyframes as a keyframe file that fromFile reads back to the same path.
+  static std::string toToml(const std::vector<RelativeKeyframe>& keys, const std::string& name);
   static CameraPath fromKeyframes(const std::vector<RelativeKeyframe>& keys, const Manifest& store);
   // A keyframe file (doc/camera-paths.md): TOML, [[keyframe]] tables with
   // `eye` and `target` = { u, v, h, m }. Errors name the file and the key.
