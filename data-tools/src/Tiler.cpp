@@ -107,12 +107,14 @@ struct Context {
   int threads;
 };
 
-// The exact geometric error of tile `key` (whose samples are `samples`): the
-// largest distance, in raw units, between the leaf samples under it and the
-// surface it draws. The leaf triangulation refines every coarser one, so the
-// largest distance between the two surfaces lies on a leaf sample.
-double exactError(const std::vector<float>& samples, const TileKey& key, const LevelRaster& leaf,
-                  const TileGrid& grid) {
+// The exact geometric error of tile `key` (whose samples are `samples`) per
+// quadrant (TileKey::child order): the largest distance, in raw units,
+// between the leaf samples under it and the surface it draws. The leaf
+// triangulation refines every coarser one, so the largest distance between
+// the two surfaces lies on a leaf sample. A sample on the line between two
+// quadrants counts in one of them; both their boxes hold it.
+std::array<double, 4> exactError(const std::vector<float>& samples, const TileKey& key, const LevelRaster& leaf,
+                                 const TileGrid& grid) {
   const int T = grid.tileSize;
   const auto step = static_cast<int>(grid.step(key.level));
   const std::int64_t x0 = grid.leafX(key) - std::int64_t{leaf.tx0} * T;
@@ -121,9 +123,10 @@ double exactError(const std::vector<float>& samples, const TileKey& key, const L
   const auto nx = static_cast<int>(std::min<std::int64_t>(std::int64_t{T} * step, grid.width - 1 - grid.leafX(key)));
   const auto ny = static_cast<int>(std::min<std::int64_t>(std::int64_t{T} * step, grid.height - 1 - grid.leafY(key)));
   const double inv = 1.0 / step;
-  double worst = 0;
+  std::array<double, 4> quadrant{};
   for (int y = 0; y <= ny; ++y) {
     const int cy = std::min(y / step, T - 1);
+    double* half = quadrant.data() + (cy < T / 2 ? 0 : 2);
     const int oy = y - cy * step; // leaf rows below the cell's top edge
     const double v = oy * inv;
     const float* top = samples.data() + std::size_t(cy) * (T + 1);
@@ -138,15 +141,18 @@ double exactError(const std::vector<float>& samples, const TileKey& key, const L
       const double leftBase = a + v * (c - a), leftSlope = (d - c) * inv;
       const double rightBase = a + v * (d - b), rightSlope = (b - a) * inv;
       const int split = std::min(oy, last + 1);
+      double worst = 0;
       for (int ox = 0; ox < split; ++ox) {
         worst = std::max(worst, std::abs(double(cell[ox]) - (leftBase + ox * leftSlope)));
       }
       for (int ox = split; ox <= last; ++ox) {
         worst = std::max(worst, std::abs(double(cell[ox]) - (rightBase + ox * rightSlope)));
       }
+      double& q = half[cx < T / 2 ? 0 : 1];
+      q = std::max(q, worst);
     }
   }
-  return worst;
+  return quadrant;
 }
 
 // Analyses and encodes tile (r.tx0+tx, r.ty0+ty). `child` gives what is known
@@ -203,25 +209,37 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
   float minHeight = std::min(toMetres(lo), toMetres(hi));
   float maxHeight = std::max(toMetres(lo), toMetres(hi));
   double error = 0;
+  std::array<double, 4> quadrant{};
   if (r.level < ctx.grid.leafLevel()) {
-    // The children cover this tile's data at full resolution.
-    double bound = 0, childError = 0;
+    // The children cover this tile's data at full resolution, quadrant q the
+    // data of child q. Inside a block the leaf samples are at hand: the exact
+    // error; above, the bound (the child's error plus its distance to this
+    // tile's surface).
+    if (leaf != nullptr) {
+      quadrant = exactError(samples, key, *leaf, ctx.grid);
+      for (double& q : quadrant) {
+        q *= scale;
+      }
+    }
     for (int c = 0; c < 4; ++c) {
       const TileKey ck = key.child(c);
       const ChildInfo& info = child(ck.x, ck.y);
       if (info.exists) {
-        bound = std::max(bound, info.errorPlusDeviation);
-        childError = std::max(childError, info.error);
+        if (leaf == nullptr) {
+          quadrant[c] = info.errorPlusDeviation;
+        }
+        // Both surfaces lie within the child's height range, and a parent's
+        // error is never below a child's (an exact parent error can be: a
+        // coarser grid may miss a zig-zag its children draw).
+        quadrant[c] = std::max(std::min(quadrant[c], double(info.maxHeight) - double(info.minHeight)), info.error);
         minHeight = std::min(minHeight, info.minHeight);
         maxHeight = std::max(maxHeight, info.maxHeight);
       }
     }
-    // Inside a block the leaf samples are at hand: the exact error; above,
-    // the bound. Both surfaces lie within the height range, and a parent's
-    // error is never below a child's (an exact parent error can be: a
-    // coarser grid may miss a zig-zag its children draw).
-    error = leaf != nullptr ? exactError(samples, key, *leaf, ctx.grid) * scale : bound;
-    error = std::max(std::min(error, double(maxHeight) - double(minHeight)), childError);
+    for (double& q : quadrant) {
+      q = std::min(q, double(maxHeight) - double(minHeight));
+      error = std::max(error, q);
+    }
   }
   TileOutput out;
   auto encoded = terrain::encodeTile(samples.data(), T + 1, T + 1, ctx.description.sampleType, ctx.options.codec);
@@ -241,6 +259,9 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
     out.entry.error = std::nextafter(out.entry.error, std::numeric_limits<float>::infinity());
   }
   out.entry.filledVoids = filled;
+  for (int q = 0; q < 4; ++q) {
+    out.entry.quadrantError[std::size_t(q)] = terrain::quadrantErrorCode(quadrant[std::size_t(q)], out.entry.error);
+  }
   out.asChild = ChildInfo{true, error, error + deviation * scale, minHeight, maxHeight};
   return out;
 }

@@ -36,6 +36,9 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
     TileInfo& info = levels[e.key.level][std::size_t(e.key.y) * g.tilesX(e.key.level) + e.key.x];
     info.exists = true;
     info.error = e.error;
+    for (int q = 0; q < 4; ++q) {
+      info.quadrantError[std::size_t(q)] = e.quadrantErrorMetres(q);
+    }
     const int vx = g.validX(e.key), vy = g.validY(e.key);
     // Cells, plus a two-faced skirt around the tile's four edges.
     info.triangles = 2LL * (vx - 1) * (vy - 1) + 8LL * (vx - 1) + 8LL * (vy - 1);
@@ -90,9 +93,28 @@ double verticalErrorFactor(const TileInfo& info, const glm::dvec3& eye) {
 }
 
 double LodSelector::screenError(const Camera& camera, const TileKey& k) const {
+  return screenError(camera, Frustum(camera), k);
+}
+
+double LodSelector::screenError(const Camera& camera, const Frustum& frustum, const TileKey& k) const {
   const TileInfo& info = table_.at(k);
-  return info.error * verticalErrorFactor(info, camera.position) *
-         camera.pixelsPerMetre(info.bounds.distance(camera.position));
+  double worst = 0;
+  for (int q = 0; q < 4; ++q) {
+    const double error = info.quadrantError[std::size_t(q)];
+    if (error <= 0) {
+      continue;
+    }
+    // Quadrant q is child q's area: its points lie in the child's box. Where
+    // the child is missing (the quadrant holds only the data's edge), the tile's.
+    const TileKey child = k.child(q);
+    const TileInfo& where = table_.contains(child) ? table_.at(child) : info;
+    if (!frustum.intersects(where.bounds)) {
+      continue;
+    }
+    worst = std::max(worst, error * verticalErrorFactor(where, camera.position) *
+                                camera.pixelsPerMetre(where.bounds.distance(camera.position)));
+  }
+  return worst;
 }
 
 RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& options,
@@ -117,7 +139,7 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     return set;
   }
   std::priority_queue<Candidate> open;
-  open.push({root, screenError(camera, root)});
+  open.push({root, screenError(camera, frustum, root)});
   std::vector<Candidate> drawn;
   std::int64_t triangles = table_.at(root).triangles;
   std::uint64_t bytes = table_.at(root).bytes;
@@ -167,7 +189,7 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     triangles += moreTriangles;
     bytes = static_cast<std::uint64_t>(static_cast<std::int64_t>(bytes) + moreBytes);
     for (const TileKey& k : children) {
-      open.push({k, screenError(camera, k)});
+      open.push({k, screenError(camera, frustum, k)});
     }
   }
 

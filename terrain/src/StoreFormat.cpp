@@ -3,6 +3,8 @@
 #include <nlohmann/json.hpp>
 #include <zlib.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace terrain {
@@ -182,9 +184,9 @@ Result<Manifest> manifestFromJson(const std::string& text, const std::string& wh
   Manifest m;
   try {
     m.version = j.at("version").get<int>();
-    if (m.version != kFormatVersion) {
-      return fail(where + ": format version " + std::to_string(m.version) + ", this build reads version " +
-                  std::to_string(kFormatVersion));
+    if (!readableVersion(m.version)) {
+      return fail(where + ": format version " + std::to_string(m.version) + ", this build reads versions " +
+                  std::to_string(kOldestReadableVersion) + " to " + std::to_string(kFormatVersion));
     }
     m.generator = j.at("generator").get<std::string>();
     m.created = j.at("created").get<std::string>();
@@ -269,6 +271,18 @@ std::vector<std::uint8_t> packHeader() {
   return h;
 }
 
+std::uint8_t quadrantErrorCode(double quadrantError, float error) {
+  if (!(error > 0.0f) || quadrantError <= 0.0) {
+    return 0;
+  }
+  int k = std::clamp(static_cast<int>(std::ceil(255.0 * quadrantError / double(error))), 0, 255);
+  // The decoded bound is computed as double(error) * k / 255: make sure that it holds.
+  while (k < 255 && double(error) * k / 255.0 < quadrantError) {
+    ++k;
+  }
+  return static_cast<std::uint8_t>(k);
+}
+
 void encodeIndex(const std::vector<TileEntry>& entries, std::vector<std::uint8_t>& out) {
   out.assign(kIndexHeaderBytes + entries.size() * kIndexEntryBytes, 0);
   std::uint8_t* p = out.data() + kIndexHeaderBytes;
@@ -285,7 +299,7 @@ void encodeIndex(const std::vector<TileEntry>& entries, std::vector<std::uint8_t
     putF32(p + 32, e.maxHeight);
     putF32(p + 36, e.error);
     putU32(p + 40, e.filledVoids);
-    putU32(p + 44, 0);
+    std::copy(e.quadrantError.begin(), e.quadrantError.end(), p + 44);
     p += kIndexEntryBytes;
   }
   std::memcpy(out.data(), kIndexMagic.data(), 8);
@@ -300,9 +314,9 @@ Result<std::vector<TileEntry>> decodeIndex(const std::vector<std::uint8_t>& byte
     return fail(where + ": not a parterra tile index (bad magic or shorter than its header)");
   }
   const std::uint32_t version = getU32(bytes.data() + 8);
-  if (version != kFormatVersion) {
-    return fail(where + ": index version " + std::to_string(version) + ", this build reads version " +
-                std::to_string(kFormatVersion));
+  if (!readableVersion(version)) {
+    return fail(where + ": index version " + std::to_string(version) + ", this build reads versions " +
+                std::to_string(kOldestReadableVersion) + " to " + std::to_string(kFormatVersion));
   }
   const std::uint32_t count = getU32(bytes.data() + 12);
   const std::uint32_t entryBytes = getU32(bytes.data() + 16);
@@ -332,6 +346,9 @@ Result<std::vector<TileEntry>> decodeIndex(const std::vector<std::uint8_t>& byte
     e.maxHeight = getF32(p + 32);
     e.error = getF32(p + 36);
     e.filledVoids = getU32(p + 40);
+    if (version >= 2) {
+      std::copy_n(p + 44, 4, e.quadrantError.begin());
+    }
     p += kIndexEntryBytes;
   }
   return entries;

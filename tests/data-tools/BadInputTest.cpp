@@ -285,7 +285,7 @@ TEST(BadInput, StoreOfAnotherVersionOrWithoutIndexIsRefused) {
   {
     std::ifstream in(store + "/manifest.json");
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const auto at = text.find("\"version\": 1");
+    const auto at = text.find("\"version\": 2");
     ASSERT_NE(at, std::string::npos);
     text.replace(at, 12, "\"version\": 7");
     std::ofstream(store + "/manifest.json") << text;

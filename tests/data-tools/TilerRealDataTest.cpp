@@ -36,15 +36,15 @@ void expectVerified(const TileStore& s) {
   EXPECT_EQ(report.tilesChecked, static_cast<std::int64_t>(s.entries().size()));
 }
 
-// Largest distance between the leaf samples under tile `k` and the
-// triangulated surface the tile draws (cells split NW-SE).
-double trueError(const TileStore& s, const Raster& leaf, const TileKey& k) {
+// Calls visit(x, y, e) for every leaf sample under tile `k`, (x, y) its leaf
+// offset in the tile and e its distance to the triangulated surface the tile
+// draws (cells split NW-SE), metres.
+template <class Visit> void sampleErrors(const TileStore& s, const Raster& leaf, const TileKey& k, Visit visit) {
   const auto& g = s.grid();
   auto tile = s.read(k);
   EXPECT_TRUE(tile.ok());
   const std::int64_t step = g.step(k.level);
   const std::int64_t x0 = g.leafX(k), y0 = g.leafY(k);
-  double worst = 0;
   for (std::int64_t y = y0; y <= std::min<std::int64_t>(y0 + g.tileSize * step, g.height - 1); ++y) {
     for (std::int64_t x = x0; x <= std::min<std::int64_t>(x0 + g.tileSize * step, g.width - 1); ++x) {
       const double fx = double(x - x0) / double(step), fy = double(y - y0) / double(step);
@@ -55,9 +55,15 @@ double trueError(const TileStore& s, const Raster& leaf, const TileKey& k) {
                    d = tile->rawAt(cx + 1, cy + 1);
       // NW-SE diagonal: upper-right triangle (u >= v) is a, b, d; lower-left a, c, d.
       const double surface = u >= v ? a + u * (b - a) + v * (d - b) : a + v * (c - a) + u * (d - c);
-      worst = std::max(worst, std::abs(leaf.at(int(x), int(y)) - surface) * std::abs(s.manifest().heightScale));
+      visit(x - x0, y - y0, std::abs(leaf.at(int(x), int(y)) - surface) * std::abs(s.manifest().heightScale));
     }
   }
+}
+
+// Largest distance between the leaf samples under tile `k` and the surface it draws.
+double trueError(const TileStore& s, const Raster& leaf, const TileKey& k) {
+  double worst = 0;
+  sampleErrors(s, leaf, k, [&](std::int64_t, std::int64_t, double e) { worst = std::max(worst, e); });
   return worst;
 }
 
@@ -295,6 +301,54 @@ TEST(TilerRealData, GeometricErrorIsTheTrueDeviationAndGrowsUpTheTree) {
   EXPECT_GT(s.manifest().levelStats.front().maxError, 500.0f);
 }
 
+TEST(TilerRealData, QuadrantErrorsBoundEachQuadrantAndAreTight) {
+  PARTERRA_REQUIRE_DATA(everest, "srtm/N27E086.hgt");
+  ScratchDir dir;
+  const TileStore s = build({everest}, dir / "everest");
+  const Raster leaf = readRaster(everest);
+  int tighter = 0, quadrants = 0;
+  for (const auto& e : s.entries()) {
+    if (e.key.level == s.grid().leafLevel()) {
+      for (int q = 0; q < 4; ++q) {
+        EXPECT_EQ(e.quadrantErrorMetres(q), 0.0);
+      }
+      continue;
+    }
+    const std::int64_t half = std::int64_t{s.grid().tileSize} * s.grid().step(e.key.level) / 2;
+    // Quadrants q whose closed area (child q's) holds leaf offset (x, y).
+    auto holds = [&](int q, std::int64_t x, std::int64_t y) {
+      return ((q & 1) != 0 ? x >= half : x <= half) && ((q >> 1) != 0 ? y >= half : y <= half);
+    };
+    std::array<double, 4> actual{};
+    sampleErrors(s, leaf, e.key, [&](std::int64_t x, std::int64_t y, double err) {
+      double bound = 0;
+      for (int q = 0; q < 4; ++q) {
+        if (holds(q, x, y)) {
+          bound = std::max(bound, e.quadrantErrorMetres(q));
+          actual[std::size_t(q)] = std::max(actual[std::size_t(q)], err);
+        }
+      }
+      ASSERT_LE(err, bound + 1e-3) << "tile " << e.key.str() << " sample " << x << "," << y;
+    });
+    double largest = 0;
+    for (int q = 0; q < 4; ++q) {
+      const auto* child = s.find(e.key.child(q));
+      const double floor = std::max(actual[std::size_t(q)], child != nullptr ? double(child->error) : 0.0);
+      // Exact up to the code's 1/255 of the tile's error, and never below the child's.
+      EXPECT_LE(e.quadrantErrorMetres(q), floor + e.error / 255.0 + 1e-3) << e.key.str() << " quadrant " << q;
+      if (child != nullptr) {
+        EXPECT_GE(e.quadrantErrorMetres(q), double(child->error)) << e.key.str() << " quadrant " << q;
+      }
+      largest = std::max(largest, e.quadrantErrorMetres(q));
+      tighter += e.quadrantErrorMetres(q) < 0.9 * e.error ? 1 : 0;
+      ++quadrants;
+    }
+    EXPECT_EQ(largest, double(e.error)) << e.key.str();
+  }
+  // Mountains are not alike everywhere: many quadrants are well below their tile's error.
+  EXPECT_GT(tighter, quadrants / 4) << tighter << " of " << quadrants;
+}
+
 TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
   PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
@@ -318,6 +372,10 @@ TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
       EXPECT_EQ(other->error, e.error) << "tile " << e.key.str();
     } else {
       EXPECT_GE(other->error, e.error) << "tile " << e.key.str();
+      for (int q = 0; q < 4; ++q) { // bounds too, quadrant by quadrant
+        EXPECT_GE(other->quadrantErrorMetres(q), e.quadrantErrorMetres(q) - e.error / 255.0 - 1e-3)
+            << "tile " << e.key.str() << " quadrant " << q;
+      }
     }
     EXPECT_EQ(other->minHeight, e.minHeight);
     EXPECT_EQ(other->maxHeight, e.maxHeight);

@@ -93,3 +93,41 @@ TEST(StoreFormat, IndexRoundTripsAndDetectsDamage) {
   badMagic[0] = 'X';
   EXPECT_FALSE(decodeIndex(badMagic, "i").ok());
 }
+
+TEST(StoreFormat, QuadrantErrorsRoundTripAsBoundsAndVersionOneReadsThemAsTheTiles) {
+  std::vector<TileEntry> entries(2);
+  entries[0].key = {1, 0, 0};
+  entries[0].error = 12.75f;
+  entries[0].quadrantError = {quadrantErrorCode(12.75, 12.75f), quadrantErrorCode(3.1, 12.75f),
+                              quadrantErrorCode(0.0, 12.75f), quadrantErrorCode(12.7, 12.75f)};
+  entries[1].key = {1, 1, 0};
+  std::vector<std::uint8_t> bytes;
+  encodeIndex(entries, bytes);
+  auto back = decodeIndex(bytes, "i");
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ((*back)[0].quadrantError, entries[0].quadrantError);
+  EXPECT_EQ((*back)[0].quadrantErrorMetres(0), 12.75);
+  EXPECT_GE((*back)[0].quadrantErrorMetres(1), 3.1);
+  EXPECT_LT((*back)[0].quadrantErrorMetres(1), 3.1 + 12.75 / 255);
+  EXPECT_EQ((*back)[0].quadrantErrorMetres(2), 0.0);
+  EXPECT_GE((*back)[0].quadrantErrorMetres(3), 12.7);
+  // A version 1 index has no quadrant errors: each quadrant is the whole tile's.
+  bytes[8] = 1;
+  auto old = decodeIndex(bytes, "i");
+  ASSERT_TRUE(old.ok()) << old.error();
+  for (int q = 0; q < 4; ++q) {
+    EXPECT_EQ((*old)[0].quadrantErrorMetres(q), 12.75);
+  }
+  bytes[8] = 3;
+  EXPECT_FALSE(decodeIndex(bytes, "i").ok());
+  // The code never understates, whatever the float rounding.
+  for (int i = 0; i <= 1000; ++i) {
+    const float error = 0.1f + 0.37f * float(i);
+    const double q = double(error) * (i % 97) / 96.0;
+    TileEntry e;
+    e.error = error;
+    e.quadrantError[0] = quadrantErrorCode(q, error);
+    EXPECT_GE(e.quadrantErrorMetres(0), q) << i;
+    EXPECT_LE(e.quadrantErrorMetres(0), q + double(error) / 255 + 1e-9) << i;
+  }
+}

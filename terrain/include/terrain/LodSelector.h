@@ -8,8 +8,11 @@
 // for the viewport height and field of view, times the sine of the largest
 // angle between a view ray into the tile's box and the local vertical: seen
 // from above, a vertical error moves the surface along the ray, not across
-// the screen (the view dependence of ROAM's projected "wedgie" thickness). It
-// is a bound: no point of the tile shows a larger error. Tiles are
+// the screen (the view dependence of ROAM's projected "wedgie" thickness).
+// It is taken per quadrant, each quadrant's error in its child's box, over
+// the quadrants in the frustum, so a tile whose nearest part is smooth, or
+// whose roughest part is far or out of view, is not refined for it. It is a
+// bound: no visible point of the tile shows a larger error. Tiles are
 // refined largest error first, so the triangle and memory budgets cap the
 // selection where it matters least. A tile is only replaced by its children
 // when all its visible children are resident; otherwise the tile itself is
@@ -22,6 +25,7 @@
 #include <terrain/Camera.h>
 #include <terrain/TileGrid.h>
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -32,11 +36,12 @@ class TileStore;
 
 // What selection needs to know of one tile.
 struct TileInfo {
-  Box bounds;                 // metric frame, from the stored min/max heights
-  float error = 0;            // geometric error (largest vertical deviation), metres
-  float verticalTilt = 0;     // radians between the frame's z axis and the local vertical (geographic)
-  std::int64_t triangles = 0; // what drawing it costs, skirts included
-  std::uint64_t bytes = 0;    // its GPU footprint (vertices)
+  Box bounds;                            // metric frame, from the stored min/max heights
+  float error = 0;                       // geometric error (largest vertical deviation), metres
+  std::array<double, 4> quadrantError{}; // the same over the area of child q, metres
+  float verticalTilt = 0;                // radians between the frame's z axis and the local vertical (geographic)
+  std::int64_t triangles = 0;            // what drawing it costs, skirts included
+  std::uint64_t bytes = 0;               // its GPU footprint (vertices)
   bool exists = false;
 };
 
@@ -104,6 +109,7 @@ public:
   double screenError(const Camera& camera, const TileKey& k) const;
 
 private:
+  double screenError(const Camera& camera, const Frustum& frustum, const TileKey& k) const;
   TileTable table_;
 };
 

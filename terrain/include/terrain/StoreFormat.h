@@ -18,7 +18,11 @@
 
 namespace terrain {
 
-inline constexpr int kFormatVersion = 1;
+// Version 2 adds per-quadrant errors to the index; version 1 stores are read
+// with every quadrant at the tile's error.
+inline constexpr int kFormatVersion = 2;
+inline constexpr int kOldestReadableVersion = 1;
+inline constexpr bool readableVersion(long long v) { return v >= kOldestReadableVersion && v <= kFormatVersion; }
 inline constexpr const char* kManifestFile = "manifest.json";
 inline constexpr const char* kIndexFile = "tiles.idx";
 inline constexpr const char* kPackFile = "tiles.pack";
@@ -115,7 +119,15 @@ struct TileEntry {
   float maxHeight = 0;
   float error = 0; // geometric error bound, metres
   std::uint32_t filledVoids = 0;
+  // The error over each quadrant (the area of child q, TileKey::child order),
+  // in 255ths of `error`, rounded up: also a bound, and a tighter one where
+  // part of the tile is smoother than the rest.
+  std::array<std::uint8_t, 4> quadrantError{255, 255, 255, 255};
+  double quadrantErrorMetres(int q) const { return double(error) * quadrantError[std::size_t(q)] / 255.0; }
 };
+
+// The smallest code k with error * k / 255 >= quadrantError (metres; at most `error`).
+std::uint8_t quadrantErrorCode(double quadrantError, float error);
 
 void encodeIndex(const std::vector<TileEntry>& entries, std::vector<std::uint8_t>& out);
 Result<std::vector<TileEntry>> decodeIndex(const std::vector<std::uint8_t>& bytes, const std::string& where);
