@@ -173,6 +173,38 @@ TEST_F(LodSelectorTest, LowerThresholdNeverSelectsFewerTriangles) {
   }
 }
 
+TEST_F(LodSelectorTest, QuadrantErrorsRefineNoMoreThanTheWholeTilesError) {
+  // The same table with every quadrant at its tile's error (a version 1 store).
+  const TileTable& table = selector().table();
+  std::vector<std::vector<TileInfo>> levels(std::size_t(grid().levels));
+  for (int l = 0; l < grid().levels; ++l) {
+    for (int y = 0; y < grid().tilesY(l); ++y) {
+      for (int x = 0; x < grid().tilesX(l); ++x) {
+        TileInfo info = table.at({l, x, y});
+        info.quadrantError.fill(l < grid().leafLevel() ? double(info.error) : 0.0);
+        levels[std::size_t(l)].push_back(info);
+      }
+    }
+  }
+  const LodSelector whole(TileTable(grid(), std::move(levels)));
+  Camera high = oblique();
+  high.position.z = 20000;
+  std::int64_t saved = 0;
+  for (const Camera& c : {oblique(), high}) {
+    for (const double threshold : {0.5, 1.0, 2.0}) {
+      SelectionOptions o;
+      o.pixelThreshold = threshold;
+      const auto quadrants = selector().select(c, o), tiles = whole.select(c, o);
+      EXPECT_LE(quadrants.triangles, tiles.triangles) << "threshold " << threshold;
+      saved += tiles.triangles - quadrants.triangles;
+      for (const auto& t : tiles.tiles) {
+        EXPECT_LE(selector().screenError(c, t.key), whole.screenError(c, t.key) + 1e-9) << t.key.str();
+      }
+    }
+  }
+  EXPECT_GT(saved, 0);
+}
+
 TEST_F(LodSelectorTest, TriangleBudgetCapsTheSelection) {
   SelectionOptions unlimited;
   unlimited.pixelThreshold = 0.25;
