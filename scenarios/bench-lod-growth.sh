@@ -64,10 +64,12 @@ echo
 for h in $altitudes; do
   keys="$work/turn-h$h.toml"
   "$render" --print-path turn | sed "/^eye = /s/h = 0\.9,/h = $h,/" >"$keys"
+  grep -q "^eye = .*h = $h," "$keys" || { echo "bench-lod-growth: no eye at h = $h in $keys" >&2; exit 1; }
   printf '%-6s' "$h"
   for t in $thresholds; do
     ta=$("$render" "${coarse%.tif}-t$tileSize.store" --path "$keys" --frames "$frames" --threshold "$t" --select-only | triangles)
     tb=$("$render" "${fine%.tif}-t$tileSize.store" --path "$keys" --frames "$frames" --threshold "$t" --select-only | triangles)
+    [ -n "$ta" ] && [ -n "$tb" ] || { echo "bench-lod-growth: no triangle count for $keys at $t px" >&2; exit 1; }
     printf ' %8s' "$(awk -v a="$ta" -v b="$tb" 'BEGIN { printf "%.2fx", b / a }')"
   done
   echo

@@ -178,6 +178,10 @@ VerifyReport verifyStore(const TileStore& store, int threads, const Progress& pr
         if (ce->error > e.error) {
           problem(name + format(": error %.3f m is below child %s's %.3f m", e.error, ck.str().c_str(), ce->error));
         }
+        if (double(ce->error) > e.quadrantErrorMetres(c)) {
+          problem(name + format(": quadrant %d error %.3f m is below child %s's %.3f m", c, e.quadrantErrorMetres(c),
+                                ck.str().c_str(), ce->error));
+        }
         if (ce->minHeight < e.minHeight || ce->maxHeight > e.maxHeight) {
           problem(name + format(": heights [%.2f, %.2f] do not hold child %s's [%.2f, %.2f]", e.minHeight, e.maxHeight,
                                 ck.str().c_str(), ce->minHeight, ce->maxHeight));

@@ -112,7 +112,7 @@ struct Context {
 // between the leaf samples under it and the surface it draws. The leaf
 // triangulation refines every coarser one, so the largest distance between
 // the two surfaces lies on a leaf sample. A sample on the line between two
-// quadrants counts in one of them; both their boxes hold it.
+// quadrants counts in both.
 std::array<double, 4> exactError(const std::vector<float>& samples, const TileKey& key, const LevelRaster& leaf,
                                  const TileGrid& grid) {
   const int T = grid.tileSize;
@@ -126,8 +126,9 @@ std::array<double, 4> exactError(const std::vector<float>& samples, const TileKe
   std::array<double, 4> quadrant{};
   for (int y = 0; y <= ny; ++y) {
     const int cy = std::min(y / step, T - 1);
-    double* half = quadrant.data() + (cy < T / 2 ? 0 : 2);
     const int oy = y - cy * step; // leaf rows below the cell's top edge
+    // The row between the northern and southern quadrants counts in both.
+    const bool onSplitRow = cy == T / 2 && oy == 0;
     const double v = oy * inv;
     const float* top = samples.data() + std::size_t(cy) * (T + 1);
     const float* bottom = top + (T + 1);
@@ -148,8 +149,11 @@ std::array<double, 4> exactError(const std::vector<float>& samples, const TileKe
       for (int ox = split; ox <= last; ++ox) {
         worst = std::max(worst, std::abs(double(cell[ox]) - (rightBase + ox * rightSlope)));
       }
-      double& q = half[cx < T / 2 ? 0 : 1];
-      q = std::max(q, worst);
+      const int q = (cy < T / 2 ? 0 : 2) + (cx < T / 2 ? 0 : 1);
+      quadrant[std::size_t(q)] = std::max(quadrant[std::size_t(q)], worst);
+      if (onSplitRow) {
+        quadrant[std::size_t(q - 2)] = std::max(quadrant[std::size_t(q - 2)], worst);
+      }
     }
   }
   return quadrant;
@@ -221,23 +225,30 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
         q *= scale;
       }
     }
+    // A height range from float bounds, widened by their rounding.
+    auto range = [](float low, float high) {
+      constexpr float kInf = std::numeric_limits<float>::infinity();
+      return double(std::nextafter(high, kInf)) - double(std::nextafter(low, -kInf));
+    };
     for (int c = 0; c < 4; ++c) {
       const TileKey ck = key.child(c);
       const ChildInfo& info = child(ck.x, ck.y);
-      if (info.exists) {
-        if (leaf == nullptr) {
-          quadrant[c] = info.errorPlusDeviation;
-        }
-        // Both surfaces lie within the child's height range, and a parent's
-        // error is never below a child's (an exact parent error can be: a
-        // coarser grid may miss a zig-zag its children draw).
-        quadrant[c] = std::max(std::min(quadrant[c], double(info.maxHeight) - double(info.minHeight)), info.error);
-        minHeight = std::min(minHeight, info.minHeight);
-        maxHeight = std::max(maxHeight, info.maxHeight);
+      if (!info.exists) {
+        // No data beyond the line to the neighbouring quadrant, which holds its samples.
+        quadrant[c] = 0;
+        continue;
       }
+      if (leaf == nullptr) {
+        quadrant[c] = info.errorPlusDeviation;
+      }
+      // Both surfaces lie within the child's height range, and a parent's
+      // error is never below a child's (an exact parent error can be: a
+      // coarser grid may miss a zig-zag its children draw).
+      quadrant[c] = std::max(std::min(quadrant[c], range(info.minHeight, info.maxHeight)), info.error);
+      minHeight = std::min(minHeight, info.minHeight);
+      maxHeight = std::max(maxHeight, info.maxHeight);
     }
-    for (double& q : quadrant) {
-      q = std::min(q, double(maxHeight) - double(minHeight));
+    for (const double q : quadrant) {
       error = std::max(error, q);
     }
   }
@@ -262,7 +273,9 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
   for (int q = 0; q < 4; ++q) {
     out.entry.quadrantError[std::size_t(q)] = terrain::quadrantErrorCode(quadrant[std::size_t(q)], out.entry.error);
   }
-  out.asChild = ChildInfo{true, error, error + deviation * scale, minHeight, maxHeight};
+  // The parent sees the stored (rounded up) error, so its quadrant is never below it.
+  const double stored = out.entry.error;
+  out.asChild = ChildInfo{true, stored, stored + deviation * scale, minHeight, maxHeight};
   return out;
 }
 

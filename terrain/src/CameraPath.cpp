@@ -3,8 +3,9 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
@@ -95,10 +96,15 @@ std::string CameraPath::toToml(const std::vector<RelativeKeyframe>& keys, const 
   out << "# Camera path keyframes (doc/camera-paths.md): u, v across the store's metric bounds,\n"
          "# height = lowest + h * (highest - lowest) + m metres.\n"
       << "name = " << toml::value<std::string>(name) << "\n";
-  auto point = [](const RelativePoint& p) {
-    char text[160];
-    std::snprintf(text, sizeof text, "{ u = %.10g, v = %.10g, h = %.10g, m = %.10g }", p.u, p.v, p.h, p.metres);
-    return std::string(text);
+  // Shortest text that reads back to the same double: the file flies the same frames.
+  auto number = [](double x) {
+    std::array<char, 32> text{};
+    const auto end = std::to_chars(text.data(), text.data() + text.size(), x).ptr;
+    return std::string(text.data(), end);
+  };
+  auto point = [&](const RelativePoint& p) {
+    return "{ u = " + number(p.u) + ", v = " + number(p.v) + ", h = " + number(p.h) + ", m = " + number(p.metres) +
+           " }";
   };
   for (const RelativeKeyframe& k : keys) {
     out << "\n[[keyframe]]\neye = " << point(k.eye) << "\ntarget = " << point(k.target) << "\n";

@@ -100,7 +100,7 @@ double LodSelector::screenError(const Camera& camera, const Frustum& frustum, co
   const TileInfo& info = table_.at(k);
   double worst = 0;
   for (int q = 0; q < 4; ++q) {
-    const double error = info.quadrantError[std::size_t(q)];
+    const double error = std::min(double(info.error), info.quadrantError[std::size_t(q)]);
     if (error <= 0) {
       continue;
     }
@@ -144,14 +144,16 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
   std::int64_t triangles = table_.at(root).triangles;
   std::uint64_t bytes = table_.at(root).bytes;
 
+  std::vector<TileKey> children;
   while (!open.empty()) {
     const Candidate c = open.top();
     open.pop();
-    if (c.error <= options.pixelThreshold || c.key.level == g.leafLevel()) {
+    if (c.key.level == g.leafLevel()) {
       drawn.push_back(c);
       continue;
     }
-    std::vector<TileKey> children;
+    // Every point of a tile lies in one of its children's boxes.
+    children.clear();
     for (int q = 0; q < 4; ++q) {
       const TileKey child = c.key.child(q);
       if (table_.contains(child) && frustum.intersects(table_.at(child).bounds)) {
@@ -159,7 +161,11 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
       }
     }
     if (children.empty()) {
-      continue; // only the parent's looser box reached into the frustum
+      continue; // only the parent's looser box reached into the frustum: nothing of it is in view
+    }
+    if (c.error <= options.pixelThreshold) {
+      drawn.push_back(c);
+      continue;
     }
     std::int64_t moreTriangles = -table_.at(c.key).triangles;
     std::int64_t moreBytes = -static_cast<std::int64_t>(table_.at(c.key).bytes);

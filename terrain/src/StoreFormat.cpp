@@ -348,6 +348,13 @@ Result<std::vector<TileEntry>> decodeIndex(const std::vector<std::uint8_t>& byte
     e.filledVoids = getU32(p + 40);
     if (version >= 2) {
       std::copy_n(p + 44, 4, e.quadrantError.begin());
+      // A tile's error is its largest quadrant's: that one codes to 255.
+      const std::uint8_t largest = *std::max_element(e.quadrantError.begin(), e.quadrantError.end());
+      if (e.error > 0.0f && largest != 255) {
+        return fail(where + ": entry " + std::to_string(&e - entries.data()) + " (tile " + e.key.str() +
+                    "): quadrant error codes up to " + std::to_string(largest) +
+                    " (expected the largest at 255; the index is damaged)");
+      }
     }
     p += kIndexEntryBytes;
   }

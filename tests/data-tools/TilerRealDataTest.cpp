@@ -306,7 +306,7 @@ TEST(TilerRealData, QuadrantErrorsBoundEachQuadrantAndAreTight) {
   ScratchDir dir;
   const TileStore s = build({everest}, dir / "everest");
   const Raster leaf = readRaster(everest);
-  int tighter = 0, quadrants = 0;
+  int tighter = 0, quadrants = 0, edges = 0;
   for (const auto& e : s.entries()) {
     if (e.key.level == s.grid().leafLevel()) {
       for (int q = 0; q < 4; ++q) {
@@ -338,6 +338,9 @@ TEST(TilerRealData, QuadrantErrorsBoundEachQuadrantAndAreTight) {
       EXPECT_LE(e.quadrantErrorMetres(q), floor + e.error / 255.0 + 1e-3) << e.key.str() << " quadrant " << q;
       if (child != nullptr) {
         EXPECT_GE(e.quadrantErrorMetres(q), double(child->error)) << e.key.str() << " quadrant " << q;
+      } else {
+        EXPECT_EQ(e.quadrantErrorMetres(q), 0.0) << e.key.str() << " quadrant " << q << " holds no data";
+        ++edges;
       }
       largest = std::max(largest, e.quadrantErrorMetres(q));
       tighter += e.quadrantErrorMetres(q) < 0.9 * e.error ? 1 : 0;
@@ -347,6 +350,7 @@ TEST(TilerRealData, QuadrantErrorsBoundEachQuadrantAndAreTight) {
   }
   // Mountains are not alike everywhere: many quadrants are well below their tile's error.
   EXPECT_GT(tighter, quadrants / 4) << tighter << " of " << quadrants;
+  EXPECT_GT(edges, 0) << "tiles at the data's edge";
 }
 
 TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {

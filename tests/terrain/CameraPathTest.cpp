@@ -93,8 +93,8 @@ TEST(CameraPath, BuiltinPathsWrittenAsKeyframeFilesFlyTheSame) {
     ASSERT_TRUE(builtin.ok());
     for (double t : {0.0, 0.3, 0.77, 1.0}) {
       const Camera a = builtin->at(t, 1280, 1024), b = read->at(t, 1280, 1024);
-      EXPECT_LT(glm::length(a.position - b.position), 1e-3) << name << " at " << t;
-      EXPECT_LT(glm::length(a.target - b.target), 1e-3) << name << " at " << t;
+      EXPECT_EQ(a.position, b.position) << name << " at " << t;
+      EXPECT_EQ(a.target, b.target) << name << " at " << t;
     }
   }
   EXPECT_FALSE(CameraPath::builtinKeyframes("loop-the-loop").ok());

@@ -1,6 +1,7 @@
 // LOD selection and culling on the real N49 mosaic.
 
 #include <datatools/Tiler.h>
+#include <terrain/GeoFrame.h>
 #include <terrain/LodSelector.h>
 #include <terrain/TileStore.h>
 
@@ -29,9 +30,11 @@ protected:
     auto s = TileStore::open((dir_ / "n49").string());
     ASSERT_TRUE(s.ok()) << s.error();
     selector_.emplace(TileTable::fromStore(*s));
+    store_.emplace(std::move(*s));
   }
   static void TearDownTestSuite() {
     selector_.reset();
+    store_.reset();
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);
   }
@@ -52,6 +55,7 @@ protected:
     return c;
   }
   static const LodSelector& selector() { return *selector_; }
+  static const TileStore& store() { return *store_; }
   static const TileGrid& grid() { return selector_->table().grid(); }
 
   static bool isAncestorOrSelf(const TileKey& a, const TileKey& b) {
@@ -96,6 +100,7 @@ protected:
 private:
   static inline std::filesystem::path dir_;
   static inline std::optional<LodSelector> selector_;
+  static inline std::optional<TileStore> store_;
 };
 
 } // namespace
@@ -154,6 +159,87 @@ TEST_F(LodSelectorTest, HonoursTheErrorThreshold) {
       }
     }
     EXPECT_LE(set.maxScreenError, std::max(threshold, set.maxScreenError));
+  }
+}
+
+TEST_F(LodSelectorTest, NoLeafSampleInViewShowsMoreThanTheThreshold) {
+  // Brute force: every leaf sample in view under a drawn tile, its height
+  // against the tile's surface there, as the angle the two points subtend
+  // at the eye, in pixels.
+  const TileGrid& g = grid();
+  const Manifest& m = store().manifest();
+  const GeoFrame frame(m);
+  std::vector<float> leaf(std::size_t(g.width) * std::size_t(g.height));
+  for (const TileEntry& e : store().entries()) {
+    if (e.key.level != g.leafLevel()) {
+      continue;
+    }
+    auto tile = store().read(e.key);
+    ASSERT_TRUE(tile.ok()) << tile.error();
+    for (int j = 0; j < tile->validY; ++j) {
+      for (int i = 0; i < tile->validX; ++i) {
+        leaf[std::size_t(g.leafY(e.key) + j) * std::size_t(g.width) + std::size_t(g.leafX(e.key) + i)] =
+            tile->rawAt(i, j);
+      }
+    }
+  }
+  auto metric = [&](std::int64_t x, std::int64_t y, double raw) {
+    const auto p = frame.toMetric(double(x), double(y), raw * m.heightScale + m.heightOffset);
+    return glm::dvec3(p[0], p[1], p[2]);
+  };
+  Camera high = oblique();
+  high.position.z = 12000;
+  for (const Camera& c : {oblique(), high}) {
+    const glm::dmat4 viewProjection = c.projection() * c.view();
+    const double pixelsPerRadian = double(c.height) / (2.0 * std::tan(0.5 * c.fovY));
+    const Frustum frustum(c);
+    for (const double threshold : {1.0, 4.0}) {
+      SelectionOptions o;
+      o.pixelThreshold = threshold;
+      const auto set = selector().select(c, o);
+      double worst = 0;
+      std::int64_t seen = 0;
+      for (const auto& t : set.tiles) {
+        if (t.key.level == g.leafLevel()) {
+          continue;
+        }
+        bool childInView = false;
+        for (int q = 0; q < 4; ++q) {
+          const TileKey child = t.key.child(q);
+          childInView = childInView ||
+                        (selector().table().contains(child) && frustum.intersects(selector().table().at(child).bounds));
+        }
+        EXPECT_TRUE(childInView) << t.key.str() << " is drawn but nothing of it is in view";
+        auto tile = store().read(t.key);
+        ASSERT_TRUE(tile.ok()) << tile.error();
+        const std::int64_t step = g.step(t.key.level), x0 = g.leafX(t.key), y0 = g.leafY(t.key);
+        for (std::int64_t y = y0; y <= std::min<std::int64_t>(y0 + g.tileSize * step, g.height - 1); ++y) {
+          for (std::int64_t x = x0; x <= std::min<std::int64_t>(x0 + g.tileSize * step, g.width - 1); ++x) {
+            const double fx = double(x - x0) / double(step), fy = double(y - y0) / double(step);
+            const int cx = std::min(static_cast<int>(fx), g.tileSize - 1);
+            const int cy = std::min(static_cast<int>(fy), g.tileSize - 1);
+            const double u = fx - cx, v = fy - cy;
+            const double a = tile->rawAt(cx, cy), b = tile->rawAt(cx + 1, cy), cc = tile->rawAt(cx, cy + 1),
+                         d = tile->rawAt(cx + 1, cy + 1);
+            const double drawn = u >= v ? a + u * (b - a) + v * (d - b) : a + v * (cc - a) + u * (d - cc);
+            const double truth = leaf[std::size_t(y) * std::size_t(g.width) + std::size_t(x)];
+            const glm::dvec3 p = metric(x, y, truth);
+            const glm::dvec4 clip = viewProjection * glm::dvec4(p, 1.0);
+            if (clip.w <= 0 || std::abs(clip.x) > clip.w || std::abs(clip.y) > clip.w) {
+              continue; // not in view
+            }
+            ++seen;
+            const glm::dvec3 to = p - c.position, from = metric(x, y, drawn) - c.position;
+            const double pixels = std::atan2(glm::length(glm::cross(to, from)), glm::dot(to, from)) * pixelsPerRadian;
+            worst = std::max(worst, pixels);
+            ASSERT_LE(pixels, threshold * (1 + 1e-9)) << t.key.str() << " sample " << x << "," << y;
+          }
+        }
+      }
+      EXPECT_GT(seen, 100000) << "threshold " << threshold;
+      // A bound, not much looser than the truth.
+      EXPECT_GT(worst, 0.2 * threshold) << "threshold " << threshold;
+    }
   }
 }
 

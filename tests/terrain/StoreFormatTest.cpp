@@ -120,6 +120,12 @@ TEST(StoreFormat, QuadrantErrorsRoundTripAsBoundsAndVersionOneReadsThemAsTheTile
   }
   bytes[8] = 3;
   EXPECT_FALSE(decodeIndex(bytes, "i").ok());
+  // Codes that would zero a tile's error are damage, not data.
+  entries[0].quadrantError = {0, 0, 0, 0};
+  encodeIndex(entries, bytes);
+  auto zeroed = decodeIndex(bytes, "tiles.idx");
+  ASSERT_FALSE(zeroed.ok());
+  EXPECT_NE(zeroed.error().find("tile 1/0/0"), std::string::npos) << zeroed.error();
   // The code never understates, whatever the float rounding.
   for (int i = 0; i <= 1000; ++i) {
     const float error = 0.1f + 0.37f * float(i);

@@ -36,12 +36,14 @@ class TileStore;
 
 // What selection needs to know of one tile.
 struct TileInfo {
-  Box bounds;                            // metric frame, from the stored min/max heights
-  float error = 0;                       // geometric error (largest vertical deviation), metres
-  std::array<double, 4> quadrantError{}; // the same over the area of child q, metres
-  float verticalTilt = 0;                // radians between the frame's z axis and the local vertical (geographic)
-  std::int64_t triangles = 0;            // what drawing it costs, skirts included
-  std::uint64_t bytes = 0;               // its GPU footprint (vertices)
+  Box bounds;      // metric frame, from the stored min/max heights
+  float error = 0; // geometric error (largest vertical deviation), metres
+  // The same over the area of child q, metres (unknown: the tile's error).
+  static constexpr double kUnknown = 1e300;
+  std::array<double, 4> quadrantError{kUnknown, kUnknown, kUnknown, kUnknown};
+  float verticalTilt = 0;     // radians between the frame's z axis and the local vertical (geographic)
+  std::int64_t triangles = 0; // what drawing it costs, skirts included
+  std::uint64_t bytes = 0;    // its GPU footprint (vertices)
   bool exists = false;
 };
 
