@@ -51,6 +51,20 @@ std::string makeStore(const ScratchDir& dir, const std::string& name) {
   return dir / name;
 }
 
+// Rewrites the version in a store's manifest; false if it is not the current one.
+bool setManifestVersion(const std::string& store, int version) {
+  std::ifstream in(store + "/manifest.json");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string current = "\"version\": " + std::to_string(terrain::kFormatVersion);
+  const auto at = text.find(current);
+  if (at == std::string::npos) {
+    return false;
+  }
+  text.replace(at, current.size(), "\"version\": " + std::to_string(version));
+  std::ofstream(store + "/manifest.json") << text;
+  return true;
+}
+
 } // namespace
 
 TEST(BadInput, TruncatedHgtIsRefused) {
@@ -282,19 +296,50 @@ TEST(BadInput, StoreOfAnotherVersionOrWithoutIndexIsRefused) {
   PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
   ScratchDir dir;
   const std::string store = makeStore(dir, "store");
-  {
-    std::ifstream in(store + "/manifest.json");
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const auto at = text.find("\"version\": 2");
-    ASSERT_NE(at, std::string::npos);
-    text.replace(at, 12, "\"version\": 7");
-    std::ofstream(store + "/manifest.json") << text;
-  }
+  ASSERT_TRUE(setManifestVersion(store, 7));
   expectFailure(runTile("info " + quote(store)), {"manifest.json", "version 7"});
   const std::string second = makeStore(dir, "second");
   std::filesystem::remove(second + "/tiles.idx");
   expectFailure(runTile("info " + quote(second)), {"tiles.idx"});
   expectFailure(runTile("verify " + quote(dir / "nowhere")), {"nowhere"});
+}
+
+TEST(BadInput, VersionOneStoreIsStillReadWithWholeTileQuadrantErrors) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  // What a version 1 tiler wrote: version 1 everywhere, bytes 44-47 of each index entry reserved (0).
+  ASSERT_TRUE(setManifestVersion(store, 1));
+  std::vector<std::uint8_t> index;
+  {
+    std::ifstream in(store + "/tiles.idx", std::ios::binary);
+    index.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(index.size(), terrain::kIndexHeaderBytes);
+  auto entries = terrain::decodeIndex(index, "tiles.idx");
+  ASSERT_TRUE(entries.ok()) << entries.error();
+  for (auto& e : *entries) {
+    e.quadrantError = {0, 0, 0, 0};
+  }
+  terrain::encodeIndex(*entries, index);
+  index[8] = 1;
+  std::ofstream(store + "/tiles.idx", std::ios::binary)
+      .write(reinterpret_cast<const char*>(index.data()), static_cast<std::streamsize>(index.size()));
+  {
+    std::fstream pack(store + "/tiles.pack", std::ios::binary | std::ios::in | std::ios::out);
+    pack.seekp(8);
+    pack.put(1);
+  }
+  auto old = terrain::TileStore::open(store);
+  ASSERT_TRUE(old.ok()) << old.error();
+  EXPECT_EQ(old->manifest().version, 1);
+  for (const auto& e : old->entries()) {
+    for (int q = 0; q < 4; ++q) {
+      ASSERT_EQ(e.quadrantErrorMetres(q), double(e.error)) << e.key.str();
+    }
+  }
+  const auto verify = runTile("verify " + quote(store));
+  EXPECT_EQ(verify.exitCode, 0) << verify.output;
 }
 
 TEST(BadInput, AbsurdManifestIsAnErrorNotACrash) {
