@@ -93,28 +93,29 @@ double verticalErrorFactor(const TileInfo& info, const glm::dvec3& eye) {
 }
 
 double LodSelector::screenError(const Camera& camera, const TileKey& k) const {
-  return screenError(camera, Frustum(camera), k);
+  return view(camera, Frustum(camera), k).screenError;
 }
 
-double LodSelector::screenError(const Camera& camera, const Frustum& frustum, const TileKey& k) const {
+LodSelector::View LodSelector::view(const Camera& camera, const Frustum& frustum, const TileKey& k) const {
   const TileInfo& info = table_.at(k);
-  double worst = 0;
+  View v;
   for (int q = 0; q < 4; ++q) {
-    const double error = std::min(double(info.error), info.quadrantError[std::size_t(q)]);
-    if (error <= 0) {
-      continue;
-    }
     // Quadrant q is child q's area: its points lie in the child's box. Where
     // the child is missing (the quadrant holds only the data's edge), the tile's.
     const TileKey child = k.child(q);
-    const TileInfo& where = table_.contains(child) ? table_.at(child) : info;
-    if (!frustum.intersects(where.bounds)) {
+    const bool hasChild = table_.contains(child);
+    const TileInfo& where = hasChild ? table_.at(child) : info;
+    const double error = std::min(double(info.error), info.quadrantError[std::size_t(q)]);
+    if ((!hasChild && error <= 0) || !frustum.intersects(where.bounds)) {
       continue;
     }
-    worst = std::max(worst, error * verticalErrorFactor(where, camera.position) *
-                                camera.pixelsPerMetre(where.bounds.distance(camera.position)));
+    v.childrenInView |= hasChild ? 1u << q : 0u;
+    if (error > 0) {
+      v.screenError = std::max(v.screenError, error * verticalErrorFactor(where, camera.position) *
+                                                  camera.pixelsPerMetre(where.bounds.distance(camera.position)));
+    }
   }
-  return worst;
+  return v;
 }
 
 RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& options,
@@ -128,7 +129,12 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
   struct Candidate {
     TileKey key;
     double error;
+    unsigned childrenInView;
     bool operator<(const Candidate& o) const { return error < o.error; }
+  };
+  auto candidate = [&](const TileKey& k) {
+    const View v = view(camera, frustum, k);
+    return Candidate{k, v.screenError, v.childrenInView};
   };
   const TileKey root{0, 0, 0};
   if (!table_.contains(root) || !frustum.intersects(table_.at(root).bounds)) {
@@ -139,7 +145,7 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     return set;
   }
   std::priority_queue<Candidate> open;
-  open.push({root, screenError(camera, frustum, root)});
+  open.push(candidate(root));
   std::vector<Candidate> drawn;
   std::int64_t triangles = table_.at(root).triangles;
   std::uint64_t bytes = table_.at(root).bytes;
@@ -153,15 +159,14 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
       continue;
     }
     // Every point of a tile lies in one of its children's boxes.
+    if (c.childrenInView == 0) {
+      continue; // only the parent's looser box reached into the frustum: nothing of it is in view
+    }
     children.clear();
     for (int q = 0; q < 4; ++q) {
-      const TileKey child = c.key.child(q);
-      if (table_.contains(child) && frustum.intersects(table_.at(child).bounds)) {
-        children.push_back(child);
+      if ((c.childrenInView & (1u << q)) != 0) {
+        children.push_back(c.key.child(q));
       }
-    }
-    if (children.empty()) {
-      continue; // only the parent's looser box reached into the frustum: nothing of it is in view
     }
     if (c.error <= options.pixelThreshold) {
       drawn.push_back(c);
@@ -195,7 +200,7 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     triangles += moreTriangles;
     bytes = static_cast<std::uint64_t>(static_cast<std::int64_t>(bytes) + moreBytes);
     for (const TileKey& k : children) {
-      open.push({k, screenError(camera, frustum, k)});
+      open.push(candidate(k));
     }
   }
 

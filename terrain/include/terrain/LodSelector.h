@@ -111,7 +111,13 @@ public:
   double screenError(const Camera& camera, const TileKey& k) const;
 
 private:
-  double screenError(const Camera& camera, const Frustum& frustum, const TileKey& k) const;
+  // A tile as the frustum sees it: its screen-space error, and which of its
+  // children (bit q for child q) have a box in view.
+  struct View {
+    double screenError = 0;
+    unsigned childrenInView = 0;
+  };
+  View view(const Camera& camera, const Frustum& frustum, const TileKey& k) const;
   TileTable table_;
 };
 
