@@ -185,8 +185,7 @@ Result<Manifest> manifestFromJson(const std::string& text, const std::string& wh
   try {
     m.version = j.at("version").get<int>();
     if (!readableVersion(m.version)) {
-      return fail(where + ": format version " + std::to_string(m.version) + ", this build reads versions " +
-                  std::to_string(kOldestReadableVersion) + " to " + std::to_string(kFormatVersion));
+      return fail(unreadableVersion(where + ": format", m.version));
     }
     m.generator = j.at("generator").get<std::string>();
     m.created = j.at("created").get<std::string>();
@@ -271,6 +270,11 @@ std::vector<std::uint8_t> packHeader() {
   return h;
 }
 
+std::string unreadableVersion(const std::string& what, long long version) {
+  return what + " version " + std::to_string(version) + ", this build reads versions " +
+         std::to_string(kOldestReadableVersion) + " to " + std::to_string(kFormatVersion);
+}
+
 std::uint8_t quadrantErrorCode(double quadrantError, float error) {
   if (!(error > 0.0f) || quadrantError <= 0.0) {
     return 0;
@@ -315,8 +319,7 @@ Result<std::vector<TileEntry>> decodeIndex(const std::vector<std::uint8_t>& byte
   }
   const std::uint32_t version = getU32(bytes.data() + 8);
   if (!readableVersion(version)) {
-    return fail(where + ": index version " + std::to_string(version) + ", this build reads versions " +
-                std::to_string(kOldestReadableVersion) + " to " + std::to_string(kFormatVersion));
+    return fail(unreadableVersion(where + ": index", version));
   }
   const std::uint32_t count = getU32(bytes.data() + 12);
   const std::uint32_t entryBytes = getU32(bytes.data() + 16);

@@ -121,8 +121,7 @@ Result<TileStore> TileStore::open(const std::string& directory) {
   const auto* h = reinterpret_cast<const unsigned char*>(header.data()) + 8;
   const std::uint32_t version = h[0] | (h[1] << 8) | (h[2] << 16) | (std::uint32_t(h[3]) << 24);
   if (!readableVersion(version)) {
-    return fail(packPath + ": pack version " + std::to_string(version) + ", this build reads versions " +
-                std::to_string(kOldestReadableVersion) + " to " + std::to_string(kFormatVersion));
+    return fail(unreadableVersion(packPath + ": pack", version));
   }
   return TileStore(std::move(s));
 }

@@ -23,6 +23,8 @@ namespace terrain {
 inline constexpr int kFormatVersion = 2;
 inline constexpr int kOldestReadableVersion = 1;
 inline constexpr bool readableVersion(long long v) { return v >= kOldestReadableVersion && v <= kFormatVersion; }
+// "<what> version <v>, this build reads versions 1 to 2": the error for an unreadable version.
+std::string unreadableVersion(const std::string& what, long long version);
 inline constexpr const char* kManifestFile = "manifest.json";
 inline constexpr const char* kIndexFile = "tiles.idx";
 inline constexpr const char* kPackFile = "tiles.pack";
