@@ -7,6 +7,7 @@
 
 #include "RasterFiles.h"
 #include "TestSupport.h"
+#include "TileSurface.h"
 
 #include <algorithm>
 #include <cmath>
@@ -47,14 +48,7 @@ template <class Visit> void sampleErrors(const TileStore& s, const Raster& leaf,
   const std::int64_t x0 = g.leafX(k), y0 = g.leafY(k);
   for (std::int64_t y = y0; y <= std::min<std::int64_t>(y0 + g.tileSize * step, g.height - 1); ++y) {
     for (std::int64_t x = x0; x <= std::min<std::int64_t>(x0 + g.tileSize * step, g.width - 1); ++x) {
-      const double fx = double(x - x0) / double(step), fy = double(y - y0) / double(step);
-      const int cx = std::min(static_cast<int>(fx), g.tileSize - 1),
-                cy = std::min(static_cast<int>(fy), g.tileSize - 1);
-      const double u = fx - cx, v = fy - cy;
-      const double a = tile->rawAt(cx, cy), b = tile->rawAt(cx + 1, cy), c = tile->rawAt(cx, cy + 1),
-                   d = tile->rawAt(cx + 1, cy + 1);
-      // NW-SE diagonal: upper-right triangle (u >= v) is a, b, d; lower-left a, c, d.
-      const double surface = u >= v ? a + u * (b - a) + v * (d - b) : a + v * (c - a) + u * (d - c);
+      const double surface = surfaceAt(*tile, g.tileSize, step, x - x0, y - y0);
       visit(x - x0, y - y0, std::abs(leaf.at(int(x), int(y)) - surface) * std::abs(s.manifest().heightScale));
     }
   }

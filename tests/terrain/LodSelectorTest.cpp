@@ -6,6 +6,7 @@
 #include <terrain/TileStore.h>
 
 #include "TestSupport.h"
+#include "TileSurface.h"
 
 #include <map>
 #include <optional>
@@ -215,13 +216,7 @@ TEST_F(LodSelectorTest, NoLeafSampleInViewShowsMoreThanTheThreshold) {
         const std::int64_t step = g.step(t.key.level), x0 = g.leafX(t.key), y0 = g.leafY(t.key);
         for (std::int64_t y = y0; y <= std::min<std::int64_t>(y0 + g.tileSize * step, g.height - 1); ++y) {
           for (std::int64_t x = x0; x <= std::min<std::int64_t>(x0 + g.tileSize * step, g.width - 1); ++x) {
-            const double fx = double(x - x0) / double(step), fy = double(y - y0) / double(step);
-            const int cx = std::min(static_cast<int>(fx), g.tileSize - 1);
-            const int cy = std::min(static_cast<int>(fy), g.tileSize - 1);
-            const double u = fx - cx, v = fy - cy;
-            const double a = tile->rawAt(cx, cy), b = tile->rawAt(cx + 1, cy), cc = tile->rawAt(cx, cy + 1),
-                         d = tile->rawAt(cx + 1, cy + 1);
-            const double drawn = u >= v ? a + u * (b - a) + v * (d - b) : a + v * (cc - a) + u * (d - cc);
+            const double drawn = surfaceAt(*tile, g.tileSize, step, x - x0, y - y0);
             const double truth = leaf[std::size_t(y) * std::size_t(g.width) + std::size_t(x)];
             const glm::dvec3 p = metric(x, y, truth);
             const glm::dvec4 clip = viewProjection * glm::dvec4(p, 1.0);
