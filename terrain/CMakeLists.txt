@@ -3,7 +3,10 @@ add_library(terrain
   src/CameraPath.cpp
   src/LodSelector.cpp
   src/Process.cpp
+  src/FrameStats.cpp
   src/GeoFrame.cpp
+  src/GpuCachePolicy.cpp
+  src/Image.cpp
   src/StoreFormat.cpp
   src/TileCache.cpp
   src/TileCodec.cpp

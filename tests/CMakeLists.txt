@@ -19,6 +19,7 @@ endfunction()
 parterra_test(terrain_tests
   terrain/CameraPathTest.cpp
   terrain/GeoFrameTest.cpp
+  terrain/GpuCachePolicyTest.cpp
   terrain/LodSelectorTest.cpp
   terrain/StoreFormatTest.cpp
   terrain/TileCacheTest.cpp

@@ -25,23 +25,6 @@ int failWith(const std::string& message) {
   return 1;
 }
 
-// Image error of `a` against the reference `b`, over RGB: RMSE in 8-bit
-// units and PSNR in dB.
-std::pair<double, double> imageError(const terrain::gl::Image& a, const terrain::gl::Image& b) {
-  double sum = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
-    for (int c = 0; c < 3; ++c) {
-      const double d = double(a.rgba[i + c]) - double(b.rgba[i + c]);
-      sum += d * d;
-      ++n;
-    }
-  }
-  const double rmse = std::sqrt(sum / double(std::max<std::size_t>(n, 1)));
-  const double psnr = rmse > 0 ? 20.0 * std::log10(255.0 / rmse) : 99.0;
-  return {rmse, psnr};
-}
-
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) {
     return 0;
@@ -244,7 +227,8 @@ int main(int argc, char** argv) {
         if (r == 0) {
           reference = image;
         }
-        const auto [rmse, psnr] = imageError(image, reference);
+        const terrain::ImageError e = terrain::imageError(image, reference);
+        const double rmse = e.rmse, psnr = e.psnr;
         rows[r].rmse.push_back(rmse);
         rows[r].psnr.push_back(psnr);
         statsFile << "{\"threshold\":" << rows[r].threshold << ",\"path_frame\":" << f << ",\"stats\":" << s.json()

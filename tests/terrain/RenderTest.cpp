@@ -122,24 +122,24 @@ TEST_F(RenderTest, HorizonViewShowsSkyAboveTerrainAndNothingIsWaitedFor) {
   EXPECT_EQ(cold.fetchWaitMs, 0.0);
   gl::Image image;
   s.renderer->renderComplete(camera({0, -50000, 2500}, {0, 50000, 500}), o, &image);
-  // Rows run bottom-up: the bottom row is terrain, the top row sky.
+  // Rows run top first: the bottom row is terrain, the top row sky.
   std::size_t bottomTerrain = 0, topSky = 0;
   for (int x = 0; x < kWidth; ++x) {
-    bottomTerrain += image.depth[std::size_t(x)] > 0 ? 1 : 0;
-    topSky += image.depth[std::size_t(kHeight - 1) * kWidth + x] == 0 ? 1 : 0;
+    bottomTerrain += image.depth[std::size_t(kHeight - 1) * kWidth + x] > 0 ? 1 : 0;
+    topSky += image.depth[std::size_t(x)] == 0 ? 1 : 0;
   }
   EXPECT_EQ(bottomTerrain, std::size_t(kWidth));
   EXPECT_EQ(topSky, std::size_t(kWidth));
   // No background inside the silhouette: every column is terrain from the
   // bottom up to its highest terrain pixel.
   for (int x = 0; x < kWidth; ++x) {
-    int top = -1;
-    for (int y = 0; y < kHeight; ++y) {
+    int top = kHeight;
+    for (int y = kHeight - 1; y >= 0; --y) {
       if (image.depth[std::size_t(y) * kWidth + x] > 0) {
         top = y;
       }
     }
-    for (int y = 0; y < top; ++y) {
+    for (int y = kHeight - 1; y > top; --y) {
       ASSERT_GT(image.depth[std::size_t(y) * kWidth + x], 0.0f) << "crack at column " << x << ", row " << y;
     }
   }
@@ -315,7 +315,7 @@ TEST_F(RenderTest, FarTerrain200KilometresAwayKeepsItsDepthOrder) {
   const int x = kWidth / 2;
   double previous = 0;
   int ordered = 0, rows = 0;
-  for (int y = 0; y < kHeight; ++y) {
+  for (int y = kHeight - 1; y >= 0; --y) { // from the bottom row up
     const float d = image.depth[std::size_t(y) * kWidth + x];
     if (d <= 0) {
       continue;

@@ -15,10 +15,8 @@ Result<void> writePng(const Image& image, const std::string& path) {
     return fail(path + ": no image to write");
   }
   const std::string temp = path + ".partial-" + std::to_string(::getpid());
-  // GL's rows run bottom-up; PNG's top-down.
-  const int stride = image.width * 4;
-  const auto* last = image.rgba.data() + std::size_t(image.height - 1) * stride;
-  if (stbi_write_png(temp.c_str(), image.width, image.height, 4, last, -stride) == 0) {
+  // Images are top row first, as PNG is.
+  if (stbi_write_png(temp.c_str(), image.width, image.height, 4, image.rgba.data(), image.width * 4) == 0) {
     std::error_code ec;
     std::filesystem::remove(temp, ec);
     return fail(path + ": cannot write PNG");

@@ -112,35 +112,13 @@ void main() {
 }
 )";
 
+constexpr float kSky[3] = {0.62f, 0.76f, 0.92f};
+
 double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
 
 } // namespace
-
-std::string FrameStats::json() const {
-  std::ostringstream o;
-  o.precision(6);
-  auto list = [&](const auto& v) {
-    o << "[";
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      o << (i > 0 ? "," : "") << v[i];
-    }
-    o << "]";
-  };
-  o << "{\"frame\":" << frame << ",\"select_ms\":" << selectMs << ",\"fetch_wait_ms\":" << fetchWaitMs
-    << ",\"upload_ms\":" << uploadMs << ",\"draw_ms\":" << drawMs << ",\"readback_ms\":" << readbackMs
-    << ",\"triangles\":" << triangles << ",\"tiles_per_level\":";
-  list(tilesPerLevel);
-  o << ",\"cache_hits\":";
-  list(hits);
-  o << ",\"cache_misses\":";
-  list(misses);
-  o << ",\"bytes_read\":" << bytesRead << ",\"max_screen_error\":" << maxScreenError << ",\"uploads\":" << uploads
-    << ",\"rebuilds\":" << rebuilds << ",\"fetch_pending\":" << fetchPending << ",\"gpu_bytes\":" << gpuBytes
-    << ",\"ram_bytes\":" << ramBytes << "}";
-  return o.str();
-}
 
 TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
     : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()),
@@ -383,23 +361,34 @@ const TerrainRenderer::SharedIndices& TerrainRenderer::indicesFor(int vx, int vy
     g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), indices.data(), GL_STATIC_DRAW);
   }
   g.BindBuffer(GL_ARRAY_BUFFER, 0);
-  gpuBytes_ += bytes; // shared, kept for the renderer's life
+  policy_.chargeShared(bytes); // shared, kept for the renderer's life
   return shapes_.emplace(key, shape).first->second;
 }
 
-void TerrainRenderer::release(GpuTile& t) {
-  gl_.DeleteVertexArrays(1, &t.vao);
-  gl_.DeleteBuffers(1, &t.vbo);
-  gpuBytes_ -= t.bytes;
-  t = GpuTile{};
+void TerrainRenderer::release(const TileKey& key) {
+  if (auto it = gpu_.find(key.code()); it != gpu_.end()) {
+    gl_.DeleteVertexArrays(1, &it->second.vao);
+    gl_.DeleteBuffers(1, &it->second.vbo);
+    gpu_.erase(it);
+  }
+  policy_.erase(key);
+}
+
+bool TerrainRenderer::makeRoom(std::uint64_t need) {
+  const auto victims = policy_.roomFor(need, frameNumber_);
+  if (!victims) {
+    return false;
+  }
+  for (const TileKey& k : *victims) {
+    release(k);
+  }
+  return true;
 }
 
 void TerrainRenderer::upload(const Tile& tile) {
   const Mesh m = buildMesh(tile, residentNeighbours(tile.key));
   const Functions& g = gl_;
-  if (auto old = gpu_.find(tile.key.code()); old != gpu_.end()) {
-    release(old->second); // a rebuild
-  }
+  release(tile.key); // a rebuild replaces the old mesh
   GpuTile t;
   t.missing = m.missing;
   t.indices = &indicesFor(tile.validX, tile.validY);
@@ -423,32 +412,249 @@ void TerrainRenderer::upload(const Tile& tile) {
   g.BindVertexArray(0);
   t.origin = m.origin;
   t.bytes = m.vertices.size() * sizeof(Vertex);
-  t.lastUsed = frameNumber_;
-  gpuBytes_ += t.bytes;
+  policy_.insert(tile.key, t.bytes, frameNumber_);
   gpu_[tile.key.code()] = t;
 }
 
-void TerrainRenderer::evict(std::uint64_t protectFrame, std::uint64_t budget) {
-  while (gpuBytes_ > budget) {
-    auto victim = gpu_.end();
-    for (auto it = gpu_.begin(); it != gpu_.end(); ++it) {
-      if (it->second.lastUsed < protectFrame &&
-          (victim == gpu_.end() || it->second.lastUsed < victim->second.lastUsed)) {
-        victim = it;
+const TerrainRenderer::GpuTile* TerrainRenderer::drawable(const TileKey& key, TileKey& found) const {
+  for (TileKey k = key; k.level >= 0; k = TileKey{k.level - 1, k.x / 2, k.y / 2}) {
+    if (auto it = gpu_.find(k.code()); it != gpu_.end()) {
+      found = k;
+      return &it->second;
+    }
+  }
+  return nullptr;
+}
+
+std::vector<FetchRequest> TerrainRenderer::fetchFor(const std::vector<RenderTile>& tiles) const {
+  std::vector<FetchRequest> fetch;
+  std::unordered_map<std::uint64_t, bool> asked; // ancestors already on the list
+  for (const RenderTile& t : tiles) {
+    if (gpu_.count(t.key.code()) != 0) {
+      continue;
+    }
+    fetch.push_back({t.key, t.screenError});
+    // Ancestors up to the first resident one, coarsest first: one stands in
+    // for many tiles, so it comes before any of them.
+    for (TileKey k{t.key.level - 1, t.key.x / 2, t.key.y / 2}; k.level >= 0; k = {k.level - 1, k.x / 2, k.y / 2}) {
+      if (gpu_.count(k.code()) != 0 || !asked.emplace(k.code(), true).second) {
+        break;
+      }
+      fetch.push_back({k, 1e30 - k.level});
+    }
+  }
+  std::stable_sort(fetch.begin(), fetch.end(),
+                   [](const FetchRequest& a, const FetchRequest& b) { return a.priority > b.priority; });
+  return fetch;
+}
+
+PrepareStats TerrainRenderer::prepare(const std::vector<RenderTile>& draw, const std::vector<FetchRequest>& fetch,
+                                      const RenderOptions& options) {
+  ++frameNumber_;
+  PrepareStats stats;
+  const auto t = std::chrono::steady_clock::now();
+  policy_.setBudget(options.gpuBudgetBytes);
+  for (const RenderTile& rt : draw) {
+    policy_.touch(rt.key, frameNumber_);
+  }
+  std::vector<FetchRequest> toLoad;
+  std::uint64_t uploaded = 0;
+  for (const FetchRequest& f : fetch) {
+    if (gpu_.count(f.key.code()) != 0) {
+      continue;
+    }
+    // Its vertices, and the index buffer of its shape if it is the first of that shape.
+    const int vx = store_.grid().validX(f.key), vy = store_.grid().validY(f.key);
+    const std::uint64_t need =
+        selector_.table().at(f.key).bytes + (shapes_.count(shapeKey(vx, vy)) != 0 ? 0 : indexBytes(vx, vy));
+    if (stats.uploads > 0 && uploaded + need > options.uploadBytesPerFrame) {
+      if (!cache_.resident(f.key)) {
+        toLoad.push_back(f);
+      }
+      continue;
+    }
+    // Room first: evict what this frame does not draw; a tile that still
+    // does not fit waits (its ancestor is drawn), so the budget holds.
+    if (!makeRoom(need)) {
+      continue;
+    }
+    if (auto tile = cache_.get(f.key)) {
+      upload(*tile);
+      ++stats.uploads;
+      uploaded += need;
+    } else {
+      toLoad.push_back(f);
+    }
+  }
+  // Meshes built before a neighbour arrived get its samples for their edge
+  // normals, within what is left of this frame's upload budget (the size of
+  // a mesh does not change, so the GPU budget holds). Neighbours not in the
+  // pool are asked for after everything else, so that a mesh's normals do
+  // not depend on which tiles happened to be loaded before it.
+  std::vector<FetchRequest> neighbours;
+  std::unordered_map<std::uint64_t, bool> asked;
+  for (const RenderTile& rt : draw) {
+    const auto it = gpu_.find(rt.key.code());
+    if (it == gpu_.end() || it->second.missing == 0) {
+      continue;
+    }
+    bool arrived = false;
+    for (int side = 0; side < 4; ++side) {
+      if ((it->second.missing >> side & 1u) == 0) {
+        continue;
+      }
+      const TileKey n = neighbourKey(rt.key, side);
+      if (cache_.resident(n)) {
+        arrived = true;
+      } else if (asked.emplace(n.code(), true).second) {
+        neighbours.push_back({n, -1.0});
       }
     }
-    if (victim == gpu_.end()) {
-      return; // everything left is drawn this frame
+    if (!arrived || (uploaded > 0 && uploaded + it->second.bytes > options.uploadBytesPerFrame)) {
+      continue;
     }
-    release(victim->second);
-    gpu_.erase(victim);
+    if (auto tile = cache_.peek(rt.key)) {
+      uploaded += it->second.bytes;
+      upload(*tile);
+      ++stats.rebuilds;
+    }
   }
+  stats.neighboursPending = neighbours.size();
+  toLoad.insert(toLoad.end(), neighbours.begin(), neighbours.end());
+  cache_.request(consumer_, toLoad);
+  for (const TileKey& k : policy_.overBudget(frameNumber_)) {
+    release(k);
+  }
+  std::size_t pending = 0;
+  for (const FetchRequest& f : fetch) {
+    pending += gpu_.count(f.key.code()) == 0 ? 1 : 0;
+  }
+  stats.fetchPending = pending;
+  stats.uploadMs = msSince(t);
+  return stats;
+}
+
+void TerrainRenderer::clear(const ScreenRect& window) {
+  const Functions& g = gl_;
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  g.Viewport(0, 0, width_, height_);
+  g.Enable(GL_SCISSOR_TEST);
+  g.Scissor(window.x0, height_ - window.y1, window.x1 - window.x0, window.y1 - window.y0);
+  g.ClearColor(kSky[0], kSky[1], kSky[2], 1.0f);
+  g.ClearDepth(0.0);
+  g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  g.Disable(GL_SCISSOR_TEST);
+}
+
+DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTile>& tiles, const ScreenRect& window,
+                                const RenderOptions& options) {
+  DrawStats stats;
+  const auto t = std::chrono::steady_clock::now();
+  const Functions& g = gl_;
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  g.Viewport(0, 0, width_, height_);
+  g.Enable(GL_SCISSOR_TEST);
+  g.Scissor(window.x0, height_ - window.y1, window.x1 - window.x0, window.y1 - window.y0);
+  g.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+  g.Enable(GL_DEPTH_TEST);
+  g.DepthFunc(GL_GREATER);
+  // Back faces (slopes turned away, the underside) are culled: the surface
+  // seen from above winds as the store's rows and columns do in metres.
+  g.Enable(GL_CULL_FACE);
+  g.CullFace(GL_BACK);
+  g.FrontFace(frontFace_);
+  g.PolygonMode(GL_FRONT_AND_BACK, options.wireframe ? GL_LINE : GL_FILL);
+  g.UseProgram(program_);
+  const auto& m = store_.manifest();
+  g.Uniform1f(uMinH_, m.levelStats.empty() ? 0.0f : m.levelStats.front().minHeight);
+  g.Uniform1f(uMaxH_, m.levelStats.empty() ? 1.0f : m.levelStats.front().maxHeight);
+  g.Uniform1i(uFlags_, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
+  g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
+  const glm::dmat4 viewProjection = camera.projection() * camera.view();
+  const TileGrid& grid = store_.grid();
+  for (const RenderTile& rt : tiles) {
+    TileKey key;
+    const GpuTile* tile = drawable(rt.key, key);
+    if (tile == nullptr) {
+      ++stats.missing;
+      continue;
+    }
+    // In double: the translation to the tile's centre is exact here, and
+    // only the small tile-relative offsets go through float.
+    const glm::mat4 mvp = glm::mat4(viewProjection * glm::translate(glm::dmat4(1.0), tile->origin));
+    g.UniformMatrix4fv(uMvp_, 1, GL_FALSE, glm::value_ptr(mvp));
+    g.Uniform1i(uLevel_, key.level);
+    g.Uniform3f(uGrid_, float(tile->validX), float(tile->validY), float(grid.tileSize));
+    g.BindVertexArray(tile->vao);
+    ++stats.tiles;
+    if (key == rt.key) {
+      g.DrawElements(GL_TRIANGLES, tile->indices->count, tile->indices->type, nullptr);
+      stats.triangles += selector_.table().at(key).triangles;
+      continue;
+    }
+    // The ancestor's cells over the tile's area: a run of cells per row of
+    // its grid (cells come row by row, two triangles each, before the skirt).
+    ++stats.substitutions;
+    // In leaf samples: the tile's span over the ancestor's cells, rounded out.
+    const std::int64_t stepA = grid.step(key.level), span = std::int64_t{grid.tileSize} * grid.step(rt.key.level);
+    const std::int64_t dx = grid.leafX(rt.key) - grid.leafX(key), dy = grid.leafY(rt.key) - grid.leafY(key);
+    const int i0 = int(dx / stepA), j0 = int(dy / stepA);
+    const int i1 = std::min(int(TileGrid::ceilDiv(dx + span, stepA)), tile->validX - 1);
+    const int j1 = std::min(int(TileGrid::ceilDiv(dy + span, stepA)), tile->validY - 1);
+    const std::size_t indexSize = tile->indices->type == GL_UNSIGNED_SHORT ? 2 : 4;
+    for (int j = j0; j < j1 && i0 < i1; ++j) {
+      const std::size_t first = 6 * (std::size_t(j) * std::size_t(tile->validX - 1) + std::size_t(i0));
+      g.DrawElements(GL_TRIANGLES, 6 * (i1 - i0), tile->indices->type,
+                     reinterpret_cast<const void*>(first * indexSize));
+      stats.triangles += 2 * (i1 - i0);
+    }
+  }
+  g.BindVertexArray(0);
+  g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  g.Disable(GL_CULL_FACE); // left as found: a window's own drawing follows
+  g.Disable(GL_SCISSOR_TEST);
+  g.Finish();
+  stats.drawMs = msSince(t);
+  return stats;
+}
+
+Image TerrainRenderer::readBack(const ScreenRect& rect, bool depth) const {
+  Image out;
+  const ScreenRect r{std::clamp(rect.x0, 0, width_), std::clamp(rect.y0, 0, height_), std::clamp(rect.x1, 0, width_),
+                     std::clamp(rect.y1, 0, height_)};
+  if (r.empty()) {
+    return out;
+  }
+  out.width = r.x1 - r.x0;
+  out.height = r.y1 - r.y0;
+  const Functions& g = gl_;
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  g.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  g.ReadBuffer(GL_COLOR_ATTACHMENT0);
+  // GL's rows run bottom-up: read, then flip into top-row-first order.
+  const int glY = height_ - r.y1;
+  std::vector<std::uint8_t> rows(out.pixels() * 4);
+  g.ReadPixels(r.x0, glY, out.width, out.height, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
+  out.rgba.resize(rows.size());
+  const std::size_t stride = std::size_t(out.width) * 4;
+  for (int j = 0; j < out.height; ++j) {
+    std::copy_n(rows.data() + std::size_t(out.height - 1 - j) * stride, stride,
+                out.rgba.data() + std::size_t(j) * stride);
+  }
+  if (depth) {
+    std::vector<float> d(out.pixels());
+    g.ReadPixels(r.x0, glY, out.width, out.height, GL_DEPTH_COMPONENT, GL_FLOAT, d.data());
+    out.depth.resize(d.size());
+    const auto w = std::size_t(out.width);
+    for (int j = 0; j < out.height; ++j) {
+      std::copy_n(d.data() + std::size_t(out.height - 1 - j) * w, w, out.depth.data() + std::size_t(j) * w);
+    }
+  }
+  return out;
 }
 
 FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& options, Image* out) {
-  ++frameNumber_;
   FrameStats stats;
-  stats.frame = static_cast<int>(frameNumber_);
   auto t = std::chrono::steady_clock::now();
   // The rendering set must fit the GPU cache with room to spare: while a
   // drawn parent waits for its children, both are on the GPU. Three
@@ -465,135 +671,31 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   const RenderingSet& set = lastSet_;
   stats.selectMs = msSince(t);
 
-  t = std::chrono::steady_clock::now();
-  for (const RenderTile& rt : set.tiles) {
-    if (auto it = gpu_.find(rt.key.code()); it != gpu_.end()) {
-      it->second.lastUsed = frameNumber_;
-    }
-  }
-  std::vector<FetchRequest> toLoad;
-  std::uint64_t uploaded = 0;
-  for (const FetchRequest& f : set.fetch) {
-    if (gpu_.count(f.key.code()) != 0) {
-      continue;
-    }
-    // Its vertices, and the index buffer of its shape if it is the first of that shape.
-    const int vx = store_.grid().validX(f.key), vy = store_.grid().validY(f.key);
-    const std::uint64_t need =
-        selector_.table().at(f.key).bytes + (shapes_.count(shapeKey(vx, vy)) != 0 ? 0 : indexBytes(vx, vy));
-    if (stats.uploads > 0 && uploaded + need > options.uploadBytesPerFrame) {
-      if (!cache_.resident(f.key)) {
-        toLoad.push_back(f);
-      }
-      continue;
-    }
-    // Room first: evict what this frame does not draw; a tile that still
-    // does not fit waits (its ancestor is drawn), so the budget holds.
-    if (gpuBytes_ + need > options.gpuBudgetBytes) {
-      evict(frameNumber_, options.gpuBudgetBytes > need ? options.gpuBudgetBytes - need : 0);
-      if (gpuBytes_ + need > options.gpuBudgetBytes) {
-        continue;
-      }
-    }
-    if (auto tile = cache_.get(f.key)) {
-      upload(*tile);
-      gpu_[f.key.code()].lastUsed = frameNumber_;
-      ++stats.uploads;
-      uploaded += need;
-    } else {
-      toLoad.push_back(f);
-    }
-  }
-  // Meshes built before a neighbour arrived get its samples for their edge
-  // normals, within what is left of this frame's upload budget (the size of
-  // a mesh does not change, so the GPU budget holds).
-  for (const RenderTile& rt : set.tiles) {
-    const auto it = gpu_.find(rt.key.code());
-    if (it == gpu_.end() || it->second.missing == 0) {
-      continue;
-    }
-    if (uploaded > 0 && uploaded + it->second.bytes > options.uploadBytesPerFrame) {
-      break;
-    }
-    bool arrived = false;
-    for (int side = 0; side < 4 && !arrived; ++side) {
-      arrived = (it->second.missing >> side & 1u) != 0 && cache_.resident(neighbourKey(rt.key, side));
-    }
-    if (!arrived) {
-      continue;
-    }
-    if (auto tile = cache_.peek(rt.key)) {
-      uploaded += it->second.bytes;
-      upload(*tile);
-      gpu_[rt.key.code()].lastUsed = frameNumber_;
-      ++stats.rebuilds;
-    }
-  }
-  cache_.request(consumer_, toLoad);
-  evict(frameNumber_, options.gpuBudgetBytes);
-  stats.uploadMs = msSince(t);
-  stats.fetchPending = set.fetch.size() - std::size_t(stats.uploads);
+  const PrepareStats p = prepare(set.tiles, set.fetch, options);
+  lastNeighboursPending_ = p.neighboursPending;
+  stats.frame = static_cast<int>(frameNumber_);
+  stats.uploadMs = p.uploadMs;
+  stats.uploads = p.uploads;
+  stats.rebuilds = p.rebuilds;
+  stats.fetchPending = p.fetchPending;
 
+  const ScreenRect full{0, 0, width_, height_};
   t = std::chrono::steady_clock::now();
-  const Functions& g = gl_;
-  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  g.Viewport(0, 0, width_, height_);
-  g.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
-  g.Enable(GL_DEPTH_TEST);
-  g.DepthFunc(GL_GREATER);
-  // Back faces (slopes turned away, the underside) are culled: the surface
-  // seen from above winds as the store's rows and columns do in metres.
-  g.Enable(GL_CULL_FACE);
-  g.CullFace(GL_BACK);
-  g.FrontFace(frontFace_);
-  g.ClearColor(0.62f, 0.76f, 0.92f, 1.0f);
-  g.ClearDepth(0.0);
-  g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  g.PolygonMode(GL_FRONT_AND_BACK, options.wireframe ? GL_LINE : GL_FILL);
-  g.UseProgram(program_);
-  const auto& m = store_.manifest();
-  g.Uniform1f(uMinH_, m.levelStats.empty() ? 0.0f : m.levelStats.front().minHeight);
-  g.Uniform1f(uMaxH_, m.levelStats.empty() ? 1.0f : m.levelStats.front().maxHeight);
-  g.Uniform1i(uFlags_, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
-  g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
-  const glm::dmat4 viewProjection = camera.projection() * camera.view();
-  for (const RenderTile& rt : set.tiles) {
-    const auto found = gpu_.find(rt.key.code());
-    if (found == gpu_.end()) {
-      continue; // a frozen set's tile that has been evicted since
-    }
-    const GpuTile& tile = found->second;
-    // In double: the translation to the tile's centre is exact here, and
-    // only the small tile-relative offsets go through float.
-    const glm::mat4 mvp = glm::mat4(viewProjection * glm::translate(glm::dmat4(1.0), tile.origin));
-    g.UniformMatrix4fv(uMvp_, 1, GL_FALSE, glm::value_ptr(mvp));
-    g.Uniform1i(uLevel_, rt.key.level);
-    g.Uniform3f(uGrid_, float(tile.validX), float(tile.validY), float(store_.grid().tileSize));
-    g.BindVertexArray(tile.vao);
-    g.DrawElements(GL_TRIANGLES, tile.indices->count, tile.indices->type, nullptr);
-  }
-  g.BindVertexArray(0);
-  g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
-  g.Disable(GL_CULL_FACE); // left as found: a window's own drawing follows
-  g.Finish();
-  stats.drawMs = msSince(t);
+  clear(full);
+  stats.clearMs = msSince(t);
+  const DrawStats d = draw(camera, set.tiles, full, options);
+  stats.drawMs = d.drawMs;
+  stats.tiles = d.tiles;
+  stats.substitutions = d.substitutions;
+  stats.missing = d.missing;
 
   t = std::chrono::steady_clock::now();
   if (out != nullptr) {
-    out->width = width_;
-    out->height = height_;
-    out->rgba.resize(std::size_t(width_) * height_ * 4);
-    g.PixelStorei(GL_PACK_ALIGNMENT, 1);
-    g.ReadBuffer(GL_COLOR_ATTACHMENT0);
-    g.ReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, out->rgba.data());
-    if (options.readDepth) {
-      out->depth.resize(std::size_t(width_) * height_);
-      g.ReadPixels(0, 0, width_, height_, GL_DEPTH_COMPONENT, GL_FLOAT, out->depth.data());
-    }
+    *out = readBack(full, options.readDepth);
   }
   stats.readbackMs = msSince(t);
 
-  stats.triangles = set.triangles;
+  stats.triangles = d.triangles;
   stats.tilesPerLevel = set.tilesPerLevel;
   stats.maxScreenError = set.maxScreenError;
   const CacheStats now = cache_.stats();
@@ -605,7 +707,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   }
   stats.bytesRead = now.bytesRead - lastStats_.bytesRead;
   lastStats_ = now;
-  stats.gpuBytes = gpuBytes_;
+  stats.gpuBytes = policy_.bytes();
   stats.ramBytes = cache_.residentBytes();
   return stats;
 }
@@ -623,7 +725,7 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
   for (int i = 0; i < maxFrames; ++i) {
     const CacheStats before = cache_.stats();
     const FrameStats s = render(camera, options, nullptr);
-    if (s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0) {
+    if (s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0 && lastNeighboursPending_ == 0) {
       break;
     }
     const auto t = std::chrono::steady_clock::now();

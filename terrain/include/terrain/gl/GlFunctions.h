@@ -16,6 +16,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLGETSTRINGPROC, GetString)                                                                                     \
   X(PFNGLGETERRORPROC, GetError)                                                                                       \
   X(PFNGLVIEWPORTPROC, Viewport)                                                                                       \
+  X(PFNGLSCISSORPROC, Scissor)                                                                                         \
   X(PFNGLCLEARCOLORPROC, ClearColor)                                                                                   \
   X(PFNGLCLEARDEPTHPROC, ClearDepth)                                                                                   \
   X(PFNGLCLEARPROC, Clear)                                                                                             \

@@ -20,7 +20,10 @@
 // vertices allow. One thread (the context's) uses a renderer.
 
 #include <terrain/Camera.h>
+#include <terrain/FrameStats.h>
 #include <terrain/GeoFrame.h>
+#include <terrain/GpuCachePolicy.h>
+#include <terrain/Image.h>
 #include <terrain/LodSelector.h>
 #include <terrain/Result.h>
 #include <terrain/TileCache.h>
@@ -47,33 +50,25 @@ struct RenderOptions {
   bool freezeSelection = false; // draw the previous frame's rendering set again (inspect LOD and culling)
 };
 
-struct Image {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> rgba; // bottom row first, as GL reads it
-  std::vector<float> depth;       // reversed-Z: 1 near, 0 at infinity and for the sky
+using terrain::FrameStats;
+using terrain::Image;
+
+// What prepare() did: the GPU side of a frame.
+struct PrepareStats {
+  double uploadMs = 0;
+  int uploads = 0;                   // meshes uploaded
+  int rebuilds = 0;                  // meshes rebuilt with a neighbour's samples
+  std::size_t fetchPending = 0;      // wanted tiles not on the GPU after this frame's uploads
+  std::size_t neighboursPending = 0; // same-level neighbours asked for, for normals across borders
 };
 
-// One frame's statistics (one JSON line each in parterra-render's output).
-struct FrameStats {
-  int frame = 0;
-  double selectMs = 0;
-  double fetchWaitMs = 0; // time spent waiting for tiles (only renderComplete waits)
-  double uploadMs = 0;
+// What draw() drew.
+struct DrawStats {
   double drawMs = 0;
-  double readbackMs = 0;
   std::int64_t triangles = 0;
-  std::vector<int> tilesPerLevel;
-  std::vector<std::int64_t> hits; // RAM pool, this frame, per level
-  std::vector<std::int64_t> misses;
-  std::uint64_t bytesRead = 0; // store bytes read by the loaders this frame
-  double maxScreenError = 0;
-  int uploads = 0;              // tiles uploaded this frame
-  int rebuilds = 0;             // meshes rebuilt with a neighbour's samples for their edge normals
-  std::size_t fetchPending = 0; // tiles wanted but not yet on the GPU
-  std::uint64_t gpuBytes = 0;
-  std::uint64_t ramBytes = 0;
-  std::string json() const;
+  int tiles = 0;         // tiles drawn, substitutes included
+  int substitutions = 0; // tiles drawn from a resident ancestor's sub-grid
+  int missing = 0;       // tiles with no resident ancestor at all (not drawn)
 };
 
 class TerrainRenderer {
@@ -84,7 +79,40 @@ public:
   TerrainRenderer(const TerrainRenderer&) = delete;
   TerrainRenderer& operator=(const TerrainRenderer&) = delete;
 
+  // One frame on one rank, the composition of the stages below: select
+  // against what the GPU holds (the set is clamped to 3/4 of the GPU budget
+  // so that parents and arriving children fit together), prepare, clear,
+  // draw the whole viewport, read back.
   FrameStats render(const Camera& camera, const RenderOptions& options, Image* out = nullptr);
+
+  // The stages, for callers that split a frame (the parallel frame loop).
+  // prepare() starts a frame: the `draw` tiles are marked as drawn in it
+  // (never evicted during it), at most `uploadBytesPerFrame` of `fetch`
+  // (highest priority first) that the RAM pool holds go to the GPU, meshes
+  // whose neighbours arrived are rebuilt, and the rest of `fetch`, with the
+  // same-level neighbours that drawn meshes still lack, is handed to the
+  // pool's loaders. It never waits for the disk.
+  PrepareStats prepare(const std::vector<RenderTile>& draw, const std::vector<FetchRequest>& fetch,
+                       const RenderOptions& options);
+  // What to fetch to draw `tiles` exactly: each tile not on the GPU (by its
+  // screen error) and, ahead of them, the coarsest missing ancestors, so
+  // that something can stand in meanwhile.
+  std::vector<FetchRequest> fetchFor(const std::vector<RenderTile>& tiles) const;
+  // Clears `window` (colour to the sky, depth to 0: infinitely far).
+  void clear(const ScreenRect& window);
+  // Draws `tiles` into `window` of the full viewport (scissored: the full
+  // camera's projection, so a window's pixels are exactly the full frame's).
+  // A tile not on the GPU is drawn from its nearest resident ancestor,
+  // restricted to the tile's area (a sub-grid of the ancestor's mesh), so
+  // shares of a rendering set never overlap and nothing is left out.
+  DrawStats draw(const Camera& camera, const std::vector<RenderTile>& tiles, const ScreenRect& window,
+                 const RenderOptions& options);
+  // Reads `rect` of the frame back: colour, and depth if asked; top row first.
+  Image readBack(const ScreenRect& rect, bool depth) const;
+  const GpuCachePolicy& gpuCache() const { return policy_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+
   // Renders until everything the view wants is on the GPU (reference
   // renderings, tests), then once more; the wait is in fetchWaitMs.
   FrameStats renderComplete(const Camera& camera, const RenderOptions& options, Image* out = nullptr,
@@ -93,7 +121,7 @@ public:
   const LodSelector& selector() const { return selector_; }
   // Copies the last frame into `framebuffer` (0: a window's), scaled to w x h.
   void blitTo(std::uint32_t framebuffer, int w, int h) const;
-  std::uint64_t gpuBytes() const { return gpuBytes_; }
+  std::uint64_t gpuBytes() const { return policy_.bytes(); }
   // Tile-relative vertex positions of a tile as the renderer uploads them
   // (origin in double, offsets in float); for precision tests.
   struct Vertex {
@@ -141,12 +169,14 @@ private:
     unsigned missing = 0; // Mesh::missing: rebuilt once those neighbours are resident
     glm::dvec3 origin{0.0};
     std::uint64_t bytes = 0;
-    std::uint64_t lastUsed = 0;
   };
   Neighbours residentNeighbours(const TileKey& key) const;
   void upload(const Tile& tile);
-  void release(GpuTile& t);
-  void evict(std::uint64_t protectFrame, std::uint64_t budget);
+  void release(const TileKey& key);
+  // Makes room for `need` more bytes without evicting this frame's tiles; false if it cannot.
+  bool makeRoom(std::uint64_t need);
+  // The tile, or its nearest ancestor, on the GPU (nullptr: none).
+  const GpuTile* drawable(const TileKey& key, TileKey& found) const;
 
   const Functions& gl_;
   const TileStore& store_;
@@ -160,10 +190,11 @@ private:
   std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uSun_ = -1, uGrid_ = -1;
   std::unordered_map<std::uint64_t, GpuTile> gpu_;
   std::unordered_map<std::uint64_t, SharedIndices> shapes_; // by vx << 32 | vy; never evicted
-  std::uint64_t gpuBytes_ = 0;
+  GpuCachePolicy policy_{1ull << 30};
   std::uint64_t frameNumber_ = 0;
   CacheStats lastStats_;
   RenderingSet lastSet_;
+  std::size_t lastNeighboursPending_ = 0;
   bool haveLastSet_ = false;
 };
 

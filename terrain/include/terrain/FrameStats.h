@@ -1,0 +1,53 @@
+#pragma once
+// One frame's statistics on one rank: one JSON line each (stats.jsonl).
+//
+// Stage names are the thesis's (ch. 4-5): clear, draw, readback, compress,
+// transmit, wait, decompress, composite, assemble; before them select,
+// upload (GPU uploads and the fetch hand-off) and fetch_wait (only when a
+// frame waits for its tiles). On one rank the compositing stages are 0.
+// Times are milliseconds; `virtual_frame_ms` is the frame time N one-core
+// nodes on the modelled network would see (parallel runs only).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace terrain {
+
+struct FrameStats {
+  int frame = 0;
+  int rank = 0;
+  double selectMs = 0;
+  double fetchWaitMs = 0; // time spent waiting for tiles (only complete renders wait)
+  double uploadMs = 0;
+  double clearMs = 0;
+  double drawMs = 0;
+  double readbackMs = 0;
+  double compressMs = 0;
+  double transmitMs = 0;
+  double waitMs = 0;
+  double decompressMs = 0;
+  double compositeMs = 0;
+  double assembleMs = 0;
+  double frameMs = 0;        // wall time of the whole frame on this rank
+  double virtualFrameMs = 0; // modelled cluster frame time (rank 0 of a parallel run)
+  std::uint64_t bytesSent = 0;
+  std::uint64_t bytesReceived = 0;
+  std::int64_t triangles = 0; // drawn by this rank
+  int tiles = 0;              // drawn by this rank (substitutes included)
+  int substitutions = 0;      // tiles drawn from a resident ancestor's sub-grid
+  int missing = 0;            // tiles with nothing resident to draw them from
+  std::vector<int> tilesPerLevel;
+  std::vector<std::int64_t> hits; // RAM pool, this frame, per level
+  std::vector<std::int64_t> misses;
+  std::uint64_t bytesRead = 0; // store bytes read by the loaders this frame
+  double maxScreenError = 0;
+  int uploads = 0;              // tiles uploaded this frame
+  int rebuilds = 0;             // meshes rebuilt with a neighbour's samples for their edge normals
+  std::size_t fetchPending = 0; // tiles wanted but not yet on the GPU
+  std::uint64_t gpuBytes = 0;
+  std::uint64_t ramBytes = 0;
+  std::string json() const;
+};
+
+} // namespace terrain

@@ -1,0 +1,44 @@
+#include <terrain/FrameStats.h>
+
+#include <nlohmann/json.hpp>
+
+namespace terrain {
+
+std::string FrameStats::json() const {
+  nlohmann::ordered_json j;
+  j["frame"] = frame;
+  j["rank"] = rank;
+  j["select_ms"] = selectMs;
+  j["fetch_wait_ms"] = fetchWaitMs;
+  j["upload_ms"] = uploadMs;
+  j["clear_ms"] = clearMs;
+  j["draw_ms"] = drawMs;
+  j["readback_ms"] = readbackMs;
+  j["compress_ms"] = compressMs;
+  j["transmit_ms"] = transmitMs;
+  j["wait_ms"] = waitMs;
+  j["decompress_ms"] = decompressMs;
+  j["composite_ms"] = compositeMs;
+  j["assemble_ms"] = assembleMs;
+  j["frame_ms"] = frameMs;
+  j["virtual_frame_ms"] = virtualFrameMs;
+  j["bytes_sent"] = bytesSent;
+  j["bytes_received"] = bytesReceived;
+  j["triangles"] = triangles;
+  j["tiles"] = tiles;
+  j["substitutions"] = substitutions;
+  j["missing"] = missing;
+  j["tiles_per_level"] = tilesPerLevel;
+  j["cache_hits"] = hits;
+  j["cache_misses"] = misses;
+  j["bytes_read"] = bytesRead;
+  j["max_screen_error"] = maxScreenError;
+  j["uploads"] = uploads;
+  j["rebuilds"] = rebuilds;
+  j["fetch_pending"] = fetchPending;
+  j["gpu_bytes"] = gpuBytes;
+  j["ram_bytes"] = ramBytes;
+  return j.dump();
+}
+
+} // namespace terrain
