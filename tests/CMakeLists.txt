@@ -18,6 +18,7 @@ endfunction()
 
 parterra_test(terrain_tests
   terrain/CameraPathTest.cpp
+  terrain/CameraTest.cpp
   terrain/GeoFrameTest.cpp
   terrain/GpuCachePolicyTest.cpp
   terrain/LodSelectorTest.cpp

@@ -54,11 +54,27 @@ glm::dmat4 Camera::projection() const {
   return p;
 }
 
+glm::dmat4 Camera::projection(const ScreenRect& window) const {
+  // Scale and shift clip space so the window's NDC range maps to [-1, 1].
+  const double W = width, H = height;
+  const double l = 2.0 * window.x0 / W - 1.0, r = 2.0 * window.x1 / W - 1.0;
+  const double t = 1.0 - 2.0 * window.y0 / H, b = 1.0 - 2.0 * window.y1 / H;
+  glm::dmat4 crop(1.0);
+  crop[0][0] = 2.0 / (r - l);
+  crop[1][1] = 2.0 / (t - b);
+  crop[3][0] = -(r + l) / (r - l);
+  crop[3][1] = -(t + b) / (t - b);
+  return crop * projection();
+}
+
 double Camera::pixelsPerMetre(double distance) const {
   return double(height) / (2.0 * std::max(distance, nearPlane) * std::tan(0.5 * fovY));
 }
 
-Frustum::Frustum(const Camera& camera) : camera_(camera), viewProjection_(camera.projection() * camera.view()) {
+Frustum::Frustum(const Camera& camera) : Frustum(camera, ScreenRect{0, 0, camera.width, camera.height}) {}
+
+Frustum::Frustum(const Camera& camera, const ScreenRect& window)
+    : camera_(camera), viewProjection_(camera.projection() * camera.view()) {
   const glm::dvec3 f = camera.forward(), r = camera.right(), u = camera.trueUp();
   const double tanY = std::tan(0.5 * camera.fovY);
   const double tanX = tanY * double(camera.width) / double(camera.height);
@@ -66,10 +82,14 @@ Frustum::Frustum(const Camera& camera) : camera_(camera), viewProjection_(camera
     const glm::dvec3 unit = glm::normalize(n);
     return glm::dvec4(unit, -glm::dot(unit, camera.position));
   };
-  planes_[0] = plane(f * tanX + r);
-  planes_[1] = plane(f * tanX - r);
-  planes_[2] = plane(f * tanY + u);
-  planes_[3] = plane(f * tanY - u);
+  // The window's edges in normalised device coordinates; a ray's direction
+  // is f + r tanX x + u tanY y, inside when left <= x <= right, bottom <= y <= top.
+  const double left = 2.0 * window.x0 / camera.width - 1.0, right = 2.0 * window.x1 / camera.width - 1.0;
+  const double top = 1.0 - 2.0 * window.y0 / camera.height, bottom = 1.0 - 2.0 * window.y1 / camera.height;
+  planes_[0] = plane(r - f * (tanX * left));
+  planes_[1] = plane(f * (tanX * right) - r);
+  planes_[2] = plane(u - f * (tanY * bottom));
+  planes_[3] = plane(f * (tanY * top) - u);
   planes_[4] = glm::dvec4(f, -glm::dot(f, camera.position) - camera.nearPlane);
 }
 

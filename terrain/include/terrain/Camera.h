@@ -47,6 +47,12 @@ struct Camera {
   glm::dmat4 view() const;
   // Reversed-Z, infinite far plane, depth in [0, 1].
   glm::dmat4 projection() const;
+  // The off-axis projection of `window`, a pixel rectangle of the full
+  // viewport, onto a framebuffer of the window's size: the same rays as the
+  // full projection's through those pixels. (The renderer draws a window
+  // with the full projection and a scissor instead, which is pixel-exact;
+  // this is for callers with a window-sized framebuffer.)
+  glm::dmat4 projection(const ScreenRect& window) const;
   // Pixels per metre of error at distance d, per the viewport height and fov.
   double pixelsPerMetre(double distance) const;
 };
@@ -56,6 +62,11 @@ struct Camera {
 class Frustum {
 public:
   explicit Frustum(const Camera& camera);
+  // The frustum of the rays through `window`, a pixel rectangle of the
+  // camera's full viewport (a sort-first strip): culling against it keeps
+  // what can cover the window's pixels. Level of detail still uses the full
+  // viewport (Camera::pixelsPerMetre), so it agrees across windows.
+  Frustum(const Camera& camera, const ScreenRect& window);
   // False only when the box lies wholly outside one plane (conservative).
   bool intersects(const Box& box) const;
   // The box's screen rectangle, clamped to the viewport; the whole viewport
