@@ -38,6 +38,8 @@ pkg_check_modules(GEOLIB REQUIRED IMPORTED_TARGET geographiclib)
 
 add_subdirectory(terrain)
 add_subdirectory(data-tools)
+find_package(MPI COMPONENTS CXX REQUIRED)
+add_subdirectory(parallel)
 
 if(PARTERRA_BUILD_TESTS)
   enable_testing()

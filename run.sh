@@ -3,7 +3,9 @@
 # through GDAL, tile it into a quadtree LOD store (summary, verify, relief
 # overview), fly the Turn path over it offscreen (OSMesa), and leave the
 # frames, an MP4 of them, the per-frame statistics and the speed-against-error
-# table and plot in one folder, whose path it prints.
+# table and plot in one folder, whose path it prints; then flies the same
+# Turn on 2 MPI ranks in sort-first and sort-last and prints frames per
+# second (wall and virtual cluster) and the image difference against 1 rank.
 #   PARTERRA_OUT (out/run)  PARTERRA_SIZE (4097)  PARTERRA_FRAMES (48)
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -34,4 +36,20 @@ echo "== Speed against error (Turn path, 4 frames)"
 "$render" "$out/default.store" --path turn --frames 4 --size 1280x1024 --thresholds 0.5,1,2,4,8 \
   -o "$out/speed-vs-error" | tee "$out/speed-vs-error.md"
 /usr/bin/python3 scenarios/plot-speed-error.py "$out/speed-vs-error/speed-vs-error.csv" "$out/speed-vs-error.png"
+
+# The product's heart: the same Turn on 2 MPI ranks, sort-first (vertical
+# strips) and sort-last (data ranges over the rendering set, depth
+# compositing), against one rank; tiles resident so the frames compare.
+pframes=${PARTERRA_PARALLEL_FRAMES:-12}
+echo "== Turn on 1 and 2 ranks, $pframes frames at 1280x1024, 1 px, tiles resident"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+rm -rf "$out/parallel"
+"$render" "$out/default.store" --path turn --frames "$pframes" --size 1280x1024 --threshold 1 --complete \
+  -o "$out/parallel/1-rank"
+for config in 2-rank.sort-first 2-rank.sort-last.ds; do
+  mpirun -n 2 "$render" "$out/default.store" --config "configs/$config.toml" --path turn --frames "$pframes" \
+    --size 1280x1024 --threshold 1 --complete -o "$out/parallel/$config" --compare-to "$out/parallel/1-rank"
+done
+/usr/bin/python3 scenarios/parallel-table.py "$out/parallel/1-rank" "sort-first=$out/parallel/2-rank.sort-first" \
+  "sort-last, direct send=$out/parallel/2-rank.sort-last.ds" | tee "$out/parallel.md"
 echo "parterra: output in $(cd "$out" && pwd)"

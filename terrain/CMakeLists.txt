@@ -39,7 +39,7 @@ target_link_libraries(terrain_osmesa PUBLIC terrain_gl PRIVATE PkgConfig::OSMESA
 
 add_executable(parterra-render tools/parterra_render.cpp)
 parterra_target(parterra-render)
-target_link_libraries(parterra-render PRIVATE terrain_osmesa CLI11::CLI11)
+target_link_libraries(parterra-render PRIVATE terrain_osmesa parallel_render parallel_mpi CLI11::CLI11)
 
 find_package(glfw3 REQUIRED)
 add_executable(parterra-view tools/parterra_view.cpp)

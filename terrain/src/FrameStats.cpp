@@ -33,6 +33,7 @@ std::string FrameStats::json() const {
   j["cache_misses"] = misses;
   j["bytes_read"] = bytesRead;
   j["max_screen_error"] = maxScreenError;
+  j["set_hash"] = setHash;
   j["uploads"] = uploads;
   j["rebuilds"] = rebuilds;
   j["fetch_pending"] = fetchPending;

@@ -9,20 +9,56 @@
 #include <terrain/gl/OffscreenContext.h>
 #include <terrain/gl/TerrainRenderer.h>
 
+#include <parallel/MpiCommunicator.h>
+#include <parallel/RunConfig.h>
+#include <parallel/render/ParallelFlight.h>
+
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <new>
+#include <optional>
 
 namespace {
 
+int rank = 0;  // this process's MPI rank (0 without mpirun)
+int ranks = 1; // ranks launched
+
+// An error every rank meets alike (bad flags, a bad configuration): said once, by rank 0.
 int failWith(const std::string& message) {
-  std::fprintf(stderr, "parterra-render: error: %s\n", message.c_str());
+  if (rank == 0) {
+    std::fprintf(stderr, "parterra-render: error: %s\n", message.c_str());
+  }
   return 1;
+}
+
+// Collective: whether every rank succeeded at a step; rank 0 names each
+// rank that did not and why (`error` empty: this rank succeeded).
+bool everyRankOk(parallel::Communicator* comm, const std::string& error) {
+  if (comm == nullptr) {
+    if (!error.empty()) {
+      failWith(error);
+    }
+    return error.empty();
+  }
+  std::vector<std::byte> mine(error.size());
+  std::memcpy(mine.data(), error.data(), error.size());
+  const auto all = comm->gather(std::move(mine), 0);
+  const bool ok = comm->allOk(error.empty());
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    if (!all[k].empty()) {
+      const std::string text(reinterpret_cast<const char*>(all[k].data()), all[k].size());
+      std::fprintf(stderr, "parterra-render: error: rank %zu: %s\n", k, text.c_str());
+    }
+  }
+  return ok;
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -43,11 +79,10 @@ double median(std::vector<double> v) {
 
 } // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv, parallel::Communicator* comm) {
   CLI::App app{"parterra-render: render a camera path over a tile store offscreen, writing PNG frames and "
                "per-frame statistics (JSON lines)."};
-  std::string storePath, pathName = "turn", outDir = "render-out", size = "1280x1024", ramBudget = "512M",
-                         gpuBudget = "1G", storage = "none";
+  std::string storePath, pathName = "turn", outDir = "render-out";
   int frames = 60, every = 1;
   double threshold = 1.0;
   bool lodColours = false, bounds = false, wireframe = false, complete = false, dropCache = false;
@@ -68,58 +103,99 @@ int main(int argc, char** argv) {
         throw CLI::Success();
       },
       "Print a built-in path (turn, zoom, flyover) as a keyframe file, to edit and fly with --path, and exit");
-  app.add_option("--frames", frames, "Frames along the path")->capture_default_str();
-  app.add_option("--size", size, "Viewport, WIDTHxHEIGHT")->capture_default_str();
-  app.add_option("--threshold", threshold, "Screen-space error threshold, pixels")->capture_default_str();
-  app.add_option("--triangle-budget", triangleBudget, "Most triangles per frame (0: no limit)");
-  app.add_option("--ram-budget", ramBudget, "RAM pool budget, e.g. 512M")->capture_default_str();
-  app.add_option("--gpu-budget", gpuBudget, "GPU cache budget, e.g. 1G")->capture_default_str();
-  std::string uploadBudget = "16M";
-  app.add_option("--upload-budget", uploadBudget, "Most mesh bytes uploaded per frame (at least one tile), e.g. 16M")
-      ->capture_default_str();
-  app.add_option("--storage", storage, "Storage model: none, hdd (140 MB/s, 8 ms) or network")->capture_default_str();
   app.add_flag("--drop-page-cache", dropCache, "Evict read tiles from the OS page cache (cold reads)");
-  app.add_option("--every", every, "Write every Nth frame as PNG (0: none)")->capture_default_str();
   app.add_option("-o,--out", outDir, "Output folder")->capture_default_str();
   app.add_flag("--lod-colours", lodColours, "Colour tiles by LOD level");
   app.add_flag("--bounds", bounds, "Draw tile bounds");
   app.add_flag("--wireframe", wireframe, "Draw triangles as lines");
-  app.add_flag("--complete", complete,
-               "Wait for every wanted tile before each frame (reference renders); frame time is then that of the "
-               "final, fully resident frame");
   app.add_option("--thresholds", thresholds,
                  "Speed against error: render every frame at these pixel thresholds and at full resolution "
                  "(the reference), and report frame time, triangles and image error (RMSE, PSNR)")
       ->delimiter(',');
   app.add_flag("--select-only", selectOnly,
                "No drawing: run LOD selection along the path (all tiles resident) and report triangles per frame");
-  CLI11_PARSE(app, argc, argv);
-
-  if (frames < 1) {
-    return failWith("--frames must be at least 1");
+  std::string configPath, compareTo;
+  app.add_option("--config", configPath,
+                 "Run configuration, TOML (configs/, doc/configs.md); flags given on the command line override it");
+  app.add_option("--compare-to", compareTo,
+                 "A folder of frames (frame-NNNN.png) to compare the written frames with: prints the share of pixels "
+                 "that differ and the PSNR");
+  // Flags that set a run-configuration key (same checks as the file's).
+  struct Flag {
+    CLI::Option* option;
+    const char* key;
+    bool boolean;
+  };
+  std::vector<Flag> flags;
+  auto keyed = [&](const char* name, const char* key, const std::string& help) {
+    flags.push_back({app.add_option(name)->description(help)->type_name("TEXT"), key, false});
+  };
+  keyed("--frames", "render.frames", "Frames along the path (60)");
+  keyed("--size", "render.size", "Viewport, WIDTHxHEIGHT (1280x1024)");
+  keyed("--threshold", "render.threshold", "Screen-space error threshold, pixels (1)");
+  keyed("--triangle-budget", "render.triangle_budget", "Most triangles per frame (0: no limit)");
+  keyed("--ram-budget", "render.ram_budget", "RAM pool budget, e.g. 512M (512M)");
+  keyed("--gpu-budget", "render.gpu_budget", "GPU cache budget, e.g. 1G (1G)");
+  keyed("--upload-budget", "render.upload_budget", "Most mesh bytes uploaded per frame (at least one tile) (16M)");
+  keyed("--storage", "render.storage", "Storage model: none, hdd (140 MB/s, 8 ms) or network (none)");
+  keyed("--every", "render.every", "Write every Nth frame as PNG (0: none) (1)");
+  keyed("--mode", "mode", "single, sort-first (vertical strips) or sort-last (data ranges); under mpirun");
+  keyed("--compositor", "compositor", "Sort-last compositing: serial, direct-send, binary-swap or auto (auto)");
+  keyed("--benchmark", "benchmark",
+        "none, no-render (read back, send, composite; no drawing) or transmit-only (only the transfers) (none)");
+  keyed("--link-bandwidth", "link.bandwidth", "Virtual-cluster link bandwidth, e.g. 1gbit or 115MB/s (115MB/s)");
+  keyed("--link-latency-us", "link.latency_us", "Virtual-cluster latency per message, microseconds (50)");
+  flags.push_back(
+      {app.add_flag("--complete")
+           ->description("Wait for every wanted tile before each frame (reference renders); frame time is then "
+                         "that of the final, fully resident frame"),
+       "render.complete", true});
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return rank == 0 ? app.exit(e) : e.get_exit_code();
   }
-  int width = 0, height = 0;
-  if (std::sscanf(size.c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0 || width > 16384 ||
-      height > 16384) {
-    return failWith("--size '" + size + "' is not WIDTHxHEIGHT (e.g. 1280x1024)");
+  parallel::RunConfig config;
+  if (!configPath.empty()) {
+    auto loaded = parallel::loadRunConfig(configPath);
+    if (!loaded) {
+      return failWith(loaded.error());
+    }
+    config = *loaded;
   }
+  if (app.count("--path") > 0) {
+    if (auto set = parallel::setRunConfigField(config, "render.path", pathName); !set) {
+      return failWith("--path: " + set.error());
+    }
+  }
+  for (const Flag& f : flags) {
+    if (f.option->count() == 0) {
+      continue;
+    }
+    const std::string text = f.boolean ? "true" : f.option->results().back();
+    if (auto set = parallel::setRunConfigField(config, f.key, text); !set) {
+      return failWith(f.option->get_name() + ": " + set.error());
+    }
+  }
+  if (auto checked = parallel::checkRunConfig(config, ranks); !checked) {
+    return failWith((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
+  }
+  pathName = config.path;
+  frames = config.frames;
+  const int width = config.width, height = config.height;
+  threshold = config.threshold;
+  triangleBudget = config.triangleBudget;
+  every = config.every;
+  complete = config.complete;
   terrain::CacheOptions cacheOptions;
   terrain::gl::RenderOptions options;
-  if (!terrain::parseByteSize(ramBudget, cacheOptions.budgetBytes)) {
-    return failWith("--ram-budget '" + ramBudget + "' is not a size");
-  }
-  if (!terrain::parseByteSize(gpuBudget, options.gpuBudgetBytes)) {
-    return failWith("--gpu-budget '" + gpuBudget + "' is not a size");
-  }
-  if (!terrain::parseByteSize(uploadBudget, options.uploadBytesPerFrame)) {
-    return failWith("--upload-budget '" + uploadBudget + "' is not a size");
-  }
-  if (storage == "hdd") {
+  cacheOptions.budgetBytes = config.ramBudget;
+  options.gpuBudgetBytes = config.gpuBudget;
+  options.uploadBytesPerFrame = config.uploadBudget;
+  if (config.storage == "hdd") {
     cacheOptions.storage = terrain::StorageModel::hdd();
-  } else if (storage == "network") {
+  } else if (config.storage == "network") {
     cacheOptions.storage = terrain::StorageModel::network();
-  } else if (storage != "none") {
-    return failWith("--storage '" + storage + "' (expected none, hdd or network)");
   }
   cacheOptions.dropPageCache = dropCache;
   options.selection.pixelThreshold = threshold;
@@ -129,12 +205,12 @@ int main(int argc, char** argv) {
   options.wireframe = wireframe;
 
   auto store = terrain::TileStore::open(storePath);
-  if (!store) {
-    return failWith(store.error());
+  if (!everyRankOk(comm, store ? "" : store.error())) {
+    return 1;
   }
   auto path = terrain::CameraPath::load(pathName, store->manifest());
-  if (!path) {
-    return failWith(path.error());
+  if (!everyRankOk(comm, path ? "" : path.error())) {
+    return 1;
   }
   if (selectOnly) {
     const terrain::LodSelector selector(terrain::TileTable::fromStore(*store));
@@ -180,13 +256,34 @@ int main(int argc, char** argv) {
     return 0;
   }
   auto context = terrain::gl::OffscreenContext::create(width, height);
-  if (!context) {
-    return failWith(context.error());
+  if (!everyRankOk(comm, context ? "" : context.error())) {
+    return 1;
   }
   terrain::TileCache cache(*store, cacheOptions);
   auto renderer = terrain::gl::TerrainRenderer::create((*context)->gl(), *store, cache, width, height);
-  if (!renderer) {
-    return failWith(renderer.error());
+  if (!everyRankOk(comm, renderer ? "" : renderer.error())) {
+    return 1;
+  }
+  if (comm != nullptr && config.mode != parallel::Mode::Single) {
+    auto flight = parallel::ParallelRenderer::create(*comm, **renderer, cache, config, options);
+    if (!everyRankOk(comm, flight ? "" : flight.error())) {
+      return 1;
+    }
+    if (rank == 0) {
+      std::fprintf(stderr, "parterra-render: %s, %s path, %d frames at %dx%d, %.2f px, %s on %d ranks (%s), on %s\n",
+                   storePath.c_str(), pathName.c_str(), frames, width, height, threshold,
+                   std::string(parallel::modeName(config.mode)).c_str(), ranks,
+                   std::string((*flight)->compositorName()).c_str(), (*context)->renderer().c_str());
+    }
+    auto summary = parallel::flyParallel(*comm, **flight, *path, config, outDir, compareTo);
+    if (!summary) {
+      std::fprintf(stderr, "parterra-render: error: rank %d: %s\n", rank, summary.error().c_str());
+      comm->abort(1);
+    }
+    if (rank == 0) {
+      std::fputs(summary->table.c_str(), stdout);
+    }
+    return everyRankOk(comm, cache.errors().empty() ? "" : cache.errors().front()) ? 0 : 1;
   }
   std::error_code ec;
   std::filesystem::create_directories(outDir, ec);
@@ -283,6 +380,7 @@ int main(int argc, char** argv) {
         complete ? s.selectMs + s.uploadMs + s.drawMs + s.readbackMs
                  : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
     s.frame = f;
+    s.frameMs = frameMs.back();
     statsFile << s.json() << "\n";
     if (write) {
       char name[64];
@@ -331,4 +429,29 @@ int main(int argc, char** argv) {
   std::printf("%s: %d frames, median %.1f ms (%.2f fps), 99th percentile %.1f ms, statistics in %s\n", pathName.c_str(),
               frames, med, med > 0 ? 1000.0 / med : 0.0, percentile(frameMs, 0.99), statsPath.c_str());
   return cache.errors().empty() ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+  // Under mpirun (Open MPI sets OMPI_COMM_WORLD_SIZE) the ranks split each
+  // frame; without it the renderer runs alone, as it always has.
+  std::optional<parallel::MpiSession> mpi;
+  std::unique_ptr<parallel::MpiCommunicator> comm;
+  try {
+    if (std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr) {
+      mpi.emplace(argc, argv);
+      comm = std::make_unique<parallel::MpiCommunicator>();
+      rank = comm->rank();
+      ranks = comm->size();
+    }
+    return run(argc, argv, comm.get());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "parterra-render: error: rank %d: out of memory\n", rank);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "parterra-render: error: rank %d: %s\n", rank, e.what());
+  }
+  // One rank failing ends every rank's run (MPI_Abort), so none waits forever.
+  if (comm != nullptr) {
+    comm->abort(1);
+  }
+  return 1;
 }

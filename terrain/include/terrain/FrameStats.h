@@ -42,6 +42,7 @@ struct FrameStats {
   std::vector<std::int64_t> misses;
   std::uint64_t bytesRead = 0; // store bytes read by the loaders this frame
   double maxScreenError = 0;
+  std::uint64_t setHash = 0;    // fingerprint of the frame's rendering set (parallel runs: equal on every rank)
   int uploads = 0;              // tiles uploaded this frame
   int rebuilds = 0;             // meshes rebuilt with a neighbour's samples for their edge normals
   std::size_t fetchPending = 0; // tiles wanted but not yet on the GPU

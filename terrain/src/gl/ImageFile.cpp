@@ -4,6 +4,11 @@
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb/stb_image_write.h>
 
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#define STBI_ONLY_PNG
+#include <stb/stb_image.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <unistd.h>
@@ -28,6 +33,20 @@ Result<void> writePng(const Image& image, const std::string& path) {
     return fail(path + ": cannot rename into place (" + ec.message() + ")");
   }
   return {};
+}
+
+Result<Image> readPng(const std::string& path) {
+  int w = 0, h = 0, channels = 0;
+  stbi_uc* pixels = stbi_load(path.c_str(), &w, &h, &channels, 4);
+  if (pixels == nullptr) {
+    return fail(path + ": cannot read as PNG (" + std::string(stbi_failure_reason()) + ")");
+  }
+  Image image;
+  image.width = w;
+  image.height = h;
+  image.rgba.assign(pixels, pixels + std::size_t(w) * std::size_t(h) * 4);
+  stbi_image_free(pixels);
+  return image;
 }
 
 } // namespace terrain::gl

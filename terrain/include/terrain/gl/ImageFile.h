@@ -10,5 +10,7 @@
 namespace terrain::gl {
 
 Result<void> writePng(const Image& image, const std::string& path);
+// Reads a PNG as RGBA (reference frames to compare with).
+Result<Image> readPng(const std::string& path);
 
 } // namespace terrain::gl

@@ -1,0 +1,71 @@
+#pragma once
+// Pixel regions: how rendered pixels travel between ranks.
+//
+// A rank's contribution to a frame is a PartialImage: the viewport size and
+// a list of rectangles of pixels, each with colour and optionally depth;
+// pixels in no region are background. A full read-back is one region over
+// the viewport; region-of-interest read-back makes several small ones; a
+// sort-first rank sends its strip colour-only.
+//
+// Regions of one image may overlap: a pixel covered twice takes the nearer
+// depth, the earlier region winning ties (the same rule as between ranks, see
+// Compositor.h). A region without depth counts as nearest everywhere it
+// covers.
+//
+// Wire format (native little-endian; version 1):
+//   image:  u32 magic "PTPI", u16 version, u16 0, i32 width, i32 height, u32 regionCount, regions...
+//   region: i32 x0, y0, x1, y1, u8 flags (bit 0: depth), u8 codec, u16 0, u64 payloadBytes, payload
+// The codec is raw (0) for now: rgba rows top first, then the depth floats.
+// Encoding and decoding of one region's pixels is one pair of functions in
+// PixelRegion.cpp, the place where image codecs (RLE, YUV, LZ4) plug in.
+//
+// parsePartialImage trusts nothing: bytes come from another process, so
+// every length, offset, rectangle and depth value is checked and damaged or
+// truncated input is an error, never a crash or an out-of-bounds read.
+
+#include <terrain/Camera.h>
+#include <terrain/Image.h>
+#include <terrain/Result.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace parallel {
+
+struct PixelRegion {
+  terrain::ScreenRect rect;        // inside the viewport; may be empty
+  std::vector<std::uint8_t> rgba;  // rect width * height * 4, top row first
+  std::vector<float> depth;        // empty: colour only; else width * height, reversed-Z (0 = sky)
+  bool hasDepth() const { return !depth.empty(); }
+};
+
+struct PartialImage {
+  int width = 0;
+  int height = 0;
+  std::vector<PixelRegion> regions; // pixels in no region are background
+};
+
+inline constexpr int maxImageSide = 32768;             // pixels, per side
+inline constexpr long long maxImagePixels = 1LL << 26; // 64 Mi pixels (8192 x 8192)
+
+// The invariants every function here relies on: 1 <= width, height <=
+// maxImageSide, width * height <= maxImagePixels; every rect has x0 <= x1,
+// y0 <= y1 and lies inside [0, width) x [0, height); rgba and depth have the
+// sizes above; depth values are >= 0 and not NaN.
+terrain::Result<void> checkPartialImage(const PartialImage& image);
+
+// Serialises a valid image (checkPartialImage passes), or the empty 0x0
+// image with no regions, which a rank whose own viewport is bad sends so
+// that it still takes part (asserted).
+std::vector<std::byte> toBytes(const PartialImage& image);
+// Parses and checks bytes from toBytes; the image returned passes
+// checkPartialImage or is the empty 0x0 image.
+terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes);
+
+// The pixels of `image` inside rect (clipped to the image) as a region;
+// with depth when the image has depth. For full-frame read-backs.
+PixelRegion cropRegion(const terrain::Image& image, terrain::ScreenRect rect);
+
+} // namespace parallel

@@ -1,0 +1,34 @@
+#pragma once
+// flyParallel: the distributed frame loop. Rank 0 flies the camera path and
+// drives every frame; all ranks draw their shares (ParallelRenderer); rank 0
+// writes the frames (PNG, every `config.every`th), one JSON line of
+// statistics per rank and frame (stats.jsonl, renamed into place when the
+// run is complete), and returns a summary table. Collective: every rank
+// calls it with the same configuration.
+
+#include <parallel/Communicator.h>
+#include <parallel/RunConfig.h>
+#include <parallel/render/ParallelRenderer.h>
+
+#include <terrain/CameraPath.h>
+#include <terrain/Result.h>
+
+#include <string>
+
+namespace parallel {
+
+struct FlightSummary {
+  std::string table;            // rank 0: markdown summary (wall and virtual-cluster frame times, stages, bytes)
+  double medianWallMs = 0;      // rank 0
+  double medianVirtualMs = 0;   // rank 0
+  double maxDifferingShare = 0; // rank 0, with a reference folder: the largest share of differing pixels
+  double minPsnr = 99;
+};
+
+// `compareTo`: a folder of reference frames (frame-NNNN.png) to compare the
+// written frames with ("" for none).
+terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer& renderer,
+                                           const terrain::CameraPath& path, const RunConfig& config,
+                                           const std::string& outDir, const std::string& compareTo);
+
+} // namespace parallel

@@ -1,0 +1,102 @@
+#pragma once
+// ParallelRenderer: one frame drawn by every rank of a communicator together
+// (thesis ch. 4.2): sort-first vertical strips or sort-last data ranges over
+// the per-frame rendering set, then compositing onto rank 0.
+//
+// Per frame, collectively:
+//  1. rank 0 broadcasts the frame header: frame number, camera, mode and the
+//     decomposition (strip splits or range bounds); every rank checks it;
+//  2. every rank selects the same rendering set from the camera and options
+//     alone (no rank's GPU residency enters it), so LOD, which uses the full
+//     viewport's pixel size, agrees across strip seams and ranges;
+//  3. each rank takes its share: the tiles whose screen rectangle meets its
+//     strip (sort-first), or whose cost midpoint lies in its range of the set
+//     laid on [0, 1] by triangle cost in the set's Z order (sort-last);
+//  4. it prepares and draws its share (a tile not on its GPU is drawn from
+//     its nearest resident ancestor's sub-grid), reads back its strip
+//     (colour) or the full frame (colour and depth);
+//  5. the compositor brings the pixel regions to rank 0 (depth test with the
+//     shared reversed-Z mapping, ties to the lower rank);
+//  6. every rank's trace (stage CPU times, transfers) goes to rank 0, whose
+//     link model replays them: the frame time N one-core nodes on the
+//     modelled network would see.
+// One object per rank, used from the thread that owns the GL context.
+
+#include <parallel/Communicator.h>
+#include <parallel/Compositor.h>
+#include <parallel/LinkModel.h>
+#include <parallel/RunConfig.h>
+#include <parallel/Trace.h>
+
+#include <terrain/Camera.h>
+#include <terrain/FrameStats.h>
+#include <terrain/Image.h>
+#include <terrain/Result.h>
+#include <terrain/TileCache.h>
+#include <terrain/gl/TerrainRenderer.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace parallel {
+
+// What rank 0 sends every rank before a frame.
+struct FrameHeader {
+  std::int32_t frame = 0;
+  bool stop = false; // no frame: the run ends
+  terrain::Camera camera;
+  Mode mode = Mode::Single;
+  std::vector<std::int32_t> splits; // sort-first: N + 1 column bounds, 0 .. width
+  std::vector<double> ranges;       // sort-last: N + 1 range bounds, 0 .. 1
+  std::vector<std::byte> serialise() const;
+  // Checks every field (sizes, finite numbers, bounds in order) against the run.
+  static terrain::Result<FrameHeader> parse(const std::vector<std::byte>& bytes, int ranks);
+};
+
+struct ParallelFrame {
+  terrain::Image image;                   // rank 0: the composited frame; elsewhere empty
+  std::vector<terrain::FrameStats> ranks; // this rank's statistics
+  std::vector<std::string> rankLines;     // rank 0: every rank's statistics as JSON lines, in rank order
+  double virtualFrameMs = 0;              // rank 0: the link model's frame time
+};
+
+class ParallelRenderer {
+public:
+  static terrain::Result<std::unique_ptr<ParallelRenderer>> create(Communicator& comm,
+                                                                   terrain::gl::TerrainRenderer& renderer,
+                                                                   terrain::TileCache& cache, const RunConfig& config,
+                                                                   const terrain::gl::RenderOptions& options);
+  // Rank 0: the header of the next frame with this run's decomposition.
+  FrameHeader header(int frame, const terrain::Camera& camera) const;
+  // Collective. Rank 0 passes the header (others pass anything: they
+  // receive it). Returns false in `stop` when rank 0 ended the run.
+  terrain::Result<ParallelFrame> renderFrame(const FrameHeader& header, bool& stop);
+  // Rank 0 ends the run: every other rank's renderFrame returns stop.
+  void stop();
+
+  // The share of `set` rank `rank` draws under `header` (tests: shares
+  // cover the rendering set exactly once).
+  static std::vector<terrain::RenderTile> share(const terrain::RenderingSet& set, const FrameHeader& header, int rank);
+  const terrain::RenderingSet& lastSet() const { return set_; }
+  std::string_view compositorName() const { return compositor_->name(); }
+  std::array<std::uint8_t, 4> background() const { return background_; }
+
+private:
+  ParallelRenderer(Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
+                   const RunConfig& config, const terrain::gl::RenderOptions& options);
+  Communicator& comm_;
+  terrain::gl::TerrainRenderer& renderer_;
+  terrain::TileCache& cache_;
+  RunConfig config_;
+  terrain::gl::RenderOptions options_;
+  std::unique_ptr<Compositor> compositor_;
+  LinkModel link_;
+  terrain::RenderingSet set_;
+  terrain::CacheStats lastCache_;
+  std::array<std::uint8_t, 4> background_{0, 0, 0, 255};
+};
+
+} // namespace parallel

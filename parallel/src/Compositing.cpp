@@ -1,0 +1,399 @@
+#include "Compositing.h"
+
+#include "Bytes.h"
+#include "Wire.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace parallel::detail {
+
+using terrain::fail;
+
+namespace {
+
+constexpr float nearest = std::numeric_limits<float>::infinity();
+constexpr std::size_t maxStatusMessage = 4096;
+
+std::size_t width(const ScreenRect& r) { return r.empty() ? 0 : std::size_t(r.x1 - r.x0); }
+std::size_t area(const ScreenRect& r) { return r.empty() ? 0 : width(r) * std::size_t(r.y1 - r.y0); }
+
+std::string describe(const ScreenRect& r) {
+  return "[" + std::to_string(r.x0) + "," + std::to_string(r.x1) + ")x[" + std::to_string(r.y0) + "," +
+         std::to_string(r.y1) + ")";
+}
+
+// Row y of `region`, from column x on.
+std::size_t offset(const ScreenRect& region, int x, int y) {
+  return std::size_t(y - region.y0) * width(region) + std::size_t(x - region.x0);
+}
+
+template <bool laterLoses> void merge(Accumulator& acc, const PixelRegion& in) {
+  const ScreenRect r = intersect(acc.rect, in.rect);
+  if (r.empty()) {
+    return;
+  }
+  const std::size_t n = width(r);
+  for (int y = r.y0; y < r.y1; ++y) {
+    const std::size_t src = offset(in.rect, r.x0, y);
+    const std::size_t dst = offset(acc.rect, r.x0, y);
+    const std::uint8_t* colour = in.rgba.data() + src * 4;
+    std::uint8_t* accColour = acc.rgba.data() + dst * 4;
+    float* accDepth = acc.depth.data() + dst;
+    if (in.hasDepth()) {
+      const float* depth = in.depth.data() + src;
+      for (std::size_t x = 0; x < n; ++x) {
+        if (laterLoses ? depth[x] >= accDepth[x] : depth[x] > accDepth[x]) {
+          accDepth[x] = depth[x];
+          std::memcpy(accColour + 4 * x, colour + 4 * x, 4);
+        }
+      }
+    } else {
+      for (std::size_t x = 0; x < n; ++x) {
+        if (laterLoses || accDepth[x] < nearest) {
+          accDepth[x] = nearest;
+          std::memcpy(accColour + 4 * x, colour + 4 * x, 4);
+        }
+      }
+    }
+  }
+}
+
+} // namespace
+
+LocalInput::LocalInput(const PartialImage& mine, int rank) {
+  if (auto checked = checkPartialImage(mine); !checked) {
+    status_ = {rank, checked.error()};
+    const bool sizeOk = mine.width >= 1 && mine.height >= 1 && mine.width <= maxImageSide &&
+                        mine.height <= maxImageSide && (long long)mine.width * mine.height <= maxImagePixels;
+    if (sizeOk) {
+      empty_.width = mine.width;
+      empty_.height = mine.height;
+    }
+    return;
+  }
+  mine_ = &mine;
+  anyDepth_ = std::any_of(mine.regions.begin(), mine.regions.end(),
+                          [](const PixelRegion& r) { return r.hasDepth() && !r.rect.empty(); });
+}
+
+ScreenRect rowBand(int w, int h, int n, int i) {
+  const auto row = [&](int k) { return int((long long)k * h / n); };
+  return {0, row(i), w, row(i + 1)};
+}
+
+ScreenRect intersect(ScreenRect a, ScreenRect b) {
+  ScreenRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
+  if (r.empty()) {
+    return {r.x0, r.y0, r.x0, r.y0};
+  }
+  return r;
+}
+
+bool inside(ScreenRect inner, ScreenRect outer) {
+  return inner.empty() ||
+         (inner.x0 >= outer.x0 && inner.y0 >= outer.y0 && inner.x1 <= outer.x1 && inner.y1 <= outer.y1);
+}
+
+Accumulator::Accumulator(ScreenRect r) : rect(r), rgba(area(r) * 4, 0), depth(area(r), 0.0f) {}
+
+void mergeLater(Accumulator& acc, const PixelRegion& in) { merge<false>(acc, in); }
+void mergeEarlier(Accumulator& acc, const PixelRegion& in) { merge<true>(acc, in); }
+
+ScreenRect coveredBounds(const Accumulator& acc, ScreenRect within) {
+  const ScreenRect r = intersect(acc.rect, within);
+  ScreenRect box{r.x1, r.y1, r.x0, r.y0};
+  for (int y = r.y0; y < r.y1; ++y) {
+    const float* depth = acc.depth.data() + offset(acc.rect, r.x0, y);
+    for (int x = r.x0; x < r.x1; ++x) {
+      if (depth[x - r.x0] > 0.0f) {
+        box = {std::min(box.x0, x), std::min(box.y0, y), std::max(box.x1, x + 1), std::max(box.y1, y + 1)};
+      }
+    }
+  }
+  return box.empty() ? ScreenRect{r.x0, r.y0, r.x0, r.y0} : box;
+}
+
+PixelRegion extract(const Accumulator& acc, ScreenRect sub) {
+  assert(inside(sub, acc.rect));
+  PixelRegion out;
+  out.rect = sub;
+  if (sub.empty()) {
+    return out;
+  }
+  const std::size_t n = width(sub);
+  out.rgba.resize(area(sub) * 4);
+  out.depth.resize(area(sub));
+  for (int y = sub.y0; y < sub.y1; ++y) {
+    const std::size_t src = offset(acc.rect, sub.x0, y);
+    const std::size_t dst = offset(sub, sub.x0, y);
+    std::memcpy(out.rgba.data() + dst * 4, acc.rgba.data() + src * 4, n * 4);
+    std::memcpy(out.depth.data() + dst, acc.depth.data() + src, n * sizeof(float));
+  }
+  return out;
+}
+
+namespace {
+
+// Writes the final pixels of acc inside sub to rows of `stride` pixels.
+void finishRows(const Accumulator& acc, ScreenRect sub, std::array<std::uint8_t, 4> background, std::uint8_t* rgba,
+                float* depth, std::size_t stride) {
+  const std::size_t n = width(sub);
+  for (int y = sub.y0; y < sub.y1; ++y) {
+    const std::size_t src = offset(acc.rect, sub.x0, y);
+    const std::size_t dst = std::size_t(y - sub.y0) * stride;
+    for (std::size_t x = 0; x < n; ++x) {
+      const float d = acc.depth[src + x];
+      std::memcpy(rgba + (dst + x) * 4, d > 0.0f ? acc.rgba.data() + (src + x) * 4 : background.data(), 4);
+      if (depth != nullptr) {
+        depth[dst + x] = d > 0.0f && d < nearest ? d : 0.0f; // canonical: -0 and colour-only read 0
+      }
+    }
+  }
+}
+
+} // namespace
+
+PixelRegion finish(const Accumulator& acc, ScreenRect sub, std::array<std::uint8_t, 4> background, bool withDepth) {
+  assert(inside(sub, acc.rect));
+  PixelRegion out;
+  out.rect = sub;
+  if (sub.empty()) {
+    return out;
+  }
+  out.rgba.resize(area(sub) * 4);
+  if (withDepth) {
+    out.depth.resize(area(sub));
+  }
+  finishRows(acc, sub, background, out.rgba.data(), withDepth ? out.depth.data() : nullptr, width(sub));
+  return out;
+}
+
+void finishInto(terrain::Image& image, const Accumulator& acc, ScreenRect sub, std::array<std::uint8_t, 4> background) {
+  const ScreenRect r = intersect(intersect(sub, acc.rect), {0, 0, image.width, image.height});
+  if (r.empty()) {
+    return;
+  }
+  const std::size_t at = std::size_t(r.y0) * std::size_t(image.width) + std::size_t(r.x0);
+  finishRows(acc, r, background, image.rgba.data() + at * 4, image.depth.empty() ? nullptr : image.depth.data() + at,
+             std::size_t(image.width));
+}
+
+PixelRegion clip(const PixelRegion& region, ScreenRect sub) {
+  const ScreenRect r = intersect(region.rect, sub);
+  PixelRegion out;
+  out.rect = r;
+  if (r.empty()) {
+    return out;
+  }
+  const std::size_t n = width(r);
+  out.rgba.resize(area(r) * 4);
+  if (region.hasDepth()) {
+    out.depth.resize(area(r));
+  }
+  for (int y = r.y0; y < r.y1; ++y) {
+    const std::size_t src = offset(region.rect, r.x0, y);
+    const std::size_t dst = offset(r, r.x0, y);
+    std::memcpy(out.rgba.data() + dst * 4, region.rgba.data() + src * 4, n * 4);
+    if (region.hasDepth()) {
+      std::memcpy(out.depth.data() + dst, region.depth.data() + src, n * sizeof(float));
+    }
+  }
+  return out;
+}
+
+terrain::Image blankImage(int w, int h, bool withDepth) {
+  terrain::Image image;
+  image.width = w;
+  image.height = h;
+  image.rgba.assign(image.pixels() * 4, 0);
+  if (withDepth) {
+    image.depth.assign(image.pixels(), 0.0f);
+  }
+  return image;
+}
+
+void assembleInto(terrain::Image& image, const PixelRegion& region, bool anyDepth) {
+  if (anyDepth && image.depth.empty()) {
+    image.depth.assign(image.pixels(), 0.0f);
+  }
+  const ScreenRect r = intersect(region.rect, {0, 0, image.width, image.height});
+  if (r.empty()) {
+    return;
+  }
+  const std::size_t n = width(r);
+  const ScreenRect whole{0, 0, image.width, image.height};
+  const bool withDepth = region.hasDepth() && !image.depth.empty();
+  for (int y = r.y0; y < r.y1; ++y) {
+    const std::size_t src = offset(region.rect, r.x0, y);
+    const std::size_t dst = offset(whole, r.x0, y);
+    std::memcpy(image.rgba.data() + dst * 4, region.rgba.data() + src * 4, n * 4);
+    if (withDepth) {
+      std::memcpy(image.depth.data() + dst, region.depth.data() + src, n * sizeof(float));
+    }
+  }
+}
+
+Status checkInsideArea(const PartialImage& got, ScreenRect area, int from, std::string_view what) {
+  for (const PixelRegion& r : got.regions) {
+    if (!inside(r.rect, area)) {
+      return {from, "rank " + std::to_string(from) + " sent " + std::string(what) + " pixels at " + describe(r.rect) +
+                        ", outside " + describe(area)};
+    }
+  }
+  return {};
+}
+
+Status checkPiece(const PartialImage& got, ScreenRect expected, int from) {
+  const bool ok = expected.empty() ? got.regions.empty()
+                                   : got.regions.size() == 1 && got.regions[0].rect.x0 == expected.x0 &&
+                                         got.regions[0].rect.x1 == expected.x1 &&
+                                         got.regions[0].rect.y0 == expected.y0 && got.regions[0].rect.y1 == expected.y1;
+  if (!ok) {
+    return {from, "rank " + std::to_string(from) + " sent " + std::to_string(got.regions.size()) +
+                      " regions for its finished piece " + describe(expected)};
+  }
+  return {};
+}
+
+void TimedComm::post(int to, int tag, std::vector<std::byte> bytes) {
+  const auto n = std::int64_t(bytes.size());
+  const double start = wallMs();
+  comm_.post(to, tag, std::move(bytes));
+  trace_.send(to, tag, n, wallMs() - start);
+}
+
+std::vector<std::byte> TimedComm::receive(int from, int tag) {
+  const double start = wallMs();
+  auto bytes = comm_.receive(from, tag);
+  trace_.receive(from, tag, std::int64_t(bytes.size()), wallMs() - start);
+  return bytes;
+}
+
+void TimedComm::flush() {
+  const double start = wallMs();
+  comm_.flush();
+  trace_.flush(wallMs() - start);
+}
+
+std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, const PartialImage& image) {
+  std::vector<std::byte> pixels = toBytes(image);
+  const std::string_view message = std::string_view(status.message).substr(0, maxStatusMessage);
+  std::vector<std::byte> bytes;
+  bytes.reserve(std::size_t(contributionHeaderBytes) + message.size() + pixels.size());
+  ByteWriter out(bytes);
+  out.put(contributionMagic);
+  out.put(std::int32_t{status.ok() ? -1 : status.rank});
+  out.put(std::uint8_t{anyDepth ? std::uint8_t{1} : std::uint8_t{0}});
+  out.put(std::uint8_t{0});
+  out.put(std::uint16_t{0});
+  out.putString(message);
+  out.append(pixels.data(), pixels.size());
+  return bytes;
+}
+
+terrain::Result<Contribution> parseContribution(std::span<const std::byte> bytes) {
+  ByteReader in(bytes);
+  std::uint32_t magic = 0;
+  std::int32_t rank = 0;
+  std::uint8_t anyDepth = 0;
+  std::uint8_t pad8 = 0;
+  std::uint16_t pad16 = 0;
+  Contribution c;
+  if (!in.get(magic) || !in.get(rank) || !in.get(anyDepth) || !in.get(pad8) || !in.get(pad16) ||
+      !in.getString(c.status.message, maxStatusMessage)) {
+    return fail("compositing message of " + std::to_string(bytes.size()) + " bytes is shorter than its header");
+  }
+  if (magic != contributionMagic || rank < -1 || anyDepth > 1 || pad8 != 0 || pad16 != 0 ||
+      (rank == -1) != c.status.message.empty()) {
+    return fail("not a compositing message (bad header)");
+  }
+  c.status.rank = rank;
+  c.anyDepth = anyDepth == 1;
+  auto image = parsePartialImage(in.rest());
+  if (!image) {
+    return fail(image.error());
+  }
+  c.image = std::move(image).value();
+  return c;
+}
+
+void postContribution(TimedComm& comm, int to, int tag, const Status& status, bool anyDepth, const PartialImage& image) {
+  auto bytes = comm.cpu(stage::compress, [&] { return encodeContribution(status, anyDepth, image); });
+  comm.post(to, tag, std::move(bytes));
+}
+
+Contribution receiveContribution(TimedComm& comm, int from, int tag, int w, int h) {
+  const auto bytes = comm.receive(from, tag);
+  auto parsed = comm.cpu(stage::decompress, [&] { return parseContribution(bytes); });
+  const std::string who = "rank " + std::to_string(from);
+  if (!parsed) {
+    Contribution bad;
+    bad.status = {from, who + ": " + parsed.error()};
+    return bad;
+  }
+  Contribution c = std::move(parsed).value();
+  if (c.image.width != w || c.image.height != h) {
+    Status mismatch{from, who + " composites a " + std::to_string(c.image.width) + "x" +
+                              std::to_string(c.image.height) + " image, rank " + std::to_string(comm.rank()) + " a " +
+                              std::to_string(w) + "x" + std::to_string(h) + " one"};
+    c.image.regions.clear();
+    c.status.keepFirst(mismatch);
+  }
+  return c;
+}
+
+terrain::Result<terrain::Image> rootResult(const Status& status, terrain::Image image) {
+  if (!status.ok()) {
+    return fail("compositing failed: rank " + std::to_string(status.rank) + ": " + status.message);
+  }
+  return image;
+}
+
+terrain::Result<terrain::Image> nonRootResult(const Status& mine) {
+  if (!mine.ok()) {
+    return fail("compositing input of rank " + std::to_string(mine.rank) + ": " + mine.message);
+  }
+  return terrain::Image{};
+}
+
+Planner::Planner(int ranks, const ScheduleModel& model) : model_(model), traces_(std::size_t(std::max(ranks, 0))) {
+  for (std::size_t r = 0; r < traces_.size(); ++r) {
+    traces_[r].rank = int(r);
+  }
+}
+
+std::int64_t Planner::messageBytes(double pixels, bool withDepth) {
+  const auto n = std::int64_t(std::llround(std::max(pixels, 0.0)));
+  const std::int64_t header = contributionHeaderBytes + imageHeaderBytes;
+  return n == 0 ? header : header + regionHeaderBytes + n * (withDepth ? 8 : 4);
+}
+
+void Planner::send(int from, int to, int tag, std::int64_t bytes) {
+  traces_[std::size_t(from)].compute(stage::compress, 1e-6 * model_.copyNsPerByte * double(bytes));
+  traces_[std::size_t(from)].send(to, tag, bytes, 0.0);
+}
+
+void Planner::receive(int at, int from, int tag, std::int64_t bytes) {
+  traces_[std::size_t(at)].receive(from, tag, bytes, 0.0);
+  traces_[std::size_t(at)].compute(stage::decompress, 1e-6 * model_.copyNsPerByte * double(bytes));
+}
+
+void Planner::clear(int at, double pixels) {
+  traces_[std::size_t(at)].compute(stage::composite, 1e-6 * model_.copyNsPerByte * pixels * 8);
+}
+
+void Planner::composite(int at, double pixels) {
+  traces_[std::size_t(at)].compute(stage::composite, 1e-6 * model_.compositeNsPerPixel * pixels);
+}
+
+void Planner::assemble(int at, double pixels, bool withDepth) {
+  traces_[std::size_t(at)].compute(stage::assemble, 1e-6 * model_.copyNsPerByte * pixels * (withDepth ? 8 : 4));
+}
+
+void Planner::flush(int at) { traces_[std::size_t(at)].flush(0.0); }
+
+} // namespace parallel::detail

@@ -1,0 +1,82 @@
+// Picking a compositor by name, and `auto`, which picks one of the three by
+// replaying each one's plan on the link model.
+
+#include <parallel/Compositor.h>
+
+#include <map>
+#include <string>
+#include <utility>
+
+namespace parallel {
+
+namespace {
+
+class AutoCompositor final : public Compositor {
+public:
+  explicit AutoCompositor(const CompositorOptions& options) : options_(options) {}
+  std::string_view name() const override { return "auto"; }
+
+  terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
+                                            std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+    return chosen(comm.size(), root).composite(comm, mine, background, root, trace);
+  }
+
+  std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const override {
+    return makeCompositor(autoChoice(ranks, root, options_)).value()->plan(ranks, root, model);
+  }
+
+private:
+  Compositor& chosen(int ranks, int root) {
+    auto& slot = chosen_[{ranks, root}];
+    if (!slot) {
+      slot = makeCompositor(autoChoice(ranks, root, options_)).value();
+    }
+    return *slot;
+  }
+
+  CompositorOptions options_;
+  std::map<std::pair<int, int>, std::unique_ptr<Compositor>> chosen_;
+};
+
+} // namespace
+
+std::vector<std::string_view> compositorNames() { return {"serial", "direct-send", "binary-swap", "auto"}; }
+
+std::string_view autoChoice(int ranks, int root, const CompositorOptions& options) {
+  const std::unique_ptr<Compositor> candidates[] = {makeSerialCompositor(), makeDirectSendCompositor(),
+                                                    makeBinarySwapCompositor()};
+  std::string_view best = candidates[0]->name();
+  double bestMs = 0;
+  bool any = false;
+  for (const auto& candidate : candidates) {
+    const auto replayed = replay(candidate->plan(ranks, root, options.model), options.link);
+    if (replayed && (!any || replayed->frameMs < bestMs)) {
+      best = candidate->name();
+      bestMs = replayed->frameMs;
+      any = true;
+    }
+  }
+  return best;
+}
+
+terrain::Result<std::unique_ptr<Compositor>> makeCompositor(std::string_view name, const CompositorOptions& options) {
+  if (name == "serial") {
+    return makeSerialCompositor();
+  }
+  if (name == "direct-send") {
+    return makeDirectSendCompositor();
+  }
+  if (name == "binary-swap") {
+    return makeBinarySwapCompositor();
+  }
+  if (name == "auto") {
+    return std::unique_ptr<Compositor>(std::make_unique<AutoCompositor>(options));
+  }
+  std::string valid;
+  for (const std::string_view n : compositorNames()) {
+    valid += (valid.empty() ? "" : ", ") + std::string(n);
+  }
+  return terrain::fail("unknown compositor '" + std::string(name) + "' (valid: " + valid + ")");
+}
+
+} // namespace parallel

@@ -1,0 +1,153 @@
+// direct-send (Eilemann and Pajarola 2007): one exchange in which every rank
+// sends each band owner its pixels of that band, then the finished bands go
+// to root. Bands are rows (rowBand), band i owned by rank i.
+
+#include <parallel/Compositor.h>
+
+#include "Compositing.h"
+
+#include <algorithm>
+
+namespace parallel {
+
+using namespace detail;
+
+namespace {
+
+constexpr int tagExchange = tags::compositingBegin + 10; // 110
+constexpr int tagBands = tags::compositingBegin + 11;    // 111
+
+double area(const ScreenRect& r) { return double(r.area()); }
+
+class DirectSendCompositor final : public Compositor {
+public:
+  std::string_view name() const override { return "direct-send"; }
+
+  terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
+                                            std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+    TimedComm net(comm, trace);
+    const int me = comm.rank();
+    const int n = comm.size();
+    const LocalInput local(mine, me);
+    const int w = local.width();
+    const int h = local.height();
+
+    // Starting with the next rank spreads the first transfers over every link.
+    for (int k = 1; k < n; ++k) {
+      const int owner = (me + k) % n;
+      auto bytes = net.cpu(stage::compress, [&] {
+        PartialImage part{w, h, {}};
+        for (const PixelRegion& r : local.image().regions) {
+          PixelRegion inBand = clip(r, rowBand(w, h, n, owner));
+          if (!inBand.rect.empty()) {
+            part.regions.push_back(std::move(inBand));
+          }
+        }
+        return encodeContribution(local.status(), local.anyDepth(), part);
+      });
+      net.post(owner, tagExchange, std::move(bytes));
+    }
+
+    const ScreenRect band = rowBand(w, h, n, me);
+    Status status = local.status();
+    bool anyDepth = local.anyDepth();
+    auto acc = net.cpu(stage::composite, [&] { return Accumulator(band); });
+    for (int from = 0; from < n; ++from) {
+      if (from == me) {
+        net.cpu(stage::composite, [&] {
+          for (const PixelRegion& r : local.image().regions) {
+            mergeLater(acc, r); // clips to the band
+          }
+        });
+        continue;
+      }
+      const Contribution c = receiveContribution(net, from, tagExchange, w, h);
+      status.keepFirst(checkInsideArea(c.image, band, from, "band"));
+      status.keepFirst(c.status);
+      anyDepth = anyDepth || c.anyDepth;
+      net.cpu(stage::composite, [&] {
+        for (const PixelRegion& r : c.image.regions) {
+          mergeLater(acc, r);
+        }
+      });
+    }
+
+    if (me != root) {
+      auto piece = net.cpu(stage::composite, [&] {
+        PartialImage out{w, h, {}};
+        if (!band.empty()) {
+          out.regions.push_back(finish(acc, band, background, anyDepth));
+        }
+        return out;
+      });
+      postContribution(net, root, tagBands, status, anyDepth, piece);
+      net.flush();
+      return nonRootResult(local.status());
+    }
+
+    auto image = net.cpu(stage::assemble, [&] {
+      terrain::Image out = blankImage(w, h, anyDepth);
+      finishInto(out, acc, band, background);
+      return out;
+    });
+    for (int from = 0; from < n; ++from) {
+      if (from == root) {
+        continue;
+      }
+      const Contribution c = receiveContribution(net, from, tagBands, w, h);
+      status.keepFirst(checkPiece(c.image, rowBand(w, h, n, from), from));
+      status.keepFirst(c.status);
+      net.cpu(stage::assemble, [&] {
+        for (const PixelRegion& r : c.image.regions) {
+          assembleInto(image, r, c.anyDepth);
+        }
+      });
+    }
+    net.flush();
+    return rootResult(status, std::move(image));
+  }
+
+  std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const override {
+    Planner p(ranks, model);
+    const int w = model.width;
+    const int h = model.height;
+    const double coverage = std::clamp(model.coverage, 0.0, 1.0);
+    const bool depth = model.depth;
+    for (int r = 0; r < ranks; ++r) {
+      for (int k = 1; k < ranks; ++k) {
+        const int owner = (r + k) % ranks;
+        p.send(r, owner, tagExchange, Planner::messageBytes(area(rowBand(w, h, ranks, owner)) * coverage, depth));
+      }
+      const double band = area(rowBand(w, h, ranks, r));
+      p.clear(r, band);
+      for (int from = 0; from < ranks; ++from) {
+        if (from != r) {
+          p.receive(r, from, tagExchange, Planner::messageBytes(band * coverage, depth));
+        }
+        p.composite(r, band * coverage);
+      }
+      if (r != root) {
+        p.composite(r, band);
+        p.send(r, root, tagBands, Planner::messageBytes(band, depth));
+        p.flush(r);
+        continue;
+      }
+      p.assemble(r, double(w) * double(h), depth);
+      for (int from = 0; from < ranks; ++from) {
+        if (from != root) {
+          const double piece = area(rowBand(w, h, ranks, from));
+          p.receive(r, from, tagBands, Planner::messageBytes(piece, depth));
+          p.assemble(r, piece, depth);
+        }
+      }
+      p.flush(r);
+    }
+    return p.take();
+  }
+};
+
+} // namespace
+
+std::unique_ptr<Compositor> makeDirectSendCompositor() { return std::make_unique<DirectSendCompositor>(); }
+
+} // namespace parallel

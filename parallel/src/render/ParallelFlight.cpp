@@ -1,0 +1,168 @@
+#include <parallel/render/ParallelFlight.h>
+
+#include <terrain/gl/ImageFile.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <unistd.h>
+
+namespace parallel {
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) {
+    return 0;
+  }
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+std::string frameName(int f) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame-%04d.png", f);
+  return name;
+}
+
+} // namespace
+
+terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer& renderer,
+                                           const terrain::CameraPath& path, const RunConfig& config,
+                                           const std::string& outDir, const std::string& compareTo) {
+  FlightSummary summary;
+  bool stop = false;
+  if (comm.rank() != 0) {
+    // The other ranks follow rank 0's headers until it ends the run.
+    while (!stop) {
+      auto frame = renderer.renderFrame(FrameHeader{}, stop);
+      if (!frame) {
+        return terrain::fail(frame.error());
+      }
+    }
+    return summary;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (ec) {
+    renderer.stop();
+    return terrain::fail(outDir + ": cannot create (" + ec.message() + ")");
+  }
+  const std::string statsPath = outDir + "/stats.jsonl";
+  const std::string statsTemp = statsPath + ".partial-" + std::to_string(::getpid());
+  std::ofstream stats(statsTemp);
+  if (!stats) {
+    renderer.stop();
+    return terrain::fail(statsPath + ": cannot create");
+  }
+  // Per frame: the wall and virtual time, and per stage the slowest rank's time.
+  std::vector<double> wall, virt;
+  const char* stages[] = {"select_ms",   "upload_ms", "clear_ms",      "draw_ms",      "readback_ms", "compress_ms",
+                          "transmit_ms", "wait_ms",   "decompress_ms", "composite_ms", "assemble_ms"};
+  std::map<std::string, std::vector<double>> stageMax;
+  std::vector<double> sent, triangles, substitutions;
+  for (int f = 0; f < config.frames; ++f) {
+    const double t = config.frames > 1 ? double(f) / (config.frames - 1) : 0.0;
+    const terrain::Camera camera = path.at(t, config.width, config.height);
+    auto frame = renderer.renderFrame(renderer.header(f, camera), stop);
+    if (!frame) {
+      return terrain::fail(frame.error());
+    }
+    // Written frames first, and compared with the reference, so that rank
+    // 0's statistics line carries the difference.
+    nlohmann::ordered_json extra;
+    if (config.every > 0 && f % config.every == 0 && config.benchmark != "transmit-only") {
+      const std::string file = outDir + "/" + frameName(f);
+      if (auto w = terrain::gl::writePng(frame->image, file); !w) {
+        renderer.stop();
+        return terrain::fail(w.error());
+      }
+      if (!compareTo.empty()) {
+        auto reference = terrain::gl::readPng(compareTo + "/" + frameName(f));
+        if (!reference) {
+          renderer.stop();
+          return terrain::fail(reference.error());
+        }
+        const terrain::ImageError e = terrain::imageError(frame->image, *reference);
+        summary.maxDifferingShare = std::max(summary.maxDifferingShare, e.differingShare());
+        summary.minPsnr = std::min(summary.minPsnr, e.psnr);
+        extra["differing_share"] = e.differingShare();
+        extra["psnr"] = e.psnr;
+      }
+    }
+    double bytes = 0, tris = 0, subs = 0;
+    std::map<std::string, double> worst;
+    for (std::size_t k = 0; k < frame->rankLines.size(); ++k) {
+      const std::string& line = frame->rankLines[k];
+      auto j = nlohmann::ordered_json::parse(line, nullptr, false);
+      if (j.is_discarded()) {
+        stats << line << "\n";
+        continue;
+      }
+      if (k == 0 && !extra.empty()) {
+        j.update(extra);
+      }
+      stats << j.dump() << "\n";
+      for (const char* s : stages) {
+        worst[s] = std::max(worst[s], j.value(s, 0.0));
+      }
+      bytes += j.value("bytes_sent", 0.0);
+      tris += j.value("triangles", 0.0);
+      subs += j.value("substitutions", 0.0);
+    }
+    for (const char* s : stages) {
+      stageMax[s].push_back(worst[s]);
+    }
+    sent.push_back(bytes);
+    triangles.push_back(tris);
+    substitutions.push_back(subs);
+    wall.push_back(frame->ranks.front().frameMs);
+    virt.push_back(frame->virtualFrameMs);
+    if (f % std::max(1, config.frames / 10) == 0) {
+      std::fprintf(stderr, "  frame %d/%d: %.1f ms wall, %.1f ms virtual, %.0f triangles\n", f + 1, config.frames,
+                   wall.back(), virt.back(), tris);
+    }
+  }
+  renderer.stop();
+  stats.close();
+  if (!stats) {
+    return terrain::fail(statsTemp + ": write failed");
+  }
+  std::filesystem::rename(statsTemp, statsPath, ec);
+  if (ec) {
+    return terrain::fail(statsPath + ": cannot rename into place (" + ec.message() + ")");
+  }
+  summary.medianWallMs = median(wall);
+  summary.medianVirtualMs = median(virt);
+  char row[1024];
+  std::string& out = summary.table;
+  out +=
+      "| mode | ranks | compositor | median frame, wall (ms) | fps, wall | median frame, virtual (ms) | fps, virtual "
+      "| MB sent per frame | triangles | substitutions |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  std::snprintf(row, sizeof row, "| %s | %d | %s | %.1f | %.2f | %.1f | %.2f | %.2f | %.0f | %.0f |\n",
+                std::string(modeName(config.mode)).c_str(), comm.size(), std::string(renderer.compositorName()).c_str(),
+                summary.medianWallMs, summary.medianWallMs > 0 ? 1000.0 / summary.medianWallMs : 0.0,
+                summary.medianVirtualMs, summary.medianVirtualMs > 0 ? 1000.0 / summary.medianVirtualMs : 0.0,
+                median(sent) / 1e6, median(triangles), median(substitutions));
+  out += row;
+  out += "median per stage, slowest rank (ms):";
+  for (const char* s : stages) {
+    std::snprintf(row, sizeof row, " %.*s %.2f", int(std::strlen(s) - 3), s, median(stageMax[s]));
+    out += row;
+  }
+  out += "\n";
+  if (!compareTo.empty()) {
+    std::snprintf(row, sizeof row, "against %s: at most %.4f %% of pixels differ in a frame, lowest PSNR %.1f dB\n",
+                  compareTo.c_str(), 100.0 * summary.maxDifferingShare, summary.minPsnr);
+    out += row;
+  }
+  std::snprintf(row, sizeof row, "statistics in %s\n", statsPath.c_str());
+  out += row;
+  return summary;
+}
+
+} // namespace parallel

@@ -1,0 +1,466 @@
+#include <parallel/Decomposition.h>
+#include <parallel/PixelRegion.h>
+#include <parallel/render/ParallelRenderer.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+
+namespace parallel {
+
+namespace {
+
+// CPU time of the whole process (llvmpipe's worker threads included): on a
+// one-core node that is the time the stage would take.
+double cpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+}
+
+double wallMs() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// A stage's CPU and wall time, recorded into the trace when it ends.
+class StageTimer {
+public:
+  StageTimer(Trace& trace, const char* name) : trace_(trace), name_(name), cpu_(cpuMs()), wall_(wallMs()) {}
+  // Ends the stage; returns its wall time.
+  double end() {
+    trace_.compute(name_, cpuMs() - cpu_);
+    return wallMs() - wall_;
+  }
+
+private:
+  Trace& trace_;
+  const char* name_;
+  double cpu_, wall_;
+};
+
+class Writer {
+public:
+  template <typename T> void put(const T& v) {
+    const auto* p = reinterpret_cast<const std::byte*>(&v);
+    bytes.insert(bytes.end(), p, p + sizeof(T));
+  }
+  std::vector<std::byte> bytes;
+};
+
+class Reader {
+public:
+  explicit Reader(const std::vector<std::byte>& b) : bytes_(b) {}
+  template <typename T> bool get(T& v) {
+    if (bytes_.size() - pos_ < sizeof(T)) {
+      return false;
+    }
+    std::memcpy(&v, bytes_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  bool done() const { return pos_ == bytes_.size(); }
+
+private:
+  const std::vector<std::byte>& bytes_;
+  std::size_t pos_ = 0;
+};
+
+constexpr std::uint32_t kHeaderMagic = 0x50544648; // "PTFH"
+
+bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+} // namespace
+
+std::vector<std::byte> FrameHeader::serialise() const {
+  Writer w;
+  w.put(kHeaderMagic);
+  w.put(frame);
+  w.put(std::uint8_t(stop ? 1 : 0));
+  for (const glm::dvec3& v : {camera.position, camera.target, camera.up}) {
+    w.put(v.x);
+    w.put(v.y);
+    w.put(v.z);
+  }
+  w.put(camera.fovY);
+  w.put(std::int32_t(camera.width));
+  w.put(std::int32_t(camera.height));
+  w.put(camera.nearPlane);
+  w.put(std::uint8_t(mode));
+  w.put(std::uint32_t(splits.size()));
+  for (const std::int32_t s : splits) {
+    w.put(s);
+  }
+  w.put(std::uint32_t(ranges.size()));
+  for (const double r : ranges) {
+    w.put(r);
+  }
+  return w.bytes;
+}
+
+terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& bytes, int ranks) {
+  Reader r(bytes);
+  FrameHeader h;
+  std::uint32_t magic = 0;
+  std::uint8_t stop = 0, mode = 0;
+  auto bad = [&](const std::string& what) {
+    return terrain::fail("frame header from rank 0 (" + std::to_string(bytes.size()) + " bytes): " + what);
+  };
+  if (!r.get(magic) || magic != kHeaderMagic) {
+    return bad("not a frame header");
+  }
+  bool ok = r.get(h.frame) && r.get(stop);
+  for (glm::dvec3* v : {&h.camera.position, &h.camera.target, &h.camera.up}) {
+    ok = ok && r.get(v->x) && r.get(v->y) && r.get(v->z);
+  }
+  std::int32_t width = 0, height = 0;
+  ok = ok && r.get(h.camera.fovY) && r.get(width) && r.get(height) && r.get(h.camera.nearPlane) && r.get(mode);
+  if (!ok) {
+    return bad("truncated");
+  }
+  h.stop = stop != 0;
+  h.camera.width = width;
+  h.camera.height = height;
+  if (mode > std::uint8_t(Mode::SortLast)) {
+    return bad("unknown mode " + std::to_string(mode));
+  }
+  h.mode = Mode(mode);
+  if (!finite(h.camera.position) || !finite(h.camera.target) || !finite(h.camera.up) || !std::isfinite(h.camera.fovY) ||
+      h.camera.fovY <= 0 || h.camera.fovY >= M_PI || !std::isfinite(h.camera.nearPlane) || h.camera.nearPlane <= 0) {
+    return bad("camera with a non-finite or out-of-range value");
+  }
+  if (width < 1 || height < 1 || width > 16384 || height > 16384) {
+    return bad("viewport " + std::to_string(width) + "x" + std::to_string(height) + " outside 1..16384");
+  }
+  std::uint32_t n = 0;
+  if (!r.get(n) || n > std::uint32_t(ranks) + 1) {
+    return bad("strip count over the rank count");
+  }
+  h.splits.resize(n);
+  for (auto& s : h.splits) {
+    if (!r.get(s)) {
+      return bad("truncated strips");
+    }
+  }
+  if (!r.get(n) || n > std::uint32_t(ranks) + 1) {
+    return bad("range count over the rank count");
+  }
+  h.ranges.resize(n);
+  for (auto& v : h.ranges) {
+    if (!r.get(v)) {
+      return bad("truncated ranges");
+    }
+  }
+  if (!r.done()) {
+    return bad("trailing bytes");
+  }
+  if (h.stop) {
+    return h;
+  }
+  if (h.mode == Mode::SortFirst) {
+    if (h.splits.size() != std::size_t(ranks) + 1 || h.splits.front() != 0 || h.splits.back() != width ||
+        !std::is_sorted(h.splits.begin(), h.splits.end())) {
+      return bad("strip bounds must be " + std::to_string(ranks + 1) + " columns rising from 0 to " +
+                 std::to_string(width));
+    }
+  } else if (h.mode == Mode::SortLast) {
+    const bool finiteRanges = std::all_of(h.ranges.begin(), h.ranges.end(), [](double v) { return std::isfinite(v); });
+    if (h.ranges.size() != std::size_t(ranks) + 1 || !finiteRanges || h.ranges.front() != 0.0 ||
+        h.ranges.back() != 1.0 || !std::is_sorted(h.ranges.begin(), h.ranges.end())) {
+      return bad("range bounds must be " + std::to_string(ranks + 1) + " values rising from 0 to 1");
+    }
+  }
+  return h;
+}
+
+ParallelRenderer::ParallelRenderer(Communicator& comm, terrain::gl::TerrainRenderer& renderer,
+                                   terrain::TileCache& cache, const RunConfig& config,
+                                   const terrain::gl::RenderOptions& options)
+    : comm_(comm), renderer_(renderer), cache_(cache), config_(config), options_(options) {
+  link_.bandwidth = config.linkBandwidth;
+  link_.latency = config.linkLatency;
+}
+
+terrain::Result<std::unique_ptr<ParallelRenderer>>
+ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
+                         const RunConfig& config, const terrain::gl::RenderOptions& options) {
+  std::unique_ptr<ParallelRenderer> p(new ParallelRenderer(comm, renderer, cache, config, options));
+  // Sort-first strips carry colour only: the destination assembles them.
+  const std::string name = config.mode == Mode::SortLast ? config.compositor : std::string("serial");
+  CompositorOptions co;
+  co.link = p->link_;
+  co.model.width = config.width;
+  co.model.height = config.height;
+  co.model.depth = config.mode == Mode::SortLast;
+  co.model.coverage = config.mode == Mode::SortLast ? 1.0 : 1.0 / comm.size();
+  auto compositor = makeCompositor(name, co);
+  if (!compositor) {
+    return terrain::fail(compositor.error());
+  }
+  p->compositor_ = std::move(*compositor);
+  // The sky as the renderer clears it, read back once: the background every
+  // compositor fills in where no rank drew.
+  const terrain::ScreenRect pixel{0, 0, 1, 1};
+  renderer.clear(pixel);
+  const terrain::Image sky = renderer.readBack(pixel, false);
+  std::copy_n(sky.rgba.begin(), 4, p->background_.begin());
+  p->lastCache_ = cache.stats();
+  return p;
+}
+
+FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) const {
+  FrameHeader h;
+  h.frame = frame;
+  h.camera = camera;
+  h.mode = config_.mode;
+  const int n = comm_.size();
+  if (h.mode == Mode::SortFirst) {
+    for (const terrain::ScreenRect& s : verticalStrips(camera.width, camera.height, n)) {
+      h.splits.push_back(s.x0);
+    }
+    h.splits.push_back(camera.width);
+  } else if (h.mode == Mode::SortLast) {
+    for (const DataRange& r : equalRanges(n)) {
+      h.ranges.push_back(r.begin);
+    }
+    h.ranges.push_back(1.0);
+  }
+  return h;
+}
+
+std::vector<terrain::RenderTile> ParallelRenderer::share(const terrain::RenderingSet& set, const FrameHeader& h,
+                                                         int rank) {
+  std::vector<terrain::RenderTile> mine;
+  if (h.mode == Mode::SortFirst) {
+    const terrain::ScreenRect strip{h.splits[std::size_t(rank)], 0, h.splits[std::size_t(rank) + 1], h.camera.height};
+    for (const terrain::RenderTile& t : set.tiles) {
+      if (t.rect.x0 < strip.x1 && t.rect.x1 > strip.x0 && t.rect.y0 < strip.y1 && t.rect.y1 > strip.y0) {
+        mine.push_back(t);
+      }
+    }
+  } else if (h.mode == Mode::SortLast) {
+    std::vector<std::int64_t> costs;
+    costs.reserve(set.tiles.size());
+    for (const terrain::RenderTile& t : set.tiles) {
+      costs.push_back(t.triangles);
+    }
+    std::vector<DataRange> ranges;
+    for (std::size_t k = 0; k + 1 < h.ranges.size(); ++k) {
+      ranges.push_back({h.ranges[k], h.ranges[k + 1]});
+    }
+    const auto assigned = assignToRanges(costs, ranges);
+    if (!assigned) {
+      return mine; // a parsed header's ranges are valid: not reached
+    }
+    const std::vector<int>& owner = *assigned;
+    for (std::size_t i = 0; i < set.tiles.size(); ++i) {
+      if (owner[i] == rank) {
+        mine.push_back(set.tiles[i]);
+      }
+    }
+  } else {
+    mine = set.tiles;
+  }
+  return mine;
+}
+
+void ParallelRenderer::stop() {
+  FrameHeader h;
+  h.stop = true;
+  h.mode = config_.mode;
+  std::vector<std::byte> bytes = h.serialise();
+  comm_.broadcast(bytes, 0);
+}
+
+terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& given, bool& stopped) {
+  double frameStart = wallMs();
+  const int rank = comm_.rank(), n = comm_.size();
+  std::vector<std::byte> bytes;
+  if (rank == 0) {
+    bytes = given.serialise();
+  }
+  comm_.broadcast(bytes, 0);
+  auto parsed = FrameHeader::parse(bytes, n);
+  if (!parsed) {
+    return terrain::fail(parsed.error());
+  }
+  const FrameHeader& h = *parsed;
+  stopped = h.stop;
+  if (h.stop) {
+    return ParallelFrame{};
+  }
+  Trace trace;
+  terrain::FrameStats stats;
+  stats.frame = h.frame;
+  stats.rank = rank;
+  const terrain::Camera& camera = h.camera;
+  const terrain::ScreenRect full{0, 0, camera.width, camera.height};
+  const terrain::ScreenRect window =
+      h.mode == Mode::SortFirst
+          ? terrain::ScreenRect{h.splits[std::size_t(rank)], 0, h.splits[std::size_t(rank) + 1], camera.height}
+          : full;
+  const bool transmitOnly = config_.benchmark == "transmit-only";
+  const bool noRender = config_.benchmark == "no-render";
+  PartialImage partial;
+  partial.width = camera.width;
+  partial.height = camera.height;
+  const bool depth = h.mode == Mode::SortLast;
+
+  if (transmitOnly) {
+    // Only the transfer: a region of the size this rank would send, no GL.
+    PixelRegion region;
+    region.rect = window;
+    region.rgba.assign(std::size_t(window.area()) * 4, 0);
+    if (depth) {
+      region.depth.assign(std::size_t(window.area()), 0.0f);
+    }
+    partial.regions.push_back(std::move(region));
+  } else {
+    std::vector<terrain::RenderTile> mine;
+    double waited = 0;
+    if (config_.complete) {
+      // Reference renders: first bring the whole share (and the neighbours
+      // its normals use) onto this rank's GPU, or until nothing more can
+      // arrive; then every rank starts the timed frame together.
+      const double t = wallMs();
+      set_ = renderer_.selector().select(camera, options_.selection);
+      mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
+      for (int i = 0; i < 1000; ++i) {
+        const terrain::CacheStats before = cache_.stats();
+        const terrain::gl::PrepareStats p = renderer_.prepare(mine, renderer_.fetchFor(mine), options_);
+        if (p.fetchPending == 0 && p.neighboursPending == 0 && p.uploads == 0 && p.rebuilds == 0) {
+          break;
+        }
+        cache_.waitIdle();
+        const terrain::CacheStats after = cache_.stats();
+        if (p.uploads == 0 && p.rebuilds == 0 && after.loads == before.loads && after.failures == before.failures) {
+          break;
+        }
+      }
+      comm_.barrier();
+      waited = wallMs() - t;
+    }
+    const double timedStart = wallMs();
+    StageTimer select(trace, "select");
+    // Selection from the camera and options alone: the same set on every rank.
+    set_ = renderer_.selector().select(camera, options_.selection);
+    mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
+    stats.selectMs = select.end();
+
+    StageTimer upload(trace, "upload");
+    const terrain::gl::PrepareStats p = renderer_.prepare(mine, renderer_.fetchFor(mine), options_);
+    stats.uploadMs = upload.end();
+    stats.fetchWaitMs = waited;
+    stats.uploads = p.uploads;
+    stats.rebuilds = p.rebuilds;
+    stats.fetchPending = p.fetchPending;
+    frameStart = timedStart;
+
+    StageTimer clear(trace, "clear");
+    renderer_.clear(window);
+    stats.clearMs = clear.end();
+    StageTimer draw(trace, "draw");
+    const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, options_);
+    stats.drawMs = draw.end();
+    stats.triangles = d.triangles;
+    stats.tiles = d.tiles;
+    stats.substitutions = d.substitutions;
+    stats.missing = d.missing;
+    stats.tilesPerLevel.assign(std::size_t(renderer_.selector().table().grid().levels), 0);
+    for (const terrain::RenderTile& t : mine) {
+      stats.tilesPerLevel[std::size_t(t.key.level)] += 1;
+    }
+    stats.maxScreenError = set_.maxScreenError;
+    std::uint64_t hash = 1469598103934665603ull; // FNV-1a over the set's tile keys, in order
+    for (const terrain::RenderTile& t : set_.tiles) {
+      hash = (hash ^ t.key.code()) * 1099511628211ull;
+    }
+    stats.setHash = hash;
+
+    StageTimer readback(trace, "readback");
+    terrain::Image im = renderer_.readBack(window, depth);
+    PixelRegion region;
+    region.rect = window;
+    region.rgba = std::move(im.rgba);
+    region.depth = std::move(im.depth);
+    partial.regions.push_back(std::move(region));
+    stats.readbackMs = readback.end();
+  }
+
+  auto image = compositor_->composite(comm_, partial, background_, 0, trace);
+  if (!image) {
+    return terrain::fail("rank " + std::to_string(rank) + ": compositing: " + image.error());
+  }
+  stats.compressMs = trace.stageMs(stage::compress);
+  stats.transmitMs = trace.stageMs(stage::transmit);
+  stats.waitMs = trace.stageMs(stage::wait);
+  stats.decompressMs = trace.stageMs(stage::decompress);
+  stats.compositeMs = trace.stageMs(stage::composite);
+  stats.assembleMs = trace.stageMs(stage::assemble);
+  stats.bytesSent = std::uint64_t(trace.bytesSent());
+  stats.bytesReceived = std::uint64_t(trace.bytesReceived());
+  const terrain::CacheStats now = cache_.stats();
+  stats.hits.resize(now.hits.size());
+  stats.misses.resize(now.misses.size());
+  for (std::size_t l = 0; l < now.hits.size(); ++l) {
+    stats.hits[l] = now.hits[l] - lastCache_.hits[l];
+    stats.misses[l] = now.misses[l] - lastCache_.misses[l];
+  }
+  stats.bytesRead = now.bytesRead - lastCache_.bytesRead;
+  lastCache_ = now;
+  stats.gpuBytes = renderer_.gpuBytes();
+  stats.ramBytes = cache_.residentBytes();
+  stats.frameMs = wallMs() - frameStart;
+
+  // Every rank's trace and statistics to rank 0 (after the frame: not part
+  // of what the model times).
+  ParallelFrame out;
+  trace.rank = rank;
+  trace.frame = h.frame;
+  std::vector<std::byte> mineBytes = toBytes(trace);
+  const std::string line = stats.json();
+  Writer w;
+  w.put(std::uint64_t(line.size()));
+  w.bytes.insert(w.bytes.end(), reinterpret_cast<const std::byte*>(line.data()),
+                 reinterpret_cast<const std::byte*>(line.data()) + line.size());
+  w.bytes.insert(w.bytes.end(), mineBytes.begin(), mineBytes.end());
+  std::vector<std::vector<std::byte>> all = comm_.gather(std::move(w.bytes), 0);
+  if (rank != 0) {
+    out.ranks.push_back(stats);
+    return out;
+  }
+  std::vector<Trace> traces;
+  std::vector<std::string> lines;
+  for (int k = 0; k < n; ++k) {
+    const std::vector<std::byte>& b = all[std::size_t(k)];
+    std::uint64_t len = 0;
+    if (b.size() < sizeof len) {
+      return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated");
+    }
+    std::memcpy(&len, b.data(), sizeof len);
+    if (len > b.size() - sizeof len) {
+      return terrain::fail("statistics of rank " + std::to_string(k) + ": length " + std::to_string(len) +
+                           " over the message");
+    }
+    lines.emplace_back(reinterpret_cast<const char*>(b.data()) + sizeof len, len);
+    auto t = parseTrace(std::span<const std::byte>(b).subspan(sizeof len + len));
+    if (!t) {
+      return terrain::fail("trace of rank " + std::to_string(k) + ": " + t.error());
+    }
+    traces.push_back(std::move(*t));
+  }
+  auto replayed = replay(traces, link_);
+  if (!replayed) {
+    return terrain::fail("link model: " + replayed.error());
+  }
+  out.virtualFrameMs = replayed->frameMs;
+  stats.virtualFrameMs = out.virtualFrameMs;
+  out.image = std::move(*image);
+  out.ranks.push_back(stats);
+  out.rankLines = std::move(lines);
+  out.rankLines[0] = stats.json();
+  return out;
+}
+
+} // namespace parallel
