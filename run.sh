@@ -47,7 +47,7 @@ rm -rf "$out/parallel"
 "$render" "$out/default.store" --path turn --frames "$pframes" --size 1280x1024 --threshold 1 --complete \
   -o "$out/parallel/1-rank"
 for config in 2-rank.sort-first 2-rank.sort-last.ds; do
-  mpirun -n 2 "$render" "$out/default.store" --config "configs/$config.toml" --path turn --frames "$pframes" \
+  mpirun --bind-to none -n 2 "$render" "$out/default.store" --config "configs/$config.toml" --path turn --frames "$pframes" \
     --size 1280x1024 --threshold 1 --complete -o "$out/parallel/$config" --compare-to "$out/parallel/1-rank"
 done
 /usr/bin/python3 scenarios/parallel-table.py "$out/parallel/1-rank" "sort-first=$out/parallel/2-rank.sort-first" \

@@ -39,3 +39,39 @@ target_link_libraries(render_tests PRIVATE terrain_osmesa)
 
 parterra_test(view_tests terrain/ViewTest.cpp)
 add_dependencies(view_tests parterra-view)
+
+# parallel/: the in-process suite, and the MPI program run under mpirun.
+add_executable(parallel_tests
+  parallel/CommunicatorTest.cpp
+  parallel/CompositorTest.cpp
+  parallel/DecompositionTest.cpp
+  parallel/LinkModelTest.cpp
+  parallel/PixelRegionTest.cpp
+  parallel/TraceTest.cpp)
+parterra_target(parallel_tests)
+target_link_libraries(parallel_tests PRIVATE parallel GTest::gtest_main)
+gtest_discover_tests(parallel_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+add_executable(parallel_mpi_tests parallel/MpiCompositorTest.cpp)
+parterra_target(parallel_mpi_tests)
+target_link_libraries(parallel_mpi_tests PRIVATE parallel_mpi)
+foreach(ranks 1 2 3 5)
+  set(cores 2)
+  if(ranks EQUAL 1)
+    set(cores 1)
+  endif()
+  add_test(NAME parallel_mpi_tests.${ranks}-ranks
+           COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${ranks} ${MPIEXEC_PREFLAGS}
+                   $<TARGET_FILE:parallel_mpi_tests> ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(parallel_mpi_tests.${ranks}-ranks PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
+    TIMEOUT 120 PROCESSORS ${cores})
+endforeach()
+
+# parterra-render under mpirun on the real DEMs, and the run configurations.
+parterra_test(parallel_render_tests parallel/RunConfigTest.cpp parallel/ParallelRenderTest.cpp)
+target_link_libraries(parallel_render_tests PRIVATE parallel nlohmann_json::nlohmann_json)
+target_compile_definitions(parallel_render_tests PRIVATE
+  PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>"
+  PARTERRA_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/parallel-fixtures")
+add_dependencies(parallel_render_tests parterra-render)

@@ -33,8 +33,7 @@ struct Layout {
   int ranks;
   int groups; // P: the largest power of two <= ranks
   int folded; // N - P: the pairs (2i, 2i+1), i < folded, fold first
-  explicit Layout(int n)
-      : ranks(n), groups(n > 0 ? int(std::bit_floor(unsigned(n))) : 0), folded(n - groups) {}
+  explicit Layout(int n) : ranks(n), groups(n > 0 ? int(std::bit_floor(unsigned(n))) : 0), folded(n - groups) {}
   int rounds() const { return groups > 0 ? std::countr_zero(unsigned(groups)) : 0; }
   int rep(int group) const { return group < folded ? 2 * group : group + folded; }
   // The group of rank r, or -1 for a rank that folds into r - 1.

@@ -321,7 +321,8 @@ terrain::Result<Contribution> parseContribution(std::span<const std::byte> bytes
   return c;
 }
 
-void postContribution(TimedComm& comm, int to, int tag, const Status& status, bool anyDepth, const PartialImage& image) {
+void postContribution(TimedComm& comm, int to, int tag, const Status& status, bool anyDepth,
+                      const PartialImage& image) {
   auto bytes = comm.cpu(stage::compress, [&] { return encodeContribution(status, anyDepth, image); });
   comm.post(to, tag, std::move(bytes));
 }

@@ -54,7 +54,7 @@ std::vector<DataRange> equalRanges(int n) {
 }
 
 terrain::Result<std::vector<int>> assignToRanges(const std::vector<std::int64_t>& costs,
-                                                  const std::vector<DataRange>& ranges) {
+                                                 const std::vector<DataRange>& ranges) {
   if (ranges.empty() || ranges.front().begin != 0.0 || ranges.back().end != 1.0) {
     return fail("data ranges must partition [0, 1]: the first must begin at 0 and the last end at 1");
   }
@@ -81,8 +81,7 @@ terrain::Result<std::vector<int>> assignToRanges(const std::vector<std::int64_t>
   double before = 0;
   for (std::size_t i = 0; i < costs.size(); ++i) {
     // Midpoints grow with i, so one pass over the ranges suffices.
-    const double mid = total > 0 ? (before + 0.5 * double(costs[i])) / total
-                                 : (double(i) + 0.5) / double(costs.size());
+    const double mid = total > 0 ? (before + 0.5 * double(costs[i])) / total : (double(i) + 0.5) / double(costs.size());
     before += double(costs[i]);
     while (range < last && mid >= ranges[range].end) {
       ++range;

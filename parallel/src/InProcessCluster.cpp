@@ -44,9 +44,9 @@ struct Cluster {
   const int ranks;
   const std::chrono::milliseconds receiveTimeout;
   std::mutex mutex;
-  std::vector<std::deque<Message>> boxes;            // boxes[from * ranks + to]
-  std::vector<std::condition_variable> arrived;      // per receiving rank
-  std::vector<bool> finished;                        // the rank's body has returned
+  std::vector<std::deque<Message>> boxes;       // boxes[from * ranks + to]
+  std::vector<std::condition_variable> arrived; // per receiving rank
+  std::vector<bool> finished;                   // the rank's body has returned
   bool stopped = false;
   std::exception_ptr firstFailure;
 };
@@ -128,8 +128,8 @@ public:
 private:
   void checkPeer(int peer, const char* what) const {
     if (peer < 0 || peer >= size()) {
-      throw CommunicatorError("rank " + std::to_string(rank_) + ": " + what + " rank " + std::to_string(peer) +
-                              " of " + std::to_string(size()));
+      throw CommunicatorError("rank " + std::to_string(rank_) + ": " + what + " rank " + std::to_string(peer) + " of " +
+                              std::to_string(size()));
     }
   }
   void checkTag(int tag) const {
@@ -204,18 +204,18 @@ void InProcessCluster::run(int n, const std::function<void(Communicator&)>& body
   std::vector<std::thread> threads;
   threads.reserve(std::size_t(n));
   const auto rankMain = [&cluster, &body](int r) {
-      InProcessCommunicator comm(cluster, r);
-      try {
-        body(comm);
-      } catch (...) {
-        const std::lock_guard lock(cluster.mutex);
-        cluster.stop(std::current_exception());
-      }
+    InProcessCommunicator comm(cluster, r);
+    try {
+      body(comm);
+    } catch (...) {
       const std::lock_guard lock(cluster.mutex);
-      cluster.finished[std::size_t(r)] = true;
-      for (auto& cv : cluster.arrived) {
-        cv.notify_all(); // a rank waiting for this one learns it has returned
-      }
+      cluster.stop(std::current_exception());
+    }
+    const std::lock_guard lock(cluster.mutex);
+    cluster.finished[std::size_t(r)] = true;
+    for (auto& cv : cluster.arrived) {
+      cv.notify_all(); // a rank waiting for this one learns it has returned
+    }
   };
   try {
     for (int r = 0; r < n; ++r) {

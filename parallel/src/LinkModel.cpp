@@ -15,8 +15,8 @@ namespace {
 
 struct RankState {
   double clock = 0;
-  std::size_t next = 0;  // index of the next event
-  double lastOut = 0;    // end of the last transfer this rank posted
+  std::size_t next = 0; // index of the next event
+  double lastOut = 0;   // end of the last transfer this rank posted
 };
 
 using Key = std::tuple<int, int, int>; // from, to, tag
@@ -126,8 +126,7 @@ terrain::Result<ReplayResult> replay(const std::vector<Trace>& perRank, const Li
   }
   for (const auto& [key, queue] : inFlight) {
     if (!queue.empty()) {
-      return fail("replay: " + std::to_string(queue.size()) + " message(s) " + describe(key) +
-                  " are never received");
+      return fail("replay: " + std::to_string(queue.size()) + " message(s) " + describe(key) + " are never received");
     }
   }
   ReplayResult result;

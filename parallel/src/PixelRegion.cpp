@@ -164,8 +164,8 @@ terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes
     return fail("partial image: " + size.error());
   }
   if (count > in.remaining() / std::size_t(detail::regionHeaderBytes)) {
-    return fail("partial image: " + std::to_string(count) + " regions cannot fit in " +
-                std::to_string(in.remaining()) + " bytes");
+    return fail("partial image: " + std::to_string(count) + " regions cannot fit in " + std::to_string(in.remaining()) +
+                " bytes");
   }
   PartialImage image;
   image.width = width;

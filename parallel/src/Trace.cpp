@@ -40,7 +40,9 @@ void Trace::receive(int from, int tag, std::int64_t bytes, double waitMs) {
   events.push_back({EventKind::receive, std::string(stage::wait), duration(waitMs), from, tag, bytes});
 }
 
-void Trace::flush(double ms) { events.push_back({EventKind::flush, std::string(stage::transmit), duration(ms), -1, -1, 0}); }
+void Trace::flush(double ms) {
+  events.push_back({EventKind::flush, std::string(stage::transmit), duration(ms), -1, -1, 0});
+}
 
 double Trace::stageMs(std::string_view stageName) const {
   double total = 0;

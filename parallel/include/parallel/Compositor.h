@@ -51,12 +51,12 @@ namespace parallel {
 
 // What `plan` (and so `auto`) assumes about a frame.
 struct ScheduleModel {
-  int width = 1280;              // the frame size auto plans for: the configured viewport
+  int width = 1280; // the frame size auto plans for: the configured viewport
   int height = 1024;
-  double coverage = 1.0;         // share of the viewport each rank's regions cover (sort-last: 1, sort-first: 1/N)
-  bool depth = true;             // the ranks send depth (sort-last)
+  double coverage = 1.0;            // share of the viewport each rank's regions cover (sort-last: 1, sort-first: 1/N)
+  bool depth = true;                // the ranks send depth (sort-last)
   double compositeNsPerPixel = 2.0; // CPU to depth-test one incoming pixel (measured here, -O2: 1-2 ns)
-  double copyNsPerByte = 0.1;    // CPU to encode, parse or assemble one byte (a memcpy-bound copy)
+  double copyNsPerByte = 0.1;       // CPU to encode, parse or assemble one byte (a memcpy-bound copy)
 };
 
 class Compositor {
@@ -68,8 +68,7 @@ public:
   // height everywhere) and the background colour. On root returns the full
   // composited image; elsewhere an empty Image (or this rank's own error).
   virtual terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                                    std::array<std::uint8_t, 4> background, int root,
-                                                    Trace& trace) = 0;
+                                                    std::array<std::uint8_t, 4> background, int root, Trace& trace) = 0;
 
   // The traces this algorithm would produce on `ranks` ranks for a frame as
   // `model` describes it: the same events in the same order as composite(),
@@ -102,8 +101,8 @@ std::unique_ptr<Compositor> makeDirectSendCompositor();
 std::unique_ptr<Compositor> makeBinarySwapCompositor();
 
 struct CompositorOptions {
-  LinkModel link;        // the network auto plans for
-  ScheduleModel model;   // the frame auto plans for
+  LinkModel link;      // the network auto plans for
+  ScheduleModel model; // the frame auto plans for
 };
 
 // The algorithm `auto` runs on `ranks` ranks: the one whose plan() replays

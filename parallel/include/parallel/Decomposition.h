@@ -41,6 +41,6 @@ std::vector<DataRange> equalRanges(int n);
 // [0, 1] in order (begin of the first 0, end of each the begin of the next,
 // end of the last 1, begin <= end).
 terrain::Result<std::vector<int>> assignToRanges(const std::vector<std::int64_t>& costs,
-                                                  const std::vector<DataRange>& ranges);
+                                                 const std::vector<DataRange>& ranges);
 
 } // namespace parallel

@@ -35,9 +35,9 @@
 namespace parallel {
 
 struct PixelRegion {
-  terrain::ScreenRect rect;        // inside the viewport; may be empty
-  std::vector<std::uint8_t> rgba;  // rect width * height * 4, top row first
-  std::vector<float> depth;        // empty: colour only; else width * height, reversed-Z (0 = sky)
+  terrain::ScreenRect rect;       // inside the viewport; may be empty
+  std::vector<std::uint8_t> rgba; // rect width * height * 4, top row first
+  std::vector<float> depth;       // empty: colour only; else width * height, reversed-Z (0 = sky)
   bool hasDepth() const { return !depth.empty(); }
 };
 

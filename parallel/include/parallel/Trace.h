@@ -49,11 +49,11 @@ enum class EventKind : std::uint8_t { compute = 0, send = 1, receive = 2, flush 
 
 struct TraceEvent {
   EventKind kind = EventKind::compute;
-  std::string stage;       // see namespace stage
-  double ms = 0;           // see the table above
-  int peer = -1;           // send: destination, receive: source; else -1
-  int tag = -1;            // send/receive; else -1
-  std::int64_t bytes = 0;  // send/receive
+  std::string stage;      // see namespace stage
+  double ms = 0;          // see the table above
+  int peer = -1;          // send: destination, receive: source; else -1
+  int tag = -1;           // send/receive; else -1
+  std::int64_t bytes = 0; // send/receive
   bool operator==(const TraceEvent&) const = default;
 };
 
@@ -67,7 +67,7 @@ struct Trace {
   void receive(int from, int tag, std::int64_t bytes, double waitMs);
   void flush(double ms);
 
-  double stageMs(std::string_view stageName) const; // sum of the ms of the events of that stage
+  double stageMs(std::string_view stageName) const;                // sum of the ms of the events of that stage
   std::vector<std::pair<std::string, double>> stageTotals() const; // in order of first appearance
   std::int64_t bytesSent() const;
   std::int64_t bytesReceived() const;

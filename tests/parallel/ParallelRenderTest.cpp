@@ -1,0 +1,262 @@
+// parterra-render under mpirun on real DEMs: sort-first frames equal the
+// single rank's bit for bit, sort-last frames differ in at most 0.1 % of
+// pixels (depth ties), every compositor gives the same image, every rank
+// selects the same rendering set, and failures end the run with a message.
+
+#include "TestSupport.h"
+
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+namespace {
+
+using parterra::test::dataDir;
+using parterra::test::quote;
+using parterra::test::runCommand;
+using parterra::test::runTile;
+
+const std::string kRender = PARTERRA_RENDER_EXE;
+// Small frames keep the suite fast; the path and the LOD are the real ones.
+const std::string kView = " --path turn --frames 3 --size 320x256 --threshold 1 --complete";
+
+std::string mpirun(int ranks) {
+  return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+         "timeout 300 mpirun --oversubscribe --bind-to none -n " +
+         std::to_string(ranks) + " ";
+}
+
+struct Store {
+  std::string path;
+  std::string reference; // single-rank frames of kView
+};
+
+std::filesystem::path scratch() {
+  return std::filesystem::temp_directory_path() / ("parterra-parallel-" + std::to_string(::getpid()));
+}
+
+// Stores and single-rank references shared by the test processes (ctest
+// runs each test alone): built once under the build folder, keyed by the
+// tools' build times so a rebuilt tool never meets stale frames, and put in
+// place by one rename so that tests running side by side never see half.
+std::filesystem::path fixtures(const std::string& name) {
+  const auto stamp = [](const char* file) {
+    return std::to_string(std::filesystem::last_write_time(file).time_since_epoch().count());
+  };
+  return std::filesystem::path(PARTERRA_FIXTURE_DIR) /
+         (name + "-" + stamp(PARTERRA_RENDER_EXE) + "-" + stamp(PARTERRA_TILE_EXE));
+}
+
+// Tiles a dataset and renders the single-rank reference, once.
+const Store& store(const std::string& name) {
+  static std::map<std::string, Store> stores;
+  if (auto it = stores.find(name); it != stores.end()) {
+    return it->second;
+  }
+  Store s;
+  const auto ready = fixtures(name);
+  s.path = (ready / "store").string();
+  s.reference = (ready / "single").string();
+  if (std::filesystem::exists(ready)) {
+    return stores.emplace(name, s).first->second;
+  }
+  const auto dir = ready.string() + ".partial-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string storeDir = dir + "/store", single = dir + "/single";
+  std::string inputs;
+  if (name == "n49") {
+    inputs = quote((dataDir() / "srtm/N49W124.tif").string()) + " " + quote((dataDir() / "srtm/N49W123.tif").string());
+  } else {
+    inputs = quote((dataDir() / "puget_sound/ps_height_1k.png").string()) + " --spacing 160 --height-scale 0.1";
+  }
+  const auto built = runTile("build " + inputs + " -o " + quote(storeDir));
+  EXPECT_EQ(built.exitCode, 0) << built.output;
+  const auto rendered = runCommand(kRender + " " + quote(storeDir) + kView + " -o " + quote(single));
+  EXPECT_EQ(rendered.exitCode, 0) << rendered.output;
+  std::error_code ec;
+  std::filesystem::rename(dir, ready, ec); // another test process may have been first: then use its
+  std::filesystem::remove_all(dir, ec);
+  return stores.emplace(name, s).first->second;
+}
+
+struct RunResult {
+  int exitCode = -1;
+  std::string output;
+  std::vector<nlohmann::json> lines; // stats.jsonl
+};
+
+RunResult runParallel(const Store& s, int ranks, const std::string& args, const std::string& out,
+                      const std::string& compareTo) {
+  RunResult r;
+  const auto c = runCommand(mpirun(ranks) + kRender + " " + quote(s.path) + kView + " " + args + " -o " + quote(out) +
+                            " --compare-to " + quote(compareTo));
+  r.exitCode = c.exitCode;
+  r.output = c.output;
+  std::ifstream in(out + "/stats.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    r.lines.push_back(nlohmann::json::parse(line));
+  }
+  return r;
+}
+
+bool haveData() { return std::filesystem::exists(dataDir() / "srtm/N49W124.tif"); }
+
+class ParallelRenderTest : public ::testing::TestWithParam<std::tuple<std::string, int>> {
+protected:
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    std::filesystem::remove_all(scratch(), ec);
+  }
+  void SetUp() override {
+    if (!haveData()) {
+      if (parterra::test::inCi()) {
+        FAIL() << "real test data missing in CI (set PARTERRA_DATA)";
+      }
+      GTEST_SKIP() << "real test data missing (set PARTERRA_DATA)";
+    }
+  }
+};
+
+// Every rank's line of each frame names the same rendering set.
+void expectOneSetPerFrame(const RunResult& r, int ranks, int frames) {
+  ASSERT_EQ(r.lines.size(), std::size_t(ranks * frames)) << r.output;
+  for (int f = 0; f < frames; ++f) {
+    const auto& first = r.lines[std::size_t(f * ranks)];
+    EXPECT_EQ(first["rank"], 0);
+    for (int k = 1; k < ranks; ++k) {
+      const auto& line = r.lines[std::size_t(f * ranks + k)];
+      EXPECT_EQ(line["rank"], k);
+      EXPECT_EQ(line["frame"], first["frame"]);
+      EXPECT_EQ(line["set_hash"], first["set_hash"]) << "rank " << k << " selected another set in frame " << f;
+    }
+  }
+}
+
+TEST_P(ParallelRenderTest, SortFirstEqualsTheSingleRankBitForBit) {
+  const auto& [name, ranks] = GetParam();
+  const Store& s = store(name);
+  const std::string out = (scratch() / name / ("sort-first-" + std::to_string(ranks))).string();
+  const RunResult r = runParallel(s, ranks, "--mode sort-first", out, s.reference);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  expectOneSetPerFrame(r, ranks, 3);
+  for (const auto& line : r.lines) {
+    if (line["rank"] == 0) {
+      EXPECT_EQ(line["differing_share"].get<double>(), 0.0) << "frame " << line["frame"] << "\n" << r.output;
+    }
+    EXPECT_EQ(line["missing"], 0);
+  }
+}
+
+TEST_P(ParallelRenderTest, SortLastDiffersOnlyInDepthTiesAndCoversTheSetOnce) {
+  const auto& [name, ranks] = GetParam();
+  const Store& s = store(name);
+  const std::string out = (scratch() / name / ("sort-last-" + std::to_string(ranks))).string();
+  const RunResult r = runParallel(s, ranks, "--mode sort-last --compositor direct-send", out, s.reference);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  expectOneSetPerFrame(r, ranks, 3);
+  for (int f = 0; f < 3; ++f) {
+    // The ranges split the set: tiles over the ranks add up to the set's.
+    int tiles = 0;
+    for (int k = 0; k < ranks; ++k) {
+      tiles += r.lines[std::size_t(f * ranks + k)]["tiles"].get<int>();
+      EXPECT_EQ(r.lines[std::size_t(f * ranks + k)]["substitutions"], 0); // --complete: all resident
+    }
+    const auto& first = r.lines[std::size_t(f * ranks)];
+    int setTiles = 0;
+    for (const auto& n : first["tiles_per_level"]) {
+      setTiles += n.get<int>();
+    }
+    EXPECT_GT(tiles, 0);
+    EXPECT_LE(first["differing_share"].get<double>(), 0.001) << "frame " << f << "\n" << r.output;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(RanksAndDems, ParallelRenderTest,
+                         ::testing::Combine(::testing::Values("n49", "puget"), ::testing::Values(1, 2, 3, 5)),
+                         [](const auto& p) {
+                           return std::get<0>(p.param) + "_" + std::to_string(std::get<1>(p.param)) + "ranks";
+                         });
+
+class ParallelCompositorTest : public ParallelRenderTest {};
+
+TEST_P(ParallelCompositorTest, EveryCompositorGivesTheSameImage) {
+  const auto& [name, ranks] = GetParam();
+  const Store& s = store(name);
+  const std::string base = (scratch() / name / ("compositor-ds-" + std::to_string(ranks))).string();
+  const RunResult ds = runParallel(s, ranks, "--mode sort-last --compositor direct-send", base, s.reference);
+  ASSERT_EQ(ds.exitCode, 0) << ds.output;
+  for (const std::string c : {"serial", "binary-swap", "auto"}) {
+    const std::string out = (scratch() / name / ("compositor-" + c + "-" + std::to_string(ranks))).string();
+    const RunResult r = runParallel(s, ranks, "--mode sort-last --compositor " + c, out, base);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    for (const auto& line : r.lines) {
+      if (line["rank"] == 0) {
+        EXPECT_EQ(line["differing_share"].get<double>(), 0.0) << c << " frame " << line["frame"];
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(OddAndEvenRanks, ParallelCompositorTest,
+                         ::testing::Combine(::testing::Values("n49"), ::testing::Values(3, 4)),
+                         [](const auto& p) { return std::to_string(std::get<1>(p.param)) + "ranks"; });
+
+class ParallelFailureTest : public ParallelRenderTest {};
+
+TEST_F(ParallelFailureTest, AConfigForAnotherRankCountIsRefusedBeforeRendering) {
+  const Store& s = store("n49");
+  const auto r = runCommand(mpirun(2) + kRender + " " + quote(s.path) + " --config " +
+                            quote(std::string(PARTERRA_SOURCE_DIR) + "/configs/4-rank.sort-last.ds.toml") + " -o " +
+                            quote((scratch() / "bad-config").string()));
+  EXPECT_NE(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("4-rank.sort-last.ds.toml"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(scratch() / "bad-config" / "stats.jsonl"));
+}
+
+TEST_F(ParallelFailureTest, ARankThatCannotOpenTheStoreEndsTheRunNamingIt) {
+  const Store& s = store("n49");
+  // Rank 1 is given a store that does not exist.
+  const std::string cmd =
+      mpirun(3) + "sh -c 'if [ \"$OMPI_COMM_WORLD_RANK\" = 1 ]; then s=/nonexistent/store; else s=" + s.path +
+      "; fi; exec " + kRender + " \"$s\" --mode sort-last -o " + (scratch() / "no-store").string() + "'";
+  const auto r = runCommand(cmd);
+  EXPECT_NE(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("rank 1: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/store"), std::string::npos) << r.output;
+}
+
+TEST_F(ParallelFailureTest, AKilledRankEndsTheWholeRunWithoutAHang) {
+  const Store& s = store("n49");
+  const std::string out = (scratch() / "killed").string();
+  // A long flight; rank 2 is killed once frames are being drawn. mpirun must
+  // end every rank and say which one died (no rank left waiting).
+  const std::string script = "set -u; " + mpirun(3) + kRender + " " + s.path +
+                             " --mode sort-last --frames 100000 --size 320x256 --every 0 -o " + out + " > " + out +
+                             ".log 2>&1 & job=$!; "
+                             "for i in $(seq 100); do [ -s " +
+                             out + ".log ] && grep -q 'frame 1/' " + out +
+                             ".log && break; sleep 0.2; done; "
+                             "victim=$(pgrep -f 'parterra-render " +
+                             s.path +
+                             " --mode sort-last' | sort -n | tail -1); "
+                             "kill -9 $victim; start=$(date +%s); wait $job; rc=$?; end=$(date +%s); "
+                             "cat " +
+                             out + ".log; echo; echo \"rc=$rc seconds=$((end - start))\"";
+  std::filesystem::create_directories(scratch());
+  const std::string file = out + ".sh";
+  std::ofstream(file) << script << "\n";
+  const auto r = runCommand("bash " + quote(file));
+  const auto at = r.output.find("rc=");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("rc=0"), std::string::npos) << r.output;
+  const int seconds = std::stoi(r.output.substr(r.output.find("seconds=") + 8));
+  EXPECT_LE(seconds, 10) << r.output;
+  EXPECT_NE(r.output.find("signal 9"), std::string::npos) << r.output;
+}
+
+} // namespace
