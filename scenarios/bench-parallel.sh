@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Distributed rendering figures (doc/parallel.md): sort-first and sort-last
+# frames per second at 1-6 ranks, wall and virtual cluster, on N49 and Puget
+# Sound, Turn and Zoom, 1280x1024, 1 px, tiles resident; the thesis's
+# "transmit only" and "no rendering" curves; and the compositors at 2-6 ranks.
+#   usage: scenarios/bench-parallel.sh [WORK]   (PARTERRA_DATA, FRAMES=12, RANKS="1 2 3 4 5 6")
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work=${1:-out/bench-parallel}
+data=${PARTERRA_DATA:-../shared/data}
+frames=${FRAMES:-12}
+ranks=${RANKS:-1 2 3 4 5 6}
+tile=build/data-tools/parterra-tile
+render=build/terrain/parterra-render
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+mkdir -p "$work"
+[ -d "$work/n49.store" ] || "$tile" --quiet build "$data/srtm/N49W124.tif" "$data/srtm/N49W123.tif" -o "$work/n49.store"
+[ -d "$work/puget.store" ] || "$tile" --quiet build "$data/puget_sound/ps_height_1k.png" --spacing 160 \
+  --height-scale 0.1 -o "$work/puget.store"
+
+run() { # DIR RANKS ARGS...: one flight, its summary row to stdout
+  local dir=$1 n=$2
+  shift 2
+  mpirun --oversubscribe --bind-to none -n "$n" "$render" --frames "$frames" --size 1280x1024 --threshold 1 \
+    --complete --every 0 -o "$dir" "$@" 2>/dev/null | grep '^| [st]' || { echo "failed: $*" >&2; exit 1; }
+}
+row() { # STATS: median wall and virtual ms of rank 0
+  python3 -c '
+import json, statistics, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+head = [r for r in rows if r["rank"] == 0]
+w = statistics.median(r["frame_ms"] for r in head); v = statistics.median(r["virtual_frame_ms"] for r in head)
+draw = statistics.median(max(r["draw_ms"] for r in rows if r["frame"] == f["frame"]) for f in head)
+print(f"{w:.1f} | {1000/w:.2f} | {v:.1f} | {1000/v:.2f} | {draw:.1f}")' "$1"
+}
+
+for store in n49 puget; do
+  for path in turn zoom; do
+    echo "## $store, $path: frames per second against ranks"
+    echo "| mode | ranks | wall ms | wall fps | virtual ms | virtual fps | draw ms (slowest rank) |"
+    echo "|---|---|---|---|---|---|---|"
+    for mode in sort-first sort-last; do
+      for n in $ranks; do
+        d="$work/$store-$path-$mode-$n"
+        run "$d" "$n" "$work/$store.store" --path "$path" --mode "$mode" >/dev/null
+        echo "| $mode | $n | $(row "$d/stats.jsonl") |"
+      done
+    done
+    for bench in transmit-only no-render; do
+      for mode in sort-first sort-last; do
+        for n in $ranks; do
+          [ "$n" = 1 ] && continue
+          d="$work/$store-$path-$mode-$bench-$n"
+          run "$d" "$n" "$work/$store.store" --path "$path" --mode "$mode" --benchmark "$bench" >/dev/null
+          echo "| $mode, $bench | $n | $(row "$d/stats.jsonl") |"
+        done
+      done
+    done
+  done
+done
+
+echo "## Compositors, sort-last, N49 Turn"
+echo "| compositor | ranks | wall ms | wall fps | virtual ms | virtual fps | draw ms (slowest rank) |"
+echo "|---|---|---|---|---|---|---|"
+for c in serial direct-send binary-swap auto; do
+  for n in $ranks; do
+    [ "$n" = 1 ] && continue
+    d="$work/compositor-$c-$n"
+    run "$d" "$n" "$work/n49.store" --path turn --mode sort-last --compositor "$c" >/dev/null
+    echo "| $c | $n | $(row "$d/stats.jsonl") |"
+  done
+done
