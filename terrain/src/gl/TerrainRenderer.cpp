@@ -604,8 +604,9 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     const std::size_t indexSize = tile->indices->type == GL_UNSIGNED_SHORT ? 2 : 4;
     for (int j = j0; j < j1 && i0 < i1; ++j) {
       const std::size_t first = 6 * (std::size_t(j) * std::size_t(tile->validX - 1) + std::size_t(i0));
+      // GL takes an offset into the bound index buffer as a pointer.
       g.DrawElements(GL_TRIANGLES, 6 * (i1 - i0), tile->indices->type,
-                     reinterpret_cast<const void*>(first * indexSize));
+                     reinterpret_cast<const void*>(first * indexSize)); // NOLINT(performance-no-int-to-ptr)
       stats.triangles += 2 * (i1 - i0);
     }
   }
