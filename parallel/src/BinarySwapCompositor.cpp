@@ -78,10 +78,14 @@ ScreenRect piece(int group, int rounds, int w, int h) {
 
 class BinarySwapCompositor final : public Compositor {
 public:
+  explicit BinarySwapCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "binary-swap"; }
 
   terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
                                             std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+    if (auto ok = checkRoot(root, comm.size()); !ok) {
+      return terrain::fail(ok.error());
+    }
     TimedComm net(comm, trace);
     const int me = comm.rank();
     const Layout layout(comm.size());
@@ -148,7 +152,7 @@ public:
         auto out = net.cpu(stage::composite, [&] {
           PartialImage finished{w, h, {}};
           if (!area.empty()) {
-            finished.regions.push_back(finish(*acc, area, background, anyDepth));
+            finished.regions.push_back(finish(*acc, area, background, anyDepth && rootDepth_));
           }
           return finished;
         });
@@ -159,7 +163,7 @@ public:
     }
 
     auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = blankImage(w, h, anyDepth);
+      terrain::Image out = blankImage(w, h, anyDepth && rootDepth_);
       if (acc) {
         finishInto(out, *acc, area, background);
       }
@@ -175,7 +179,7 @@ public:
       status.keepFirst(c.status);
       net.cpu(stage::assemble, [&] {
         for (const PixelRegion& r : c.image.regions) {
-          assembleInto(image, r, c.anyDepth);
+          assembleInto(image, r, c.anyDepth && rootDepth_);
         }
       });
     }
@@ -191,6 +195,7 @@ public:
     const double pixels = double(w) * double(h);
     const double coverage = std::clamp(model.coverage, 0.0, 1.0);
     const bool depth = model.depth;
+    const bool finalDepth = depth && rootDepth_;
     // The share of an area a block of `n` ranks covers (sort-last ranges hardly overlap on screen).
     const auto covered = [&](int n) { return std::min(1.0, coverage * double(n)); };
     for (int r = 0; r < ranks; ++r) {
@@ -221,27 +226,32 @@ public:
         }
         if (r != root) {
           p.composite(r, double(area.area()));
-          p.send(r, root, tagPiece, Planner::messageBytes(double(area.area()), depth));
+          p.send(r, root, tagPiece, Planner::messageBytes(double(area.area()), finalDepth));
           p.flush(r);
           continue;
         }
       }
-      p.assemble(r, pixels, depth);
+      p.assemble(r, pixels, finalDepth);
       for (int g = 0; g < layout.groups; ++g) {
         if (layout.rep(g) != root) {
           const double rows = double(piece(g, layout.rounds(), w, h).area());
-          p.receive(r, layout.rep(g), tagPiece, Planner::messageBytes(rows, depth));
-          p.assemble(r, rows, depth);
+          p.receive(r, layout.rep(g), tagPiece, Planner::messageBytes(rows, finalDepth));
+          p.assemble(r, rows, finalDepth);
         }
       }
       p.flush(r);
     }
     return p.take();
   }
+
+private:
+  bool rootDepth_;
 };
 
 } // namespace
 
-std::unique_ptr<Compositor> makeBinarySwapCompositor() { return std::make_unique<BinarySwapCompositor>(); }
+std::unique_ptr<Compositor> makeBinarySwapCompositor(const CompositorOptions& options) {
+  return std::make_unique<BinarySwapCompositor>(options);
+}
 
 } // namespace parallel

@@ -28,9 +28,8 @@ public:
     if (bytes == 0) {
       return;
     }
-    const std::size_t at = out_.size();
-    out_.resize(at + bytes);
-    std::memcpy(out_.data() + at, data, bytes);
+    const auto* begin = static_cast<const std::byte*>(data);
+    out_.insert(out_.end(), begin, begin + bytes);
   }
   void putString(std::string_view s) {
     put(static_cast<std::uint32_t>(s.size()));

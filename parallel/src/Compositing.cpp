@@ -280,10 +280,8 @@ void TimedComm::flush() {
 }
 
 std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, const PartialImage& image) {
-  std::vector<std::byte> pixels = toBytes(image);
   const std::string_view message = std::string_view(status.message).substr(0, maxStatusMessage);
   std::vector<std::byte> bytes;
-  bytes.reserve(std::size_t(contributionHeaderBytes) + message.size() + pixels.size());
   ByteWriter out(bytes);
   out.put(contributionMagic);
   out.put(std::int32_t{status.ok() ? -1 : status.rank});
@@ -291,7 +289,7 @@ std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, c
   out.put(std::uint8_t{0});
   out.put(std::uint16_t{0});
   out.putString(message);
-  out.append(pixels.data(), pixels.size());
+  appendBytes(image, bytes);
   return bytes;
 }
 
@@ -345,6 +343,13 @@ Contribution receiveContribution(TimedComm& comm, int from, int tag, int w, int 
     c.status.keepFirst(mismatch);
   }
   return c;
+}
+
+terrain::Result<void> checkRoot(int root, int ranks) {
+  if (root < 0 || root >= ranks) {
+    return fail("compositing root " + std::to_string(root) + " is not one of the " + std::to_string(ranks) + " ranks");
+  }
+  return {};
 }
 
 terrain::Result<terrain::Image> rootResult(const Status& status, terrain::Image image) {

@@ -143,6 +143,8 @@ Contribution receiveContribution(TimedComm& comm, int from, int tag, int width, 
 std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, const PartialImage& image);
 terrain::Result<Contribution> parseContribution(std::span<const std::byte> bytes);
 
+// Every rank gets the same root, so a bad one fails everywhere before any message.
+terrain::Result<void> checkRoot(int root, int ranks);
 // Root's answer.
 terrain::Result<terrain::Image> rootResult(const Status& status, terrain::Image image);
 terrain::Result<terrain::Image> nonRootResult(const Status& mine);

@@ -22,14 +22,14 @@ public:
   }
 
   std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const override {
-    return makeCompositor(autoChoice(ranks, root, options_)).value()->plan(ranks, root, model);
+    return makeCompositor(autoChoice(ranks, root, options_), options_).value()->plan(ranks, root, model);
   }
 
 private:
   Compositor& chosen(int ranks, int root) {
     auto& slot = chosen_[{ranks, root}];
     if (!slot) {
-      slot = makeCompositor(autoChoice(ranks, root, options_)).value();
+      slot = makeCompositor(autoChoice(ranks, root, options_), options_).value();
     }
     return *slot;
   }
@@ -43,8 +43,8 @@ private:
 std::vector<std::string_view> compositorNames() { return {"serial", "direct-send", "binary-swap", "auto"}; }
 
 std::string_view autoChoice(int ranks, int root, const CompositorOptions& options) {
-  const std::unique_ptr<Compositor> candidates[] = {makeSerialCompositor(), makeDirectSendCompositor(),
-                                                    makeBinarySwapCompositor()};
+  const std::unique_ptr<Compositor> candidates[] = {makeSerialCompositor(options), makeDirectSendCompositor(options),
+                                                    makeBinarySwapCompositor(options)};
   std::string_view best = candidates[0]->name();
   double bestMs = 0;
   bool any = false;
@@ -61,13 +61,13 @@ std::string_view autoChoice(int ranks, int root, const CompositorOptions& option
 
 terrain::Result<std::unique_ptr<Compositor>> makeCompositor(std::string_view name, const CompositorOptions& options) {
   if (name == "serial") {
-    return makeSerialCompositor();
+    return makeSerialCompositor(options);
   }
   if (name == "direct-send") {
-    return makeDirectSendCompositor();
+    return makeDirectSendCompositor(options);
   }
   if (name == "binary-swap") {
-    return makeBinarySwapCompositor();
+    return makeBinarySwapCompositor(options);
   }
   if (name == "auto") {
     return std::unique_ptr<Compositor>(std::make_unique<AutoCompositor>(options));

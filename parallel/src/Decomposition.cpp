@@ -47,6 +47,7 @@ terrain::Result<std::vector<ScreenRect>> verticalStrips(int width, int height, c
 
 std::vector<DataRange> equalRanges(int n) {
   std::vector<DataRange> ranges;
+  ranges.reserve(std::size_t(std::max(n, 0)));
   for (int i = 0; i < n; ++i) {
     ranges.push_back({double(i) / n, i + 1 == n ? 1.0 : double(i + 1) / n});
   }

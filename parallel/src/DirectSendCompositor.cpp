@@ -21,10 +21,14 @@ double area(const ScreenRect& r) { return double(r.area()); }
 
 class DirectSendCompositor final : public Compositor {
 public:
+  explicit DirectSendCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "direct-send"; }
 
   terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
                                             std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+    if (auto ok = checkRoot(root, comm.size()); !ok) {
+      return terrain::fail(ok.error());
+    }
     TimedComm net(comm, trace);
     const int me = comm.rank();
     const int n = comm.size();
@@ -76,7 +80,7 @@ public:
       auto piece = net.cpu(stage::composite, [&] {
         PartialImage out{w, h, {}};
         if (!band.empty()) {
-          out.regions.push_back(finish(acc, band, background, anyDepth));
+          out.regions.push_back(finish(acc, band, background, anyDepth && rootDepth_));
         }
         return out;
       });
@@ -86,7 +90,7 @@ public:
     }
 
     auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = blankImage(w, h, anyDepth);
+      terrain::Image out = blankImage(w, h, anyDepth && rootDepth_);
       finishInto(out, acc, band, background);
       return out;
     });
@@ -99,7 +103,7 @@ public:
       status.keepFirst(c.status);
       net.cpu(stage::assemble, [&] {
         for (const PixelRegion& r : c.image.regions) {
-          assembleInto(image, r, c.anyDepth);
+          assembleInto(image, r, c.anyDepth && rootDepth_);
         }
       });
     }
@@ -113,6 +117,7 @@ public:
     const int h = model.height;
     const double coverage = std::clamp(model.coverage, 0.0, 1.0);
     const bool depth = model.depth;
+    const bool finalDepth = depth && rootDepth_;
     for (int r = 0; r < ranks; ++r) {
       for (int k = 1; k < ranks; ++k) {
         const int owner = (r + k) % ranks;
@@ -128,26 +133,31 @@ public:
       }
       if (r != root) {
         p.composite(r, band);
-        p.send(r, root, tagBands, Planner::messageBytes(band, depth));
+        p.send(r, root, tagBands, Planner::messageBytes(band, finalDepth));
         p.flush(r);
         continue;
       }
-      p.assemble(r, double(w) * double(h), depth);
+      p.assemble(r, double(w) * double(h), finalDepth);
       for (int from = 0; from < ranks; ++from) {
         if (from != root) {
           const double piece = area(rowBand(w, h, ranks, from));
-          p.receive(r, from, tagBands, Planner::messageBytes(piece, depth));
-          p.assemble(r, piece, depth);
+          p.receive(r, from, tagBands, Planner::messageBytes(piece, finalDepth));
+          p.assemble(r, piece, finalDepth);
         }
       }
       p.flush(r);
     }
     return p.take();
   }
+
+private:
+  bool rootDepth_;
 };
 
 } // namespace
 
-std::unique_ptr<Compositor> makeDirectSendCompositor() { return std::make_unique<DirectSendCompositor>(); }
+std::unique_ptr<Compositor> makeDirectSendCompositor(const CompositorOptions& options) {
+  return std::make_unique<DirectSendCompositor>(options);
+}
 
 } // namespace parallel

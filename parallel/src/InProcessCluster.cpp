@@ -16,7 +16,6 @@ namespace {
 // never match the caller's messages.
 constexpr int tagBroadcast = -1;
 constexpr int tagGather = -2;
-constexpr int tagAllOk = -3;
 
 struct Message {
   int tag = 0;
@@ -96,8 +95,11 @@ public:
       return all;
     }
     all.resize(std::size_t(size()));
+    all[std::size_t(root)] = std::move(mine);
     for (int r = 0; r < size(); ++r) {
-      all[std::size_t(r)] = r == root ? std::move(mine) : take(r, tagGather);
+      if (r != root) {
+        all[std::size_t(r)] = take(r, tagGather);
+      }
     }
     return all;
   }

@@ -76,8 +76,8 @@ terrain::Result<void> decodePixels(RegionCodec codec, std::span<const std::byte>
       return fail("region " + std::to_string(index) + ": raw payload of " + std::to_string(payload.size()) +
                   " bytes for " + std::to_string(n) + " pixels");
     }
-    region.rgba.resize(n * 4);
-    std::memcpy(region.rgba.data(), payload.data(), n * 4);
+    const auto* colour = reinterpret_cast<const std::uint8_t*>(payload.data());
+    region.rgba.assign(colour, colour + n * 4);
     if (withDepth) {
       region.depth.resize(n);
       std::memcpy(region.depth.data(), payload.data() + n * 4, n * sizeof(float));
@@ -112,12 +112,17 @@ terrain::Result<void> checkPartialImage(const PartialImage& image) {
 }
 
 std::vector<std::byte> toBytes(const PartialImage& image) {
+  std::vector<std::byte> bytes;
+  detail::appendBytes(image, bytes);
+  return bytes;
+}
+
+void detail::appendBytes(const PartialImage& image, std::vector<std::byte>& bytes) {
   assert(checkPartialImage(image).ok() || (image.width == 0 && image.height == 0 && image.regions.empty()));
-  std::size_t total = std::size_t(detail::imageHeaderBytes);
+  std::size_t total = bytes.size() + std::size_t(detail::imageHeaderBytes);
   for (const PixelRegion& r : image.regions) {
     total += std::size_t(detail::regionHeaderBytes) + r.rgba.size() + r.depth.size() * sizeof(float);
   }
-  std::vector<std::byte> bytes;
   bytes.reserve(total);
   ByteWriter out(bytes);
   out.put(detail::imageMagic);
@@ -139,7 +144,6 @@ std::vector<std::byte> toBytes(const PartialImage& image) {
     encodePixels(r, out);
   }
   assert(bytes.size() == total);
-  return bytes;
 }
 
 terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes) {

@@ -17,10 +17,14 @@ constexpr int tagRegions = tags::compositingBegin; // 100
 
 class SerialCompositor final : public Compositor {
 public:
+  explicit SerialCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "serial"; }
 
   terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
                                             std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+    if (auto ok = checkRoot(root, comm.size()); !ok) {
+      return terrain::fail(ok.error());
+    }
     TimedComm net(comm, trace);
     const int me = comm.rank();
     const LocalInput local(mine, me);
@@ -54,7 +58,7 @@ public:
       });
     }
     auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = blankImage(w, h, anyDepth);
+      terrain::Image out = blankImage(w, h, anyDepth && rootDepth_);
       finishInto(out, acc, full, background);
       return out;
     });
@@ -82,13 +86,18 @@ public:
       }
       p.composite(root, mine);
     }
-    p.assemble(root, pixels, model.depth);
+    p.assemble(root, pixels, model.depth && rootDepth_);
     return p.take();
   }
+
+private:
+  bool rootDepth_;
 };
 
 } // namespace
 
-std::unique_ptr<Compositor> makeSerialCompositor() { return std::make_unique<SerialCompositor>(); }
+std::unique_ptr<Compositor> makeSerialCompositor(const CompositorOptions& options) {
+  return std::make_unique<SerialCompositor>(options);
+}
 
 } // namespace parallel

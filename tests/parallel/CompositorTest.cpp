@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <mutex>
 #include <string>
 #include <tuple>
@@ -29,7 +30,8 @@ struct Frame {
 };
 
 // Composites one frame on n in-process ranks, rank r passing images[r].
-Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage>& images, int root) {
+Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage>& images, int root,
+                         const parallel::CompositorOptions& options = {}) {
   const int n = int(images.size());
   Frame frame;
   frame.traces.resize(std::size_t(n));
@@ -37,7 +39,7 @@ Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage
   InProcessCluster::run(
       n,
       [&](Communicator& comm) {
-        auto compositor = parallel::makeCompositor(name);
+        auto compositor = parallel::makeCompositor(name, options);
         Trace trace;
         trace.rank = comm.rank();
         auto result = (*compositor)->composite(comm, images[std::size_t(comm.rank())], sky, root, trace);
@@ -57,6 +59,7 @@ Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage
 
 std::vector<PartialImage> scene(Scene s, std::uint64_t seed, int n, int w, int h) {
   std::vector<PartialImage> images;
+  images.reserve(std::size_t(n));
   for (int r = 0; r < n; ++r) {
     images.push_back(partialImage(s, seed, r, n, w, h));
   }
@@ -193,29 +196,44 @@ TEST_P(EveryCompositor, RecordsMatchedTransfersAndItsStages) {
 
 TEST_P(EveryCompositor, PlansTheEventsItRecords) {
   for (const int root : roots(ranks())) {
-    parallel::ScheduleModel model;
-    model.width = 21;
-    model.height = 6;
-    const auto images = scene(Scene::fullCoverage, 2, ranks(), model.width, model.height);
-    const Frame frame = compositeOnCluster(name(), images, root);
-    ASSERT_TRUE(frame.error.empty()) << frame.error;
-    const auto compositor = parallel::makeCompositor(name());
-    const auto planned = (*compositor)->plan(ranks(), root, model);
-    ASSERT_EQ(planned.size(), frame.traces.size());
-    for (std::size_t r = 0; r < planned.size(); ++r) {
-      const auto& real = frame.traces[r].events;
-      const auto& plan = planned[r].events;
-      ASSERT_EQ(plan.size(), real.size()) << "rank " << r << ", root " << root;
-      for (std::size_t i = 0; i < plan.size(); ++i) {
-        EXPECT_EQ(plan[i].kind, real[i].kind) << "rank " << r << " event " << i;
-        EXPECT_EQ(plan[i].stage, real[i].stage) << "rank " << r << " event " << i;
-        EXPECT_EQ(plan[i].peer, real[i].peer) << "rank " << r << " event " << i;
-        EXPECT_EQ(plan[i].tag, real[i].tag) << "rank " << r << " event " << i;
-        EXPECT_EQ(plan[i].bytes, real[i].bytes) << "rank " << r << " event " << i << " root " << root;
+    for (const bool rootDepth : {true, false}) {
+      parallel::CompositorOptions options;
+      options.rootDepth = rootDepth;
+      parallel::ScheduleModel model;
+      model.width = 21;
+      model.height = 6;
+      const auto images = scene(Scene::fullCoverage, 2, ranks(), model.width, model.height);
+      const Frame frame = compositeOnCluster(name(), images, root, options);
+      ASSERT_TRUE(frame.error.empty()) << frame.error;
+      const auto compositor = parallel::makeCompositor(name(), options);
+      const auto planned = (*compositor)->plan(ranks(), root, model);
+      ASSERT_EQ(planned.size(), frame.traces.size());
+      for (std::size_t r = 0; r < planned.size(); ++r) {
+        const auto& real = frame.traces[r].events;
+        const auto& plan = planned[r].events;
+        ASSERT_EQ(plan.size(), real.size()) << "rank " << r << ", root " << root;
+        for (std::size_t i = 0; i < plan.size(); ++i) {
+          EXPECT_EQ(plan[i].kind, real[i].kind) << "rank " << r << " event " << i;
+          EXPECT_EQ(plan[i].stage, real[i].stage) << "rank " << r << " event " << i;
+          EXPECT_EQ(plan[i].peer, real[i].peer) << "rank " << r << " event " << i;
+          EXPECT_EQ(plan[i].tag, real[i].tag) << "rank " << r << " event " << i;
+          EXPECT_EQ(plan[i].bytes, real[i].bytes) << "rank " << r << " event " << i << " root " << root;
+        }
       }
+      EXPECT_TRUE(parallel::replay(planned).ok());
     }
-    EXPECT_TRUE(parallel::replay(planned).ok());
   }
+}
+
+TEST_P(EveryCompositor, LeavesDepthOutOfRootsImageWhenAskedTo) {
+  parallel::CompositorOptions options;
+  options.rootDepth = false;
+  const auto images = scene(Scene::random, 6, ranks(), 30, 17);
+  const Frame frame = compositeOnCluster(name(), images, ranks() - 1, options);
+  ASSERT_TRUE(frame.error.empty()) << frame.error;
+  terrain::Image expected = parterra::test::referenceComposite(images, sky);
+  expected.depth.clear();
+  EXPECT_EQ(parterra::test::imageDifference(frame.image, expected), "");
 }
 
 TEST_P(EveryCompositor, ReportsABadRankOnRootWithoutHanging) {
@@ -238,6 +256,19 @@ TEST_P(EveryCompositor, ReportsABadRankOnRootWithoutHanging) {
   images[0].width = -3; // nonsense on root
   const Frame frame = compositeOnCluster(name(), images, 0);
   EXPECT_NE(frame.error.find("rank 0"), std::string::npos) << frame.error;
+}
+
+TEST_P(EveryCompositor, RefusesARootOutsideTheRanksOnEveryRank) {
+  const auto images = scene(Scene::random, 1, ranks(), 8, 8);
+  std::atomic<int> refused{0};
+  InProcessCluster::run(ranks(), [&](Communicator& comm) {
+    auto compositor = parallel::makeCompositor(name());
+    Trace trace;
+    const auto result = (*compositor)->composite(comm, images[std::size_t(comm.rank())], sky, ranks(), trace);
+    refused += result.ok() ? 0 : 1;
+    EXPECT_TRUE(trace.events.empty());
+  });
+  EXPECT_EQ(refused, ranks());
 }
 
 INSTANTIATE_TEST_SUITE_P(OddProcessCounts, EveryCompositor,

@@ -96,6 +96,7 @@ void compositorChecks(parallel::Communicator& comm) {
       for (const int root : {0, n - 1}) {
         const std::uint64_t seed = 77;
         std::vector<parallel::PartialImage> images;
+        images.reserve(std::size_t(n));
         for (int r = 0; r < n; ++r) {
           images.push_back(parterra::test::partialImage(c.scene, seed, r, n, c.width, c.height));
         }

@@ -124,12 +124,12 @@ protected:
 
 // Every rank's line of each frame names the same rendering set.
 void expectOneSetPerFrame(const RunResult& r, int ranks, int frames) {
-  ASSERT_EQ(r.lines.size(), std::size_t(ranks * frames)) << r.output;
+  ASSERT_EQ(r.lines.size(), std::size_t(ranks) * std::size_t(frames)) << r.output;
   for (int f = 0; f < frames; ++f) {
-    const auto& first = r.lines[std::size_t(f * ranks)];
+    const auto& first = r.lines[std::size_t(f) * std::size_t(ranks)];
     EXPECT_EQ(first["rank"], 0);
     for (int k = 1; k < ranks; ++k) {
-      const auto& line = r.lines[std::size_t(f * ranks + k)];
+      const auto& line = r.lines[std::size_t(f) * std::size_t(ranks) + std::size_t(k)];
       EXPECT_EQ(line["rank"], k);
       EXPECT_EQ(line["frame"], first["frame"]);
       EXPECT_EQ(line["set_hash"], first["set_hash"]) << "rank " << k << " selected another set in frame " << f;
@@ -163,14 +163,11 @@ TEST_P(ParallelRenderTest, SortLastDiffersOnlyInDepthTiesAndCoversTheSetOnce) {
     // The ranges split the set: tiles over the ranks add up to the set's.
     int tiles = 0;
     for (int k = 0; k < ranks; ++k) {
-      tiles += r.lines[std::size_t(f * ranks + k)]["tiles"].get<int>();
-      EXPECT_EQ(r.lines[std::size_t(f * ranks + k)]["substitutions"], 0); // --complete: all resident
+      tiles += r.lines[std::size_t(f) * std::size_t(ranks) + std::size_t(k)]["tiles"].get<int>();
+      EXPECT_EQ(r.lines[std::size_t(f) * std::size_t(ranks) + std::size_t(k)]["substitutions"],
+                0); // --complete: all resident
     }
-    const auto& first = r.lines[std::size_t(f * ranks)];
-    int setTiles = 0;
-    for (const auto& n : first["tiles_per_level"]) {
-      setTiles += n.get<int>();
-    }
+    const auto& first = r.lines[std::size_t(f) * std::size_t(ranks)];
     EXPECT_GT(tiles, 0);
     EXPECT_LE(first["differing_share"].get<double>(), 0.001) << "frame " << f << "\n" << r.output;
   }

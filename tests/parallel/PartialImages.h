@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -192,7 +193,7 @@ inline std::string imageDifference(const terrain::Image& a, const terrain::Image
     if (std::memcmp(&a.rgba[4 * i], &b.rgba[4 * i], 4) != 0) {
       return "colour at (" + std::to_string(x) + "," + std::to_string(y) + ")";
     }
-    if (!a.depth.empty() && std::memcmp(&a.depth[i], &b.depth[i], sizeof(float)) != 0) {
+    if (!a.depth.empty() && std::bit_cast<std::uint32_t>(a.depth[i]) != std::bit_cast<std::uint32_t>(b.depth[i])) {
       return "depth at (" + std::to_string(x) + "," + std::to_string(y) + "): " + std::to_string(a.depth[i]) + " vs " +
              std::to_string(b.depth[i]);
     }

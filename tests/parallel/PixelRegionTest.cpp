@@ -111,7 +111,7 @@ TEST(PixelRegion, RefusesAHugeRegionCountWithoutAllocating) {
 }
 
 TEST(PixelRegion, ChecksRectsSizesAndDepthValues) {
-  const auto refused = [](PartialImage image, const char* what) {
+  const auto refused = [](const PartialImage& image, const char* what) {
     const auto checked = parallel::checkPartialImage(image);
     EXPECT_FALSE(checked.ok()) << what;
   };

@@ -37,7 +37,7 @@ TEST(GpuCachePolicyTest, CountsSharedBytesAndHoldsWhatWasInserted) {
 TEST(GpuCachePolicyTest, ShrinkingTheBudgetEvictsDownToIt) {
   GpuCachePolicy p(300);
   for (int i = 0; i < 3; ++i) {
-    p.insert({1, i, 0}, 100, std::uint64_t(i + 1));
+    p.insert({1, i, 0}, 100, std::uint64_t(i) + 1);
   }
   p.setBudget(150);
   const auto v = p.overBudget(10);

@@ -10,15 +10,16 @@
 // covers (it is copied as it is: sort-first assembly of disjoint strips, where
 // a covered pixel beats background). Within one rank the earlier region wins
 // ties. The root's image has depth when some rank sent a non-empty region
-// with depth: the winning depth, or 0 for background and for pixels won by a
-// colour-only region.
+// with depth (and CompositorOptions::rootDepth): the winning depth, or 0 for
+// background and for pixels won by a colour-only region.
 //
 // Errors: every rank checks its partial image (checkPartialImage) and every
 // message it receives. The message pattern depends only on the rank count
 // and the root, never on the data, so a bad input anywhere never hangs a
 // rank: the bad rank returns its error, carries on with an empty image and
 // the failure travels with the data to the root, which returns an error
-// naming the lowest bad rank. Other ranks return an empty Image.
+// naming the lowest bad rank. Other ranks return an empty Image. A root
+// outside the ranks is an error on every rank, before any message.
 //
 // Trace (appended to the caller's): every transfer (send/receive events with
 // peer, tag and bytes, the wall time blocked in receive as `wait`, posting
@@ -55,8 +56,8 @@ struct ScheduleModel {
   int height = 1024;
   double coverage = 1.0;            // share of the viewport each rank's regions cover (sort-last: 1, sort-first: 1/N)
   bool depth = true;                // the ranks send depth (sort-last)
-  double compositeNsPerPixel = 2.0; // CPU to depth-test one incoming pixel (measured here, -O2: 1-2 ns)
-  double copyNsPerByte = 0.1;       // CPU to encode, parse or assemble one byte (a memcpy-bound copy)
+  double compositeNsPerPixel = 3.0; // CPU to depth-test one incoming pixel (measured here at 1280x1024: 3-4 ns)
+  double copyNsPerByte = 0.3;       // CPU to encode, parse or assemble one byte (measured here: 0.2-0.3 ns)
 };
 
 class Compositor {
@@ -71,15 +72,23 @@ public:
                                                     std::array<std::uint8_t, 4> background, int root, Trace& trace) = 0;
 
   // The traces this algorithm would produce on `ranks` ranks for a frame as
-  // `model` describes it: the same events in the same order as composite(),
-  // with modelled times and sizes (exact sizes when every rank covers the
-  // whole viewport with depth > 0). For replay() and auto's choice.
+  // `model` describes it (model.depth: the inputs have depth): the same
+  // events in the same order as composite(), with modelled times and sizes
+  // (exact sizes when every rank covers the whole viewport with depth > 0).
+  // For replay() and auto's choice.
   virtual std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const = 0;
+};
+
+struct CompositorOptions {
+  LinkModel link;        // the network auto plans for
+  ScheduleModel model;   // the frame auto plans for
+  bool rootDepth = true; // root's image carries depth (when the inputs have it); false: the last step sends
+                         // colour only, as in the thesis (direct-send, 6 ranks, 1280x1024: 157 -> 118 ms modelled)
 };
 
 // serial: every rank sends its regions to root, which composites them in
 // rank order.
-std::unique_ptr<Compositor> makeSerialCompositor();
+std::unique_ptr<Compositor> makeSerialCompositor(const CompositorOptions& options = {});
 
 // direct-send: the viewport is cut into N row bands (horizontal stripes,
 // heights differing by at most one row; empty when N > height), band i owned
@@ -87,7 +96,7 @@ std::unique_ptr<Compositor> makeSerialCompositor();
 // band (to owners r+1, r+2, ... in turn, so that not every rank starts with
 // the same one); owners composite in rank order and send their finished band
 // to root.
-std::unique_ptr<Compositor> makeDirectSendCompositor();
+std::unique_ptr<Compositor> makeDirectSendCompositor(const CompositorOptions& options = {});
 
 // binary-swap, for any N: with P the largest power of two <= N, the first
 // 2(N-P) ranks fold pairwise first (rank 2i+1 sends its regions to 2i, which
@@ -98,12 +107,7 @@ std::unique_ptr<Compositor> makeDirectSendCompositor();
 // gives up (only the bounding box of its covered pixels) and composites the
 // half it keeps, the lower ranks winning ties. Then each group holds 1/P of
 // the rows, fully composited, and sends it to root.
-std::unique_ptr<Compositor> makeBinarySwapCompositor();
-
-struct CompositorOptions {
-  LinkModel link;      // the network auto plans for
-  ScheduleModel model; // the frame auto plans for
-};
+std::unique_ptr<Compositor> makeBinarySwapCompositor(const CompositorOptions& options = {});
 
 // The algorithm `auto` runs on `ranks` ranks: the one whose plan() replays
 // fastest on options.link (ties to the earlier of serial, direct-send,
