@@ -229,18 +229,19 @@ done
 [[ $SUBNET =~ ^10\. || $SUBNET =~ ^192\.168\. || $SUBNET =~ ^172\.(1[6-9]|2[0-9]|3[01])\. ]] ||
     usage_error "--subnet must be private (10/8, 172.16/12 or 192.168/16)"
 
-# Token bucket sizing (tbf on every egress, --burst and --latency):
+# Token bucket sizing (tbf on every egress, --burst and --latency), measured
+# here with 5 MiB ping-pong and the sort-first gather (N-1 strips to rank 0):
 # - burst 128kb: the bucket must hold the largest packet the stack hands to the
-#   qdisc. veth does TSO/GSO, so that is a 64 KiB super-packet; with a bucket
-#   of 64kb tbf has to split them in software and a 5 MiB ping-pong drops to
-#   ~80 MB/s. 128 KiB is only 1 ms of line rate, so a link cannot run visibly
-#   above its rate; a big bucket refills while a link idles and lets the next
-#   message through at veth speed (burst 1mb: ping-pong 134 MB/s, more than
-#   1 Gbit/s can carry).
+#   qdisc. veth does TSO/GSO, so that is a 64 KiB super-packet; with a 64kb
+#   bucket tbf splits them in software and ping-pong drops to 116 MB/s (121
+#   with 128kb). 128 KiB is only 1 ms of line rate, so a link cannot run
+#   visibly above its rate; a big bucket refills while a link idles and lets
+#   the next message through at veth speed (1mb: ping-pong 143-145 MB/s,
+#   more than 1 Gbit/s can carry).
 # - latency 10ms: the queue in front of the bucket holds 10 ms of line rate
-#   (~1.25 MB), in the range of a switch port's buffer. With 2ms, two senders
-#   to one port (the sort-first gather) overflow it, TCP backs off and the
-#   gather halves (14 instead of 33 frames/s at N=3); longer queues change
+#   (~1.25 MB), in the range of a switch port's buffer. With 2ms, five
+#   senders to one port (the gather at N=6) overflow it, TCP backs off and
+#   the gather collapses (6.3 instead of 27 frames/s); longer queues change
 #   nothing measurable and only add queueing delay.
 
 preflight
