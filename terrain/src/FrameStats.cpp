@@ -22,6 +22,13 @@ std::string FrameStats::json() const {
   j["assemble_ms"] = assembleMs;
   j["frame_ms"] = frameMs;
   j["virtual_frame_ms"] = virtualFrameMs;
+  if (!tracedMs.empty()) {
+    nlohmann::ordered_json cpu = nlohmann::ordered_json::object();
+    for (const auto& [stage, ms] : tracedMs) {
+      cpu[stage] = ms;
+    }
+    j["traced_ms"] = cpu;
+  }
   j["bytes_sent"] = bytesSent;
   j["bytes_received"] = bytesReceived;
   j["triangles"] = triangles;

@@ -194,6 +194,7 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   co.model.height = config.height;
   co.model.depth = config.mode == Mode::SortLast;
   co.model.coverage = config.mode == Mode::SortLast ? 1.0 : 1.0 / comm.size();
+  co.rootDepth = false; // rank 0 only writes colour: the last step sends no depth (as the thesis does)
   auto compositor = makeCompositor(name, co);
   if (!compositor) {
     return terrain::fail(compositor.error());
@@ -398,6 +399,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   stats.decompressMs = trace.stageMs(stage::decompress);
   stats.compositeMs = trace.stageMs(stage::composite);
   stats.assembleMs = trace.stageMs(stage::assemble);
+  stats.tracedMs = trace.stageTotals();
   stats.bytesSent = std::uint64_t(trace.bytesSent());
   stats.bytesReceived = std::uint64_t(trace.bytesReceived());
   const terrain::CacheStats now = cache_.stats();

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace terrain {
@@ -31,6 +32,10 @@ struct FrameStats {
   double assembleMs = 0;
   double frameMs = 0;        // wall time of the whole frame on this rank
   double virtualFrameMs = 0; // modelled cluster frame time (rank 0 of a parallel run)
+  // Per stage as the trace holds it, in the order the stages ran: process
+  // CPU time of compute stages (on a one-core node, the stage's time), wall
+  // time blocked or posting for transmit and wait. What the model replays.
+  std::vector<std::pair<std::string, double>> tracedMs;
   std::uint64_t bytesSent = 0;
   std::uint64_t bytesReceived = 0;
   std::int64_t triangles = 0; // drawn by this rank
