@@ -70,3 +70,9 @@ for c in serial direct-send binary-swap auto; do
     echo "| $c | $n | $(row "$d/stats.jsonl") |"
   done
 done
+
+for store in n49 puget; do
+  for path in turn zoom; do
+    /usr/bin/python3 scenarios/plot-parallel.py "$work" "$store" "$path" "$work/plot-$store-$path"
+  done
+done

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """One table of frames per second (wall and virtual cluster) and image
 difference against one rank, from the stats.jsonl of a single-rank run and
 of parallel runs of the same frames.

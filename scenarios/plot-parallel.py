@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plots of scenarios/bench-parallel.sh's runs (thesis figs. 4.10-4.11):
 frames per second against ranks (wall and virtual cluster, with the
 transmit-only and no-rendering curves and the 1 Gbit link limit), and

@@ -24,6 +24,7 @@ target_link_libraries(terrain
 # table and never links a GL library; terrain_osmesa is the headless context
 # (OSMesa, never libGL beside it: see ENVIRONMENT.md).
 add_library(terrain_gl
+  src/gl/Flight.cpp
   src/gl/GlFunctions.cpp
   src/gl/ImageFile.cpp
   src/gl/TerrainRenderer.cpp)

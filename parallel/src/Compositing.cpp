@@ -51,9 +51,14 @@ template <bool laterLoses> void merge(Accumulator& acc, const PixelRegion& in) {
           std::memcpy(accColour + 4 * x, colour + 4 * x, 4);
         }
       }
+    } else if (laterLoses || std::find(accDepth, accDepth + n, nearest) == accDepth + n) {
+      // Colour only over a row no colour-only region has covered yet (sort-first
+      // strips, always): every pixel takes it, so one copy does the row.
+      std::memcpy(accColour, colour, 4 * n);
+      std::fill_n(accDepth, n, nearest);
     } else {
       for (std::size_t x = 0; x < n; ++x) {
-        if (laterLoses || accDepth[x] < nearest) {
+        if (accDepth[x] < nearest) {
           accDepth[x] = nearest;
           std::memcpy(accColour + 4 * x, colour + 4 * x, 4);
         }
@@ -145,6 +150,11 @@ void finishRows(const Accumulator& acc, ScreenRect sub, std::array<std::uint8_t,
   for (int y = sub.y0; y < sub.y1; ++y) {
     const std::size_t src = offset(acc.rect, sub.x0, y);
     const std::size_t dst = std::size_t(y - sub.y0) * stride;
+    const float* d0 = acc.depth.data() + src;
+    if (depth == nullptr && std::all_of(d0, d0 + n, [](float d) { return d > 0.0f; })) {
+      std::memcpy(rgba + dst * 4, acc.rgba.data() + src * 4, 4 * n); // a row covered everywhere (sort-first)
+      continue;
+    }
     for (std::size_t x = 0; x < n; ++x) {
       const float d = acc.depth[src + x];
       std::memcpy(rgba + (dst + x) * 4, d > 0.0f ? acc.rgba.data() + (src + x) * 4 : background.data(), 4);

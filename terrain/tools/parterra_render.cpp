@@ -5,6 +5,7 @@
 #include <terrain/Process.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
+#include <terrain/gl/Flight.h>
 #include <terrain/gl/ImageFile.h>
 #include <terrain/gl/OffscreenContext.h>
 #include <terrain/gl/TerrainRenderer.h>
@@ -290,14 +291,14 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   if (ec) {
     return failWith(outDir + ": cannot create (" + ec.message() + ")");
   }
-  const std::string statsPath = outDir + "/stats.jsonl";
-  std::ofstream statsFile(statsPath);
-  if (!statsFile) {
-    return failWith(statsPath + ": cannot create");
-  }
   std::fprintf(stderr, "parterra-render: %s, %s path, %d frames at %dx%d, %.2f px, on %s\n", storePath.c_str(),
                pathName.c_str(), frames, width, height, threshold, (*context)->renderer().c_str());
   if (!thresholds.empty()) {
+    const std::string statsPath = outDir + "/stats.jsonl";
+    std::ofstream statsFile(statsPath);
+    if (!statsFile) {
+      return failWith(statsPath + ": cannot create");
+    }
     // Everything resident: the comparison measures drawing, not loading.
     options.gpuBudgetBytes = std::max<std::uint64_t>(options.gpuBudgetBytes, 8ull << 30);
     struct Row {
@@ -365,54 +366,26 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     return 0;
   }
 
-  std::vector<double> frameMs;
-  terrain::gl::Image image;
-  for (int f = 0; f < frames; ++f) {
-    const double t = frames > 1 ? double(f) / (frames - 1) : 0.0;
-    const terrain::Camera camera = path->at(t, width, height);
-    const bool write = every > 0 && f % every == 0;
-    const auto start = std::chrono::steady_clock::now();
-    terrain::gl::FrameStats s = complete ? (*renderer)->renderComplete(camera, options, write ? &image : nullptr)
-                                         : (*renderer)->render(camera, options, write ? &image : nullptr);
-    // --complete: the frame is the last render, every tile resident (the wait
-    // for the tiles is fetch_wait_ms in the statistics, not frame time).
-    frameMs.push_back(
-        complete ? s.selectMs + s.uploadMs + s.drawMs + s.readbackMs
-                 : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-    s.frame = f;
-    s.frameMs = frameMs.back();
-    statsFile << s.json() << "\n";
-    if (write) {
-      char name[64];
-      std::snprintf(name, sizeof name, "/frame-%04d.png", f);
-      if (auto r = terrain::gl::writePng(image, outDir + name); !r) {
-        return failWith(r.error());
-      }
-    }
-    if (f % std::max(1, frames / 10) == 0) {
-      std::fprintf(stderr, "  frame %d/%d: %.1f ms, %lld triangles, %zu pending\n", f + 1, frames, frameMs.back(),
-                   static_cast<long long>(s.triangles), s.fetchPending);
-    }
+  terrain::gl::FlightOptions flight;
+  flight.frames = frames;
+  flight.width = width;
+  flight.height = height;
+  flight.every = every;
+  flight.complete = complete;
+  flight.outDir = outDir;
+  auto flown = terrain::gl::flyPath(**renderer, cache, *path, options, flight);
+  if (!flown) {
+    return failWith(flown.error());
   }
-  // Every fetched tile arrives: hold the last view until nothing is pending.
-  int settle = 0;
-  if (frames > 0 && !complete) {
-    const terrain::Camera last = path->at(1.0, width, height);
-    for (; settle < 1000; ++settle) {
-      const auto before = cache.stats();
-      const auto s = (*renderer)->render(last, options, nullptr);
-      if (s.fetchPending == 0) {
-        break;
-      }
-      cache.waitIdle();
-      const auto after = cache.stats();
-      if (s.uploads == 0 && after.loads == before.loads && after.failures == before.failures) {
-        std::printf("after the path: %zu wanted tile(s) cannot arrive (failed reads or over the GPU budget)\n",
-                    s.fetchPending);
-        break;
-      }
+  const std::vector<double>& frameMs = flown->frameMs;
+  const std::string& statsPath = flown->statsPath;
+  if (!complete) {
+    if (flown->unreachable > 0) {
+      std::printf("after the path: %zu wanted tile(s) cannot arrive (failed reads or over the GPU budget)\n",
+                  flown->unreachable);
+    } else {
+      std::printf("after the path: every wanted tile on the GPU after %d more frame(s)\n", flown->settleFrames);
     }
-    std::printf("after the path: every wanted tile on the GPU after %d more frame(s)\n", settle);
   }
   const auto cs = cache.stats();
   std::printf("memory: peak resident %.1f MiB; RAM pool %.1f MiB of %.1f; GPU cache %.1f MiB of %.1f; "

@@ -1,0 +1,39 @@
+#pragma once
+// flyPath: the single-rank frame loop shared by the tools. It flies a camera
+// path over a store, writes every `every`th frame as PNG and one JSON line of
+// statistics per frame (stats.jsonl, written under a temporary name and
+// renamed when the flight is complete), then holds the last view until every
+// fetched tile has arrived or cannot arrive. The distributed loop is
+// parallel::flyParallel, over the same renderer stages.
+
+#include <terrain/CameraPath.h>
+#include <terrain/Result.h>
+#include <terrain/TileCache.h>
+#include <terrain/gl/TerrainRenderer.h>
+
+#include <string>
+#include <vector>
+
+namespace terrain::gl {
+
+struct FlightOptions {
+  int frames = 60;  // along the path, >= 1
+  int width = 1280; // viewport, pixels
+  int height = 1024;
+  int every = 1;         // write every Nth frame as PNG; 0: none
+  bool complete = false; // wait for every wanted tile before each frame (frame time: the final, resident frame)
+  std::string outDir;    // frames and stats.jsonl
+  bool progress = true;  // a line on stderr every tenth of the path
+};
+
+struct FlightResult {
+  std::vector<double> frameMs;
+  int settleFrames = 0;        // frames the last view was held until every fetched tile arrived
+  std::size_t unreachable = 0; // wanted tiles that cannot arrive (failed reads, or over the GPU budget)
+  std::string statsPath;
+};
+
+Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
+                             const RenderOptions& options, const FlightOptions& flight);
+
+} // namespace terrain::gl

@@ -1,0 +1,90 @@
+#include <terrain/gl/Flight.h>
+#include <terrain/gl/ImageFile.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+namespace terrain::gl {
+
+Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
+                             const RenderOptions& options, const FlightOptions& flight) {
+  if (flight.frames < 1) {
+    return fail("a flight needs at least 1 frame");
+  }
+  FlightResult result;
+  result.statsPath = flight.outDir + "/stats.jsonl";
+  const std::string temp = result.statsPath + ".partial-" + std::to_string(::getpid());
+  std::ofstream stats(temp);
+  if (!stats) {
+    return fail(result.statsPath + ": cannot create");
+  }
+  auto abandon = [&](const std::string& message) {
+    stats.close();
+    std::error_code ec;
+    std::filesystem::remove(temp, ec);
+    return fail(message);
+  };
+  Image image;
+  for (int f = 0; f < flight.frames; ++f) {
+    const double t = flight.frames > 1 ? double(f) / (flight.frames - 1) : 0.0;
+    const Camera camera = path.at(t, flight.width, flight.height);
+    const bool write = flight.every > 0 && f % flight.every == 0;
+    const auto start = std::chrono::steady_clock::now();
+    FrameStats s = flight.complete ? renderer.renderComplete(camera, options, write ? &image : nullptr)
+                                   : renderer.render(camera, options, write ? &image : nullptr);
+    // Complete: the frame is the last render, every tile resident (the wait
+    // for the tiles is fetch_wait_ms in the statistics, not frame time).
+    result.frameMs.push_back(
+        flight.complete ? s.selectMs + s.uploadMs + s.clearMs + s.drawMs + s.readbackMs
+                        : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    s.frame = f;
+    s.frameMs = result.frameMs.back();
+    stats << s.json() << "\n";
+    if (write) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/frame-%04d.png", f);
+      if (auto r = writePng(image, flight.outDir + name); !r) {
+        return abandon(r.error());
+      }
+    }
+    if (flight.progress && f % std::max(1, flight.frames / 10) == 0) {
+      std::fprintf(stderr, "  frame %d/%d: %.1f ms, %lld triangles, %zu pending\n", f + 1, flight.frames,
+                   result.frameMs.back(), static_cast<long long>(s.triangles), s.fetchPending);
+    }
+  }
+  // Every fetched tile arrives: hold the last view until nothing is pending,
+  // or until what is pending cannot arrive (no progress over a frame).
+  if (!flight.complete) {
+    const Camera last = path.at(1.0, flight.width, flight.height);
+    for (;;) {
+      const CacheStats before = cache.stats();
+      const FrameStats s = renderer.render(last, options, nullptr);
+      if (s.fetchPending == 0) {
+        break;
+      }
+      ++result.settleFrames;
+      cache.waitIdle();
+      const CacheStats after = cache.stats();
+      if (s.uploads == 0 && after.loads == before.loads && after.failures == before.failures) {
+        result.unreachable = s.fetchPending;
+        break;
+      }
+    }
+  }
+  stats.close();
+  if (!stats) {
+    return abandon(result.statsPath + ": write failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, result.statsPath, ec);
+  if (ec) {
+    return abandon(result.statsPath + ": cannot rename into place (" + ec.message() + ")");
+  }
+  return result;
+}
+
+} // namespace terrain::gl
