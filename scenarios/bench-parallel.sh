@@ -76,3 +76,32 @@ for store in n49 puget; do
     /usr/bin/python3 scenarios/plot-parallel.py "$work" "$store" "$path" "$work/plot-$store-$path"
   done
 done
+
+# Out of core: the HDD model (140 MB/s, 8 ms a read), page cache dropped,
+# RAM and GPU budgets of 16 MiB per rank, tiles streamed (no --complete).
+[ "${OOC:-1}" = 1 ] || exit 0
+echo "## Out of core (HDD model, 16 MiB RAM and GPU per rank), N49"
+echo "| path | mode | ranks | wall fps | virtual fps | substitutions / frame | MiB read per rank | fetch pending / frame |"
+echo "|---|---|---|---|---|---|---|---|"
+for path in turn zoom; do
+  for mode in sort-first sort-last; do
+    for n in $ranks; do
+      d="$work/ooc-$path-$mode-$n"
+      mpirun --oversubscribe --bind-to none -n "$n" "$render" "$work/n49.store" --path "$path" --mode "$mode" \
+        --frames 24 --size 1280x1024 --threshold 1 --storage hdd --drop-page-cache --ram-budget 16M \
+        --gpu-budget 16M --every 0 -o "$d" >/dev/null 2>&1 || { echo "failed: ooc $path $mode $n" >&2; exit 1; }
+      python3 - "$d/stats.jsonl" "$path" "$mode" "$n" <<'PY'
+import json, statistics, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+head = [r for r in rows if r["rank"] == 0]
+n = int(sys.argv[4])
+frames = sorted({r["frame"] for r in rows})
+subs = statistics.median(sum(r["substitutions"] for r in rows if r["frame"] == f) for f in frames)
+pend = statistics.median(sum(r["fetch_pending"] for r in rows if r["frame"] == f) for f in frames)
+read = sum(r["bytes_read"] for r in rows) / n / 2**20
+w = statistics.median(r["frame_ms"] for r in head); v = statistics.median(r["virtual_frame_ms"] for r in head)
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {n} | {1000/w:.2f} | {1000/v:.2f} | {subs:.0f} | {read:.1f} | {pend:.0f} |")
+PY
+    done
+  done
+done

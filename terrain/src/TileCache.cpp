@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <new>
+#include <stdexcept>
+#include <system_error>
 #include <unordered_set>
 
 namespace terrain {
@@ -19,8 +22,22 @@ std::uint64_t TileCache::tileBytes(const Tile& tile) { return tile.raw.size() * 
 TileCache::TileCache(const TileStore& store, CacheOptions options) : store_(store), options_(options) {
   stats_.hits.assign(store.grid().levels, 0);
   stats_.misses.assign(store.grid().levels, 0);
-  for (int i = 0; i < std::max(1, options_.loaderThreads); ++i) {
-    loaders_.emplace_back([this] { loaderLoop(); });
+  try {
+    for (int i = 0; i < std::max(1, options_.loaderThreads); ++i) {
+      loaders_.emplace_back([this] { loaderLoop(); });
+    }
+  } catch (const std::system_error& e) {
+    // No thread for a loader (a process or memory limit): stop the ones that
+    // started, so none is left running, and say what failed.
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& t : loaders_) {
+      t.join();
+    }
+    throw std::runtime_error("cannot start the tile loader threads of " + store.path() + " (" + e.what() + ")");
   }
 }
 
@@ -90,6 +107,9 @@ std::shared_ptr<const Tile> TileCache::peek(const TileKey& key) const {
 void TileCache::waitIdle() {
   std::unique_lock lock(mutex_);
   idle_.wait(lock, [&] {
+    if (!fatal_.empty()) {
+      return true; // a loader has ended: what it was reading will not arrive
+    }
     if (!inFlight_.empty()) {
       return false;
     }
@@ -118,6 +138,11 @@ std::uint64_t TileCache::residentBytes() const {
 std::size_t TileCache::residentTiles() const {
   std::lock_guard lock(mutex_);
   return resident_.size();
+}
+
+std::string TileCache::fatalError() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return fatal_;
 }
 
 std::vector<std::string> TileCache::errors() const {
@@ -212,6 +237,21 @@ std::vector<const TileEntry*> TileCache::runAround(const TileKey& key) const {
 }
 
 void TileCache::loaderLoop() {
+  try {
+    serveRequests();
+  } catch (const std::bad_alloc&) {
+    // Out of memory anywhere in a loader: the loader ends, the cache says
+    // why (fatalError), and nobody waits for what it was reading.
+    std::lock_guard lock(mutex_);
+    if (fatal_.empty()) {
+      fatal_ = "out of memory in a tile loader of " + store_.path() + " (RAM pool budget " +
+               std::to_string(options_.budgetBytes >> 20) + " MiB)";
+    }
+    idle_.notify_all();
+  }
+}
+
+void TileCache::serveRequests() {
   std::unique_lock lock(mutex_);
   while (!stop_) {
     // The most urgent request of any consumer that nobody has served yet.
@@ -251,13 +291,28 @@ void TileCache::loaderLoop() {
     chargeStorage(spanBytes);
     const TileStore::Cache cache = options_.dropPageCache ? TileStore::Cache::Drop : TileStore::Cache::Keep;
     std::vector<Result<Tile>> tiles;
-    if (run.empty()) {
-      tiles.push_back(store_.read(key, cache)); // no such entry: read() names the problem
-    } else {
-      tiles = store_.readRun(run, cache);
+    std::string outOfMemory;
+    try {
+      if (run.empty()) {
+        tiles.push_back(store_.read(key, cache)); // no such entry: read() names the problem
+      } else {
+        tiles = store_.readRun(run, cache);
+      }
+    } catch (const std::bad_alloc&) {
+      // A resource failure, not a damaged tile: every tile of the read fails,
+      // and the cache reports it as fatal so the caller ends the run.
+      outOfMemory = "out of memory reading tile " + key.str() + " (RAM pool budget " +
+                    std::to_string(options_.budgetBytes >> 20) + " MiB)";
+      tiles.clear();
+      for (std::size_t i = 0; i < std::max<std::size_t>(run.size(), 1); ++i) {
+        tiles.emplace_back(fail(outOfMemory));
+      }
     }
 
     lock.lock();
+    if (!outOfMemory.empty() && fatal_.empty()) {
+      fatal_ = outOfMemory;
+    }
     reservedBytes_ -= reserved;
     ++stats_.reads;
     // The tile asked for goes in last, so its companions never evict it.

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -225,6 +226,27 @@ TEST_F(ParallelFailureTest, ARankThatCannotOpenTheStoreEndsTheRunNamingIt) {
   EXPECT_NE(r.exitCode, 0) << r.output;
   EXPECT_NE(r.output.find("rank 1: "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("/nonexistent/store"), std::string::npos) << r.output;
+}
+
+TEST_F(ParallelFailureTest, ARankOutOfMemoryEndsTheRunNamingIt) {
+  const Store& s = store("n49");
+  // Rank 1 runs under an address-space limit that it meets somewhere between
+  // its GL context, its loader threads and its first tiles: wherever it is,
+  // the run ends with a message that names rank 1, never a crash or a hang.
+  const std::string cmd = mpirun(2) + "sh -c 'if [ \"$OMPI_COMM_WORLD_RANK\" = 1 ]; then ulimit -v 400000; fi; exec " +
+                          kRender + " " + s.path + " --mode sort-last --frames 4 --every 0 -o " +
+                          (scratch() / "out-of-memory").string() + "'";
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = runCommand(cmd);
+  const auto seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_NE(r.exitCode, 0) << r.output;
+  // Our message, or (when Mesa itself fails inside OSMesaCreateContextAttribs
+  // on a failed allocation, which no caller can catch) mpirun's notice of rank 1.
+  const bool named =
+      r.output.find("rank 1: ") != std::string::npos || r.output.find("process rank 1 ") != std::string::npos;
+  EXPECT_TRUE(named) << r.output;
+  EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
+  EXPECT_LT(seconds, 60.0) << r.output; // no hang (a liveness bound, not a timing)
 }
 
 TEST_F(ParallelFailureTest, AKilledRankEndsTheWholeRunWithoutAHang) {

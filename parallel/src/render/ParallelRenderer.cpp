@@ -352,6 +352,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     StageTimer upload(trace, "upload");
     const terrain::gl::PrepareStats p = renderer_.prepare(mine, renderer_.fetchFor(mine), options_);
     stats.uploadMs = upload.end();
+    if (const std::string fatal = cache_.fatalError(); !fatal.empty()) {
+      return terrain::fail(fatal); // the caller ends every rank's run
+    }
     stats.fetchWaitMs = waited;
     stats.uploads = p.uploads;
     stats.rebuilds = p.rebuilds;

@@ -65,6 +65,8 @@ struct CacheStats {
 
 class TileCache {
 public:
+  // Starts the loader threads; throws std::runtime_error naming the store
+  // when the system cannot give it threads (a process or memory limit).
   TileCache(const TileStore& store, CacheOptions options);
   ~TileCache();
   TileCache(const TileCache&) = delete;
@@ -90,6 +92,9 @@ public:
   std::size_t residentTiles() const;
   // Messages of failed reads, each naming the store and the tile.
   std::vector<std::string> errors() const;
+  // A resource failure of a loader (out of memory), "" if none: the run
+  // cannot go on, and the caller ends it with this message.
+  std::string fatalError() const;
   static std::uint64_t tileBytes(const Tile& tile);
 
 private:
@@ -97,7 +102,8 @@ private:
     std::shared_ptr<const Tile> tile;
     std::list<std::uint64_t>::iterator lru;
   };
-  void loaderLoop();
+  void loaderLoop();    // serveRequests, ending the loader with fatal_ set when memory runs out
+  void serveRequests(); // the loop of one loader thread
   // The entries one read brings along with `key`'s (locked): wanted tiles
   // stored right before and after it, in pack order, at most
   // maxTilesPerRead and kRunBytes, reading through at most kGapBytes of
@@ -123,6 +129,7 @@ private:
   std::unordered_set<std::uint64_t> failed_;
   CacheStats stats_;
   std::vector<std::string> errors_;
+  std::string fatal_;
   std::mutex device_;
   double deviceFreeAt_ = 0; // steady-clock seconds
   bool stop_ = false;

@@ -41,6 +41,9 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
     result.frameMs.push_back(
         flight.complete ? s.selectMs + s.uploadMs + s.clearMs + s.drawMs + s.readbackMs
                         : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    if (const std::string fatal = cache.fatalError(); !fatal.empty()) {
+      return abandon(fatal);
+    }
     s.frame = f;
     s.frameMs = result.frameMs.back();
     stats << s.json() << "\n";
