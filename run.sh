@@ -46,10 +46,15 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 rm -rf "$out/parallel"
 "$render" "$out/default.store" --path turn --frames "$pframes" --size 1280x1024 --threshold 1 --complete \
   -o "$out/parallel/1-rank"
+# One rank through the parallel loop too: its virtual time (a one-core node)
+# is the baseline the 2-rank virtual times compare with.
+mpirun --bind-to none -n 1 "$render" "$out/default.store" --mode sort-first --path turn --frames "$pframes" \
+  --size 1280x1024 --threshold 1 --complete -o "$out/parallel/1-rank.loop" --compare-to "$out/parallel/1-rank"
 for config in 2-rank.sort-first 2-rank.sort-last.ds; do
   mpirun --bind-to none -n 2 "$render" "$out/default.store" --config "configs/$config.toml" --path turn --frames "$pframes" \
     --size 1280x1024 --threshold 1 --complete -o "$out/parallel/$config" --compare-to "$out/parallel/1-rank"
 done
-/usr/bin/python3 scenarios/parallel-table.py "$out/parallel/1-rank" "sort-first=$out/parallel/2-rank.sort-first" \
+/usr/bin/python3 scenarios/parallel-table.py "$out/parallel/1-rank" "1 rank, parallel loop=$out/parallel/1-rank.loop" \
+  "sort-first=$out/parallel/2-rank.sort-first" \
   "sort-last, direct send=$out/parallel/2-rank.sort-last.ds" | tee "$out/parallel.md"
 echo "parterra: output in $(cd "$out" && pwd)"

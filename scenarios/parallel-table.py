@@ -27,7 +27,7 @@ def main(argv):
     print("| run | ranks | median frame, wall (ms) | fps, wall | median frame, virtual cluster (ms) "
           "| fps, virtual | pixels differing from 1 rank (worst frame) | lowest PSNR (dB) |")
     print("|---|---|---|---|---|---|---|---|")
-    print(f"| single rank | 1 | {s:.1f} | {fps(s):.2f} | {s:.1f} | {fps(s):.2f} | - | - |")
+    print(f"| single rank | 1 | {s:.1f} | {fps(s):.2f} | - | - | - | - |")
     for spec in argv[2:]:
         label, folder = spec.split("=", 1)
         rows = lines(folder)
@@ -39,8 +39,9 @@ def main(argv):
         psnr = min(r.get("psnr", float("nan")) for r in head)
         print(f"| {label} | {ranks} | {wall:.1f} | {fps(wall):.2f} | {virt:.1f} | {fps(virt):.2f} "
               f"| {100 * diff:.4f} % | {psnr:.1f} |")
-    print("(wall: this machine, every rank sharing its cores; virtual: the same frames replayed as one-core nodes "
-          "on a 1 Gbit link, from each rank's CPU time per stage and the bytes it sent)")
+    print("(wall: this machine, every rank sharing its 2 cores; virtual: the same frames replayed as one-core nodes "
+          "on a 1 Gbit link, from each rank's CPU time per stage, llvmpipe's threads included, and the bytes it "
+          "sent; compare virtual with virtual)")
 
 
 if __name__ == "__main__":
