@@ -20,6 +20,9 @@ std::string FrameStats::json() const {
   j["decompress_ms"] = decompressMs;
   j["composite_ms"] = compositeMs;
   j["assemble_ms"] = assembleMs;
+  if (!compositor.empty()) {
+    j["compositor"] = compositor;
+  }
   j["frame_ms"] = frameMs;
   j["virtual_frame_ms"] = virtualFrameMs;
   if (!tracedMs.empty()) {

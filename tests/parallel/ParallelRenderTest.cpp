@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 
 namespace {
 
@@ -192,6 +193,15 @@ TEST_P(ParallelCompositorTest, EveryCompositorGivesTheSameImage) {
     const std::string out = (scratch() / name / ("compositor-" + c + "-" + std::to_string(ranks))).string();
     const RunResult r = runParallel(s, ranks, "--mode sort-last --compositor " + c, out, base);
     ASSERT_EQ(r.exitCode, 0) << r.output;
+    std::set<std::string> used;
+    for (const auto& line : r.lines) {
+      if (line["rank"] == 0) {
+        used.insert(line["compositor"].get<std::string>());
+      }
+    }
+    // A fixed compositor composites every frame; auto measures each of the
+    // three once in its first three frames before it settles on one.
+    EXPECT_EQ(used.size(), c == "auto" ? 3u : 1u) << c;
     for (const auto& line : r.lines) {
       if (line["rank"] == 0) {
         EXPECT_EQ(line["differing_share"].get<double>(), 0.0) << c << " frame " << line["frame"];

@@ -155,6 +155,14 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     out += row;
   }
   out += "\n";
+  if (renderer.compositorName() == "auto") {
+    out += "auto: compositing time per algorithm, measured (ms, running mean):";
+    for (const auto& [name, ms] : renderer.compositingEstimates()) {
+      std::snprintf(row, sizeof row, " %s %.1f", name.c_str(), ms);
+      out += row;
+    }
+    out += "\n";
+  }
   if (!compareTo.empty()) {
     std::snprintf(row, sizeof row, "against %s: at most %.4f %% of pixels differ in a frame, lowest PSNR %.1f dB\n",
                   compareTo.c_str(), 100.0 * summary.maxDifferingShare, summary.minPsnr);

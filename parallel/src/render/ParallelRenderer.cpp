@@ -68,6 +68,7 @@ private:
 };
 
 constexpr std::uint32_t kHeaderMagic = 0x50544648; // "PTFH"
+constexpr std::uint8_t kCompositors = 3;           // serial, direct-send, binary-swap
 
 bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -96,6 +97,7 @@ std::vector<std::byte> FrameHeader::serialise() const {
   for (const double r : ranges) {
     w.put(r);
   }
+  w.put(compositor);
   return w.bytes;
 }
 
@@ -152,6 +154,13 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
       return bad("truncated ranges");
     }
   }
+  if (!r.get(h.compositor)) {
+    return bad("truncated compositor");
+  }
+  if (h.compositor >= kCompositors) {
+    return bad("compositor " + std::to_string(h.compositor) + " (expected 0.." + std::to_string(kCompositors - 1) +
+               ")");
+  }
   if (!r.done()) {
     return bad("trailing bytes");
   }
@@ -186,8 +195,6 @@ terrain::Result<std::unique_ptr<ParallelRenderer>>
 ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
                          const RunConfig& config, const terrain::gl::RenderOptions& options) {
   std::unique_ptr<ParallelRenderer> p(new ParallelRenderer(comm, renderer, cache, config, options));
-  // Sort-first strips carry colour only: the destination assembles them.
-  const std::string name = config.mode == Mode::SortLast ? config.compositor : std::string("serial");
   CompositorOptions co;
   co.link = p->link_;
   co.model.width = config.width;
@@ -195,11 +202,32 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   co.model.depth = config.mode == Mode::SortLast;
   co.model.coverage = config.mode == Mode::SortLast ? 1.0 : 1.0 / comm.size();
   co.rootDepth = false; // rank 0 only writes colour: the last step sends no depth (as the thesis does)
-  auto compositor = makeCompositor(name, co);
-  if (!compositor) {
-    return terrain::fail(compositor.error());
+  for (const char* name : {"serial", "direct-send", "binary-swap"}) {
+    auto c = makeCompositor(name, co);
+    if (!c) {
+      return terrain::fail(c.error());
+    }
+    p->candidates_.push_back(std::move(*c));
   }
-  p->compositor_ = std::move(*compositor);
+  p->estimates_.resize(p->candidates_.size());
+  auto indexOf = [&](std::string_view name) {
+    for (std::size_t i = 0; i < p->candidates_.size(); ++i) {
+      if (p->candidates_[i]->name() == name) {
+        return int(i);
+      }
+    }
+    return -1;
+  };
+  // Sort-first strips carry colour only: the destination assembles them.
+  if (config.mode != Mode::SortLast) {
+    p->fixed_ = indexOf("serial");
+  } else if (config.compositor != "auto") {
+    p->fixed_ = indexOf(config.compositor);
+    if (p->fixed_ < 0) {
+      return terrain::fail("unknown compositor '" + config.compositor + "'");
+    }
+  }
+  p->planned_ = std::max(0, indexOf(autoChoice(comm.size(), 0, co)));
   // The sky as the renderer clears it, read back once: the background every
   // compositor fills in where no rank drew.
   const terrain::ScreenRect pixel{0, 0, 1, 1};
@@ -210,9 +238,44 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   return p;
 }
 
-FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) const {
+std::string_view ParallelRenderer::compositorName() const {
+  return fixed_ >= 0 ? candidates_[std::size_t(fixed_)]->name() : std::string_view("auto");
+}
+
+std::vector<std::pair<std::string, double>> ParallelRenderer::compositingEstimates() const {
+  std::vector<std::pair<std::string, double>> out;
+  for (std::size_t i = 0; i < candidates_.size(); ++i) {
+    out.emplace_back(std::string(candidates_[i]->name()), estimates_[i].ms);
+  }
+  return out;
+}
+
+FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   FrameHeader h;
   h.frame = frame;
+  int pick = fixed_;
+  if (pick < 0) {
+    constexpr int kReprobe = 16;
+    const auto n = int(candidates_.size());
+    if (estimates_[std::size_t(planned_)].samples == 0) {
+      pick = planned_;
+    }
+    for (int i = 0; i < n && pick < 0; ++i) {
+      if (estimates_[std::size_t(i)].samples == 0) {
+        pick = i; // each algorithm once
+      }
+    }
+    if (pick < 0) {
+      int best = 0, stalest = 0;
+      for (int i = 1; i < n; ++i) {
+        best = estimates_[std::size_t(i)].ms < estimates_[std::size_t(best)].ms ? i : best;
+        stalest = estimates_[std::size_t(i)].lastUsed < estimates_[std::size_t(stalest)].lastUsed ? i : stalest;
+      }
+      pick = frame - estimates_[std::size_t(stalest)].lastUsed >= kReprobe ? stalest : best;
+    }
+    estimates_[std::size_t(pick)].lastUsed = frame;
+  }
+  h.compositor = std::uint8_t(pick);
   h.camera = camera;
   h.mode = config_.mode;
   const int n = comm_.size();
@@ -392,7 +455,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     stats.readbackMs = readback.end();
   }
 
-  auto image = compositor_->composite(comm_, partial, background_, 0, trace);
+  Compositor& compositor = *candidates_[h.compositor];
+  stats.compositor = std::string(compositor.name());
+  auto image = compositor.composite(comm_, partial, background_, 0, trace);
   if (!image) {
     return terrain::fail("rank " + std::to_string(rank) + ": compositing: " + image.error());
   }
@@ -460,6 +525,19 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     return terrain::fail("link model: " + replayed.error());
   }
   out.virtualFrameMs = replayed->frameMs;
+  // What the compositor added: the modelled frame beyond the slowest rank's drawing.
+  double drawn = 0;
+  for (const Trace& t : traces) {
+    double mine = 0;
+    for (const char* s : {"select", "upload", "clear", "draw", "readback"}) {
+      mine += t.stageMs(s);
+    }
+    drawn = std::max(drawn, mine);
+  }
+  Estimate& e = estimates_[h.compositor];
+  const double cost = std::max(0.0, replayed->frameMs - drawn);
+  e.ms = e.samples == 0 ? cost : 0.5 * e.ms + 0.5 * cost;
+  ++e.samples;
   stats.virtualFrameMs = out.virtualFrameMs;
   out.image = std::move(*image);
   out.ranks.push_back(stats);

@@ -30,6 +30,7 @@ struct FrameStats {
   double decompressMs = 0;
   double compositeMs = 0;
   double assembleMs = 0;
+  std::string compositor;    // the algorithm that composited this frame (parallel runs)
   double frameMs = 0;        // wall time of the whole frame on this rank
   double virtualFrameMs = 0; // modelled cluster frame time (rank 0 of a parallel run)
   // Per stage as the trace holds it, in the order the stages ran: process

@@ -51,6 +51,7 @@ struct FrameHeader {
   Mode mode = Mode::Single;
   std::vector<std::int32_t> splits; // sort-first: N + 1 column bounds, 0 .. width
   std::vector<double> ranges;       // sort-last: N + 1 range bounds, 0 .. 1
+  std::uint8_t compositor = 0;      // index into ParallelRenderer::candidates (rank 0 picks it)
   std::vector<std::byte> serialise() const;
   // Checks every field (sizes, finite numbers, bounds in order) against the run.
   static terrain::Result<FrameHeader> parse(const std::vector<std::byte>& bytes, int ranks);
@@ -69,8 +70,14 @@ public:
                                                                    terrain::gl::TerrainRenderer& renderer,
                                                                    terrain::TileCache& cache, const RunConfig& config,
                                                                    const terrain::gl::RenderOptions& options);
-  // Rank 0: the header of the next frame with this run's decomposition.
-  FrameHeader header(int frame, const terrain::Camera& camera) const;
+  // Rank 0: the header of the next frame with this run's decomposition and
+  // compositor. With `compositor = "auto"` in sort-last, rank 0 picks it per
+  // frame: first the link model's plan (autoChoice), then each other
+  // algorithm once, then the one whose measured compositing time is lowest
+  // (running mean), probing the others again every 16 frames as the images
+  // change. Compositing time is the modelled frame time beyond the slowest
+  // rank's drawing (select .. readback): what the algorithm adds.
+  FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
   // receive it). Returns false in `stop` when rank 0 ended the run.
   terrain::Result<ParallelFrame> renderFrame(const FrameHeader& header, bool& stop);
@@ -81,7 +88,10 @@ public:
   // cover the rendering set exactly once).
   static std::vector<terrain::RenderTile> share(const terrain::RenderingSet& set, const FrameHeader& header, int rank);
   const terrain::RenderingSet& lastSet() const { return set_; }
-  std::string_view compositorName() const { return compositor_->name(); }
+  // The configured compositor ("auto" when rank 0 picks per frame).
+  std::string_view compositorName() const;
+  // Compositing time per candidate as rank 0 measured it (ms; 0: not yet).
+  std::vector<std::pair<std::string, double>> compositingEstimates() const;
   std::array<std::uint8_t, 4> background() const { return background_; }
 
 private:
@@ -92,7 +102,15 @@ private:
   terrain::TileCache& cache_;
   RunConfig config_;
   terrain::gl::RenderOptions options_;
-  std::unique_ptr<Compositor> compositor_;
+  std::vector<std::unique_ptr<Compositor>> candidates_; // serial, direct-send, binary-swap
+  int fixed_ = -1;                                      // the configured one; -1: auto
+  struct Estimate {
+    double ms = 0;
+    int samples = 0;
+    int lastUsed = -1000;
+  };
+  std::vector<Estimate> estimates_;
+  int planned_ = 0; // the link model's first choice
   LinkModel link_;
   terrain::RenderingSet set_;
   terrain::CacheStats lastCache_;
