@@ -22,6 +22,7 @@ parterra_test(terrain_tests
   terrain/GeoFrameTest.cpp
   terrain/GpuCachePolicyTest.cpp
   terrain/LodSelectorTest.cpp
+  terrain/ProcessTest.cpp
   terrain/StoreFormatTest.cpp
   terrain/TileCacheTest.cpp
   terrain/TileCodecTest.cpp

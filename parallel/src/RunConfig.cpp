@@ -1,5 +1,7 @@
 #include <parallel/RunConfig.h>
 
+#include <terrain/Process.h>
+
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -200,56 +202,6 @@ std::string lowerAscii(std::string_view s) {
   return out;
 }
 
-// "512M", "512m", "512MB", "512MiB", "1.5G", "65536", "64 K": bytes, the
-// prefixes K M G T powers of 1024 in any case. No sign, exponent or leading
-// space; nullopt when malformed or over 2^64 - 1.
-std::optional<std::uint64_t> parseBytes(std::string_view s) {
-  const char* p = s.data();
-  const char* end = s.data() + s.size();
-  std::uint64_t whole = 0;
-  auto [rest, ec] = std::from_chars(p, end, whole);
-  if (ec != std::errc{}) {
-    return std::nullopt;
-  }
-  double fraction = 0;
-  if (rest != end && *rest == '.') {
-    const char* digits = rest + 1;
-    const char* digitsEnd = std::find_if(digits, end, [](char c) { return c < '0' || c > '9'; });
-    if (digitsEnd == digits || digitsEnd - digits > 18) {
-      return std::nullopt;
-    }
-    std::string decimal = "0." + std::string(digits, digitsEnd);
-    std::from_chars(decimal.data(), decimal.data() + decimal.size(), fraction);
-    rest = digitsEnd;
-  }
-  while (rest != end && *rest == ' ') {
-    ++rest;
-  }
-  const std::string unit = lowerAscii(std::string_view(rest, static_cast<std::size_t>(end - rest)));
-  constexpr std::array<std::pair<std::string_view, unsigned>, 5> kPrefixes = {
-      {{"", 0}, {"k", 10}, {"m", 20}, {"g", 30}, {"t", 40}}};
-  std::optional<unsigned> shift;
-  for (const auto& [prefix, bits] : kPrefixes) {
-    if (unit == prefix || unit == std::string(prefix) + "b" ||
-        (!prefix.empty() && unit == std::string(prefix) + "ib")) {
-      shift = bits;
-    }
-  }
-  if (!shift || (*shift == 0 && fraction != 0)) {
-    return std::nullopt; // unknown unit, or a fraction of a byte
-  }
-  const std::uint64_t scale = std::uint64_t{1} << *shift;
-  if (whole > std::numeric_limits<std::uint64_t>::max() / scale) {
-    return std::nullopt;
-  }
-  // fraction * scale is below 2^40, exact in a double to well under a byte.
-  const auto extra = static_cast<std::uint64_t>(std::llround(fraction * static_cast<double>(scale)));
-  if (whole * scale > std::numeric_limits<std::uint64_t>::max() - extra) {
-    return std::nullopt;
-  }
-  return whole * scale + extra;
-}
-
 // Bytes as the shortest of "2T", "512M", "64K", "65537".
 std::string formatBytes(std::uint64_t bytes) {
   constexpr std::array<std::pair<unsigned, char>, 4> kUnits = {{{40, 'T'}, {30, 'G'}, {20, 'M'}, {10, 'K'}}};
@@ -369,7 +321,7 @@ Result<std::uint64_t> budgetIn(const Input& in) {
   if (const auto* i = std::get_if<std::int64_t>(&in); i != nullptr && *i >= 0) {
     v = static_cast<std::uint64_t>(*i);
   } else if (const auto* s = std::get_if<std::string>(&in)) {
-    v = parseBytes(*s);
+    v = terrain::parseBytes(*s);
   }
   if (v && *v >= kMinBudget && *v <= kMaxBudget) {
     return *v;

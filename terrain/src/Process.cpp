@@ -1,7 +1,14 @@
 #include <terrain/Process.h>
 
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <system_error>
+#include <utility>
 
 namespace terrain {
 
@@ -22,29 +29,76 @@ std::uint64_t procStatusBytes(const char* key) {
 
 } // namespace
 
+namespace {
+
+std::string lowerAscii(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) {
+    if (c >= 'A' && c <= 'Z') {
+      c = static_cast<char>(c - 'A' + 'a');
+    }
+  }
+  return out;
+}
+
+} // namespace
+
+// "512M", "512m", "512MB", "512MiB", "1.5G", "65536", "64 K": bytes, the
+// prefixes K M G T powers of 1024 in any case. No sign, exponent or leading
+// space; nullopt when malformed or over 2^64 - 1.
+std::optional<std::uint64_t> parseBytes(std::string_view s) {
+  const char* p = s.data();
+  const char* end = s.data() + s.size();
+  std::uint64_t whole = 0;
+  auto [rest, ec] = std::from_chars(p, end, whole);
+  if (ec != std::errc{}) {
+    return std::nullopt;
+  }
+  double fraction = 0;
+  if (rest != end && *rest == '.') {
+    const char* digits = rest + 1;
+    const char* digitsEnd = std::find_if(digits, end, [](char c) { return c < '0' || c > '9'; });
+    if (digitsEnd == digits || digitsEnd - digits > 18) {
+      return std::nullopt;
+    }
+    std::string decimal = "0." + std::string(digits, digitsEnd);
+    std::from_chars(decimal.data(), decimal.data() + decimal.size(), fraction);
+    rest = digitsEnd;
+  }
+  while (rest != end && *rest == ' ') {
+    ++rest;
+  }
+  const std::string unit = lowerAscii(std::string_view(rest, static_cast<std::size_t>(end - rest)));
+  constexpr std::array<std::pair<std::string_view, unsigned>, 5> kPrefixes = {
+      {{"", 0}, {"k", 10}, {"m", 20}, {"g", 30}, {"t", 40}}};
+  std::optional<unsigned> shift;
+  for (const auto& [prefix, bits] : kPrefixes) {
+    if (unit == prefix || unit == std::string(prefix) + "b" ||
+        (!prefix.empty() && unit == std::string(prefix) + "ib")) {
+      shift = bits;
+    }
+  }
+  if (!shift || (*shift == 0 && fraction != 0)) {
+    return std::nullopt; // unknown unit, or a fraction of a byte
+  }
+  const std::uint64_t scale = std::uint64_t{1} << *shift;
+  if (whole > std::numeric_limits<std::uint64_t>::max() / scale) {
+    return std::nullopt;
+  }
+  // fraction * scale is below 2^40, exact in a double to well under a byte.
+  const auto extra = static_cast<std::uint64_t>(std::llround(fraction * static_cast<double>(scale)));
+  if (whole * scale > std::numeric_limits<std::uint64_t>::max() - extra) {
+    return std::nullopt;
+  }
+  return whole * scale + extra;
+}
+
 bool parseByteSize(const std::string& text, std::uint64_t& bytes) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (...) {
+  const std::optional<std::uint64_t> v = parseBytes(text);
+  if (!v || *v == 0) {
     return false;
   }
-  const std::string suffix = text.substr(used);
-  double mult = 1;
-  if (suffix == "K" || suffix == "k" || suffix == "KiB") {
-    mult = 1024.0;
-  } else if (suffix == "M" || suffix == "MiB") {
-    mult = 1024.0 * 1024;
-  } else if (suffix == "G" || suffix == "GiB") {
-    mult = 1024.0 * 1024 * 1024;
-  } else if (!suffix.empty()) {
-    return false;
-  }
-  if (!(v > 0)) {
-    return false;
-  }
-  bytes = static_cast<std::uint64_t>(v * mult);
+  bytes = *v;
   return true;
 }
 

@@ -153,13 +153,21 @@ TEST_F(LodSelectorTest, HonoursTheErrorThreshold) {
     o.pixelThreshold = threshold;
     const auto set = selector().select(oblique(), o);
     EXPECT_FALSE(set.budgetLimited);
+    double largest = 0, largestLeaf = 0;
     for (const auto& t : set.tiles) {
+      largest = std::max(largest, t.screenError);
       if (t.key.level < grid().leafLevel()) {
         EXPECT_LE(t.screenError, threshold) << t.key.str();
         EXPECT_NEAR(t.screenError, selector().screenError(oblique(), t.key), 1e-9);
+      } else {
+        largestLeaf = std::max(largestLeaf, t.screenError);
       }
     }
-    EXPECT_LE(set.maxScreenError, std::max(threshold, set.maxScreenError));
+    ASSERT_FALSE(set.tiles.empty());
+    // The set reports the largest error it draws, and only a leaf (no finer
+    // data to refine to) may draw more than the threshold.
+    EXPECT_DOUBLE_EQ(set.maxScreenError, largest);
+    EXPECT_LE(set.maxScreenError, std::max(threshold, largestLeaf));
   }
 }
 

@@ -3,11 +3,18 @@
 // command line, and what the process holds in memory (Linux /proc).
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 
 namespace terrain {
 
-// "512M", "2G", "64K", "1048576" (also KiB/MiB/GiB) -> bytes; false if malformed or not positive.
+// The one byte-size parser of every tool and configuration: "512M", "512m",
+// "512MB", "512MiB", "1.5G", "65536", "64 K" -> bytes, K M G T powers of 1024
+// in any case. No sign, exponent, hex or leading space; nullopt when
+// malformed, a fraction of a byte, or over 2^64 - 1 (never wraps).
+std::optional<std::uint64_t> parseBytes(std::string_view text);
+// parseBytes for options that must be positive; false if malformed or 0.
 bool parseByteSize(const std::string& text, std::uint64_t& bytes);
 // Resident memory now (VmRSS) and at its peak so far (VmHWM), bytes.
 std::uint64_t residentBytes();
