@@ -55,6 +55,8 @@ TileCache::~TileCache() {
 int TileCache::addConsumer() {
   std::lock_guard lock(mutex_);
   queues_.emplace_back();
+  counts_.push_back(
+      {std::vector<std::int64_t>(stats_.hits.size(), 0), std::vector<std::int64_t>(stats_.hits.size(), 0)});
   return static_cast<int>(queues_.size()) - 1;
 }
 
@@ -79,17 +81,28 @@ void TileCache::request(int consumer, const std::vector<FetchRequest>& wanted) {
   wake_.notify_all();
 }
 
-std::shared_ptr<const Tile> TileCache::get(const TileKey& key) {
+std::shared_ptr<const Tile> TileCache::get(const TileKey& key) { return get(key, -1); }
+
+std::shared_ptr<const Tile> TileCache::get(const TileKey& key, int consumer) {
   std::lock_guard lock(mutex_);
+  Counts* mine =
+      consumer >= 0 && consumer < static_cast<int>(counts_.size()) ? &counts_[std::size_t(consumer)] : nullptr;
+  const bool counted = key.level >= 0 && key.level < static_cast<int>(stats_.misses.size());
   const auto it = resident_.find(key.code());
   if (it == resident_.end()) {
-    if (key.level >= 0 && key.level < static_cast<int>(stats_.misses.size())) {
+    if (counted) {
       ++stats_.misses[key.level];
+      if (mine != nullptr) {
+        ++mine->misses[key.level];
+      }
     }
     return nullptr;
   }
   lru_.splice(lru_.begin(), lru_, it->second.lru);
   ++stats_.hits[key.level];
+  if (mine != nullptr) {
+    ++mine->hits[key.level];
+  }
   return it->second.tile;
 }
 
@@ -128,6 +141,15 @@ void TileCache::waitIdle() {
 CacheStats TileCache::stats() const {
   std::lock_guard lock(mutex_);
   return stats_;
+}
+
+CacheStats TileCache::stats(int consumer) const {
+  std::lock_guard lock(mutex_);
+  CacheStats s = stats_;
+  const Counts& mine = counts_.at(std::size_t(consumer));
+  s.hits = mine.hits;
+  s.misses = mine.misses;
+  return s;
 }
 
 std::uint64_t TileCache::residentBytes() const {

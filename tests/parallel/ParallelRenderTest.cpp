@@ -270,9 +270,10 @@ TEST_F(ParallelFailureTest, AKilledRankEndsTheWholeRunWithoutAHang) {
                              "for i in $(seq 100); do [ -s " +
                              out + ".log ] && grep -q 'frame 1/' " + out +
                              ".log && break; sleep 0.2; done; "
-                             "victim=$(pgrep -f 'parterra-render " +
-                             s.path +
-                             " --mode sort-last' | sort -n | tail -1); "
+                             // This run's ranks only (other tests may fly the same store): the
+                             // children of its mpirun, which is the child of its timeout.
+                             "victim=$(pgrep -P \"$(pgrep -P $job | head -1)\" | sort -n | tail -1); "
+                             "[ -n \"$victim\" ] || echo 'no rank found to kill'; "
                              "kill -9 $victim; start=$(date +%s); wait $job; rc=$?; end=$(date +%s); "
                              "cat " +
                              out + ".log; echo; echo \"rc=$rc seconds=$((end - start))\"";

@@ -260,3 +260,24 @@ TEST_F(TileCacheTest, ReportsTilesThatFailToLoadAndKeepsServingTheRest) {
   EXPECT_EQ(cache.get(wanted[1].key), nullptr);
   EXPECT_NE(cache.get(wanted[2].key), nullptr);
 }
+
+TEST_F(TileCacheTest, CountsHitsAndMissesPerConsumer) {
+  TileCache cache(*store_, {});
+  const int a = cache.addConsumer(), b = cache.addConsumer();
+  const auto wanted = leaves(4);
+  const int leaf = store_->grid().leafLevel();
+  EXPECT_EQ(cache.get(wanted[0].key, a), nullptr); // a: one miss
+  cache.request(a, wanted);
+  cache.waitIdle();
+  for (const auto& r : wanted) {
+    EXPECT_NE(cache.get(r.key, b), nullptr); // b: four hits on what a asked for
+  }
+  const auto sa = cache.stats(a), sb = cache.stats(b), all = cache.stats();
+  EXPECT_EQ(sa.misses[std::size_t(leaf)], 1);
+  EXPECT_EQ(sa.hits[std::size_t(leaf)], 0);
+  EXPECT_EQ(sb.hits[std::size_t(leaf)], 4);
+  EXPECT_EQ(sb.misses[std::size_t(leaf)], 0);
+  EXPECT_EQ(all.hits[std::size_t(leaf)], 4);
+  EXPECT_EQ(all.misses[std::size_t(leaf)], 1);
+  EXPECT_EQ(sa.loads, all.loads); // the pool's own counters are shared
+}

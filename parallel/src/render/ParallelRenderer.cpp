@@ -234,7 +234,7 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   renderer.clear(pixel);
   const terrain::Image sky = renderer.readBack(pixel, false);
   std::copy_n(sky.rgba.begin(), 4, p->background_.begin());
-  p->lastCache_ = cache.stats();
+  p->lastCache_ = cache.stats(renderer.cacheConsumer());
   return p;
 }
 
@@ -470,7 +470,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   stats.tracedMs = trace.stageTotals();
   stats.bytesSent = std::uint64_t(trace.bytesSent());
   stats.bytesReceived = std::uint64_t(trace.bytesReceived());
-  const terrain::CacheStats now = cache_.stats();
+  const terrain::CacheStats now = cache_.stats(renderer_.cacheConsumer());
   stats.hits.resize(now.hits.size());
   stats.misses.resize(now.misses.size());
   for (std::size_t l = 0; l < now.hits.size(); ++l) {

@@ -79,6 +79,9 @@ public:
   // The tile if resident (a hit, which refreshes its LRU position), else
   // nullptr (a miss). Never blocks on the disk.
   std::shared_ptr<const Tile> get(const TileKey& key);
+  // The same, counting the hit or miss for `consumer` too (its own counters:
+  // consumers sharing a pool do not see each other's).
+  std::shared_ptr<const Tile> get(const TileKey& key, int consumer);
   // Whether the tile is resident, without touching LRU order or statistics.
   bool resident(const TileKey& key) const;
   // The tile if resident, else nullptr, without touching LRU order or
@@ -88,6 +91,8 @@ public:
   void waitIdle();
 
   CacheStats stats() const;
+  // The pool's statistics with the hits and misses of `consumer` alone.
+  CacheStats stats(int consumer) const;
   std::uint64_t residentBytes() const;
   std::size_t residentTiles() const;
   // Messages of failed reads, each naming the store and the tile.
@@ -124,6 +129,10 @@ private:
   std::list<std::uint64_t> lru_; // front: most recently used
   std::uint64_t bytes_ = 0;
   std::vector<std::vector<FetchRequest>> queues_; // per consumer, by priority
+  struct Counts {
+    std::vector<std::int64_t> hits, misses; // per level
+  };
+  std::vector<Counts> counts_; // per consumer
   std::unordered_set<std::uint64_t> inFlight_;
   std::uint64_t reservedBytes_ = 0; // decoded bytes of the runs being read, not yet in the pool
   std::unordered_set<std::uint64_t> failed_;

@@ -135,7 +135,7 @@ Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions
 
 Result<void> TerrainRenderer::init() {
   consumer_ = cache_.addConsumer();
-  lastStats_ = cache_.stats();
+  lastStats_ = cache_.stats(consumer_);
   const Functions& g = gl_;
   g.GenFramebuffers(1, &fbo_);
   g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
@@ -478,7 +478,7 @@ PrepareStats TerrainRenderer::prepare(const std::vector<RenderTile>& draw, const
     if (!makeRoom(need)) {
       continue;
     }
-    if (auto tile = cache_.get(f.key)) {
+    if (auto tile = cache_.get(f.key, consumer_)) {
       upload(*tile);
       ++stats.uploads;
       uploaded += need;
@@ -699,7 +699,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   stats.triangles = d.triangles;
   stats.tilesPerLevel = set.tilesPerLevel;
   stats.maxScreenError = set.maxScreenError;
-  const CacheStats now = cache_.stats();
+  const CacheStats now = cache_.stats(consumer_);
   stats.hits.resize(now.hits.size());
   stats.misses.resize(now.misses.size());
   for (std::size_t l = 0; l < now.hits.size(); ++l) {

@@ -110,6 +110,7 @@ public:
   // Reads `rect` of the frame back: colour, and depth if asked; top row first.
   Image readBack(const ScreenRect& rect, bool depth) const;
   const GpuCachePolicy& gpuCache() const { return policy_; }
+  int cacheConsumer() const { return consumer_; } // this renderer's consumer id in the RAM pool
   int width() const { return width_; }
   int height() const { return height_; }
 
