@@ -80,6 +80,24 @@ std::string tomlFloat(double v) {
   return text;
 }
 
+// `s` onto `out` with quotes and backslashes escaped and each control
+// character written with `controlFormat` (printf, one unsigned argument).
+void appendEscaped(std::string& out, std::string_view s, const char* controlFormat) {
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c < 0x20U || c == 0x7FU) {
+      std::array<char, 8> hex{};
+      std::snprintf(hex.data(), hex.size(), controlFormat, static_cast<unsigned>(c));
+      out += hex.data();
+    } else {
+      out += ch;
+    }
+  }
+}
+
 // A string for a message: quoted, control characters escaped, long ones cut
 // (at a character boundary).
 std::string quotedText(std::string_view s) {
@@ -89,19 +107,7 @@ std::string quotedText(std::string_view s) {
     --shown;
   }
   std::string out = "\"";
-  for (const char ch : s.substr(0, shown)) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20U || c == 0x7FU) {
-      std::array<char, 8> hex{};
-      std::snprintf(hex.data(), hex.size(), "\\x%02x", static_cast<unsigned>(c));
-      out += hex.data();
-    } else {
-      out += ch;
-    }
-  }
+  appendEscaped(out, s.substr(0, shown), "\\x%02x");
   out += shown < s.size() ? "...\"" : "\"";
   return out;
 }
@@ -192,16 +198,6 @@ Input inputOfText(Kind kind, std::string_view text) {
 
 // ---- Units -----------------------------------------------------------------
 
-std::string lowerAscii(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) {
-    if (c >= 'A' && c <= 'Z') {
-      c = static_cast<char>(c - 'A' + 'a');
-    }
-  }
-  return out;
-}
-
 // Bytes as the shortest of "2T", "512M", "64K", "65537".
 std::string formatBytes(std::uint64_t bytes) {
   constexpr std::array<std::pair<unsigned, char>, 4> kUnits = {{{40, 'T'}, {30, 'G'}, {20, 'M'}, {10, 'K'}}};
@@ -244,7 +240,7 @@ std::optional<double> parseRate(std::string_view s) {
       return v * scale;
     }
   }
-  const std::string lower = lowerAscii(unit);
+  const std::string lower = terrain::lowerAscii(unit);
   constexpr std::array<std::pair<std::string_view, double>, 5> kBitPrefixes = {
       {{"", 1}, {"k", 1e3}, {"m", 1e6}, {"g", 1e9}, {"t", 1e12}}};
   for (const auto& [prefix, scale] : kBitPrefixes) {
@@ -818,19 +814,7 @@ std::string formatRunConfig(const RunConfig& config) {
       out += *b ? "true" : "false";
     } else if (const auto* str = std::get_if<std::string>(&v)) {
       out += '"';
-      for (const char ch : *str) {
-        const auto c = static_cast<unsigned char>(ch);
-        if (c == '"' || c == '\\') {
-          out += '\\';
-          out += ch;
-        } else if (c < 0x20U || c == 0x7FU) {
-          std::array<char, 8> hex{};
-          std::snprintf(hex.data(), hex.size(), "\\u%04x", static_cast<unsigned>(c));
-          out += hex.data();
-        } else {
-          out += ch;
-        }
-      }
+      appendEscaped(out, *str, "\\u%04x"); // TOML's basic-string escape
       out += '"';
     }
     out += "\n";

@@ -2,6 +2,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
+
 namespace terrain {
 
 std::string FrameStats::json() const {
@@ -50,6 +53,23 @@ std::string FrameStats::json() const {
   j["gpu_bytes"] = gpuBytes;
   j["ram_bytes"] = ramBytes;
   return j.dump();
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) {
+    return 0;
+  }
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) {
+    return 0;
+  }
+  std::sort(values.begin(), values.end());
+  return values[static_cast<std::size_t>(std::lround(p * double(values.size() - 1)))];
 }
 
 } // namespace terrain

@@ -29,8 +29,6 @@ std::uint64_t procStatusBytes(const char* key) {
 
 } // namespace
 
-namespace {
-
 std::string lowerAscii(std::string_view s) {
   std::string out(s);
   for (char& c : out) {
@@ -40,8 +38,6 @@ std::string lowerAscii(std::string_view s) {
   }
   return out;
 }
-
-} // namespace
 
 // "512M", "512m", "512MB", "512MiB", "1.5G", "65536", "64 K": bytes, the
 // prefixes K M G T powers of 1024 in any case. No sign, exponent or leading

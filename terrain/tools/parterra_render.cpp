@@ -62,21 +62,8 @@ bool everyRankOk(parallel::Communicator* comm, const std::string& error) {
   return ok;
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) {
-    return 0;
-  }
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(std::lround(p * double(v.size() - 1)))];
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) {
-    return 0;
-  }
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using terrain::median;
+using terrain::percentile;
 
 } // namespace
 

@@ -15,13 +15,7 @@ namespace parallel {
 
 namespace {
 
-double median(std::vector<double> v) {
-  if (v.empty()) {
-    return 0;
-  }
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using terrain::median;
 
 std::string frameName(int f) {
   char name[32];

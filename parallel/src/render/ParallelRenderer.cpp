@@ -2,35 +2,26 @@
 #include <parallel/PixelRegion.h>
 #include <parallel/render/ParallelRenderer.h>
 
+#include "../Bytes.h"
+#include "../Clock.h"
+
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstring>
-#include <ctime>
 
 namespace parallel {
 
 namespace {
 
-// CPU time of the whole process (llvmpipe's worker threads included): on a
-// one-core node that is the time the stage would take.
-double cpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
-}
-
-double wallMs() {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using detail::processCpuMs;
+using detail::wallMs;
 
 // A stage's CPU and wall time, recorded into the trace when it ends.
 class StageTimer {
 public:
-  StageTimer(Trace& trace, const char* name) : trace_(trace), name_(name), cpu_(cpuMs()), wall_(wallMs()) {}
+  StageTimer(Trace& trace, const char* name) : trace_(trace), name_(name), cpu_(processCpuMs()), wall_(wallMs()) {}
   // Ends the stage; returns its wall time.
   double end() {
-    trace_.compute(name_, cpuMs() - cpu_);
+    trace_.compute(name_, processCpuMs() - cpu_);
     return wallMs() - wall_;
   }
 
@@ -40,34 +31,8 @@ private:
   double cpu_, wall_;
 };
 
-class Writer {
-public:
-  template <typename T> void put(const T& v) {
-    const auto* p = reinterpret_cast<const std::byte*>(&v);
-    bytes.insert(bytes.end(), p, p + sizeof(T));
-  }
-  std::vector<std::byte> bytes;
-};
-
-class Reader {
-public:
-  explicit Reader(const std::vector<std::byte>& b) : bytes_(b) {}
-  template <typename T> bool get(T& v) {
-    if (bytes_.size() - pos_ < sizeof(T)) {
-      return false;
-    }
-    std::memcpy(&v, bytes_.data() + pos_, sizeof(T));
-    pos_ += sizeof(T);
-    return true;
-  }
-  bool done() const { return pos_ == bytes_.size(); }
-
-private:
-  const std::vector<std::byte>& bytes_;
-  std::size_t pos_ = 0;
-};
-
 constexpr std::uint32_t kHeaderMagic = 0x50544648; // "PTFH"
+constexpr std::size_t kMaxStatsLine = 1u << 20;    // one rank's statistics line, JSON
 constexpr std::uint8_t kCompositors = 3;           // serial, direct-send, binary-swap
 
 bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
@@ -75,7 +40,8 @@ bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.
 } // namespace
 
 std::vector<std::byte> FrameHeader::serialise() const {
-  Writer w;
+  std::vector<std::byte> bytes;
+  detail::ByteWriter w(bytes);
   w.put(kHeaderMagic);
   w.put(frame);
   w.put(std::uint8_t(stop ? 1 : 0));
@@ -98,11 +64,11 @@ std::vector<std::byte> FrameHeader::serialise() const {
     w.put(r);
   }
   w.put(compositor);
-  return w.bytes;
+  return bytes;
 }
 
 terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& bytes, int ranks) {
-  Reader r(bytes);
+  detail::ByteReader r(bytes);
   FrameHeader h;
   std::uint32_t magic = 0;
   std::uint8_t stop = 0, mode = 0;
@@ -161,7 +127,7 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
     return bad("compositor " + std::to_string(h.compositor) + " (expected 0.." + std::to_string(kCompositors - 1) +
                ")");
   }
-  if (!r.done()) {
+  if (r.remaining() != 0) {
     return bad("trailing bytes");
   }
   if (h.stop) {
@@ -234,7 +200,6 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   renderer.clear(pixel);
   const terrain::Image sky = renderer.readBack(pixel, false);
   std::copy_n(sky.rgba.begin(), 4, p->background_.begin());
-  p->lastCache_ = cache.stats(renderer.cacheConsumer());
   return p;
 }
 
@@ -470,17 +435,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   stats.tracedMs = trace.stageTotals();
   stats.bytesSent = std::uint64_t(trace.bytesSent());
   stats.bytesReceived = std::uint64_t(trace.bytesReceived());
-  const terrain::CacheStats now = cache_.stats(renderer_.cacheConsumer());
-  stats.hits.resize(now.hits.size());
-  stats.misses.resize(now.misses.size());
-  for (std::size_t l = 0; l < now.hits.size(); ++l) {
-    stats.hits[l] = now.hits[l] - lastCache_.hits[l];
-    stats.misses[l] = now.misses[l] - lastCache_.misses[l];
-  }
-  stats.bytesRead = now.bytesRead - lastCache_.bytesRead;
-  lastCache_ = now;
-  stats.gpuBytes = renderer_.gpuBytes();
-  stats.ramBytes = cache_.residentBytes();
+  renderer_.cacheCountsInto(stats);
   stats.frameMs = wallMs() - frameStart;
 
   // Every rank's trace and statistics to rank 0 (after the frame: not part
@@ -490,12 +445,11 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   trace.frame = h.frame;
   std::vector<std::byte> mineBytes = toBytes(trace);
   const std::string line = stats.json();
-  Writer w;
-  w.put(std::uint64_t(line.size()));
-  w.bytes.insert(w.bytes.end(), reinterpret_cast<const std::byte*>(line.data()),
-                 reinterpret_cast<const std::byte*>(line.data()) + line.size());
-  w.bytes.insert(w.bytes.end(), mineBytes.begin(), mineBytes.end());
-  std::vector<std::vector<std::byte>> all = comm_.gather(std::move(w.bytes), 0);
+  std::vector<std::byte> message;
+  detail::ByteWriter w(message);
+  w.putString(line);
+  w.append(mineBytes.data(), mineBytes.size());
+  std::vector<std::vector<std::byte>> all = comm_.gather(std::move(message), 0);
   if (rank != 0) {
     out.ranks.push_back(stats);
     return out;
@@ -503,18 +457,14 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   std::vector<Trace> traces;
   std::vector<std::string> lines;
   for (int k = 0; k < n; ++k) {
-    const std::vector<std::byte>& b = all[std::size_t(k)];
-    std::uint64_t len = 0;
-    if (b.size() < sizeof len) {
-      return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated");
+    detail::ByteReader r(all[std::size_t(k)]);
+    std::string statsLine;
+    if (!r.getString(statsLine, kMaxStatsLine)) {
+      return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated, or a line over " +
+                           std::to_string(kMaxStatsLine) + " bytes");
     }
-    std::memcpy(&len, b.data(), sizeof len);
-    if (len > b.size() - sizeof len) {
-      return terrain::fail("statistics of rank " + std::to_string(k) + ": length " + std::to_string(len) +
-                           " over the message");
-    }
-    lines.emplace_back(reinterpret_cast<const char*>(b.data()) + sizeof len, len);
-    auto t = parseTrace(std::span<const std::byte>(b).subspan(sizeof len + len));
+    lines.push_back(std::move(statsLine));
+    auto t = parseTrace(r.rest());
     if (!t) {
       return terrain::fail("trace of rank " + std::to_string(k) + ": " + t.error());
     }

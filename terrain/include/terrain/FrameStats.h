@@ -57,4 +57,9 @@ struct FrameStats {
   std::string json() const;
 };
 
+// Summaries of per-frame figures (0 for none): the median, and the value at
+// fraction p of the sorted figures (the nearest rank).
+double median(std::vector<double> values);
+double percentile(std::vector<double> values, double p);
+
 } // namespace terrain

@@ -14,6 +14,8 @@ namespace terrain {
 // in any case. No sign, exponent, hex or leading space; nullopt when
 // malformed, a fraction of a byte, or over 2^64 - 1 (never wraps).
 std::optional<std::uint64_t> parseBytes(std::string_view text);
+// `text` with ASCII letters in lower case (unit suffixes: "MiB", "Gbit").
+std::string lowerAscii(std::string_view text);
 // parseBytes for options that must be positive; false if malformed or 0.
 bool parseByteSize(const std::string& text, std::uint64_t& bytes);
 // Resident memory now (VmRSS) and at its peak so far (VmHWM), bytes.

@@ -699,6 +699,11 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   stats.triangles = d.triangles;
   stats.tilesPerLevel = set.tilesPerLevel;
   stats.maxScreenError = set.maxScreenError;
+  cacheCountsInto(stats);
+  return stats;
+}
+
+void TerrainRenderer::cacheCountsInto(FrameStats& stats) {
   const CacheStats now = cache_.stats(consumer_);
   stats.hits.resize(now.hits.size());
   stats.misses.resize(now.misses.size());
@@ -710,7 +715,6 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   lastStats_ = now;
   stats.gpuBytes = policy_.bytes();
   stats.ramBytes = cache_.residentBytes();
-  return stats;
 }
 
 void TerrainRenderer::blitTo(std::uint32_t framebuffer, int w, int h) const {

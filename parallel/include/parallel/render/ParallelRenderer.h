@@ -113,7 +113,6 @@ private:
   int planned_ = 0; // the link model's first choice
   LinkModel link_;
   terrain::RenderingSet set_;
-  terrain::CacheStats lastCache_;
   std::array<std::uint8_t, 4> background_{0, 0, 0, 255};
 };
 

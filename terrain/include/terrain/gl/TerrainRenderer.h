@@ -110,7 +110,10 @@ public:
   // Reads `rect` of the frame back: colour, and depth if asked; top row first.
   Image readBack(const ScreenRect& rect, bool depth) const;
   const GpuCachePolicy& gpuCache() const { return policy_; }
-  int cacheConsumer() const { return consumer_; } // this renderer's consumer id in the RAM pool
+  // This renderer's RAM-pool hits and misses per level and bytes read since
+  // the last call (or since it was made), and what the GPU cache and the pool
+  // hold now, into `stats`: the per-frame cache figures of every frame loop.
+  void cacheCountsInto(FrameStats& stats);
   int width() const { return width_; }
   int height() const { return height_; }
 
