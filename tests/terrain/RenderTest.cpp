@@ -145,6 +145,48 @@ TEST_F(RenderTest, HorizonViewShowsSkyAboveTerrainAndNothingIsWaitedFor) {
   }
 }
 
+// The block mask of region-of-interest read-back, computed on the GPU,
+// against the same mask computed here from the depth read back.
+TEST_F(RenderTest, OccupancyMaskMarksExactlyTheBlocksWithDrawnPixels) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  gl::RenderOptions o;
+  o.readDepth = true;
+  gl::Image image;
+  s.renderer->renderComplete(camera({0, -50000, 2500}, {0, 50000, 500}), o, &image);
+  auto cpuMask = [&](const ScreenRect& w, int block) {
+    const int cols = (w.x1 - w.x0 + block - 1) / block, rows = (w.y1 - w.y0 + block - 1) / block;
+    std::vector<std::uint8_t> mask(std::size_t(cols) * std::size_t(rows), 0);
+    for (int y = w.y0; y < w.y1; ++y) {
+      for (int x = w.x0; x < w.x1; ++x) {
+        if (image.depth[std::size_t(y) * kWidth + std::size_t(x)] > 0) {
+          mask[std::size_t((y - w.y0) / block) * std::size_t(cols) + std::size_t((x - w.x0) / block)] = 1;
+        }
+      }
+    }
+    return mask;
+  };
+  // The full frame, a window with partial blocks at odd offsets, a strip, and one pixel.
+  for (const ScreenRect w : {ScreenRect{0, 0, kWidth, kHeight}, ScreenRect{37, 5, 301, 250},
+                             ScreenRect{100, 0, 153, kHeight}, ScreenRect{200, 128, 201, 129}}) {
+    for (const int block : {16, 32}) {
+      const auto gpu = s.renderer->occupancy(w, block);
+      const auto cpu = cpuMask(w, block);
+      EXPECT_EQ(gpu, cpu) << "window [" << w.x0 << "," << w.x1 << ")x[" << w.y0 << "," << w.y1 << "), block "
+                          << block;
+    }
+  }
+  const auto full = s.renderer->occupancy({0, 0, kWidth, kHeight});
+  const auto drawn = std::count(full.begin(), full.end(), std::uint8_t{1});
+  EXPECT_GT(drawn, 0) << "terrain below the horizon";
+  EXPECT_LT(drawn, std::ptrdiff_t(full.size())) << "sky above it";
+  // Cleared only: nothing drawn anywhere.
+  s.renderer->clear({0, 0, kWidth, kHeight});
+  const auto none = s.renderer->occupancy({0, 0, kWidth, kHeight});
+  EXPECT_EQ(std::count(none.begin(), none.end(), std::uint8_t{1}), 0);
+  EXPECT_TRUE(s.renderer->occupancy({5, 5, 5, 9}).empty()) << "an empty window has no blocks";
+}
+
 TEST_F(RenderTest, CameraStraightDownSeesOnlyTerrain) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
   Scene s = makeScene(n49());

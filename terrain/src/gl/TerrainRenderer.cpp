@@ -114,6 +114,43 @@ void main() {
 
 constexpr float kSky[3] = {0.62f, 0.76f, 0.92f};
 
+// A triangle over the whole viewport, from the vertex index alone.
+const char* kFullScreenVertexShader = R"(#version 450 core
+void main() {
+  vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+
+// One fragment per block of the window: 1 when some pixel of the block has
+// depth > 0 (drawn; the clear leaves 0). The mask's rows run bottom-up as
+// GL's do; block (c, r) from the window's top-left corner is texel
+// (c, rows - 1 - r).
+const char* kOccupancyShader = R"(#version 450 core
+uniform sampler2D uDepth;
+uniform ivec4 uWindow; // x0, y0, x1, y1 in GL pixels (y up), the window's last row y1 - 1 at the top
+uniform int uBlock;
+out vec4 fragColor;
+void main() {
+  ivec2 b = ivec2(gl_FragCoord.xy);
+  int rows = (uWindow.w - uWindow.y + uBlock - 1) / uBlock;
+  int x0 = uWindow.x + b.x * uBlock;
+  int yTop = uWindow.w - (rows - 1 - b.y) * uBlock; // one past the block's top row
+  int x1 = min(x0 + uBlock, uWindow.z);
+  int y0 = max(yTop - uBlock, uWindow.y);
+  float drawn = 0.0;
+  for (int y = y0; y < yTop && drawn == 0.0; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      if (texelFetch(uDepth, ivec2(x, y), 0).r > 0.0) {
+        drawn = 1.0;
+        break;
+      }
+    }
+  }
+  fragColor = vec4(drawn, 0.0, 0.0, 1.0);
+}
+)";
+
 double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
@@ -143,19 +180,45 @@ Result<void> TerrainRenderer::init() {
   g.BindRenderbuffer(GL_RENDERBUFFER, colour_);
   g.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width_, height_);
   g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_);
-  g.GenRenderbuffers(1, &depth_);
-  g.BindRenderbuffer(GL_RENDERBUFFER, depth_);
-  g.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, width_, height_);
-  g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+  // Depth is a texture so that the occupancy pass can read it.
+  g.GenTextures(1, &depth_);
+  g.BindTexture(GL_TEXTURE_2D, depth_);
+  g.TexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, width_, height_);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+  g.BindTexture(GL_TEXTURE_2D, 0);
+  g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, depth_, 0);
   if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
     return fail("OpenGL: the " + std::to_string(width_) + "x" + std::to_string(height_) +
                 " framebuffer (RGBA8 + float depth) is incomplete");
   }
+  // The occupancy mask: one R8 texel per block, at most the viewport's block count.
+  const int blockCols = (width_ + kMinBlock - 1) / kMinBlock, blockRows = (height_ + kMinBlock - 1) / kMinBlock;
+  g.GenFramebuffers(1, &maskFbo_);
+  g.BindFramebuffer(GL_FRAMEBUFFER, maskFbo_);
+  g.GenRenderbuffers(1, &mask_);
+  g.BindRenderbuffer(GL_RENDERBUFFER, mask_);
+  g.RenderbufferStorage(GL_RENDERBUFFER, GL_R8, blockCols, blockRows);
+  g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, mask_);
+  if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    return fail("OpenGL: the " + std::to_string(blockCols) + "x" + std::to_string(blockRows) +
+                " occupancy framebuffer (R8) is incomplete");
+  }
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  g.GenVertexArrays(1, &emptyVao_);
   auto program = buildProgram(g, kVertexShader, kFragmentShader);
   if (!program) {
     return fail(program.error());
   }
   program_ = *program;
+  auto occupancy = buildProgram(g, kFullScreenVertexShader, kOccupancyShader);
+  if (!occupancy) {
+    return fail(occupancy.error());
+  }
+  occupancyProgram_ = *occupancy;
+  uOccWindow_ = g.GetUniformLocation(occupancyProgram_, "uWindow");
+  uOccBlock_ = g.GetUniformLocation(occupancyProgram_, "uBlock");
   uMvp_ = g.GetUniformLocation(program_, "uMvp");
   uLevel_ = g.GetUniformLocation(program_, "uLevel");
   uMinH_ = g.GetUniformLocation(program_, "uMinH");
@@ -185,9 +248,13 @@ TerrainRenderer::~TerrainRenderer() {
     gl_.DeleteBuffers(1, &shape.ibo);
   }
   gl_.DeleteProgram(program_);
+  gl_.DeleteProgram(occupancyProgram_);
+  gl_.DeleteVertexArrays(1, &emptyVao_);
   gl_.DeleteRenderbuffers(1, &colour_);
-  gl_.DeleteRenderbuffers(1, &depth_);
+  gl_.DeleteTextures(1, &depth_);
   gl_.DeleteFramebuffers(1, &fbo_);
+  gl_.DeleteRenderbuffers(1, &mask_);
+  gl_.DeleteFramebuffers(1, &maskFbo_);
 }
 
 TileKey TerrainRenderer::neighbourKey(const TileKey& k, int side) {
@@ -652,6 +719,43 @@ Image TerrainRenderer::readBack(const ScreenRect& rect, bool depth) const {
     }
   }
   return out;
+}
+
+std::vector<std::uint8_t> TerrainRenderer::occupancy(const ScreenRect& rect, int block) const {
+  const ScreenRect r{std::clamp(rect.x0, 0, width_), std::clamp(rect.y0, 0, height_), std::clamp(rect.x1, 0, width_),
+                     std::clamp(rect.y1, 0, height_)};
+  block = std::max(block, kMinBlock);
+  if (r.empty()) {
+    return {};
+  }
+  const int cols = (r.x1 - r.x0 + block - 1) / block, rows = (r.y1 - r.y0 + block - 1) / block;
+  const Functions& g = gl_;
+  g.BindFramebuffer(GL_FRAMEBUFFER, maskFbo_);
+  g.Viewport(0, 0, cols, rows);
+  g.Disable(GL_DEPTH_TEST);
+  g.Disable(GL_SCISSOR_TEST);
+  g.UseProgram(occupancyProgram_);
+  g.ActiveTexture(GL_TEXTURE0);
+  g.BindTexture(GL_TEXTURE_2D, depth_);
+  g.Uniform4i(uOccWindow_, r.x0, height_ - r.y1, r.x1, height_ - r.y0);
+  g.Uniform1i(uOccBlock_, block);
+  g.BindVertexArray(emptyVao_);
+  g.DrawArrays(GL_TRIANGLES, 0, 3);
+  g.BindVertexArray(0);
+  g.BindTexture(GL_TEXTURE_2D, 0);
+  std::vector<std::uint8_t> rowsUp(std::size_t(cols) * std::size_t(rows));
+  g.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  g.ReadBuffer(GL_COLOR_ATTACHMENT0);
+  g.ReadPixels(0, 0, cols, rows, GL_RED, GL_UNSIGNED_BYTE, rowsUp.data());
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  std::vector<std::uint8_t> mask(rowsUp.size());
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < cols; ++i) {
+      mask[std::size_t(j) * std::size_t(cols) + std::size_t(i)] =
+          rowsUp[std::size_t(rows - 1 - j) * std::size_t(cols) + std::size_t(i)] != 0 ? 1 : 0;
+    }
+  }
+  return mask;
 }
 
 FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& options, Image* out) {

@@ -73,7 +73,15 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLVERTEXATTRIBFORMATPROC, VertexAttribFormat)                                                                   \
   X(PFNGLVERTEXATTRIBBINDINGPROC, VertexAttribBinding)                                                                 \
   X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)                                                         \
-  X(PFNGLDRAWELEMENTSPROC, DrawElements)
+  X(PFNGLDRAWELEMENTSPROC, DrawElements)                                                                               \
+  X(PFNGLGENTEXTURESPROC, GenTextures)                                                                                 \
+  X(PFNGLDELETETEXTURESPROC, DeleteTextures)                                                                           \
+  X(PFNGLBINDTEXTUREPROC, BindTexture)                                                                                 \
+  X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                                                             \
+  X(PFNGLTEXSTORAGE2DPROC, TexStorage2D)                                                                               \
+  X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                                                             \
+  X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                                               \
+  X(PFNGLUNIFORM4IPROC, Uniform4i)
 
 struct Functions {
 #define PARTERRA_GL_MEMBER(type, name) type name = nullptr;

@@ -109,6 +109,11 @@ public:
                  const RenderOptions& options);
   // Reads `rect` of the frame back: colour, and depth if asked; top row first.
   Image readBack(const ScreenRect& rect, bool depth) const;
+  // Which blocks of `rect` hold drawn pixels (depth > 0), computed on the
+  // GPU so only the mask is read back: ceil(w / block) x ceil(h / block)
+  // flags, top row of blocks first, blocks counted from the rect's top-left
+  // corner (the last column and row may be partial). block >= 16.
+  std::vector<std::uint8_t> occupancy(const ScreenRect& rect, int block = 16) const;
   const GpuCachePolicy& gpuCache() const { return policy_; }
   // This renderer's RAM-pool hits and misses per level and bytes read since
   // the last call (or since it was made), and what the GPU cache and the pool
@@ -189,7 +194,10 @@ private:
   LodSelector selector_;
   int width_, height_;
   int consumer_ = 0;
+  static constexpr int kMinBlock = 16; // the occupancy mask's smallest block
   std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
+  std::uint32_t maskFbo_ = 0, mask_ = 0, occupancyProgram_ = 0, emptyVao_ = 0;
+  std::int32_t uOccWindow_ = -1, uOccBlock_ = -1;
   std::uint32_t frontFace_ = 0x0900; // GL_CW, set from the store's frame
   std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uSun_ = -1, uGrid_ = -1;
   std::unordered_map<std::uint64_t, GpuTile> gpu_;
