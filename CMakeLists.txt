@@ -40,6 +40,7 @@ add_subdirectory(terrain)
 add_subdirectory(data-tools)
 find_package(MPI COMPONENTS CXX REQUIRED)
 add_subdirectory(parallel)
+add_subdirectory(bench)
 
 if(PARTERRA_BUILD_TESTS)
   enable_testing()

@@ -8,12 +8,29 @@ add_library(parallel
   src/InProcessCluster.cpp
   src/LinkModel.cpp
   src/PixelRegion.cpp
+  src/Roi.cpp
   src/SerialCompositor.cpp
   src/Trace.cpp)
 add_library(parterra::parallel ALIAS parallel)
 parterra_target(parallel)
 target_include_directories(parallel PUBLIC include)
 target_link_libraries(parallel PUBLIC terrain PRIVATE Threads::Threads)
+
+# The image codecs of the pixel regions (Codec.h), one per file.
+target_sources(parallel PRIVATE
+  src/codecs/Codecs.cpp
+  src/codecs/DepthCoder.cpp
+  src/codecs/Lz4.cpp
+  src/codecs/Raw.cpp
+  src/codecs/Rle.cpp
+  src/codecs/Rle64.cpp
+  src/codecs/RleComponent.cpp
+  src/codecs/RleSwizzle.cpp
+  src/codecs/Yuv420.cpp
+  src/codecs/Yuv420Format.cpp
+  src/codecs/Yuv420Rle.cpp
+  src/codecs/Zstd.cpp)
+target_link_libraries(parallel PRIVATE PkgConfig::LZ4 zstd::libzstd_shared)
 
 add_library(parallel_mpi src/MpiCommunicator.cpp)
 add_library(parterra::parallel_mpi ALIAS parallel_mpi)

@@ -43,15 +43,29 @@ add_dependencies(view_tests parterra-view)
 
 # parallel/: the in-process suite, and the MPI program run under mpirun.
 add_executable(parallel_tests
+  parallel/CodecTest.cpp
   parallel/CommunicatorTest.cpp
   parallel/CompositorTest.cpp
   parallel/DecompositionTest.cpp
   parallel/LinkModelTest.cpp
   parallel/PixelRegionTest.cpp
+  parallel/RoiTest.cpp
   parallel/TraceTest.cpp)
 parterra_target(parallel_tests)
 target_link_libraries(parallel_tests PRIVATE parallel GTest::gtest_main)
 gtest_discover_tests(parallel_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The codecs on real renders (OSMesa) of a real DEM.
+parterra_test(codec_render_tests parallel/CodecRenderTest.cpp)
+target_link_libraries(codec_render_tests PRIVATE parallel terrain_osmesa)
+
+# The codec decoders' fuzzer (bench/): a short seeded run and the replay of
+# the committed corpus; the long runs are by hand (bench/README.md).
+add_test(NAME codec_fuzz.short-seeded
+         COMMAND parterra-codec-fuzz --codec all --executions 20000 --seed 1)
+add_test(NAME codec_fuzz.corpus
+         COMMAND parterra-codec-fuzz --replay ${CMAKE_CURRENT_SOURCE_DIR}/parallel/codec-corpus)
+set_tests_properties(codec_fuzz.short-seeded codec_fuzz.corpus PROPERTIES TIMEOUT 120)
 
 add_executable(parallel_mpi_tests parallel/MpiCompositorTest.cpp)
 parterra_target(parallel_mpi_tests)
@@ -76,3 +90,18 @@ target_compile_definitions(parallel_render_tests PRIVATE
   PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>"
   PARTERRA_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/parallel-fixtures")
 add_dependencies(parallel_render_tests parterra-render)
+
+# Region of interest and codecs under mpirun on N49: every compositor and
+# lossless codec, ROI on and off, equal to the plain run bit for bit.
+add_executable(parallel_roi_codec_tests parallel/MpiRoiCodecTest.cpp)
+parterra_target(parallel_roi_codec_tests)
+target_link_libraries(parallel_roi_codec_tests PRIVATE parallel_render parallel_mpi terrain_osmesa datatools)
+target_compile_definitions(parallel_roi_codec_tests PRIVATE PARTERRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+foreach(ranks 2 3 5)
+  add_test(NAME parallel_roi_codec_tests.${ranks}-ranks
+           COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe --bind-to none ${MPIEXEC_NUMPROC_FLAG} ${ranks}
+                   ${MPIEXEC_PREFLAGS} $<TARGET_FILE:parallel_roi_codec_tests> ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(parallel_roi_codec_tests.${ranks}-ranks PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
+    TIMEOUT 300 PROCESSORS 2 SKIP_RETURN_CODE 77)
+endforeach()

@@ -81,12 +81,14 @@ public:
   explicit BinarySwapCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "binary-swap"; }
 
+  using Compositor::composite;
   terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                            std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+                                            const RegionEncoding& encoding, int root, Trace& trace) override {
+    const std::array<std::uint8_t, 4> background = encoding.background;
     if (auto ok = checkRoot(root, comm.size()); !ok) {
       return terrain::fail(ok.error());
     }
-    TimedComm net(comm, trace);
+    TimedComm net(comm, trace, encoding);
     const int me = comm.rank();
     const Layout layout(comm.size());
     const int group = layout.group(me);
@@ -134,7 +136,7 @@ public:
           if (!covered.empty()) {
             part.regions.push_back(extract(*acc, covered));
           }
-          return encodeContribution(status, anyDepth, part);
+          return net.encode(status, anyDepth, part);
         });
         net.post(partner, tagSwap + k, std::move(bytes));
         const Contribution c = receiveContribution(net, partner, tagSwap + k, w, h);

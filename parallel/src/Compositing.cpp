@@ -283,13 +283,26 @@ std::vector<std::byte> TimedComm::receive(int from, int tag) {
   return bytes;
 }
 
+std::vector<std::byte> TimedComm::encode(const Status& status, bool anyDepth, const PartialImage& image) {
+  std::vector<std::byte> bytes = encodeContribution(status, anyDepth, image, encoding_);
+  std::int64_t raw =
+      contributionHeaderBytes + std::int64_t(std::min(status.message.size(), maxStatusMessage)) + imageHeaderBytes;
+  for (const PixelRegion& r : image.regions) {
+    raw += regionHeaderBytes + std::int64_t(r.rgba.size() + r.depth.size() * sizeof(float));
+  }
+  trace_.messageBytesRaw += raw;
+  trace_.messageBytesCoded += std::int64_t(bytes.size());
+  return bytes;
+}
+
 void TimedComm::flush() {
   const double start = wallMs();
   comm_.flush();
   trace_.flush(wallMs() - start);
 }
 
-std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, const PartialImage& image) {
+std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, const PartialImage& image,
+                                          const RegionEncoding& encoding) {
   const std::string_view message = std::string_view(status.message).substr(0, maxStatusMessage);
   std::vector<std::byte> bytes;
   ByteWriter out(bytes);
@@ -299,7 +312,7 @@ std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, c
   out.put(std::uint8_t{0});
   out.put(std::uint16_t{0});
   out.putString(message);
-  appendBytes(image, bytes);
+  appendBytes(image, bytes, encoding);
   return bytes;
 }
 
@@ -331,7 +344,7 @@ terrain::Result<Contribution> parseContribution(std::span<const std::byte> bytes
 
 void postContribution(TimedComm& comm, int to, int tag, const Status& status, bool anyDepth,
                       const PartialImage& image) {
-  auto bytes = comm.cpu(stage::compress, [&] { return encodeContribution(status, anyDepth, image); });
+  auto bytes = comm.cpu(stage::compress, [&] { return comm.encode(status, anyDepth, image); });
   comm.post(to, tag, std::move(bytes));
 }
 

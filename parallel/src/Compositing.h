@@ -110,10 +110,15 @@ Status checkPiece(const PartialImage& got, ScreenRect expected, int from);
 // Communication that records itself in the trace.
 class TimedComm {
 public:
-  TimedComm(Communicator& comm, Trace& trace) : comm_(comm), trace_(trace) {}
+  TimedComm(Communicator& comm, Trace& trace, const RegionEncoding& encoding = {})
+      : comm_(comm), trace_(trace), encoding_(encoding) {}
   int rank() const { return comm_.rank(); }
+  const RegionEncoding& encoding() const { return encoding_; } // of every message this rank sends
   int size() const { return comm_.size(); }
   void post(int to, int tag, std::vector<std::byte> bytes);
+  // A contribution in this rank's encoding (the caller times it), counted
+  // in the trace's raw and coded message bytes.
+  std::vector<std::byte> encode(const Status& status, bool anyDepth, const PartialImage& image);
   std::vector<std::byte> receive(int from, int tag);
   void flush();
   template <typename F> auto cpu(std::string_view stageName, F&& f) {
@@ -131,16 +136,18 @@ public:
 private:
   Communicator& comm_;
   Trace& trace_;
+  RegionEncoding encoding_;
 };
 
-// Encodes (stage compress) and posts a contribution.
+// Encodes (stage compress, with comm's encoding) and posts a contribution.
 void postContribution(TimedComm& comm, int to, int tag, const Status& status, bool anyDepth, const PartialImage& image);
 // Receives and parses (stage decompress) rank `from`'s contribution; a
 // damaged message or one for another viewport size becomes a status naming
 // `from`, with no regions.
 Contribution receiveContribution(TimedComm& comm, int from, int tag, int width, int height);
 
-std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, const PartialImage& image);
+std::vector<std::byte> encodeContribution(const Status& status, bool anyDepth, const PartialImage& image,
+                                          const RegionEncoding& encoding);
 terrain::Result<Contribution> parseContribution(std::span<const std::byte> bytes);
 
 // Every rank gets the same root, so a bad one fails everywhere before any message.

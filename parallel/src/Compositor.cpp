@@ -16,9 +16,10 @@ public:
   explicit AutoCompositor(const CompositorOptions& options) : options_(options) {}
   std::string_view name() const override { return "auto"; }
 
+  using Compositor::composite;
   terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                            std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
-    return chosen(comm.size(), root).composite(comm, mine, background, root, trace);
+                                            const RegionEncoding& encoding, int root, Trace& trace) override {
+    return chosen(comm.size(), root).composite(comm, mine, encoding, root, trace);
   }
 
   std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const override {

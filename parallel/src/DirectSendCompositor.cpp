@@ -24,12 +24,14 @@ public:
   explicit DirectSendCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "direct-send"; }
 
+  using Compositor::composite;
   terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                            std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+                                            const RegionEncoding& encoding, int root, Trace& trace) override {
+    const std::array<std::uint8_t, 4> background = encoding.background;
     if (auto ok = checkRoot(root, comm.size()); !ok) {
       return terrain::fail(ok.error());
     }
-    TimedComm net(comm, trace);
+    TimedComm net(comm, trace, encoding);
     const int me = comm.rank();
     const int n = comm.size();
     const LocalInput local(mine, me);
@@ -47,7 +49,7 @@ public:
             part.regions.push_back(std::move(inBand));
           }
         }
-        return encodeContribution(local.status(), local.anyDepth(), part);
+        return net.encode(local.status(), local.anyDepth(), part);
       });
       net.post(owner, tagExchange, std::move(bytes));
     }

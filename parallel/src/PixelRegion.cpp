@@ -1,5 +1,7 @@
 #include <parallel/PixelRegion.h>
 
+#include <parallel/Codec.h>
+
 #include "Bytes.h"
 #include "Wire.h"
 
@@ -19,11 +21,6 @@ namespace {
 
 constexpr std::uint16_t version = 1;
 constexpr std::uint8_t depthFlag = 1;
-
-// How a region's pixels are encoded. Image codecs (RLE variants, YUV 4:2:0,
-// LZ4/zstd) become further values, each with its branch in encodePixels and
-// decodePixels below and nothing else to change.
-enum class RegionCodec : std::uint8_t { raw = 0 };
 
 std::size_t area(const ScreenRect& r) { return r.empty() ? 0 : std::size_t(r.x1 - r.x0) * std::size_t(r.y1 - r.y0); }
 
@@ -58,34 +55,16 @@ terrain::Result<void> checkDepth(std::span<const float> depth, std::size_t index
   return {};
 }
 
-std::uint64_t rawPayloadBytes(const ScreenRect& r, bool withDepth) {
-  return std::uint64_t(area(r)) * (withDepth ? 8U : 4U);
-}
-
-void encodePixels(const PixelRegion& region, ByteWriter& out) {
-  out.append(region.rgba.data(), region.rgba.size());
-  out.append(region.depth.data(), region.depth.size() * sizeof(float));
-}
-
-terrain::Result<void> decodePixels(RegionCodec codec, std::span<const std::byte> payload, PixelRegion& region,
+terrain::Result<void> decodePixels(std::uint8_t codec, std::span<const std::byte> payload, PixelRegion& region,
                                    bool withDepth, std::size_t index) {
-  switch (codec) {
-  case RegionCodec::raw: {
-    const std::size_t n = area(region.rect);
-    if (payload.size() != rawPayloadBytes(region.rect, withDepth)) {
-      return fail("region " + std::to_string(index) + ": raw payload of " + std::to_string(payload.size()) +
-                  " bytes for " + std::to_string(n) + " pixels");
-    }
-    const auto* colour = reinterpret_cast<const std::uint8_t*>(payload.data());
-    region.rgba.assign(colour, colour + n * 4);
-    if (withDepth) {
-      region.depth.resize(n);
-      std::memcpy(region.depth.data(), payload.data() + n * 4, n * sizeof(float));
-    }
-    return {};
+  if (codec >= codecCount) {
+    return fail("region " + std::to_string(index) + ": unknown codec " + std::to_string(int(codec)) + " (0 to " +
+                std::to_string(codecCount - 1) + " are known)");
   }
+  if (auto decoded = codecFor(CodecId{codec}).decode(payload, region, withDepth); !decoded) {
+    return fail("region " + std::to_string(index) + ": " + decoded.error());
   }
-  return fail("region " + std::to_string(index) + ": unknown codec " + std::to_string(int(codec)));
+  return {};
 }
 
 } // namespace
@@ -111,19 +90,20 @@ terrain::Result<void> checkPartialImage(const PartialImage& image) {
   return {};
 }
 
-std::vector<std::byte> toBytes(const PartialImage& image) {
+std::vector<std::byte> toBytes(const PartialImage& image, const RegionEncoding& encoding) {
   std::vector<std::byte> bytes;
-  detail::appendBytes(image, bytes);
+  detail::appendBytes(image, bytes, encoding);
   return bytes;
 }
 
-void detail::appendBytes(const PartialImage& image, std::vector<std::byte>& bytes) {
+void detail::appendBytes(const PartialImage& image, std::vector<std::byte>& bytes, const RegionEncoding& encoding) {
   assert(checkPartialImage(image).ok() || (image.width == 0 && image.height == 0 && image.regions.empty()));
   std::size_t total = bytes.size() + std::size_t(detail::imageHeaderBytes);
   for (const PixelRegion& r : image.regions) {
     total += std::size_t(detail::regionHeaderBytes) + r.rgba.size() + r.depth.size() * sizeof(float);
   }
-  bytes.reserve(total);
+  bytes.reserve(total); // exact for `none`, and an upper bound of the others but on noise
+  const Codec& codec = codecFor(encoding.codec);
   ByteWriter out(bytes);
   out.put(detail::imageMagic);
   out.put(version);
@@ -138,12 +118,15 @@ void detail::appendBytes(const PartialImage& image, std::vector<std::byte>& byte
     out.put(std::int32_t{r.rect.x1});
     out.put(std::int32_t{r.rect.y1});
     out.put(std::uint8_t{withDepth ? depthFlag : std::uint8_t{0}});
-    out.put(RegionCodec::raw);
+    out.put(encoding.codec);
     out.put(std::uint16_t{0});
-    out.put(rawPayloadBytes(r.rect, withDepth));
-    encodePixels(r, out);
+    const std::size_t sizeAt = bytes.size();
+    out.put(std::uint64_t{0});
+    codec.encode(r, encoding.background, bytes); // an empty region has no depth (checkPartialImage)
+    const auto payloadBytes = std::uint64_t(bytes.size() - sizeAt - sizeof(std::uint64_t));
+    std::memcpy(bytes.data() + sizeAt, &payloadBytes, sizeof payloadBytes);
   }
-  assert(bytes.size() == total);
+  assert(encoding.codec != CodecId::none || bytes.size() == total);
 }
 
 terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes) {
@@ -178,7 +161,7 @@ terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes
   for (std::uint32_t i = 0; i < count; ++i) {
     PixelRegion region;
     std::uint8_t flags = 0;
-    RegionCodec codec = RegionCodec::raw;
+    std::uint8_t codec = 0;
     std::uint64_t payloadBytes = 0;
     std::span<const std::byte> payload;
     if (!in.get(region.rect.x0) || !in.get(region.rect.y0) || !in.get(region.rect.x1) || !in.get(region.rect.y1) ||

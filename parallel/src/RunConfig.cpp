@@ -43,6 +43,9 @@ constexpr std::size_t kMaxProblems = 20; // reported from one file; the rest are
 
 constexpr std::array<std::string_view, 3> kModes = {"single", "sort-first", "sort-last"};
 constexpr std::array<std::string_view, 4> kCompositors = {"serial", "direct-send", "binary-swap", "auto"};
+// Codec.h's codecNames(), then auto (a test keeps the two lists equal).
+constexpr std::array<std::string_view, 9> kCodecs = {"none",       "rle64", "rle-component", "rle-swizzle", "yuv420",
+                                                     "yuv420-rle", "lz4",   "zstd",          "auto"};
 constexpr std::array<std::string_view, 3> kBenchmarks = {"none", "no-render", "transmit-only"};
 constexpr std::array<std::string_view, 3> kStorages = {"none", "hdd", "network"};
 
@@ -364,6 +367,18 @@ template <auto Member, const auto& Names> constexpr Field nameField(RunConfigKey
           }};
 }
 
+template <auto Member> constexpr Field boolField(RunConfigKey info) {
+  return {info, Kind::Boolean, [](const RunConfig& c) -> Input { return c.*Member; },
+          [](RunConfig& c, const Input& in) -> Result<void> {
+            const auto* v = std::get_if<bool>(&in);
+            if (v == nullptr) {
+              return fail("expected true or false, got " + describe(in));
+            }
+            c.*Member = *v;
+            return {};
+          }};
+}
+
 template <auto Member> constexpr Field budgetField(RunConfigKey info) {
   return {info, Kind::Text, [](const RunConfig& c) -> Input { return formatBytes(c.*Member); },
           [](RunConfig& c, const Input& in) -> Result<void> {
@@ -377,7 +392,7 @@ template <auto Member> constexpr Field budgetField(RunConfigKey info) {
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 17> kFields = {
+constexpr std::array<Field, 20> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -396,6 +411,13 @@ constexpr std::array<Field, 17> kFields = {
     nameField<&RunConfig::benchmark, kBenchmarks>(
         {"benchmark", "benchmark", "NAME",
          "none, no-render (read back, send, composite without drawing) or transmit-only (send frame-sized data)"}),
+    boolField<&RunConfig::roi>(
+        {"roi", "roi", "true|false", "Region of interest: read back, send and composite only the drawn blocks"}),
+    nameField<&RunConfig::codec, kCodecs>(
+        {"codec", "codec", "NAME",
+         "Image codec: none, rle64, rle-component, rle-swizzle, yuv420, yuv420-rle, lz4, zstd or auto"}),
+    boolField<&RunConfig::lossy>(
+        {"lossy", "lossy", "true|false", "codec = auto may pick the lossy codecs (yuv420, yuv420-rle)"}),
     Field{{"render.path", "path", "NAME|FILE", "Camera path: turn, zoom, flyover, or a keyframe file"},
           Kind::Text,
           [](const RunConfig& c) -> Input { return c.path; },
@@ -443,17 +465,8 @@ constexpr std::array<Field, 17> kFields = {
         {"render.upload_budget", "upload-budget", "SIZE", "Most mesh bytes uploaded per frame (at least one tile)"}),
     nameField<&RunConfig::storage, kStorages>(
         {"render.storage", "storage", "NAME", "Storage model: none, hdd (140 MB/s, 8 ms) or network (110 MB/s, 2 ms)"}),
-    Field{{"render.complete", "complete", "true|false", "Wait for every wanted tile before each frame"},
-          Kind::Boolean,
-          [](const RunConfig& c) -> Input { return c.complete; },
-          [](RunConfig& c, const Input& in) -> Result<void> {
-            const auto* v = std::get_if<bool>(&in);
-            if (v == nullptr) {
-              return fail("expected true or false, got " + describe(in));
-            }
-            c.complete = *v;
-            return {};
-          }},
+    boolField<&RunConfig::complete>(
+        {"render.complete", "complete", "true|false", "Wait for every wanted tile before each frame"}),
     integerField<&RunConfig::every, 0, kMaxFrames>(
         {"render.every", "every", "N", "Write every Nth frame as PNG (0: none)"}),
     Field{{"link.bandwidth", "link-bandwidth", "RATE", "Virtual-cluster link bandwidth, e.g. 115MB/s or 1Gbit/s"},
@@ -777,6 +790,17 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
     if (config.compositor != "auto" && config.mode != Mode::SortLast) {
       problems.push_back("compositor = " + quotedText(config.compositor) + " applies to sort-last only, not " + mode +
                          " (leave it \"auto\")");
+    }
+    if (config.roi && config.mode == Mode::Single) {
+      problems.push_back("roi = true applies to sort-first and sort-last, which send pixels; " + mode + " does not");
+    }
+    if (config.codec != "none" && config.mode == Mode::Single) {
+      problems.push_back("codec = " + quotedText(config.codec) +
+                         " applies to sort-first and sort-last, which send pixels; " + mode + " does not");
+    }
+    if (config.lossy && config.codec != "auto") {
+      problems.push_back("lossy = true lets codec = \"auto\" pick a lossy codec; codec = " + quotedText(config.codec) +
+                         " is fixed (name yuv420 or yuv420-rle to use one)");
     }
     if (config.benchmark != "none" && config.mode == Mode::Single) {
       problems.push_back("benchmark = " + quotedText(config.benchmark) +

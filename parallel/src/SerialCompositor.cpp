@@ -20,12 +20,14 @@ public:
   explicit SerialCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "serial"; }
 
+  using Compositor::composite;
   terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                            std::array<std::uint8_t, 4> background, int root, Trace& trace) override {
+                                            const RegionEncoding& encoding, int root, Trace& trace) override {
+    const std::array<std::uint8_t, 4> background = encoding.background;
     if (auto ok = checkRoot(root, comm.size()); !ok) {
       return terrain::fail(ok.error());
     }
-    TimedComm net(comm, trace);
+    TimedComm net(comm, trace, encoding);
     const int me = comm.rank();
     const LocalInput local(mine, me);
     if (me != root) {

@@ -18,6 +18,6 @@ inline constexpr std::int64_t regionHeaderBytes = 28;
 inline constexpr std::int64_t contributionHeaderBytes = 16; // before the error text and the image
 
 // toBytes, appended to `out` (so that a message header and the image take one copy).
-void appendBytes(const PartialImage& image, std::vector<std::byte>& out);
+void appendBytes(const PartialImage& image, std::vector<std::byte>& out, const RegionEncoding& encoding = {});
 
 } // namespace parallel::detail

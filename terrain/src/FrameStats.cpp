@@ -26,6 +26,13 @@ std::string FrameStats::json() const {
   if (!compositor.empty()) {
     j["compositor"] = compositor;
   }
+  if (!codec.empty()) {
+    j["codec"] = codec;
+    j["codec_ratio"] = codecRatio;
+    j["roi_ms"] = roiMs;
+    j["roi_regions"] = roiRegions;
+    j["roi_pixels"] = roiPixels;
+  }
   j["frame_ms"] = frameMs;
   j["virtual_frame_ms"] = virtualFrameMs;
   if (!tracedMs.empty()) {

@@ -131,6 +131,9 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--compositor", "compositor", "Sort-last compositing: serial, direct-send, binary-swap or auto (auto)");
   keyed("--benchmark", "benchmark",
         "none, no-render (read back, send, composite; no drawing) or transmit-only (only the transfers) (none)");
+  keyed("--codec", "codec",
+        "Image codec of the pixels sent: none, rle64, rle-component, rle-swizzle, yuv420, yuv420-rle, lz4, zstd or "
+        "auto (measured per frame) (none)");
   keyed("--link-bandwidth", "link.bandwidth", "Virtual-cluster link bandwidth, e.g. 1gbit or 115MB/s (115MB/s)");
   keyed("--link-latency-us", "link.latency_us", "Virtual-cluster latency per message, microseconds (50)");
   flags.push_back(
@@ -138,6 +141,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
            ->description("Wait for every wanted tile before each frame (reference renders); frame time is then "
                          "that of the final, fully resident frame"),
        "render.complete", true});
+  flags.push_back({app.add_flag("--roi")->description("Region of interest: read back, send and composite only the "
+                                                      "16x16 blocks that hold drawn pixels"),
+                   "roi", true});
+  flags.push_back({app.add_flag("--lossy")->description("--codec auto may pick the lossy codecs (yuv420, yuv420-rle)"),
+                   "lossy", true});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

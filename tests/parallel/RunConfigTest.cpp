@@ -1,3 +1,4 @@
+#include <parallel/Codec.h>
 #include <parallel/RunConfig.h>
 
 #include "TestSupport.h"
@@ -39,6 +40,9 @@ constexpr const char* kEveryKey = R"(ranks = 4
 mode = "sort-last"
 compositor = "binary-swap"
 benchmark = "no-render"
+roi = true
+codec = "auto"
+lossy = true
 
 [render]
 path = "scenarios/paths/coast-pass.toml"
@@ -63,6 +67,9 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"mode", "sort-last"},
     {"compositor", "binary-swap"},
     {"benchmark", "no-render"},
+    {"roi", "true"},
+    {"codec", "auto"},
+    {"lossy", "true"},
     {"render.path", "scenarios/paths/coast-pass.toml"},
     {"render.frames", "120"},
     {"render.size", "1920x1080"},
@@ -103,6 +110,9 @@ TEST(RunConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(c.gpuBudget, 1u << 30);
   EXPECT_EQ(c.uploadBudget, 16u << 20);
   EXPECT_EQ(c.storage, "none");
+  EXPECT_FALSE(c.roi);
+  EXPECT_EQ(c.codec, "none");
+  EXPECT_FALSE(c.lossy);
   EXPECT_FALSE(c.complete);
   EXPECT_EQ(c.every, 1);
   EXPECT_EQ(c.linkBandwidth, 115e6);
@@ -122,6 +132,9 @@ TEST(RunConfig, EveryKeySetsItsField) {
   EXPECT_EQ(c.mode, Mode::SortLast);
   EXPECT_EQ(c.compositor, "binary-swap");
   EXPECT_EQ(c.benchmark, "no-render");
+  EXPECT_TRUE(c.roi);
+  EXPECT_EQ(c.codec, "auto");
+  EXPECT_TRUE(c.lossy);
   EXPECT_EQ(c.path, "scenarios/paths/coast-pass.toml");
   EXPECT_EQ(c.frames, 120);
   EXPECT_EQ(c.width, 1920);
@@ -246,7 +259,8 @@ INSTANTIATE_TEST_SUITE_P(
                  {"bad.toml:2:1: unknown key render.frams", "valid keys in [render]: path, frames, size"}},
         BadValue{"UnknownTopLevelKey",
                  "\nrank = 3\n",
-                 {"bad.toml:2:1: unknown key rank", "ranks, mode, compositor, benchmark; tables: [render], [link]"}},
+                 {"bad.toml:2:1: unknown key rank",
+                  "ranks, mode, compositor, benchmark, roi, codec, lossy; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
                  {"bad.toml:1:2: unknown table [linkk] (valid tables: [render], [link])"}},
@@ -515,6 +529,27 @@ TEST(RunConfig, CompositorAndBenchmarkNeedAModeThatUsesThem) {
   EXPECT_TRUE(checkRunConfig(sortFirst, 2).ok());
 }
 
+TEST(RunConfig, RoiAndCodecsNeedAModeThatSendsPixels) {
+  RunConfig single;
+  single.roi = true;
+  single.codec = "lz4";
+  auto check = checkRunConfig(single, 1);
+  ASSERT_FALSE(check.ok());
+  expectErrorNames(check.error(), {"roi = true applies to sort-first and sort-last", "codec = \"lz4\" applies"});
+
+  RunConfig fixedLossy;
+  fixedLossy.mode = Mode::SortLast;
+  fixedLossy.codec = "zstd";
+  fixedLossy.lossy = true;
+  auto lossy = checkRunConfig(fixedLossy, 3);
+  ASSERT_FALSE(lossy.ok());
+  expectErrorNames(lossy.error(), {"lossy = true", "codec = \"zstd\" is fixed"});
+
+  fixedLossy.codec = "auto";
+  fixedLossy.roi = true;
+  EXPECT_TRUE(checkRunConfig(fixedLossy, 3).ok());
+}
+
 TEST(RunConfig, CheckRefusesFieldsSetOutOfRangeInCode) {
   RunConfig c;
   c.frames = 0;
@@ -568,13 +603,28 @@ TEST_P(ShippedConfig, ParsesAndItsNameMatchesItsContent) {
   EXPECT_EQ(parts[0], std::to_string(c.ranks) + "-rank") << name << ": ranks = " << c.ranks;
   EXPECT_EQ(parts[1], modeName(c.mode)) << name;
   std::string compositor = "auto";
+  std::string codec = "none";
+  bool roi = false;
+  const auto codecs = parallel::codecNames();
   for (std::size_t i = 2; i < parts.size(); ++i) {
+    if (parts[i] == "roi") {
+      EXPECT_FALSE(roi) << name << ": two roi tags";
+      roi = true;
+      continue;
+    }
+    if (parts[i] == "auto" || std::find(codecs.begin(), codecs.end(), parts[i]) != codecs.end()) {
+      EXPECT_EQ(codec, "none") << name << ": two codec tags";
+      codec = parts[i];
+      continue;
+    }
     const auto tag = kCompositorTags.find(parts[i]);
     ASSERT_NE(tag, kCompositorTags.end()) << name << ": unknown tag \"" << parts[i] << "\" (doc/configs.md)";
     EXPECT_EQ(compositor, "auto") << name << ": two compositor tags";
     compositor = tag->second;
   }
   EXPECT_EQ(c.compositor, compositor) << name;
+  EXPECT_EQ(c.codec, codec) << name;
+  EXPECT_EQ(c.roi, roi) << name;
   auto check = checkRunConfig(c, c.ranks);
   EXPECT_TRUE(check.ok()) << name << ": " << check.error();
 }
@@ -595,6 +645,22 @@ TEST(RunConfig, TheTopologiesAskedForAreShipped) {
         "4-rank.sort-first.toml", "4-rank.sort-last.ds.toml", "5-rank.sort-last.serial.toml", "6-rank.sort-first.toml",
         "6-rank.sort-last.ds.toml", "6-rank.sort-last.bs.toml"}) {
     EXPECT_NE(std::find(shipped.begin(), shipped.end(), name), shipped.end()) << name;
+  }
+}
+
+TEST(RunConfig, CodecNamesAreTheCodecsAndAuto) {
+  auto names = parallel::codecNames();
+  names.emplace_back("auto");
+  for (const auto name : names) {
+    RunConfig c;
+    EXPECT_TRUE(setRunConfigField(c, "codec", name).ok()) << name;
+    EXPECT_EQ(c.codec, name);
+  }
+  RunConfig c;
+  const auto bad = setRunConfigField(c, "codec", "jpeg");
+  ASSERT_FALSE(bad.ok());
+  for (const auto name : names) {
+    EXPECT_TRUE(contains(bad.error(), std::string(name))) << bad.error();
   }
 }
 

@@ -34,6 +34,7 @@
 // A compositor holds no per-frame state; one rank's compositor is called
 // from that rank's thread.
 
+#include <parallel/Codec.h>
 #include <parallel/Communicator.h>
 #include <parallel/LinkModel.h>
 #include <parallel/PixelRegion.h>
@@ -66,10 +67,18 @@ public:
   virtual std::string_view name() const = 0;
 
   // Collective. Every rank passes its partial image (the same width and
-  // height everywhere) and the background colour. On root returns the full
-  // composited image; elsewhere an empty Image (or this rank's own error).
+  // height everywhere) and the same encoding: the codec of every message it
+  // sends (the lossy ones recode at every step that sends composited
+  // pixels; depth is always exact) and the background colour. On root
+  // returns the full composited image; elsewhere an empty Image (or this
+  // rank's own error).
   virtual terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                                    std::array<std::uint8_t, 4> background, int root, Trace& trace) = 0;
+                                                    const RegionEncoding& encoding, int root, Trace& trace) = 0;
+  // The same, uncoded (CodecId::none).
+  terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
+                                            std::array<std::uint8_t, 4> background, int root, Trace& trace) {
+    return composite(comm, mine, RegionEncoding{CodecId::none, background}, root, trace);
+  }
 
   // The traces this algorithm would produce on `ranks` ranks for a frame as
   // `model` describes it (model.depth: the inputs have depth): the same

@@ -15,18 +15,22 @@
 // Wire format (native little-endian; version 1):
 //   image:  u32 magic "PTPI", u16 version, u16 0, i32 width, i32 height, u32 regionCount, regions...
 //   region: i32 x0, y0, x1, y1, u8 flags (bit 0: depth), u8 codec, u16 0, u64 payloadBytes, payload
-// The codec is raw (0) for now: rgba rows top first, then the depth floats.
-// Encoding and decoding of one region's pixels is one pair of functions in
-// PixelRegion.cpp, the place where image codecs (RLE, YUV, LZ4) plug in.
+// The codec byte is a CodecId (Codec.h) and the payload is that codec's code
+// of the region's colour and, with the depth flag, depth; every region may
+// have its own codec, and a payload needs nothing but its rect and flags to
+// decode. An empty region's payload is empty. An unknown codec is an error.
 //
 // parsePartialImage trusts nothing: bytes come from another process, so
 // every length, offset, rectangle and depth value is checked and damaged or
 // truncated input is an error, never a crash or an out-of-bounds read.
 
+#include <parallel/CodecId.h>
+
 #include <terrain/Camera.h>
 #include <terrain/Image.h>
 #include <terrain/Result.h>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -56,10 +60,16 @@ inline constexpr long long maxImagePixels = 1LL << 26; // 64 Mi pixels (8192 x 8
 // sizes above; depth values are >= 0 and not NaN.
 terrain::Result<void> checkPartialImage(const PartialImage& image);
 
+// How toBytes codes the regions' pixels.
+struct RegionEncoding {
+  CodecId codec = CodecId::none;                        // the codec of every region
+  std::array<std::uint8_t, 4> background{0, 0, 0, 255}; // the lossy codecs keep colour-only pixels of this colour exact
+};
+
 // Serialises a valid image (checkPartialImage passes), or the empty 0x0
 // image with no regions, which a rank whose own viewport is bad sends so
 // that it still takes part (asserted).
-std::vector<std::byte> toBytes(const PartialImage& image);
+std::vector<std::byte> toBytes(const PartialImage& image, const RegionEncoding& encoding = {});
 // Parses and checks bytes from toBytes; the image returned passes
 // checkPartialImage or is the empty 0x0 image.
 terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes);

@@ -35,6 +35,9 @@ struct RunConfig {
   Mode mode = Mode::Single;        // "single", "sort-first" (screen strips), "sort-last" (data ranges)
   std::string compositor = "auto"; // sort-last: "serial", "direct-send", "binary-swap", "auto" (by rank count)
   std::string benchmark = "none";  // "none", "no-render" (no drawing), "transmit-only" (only frame-sized sends)
+  bool roi = false;                // region of interest: read back, send and composite only the drawn parts
+  std::string codec = "none";      // image codec of the pixels sent (Codec.h), or "auto" (per frame, by measurement)
+  bool lossy = false;              // codec = "auto" may pick the lossy codecs (yuv420, yuv420-rle)
 
   // [render]
   std::string path = "turn";       // camera path: "turn", "zoom", "flyover" or a keyframe file (doc/camera-paths.md)

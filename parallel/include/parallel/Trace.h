@@ -61,6 +61,10 @@ struct Trace {
   int rank = 0;
   std::int64_t frame = 0;
   std::vector<TraceEvent> events;
+  // This rank's compositing messages: their size uncoded (every region raw)
+  // and as sent, for the codec's ratio. Local figures: not serialised.
+  std::int64_t messageBytesRaw = 0;
+  std::int64_t messageBytesCoded = 0;
 
   void compute(std::string_view stageName, double ms);
   void send(int to, int tag, std::int64_t bytes, double postMs);

@@ -55,10 +55,11 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
   }
   // Per frame: the wall and virtual time, and per stage the slowest rank's time.
   std::vector<double> wall, virt;
-  const char* stages[] = {"select_ms",   "upload_ms", "clear_ms",      "draw_ms",      "readback_ms", "compress_ms",
-                          "transmit_ms", "wait_ms",   "decompress_ms", "composite_ms", "assemble_ms"};
+  const char* stages[] = {"select_ms",   "upload_ms",   "clear_ms", "draw_ms",       "roi_ms",       "readback_ms",
+                          "compress_ms", "transmit_ms", "wait_ms",  "decompress_ms", "composite_ms", "assemble_ms"};
   std::map<std::string, std::vector<double>> stageMax;
-  std::vector<double> sent, triangles, substitutions;
+  std::vector<double> sent, triangles, substitutions, ratios, roiShares;
+  std::map<std::string, int> codecsUsed;
   for (int f = 0; f < config.frames; ++f) {
     const double t = config.frames > 1 ? double(f) / (config.frames - 1) : 0.0;
     const terrain::Camera camera = path.at(t, config.width, config.height);
@@ -88,7 +89,7 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
         extra["psnr"] = e.psnr;
       }
     }
-    double bytes = 0, tris = 0, subs = 0;
+    double bytes = 0, tris = 0, subs = 0, raw = 0, coded = 0, readPixels = 0;
     std::map<std::string, double> worst;
     for (std::size_t k = 0; k < frame->rankLines.size(); ++k) {
       const std::string& line = frame->rankLines[k];
@@ -105,6 +106,15 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
         worst[s] = std::max(worst[s], j.value(s, 0.0));
       }
       bytes += j.value("bytes_sent", 0.0);
+      const double ratio = j.value("codec_ratio", 0.0);
+      if (ratio > 0) {
+        raw += ratio * j.value("bytes_sent", 0.0);
+        coded += j.value("bytes_sent", 0.0);
+      }
+      readPixels += j.value("roi_pixels", 0.0);
+      if (k == 0) {
+        codecsUsed[j.value("codec", std::string("none"))] += 1;
+      }
       tris += j.value("triangles", 0.0);
       subs += j.value("substitutions", 0.0);
     }
@@ -112,6 +122,10 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
       stageMax[s].push_back(worst[s]);
     }
     sent.push_back(bytes);
+    ratios.push_back(coded > 0 ? raw / coded : 1.0);
+    const double windowPixels =
+        double(config.width) * double(config.height) * (config.mode == Mode::SortLast ? double(comm.size()) : 1.0);
+    roiShares.push_back(readPixels / windowPixels);
     triangles.push_back(tris);
     substitutions.push_back(subs);
     wall.push_back(frame->ranks.front().frameMs);
@@ -143,6 +157,19 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
                 summary.medianVirtualMs, summary.medianVirtualMs > 0 ? 1000.0 / summary.medianVirtualMs : 0.0,
                 median(sent) / 1e6, median(triangles), median(substitutions));
   out += row;
+  std::snprintf(row, sizeof row,
+                "codec %s, ratio %.2f (median; bytes uncoded / sent); roi %s, read back %.1f %% of "
+                "the windows (median)",
+                config.codec.c_str(), median(ratios), config.roi ? "on" : "off", 100.0 * median(roiShares));
+  out += row;
+  if (config.codec == "auto") {
+    out += "; frames per codec:";
+    for (const auto& [name, count] : codecsUsed) {
+      std::snprintf(row, sizeof row, " %s %d", name.c_str(), count);
+      out += row;
+    }
+  }
+  out += "\n";
   out += "median per stage, slowest rank (ms):";
   for (const char* s : stages) {
     std::snprintf(row, sizeof row, " %.*s %.2f", int(std::strlen(s) - 3), s, median(stageMax[s]));
@@ -154,6 +181,19 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     for (const auto& [name, ms] : renderer.compositingEstimates()) {
       std::snprintf(row, sizeof row, " %s %.1f", name.c_str(), ms);
       out += row;
+    }
+    out += "\n";
+  }
+  if (config.codec == "auto") {
+    out += "auto codec: measured ratio and predicted cost per uncoded MB on the link (ms):";
+    const auto names = codecNames();
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      const auto& e = renderer.codecEstimates()[c];
+      if (e.samples > 0) {
+        std::snprintf(row, sizeof row, " %s %.2f %.2f,", std::string(names[c]).c_str(), e.ratio,
+                      renderer.codecCost(CodecId(c)));
+        out += row;
+      }
     }
     out += "\n";
   }

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace parallel {
 
@@ -64,6 +65,8 @@ std::vector<std::byte> FrameHeader::serialise() const {
     w.put(r);
   }
   w.put(compositor);
+  w.put(std::uint8_t(codec));
+  w.put(probe);
   return bytes;
 }
 
@@ -127,6 +130,15 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
     return bad("compositor " + std::to_string(h.compositor) + " (expected 0.." + std::to_string(kCompositors - 1) +
                ")");
   }
+  std::uint8_t codec = 0;
+  if (!r.get(codec) || !r.get(h.probe)) {
+    return bad("truncated codec");
+  }
+  if (codec >= codecCount || (h.probe != FrameHeader::noProbe && h.probe >= codecCount)) {
+    return bad("codec " + std::to_string(codec) + " or probe " + std::to_string(h.probe) + " (expected 0.." +
+               std::to_string(codecCount - 1) + ")");
+  }
+  h.codec = CodecId(codec);
   if (r.remaining() != 0) {
     return bad("trailing bytes");
   }
@@ -194,6 +206,13 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
     }
   }
   p->planned_ = std::max(0, indexOf(autoChoice(comm.size(), 0, co)));
+  if (config.codec != "auto") {
+    auto id = codecByName(config.codec);
+    if (!id) {
+      return terrain::fail(id.error());
+    }
+    p->fixedCodec_ = int(*id);
+  }
   // The sky as the renderer clears it, read back once: the background every
   // compositor fills in where no rank drew.
   const terrain::ScreenRect pixel{0, 0, 1, 1};
@@ -201,6 +220,49 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   const terrain::Image sky = renderer.readBack(pixel, false);
   std::copy_n(sky.rgba.begin(), 4, p->background_.begin());
   return p;
+}
+
+bool ParallelRenderer::eligible(CodecId codec) const { return config_.lossy || codecFor(codec).lossless(); }
+
+double ParallelRenderer::codecCost(CodecId codec) const {
+  const CodecEstimate& e = codecEstimates_[std::size_t(codec)];
+  if (e.samples == 0 || e.ratio <= 0) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return e.cpuMsPerMB + 1e3 * 1e6 / (e.ratio * link_.bandwidth);
+}
+
+CodecId ParallelRenderer::autoCodec() const {
+  CodecId best = CodecId::none;
+  double bestCost = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < codecCount; ++c) {
+    const double cost = codecCost(CodecId(c));
+    if (eligible(CodecId(c)) && cost < bestCost) {
+      best = CodecId(c);
+      bestCost = cost;
+    }
+  }
+  return best;
+}
+
+ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t probe, const PartialImage& partial) const {
+  ProbeReport report;
+  if (probe == FrameHeader::noProbe || partial.width <= 0) {
+    return report;
+  }
+  report.codec = probe;
+  for (const PixelRegion& r : partial.regions) {
+    report.rawBytes += double(r.rgba.size() + r.depth.size() * sizeof(float));
+  }
+  const double start = detail::threadCpuMs();
+  const std::vector<std::byte> coded = toBytes(partial, RegionEncoding{CodecId(probe), background_});
+  const auto decoded = parsePartialImage(coded);
+  report.cpuMs = detail::threadCpuMs() - start;
+  report.codedBytes = double(coded.size());
+  if (!decoded) {
+    report.codec = FrameHeader::noProbe; // not reached: a codec decodes what it coded
+  }
+  return report;
 }
 
 std::string_view ParallelRenderer::compositorName() const {
@@ -241,6 +303,18 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
     estimates_[std::size_t(pick)].lastUsed = frame;
   }
   h.compositor = std::uint8_t(pick);
+  h.codec = fixedCodec_ >= 0 ? CodecId(fixedCodec_) : autoCodec();
+  if (fixedCodec_ < 0) {
+    // Every rank tries the next eligible codec in turn after this frame.
+    for (int k = 0; k < codecCount; ++k) {
+      const int c = (nextProbe_ + k) % codecCount;
+      if (eligible(CodecId(c))) {
+        h.probe = std::uint8_t(c);
+        nextProbe_ = c + 1;
+        break;
+      }
+    }
+  }
   h.camera = camera;
   h.mode = config_.mode;
   const int n = comm_.size();
@@ -410,19 +484,51 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     stats.setHash = hash;
 
+    // Region of interest: the GPU's block mask, split into a few rectangles
+    // around what was drawn; the whole window when detection is backing off
+    // or its rectangles would cover most of the window anyway.
+    std::vector<terrain::ScreenRect> rects{window};
+    if (config_.roi && !window.empty()) {
+      RoiBackoff& backoff = roiTracker_.backoffFor(window);
+      if (backoff.detect()) {
+        StageTimer roi(trace, "roi");
+        BlockMask mask;
+        mask.cols = (window.x1 - window.x0 + roiBlock - 1) / roiBlock;
+        mask.rows = (window.y1 - window.y0 + roiBlock - 1) / roiBlock;
+        mask.occupied = renderer_.occupancy(window, roiBlock);
+        const int viewportBlocks =
+            ((camera.width + roiBlock - 1) / roiBlock) * ((camera.height + roiBlock - 1) / roiBlock);
+        std::vector<terrain::ScreenRect> found = toPixels(splitRegions(mask, roiOptions_, viewportBlocks), window);
+        long long covered = 0;
+        for (const terrain::ScreenRect& r : found) {
+          covered += r.area();
+        }
+        const bool failed = double(covered) >= roiOptions_.failShare * double(window.area());
+        backoff.report(failed);
+        if (!failed) {
+          rects = std::move(found);
+        }
+        stats.roiRegions = int(rects.size());
+        stats.roiMs = roi.end();
+      }
+    }
     StageTimer readback(trace, "readback");
-    terrain::Image im = renderer_.readBack(window, depth);
-    PixelRegion region;
-    region.rect = window;
-    region.rgba = std::move(im.rgba);
-    region.depth = std::move(im.depth);
-    partial.regions.push_back(std::move(region));
+    for (const terrain::ScreenRect& r : rects) {
+      terrain::Image im = renderer_.readBack(r, depth);
+      PixelRegion region;
+      region.rect = r;
+      region.rgba = std::move(im.rgba);
+      region.depth = std::move(im.depth);
+      stats.roiPixels += r.area();
+      partial.regions.push_back(std::move(region));
+    }
     stats.readbackMs = readback.end();
   }
 
   Compositor& compositor = *candidates_[h.compositor];
   stats.compositor = std::string(compositor.name());
-  auto image = compositor.composite(comm_, partial, background_, 0, trace);
+  stats.codec = std::string(codecFor(h.codec).name());
+  auto image = compositor.composite(comm_, partial, RegionEncoding{h.codec, background_}, 0, trace);
   if (!image) {
     return terrain::fail("rank " + std::to_string(rank) + ": compositing: " + image.error());
   }
@@ -435,6 +541,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   stats.tracedMs = trace.stageTotals();
   stats.bytesSent = std::uint64_t(trace.bytesSent());
   stats.bytesReceived = std::uint64_t(trace.bytesReceived());
+  stats.codecRatio =
+      trace.messageBytesCoded > 0 ? double(trace.messageBytesRaw) / double(trace.messageBytesCoded) : 0.0;
   renderer_.cacheCountsInto(stats);
   stats.frameMs = wallMs() - frameStart;
 
@@ -445,9 +553,14 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   trace.frame = h.frame;
   std::vector<std::byte> mineBytes = toBytes(trace);
   const std::string line = stats.json();
+  const ProbeReport probe = probeCodec(h.probe, partial);
   std::vector<std::byte> message;
   detail::ByteWriter w(message);
   w.putString(line);
+  w.put(probe.codec);
+  w.put(probe.rawBytes);
+  w.put(probe.codedBytes);
+  w.put(probe.cpuMs);
   w.append(mineBytes.data(), mineBytes.size());
   std::vector<std::vector<std::byte>> all = comm_.gather(std::move(message), 0);
   if (rank != 0) {
@@ -456,12 +569,28 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   }
   std::vector<Trace> traces;
   std::vector<std::string> lines;
+  ProbeReport probed; // every rank's probe of this frame, summed
   for (int k = 0; k < n; ++k) {
     detail::ByteReader r(all[std::size_t(k)]);
     std::string statsLine;
-    if (!r.getString(statsLine, kMaxStatsLine)) {
+    ProbeReport p;
+    if (!r.getString(statsLine, kMaxStatsLine) || !r.get(p.codec) || !r.get(p.rawBytes) || !r.get(p.codedBytes) ||
+        !r.get(p.cpuMs)) {
       return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated, or a line over " +
                            std::to_string(kMaxStatsLine) + " bytes");
+    }
+    const bool valid = std::isfinite(p.rawBytes) && std::isfinite(p.codedBytes) && std::isfinite(p.cpuMs) &&
+                       p.rawBytes >= 0 && p.codedBytes >= 0 && p.cpuMs >= 0;
+    if (!valid || (p.codec != FrameHeader::noProbe && p.codec != h.probe)) {
+      return terrain::fail("statistics of rank " + std::to_string(k) + ": a codec probe of codec " +
+                           std::to_string(p.codec) + " (expected " + std::to_string(h.probe) +
+                           ") or with negative or non-finite figures");
+    }
+    if (p.codec != FrameHeader::noProbe) {
+      probed.codec = p.codec;
+      probed.rawBytes += p.rawBytes;
+      probed.codedBytes += p.codedBytes;
+      probed.cpuMs += p.cpuMs;
     }
     lines.push_back(std::move(statsLine));
     auto t = parseTrace(r.rest());
@@ -479,10 +608,18 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   double drawn = 0;
   for (const Trace& t : traces) {
     double mine = 0;
-    for (const char* s : {"select", "upload", "clear", "draw", "readback"}) {
+    for (const char* s : {"select", "upload", "clear", "draw", "roi", "readback"}) {
       mine += t.stageMs(s);
     }
     drawn = std::max(drawn, mine);
+  }
+  if (probed.codec != FrameHeader::noProbe && probed.rawBytes > 0 && probed.codedBytes > 0) {
+    CodecEstimate& c = codecEstimates_[probed.codec];
+    const double ratio = probed.rawBytes / probed.codedBytes;
+    const double msPerMB = probed.cpuMs / (probed.rawBytes / 1e6);
+    c.ratio = c.samples == 0 ? ratio : 0.5 * c.ratio + 0.5 * ratio;
+    c.cpuMsPerMB = c.samples == 0 ? msPerMB : 0.5 * c.cpuMsPerMB + 0.5 * msPerMB;
+    ++c.samples;
   }
   Estimate& e = estimates_[h.compositor];
   const double cost = std::max(0.0, replayed->frameMs - drawn);

@@ -30,9 +30,14 @@ struct FrameStats {
   double decompressMs = 0;
   double compositeMs = 0;
   double assembleMs = 0;
-  std::string compositor;    // the algorithm that composited this frame (parallel runs)
-  double frameMs = 0;        // wall time of the whole frame on this rank
-  double virtualFrameMs = 0; // modelled cluster frame time (rank 0 of a parallel run)
+  std::string compositor;     // the algorithm that composited this frame (parallel runs)
+  std::string codec;          // the image codec of this frame's messages (parallel runs)
+  double codecRatio = 0;      // this rank's messages: bytes uncoded / bytes sent (0: it sent none)
+  double roiMs = 0;           // region of interest: the occupancy mask and the split (0: not run)
+  int roiRegions = -1;        // rectangles read back after detection; -1: no detection this frame
+  std::int64_t roiPixels = 0; // pixels read back (the whole window without ROI)
+  double frameMs = 0;         // wall time of the whole frame on this rank
+  double virtualFrameMs = 0;  // modelled cluster frame time (rank 0 of a parallel run)
   // Per stage as the trace holds it, in the order the stages ran: process
   // CPU time of compute stages (on a one-core node, the stage's time), wall
   // time blocked or posting for transmit and wait. What the model replays.

@@ -122,29 +122,45 @@ void main() {
 }
 )";
 
-// One fragment per block of the window: 1 when some pixel of the block has
-// depth > 0 (drawn; the clear leaves 0). The mask's rows run bottom-up as
-// GL's do; block (c, r) from the window's top-left corner is texel
-// (c, rows - 1 - r).
-const char* kOccupancyShader = R"(#version 450 core
+// The occupancy mask in two passes, so that no fragment loops long (an
+// empty block would test all of its 256 pixels; llvmpipe runs fragments in
+// SIMD groups, so the slowest sets the pace). Both count cells and blocks
+// from the window's top-left corner, rows downwards.
+// Pass 1: one fragment per 4x4 cell of the window: 1 when some pixel of the
+// cell has depth > 0 (drawn; the clear leaves 0).
+const char* kCellShader = R"(#version 450 core
 uniform sampler2D uDepth;
-uniform ivec4 uWindow; // x0, y0, x1, y1 in GL pixels (y up), the window's last row y1 - 1 at the top
-uniform int uBlock;
+uniform ivec4 uWindow; // x0, y0, x1, y1 in GL pixels (y up)
+out vec4 fragColor;
+void main() {
+  ivec2 c = ivec2(gl_FragCoord.xy); // cell column, and row from the top
+  int x0 = uWindow.x + 4 * c.x, x1 = min(x0 + 4, uWindow.z);
+  int yTop = uWindow.w - 4 * c.y, y0 = max(yTop - 4, uWindow.y);
+  float drawn = 0.0;
+  for (int y = y0; y < yTop; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      drawn = max(drawn, texelFetch(uDepth, ivec2(x, y), 0).r > 0.0 ? 1.0 : 0.0);
+    }
+  }
+  fragColor = vec4(drawn, 0.0, 0.0, 1.0);
+}
+)";
+
+// Pass 2: one fragment per block of uBlock / 4 cells a side. The mask's rows
+// run bottom-up as GL's do: block (c, r) from the top is texel (c, rows - 1 - r).
+const char* kBlockShader = R"(#version 450 core
+uniform sampler2D uCellMask;
+uniform ivec3 uCells; // cell columns, cell rows, cells per block side
+uniform int uRows;    // block rows
 out vec4 fragColor;
 void main() {
   ivec2 b = ivec2(gl_FragCoord.xy);
-  int rows = (uWindow.w - uWindow.y + uBlock - 1) / uBlock;
-  int x0 = uWindow.x + b.x * uBlock;
-  int yTop = uWindow.w - (rows - 1 - b.y) * uBlock; // one past the block's top row
-  int x1 = min(x0 + uBlock, uWindow.z);
-  int y0 = max(yTop - uBlock, uWindow.y);
+  int cx0 = b.x * uCells.z, cy0 = (uRows - 1 - b.y) * uCells.z;
+  int cx1 = min(cx0 + uCells.z, uCells.x), cy1 = min(cy0 + uCells.z, uCells.y);
   float drawn = 0.0;
-  for (int y = y0; y < yTop && drawn == 0.0; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      if (texelFetch(uDepth, ivec2(x, y), 0).r > 0.0) {
-        drawn = 1.0;
-        break;
-      }
+  for (int y = cy0; y < cy1; ++y) {
+    for (int x = cx0; x < cx1; ++x) {
+      drawn = max(drawn, texelFetch(uCellMask, ivec2(x, y), 0).r);
     }
   }
   fragColor = vec4(drawn, 0.0, 0.0, 1.0);
@@ -193,17 +209,30 @@ Result<void> TerrainRenderer::init() {
     return fail("OpenGL: the " + std::to_string(width_) + "x" + std::to_string(height_) +
                 " framebuffer (RGBA8 + float depth) is incomplete");
   }
-  // The occupancy mask: one R8 texel per block, at most the viewport's block count.
+  // The occupancy passes' targets: one R8 texel per 4x4 cell (a texture, read
+  // by the second pass) and one per block, each at most the viewport's count.
+  const int cellCols = (width_ + 3) / 4, cellRows = (height_ + 3) / 4;
   const int blockCols = (width_ + kMinBlock - 1) / kMinBlock, blockRows = (height_ + kMinBlock - 1) / kMinBlock;
+  g.GenTextures(1, &cells_);
+  g.BindTexture(GL_TEXTURE_2D, cells_);
+  g.TexStorage2D(GL_TEXTURE_2D, 1, GL_R8, cellCols, cellRows);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  g.BindTexture(GL_TEXTURE_2D, 0);
+  g.GenFramebuffers(1, &cellFbo_);
+  g.BindFramebuffer(GL_FRAMEBUFFER, cellFbo_);
+  g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, cells_, 0);
+  const bool cellsComplete = g.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
   g.GenFramebuffers(1, &maskFbo_);
   g.BindFramebuffer(GL_FRAMEBUFFER, maskFbo_);
   g.GenRenderbuffers(1, &mask_);
   g.BindRenderbuffer(GL_RENDERBUFFER, mask_);
   g.RenderbufferStorage(GL_RENDERBUFFER, GL_R8, blockCols, blockRows);
   g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, mask_);
-  if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-    return fail("OpenGL: the " + std::to_string(blockCols) + "x" + std::to_string(blockRows) +
-                " occupancy framebuffer (R8) is incomplete");
+  if (!cellsComplete || g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    return fail("OpenGL: the " + std::to_string(cellCols) + "x" + std::to_string(cellRows) + " and " +
+                std::to_string(blockCols) + "x" + std::to_string(blockRows) +
+                " occupancy framebuffers (R8) are incomplete");
   }
   g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
   g.GenVertexArrays(1, &emptyVao_);
@@ -212,13 +241,19 @@ Result<void> TerrainRenderer::init() {
     return fail(program.error());
   }
   program_ = *program;
-  auto occupancy = buildProgram(g, kFullScreenVertexShader, kOccupancyShader);
-  if (!occupancy) {
-    return fail(occupancy.error());
+  auto cellProgram = buildProgram(g, kFullScreenVertexShader, kCellShader);
+  if (!cellProgram) {
+    return fail(cellProgram.error());
   }
-  occupancyProgram_ = *occupancy;
-  uOccWindow_ = g.GetUniformLocation(occupancyProgram_, "uWindow");
-  uOccBlock_ = g.GetUniformLocation(occupancyProgram_, "uBlock");
+  cellProgram_ = *cellProgram;
+  auto blockProgram = buildProgram(g, kFullScreenVertexShader, kBlockShader);
+  if (!blockProgram) {
+    return fail(blockProgram.error());
+  }
+  blockProgram_ = *blockProgram;
+  uCellWindow_ = g.GetUniformLocation(cellProgram_, "uWindow");
+  uBlockCells_ = g.GetUniformLocation(blockProgram_, "uCells");
+  uBlockRows_ = g.GetUniformLocation(blockProgram_, "uRows");
   uMvp_ = g.GetUniformLocation(program_, "uMvp");
   uLevel_ = g.GetUniformLocation(program_, "uLevel");
   uMinH_ = g.GetUniformLocation(program_, "uMinH");
@@ -248,7 +283,10 @@ TerrainRenderer::~TerrainRenderer() {
     gl_.DeleteBuffers(1, &shape.ibo);
   }
   gl_.DeleteProgram(program_);
-  gl_.DeleteProgram(occupancyProgram_);
+  gl_.DeleteProgram(cellProgram_);
+  gl_.DeleteProgram(blockProgram_);
+  gl_.DeleteTextures(1, &cells_);
+  gl_.DeleteFramebuffers(1, &cellFbo_);
   gl_.DeleteVertexArrays(1, &emptyVao_);
   gl_.DeleteRenderbuffers(1, &colour_);
   gl_.DeleteTextures(1, &depth_);
@@ -724,22 +762,29 @@ Image TerrainRenderer::readBack(const ScreenRect& rect, bool depth) const {
 std::vector<std::uint8_t> TerrainRenderer::occupancy(const ScreenRect& rect, int block) const {
   const ScreenRect r{std::clamp(rect.x0, 0, width_), std::clamp(rect.y0, 0, height_), std::clamp(rect.x1, 0, width_),
                      std::clamp(rect.y1, 0, height_)};
-  block = std::max(block, kMinBlock);
+  block = (std::max(block, kMinBlock) + 3) / 4 * 4;
   if (r.empty()) {
     return {};
   }
   const int cols = (r.x1 - r.x0 + block - 1) / block, rows = (r.y1 - r.y0 + block - 1) / block;
+  const int cellCols = (r.x1 - r.x0 + 3) / 4, cellRows = (r.y1 - r.y0 + 3) / 4;
   const Functions& g = gl_;
-  g.BindFramebuffer(GL_FRAMEBUFFER, maskFbo_);
-  g.Viewport(0, 0, cols, rows);
   g.Disable(GL_DEPTH_TEST);
   g.Disable(GL_SCISSOR_TEST);
-  g.UseProgram(occupancyProgram_);
-  g.ActiveTexture(GL_TEXTURE0);
-  g.BindTexture(GL_TEXTURE_2D, depth_);
-  g.Uniform4i(uOccWindow_, r.x0, height_ - r.y1, r.x1, height_ - r.y0);
-  g.Uniform1i(uOccBlock_, block);
   g.BindVertexArray(emptyVao_);
+  g.ActiveTexture(GL_TEXTURE0);
+  g.BindFramebuffer(GL_FRAMEBUFFER, cellFbo_);
+  g.Viewport(0, 0, cellCols, cellRows);
+  g.UseProgram(cellProgram_);
+  g.BindTexture(GL_TEXTURE_2D, depth_);
+  g.Uniform4i(uCellWindow_, r.x0, height_ - r.y1, r.x1, height_ - r.y0);
+  g.DrawArrays(GL_TRIANGLES, 0, 3);
+  g.BindFramebuffer(GL_FRAMEBUFFER, maskFbo_);
+  g.Viewport(0, 0, cols, rows);
+  g.UseProgram(blockProgram_);
+  g.BindTexture(GL_TEXTURE_2D, cells_);
+  g.Uniform3i(uBlockCells_, cellCols, cellRows, block / 4);
+  g.Uniform1i(uBlockRows_, rows);
   g.DrawArrays(GL_TRIANGLES, 0, 3);
   g.BindVertexArray(0);
   g.BindTexture(GL_TEXTURE_2D, 0);

@@ -15,16 +15,20 @@
 //  4. it prepares and draws its share (a tile not on its GPU is drawn from
 //     its nearest resident ancestor's sub-grid), reads back its strip
 //     (colour) or the full frame (colour and depth);
-//  5. the compositor brings the pixel regions to rank 0 (depth test with the
-//     shared reversed-Z mapping, ties to the lower rank);
+//  5. with `roi`, the GPU marks the 16x16 blocks that hold drawn pixels and
+//     only a few rectangles around them are read back (Roi.h); the
+//     compositor brings the pixel regions to rank 0 in the frame's codec
+//     (depth test with the shared reversed-Z mapping, ties to the lower rank);
 //  6. every rank's trace (stage CPU times, transfers) goes to rank 0, whose
 //     link model replays them: the frame time N one-core nodes on the
 //     modelled network would see.
 // One object per rank, used from the thread that owns the GL context.
 
+#include <parallel/Codec.h>
 #include <parallel/Communicator.h>
 #include <parallel/Compositor.h>
 #include <parallel/LinkModel.h>
+#include <parallel/Roi.h>
 #include <parallel/RunConfig.h>
 #include <parallel/Trace.h>
 
@@ -52,6 +56,9 @@ struct FrameHeader {
   std::vector<std::int32_t> splits; // sort-first: N + 1 column bounds, 0 .. width
   std::vector<double> ranges;       // sort-last: N + 1 range bounds, 0 .. 1
   std::uint8_t compositor = 0;      // index into ParallelRenderer::candidates (rank 0 picks it)
+  CodecId codec = CodecId::none;    // the codec of every compositing message (rank 0 picks it under auto)
+  std::uint8_t probe = noProbe;     // codec = auto: the codec every rank tries on its image after the frame
+  static constexpr std::uint8_t noProbe = 0xFF;
   std::vector<std::byte> serialise() const;
   // Checks every field (sizes, finite numbers, bounds in order) against the run.
   static terrain::Result<FrameHeader> parse(const std::vector<std::byte>& bytes, int ranks);
@@ -77,6 +84,15 @@ public:
   // (running mean), probing the others again every 16 frames as the images
   // change. Compositing time is the modelled frame time beyond the slowest
   // rank's drawing (select .. readback): what the algorithm adds.
+  //
+  // With `codec = "auto"`, rank 0 also picks the codec: after every frame
+  // each rank codes its own partial image once more with one codec in turn
+  // (the header's probe; outside the timed frame) and reports the ratio and
+  // the CPU time to code and decode; rank 0 keeps a running mean per codec
+  // and picks the one with the least (code + decode) time per byte plus
+  // transmit time per byte on the modelled link. The lossy codecs compete
+  // only with `lossy = true`. Until every codec has been measured once, the
+  // cheapest measured one (or none).
   FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
   // receive it). Returns false in `stop` when rank 0 ended the run.
@@ -92,6 +108,15 @@ public:
   std::string_view compositorName() const;
   // Compositing time per candidate as rank 0 measured it (ms; 0: not yet).
   std::vector<std::pair<std::string, double>> compositingEstimates() const;
+  // Per codec as rank 0 measured it: ratio and CPU ms per uncoded MB (code + decode); 0: not yet.
+  struct CodecEstimate {
+    double ratio = 0;
+    double cpuMsPerMB = 0;
+    int samples = 0;
+  };
+  const std::array<CodecEstimate, codecCount>& codecEstimates() const { return codecEstimates_; }
+  // The predicted cost of sending one uncoded MB with `codec` on the modelled link (ms).
+  double codecCost(CodecId codec) const;
   std::array<std::uint8_t, 4> background() const { return background_; }
 
 private:
@@ -110,7 +135,20 @@ private:
     int lastUsed = -1000;
   };
   std::vector<Estimate> estimates_;
-  int planned_ = 0; // the link model's first choice
+  int planned_ = 0;                   // the link model's first choice
+  bool eligible(CodecId codec) const; // auto may pick it
+  CodecId autoCodec() const;
+  // After the frame: `probe` on this rank's own image (header.probe).
+  struct ProbeReport {
+    std::uint8_t codec = FrameHeader::noProbe;
+    double rawBytes = 0, codedBytes = 0, cpuMs = 0;
+  };
+  ProbeReport probeCodec(std::uint8_t probe, const PartialImage& partial) const;
+  int fixedCodec_ = -1; // the configured codec; -1: auto
+  std::array<CodecEstimate, codecCount> codecEstimates_{};
+  int nextProbe_ = 0;
+  RoiTracker roiTracker_;
+  RoiOptions roiOptions_;
   LinkModel link_;
   terrain::RenderingSet set_;
   std::array<std::uint8_t, 4> background_{0, 0, 0, 255};

@@ -81,6 +81,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLTEXSTORAGE2DPROC, TexStorage2D)                                                                               \
   X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                                                             \
   X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                                               \
+  X(PFNGLUNIFORM3IPROC, Uniform3i)                                                                                     \
   X(PFNGLUNIFORM4IPROC, Uniform4i)
 
 struct Functions {

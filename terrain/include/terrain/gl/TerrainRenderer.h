@@ -112,7 +112,8 @@ public:
   // Which blocks of `rect` hold drawn pixels (depth > 0), computed on the
   // GPU so only the mask is read back: ceil(w / block) x ceil(h / block)
   // flags, top row of blocks first, blocks counted from the rect's top-left
-  // corner (the last column and row may be partial). block >= 16.
+  // corner (the last column and row may be partial). block: a multiple of
+  // 4, at least 16 (others are rounded up).
   std::vector<std::uint8_t> occupancy(const ScreenRect& rect, int block = 16) const;
   const GpuCachePolicy& gpuCache() const { return policy_; }
   // This renderer's RAM-pool hits and misses per level and bytes read since
@@ -196,8 +197,9 @@ private:
   int consumer_ = 0;
   static constexpr int kMinBlock = 16; // the occupancy mask's smallest block
   std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
-  std::uint32_t maskFbo_ = 0, mask_ = 0, occupancyProgram_ = 0, emptyVao_ = 0;
-  std::int32_t uOccWindow_ = -1, uOccBlock_ = -1;
+  std::uint32_t cellFbo_ = 0, cells_ = 0, maskFbo_ = 0, mask_ = 0, emptyVao_ = 0;
+  std::uint32_t cellProgram_ = 0, blockProgram_ = 0;
+  std::int32_t uCellWindow_ = -1, uBlockCells_ = -1, uBlockRows_ = -1;
   std::uint32_t frontFace_ = 0x0900; // GL_CW, set from the store's frame
   std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uSun_ = -1, uGrid_ = -1;
   std::unordered_map<std::uint64_t, GpuTile> gpu_;

@@ -1,0 +1,29 @@
+# bench: the codec benchmark and fuzzers (run by hand, not in ctest; ctest
+# runs a short seeded fuzz and the corpus replay, see tests/CMakeLists.txt).
+
+# The decode harness both fuzzers share.
+add_library(codec_fuzz_harness STATIC CodecFuzz.cpp)
+parterra_target(codec_fuzz_harness)
+target_link_libraries(codec_fuzz_harness PUBLIC parallel)
+
+add_executable(parterra-codec-fuzz codec_fuzz_main.cpp)
+parterra_target(parterra-codec-fuzz)
+target_link_libraries(parterra-codec-fuzz PRIVATE codec_fuzz_harness CLI11::CLI11)
+
+find_package(benchmark REQUIRED)
+add_executable(parterra-codec-bench codec_bench.cpp)
+parterra_target(parterra-codec-bench)
+target_link_libraries(parterra-codec-bench PRIVATE parallel terrain_gl benchmark::benchmark)
+
+# libFuzzer (clang only): cmake -DCMAKE_CXX_COMPILER=clang++-14 -DPARTERRA_LIBFUZZER=ON
+option(PARTERRA_LIBFUZZER "Build the libFuzzer entry point of the codec decoders (clang)" OFF)
+if(PARTERRA_LIBFUZZER)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PARTERRA_LIBFUZZER needs clang (CMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  add_executable(parterra-codec-libfuzzer codec_libfuzzer.cpp)
+  parterra_target(parterra-codec-libfuzzer)
+  target_compile_options(parterra-codec-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(parterra-codec-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(parterra-codec-libfuzzer PRIVATE codec_fuzz_harness)
+endif()

@@ -1,0 +1,117 @@
+#!/usr/bin/env bash
+# Compositing optimisation figures (doc/compositing.md): region of interest
+# on against off in sort-last at 2-6 ranks, the codec table per mode at 6
+# ranks (every codec and auto), on N49 and Puget Sound, Turn and Zoom,
+# 1280x1024, 1 px, tiles resident, virtual-cluster timing on the 1 Gbit model.
+#   usage: scenarios/bench-compositing.sh [WORK] [PART...]
+#   PART: roi, codecs, cheap (default: all); env PARTERRA_DATA, FRAMES=12,
+#   RANKS="2 3 4 5 6", STORES="n49 puget", PATHS="turn zoom", N=6
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work=${1:-out/bench-compositing}
+shift || true
+parts=${*:-roi codecs cheap}
+data=${PARTERRA_DATA:-../shared/data}
+frames=${FRAMES:-12}
+ranks=${RANKS:-2 3 4 5 6}
+stores=${STORES:-n49 puget}
+paths=${PATHS:-turn zoom}
+n=${N:-6}
+tile=build/data-tools/parterra-tile
+render=build/terrain/parterra-render
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+mkdir -p "$work"
+[ -d "$work/n49.store" ] || "$tile" --quiet build "$data/srtm/N49W124.tif" "$data/srtm/N49W123.tif" -o "$work/n49.store"
+[ -d "$work/puget.store" ] || "$tile" --quiet build "$data/puget_sound/ps_height_1k.png" --spacing 160 \
+  --height-scale 0.1 -o "$work/puget.store"
+
+run() { # DIR RANKS ARGS...: one flight
+  local dir=$1 ranks=$2
+  shift 2
+  mpirun --oversubscribe --bind-to none -n "$ranks" "$render" --frames "$frames" --size 1280x1024 --threshold 1 \
+    --complete --every 0 -o "$dir" "$@" >"$dir.log" 2>&1 || { echo "failed: $*" >&2; cat "$dir.log" >&2; exit 1; }
+}
+# Medians over rank 0's frames: virtual ms and fps, codec ratio, MB sent,
+# ROI ms, compress and decompress ms (slowest rank), the codecs used.
+row() {
+  /usr/bin/python3 - "$1" <<'EOF'
+import collections, json, statistics, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+head = [r for r in rows if r["rank"] == 0]
+by = collections.defaultdict(list)
+for r in rows:
+    by[r["frame"]].append(r)
+med = statistics.median
+v = med(r["virtual_frame_ms"] for r in head)
+def worst(key):
+    return med(max(x.get(key, 0) for x in by[f["frame"]]) for f in head)
+def ratio(f):
+    raw = sum(x.get("codec_ratio", 0) * x["bytes_sent"] for x in by[f["frame"]])
+    sent = sum(x["bytes_sent"] for x in by[f["frame"]] if x.get("codec_ratio", 0) > 0)
+    return raw / sent if sent else 1.0
+count = collections.Counter(r.get("codec", "none") for r in head)
+mb = med(sum(x["bytes_sent"] for x in by[f["frame"]]) for f in head) / 1e6
+print(f"{v:.1f} | {1000 / v:.2f} | {med(ratio(f) for f in head):.2f} | {mb:.2f} | {worst('roi_ms'):.2f} | "
+      f"{worst('compress_ms'):.1f} | {worst('decompress_ms'):.1f} | {' '.join(f'{k} {c}' for k, c in sorted(count.items()))}")
+EOF
+}
+header() {
+  echo "| $1 | virtual ms | virtual fps | codec ratio | MB sent per frame | roi ms (slowest rank) | compress ms | decompress ms | codecs used |"
+  echo "|---|---|---|---|---|---|---|---|---|"
+}
+
+for part in $parts; do
+  case $part in
+  roi)
+    for store in $stores; do
+      for path in $paths; do
+        echo "## ROI, sort-last, $store $path: off against on (compositor auto, no codec)"
+        header "ranks, roi"
+        for r in $ranks; do
+          for roi in off on; do
+            d="$work/roi-$store-$path-$r-$roi"
+            flag=""
+            [ "$roi" = on ] && flag="--roi"
+            run "$d" "$r" "$work/$store.store" --path "$path" --mode sort-last $flag
+            echo "| $r, $roi | $(row "$d/stats.jsonl") |"
+          done
+        done
+      done
+    done
+    ;;
+  codecs)
+    for store in $stores; do
+      for path in $paths; do
+        for mode in sort-first sort-last; do
+          echo "## Codecs, $mode, $n ranks, ROI on, $store $path"
+          header codec
+          for codec in none rle64 rle-component rle-swizzle yuv420 yuv420-rle lz4 zstd auto auto-lossy; do
+            d="$work/codec-$store-$path-$mode-$codec"
+            extra=(--codec "$codec")
+            [ "$codec" = auto-lossy ] && extra=(--codec auto --lossy)
+            run "$d" "$n" "$work/$store.store" --path "$path" --mode "$mode" --roi "${extra[@]}"
+            echo "| $codec | $(row "$d/stats.jsonl") |"
+          done
+        done
+      done
+    done
+    ;;
+  cheap)
+    # Sort-first where drawing is cheap (4 px): can a codec beat the
+    # uncompressed link limit (one full frame to rank 0 over 1 Gbit)?
+    echo "## Sort-first, $n ranks, 4 px (cheap drawing), N49 Zoom"
+    header codec
+    for codec in none rle-swizzle yuv420-rle lz4 auto auto-lossy; do
+      d="$work/cheap-$codec"
+      extra=(--codec "$codec")
+      [ "$codec" = auto-lossy ] && extra=(--codec auto --lossy)
+      run "$d" "$n" "$work/n49.store" --path zoom --mode sort-first --roi --threshold 4 "${extra[@]}"
+      echo "| $codec | $(row "$d/stats.jsonl") |"
+    done
+    ;;
+  *)
+    echo "unknown part $part (roi, codecs, cheap)" >&2
+    exit 2
+    ;;
+  esac
+done
