@@ -172,8 +172,7 @@ TEST_F(RenderTest, OccupancyMaskMarksExactlyTheBlocksWithDrawnPixels) {
     for (const int block : {16, 20, 32}) {
       const auto gpu = s.renderer->occupancy(w, block);
       const auto cpu = cpuMask(w, block);
-      EXPECT_EQ(gpu, cpu) << "window [" << w.x0 << "," << w.x1 << ")x[" << w.y0 << "," << w.y1 << "), block "
-                          << block;
+      EXPECT_EQ(gpu, cpu) << "window [" << w.x0 << "," << w.x1 << ")x[" << w.y0 << "," << w.y1 << "), block " << block;
     }
   }
   const auto full = s.renderer->occupancy({0, 0, kWidth, kHeight});
