@@ -169,7 +169,7 @@ TEST_F(RenderTest, OccupancyMaskMarksExactlyTheBlocksWithDrawnPixels) {
   // The full frame, a window with partial blocks at odd offsets, a strip, and one pixel.
   for (const ScreenRect w : {ScreenRect{0, 0, kWidth, kHeight}, ScreenRect{37, 5, 301, 250},
                              ScreenRect{100, 0, 153, kHeight}, ScreenRect{200, 128, 201, 129}}) {
-    for (const int block : {16, 20, 32}) {
+    for (const int block : {16, 24, 32}) {
       const auto gpu = s.renderer->occupancy(w, block);
       const auto cpu = cpuMask(w, block);
       EXPECT_EQ(gpu, cpu) << "window [" << w.x0 << "," << w.x1 << ")x[" << w.y0 << "," << w.y1 << "), block " << block;

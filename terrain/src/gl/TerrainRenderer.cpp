@@ -126,27 +126,42 @@ void main() {
 // empty block would test all of its 256 pixels; llvmpipe runs fragments in
 // SIMD groups, so the slowest sets the pace). Both count cells and blocks
 // from the window's top-left corner, rows downwards.
-// Pass 1: one fragment per 4x4 cell of the window: 1 when some pixel of the
-// cell has depth > 0 (drawn; the clear leaves 0).
+// Pass 1: one fragment per 8x8 cell of the window: 1 when some pixel of the
+// cell has depth > 0 (drawn; the clear leaves 0). A whole cell takes 16
+// gathers of 2x2 depths (llvmpipe at 1280x1024: 1-2 ms for both passes,
+// against 4-5 ms with a fetch per pixel and 4x4 cells).
 const char* kCellShader = R"(#version 450 core
+#define CELL 8
 uniform sampler2D uDepth;
 uniform ivec4 uWindow; // x0, y0, x1, y1 in GL pixels (y up)
 out vec4 fragColor;
 void main() {
   ivec2 c = ivec2(gl_FragCoord.xy); // cell column, and row from the top
-  int x0 = uWindow.x + 4 * c.x, x1 = min(x0 + 4, uWindow.z);
-  int yTop = uWindow.w - 4 * c.y, y0 = max(yTop - 4, uWindow.y);
+  int x0 = uWindow.x + CELL * c.x, x1 = min(x0 + CELL, uWindow.z);
+  int yTop = uWindow.w - CELL * c.y, y0 = max(yTop - CELL, uWindow.y);
   float drawn = 0.0;
-  for (int y = y0; y < yTop; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      drawn = max(drawn, texelFetch(uDepth, ivec2(x, y), 0).r > 0.0 ? 1.0 : 0.0);
+  if (x1 - x0 == CELL && yTop - y0 == CELL) {
+    // A whole cell: a gather of 2x2 texels at each corner they share.
+    vec2 size = vec2(textureSize(uDepth, 0));
+    vec4 m = vec4(0.0);
+    for (int j = 1; j < CELL; j += 2) {
+      for (int i = 1; i < CELL; i += 2) {
+        m = max(m, textureGather(uDepth, vec2(x0 + i, y0 + j) / size));
+      }
+    }
+    drawn = max(max(m.x, m.y), max(m.z, m.w)) > 0.0 ? 1.0 : 0.0;
+  } else {
+    for (int y = y0; y < yTop; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        drawn = max(drawn, texelFetch(uDepth, ivec2(x, y), 0).r > 0.0 ? 1.0 : 0.0);
+      }
     }
   }
   fragColor = vec4(drawn, 0.0, 0.0, 1.0);
 }
 )";
 
-// Pass 2: one fragment per block of uBlock / 4 cells a side. The mask's rows
+// Pass 2: one fragment per block of uBlock / CELL cells a side. The mask's rows
 // run bottom-up as GL's do: block (c, r) from the top is texel (c, rows - 1 - r).
 const char* kBlockShader = R"(#version 450 core
 uniform sampler2D uCellMask;
@@ -209,9 +224,9 @@ Result<void> TerrainRenderer::init() {
     return fail("OpenGL: the " + std::to_string(width_) + "x" + std::to_string(height_) +
                 " framebuffer (RGBA8 + float depth) is incomplete");
   }
-  // The occupancy passes' targets: one R8 texel per 4x4 cell (a texture, read
+  // The occupancy passes' targets: one R8 texel per 8x8 cell (a texture, read
   // by the second pass) and one per block, each at most the viewport's count.
-  const int cellCols = (width_ + 3) / 4, cellRows = (height_ + 3) / 4;
+  const int cellCols = (width_ + kCell - 1) / kCell, cellRows = (height_ + kCell - 1) / kCell;
   const int blockCols = (width_ + kMinBlock - 1) / kMinBlock, blockRows = (height_ + kMinBlock - 1) / kMinBlock;
   g.GenTextures(1, &cells_);
   g.BindTexture(GL_TEXTURE_2D, cells_);
@@ -762,12 +777,12 @@ Image TerrainRenderer::readBack(const ScreenRect& rect, bool depth) const {
 std::vector<std::uint8_t> TerrainRenderer::occupancy(const ScreenRect& rect, int block) const {
   const ScreenRect r{std::clamp(rect.x0, 0, width_), std::clamp(rect.y0, 0, height_), std::clamp(rect.x1, 0, width_),
                      std::clamp(rect.y1, 0, height_)};
-  block = (std::max(block, kMinBlock) + 3) / 4 * 4;
+  block = (std::max(block, kMinBlock) + kCell - 1) / kCell * kCell;
   if (r.empty()) {
     return {};
   }
   const int cols = (r.x1 - r.x0 + block - 1) / block, rows = (r.y1 - r.y0 + block - 1) / block;
-  const int cellCols = (r.x1 - r.x0 + 3) / 4, cellRows = (r.y1 - r.y0 + 3) / 4;
+  const int cellCols = (r.x1 - r.x0 + kCell - 1) / kCell, cellRows = (r.y1 - r.y0 + kCell - 1) / kCell;
   const Functions& g = gl_;
   g.Disable(GL_DEPTH_TEST);
   g.Disable(GL_SCISSOR_TEST);
@@ -783,7 +798,7 @@ std::vector<std::uint8_t> TerrainRenderer::occupancy(const ScreenRect& rect, int
   g.Viewport(0, 0, cols, rows);
   g.UseProgram(blockProgram_);
   g.BindTexture(GL_TEXTURE_2D, cells_);
-  g.Uniform3i(uBlockCells_, cellCols, cellRows, block / 4);
+  g.Uniform3i(uBlockCells_, cellCols, cellRows, block / kCell);
   g.Uniform1i(uBlockRows_, rows);
   g.DrawArrays(GL_TRIANGLES, 0, 3);
   g.BindVertexArray(0);

@@ -113,7 +113,7 @@ public:
   // GPU so only the mask is read back: ceil(w / block) x ceil(h / block)
   // flags, top row of blocks first, blocks counted from the rect's top-left
   // corner (the last column and row may be partial). block: a multiple of
-  // 4, at least 16 (others are rounded up).
+  // 8, at least 16 (others are rounded up).
   std::vector<std::uint8_t> occupancy(const ScreenRect& rect, int block = 16) const;
   const GpuCachePolicy& gpuCache() const { return policy_; }
   // This renderer's RAM-pool hits and misses per level and bytes read since
@@ -196,6 +196,7 @@ private:
   int width_, height_;
   int consumer_ = 0;
   static constexpr int kMinBlock = 16; // the occupancy mask's smallest block
+  static constexpr int kCell = 8;      // its first pass's cell side (CELL in the shader)
   std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
   std::uint32_t cellFbo_ = 0, cells_ = 0, maskFbo_ = 0, mask_ = 0, emptyVao_ = 0;
   std::uint32_t cellProgram_ = 0, blockProgram_ = 0;
