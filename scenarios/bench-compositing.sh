@@ -49,15 +49,18 @@ def ratio(f):
     raw = sum(x.get("codec_ratio", 0) * x["bytes_sent"] for x in by[f["frame"]])
     sent = sum(x["bytes_sent"] for x in by[f["frame"]] if x.get("codec_ratio", 0) > 0)
     return raw / sent if sent else 1.0
+# The frame with no compositing at all: the slowest rank's own stages (traced CPU).
+own = ("select", "upload", "clear", "draw", "roi", "readback")
+bound = med(max(sum(x.get("traced_ms", {}).get(s, 0) for s in own) for x in by[f["frame"]]) for f in head)
 count = collections.Counter(r.get("codec", "none") for r in head)
 mb = med(sum(x["bytes_sent"] for x in by[f["frame"]]) for f in head) / 1e6
-print(f"{v:.1f} | {1000 / v:.2f} | {med(ratio(f) for f in head):.2f} | {mb:.2f} | {worst('roi_ms'):.2f} | "
+print(f"{v:.1f} | {1000 / v:.2f} | {bound:.1f} | {med(ratio(f) for f in head):.2f} | {mb:.2f} | {worst('roi_ms'):.2f} | "
       f"{worst('compress_ms'):.1f} | {worst('decompress_ms'):.1f} | {' '.join(f'{k} {c}' for k, c in sorted(count.items()))}")
 EOF
 }
 header() {
-  echo "| $1 | virtual ms | virtual fps | codec ratio | MB sent per frame | roi ms (slowest rank) | compress ms | decompress ms | codecs used |"
-  echo "|---|---|---|---|---|---|---|---|---|"
+  echo "| $1 | virtual ms | virtual fps | bound ms (no compositing) | codec ratio | MB sent per frame | roi ms (slowest rank) | compress ms | decompress ms | codecs used |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
 }
 
 for part in $parts; do

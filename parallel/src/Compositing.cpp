@@ -415,8 +415,9 @@ void Planner::clear(int at, double pixels) {
   traces_[std::size_t(at)].compute(stage::composite, 1e-6 * model_.copyNsPerByte * pixels * 8);
 }
 
-void Planner::composite(int at, double pixels) {
-  traces_[std::size_t(at)].compute(stage::composite, 1e-6 * model_.compositeNsPerPixel * pixels);
+void Planner::composite(int at, double pixels, double clearedPixels) {
+  traces_[std::size_t(at)].compute(
+      stage::composite, 1e-6 * (model_.compositeNsPerPixel * pixels + model_.copyNsPerByte * clearedPixels * 8));
 }
 
 void Planner::assemble(int at, double pixels, bool withDepth) {

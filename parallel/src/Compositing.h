@@ -163,10 +163,10 @@ public:
   const ScheduleModel& model() const { return model_; }
   // The size of a message carrying `pixels` pixels in one region (none when 0).
   static std::int64_t messageBytes(double pixels, bool withDepth);
-  void send(int from, int to, int tag, std::int64_t bytes);    // compress + send
-  void receive(int at, int from, int tag, std::int64_t bytes); // receive + decompress
-  void clear(int at, double pixels);                           // a new accumulator (stage composite)
-  void composite(int at, double pixels);
+  void send(int from, int to, int tag, std::int64_t bytes);        // compress + send
+  void receive(int at, int from, int tag, std::int64_t bytes);     // receive + decompress
+  void clear(int at, double pixels);                               // a new accumulator (stage composite)
+  void composite(int at, double pixels, double clearedPixels = 0); // depth tests, after clearing an accumulator
   void assemble(int at, double pixels, bool withDepth);
   void flush(int at);
   std::vector<Trace> take() { return std::move(traces_); }

@@ -6,6 +6,7 @@
 #include "Compositing.h"
 
 #include <algorithm>
+#include <cstring>
 
 namespace parallel {
 
@@ -14,6 +15,18 @@ using namespace detail;
 namespace {
 
 constexpr int tagRegions = tags::compositingBegin; // 100
+
+// No two non-empty rectangles share a pixel.
+bool disjoint(const std::vector<const PixelRegion*>& regions) {
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    for (std::size_t j = i + 1; j < regions.size(); ++j) {
+      if (!intersect(regions[i]->rect, regions[j]->rect).empty()) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
 
 class SerialCompositor final : public Compositor {
 public:
@@ -40,30 +53,50 @@ public:
     const ScreenRect full{0, 0, w, h};
     Status status = local.status();
     bool anyDepth = local.anyDepth();
-    auto acc = net.cpu(stage::composite, [&] { return Accumulator(full); });
+    std::vector<Contribution> got(std::size_t(comm.size()));
     for (int from = 0; from < comm.size(); ++from) {
-      if (from == root) {
-        net.cpu(stage::composite, [&] {
-          for (const PixelRegion& r : local.image().regions) {
-            mergeLater(acc, r);
-          }
-        });
-        continue;
+      if (from != root) {
+        got[std::size_t(from)] = receiveContribution(net, from, tagRegions, w, h);
+        status.keepFirst(got[std::size_t(from)].status);
+        anyDepth = anyDepth || got[std::size_t(from)].anyDepth;
       }
-      const Contribution c = receiveContribution(net, from, tagRegions, w, h);
-      status.keepFirst(c.status);
-      anyDepth = anyDepth || c.anyDepth;
-      net.cpu(stage::composite, [&] {
-        for (const PixelRegion& r : c.image.regions) {
-          mergeLater(acc, r);
+    }
+    // Every rank's regions, in rank order (root's own where root is).
+    std::vector<const PixelRegion*> regions;
+    for (int from = 0; from < comm.size(); ++from) {
+      const PartialImage& image = from == root ? local.image() : got[std::size_t(from)].image;
+      for (const PixelRegion& r : image.regions) {
+        regions.push_back(&r);
+      }
+    }
+    terrain::Image image;
+    if (!anyDepth && disjoint(regions)) {
+      // Colour-only regions that do not overlap (sort-first strips): each
+      // pixel has one source, so they go straight into the frame.
+      image = net.cpu(stage::assemble, [&] {
+        terrain::Image out = blankImage(w, h, false);
+        for (std::size_t i = 0; i < out.pixels(); ++i) {
+          std::memcpy(out.rgba.data() + i * 4, background.data(), 4);
         }
+        for (const PixelRegion* r : regions) {
+          assembleInto(out, *r, false);
+        }
+        return out;
+      });
+    } else {
+      auto acc = net.cpu(stage::composite, [&] {
+        Accumulator a(full);
+        for (const PixelRegion* r : regions) {
+          mergeLater(a, *r);
+        }
+        return a;
+      });
+      image = net.cpu(stage::assemble, [&] {
+        terrain::Image out = blankImage(w, h, anyDepth && rootDepth_);
+        finishInto(out, acc, full, background);
+        return out;
       });
     }
-    auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = blankImage(w, h, anyDepth && rootDepth_);
-      finishInto(out, acc, full, background);
-      return out;
-    });
     return rootResult(status, std::move(image));
   }
 
@@ -81,14 +114,17 @@ public:
     if (root < 0 || root >= ranks) {
       return p.take();
     }
-    p.clear(root, pixels);
     for (int from = 0; from < ranks; ++from) {
       if (from != root) {
         p.receive(root, from, tagRegions, bytes);
       }
-      p.composite(root, mine);
     }
-    p.assemble(root, pixels, model.depth && rootDepth_);
+    if (model.depth) {
+      p.composite(root, mine * ranks, pixels);
+      p.assemble(root, pixels, rootDepth_);
+    } else {
+      p.assemble(root, pixels + mine * ranks, false); // the background, then each region's copy
+    }
     return p.take();
   }
 

@@ -134,6 +134,26 @@ TEST_P(EveryCompositor, HandlesOddSizesAndMoreRanksThanRows) {
   expectScene(Scene::edges, 7, 5);
 }
 
+TEST_P(EveryCompositor, GivesOverlappingColourOnlyRegionsToTheLowestRank) {
+  // Colour-only and overlapping: no shortcut for disjoint strips applies.
+  const int w = 11, h = 5;
+  std::vector<PartialImage> images;
+  for (int k = 0; k < ranks(); ++k) {
+    PartialImage image{w, h, {}};
+    parallel::PixelRegion r;
+    r.rect = {std::min(k, w - 1), 0, w, h};
+    r.rgba.assign(std::size_t(r.rect.area()) * 4, std::uint8_t(40 * k + 1));
+    image.regions.push_back(std::move(r));
+    images.push_back(std::move(image));
+  }
+  const Frame frame = compositeOnCluster(name(), images, 0);
+  ASSERT_TRUE(frame.error.empty()) << frame.error;
+  terrain::Image expected = parterra::test::referenceComposite(images, sky);
+  expected.depth.clear();
+  EXPECT_EQ(parterra::test::imageDifference(frame.image, expected), "");
+  EXPECT_EQ(frame.image.rgba[std::size_t(w - 1) * 4], 1) << "rank 0 covers every column and wins";
+}
+
 TEST_P(EveryCompositor, AssemblesSortFirstColourStripsExactly) {
   const int w = 29;
   const int h = 7;

@@ -66,7 +66,7 @@ std::vector<std::byte> FrameHeader::serialise() const {
   }
   w.put(compositor);
   w.put(std::uint8_t(codec));
-  w.put(probe);
+  w.put(probes);
   return bytes;
 }
 
@@ -131,11 +131,11 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
                ")");
   }
   std::uint8_t codec = 0;
-  if (!r.get(codec) || !r.get(h.probe)) {
+  if (!r.get(codec) || !r.get(h.probes)) {
     return bad("truncated codec");
   }
-  if (codec >= codecCount || (h.probe != FrameHeader::noProbe && h.probe >= codecCount)) {
-    return bad("codec " + std::to_string(codec) + " or probe " + std::to_string(h.probe) + " (expected 0.." +
+  if (codec >= codecCount || h.probes >= (1U << codecCount)) {
+    return bad("codec " + std::to_string(codec) + " or probes " + std::to_string(h.probes) + " (expected codecs 0.." +
                std::to_string(codecCount - 1) + ")");
   }
   h.codec = CodecId(codec);
@@ -245,22 +245,22 @@ CodecId ParallelRenderer::autoCodec() const {
   return best;
 }
 
-ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t probe, const PartialImage& partial) const {
+ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t codec, const PartialImage& partial) const {
   ProbeReport report;
-  if (probe == FrameHeader::noProbe || partial.width <= 0) {
+  report.codec = codec;
+  if (partial.width <= 0) {
     return report;
   }
-  report.codec = probe;
   for (const PixelRegion& r : partial.regions) {
     report.rawBytes += double(r.rgba.size() + r.depth.size() * sizeof(float));
   }
   const double start = detail::threadCpuMs();
-  const std::vector<std::byte> coded = toBytes(partial, RegionEncoding{CodecId(probe), background_});
+  const std::vector<std::byte> coded = toBytes(partial, RegionEncoding{CodecId(codec), background_});
   const auto decoded = parsePartialImage(coded);
   report.cpuMs = detail::threadCpuMs() - start;
   report.codedBytes = double(coded.size());
   if (!decoded) {
-    report.codec = FrameHeader::noProbe; // not reached: a codec decodes what it coded
+    report.rawBytes = 0; // not reached (a codec decodes what it coded): no sample
   }
   return report;
 }
@@ -305,13 +305,17 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   h.compositor = std::uint8_t(pick);
   h.codec = fixedCodec_ >= 0 ? CodecId(fixedCodec_) : autoCodec();
   if (fixedCodec_ < 0) {
-    // Every rank tries the next eligible codec in turn after this frame.
-    for (int k = 0; k < codecCount; ++k) {
+    // First every codec not yet measured, at once; then the next one in turn.
+    for (int c = 0; c < codecCount; ++c) {
+      if (eligible(CodecId(c)) && codecEstimates_[std::size_t(c)].samples == 0) {
+        h.probes = std::uint16_t(h.probes | (1U << c));
+      }
+    }
+    for (int k = 0; k < codecCount && h.probes == 0; ++k) {
       const int c = (nextProbe_ + k) % codecCount;
       if (eligible(CodecId(c))) {
-        h.probe = std::uint8_t(c);
+        h.probes = std::uint16_t(1U << c);
         nextProbe_ = c + 1;
-        break;
       }
     }
   }
@@ -553,14 +557,22 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   trace.frame = h.frame;
   std::vector<std::byte> mineBytes = toBytes(trace);
   const std::string line = stats.json();
-  const ProbeReport probe = probeCodec(h.probe, partial);
+  std::vector<ProbeReport> probes;
+  for (int c = 0; c < codecCount; ++c) {
+    if ((h.probes & (1U << c)) != 0) {
+      probes.push_back(probeCodec(std::uint8_t(c), partial));
+    }
+  }
   std::vector<std::byte> message;
   detail::ByteWriter w(message);
   w.putString(line);
-  w.put(probe.codec);
-  w.put(probe.rawBytes);
-  w.put(probe.codedBytes);
-  w.put(probe.cpuMs);
+  w.put(std::uint8_t(probes.size()));
+  for (const ProbeReport& p : probes) {
+    w.put(p.codec);
+    w.put(p.rawBytes);
+    w.put(p.codedBytes);
+    w.put(p.cpuMs);
+  }
   w.append(mineBytes.data(), mineBytes.size());
   std::vector<std::vector<std::byte>> all = comm_.gather(std::move(message), 0);
   if (rank != 0) {
@@ -569,28 +581,33 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   }
   std::vector<Trace> traces;
   std::vector<std::string> lines;
-  ProbeReport probed; // every rank's probe of this frame, summed
+  std::array<ProbeReport, codecCount> probed{}; // every rank's probes of this frame, summed per codec
   for (int k = 0; k < n; ++k) {
     detail::ByteReader r(all[std::size_t(k)]);
     std::string statsLine;
-    ProbeReport p;
-    if (!r.getString(statsLine, kMaxStatsLine) || !r.get(p.codec) || !r.get(p.rawBytes) || !r.get(p.codedBytes) ||
-        !r.get(p.cpuMs)) {
+    std::uint8_t count = 0;
+    if (!r.getString(statsLine, kMaxStatsLine) || !r.get(count)) {
       return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated, or a line over " +
                            std::to_string(kMaxStatsLine) + " bytes");
     }
-    const bool valid = std::isfinite(p.rawBytes) && std::isfinite(p.codedBytes) && std::isfinite(p.cpuMs) &&
-                       p.rawBytes >= 0 && p.codedBytes >= 0 && p.cpuMs >= 0;
-    if (!valid || (p.codec != FrameHeader::noProbe && p.codec != h.probe)) {
-      return terrain::fail("statistics of rank " + std::to_string(k) + ": a codec probe of codec " +
-                           std::to_string(p.codec) + " (expected " + std::to_string(h.probe) +
-                           ") or with negative or non-finite figures");
-    }
-    if (p.codec != FrameHeader::noProbe) {
-      probed.codec = p.codec;
-      probed.rawBytes += p.rawBytes;
-      probed.codedBytes += p.codedBytes;
-      probed.cpuMs += p.cpuMs;
+    for (std::uint8_t i = 0; i < count; ++i) {
+      ProbeReport p;
+      if (!r.get(p.codec) || !r.get(p.rawBytes) || !r.get(p.codedBytes) || !r.get(p.cpuMs)) {
+        return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated in codec probe " +
+                             std::to_string(i));
+      }
+      const bool valid = std::isfinite(p.rawBytes) && std::isfinite(p.codedBytes) && std::isfinite(p.cpuMs) &&
+                         p.rawBytes >= 0 && p.codedBytes >= 0 && p.cpuMs >= 0;
+      if (!valid || p.codec >= codecCount || (h.probes & (1U << p.codec)) == 0) {
+        return terrain::fail("statistics of rank " + std::to_string(k) + ": a probe of codec " +
+                             std::to_string(p.codec) +
+                             " that the frame did not ask for, or with negative or "
+                             "non-finite figures");
+      }
+      ProbeReport& sum = probed[p.codec];
+      sum.rawBytes += p.rawBytes;
+      sum.codedBytes += p.codedBytes;
+      sum.cpuMs += p.cpuMs;
     }
     lines.push_back(std::move(statsLine));
     auto t = parseTrace(r.rest());
@@ -613,13 +630,17 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     drawn = std::max(drawn, mine);
   }
-  if (probed.codec != FrameHeader::noProbe && probed.rawBytes > 0 && probed.codedBytes > 0) {
-    CodecEstimate& c = codecEstimates_[probed.codec];
-    const double ratio = probed.rawBytes / probed.codedBytes;
-    const double msPerMB = probed.cpuMs / (probed.rawBytes / 1e6);
-    c.ratio = c.samples == 0 ? ratio : 0.5 * c.ratio + 0.5 * ratio;
-    c.cpuMsPerMB = c.samples == 0 ? msPerMB : 0.5 * c.cpuMsPerMB + 0.5 * msPerMB;
-    ++c.samples;
+  for (std::size_t c = 0; c < probed.size(); ++c) {
+    const ProbeReport& p = probed[c];
+    if (p.rawBytes <= 0 || p.codedBytes <= 0) {
+      continue;
+    }
+    CodecEstimate& e = codecEstimates_[c];
+    const double ratio = p.rawBytes / p.codedBytes;
+    const double msPerMB = p.cpuMs / (p.rawBytes / 1e6);
+    e.ratio = e.samples == 0 ? ratio : 0.5 * e.ratio + 0.5 * ratio;
+    e.cpuMsPerMB = e.samples == 0 ? msPerMB : 0.5 * e.cpuMsPerMB + 0.5 * msPerMB;
+    ++e.samples;
   }
   Estimate& e = estimates_[h.compositor];
   const double cost = std::max(0.0, replayed->frameMs - drawn);

@@ -57,8 +57,7 @@ struct FrameHeader {
   std::vector<double> ranges;       // sort-last: N + 1 range bounds, 0 .. 1
   std::uint8_t compositor = 0;      // index into ParallelRenderer::candidates (rank 0 picks it)
   CodecId codec = CodecId::none;    // the codec of every compositing message (rank 0 picks it under auto)
-  std::uint8_t probe = noProbe;     // codec = auto: the codec every rank tries on its image after the frame
-  static constexpr std::uint8_t noProbe = 0xFF;
+  std::uint16_t probes = 0;         // codec = auto: bit c: after the frame every rank tries codec c on its image
   std::vector<std::byte> serialise() const;
   // Checks every field (sizes, finite numbers, bounds in order) against the run.
   static terrain::Result<FrameHeader> parse(const std::vector<std::byte>& bytes, int ranks);
@@ -87,12 +86,13 @@ public:
   //
   // With `codec = "auto"`, rank 0 also picks the codec: after every frame
   // each rank codes its own partial image once more with one codec in turn
-  // (the header's probe; outside the timed frame) and reports the ratio and
+  // (the header's probes; outside the timed frame: in the first frame every
+  // codec, then one a frame in turn) and reports the ratio and
   // the CPU time to code and decode; rank 0 keeps a running mean per codec
   // and picks the one with the least (code + decode) time per byte plus
   // transmit time per byte on the modelled link. The lossy codecs compete
   // only with `lossy = true`. Until every codec has been measured once, the
-  // cheapest measured one (or none).
+  // cheapest measured one (none in the very first frame).
   FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
   // receive it). Returns false in `stop` when rank 0 ended the run.
@@ -138,12 +138,12 @@ private:
   int planned_ = 0;                   // the link model's first choice
   bool eligible(CodecId codec) const; // auto may pick it
   CodecId autoCodec() const;
-  // After the frame: `probe` on this rank's own image (header.probe).
+  // After the frame: one codec (a bit of header.probes) on this rank's own image.
   struct ProbeReport {
-    std::uint8_t codec = FrameHeader::noProbe;
+    std::uint8_t codec = 0;
     double rawBytes = 0, codedBytes = 0, cpuMs = 0;
   };
-  ProbeReport probeCodec(std::uint8_t probe, const PartialImage& partial) const;
+  ProbeReport probeCodec(std::uint8_t codec, const PartialImage& partial) const;
   int fixedCodec_ = -1; // the configured codec; -1: auto
   std::array<CodecEstimate, codecCount> codecEstimates_{};
   int nextProbe_ = 0;
