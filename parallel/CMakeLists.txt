@@ -19,7 +19,9 @@ target_link_libraries(parallel PUBLIC terrain PRIVATE Threads::Threads)
 # The image codecs of the pixel regions (Codec.h), one per file.
 target_sources(parallel PRIVATE
   src/codecs/Codecs.cpp
+  src/codecs/ColourDepthCodec.cpp
   src/codecs/DepthCoder.cpp
+  src/codecs/GeneralCompressor.cpp
   src/codecs/Lz4.cpp
   src/codecs/Raw.cpp
   src/codecs/Rle.cpp

@@ -10,13 +10,7 @@ work=${1:-out/bench-parallel}
 data=${PARTERRA_DATA:-../shared/data}
 frames=${FRAMES:-12}
 ranks=${RANKS:-1 2 3 4 5 6}
-tile=build/data-tools/parterra-tile
-render=build/terrain/parterra-render
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-mkdir -p "$work"
-[ -d "$work/n49.store" ] || "$tile" --quiet build "$data/srtm/N49W124.tif" "$data/srtm/N49W123.tif" -o "$work/n49.store"
-[ -d "$work/puget.store" ] || "$tile" --quiet build "$data/puget_sound/ps_height_1k.png" --spacing 160 \
-  --height-scale 0.1 -o "$work/puget.store"
+. scenarios/bench-stores.sh "$work" "$data"
 
 run() { # DIR RANKS ARGS...: one flight, its summary row to stdout
   local dir=$1 n=$2

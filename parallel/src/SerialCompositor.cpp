@@ -75,8 +75,12 @@ public:
       // pixel has one source, so they go straight into the frame.
       image = net.cpu(stage::assemble, [&] {
         terrain::Image out = blankImage(w, h, false);
-        for (std::size_t i = 0; i < out.pixels(); ++i) {
-          std::memcpy(out.rgba.data() + i * 4, background.data(), 4);
+        long long covered = 0;
+        for (const PixelRegion* r : regions) {
+          covered += intersect(r->rect, full).area();
+        }
+        for (std::size_t i = 0; covered < full.area() && i < out.pixels(); ++i) {
+          std::memcpy(out.rgba.data() + i * 4, background.data(), 4); // some pixel has no region
         }
         for (const PixelRegion* r : regions) {
           assembleInto(out, *r, false);

@@ -16,6 +16,7 @@
 #include <terrain/gl/OffscreenContext.h>
 #include <terrain/gl/TerrainRenderer.h>
 
+#include "CodecChecks.h"
 #include "TestSupport.h"
 
 #include <cstring>
@@ -131,12 +132,6 @@ terrain::Image asImage(const PixelRegion& r) { return {r.rect.x1 - r.rect.x0, r.
 
 class CodecRenderTest : public ::testing::TestWithParam<CodecId> {};
 
-std::string codecName(const ::testing::TestParamInfo<CodecId>& info) {
-  std::string name(parallel::codecFor(info.param).name());
-  std::replace(name.begin(), name.end(), '-', '_');
-  return name;
-}
-
 } // namespace
 
 TEST(CodecRenderFrames, AreRealTerrainWithSkyAndBackground) {
@@ -198,7 +193,4 @@ TEST_P(CodecRenderTest, RoundTripsRealFrames) {
   std::cout << "[ ratio    ] " << codec.name() << ":" << report.str() << "\n";
 }
 
-INSTANTIATE_TEST_SUITE_P(Codec, CodecRenderTest,
-                         ::testing::Values(CodecId::none, CodecId::rle64, CodecId::rleComponent, CodecId::rleSwizzle,
-                                           CodecId::yuv420, CodecId::yuv420Rle, CodecId::lz4, CodecId::zstd),
-                         codecName);
+INSTANTIATE_TEST_SUITE_P(Codec, CodecRenderTest, ::testing::ValuesIn(allCodecs()), codecTestName);

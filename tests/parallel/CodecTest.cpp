@@ -7,14 +7,19 @@
 
 #include <gtest/gtest.h>
 
+#include "CodecChecks.h"
+
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
+using namespace parterra::test;
 using parallel::Codec;
 using parallel::CodecId;
 using parallel::PixelRegion;
@@ -22,15 +27,6 @@ using parallel::PixelRegion;
 namespace {
 
 constexpr std::array<std::uint8_t, 4> kBackground{12, 34, 56, 255};
-
-std::vector<CodecId> allCodecs() {
-  std::vector<CodecId> ids;
-  ids.reserve(parallel::codecCount);
-  for (int i = 0; i < parallel::codecCount; ++i) {
-    ids.push_back(CodecId(i));
-  }
-  return ids;
-}
 
 enum class Kind {
   background, // every pixel background (depth 0, colour the background colour)
@@ -161,12 +157,6 @@ class CodecTest : public ::testing::TestWithParam<CodecId> {
 protected:
   const Codec& codec() const { return parallel::codecFor(GetParam()); }
 };
-
-std::string codecName(const ::testing::TestParamInfo<CodecId>& info) {
-  std::string name(parallel::codecFor(info.param).name());
-  std::replace(name.begin(), name.end(), '-', '_');
-  return name;
-}
 
 } // namespace
 
@@ -350,7 +340,7 @@ TEST_P(CodecTest, RoundTripsThroughThePartialImageWireFormat) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Codec, CodecTest, ::testing::ValuesIn(allCodecs()), codecName);
+INSTANTIATE_TEST_SUITE_P(Codec, CodecTest, ::testing::ValuesIn(allCodecs()), codecTestName);
 
 TEST(CodecWire, RefusesAnUnknownCodecByte) {
   parallel::PartialImage image{4, 4, {makeRegion(Kind::smooth, 2, 2, true, 1)}};
@@ -368,6 +358,31 @@ TEST(CodecWire, DefaultEncodingIsRaw) {
   const auto bytes = parallel::toBytes(image);
   EXPECT_EQ(int(bytes[20 + 17]), 0);
   EXPECT_EQ(bytes.size(), std::size_t(20 + 28 + 4 * 8));
+}
+
+TEST(CodecWire, EncodesFixedRegionsToTheBytesOfTheFormat) {
+  // The wire format of the codecs whose bytes are ours: a change of these
+  // hashes is a change of the format (lz4 and zstd bytes are the library's).
+  const auto fnv1a = [](const std::vector<std::byte>& bytes, std::uint64_t h) {
+    for (const std::byte b : bytes) {
+      h = (h ^ std::uint64_t(b)) * 0x100000001b3ULL;
+    }
+    return h;
+  };
+  const PixelRegion regions[] = {makeRegion(Kind::smooth, 17, 3, true, 1), makeRegion(Kind::markers, 64, 48, false, 2),
+                                 makeRegion(Kind::noise, 3, 5, true, 3), makeRegion(Kind::rowRuns, 1000, 1, true, 4),
+                                 makeRegion(Kind::onePixel, 5, 3, false, 5)};
+  const std::pair<CodecId, std::uint64_t> expected[] = {
+      {CodecId::none, 0x3b6b9ff1e2aca9c9ULL},         {CodecId::rle64, 0x67d6e423afe49731ULL},
+      {CodecId::rleComponent, 0x68b6060642068904ULL}, {CodecId::rleSwizzle, 0x0e1089390cbe5c2dULL},
+      {CodecId::yuv420, 0x8870fd6f95dd72a8ULL},       {CodecId::yuv420Rle, 0xdb4777430b44d64dULL}};
+  for (const auto& [id, hash] : expected) {
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (const PixelRegion& r : regions) {
+      h = fnv1a(encoded(parallel::codecFor(id), r), h);
+    }
+    EXPECT_EQ(h, hash) << parallel::codecFor(id).name() << ": 0x" << std::hex << h;
+  }
 }
 
 TEST(CodecWire, RefusesDecodedNegativeDepth) {

@@ -6,7 +6,6 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
-#include <string>
 
 namespace parallel::codecs {
 
@@ -47,9 +46,7 @@ void appendDepth(std::span<const float> depth, std::size_t width, std::vector<st
       x = 0;
     }
   }
-  for (int k = 0; k < 4; ++k) {
-    appendByteRuns(planes + std::size_t(k) * n, n, out);
-  }
+  appendPlaneRuns(planes, n, out);
 }
 
 terrain::Result<void> readDepth(std::span<const std::byte>& in, std::span<float> depth, std::size_t width,
@@ -59,10 +56,8 @@ terrain::Result<void> readDepth(std::span<const std::byte>& in, std::span<float>
     return {};
   }
   std::uint8_t* planes = scratch(Scratch::planes, 4 * n);
-  for (std::size_t k = 0; k < 4; ++k) {
-    if (auto read = readByteRuns(in, {planes + k * n, n}, "depth plane " + std::to_string(k)); !read) {
-      return codecError(codec, read.error());
-    }
+  if (auto read = readPlaneRuns(in, planes, n, "depth"); !read) {
+    return codecError(codec, read.error());
   }
   std::size_t x = 0;
   for (std::size_t i = 0; i < n; ++i) {

@@ -9,11 +9,9 @@ namespace parallel::codecs {
 
 namespace {
 
-class RawCodec final : public Codec {
+class RawCodec final : public NamedCodec {
 public:
-  CodecId id() const override { return CodecId::none; }
-  std::string_view name() const override { return "none"; }
-  bool lossless() const override { return true; }
+  constexpr RawCodec() : NamedCodec(CodecId::none, "none", true) {}
 
   void encode(const PixelRegion& region, std::array<std::uint8_t, 4> /*background*/,
               std::vector<std::byte>& out) const override {

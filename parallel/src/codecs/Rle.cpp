@@ -166,4 +166,20 @@ terrain::Result<void> readWordRuns(std::span<const std::byte>& in, std::uint8_t*
   return readRuns<8>(in, out, words, what);
 }
 
+void appendPlaneRuns(const std::uint8_t* planes, std::size_t n, std::vector<std::byte>& out) {
+  for (std::size_t k = 0; k < 4; ++k) {
+    appendByteRuns(planes + k * n, n, out);
+  }
+}
+
+terrain::Result<void> readPlaneRuns(std::span<const std::byte>& in, std::uint8_t* planes, std::size_t n,
+                                    std::string_view what) {
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (auto runs = readByteRuns(in, {planes + k * n, n}, std::string(what) + " plane " + std::to_string(k)); !runs) {
+      return runs;
+    }
+  }
+  return {};
+}
+
 } // namespace parallel::codecs

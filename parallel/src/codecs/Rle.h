@@ -31,4 +31,10 @@ terrain::Result<void> readByteRuns(std::span<const std::byte>& in, std::span<std
 terrain::Result<void> readWordRuns(std::span<const std::byte>& in, std::uint8_t* out, std::size_t words,
                                    std::string_view what);
 
+// The runs of 4 byte planes of n bytes each, one after the other (planes:
+// 4 * n bytes); a read error names the plane: "<what> plane 2".
+void appendPlaneRuns(const std::uint8_t* planes, std::size_t n, std::vector<std::byte>& out);
+terrain::Result<void> readPlaneRuns(std::span<const std::byte>& in, std::uint8_t* planes, std::size_t n,
+                                    std::string_view what);
+
 } // namespace parallel::codecs

@@ -3,12 +3,9 @@
 // down to plane 3 with the lowest; each plane run-length coded (smooth colour
 // gives long runs in the high planes); then the depth coder.
 
-#include "Codecs.h"
-#include "DepthCoder.h"
+#include "ColourDepthCodec.h"
 #include "Planes.h"
 #include "Rle.h"
-
-#include <string>
 
 namespace parallel::codecs {
 
@@ -36,62 +33,34 @@ inline std::uint32_t swizzle(std::uint8_t b0, std::uint8_t b1, std::uint8_t b2, 
   return swizzleTables[0][b0] | swizzleTables[1][b1] | swizzleTables[2][b2] | swizzleTables[3][b3];
 }
 
-class RleSwizzleCodec final : public Codec {
-public:
-  CodecId id() const override { return CodecId::rleSwizzle; }
-  std::string_view name() const override { return "rle-swizzle"; }
-  bool lossless() const override { return true; }
-
-  void encode(const PixelRegion& region, std::array<std::uint8_t, 4> /*background*/,
-              std::vector<std::byte>& out) const override {
-    const std::size_t n = pixelCount(region.rect);
-    if (n == 0) {
-      return;
-    }
-    std::uint8_t* planes = scratch(Scratch::planes, 4 * n);
-    const std::uint8_t* rgba = region.rgba.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t s = swizzle(rgba[4 * i], rgba[4 * i + 1], rgba[4 * i + 2], rgba[4 * i + 3]);
-      planes[i] = std::uint8_t(s);
-      planes[n + i] = std::uint8_t(s >> 8);
-      planes[2 * n + i] = std::uint8_t(s >> 16);
-      planes[3 * n + i] = std::uint8_t(s >> 24);
-    }
-    for (std::size_t k = 0; k < 4; ++k) {
-      appendByteRuns(planes + k * n, n, out);
-    }
-    appendDepth(region.depth, rowLength(region.rect), out);
+void appendColour(const std::uint8_t* rgba, std::size_t n, std::vector<std::byte>& out) {
+  std::uint8_t* planes = scratch(Scratch::planes, 4 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t s = swizzle(rgba[4 * i], rgba[4 * i + 1], rgba[4 * i + 2], rgba[4 * i + 3]);
+    planes[i] = std::uint8_t(s);
+    planes[n + i] = std::uint8_t(s >> 8);
+    planes[2 * n + i] = std::uint8_t(s >> 16);
+    planes[3 * n + i] = std::uint8_t(s >> 24);
   }
+  appendPlaneRuns(planes, n, out);
+}
 
-  terrain::Result<void> decode(std::span<const std::byte> payload, PixelRegion& region, bool withDepth) const override {
-    const std::size_t n = pixelCount(region.rect);
-    if (n == 0) {
-      return checkEmptyPayload(name(), payload);
-    }
-    sizeRegion(region, withDepth);
-    std::span<const std::byte> in = payload;
-    std::uint8_t* planes = scratch(Scratch::planes, 4 * n);
-    for (std::size_t k = 0; k < 4; ++k) {
-      if (auto runs = readByteRuns(in, {planes + k * n, n}, "bit plane " + std::to_string(k)); !runs) {
-        return codecError(name(), runs.error());
-      }
-    }
-    std::uint8_t* rgba = region.rgba.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t v = swizzle(planes[i], planes[n + i], planes[2 * n + i], planes[3 * n + i]);
-      std::memcpy(rgba + 4 * i, &v, 4);
-    }
-    if (auto depth = readDepth(in, region.depth, rowLength(region.rect), name()); !depth) {
-      return depth;
-    }
-    return checkFullyRead(name(), in, payload.size());
+terrain::Result<void> readColour(std::span<const std::byte>& in, std::uint8_t* rgba, std::size_t n) {
+  std::uint8_t* planes = scratch(Scratch::planes, 4 * n);
+  if (auto runs = readPlaneRuns(in, planes, n, "bit"); !runs) {
+    return runs;
   }
-};
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t v = swizzle(planes[i], planes[n + i], planes[2 * n + i], planes[3 * n + i]);
+    std::memcpy(rgba + 4 * i, &v, 4);
+  }
+  return {};
+}
 
 } // namespace
 
 const Codec& rleSwizzleCodec() {
-  static const RleSwizzleCodec codec;
+  static const ColourDepthCodec codec(CodecId::rleSwizzle, "rle-swizzle", {appendColour, readColour});
   return codec;
 }
 

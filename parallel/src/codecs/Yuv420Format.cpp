@@ -53,8 +53,9 @@ terrain::Result<void> readPlane(std::span<const std::byte>& in, std::size_t n, b
 
 } // namespace
 
-void encodeYuv420(const PixelRegion& region, std::array<std::uint8_t, 4> background, bool runLengthPlanes,
-                  std::vector<std::byte>& out) {
+void Yuv420Codec::encode(const PixelRegion& region, std::array<std::uint8_t, 4> background,
+                         std::vector<std::byte>& out) const {
+  const bool runLengthPlanes = runLengthPlanes_;
   const std::size_t n = pixelCount(region.rect);
   if (n == 0) {
     return;
@@ -137,8 +138,10 @@ void encodeYuv420(const PixelRegion& region, std::array<std::uint8_t, 4> backgro
   appendPlane(vPlane, m, runLengthPlanes, out);
 }
 
-terrain::Result<void> decodeYuv420(std::span<const std::byte> payload, PixelRegion& region, bool withDepth,
-                                   bool runLengthPlanes, std::string_view codec) {
+terrain::Result<void> Yuv420Codec::decode(std::span<const std::byte> payload, PixelRegion& region,
+                                          bool withDepth) const {
+  const bool runLengthPlanes = runLengthPlanes_;
+  const std::string_view codec = name();
   const std::size_t n = pixelCount(region.rect);
   if (n == 0) {
     return checkEmptyPayload(codec, payload);

@@ -14,6 +14,9 @@
 //
 // Background pixels decode to exactly the background colour; drawn pixels
 // keep their alpha exactly and their colour approximately (BT.601 full range).
+// Yuv420Codec is both codecs, told apart by runLengthPlanes.
+
+#include "Codecs.h"
 
 #include <parallel/PixelRegion.h>
 
@@ -28,9 +31,17 @@
 
 namespace parallel::codecs {
 
-void encodeYuv420(const PixelRegion& region, std::array<std::uint8_t, 4> background, bool runLengthPlanes,
-                  std::vector<std::byte>& out);
-terrain::Result<void> decodeYuv420(std::span<const std::byte> payload, PixelRegion& region, bool withDepth,
-                                   bool runLengthPlanes, std::string_view codec);
+class Yuv420Codec final : public NamedCodec {
+public:
+  constexpr Yuv420Codec(CodecId id, std::string_view name, bool runLengthPlanes)
+      : NamedCodec(id, name, false), runLengthPlanes_(runLengthPlanes) {}
+
+  void encode(const PixelRegion& region, std::array<std::uint8_t, 4> background,
+              std::vector<std::byte>& out) const override;
+  terrain::Result<void> decode(std::span<const std::byte> payload, PixelRegion& region, bool withDepth) const override;
+
+private:
+  bool runLengthPlanes_;
+};
 
 } // namespace parallel::codecs
