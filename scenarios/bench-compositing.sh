@@ -22,8 +22,9 @@ n=${N:-6}
 run() { # DIR RANKS ARGS...: one flight
   local dir=$1 ranks=$2
   shift 2
-  mpirun --oversubscribe --bind-to none -n "$ranks" "$render" --frames "$frames" --size 1280x1024 --threshold 1 \
-    --complete --every 0 -o "$dir" "$@" >"$dir.log" 2>&1 || { echo "failed: $*" >&2; cat "$dir.log" >&2; exit 1; }
+  mpirun --oversubscribe --bind-to none -n "$ranks" "$render" --frames "$frames" --size 1280x1024 \
+    --threshold "${threshold:-1}" --complete --every 0 -o "$dir" "$@" >"$dir.log" 2>&1 ||
+    { echo "failed: $*" >&2; cat "$dir.log" >&2; exit 1; }
 }
 # Medians over rank 0's frames: virtual ms and fps, codec ratio, MB sent,
 # ROI ms, compress and decompress ms (slowest rank), the codecs used.
@@ -39,6 +40,8 @@ med = statistics.median
 v = med(r["virtual_frame_ms"] for r in head)
 def worst(key):
     return med(max(x.get(key, 0) for x in by[f["frame"]]) for f in head)
+def worstTraced(stage):  # CPU time, what a one-core node spends (roi_ms in the line is wall time)
+    return med(max(x.get("traced_ms", {}).get(stage, 0) for x in by[f["frame"]]) for f in head)
 def ratio(f):
     raw = sum(x.get("codec_ratio", 0) * x["bytes_sent"] for x in by[f["frame"]])
     sent = sum(x["bytes_sent"] for x in by[f["frame"]] if x.get("codec_ratio", 0) > 0)
@@ -48,12 +51,12 @@ own = ("select", "upload", "clear", "draw", "roi", "readback")
 bound = med(max(sum(x.get("traced_ms", {}).get(s, 0) for s in own) for x in by[f["frame"]]) for f in head)
 count = collections.Counter(r.get("codec", "none") for r in head)
 mb = med(sum(x["bytes_sent"] for x in by[f["frame"]]) for f in head) / 1e6
-print(f"{v:.1f} | {1000 / v:.2f} | {bound:.1f} | {med(ratio(f) for f in head):.2f} | {mb:.2f} | {worst('roi_ms'):.2f} | "
+print(f"{v:.1f} | {1000 / v:.2f} | {bound:.1f} | {med(ratio(f) for f in head):.2f} | {mb:.2f} | {worstTraced('roi'):.2f} | "
       f"{worst('compress_ms'):.1f} | {worst('decompress_ms'):.1f} | {' '.join(f'{k} {c}' for k, c in sorted(count.items()))}")
 EOF
 }
 header() {
-  echo "| $1 | virtual ms | virtual fps | bound ms (no compositing) | codec ratio | MB sent per frame | roi ms (slowest rank) | compress ms | decompress ms | codecs used |"
+  echo "| $1 | virtual ms | virtual fps | bound ms (no compositing) | codec ratio | MB sent per frame | roi CPU ms (slowest rank) | compress ms | decompress ms | codecs used |"
   echo "|---|---|---|---|---|---|---|---|---|---|"
 }
 
@@ -102,7 +105,7 @@ for part in $parts; do
       d="$work/cheap-$codec"
       extra=(--codec "$codec")
       [ "$codec" = auto-lossy ] && extra=(--codec auto --lossy)
-      run "$d" "$n" "$work/n49.store" --path zoom --mode sort-first --roi --threshold 4 "${extra[@]}"
+      threshold=4 run "$d" "$n" "$work/n49.store" --path zoom --mode sort-first --roi "${extra[@]}"
       echo "| $codec | $(row "$d/stats.jsonl") |"
     done
     ;;

@@ -3,7 +3,8 @@
 # (scenarios/cluster-1gbit.sh): on each emulated node the rank rasterises on
 # its calling thread (LP_NUM_THREADS=0), so it is a one-core node, and the
 # measured frame time on rank 0 is compared with the model's replay of the
-# same frames' traces. Also the transmit-only frames at 2-6 ranks.
+# same frames' traces, plain, with region of interest and with ROI and the
+# automatic codec. Also the transmit-only frames at 2-6 ranks (RANKS="" skips them).
 #   usage: scenarios/validate-link-model.sh STORE [WORK]   (root; FRAMES=12, RANKS="2 3 4 5 6")
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,11 +32,19 @@ PY
 echo "| run | ranks | measured frame, emulated 1 Gbit (ms) | virtual frame (ms) | virtual / measured |"
 echo "|---|---|---|---|---|"
 for mode in sort-first sort-last; do
-  d="$work/$mode-2"
-  scenarios/cluster-1gbit.sh -x LP_NUM_THREADS=0 2 -- "$render" "$store" --mode "$mode" --path turn \
-    --frames "$frames" --size 1280x1024 --complete --every 0 -o "$d" >/dev/null 2>"$d.log" ||
-    { cat "$d.log" >&2; exit 1; }
-  compare "$d" "$mode, Turn"
+  # Plain, with region of interest, and with ROI and the automatic codec.
+  for variant in plain roi roi-auto; do
+    case $variant in
+    plain) extra=() ;;
+    roi) extra=(--roi) ;;
+    roi-auto) extra=(--roi --codec auto) ;;
+    esac
+    d="$work/$mode-2-$variant"
+    scenarios/cluster-1gbit.sh -x LP_NUM_THREADS=0 2 -- "$render" "$store" --mode "$mode" --path turn \
+      --frames "$frames" --size 1280x1024 --complete --every 0 "${extra[@]}" -o "$d" >/dev/null 2>"$d.log" ||
+      { cat "$d.log" >&2; exit 1; }
+    compare "$d" "$mode, Turn, $variant"
+  done
 done
 for mode in sort-first sort-last; do
   for n in $ranks; do

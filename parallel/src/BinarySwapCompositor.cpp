@@ -153,8 +153,9 @@ public:
       if (me != root) {
         auto out = net.cpu(stage::composite, [&] {
           PartialImage finished{w, h, {}};
-          if (!area.empty()) {
-            finished.regions.push_back(finish(*acc, area, background, anyDepth && rootDepth_));
+          // Only the bounding box of what was drawn in the area: root has the background.
+          if (const ScreenRect covered = coveredBounds(*acc, area); !covered.empty()) {
+            finished.regions.push_back(finish(*acc, covered, background, anyDepth && rootDepth_));
           }
           return finished;
         });
@@ -165,7 +166,7 @@ public:
     }
 
     auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = blankImage(w, h, anyDepth && rootDepth_);
+      terrain::Image out = backgroundImage(w, h, anyDepth && rootDepth_, background);
       if (acc) {
         finishInto(out, *acc, area, background);
       }

@@ -226,6 +226,14 @@ terrain::Image blankImage(int w, int h, bool withDepth) {
   return image;
 }
 
+terrain::Image backgroundImage(int w, int h, bool withDepth, std::array<std::uint8_t, 4> background) {
+  terrain::Image image = blankImage(w, h, withDepth);
+  for (std::size_t i = 0; i < image.pixels(); ++i) {
+    std::memcpy(image.rgba.data() + i * 4, background.data(), 4);
+  }
+  return image;
+}
+
 void assembleInto(terrain::Image& image, const PixelRegion& region, bool anyDepth) {
   if (anyDepth && image.depth.empty()) {
     image.depth.assign(image.pixels(), 0.0f);
@@ -258,10 +266,7 @@ Status checkInsideArea(const PartialImage& got, ScreenRect area, int from, std::
 }
 
 Status checkPiece(const PartialImage& got, ScreenRect expected, int from) {
-  const bool ok = expected.empty() ? got.regions.empty()
-                                   : got.regions.size() == 1 && got.regions[0].rect.x0 == expected.x0 &&
-                                         got.regions[0].rect.x1 == expected.x1 &&
-                                         got.regions[0].rect.y0 == expected.y0 && got.regions[0].rect.y1 == expected.y1;
+  const bool ok = got.regions.empty() || (got.regions.size() == 1 && inside(got.regions[0].rect, expected));
   if (!ok) {
     return {from, "rank " + std::to_string(from) + " sent " + std::to_string(got.regions.size()) +
                       " regions for its finished piece " + describe(expected)};

@@ -102,8 +102,12 @@ PixelRegion clip(const PixelRegion& region, ScreenRect sub);
 // it; the image gains depth with the first piece whose sender saw depth).
 void assembleInto(terrain::Image& image, const PixelRegion& region, bool anyDepth);
 terrain::Image blankImage(int width, int height, bool withDepth);
+// The background colour everywhere (depth 0 when withDepth): where root
+// assembles pieces that may cover only part of their area.
+terrain::Image backgroundImage(int width, int height, bool withDepth, std::array<std::uint8_t, 4> background);
 
-// Status errors for received data.
+// Status errors for received data. A finished piece is at most one region
+// inside its expected area (the bounding box of what was drawn there).
 Status checkInsideArea(const PartialImage& got, ScreenRect area, int from, std::string_view what);
 Status checkPiece(const PartialImage& got, ScreenRect expected, int from);
 

@@ -81,8 +81,9 @@ public:
     if (me != root) {
       auto piece = net.cpu(stage::composite, [&] {
         PartialImage out{w, h, {}};
-        if (!band.empty()) {
-          out.regions.push_back(finish(acc, band, background, anyDepth && rootDepth_));
+        // Only the bounding box of what was drawn in the band: root has the background.
+        if (const ScreenRect covered = coveredBounds(acc, band); !covered.empty()) {
+          out.regions.push_back(finish(acc, covered, background, anyDepth && rootDepth_));
         }
         return out;
       });
@@ -92,7 +93,7 @@ public:
     }
 
     auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = blankImage(w, h, anyDepth && rootDepth_);
+      terrain::Image out = backgroundImage(w, h, anyDepth && rootDepth_, background);
       finishInto(out, acc, band, background);
       return out;
     });

@@ -6,7 +6,6 @@
 #include "Compositing.h"
 
 #include <algorithm>
-#include <cstring>
 
 namespace parallel {
 
@@ -74,14 +73,12 @@ public:
       // Colour-only regions that do not overlap (sort-first strips): each
       // pixel has one source, so they go straight into the frame.
       image = net.cpu(stage::assemble, [&] {
-        terrain::Image out = blankImage(w, h, false);
         long long covered = 0;
         for (const PixelRegion* r : regions) {
           covered += intersect(r->rect, full).area();
         }
-        for (std::size_t i = 0; covered < full.area() && i < out.pixels(); ++i) {
-          std::memcpy(out.rgba.data() + i * 4, background.data(), 4); // some pixel has no region
-        }
+        // The background only where some pixel has no region.
+        terrain::Image out = covered < full.area() ? backgroundImage(w, h, false, background) : blankImage(w, h, false);
         for (const PixelRegion* r : regions) {
           assembleInto(out, *r, false);
         }
