@@ -229,20 +229,56 @@ double ParallelRenderer::codecCost(CodecId codec) const {
   if (e.samples == 0 || e.ratio <= 0) {
     return std::numeric_limits<double>::infinity();
   }
-  return e.cpuMsPerMB + 1e3 * 1e6 / (e.ratio * link_.bandwidth);
+  // Per uncoded MB of the frame: the ranks code their parts side by side,
+  // but the bytes meet on one link and one CPU decodes them (serial's root;
+  // the last step of direct-send and binary-swap).
+  return e.encodeMsPerMB / comm_.size() + e.decodeMsPerMB + 1e3 * 1e6 / (e.ratio * link_.bandwidth);
 }
 
-CodecId ParallelRenderer::autoCodec() const {
-  CodecId best = CodecId::none;
-  double bestCost = std::numeric_limits<double>::infinity();
-  for (int c = 0; c < codecCount; ++c) {
-    const double cost = codecCost(CodecId(c));
-    if (eligible(CodecId(c)) && cost < bestCost) {
-      best = CodecId(c);
-      bestCost = cost;
+int ParallelRenderer::chooseMeasured(const std::vector<int>& order, std::vector<Estimate>& estimates, int frame) {
+  constexpr int kReprobe = 16;
+  int pick = -1;
+  for (const int i : order) {
+    if (pick < 0 && estimates[std::size_t(i)].samples == 0) {
+      pick = i; // each once, in order
     }
   }
-  return best;
+  if (pick < 0) {
+    int best = order.front(), stalest = order.front();
+    for (const int i : order) {
+      best = estimates[std::size_t(i)].ms < estimates[std::size_t(best)].ms ? i : best;
+      stalest = estimates[std::size_t(i)].lastUsed < estimates[std::size_t(stalest)].lastUsed ? i : stalest;
+    }
+    pick = frame - estimates[std::size_t(stalest)].lastUsed >= kReprobe ? stalest : best;
+  }
+  estimates[std::size_t(pick)].lastUsed = frame;
+  return pick;
+}
+
+CodecId ParallelRenderer::autoCodec(int frame, bool compositorExploring) {
+  // The shortlist: the eligible codecs the probes rank cheapest, drawn up
+  // once all are probed and again every 16 frames; none before any probe.
+  constexpr int kReshortlist = 16;
+  if (shortlist_.empty() || frame - shortlistFrame_ >= kReshortlist) {
+    std::vector<int> order;
+    for (int c = 0; c < codecCount; ++c) {
+      if (eligible(CodecId(c)) && std::isfinite(codecCost(CodecId(c)))) {
+        order.push_back(c);
+      }
+    }
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return codecCost(CodecId(a)) < codecCost(CodecId(b)); });
+    order.resize(std::min(order.size(), std::size_t(kCodecShortlist)));
+    shortlist_ = std::move(order);
+    shortlistFrame_ = frame;
+  }
+  if (shortlist_.empty()) {
+    return CodecId::none;
+  }
+  if (compositorExploring) {
+    return CodecId(shortlist_.front());
+  }
+  return CodecId(chooseMeasured(shortlist_, codecMeasured_, frame));
 }
 
 ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t codec, const PartialImage& partial) const {
@@ -256,8 +292,10 @@ ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t codec, c
   }
   const double start = detail::threadCpuMs();
   const std::vector<std::byte> coded = toBytes(partial, RegionEncoding{CodecId(codec), background_});
+  const double encoded = detail::threadCpuMs();
   const auto decoded = parsePartialImage(coded);
-  report.cpuMs = detail::threadCpuMs() - start;
+  report.encodeMs = encoded - start;
+  report.decodeMs = detail::threadCpuMs() - encoded;
   report.codedBytes = double(coded.size());
   if (!decoded) {
     report.rawBytes = 0; // not reached (a codec decodes what it coded): no sample
@@ -282,28 +320,18 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   h.frame = frame;
   int pick = fixed_;
   if (pick < 0) {
-    constexpr int kReprobe = 16;
-    const auto n = int(candidates_.size());
-    if (estimates_[std::size_t(planned_)].samples == 0) {
-      pick = planned_;
-    }
-    for (int i = 0; i < n && pick < 0; ++i) {
-      if (estimates_[std::size_t(i)].samples == 0) {
-        pick = i; // each algorithm once
+    std::vector<int> order{planned_}; // the link model's choice first, then the others
+    for (int i = 0; i < int(candidates_.size()); ++i) {
+      if (i != planned_) {
+        order.push_back(i);
       }
     }
-    if (pick < 0) {
-      int best = 0, stalest = 0;
-      for (int i = 1; i < n; ++i) {
-        best = estimates_[std::size_t(i)].ms < estimates_[std::size_t(best)].ms ? i : best;
-        stalest = estimates_[std::size_t(i)].lastUsed < estimates_[std::size_t(stalest)].lastUsed ? i : stalest;
-      }
-      pick = frame - estimates_[std::size_t(stalest)].lastUsed >= kReprobe ? stalest : best;
-    }
-    estimates_[std::size_t(pick)].lastUsed = frame;
+    pick = chooseMeasured(order, estimates_, frame);
   }
   h.compositor = std::uint8_t(pick);
-  h.codec = fixedCodec_ >= 0 ? CodecId(fixedCodec_) : autoCodec();
+  // While the compositor is being measured the codec stays the model's pick.
+  const bool exploring = fixed_ < 0 && estimates_[std::size_t(pick)].samples == 0;
+  h.codec = fixedCodec_ >= 0 ? CodecId(fixedCodec_) : autoCodec(frame, exploring);
   if (fixedCodec_ < 0) {
     // First every codec not yet measured, at once; then the next one in turn.
     for (int c = 0; c < codecCount; ++c) {
@@ -571,7 +599,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     w.put(p.codec);
     w.put(p.rawBytes);
     w.put(p.codedBytes);
-    w.put(p.cpuMs);
+    w.put(p.encodeMs);
+    w.put(p.decodeMs);
   }
   w.append(mineBytes.data(), mineBytes.size());
   std::vector<std::vector<std::byte>> all = comm_.gather(std::move(message), 0);
@@ -592,12 +621,13 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     for (std::uint8_t i = 0; i < count; ++i) {
       ProbeReport p;
-      if (!r.get(p.codec) || !r.get(p.rawBytes) || !r.get(p.codedBytes) || !r.get(p.cpuMs)) {
+      if (!r.get(p.codec) || !r.get(p.rawBytes) || !r.get(p.codedBytes) || !r.get(p.encodeMs) || !r.get(p.decodeMs)) {
         return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated in codec probe " +
                              std::to_string(i));
       }
-      const bool valid = std::isfinite(p.rawBytes) && std::isfinite(p.codedBytes) && std::isfinite(p.cpuMs) &&
-                         p.rawBytes >= 0 && p.codedBytes >= 0 && p.cpuMs >= 0;
+      const bool valid = std::isfinite(p.rawBytes) && std::isfinite(p.codedBytes) && std::isfinite(p.encodeMs) &&
+                         std::isfinite(p.decodeMs) && p.rawBytes >= 0 && p.codedBytes >= 0 && p.encodeMs >= 0 &&
+                         p.decodeMs >= 0;
       if (!valid || p.codec >= codecCount || (h.probes & (1U << p.codec)) == 0) {
         return terrain::fail("statistics of rank " + std::to_string(k) + ": a probe of codec " +
                              std::to_string(p.codec) +
@@ -607,7 +637,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       ProbeReport& sum = probed[p.codec];
       sum.rawBytes += p.rawBytes;
       sum.codedBytes += p.codedBytes;
-      sum.cpuMs += p.cpuMs;
+      sum.encodeMs += p.encodeMs;
+      sum.decodeMs += p.decodeMs;
     }
     lines.push_back(std::move(statsLine));
     auto t = parseTrace(r.rest());
@@ -637,15 +668,23 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     CodecEstimate& e = codecEstimates_[c];
     const double ratio = p.rawBytes / p.codedBytes;
-    const double msPerMB = p.cpuMs / (p.rawBytes / 1e6);
+    const double encodeMsPerMB = p.encodeMs / (p.rawBytes / 1e6);
+    const double decodeMsPerMB = p.decodeMs / (p.rawBytes / 1e6);
     e.ratio = e.samples == 0 ? ratio : 0.5 * e.ratio + 0.5 * ratio;
-    e.cpuMsPerMB = e.samples == 0 ? msPerMB : 0.5 * e.cpuMsPerMB + 0.5 * msPerMB;
+    e.encodeMsPerMB = e.samples == 0 ? encodeMsPerMB : 0.5 * e.encodeMsPerMB + 0.5 * encodeMsPerMB;
+    e.decodeMsPerMB = e.samples == 0 ? decodeMsPerMB : 0.5 * e.decodeMsPerMB + 0.5 * decodeMsPerMB;
     ++e.samples;
   }
-  Estimate& e = estimates_[h.compositor];
   const double cost = std::max(0.0, replayed->frameMs - drawn);
-  e.ms = e.samples == 0 ? cost : 0.5 * e.ms + 0.5 * cost;
-  ++e.samples;
+  // A frame that measured a compositor for the first time says nothing about its codec.
+  const bool compositorExplored = fixed_ < 0 && estimates_[h.compositor].samples == 0;
+  for (Estimate* e : {&estimates_[h.compositor], &codecMeasured_[std::size_t(h.codec)]}) {
+    if (e == &codecMeasured_[std::size_t(h.codec)] && compositorExplored) {
+      continue;
+    }
+    e->ms = e->samples == 0 ? cost : 0.5 * e->ms + 0.5 * cost;
+    ++e->samples;
+  }
   stats.virtualFrameMs = out.virtualFrameMs;
   out.image = std::move(*image);
   out.ranks.push_back(stats);

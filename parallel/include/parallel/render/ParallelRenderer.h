@@ -84,15 +84,20 @@ public:
   // change. Compositing time is the modelled frame time beyond the slowest
   // rank's drawing (select .. readback): what the algorithm adds.
   //
-  // With `codec = "auto"`, rank 0 also picks the codec: after every frame
-  // each rank codes its own partial image once more with one codec in turn
-  // (the header's probes; outside the timed frame: in the first frame every
-  // codec, then one a frame in turn) and reports the ratio and
-  // the CPU time to code and decode; rank 0 keeps a running mean per codec
-  // and picks the one with the least (code + decode) time per byte plus
-  // transmit time per byte on the modelled link. The lossy codecs compete
-  // only with `lossy = true`. Until every codec has been measured once, the
-  // cheapest measured one (none in the very first frame).
+  // With `codec = "auto"`, rank 0 also picks the codec, in two steps. The
+  // model: after every frame each rank codes and decodes its own partial
+  // image once more (outside the timed frame) with the header's probes (in
+  // the first frame every codec, then one a frame in turn) and reports
+  // ratio and CPU time; rank 0 keeps a running mean per codec of the cost of
+  // one uncoded MB of the frame: code / N (the ranks code side by side) +
+  // decode (one CPU decodes what meets on one link) + transmit on the
+  // modelled link. The
+  // measurement: of the 3 codecs the model ranks cheapest (drawn up again
+  // every 16 frames), each is used once, then the one with the lowest
+  // measured compositing time (as for the compositor), re-measuring the
+  // stalest every 16 frames; while the compositor itself is being measured,
+  // the model's cheapest. The lossy
+  // codecs compete only with `lossy = true`; the first frame goes uncoded.
   FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
   // receive it). Returns false in `stop` when rank 0 ended the run.
@@ -108,10 +113,10 @@ public:
   std::string_view compositorName() const;
   // Compositing time per candidate as rank 0 measured it (ms; 0: not yet).
   std::vector<std::pair<std::string, double>> compositingEstimates() const;
-  // Per codec as rank 0 measured it: ratio and CPU ms per uncoded MB (code + decode); 0: not yet.
+  // Per codec as rank 0 measured it: ratio and CPU ms per uncoded MB to code and to decode; 0: not yet.
   struct CodecEstimate {
     double ratio = 0;
-    double cpuMsPerMB = 0;
+    double encodeMsPerMB = 0, decodeMsPerMB = 0;
     int samples = 0;
   };
   const std::array<CodecEstimate, codecCount>& codecEstimates() const { return codecEstimates_; }
@@ -137,15 +142,22 @@ private:
   std::vector<Estimate> estimates_;
   int planned_ = 0;                   // the link model's first choice
   bool eligible(CodecId codec) const; // auto may pick it
-  CodecId autoCodec() const;
+  // Of `order`: the first never measured, else the lowest measured time,
+  // or every 16 frames the one measured longest ago; marks it used in `frame`.
+  static int chooseMeasured(const std::vector<int>& order, std::vector<Estimate>& estimates, int frame);
+  static constexpr int kCodecShortlist = 3;
+  CodecId autoCodec(int frame, bool compositorExploring);
+  std::vector<int> shortlist_; // the codecs auto measures
+  int shortlistFrame_ = 0;
   // After the frame: one codec (a bit of header.probes) on this rank's own image.
   struct ProbeReport {
     std::uint8_t codec = 0;
-    double rawBytes = 0, codedBytes = 0, cpuMs = 0;
+    double rawBytes = 0, codedBytes = 0, encodeMs = 0, decodeMs = 0;
   };
   ProbeReport probeCodec(std::uint8_t codec, const PartialImage& partial) const;
   int fixedCodec_ = -1; // the configured codec; -1: auto
   std::array<CodecEstimate, codecCount> codecEstimates_{};
+  std::vector<Estimate> codecMeasured_ = std::vector<Estimate>(codecCount); // compositing time per codec
   int nextProbe_ = 0;
   RoiTracker roiTracker_;
   RoiOptions roiOptions_;
