@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 store=${1:?usage: validate-link-model.sh STORE [WORK]}
 work=${2:-out/validate-link-model}
 frames=${FRAMES:-12}
-ranks=${RANKS:-2 3 4 5 6}
+ranks=${RANKS-2 3 4 5 6}
 render=$(pwd)/build/terrain/parterra-render
 store=$(cd "$store" && pwd)
 mkdir -p "$work"
