@@ -4,6 +4,7 @@
 
 #include "../Bytes.h"
 #include "../Clock.h"
+#include "../Compositing.h"
 
 #include <algorithm>
 #include <cmath>
@@ -257,7 +258,7 @@ int ParallelRenderer::chooseMeasured(const std::vector<int>& order, std::vector<
 
 CodecId ParallelRenderer::autoCodec(int frame, bool compositorExploring) {
   // The shortlist: the eligible codecs the probes rank cheapest, drawn up
-  // once all are probed and again every 16 frames; none before any probe.
+  // once all are probed and again every 16 frames.
   constexpr int kReshortlist = 16;
   if (shortlist_.empty() || frame - shortlistFrame_ >= kReshortlist) {
     std::vector<int> order;
@@ -273,7 +274,10 @@ CodecId ParallelRenderer::autoCodec(int frame, bool compositorExploring) {
     shortlistFrame_ = frame;
   }
   if (shortlist_.empty()) {
-    return CodecId::none;
+    // Before any probe: lz4, never far from the best in any measured case
+    // (doc/compositing.md); an uncoded first frame would make the
+    // compositor measured in it look worse than it is.
+    return CodecId::lz4;
   }
   if (compositorExploring) {
     return CodecId(shortlist_.front());
@@ -287,11 +291,18 @@ ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t codec, c
   if (partial.width <= 0) {
     return report;
   }
+  // A quarter of each region's rows, from its middle: rows keep their runs,
+  // and the probe costs the next frame little (caches, allocations).
+  PartialImage sample{partial.width, partial.height, {}};
   for (const PixelRegion& r : partial.regions) {
-    report.rawBytes += double(r.rgba.size() + r.depth.size() * sizeof(float));
+    const int h = r.rect.y1 - r.rect.y0;
+    const int y0 = r.rect.y0 + h * 3 / 8;
+    PixelRegion band = detail::clip(r, {r.rect.x0, y0, r.rect.x1, std::max(y0 + 1, r.rect.y0 + h * 5 / 8)});
+    report.rawBytes += double(band.rgba.size() + band.depth.size() * sizeof(float));
+    sample.regions.push_back(std::move(band));
   }
   const double start = detail::threadCpuMs();
-  const std::vector<std::byte> coded = toBytes(partial, RegionEncoding{CodecId(codec), background_});
+  const std::vector<std::byte> coded = toBytes(sample, RegionEncoding{CodecId(codec), background_});
   const double encoded = detail::threadCpuMs();
   const auto decoded = parsePartialImage(coded);
   report.encodeMs = encoded - start;

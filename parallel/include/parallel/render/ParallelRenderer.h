@@ -97,7 +97,7 @@ public:
   // measured compositing time (as for the compositor), re-measuring the
   // stalest every 16 frames; while the compositor itself is being measured,
   // the model's cheapest. The lossy
-  // codecs compete only with `lossy = true`; the first frame goes uncoded.
+  // codecs compete only with `lossy = true`; the first frame uses lz4.
   FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
   // receive it). Returns false in `stop` when rank 0 ended the run.
