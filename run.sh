@@ -4,8 +4,9 @@
 # overview), fly the Turn path over it offscreen (OSMesa), and leave the
 # frames, an MP4 of them, the per-frame statistics and the speed-against-error
 # table and plot in one folder, whose path it prints; then flies the same
-# Turn on 2 MPI ranks in sort-first and sort-last and prints frames per
-# second (wall and virtual cluster) and the image difference against 1 rank.
+# Turn on 2 MPI ranks in sort-first and sort-last (also with region of
+# interest and the automatic codec) and prints frames per second (wall and
+# virtual cluster) and the image difference against 1 rank.
 #   PARTERRA_OUT (out/run)  PARTERRA_SIZE (4097)  PARTERRA_FRAMES (48)
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -50,11 +51,12 @@ rm -rf "$out/parallel"
 # is the baseline the 2-rank virtual times compare with.
 mpirun --bind-to none -n 1 "$render" "$out/default.store" --mode sort-first --path turn --frames "$pframes" \
   --size 1280x1024 --threshold 1 --complete -o "$out/parallel/1-rank.loop" --compare-to "$out/parallel/1-rank"
-for config in 2-rank.sort-first 2-rank.sort-last.ds; do
+for config in 2-rank.sort-first 2-rank.sort-last.ds 2-rank.sort-last.ds.roi.auto; do
   mpirun --bind-to none -n 2 "$render" "$out/default.store" --config "configs/$config.toml" --path turn --frames "$pframes" \
     --size 1280x1024 --threshold 1 --complete -o "$out/parallel/$config" --compare-to "$out/parallel/1-rank"
 done
 /usr/bin/python3 scenarios/parallel-table.py "$out/parallel/1-rank" "1 rank, parallel loop=$out/parallel/1-rank.loop" \
   "sort-first=$out/parallel/2-rank.sort-first" \
-  "sort-last, direct send=$out/parallel/2-rank.sort-last.ds" | tee "$out/parallel.md"
+  "sort-last, direct send=$out/parallel/2-rank.sort-last.ds" \
+  "sort-last, direct send, ROI, codec auto=$out/parallel/2-rank.sort-last.ds.roi.auto" | tee "$out/parallel.md"
 echo "parterra: output in $(cd "$out" && pwd)"
