@@ -8,6 +8,7 @@ add_library(terrain
   src/GpuCachePolicy.cpp
   src/Image.cpp
   src/StoreFormat.cpp
+  src/StoreValidator.cpp
   src/TileCache.cpp
   src/TileCodec.cpp
   src/TileGrid.cpp

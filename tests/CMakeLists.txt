@@ -24,10 +24,14 @@ parterra_test(terrain_tests
   terrain/LodSelectorTest.cpp
   terrain/ProcessTest.cpp
   terrain/StoreFormatTest.cpp
+  terrain/StoreValidationTest.cpp
   terrain/TileCacheTest.cpp
   terrain/TileCodecTest.cpp
   terrain/TileGridTest.cpp)
-target_link_libraries(terrain_tests PRIVATE PkgConfig::GEOLIB)
+target_link_libraries(terrain_tests PRIVATE PkgConfig::GEOLIB nlohmann_json::nlohmann_json)
+# StoreValidationTest runs parterra-render --select-only on a damaged store.
+target_compile_definitions(terrain_tests PRIVATE PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>")
+add_dependencies(terrain_tests parterra-render)
 
 parterra_test(datatools_tests
   data-tools/BadInputTest.cpp

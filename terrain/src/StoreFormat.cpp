@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <utility>
 
 namespace terrain {
 
@@ -172,76 +174,199 @@ std::string manifestToJson(const Manifest& m) {
   return j.dump(2) + "\n";
 }
 
+namespace {
+
+using nlohmann::json;
+
+// A value of the manifest and its key path ("level_stats[2].spacing").
+struct Field {
+  const json& value;
+  std::string key;
+};
+
+// Reads typed fields, naming the key of the first one that is missing or has
+// the wrong type. After a failure every read returns a default, so a parser
+// reads on and checks ok() once; nothing it calls throws.
+class FieldReader {
+public:
+  explicit FieldReader(std::string where) : where_(std::move(where)) {}
+  bool ok() const { return error_.empty(); }
+  const std::string& error() const { return error_; }
+
+  Field at(const Field& object, const char* key) {
+    std::string name = object.key.empty() ? key : object.key + "." + key;
+    if (!ok()) {
+      return {null(), std::move(name)};
+    }
+    if (!object.value.is_object()) {
+      expected(object, "an object");
+      return {null(), std::move(name)};
+    }
+    const auto it = object.value.find(key);
+    if (it == object.value.end()) {
+      failWith("key " + name + ": missing");
+      return {null(), std::move(name)};
+    }
+    return {*it, std::move(name)};
+  }
+  // The elements of an array (of exactly `size` when size >= 0).
+  std::vector<Field> elements(const Field& array, long long size = -1) {
+    std::vector<Field> out;
+    if (!ok()) {
+      return out;
+    }
+    if (!array.value.is_array() || (size >= 0 && std::cmp_not_equal(array.value.size(), size))) {
+      expected(array, size >= 0 ? "an array of " + std::to_string(size) + " values" : std::string("an array"));
+      return out;
+    }
+    out.reserve(array.value.size());
+    for (std::size_t i = 0; i < array.value.size(); ++i) {
+      out.push_back({array.value[i], array.key + "[" + std::to_string(i) + "]"});
+    }
+    return out;
+  }
+  std::string text(const Field& f) {
+    if (ok() && !f.value.is_string()) {
+      expected(f, "a string");
+    }
+    return ok() ? f.value.get<std::string>() : std::string();
+  }
+  double number(const Field& f) {
+    if (ok() && (!f.value.is_number() || !std::isfinite(f.value.get<double>()))) {
+      expected(f, "a finite number");
+    }
+    return ok() ? f.value.get<double>() : 0.0;
+  }
+  float number32(const Field& f) {
+    const double v = number(f);
+    if (ok() && std::abs(v) > double(std::numeric_limits<float>::max())) {
+      expected(f, "a finite 32-bit float");
+    }
+    return ok() ? static_cast<float>(v) : 0.0f;
+  }
+  template <typename I>
+  I integer(const Field& f, I lo = std::numeric_limits<I>::lowest(), I hi = std::numeric_limits<I>::max()) {
+    bool inRange = false;
+    I v{};
+    if (ok() && f.value.is_number_unsigned()) {
+      const auto u = f.value.get<std::uint64_t>();
+      inRange = std::cmp_greater_equal(u, lo) && std::cmp_less_equal(u, hi);
+      v = static_cast<I>(u);
+    } else if (ok() && f.value.is_number_integer()) {
+      const auto s = f.value.get<std::int64_t>();
+      inRange = std::cmp_greater_equal(s, lo) && std::cmp_less_equal(s, hi);
+      v = static_cast<I>(s);
+    }
+    if (ok() && !inRange) {
+      expected(f, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+    return ok() ? v : I{};
+  }
+  template <std::size_t N> std::array<double, N> numbers(const Field& f) {
+    std::array<double, N> out{};
+    const auto items = elements(f, static_cast<long long>(N));
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      out[i] = number(items[i]);
+    }
+    return out;
+  }
+  // A parse of a name (frame, codec, sample type), its error under the key.
+  template <typename E> E named(const Field& f, Result<E> (*parse)(const std::string&)) {
+    const std::string name = text(f);
+    if (!ok()) {
+      return E{};
+    }
+    auto parsed = parse(name);
+    if (!parsed) {
+      failWith("key " + f.key + ": " + parsed.error());
+      return E{};
+    }
+    return *parsed;
+  }
+  void failWith(const std::string& what) {
+    if (ok()) {
+      error_ = where_ + ": " + what;
+    }
+  }
+
+private:
+  static const json& null() {
+    static const json n;
+    return n;
+  }
+  void expected(const Field& f, const std::string& what) {
+    std::string got = f.value.type_name();
+    if (f.value.is_primitive()) {
+      got = f.value.is_null() ? "null" : got + " " + f.value.dump().substr(0, 40);
+    }
+    failWith("key " + (f.key.empty() ? std::string("(top level)") : f.key) + ": expected " + what + ", got " + got);
+  }
+  std::string where_;
+  std::string error_;
+};
+
+} // namespace
+
 Result<Manifest> manifestFromJson(const std::string& text, const std::string& where) {
-  using nlohmann::json;
   const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded() || !j.is_object()) {
     return fail(where + ": not a JSON object (expected a parterra manifest)");
   }
-  if (j.value("format", std::string()) != "parterra-tile-store") {
+  const Field root{j, ""};
+  FieldReader r(where);
+  if (const auto format = j.find("format"); format == j.end() || *format != "parterra-tile-store") {
     return fail(where + ": \"format\" is not \"parterra-tile-store\"");
   }
   Manifest m;
-  try {
-    m.version = j.at("version").get<int>();
-    if (!readableVersion(m.version)) {
-      return fail(unreadableVersion(where + ": format", m.version));
-    }
-    m.generator = j.at("generator").get<std::string>();
-    m.created = j.at("created").get<std::string>();
-    for (const auto& s : j.at("sources")) {
-      m.sources.push_back({s.at("path").get<std::string>(), s.at("bytes").get<std::uint64_t>(),
-                           s.at("width").get<int>(), s.at("height").get<int>()});
-    }
-    m.crsWkt = j.at("crs_wkt").get<std::string>();
-    m.geoTransform = j.at("geotransform").get<std::array<double, 6>>();
-    m.registration = j.at("registration").get<std::string>();
-    auto frame = parseFrameKind(j.at("frame").get<std::string>());
-    if (!frame) {
-      return fail(where + ": " + frame.error());
-    }
-    m.frame = *frame;
-    m.frameOrigin = j.at("frame_origin").get<std::array<double, 3>>();
-    m.spacing = j.at("spacing").get<double>();
-    m.linearUnit = j.at("linear_unit").get<double>();
-    m.verticalUnits = j.at("vertical_units").get<std::string>();
-    m.heightScale = j.at("height_scale").get<double>();
-    m.heightOffset = j.at("height_offset").get<double>();
-    auto type = parseSampleType(j.at("sample_type").get<std::string>());
-    if (!type) {
-      return fail(where + ": " + type.error());
-    }
-    m.sampleType = *type;
-    auto codec = parseCodec(j.at("codec").get<std::string>());
-    if (!codec) {
-      return fail(where + ": " + codec.error());
-    }
-    m.codec = *codec;
-    m.width = j.at("width").get<int>();
-    m.height = j.at("height").get<int>();
-    m.tileSize = j.at("tile_size").get<int>();
-    m.levels = j.at("levels").get<int>();
-    m.filledVoids = j.at("filled_voids").get<std::uint64_t>();
-    m.sourceBounds = j.at("source_bounds").get<std::array<double, 4>>();
-    m.metricBounds = j.at("metric_bounds").get<std::array<double, 6>>();
-    for (const auto& l : j.at("level_stats")) {
-      LevelStats s;
-      s.level = l.at("level").get<int>();
-      s.step = l.at("step").get<std::int64_t>();
-      s.samplesX = l.at("samples").at(0).get<std::int64_t>();
-      s.samplesY = l.at("samples").at(1).get<std::int64_t>();
-      s.tilesX = l.at("tiles_xy").at(0).get<int>();
-      s.tilesY = l.at("tiles_xy").at(1).get<int>();
-      s.tiles = l.at("tiles").get<std::int64_t>();
-      s.storedBytes = l.at("stored_bytes").get<std::uint64_t>();
-      s.minHeight = l.at("min_height").get<float>();
-      s.maxHeight = l.at("max_height").get<float>();
-      s.maxError = l.at("max_error").get<float>();
-      s.spacing = l.at("spacing").get<double>();
-      m.levelStats.push_back(s);
-    }
-  } catch (const json::exception& e) {
-    return fail(where + ": malformed manifest: " + e.what());
+  m.version = r.integer<int>(r.at(root, "version"));
+  if (r.ok() && !readableVersion(m.version)) {
+    return fail(unreadableVersion(where + ": format", m.version));
+  }
+  m.generator = r.text(r.at(root, "generator"));
+  m.created = r.text(r.at(root, "created"));
+  for (const Field& s : r.elements(r.at(root, "sources"))) {
+    m.sources.push_back({r.text(r.at(s, "path")), r.integer<std::uint64_t>(r.at(s, "bytes")),
+                         r.integer<int>(r.at(s, "width"), 0), r.integer<int>(r.at(s, "height"), 0)});
+  }
+  m.crsWkt = r.text(r.at(root, "crs_wkt"));
+  m.geoTransform = r.numbers<6>(r.at(root, "geotransform"));
+  m.registration = r.text(r.at(root, "registration"));
+  m.frame = r.named(r.at(root, "frame"), parseFrameKind);
+  m.frameOrigin = r.numbers<3>(r.at(root, "frame_origin"));
+  m.spacing = r.number(r.at(root, "spacing"));
+  m.linearUnit = r.number(r.at(root, "linear_unit"));
+  m.verticalUnits = r.text(r.at(root, "vertical_units"));
+  m.heightScale = r.number(r.at(root, "height_scale"));
+  m.heightOffset = r.number(r.at(root, "height_offset"));
+  m.sampleType = r.named(r.at(root, "sample_type"), parseSampleType);
+  m.codec = r.named(r.at(root, "codec"), parseCodec);
+  m.width = r.integer<int>(r.at(root, "width"));
+  m.height = r.integer<int>(r.at(root, "height"));
+  m.tileSize = r.integer<int>(r.at(root, "tile_size"));
+  m.levels = r.integer<int>(r.at(root, "levels"));
+  m.filledVoids = r.integer<std::uint64_t>(r.at(root, "filled_voids"));
+  m.sourceBounds = r.numbers<4>(r.at(root, "source_bounds"));
+  m.metricBounds = r.numbers<6>(r.at(root, "metric_bounds"));
+  for (const Field& l : r.elements(r.at(root, "level_stats"))) {
+    LevelStats s;
+    s.level = r.integer<int>(r.at(l, "level"));
+    s.step = r.integer<std::int64_t>(r.at(l, "step"));
+    const auto samples = r.elements(r.at(l, "samples"), 2);
+    s.samplesX = samples.empty() ? 0 : r.integer<std::int64_t>(samples[0]);
+    s.samplesY = samples.empty() ? 0 : r.integer<std::int64_t>(samples[1]);
+    const auto tilesXY = r.elements(r.at(l, "tiles_xy"), 2);
+    s.tilesX = tilesXY.empty() ? 0 : r.integer<int>(tilesXY[0]);
+    s.tilesY = tilesXY.empty() ? 0 : r.integer<int>(tilesXY[1]);
+    s.tiles = r.integer<std::int64_t>(r.at(l, "tiles"));
+    s.storedBytes = r.integer<std::uint64_t>(r.at(l, "stored_bytes"));
+    s.minHeight = r.number32(r.at(l, "min_height"));
+    s.maxHeight = r.number32(r.at(l, "max_height"));
+    s.maxError = r.number32(r.at(l, "max_error"));
+    s.spacing = r.number(r.at(l, "spacing"));
+    m.levelStats.push_back(s);
+  }
+  if (!r.ok()) {
+    return fail(r.error());
   }
   const bool pow2 = m.tileSize >= 2 && (m.tileSize & (m.tileSize - 1)) == 0;
   if (!pow2 || m.tileSize > 4096) {

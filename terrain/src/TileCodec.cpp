@@ -185,6 +185,17 @@ Result<EncodedTile> encodeTile(const float* raw, int rowLength, int rows, Sample
   return result;
 }
 
+std::uint64_t maxEncodedBytes(int rowLength, int rows, SampleType type, Codec codec) {
+  const std::uint64_t size = std::uint64_t(rowLength) * std::uint64_t(rows) * sampleBytes(type);
+  switch (codec) {
+  case Codec::None: return size;
+  case Codec::Lz4:
+    return size <= LZ4_MAX_INPUT_SIZE ? static_cast<std::uint64_t>(LZ4_compressBound(static_cast<int>(size))) : 0;
+  case Codec::Zstd: return ZSTD_compressBound(size);
+  }
+  return 0;
+}
+
 Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t bytes, int rowLength, int rows,
                                       SampleType type, Codec codec, std::uint32_t checksum, const std::string& where) {
   const std::size_t n = std::size_t(rowLength) * rows;

@@ -1,31 +1,14 @@
+#include <terrain/StoreValidator.h>
 #include <terrain/TileCodec.h>
 #include <terrain/TileStore.h>
 
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
-#include <fstream>
-#include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
 
 namespace terrain {
-
-namespace {
-
-Result<std::vector<std::uint8_t>> readWholeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return fail(path + ": cannot open (" + std::strerror(errno) + ")");
-  }
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) {
-    return fail(path + ": read error");
-  }
-  return bytes;
-}
-
-} // namespace
 
 struct TileStore::State {
   std::string path;
@@ -56,61 +39,47 @@ Result<TileStore> TileStore::open(const std::string& directory) {
   if (::stat(directory.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
     return fail(directory + ": not a tile store (no such directory)");
   }
-  const std::string manifestPath = directory + "/" + kManifestFile;
-  auto manifestBytes = readWholeFile(manifestPath);
-  if (!manifestBytes) {
-    return fail("store " + directory + ": " + manifestBytes.error());
-  }
-  auto manifest = manifestFromJson(std::string(manifestBytes->begin(), manifestBytes->end()), manifestPath);
+  // The validator reads every byte that open() trusts: types, sizes, the
+  // manifest against its grid and each entry against the grid.
+  auto manifest = readManifest(directory);
   if (!manifest) {
     return fail(manifest.error());
   }
   s->manifest = std::move(*manifest);
   s->grid = s->manifest.grid();
-
-  const std::string indexPath = directory + "/" + kIndexFile;
-  auto indexBytes = readWholeFile(indexPath);
-  if (!indexBytes) {
-    return fail("store " + directory + ": " + indexBytes.error());
-  }
-  auto entries = decodeIndex(*indexBytes, indexPath);
+  auto entries = readIndex(directory, s->manifest);
   if (!entries) {
     return fail(entries.error());
   }
   s->entries = std::move(*entries);
 
-  // The index bounds the grid's size before anything is allocated for it.
-  if (static_cast<std::int64_t>(s->entries.size()) != s->grid.tileCount()) {
-    return fail(indexPath + ": " + std::to_string(s->entries.size()) + " entries, the grid has " +
-                std::to_string(s->grid.tileCount()) + " tiles (incomplete store or damaged manifest)");
-  }
+  const std::string indexPath = directory + "/" + kIndexFile;
   s->lookup.resize(s->grid.levels);
   for (int l = 0; l < s->grid.levels; ++l) {
     s->lookup[l].assign(std::size_t(s->grid.tilesX(l)) * s->grid.tilesY(l), -1);
   }
   for (std::size_t i = 0; i < s->entries.size(); ++i) {
     const TileEntry& e = s->entries[i];
-    const std::string where = indexPath + ": entry " + std::to_string(i) + " (tile " + e.key.str() + ")";
-    if (!s->grid.contains(e.key)) {
-      return fail(where + " is outside the store's grid of " + std::to_string(s->grid.levels) + " levels");
-    }
-    if (e.codec != Codec::None && e.codec != Codec::Lz4 && e.codec != Codec::Zstd) {
-      return fail(where + " has unknown codec id " + std::to_string(static_cast<int>(e.codec)));
-    }
     int& slot = s->lookup[e.key.level][std::size_t(e.key.y) * s->grid.tilesX(e.key.level) + e.key.x];
     if (slot >= 0) {
-      return fail(where + " duplicates entry " + std::to_string(slot));
+      return fail(indexPath + ": entry " + std::to_string(i) + " (tile " + e.key.str() + ") duplicates entry " +
+                  std::to_string(slot));
     }
     slot = static_cast<int>(i);
   }
 
   const std::string packPath = directory + "/" + kPackFile;
-  s->fd = ::open(packPath.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: a FIFO in the pack's place opens without waiting for a
+  // writer and is refused below (on a regular file the flag does nothing).
+  s->fd = ::open(packPath.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (s->fd < 0) {
     return fail("store " + directory + ": " + packPath + ": cannot open (" + std::strerror(errno) + ")");
   }
   if (::fstat(s->fd, &st) != 0) {
     return fail(packPath + ": cannot stat (" + std::strerror(errno) + ")");
+  }
+  if (!S_ISREG(st.st_mode)) {
+    return fail(packPath + ": not a regular file");
   }
   s->packBytes = static_cast<std::uint64_t>(st.st_size);
   std::array<char, kPackHeaderBytes> header{};
@@ -142,7 +111,8 @@ const TileEntry* TileStore::find(const TileKey& key) const {
 
 Result<std::vector<std::uint8_t>> TileStore::readPayload(const TileEntry& e, Cache cache) const {
   const std::string where = state_->where(e.key);
-  if (e.offset < kPackHeaderBytes || e.offset + e.storedBytes > state_->packBytes) {
+  // Written so that no sum wraps, whatever the entry holds.
+  if (e.offset < kPackHeaderBytes || e.offset > state_->packBytes || e.storedBytes > state_->packBytes - e.offset) {
     return fail(where + ": bytes " + std::to_string(e.offset) + ".." + std::to_string(e.offset + e.storedBytes) +
                 " lie outside the pack of " + std::to_string(state_->packBytes) + " bytes (truncated pack)");
   }

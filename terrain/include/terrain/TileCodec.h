@@ -27,6 +27,10 @@ struct EncodedTile {
 // Fails only when the compressor does.
 Result<EncodedTile> encodeTile(const float* raw, int rowLength, int rows, SampleType type, Codec codec);
 
+// The most bytes encodeTile can produce for rowLength*rows samples: the
+// compressor's worst case. A stored size above it is a damaged index.
+std::uint64_t maxEncodedBytes(int rowLength, int rows, SampleType type, Codec codec);
+
 // Decodes into rowLength*rows raw values; `where` names the store and tile.
 Result<std::vector<float>> decodeTile(const std::uint8_t* data, std::size_t bytes, int rowLength, int rows,
                                       SampleType type, Codec codec, std::uint32_t checksum, const std::string& where);
