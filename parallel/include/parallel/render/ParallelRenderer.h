@@ -85,18 +85,17 @@ public:
   // rank's drawing (select .. readback): what the algorithm adds.
   //
   // With `codec = "auto"`, rank 0 also picks the codec, in two steps. The
-  // model: after every frame each rank codes and decodes its own partial
-  // image once more (outside the timed frame) with the header's probes (in
-  // the first frame every codec, then one a frame in turn) and reports
-  // ratio and CPU time; rank 0 keeps a running mean per codec of the cost of
-  // one uncoded MB of the frame: code / N (the ranks code side by side) +
-  // decode (one CPU decodes what meets on one link) + transmit on the
-  // modelled link. The
-  // measurement: of the 3 codecs the model ranks cheapest (drawn up again
-  // every 16 frames), each is used once, then the one with the lowest
-  // measured compositing time (as for the compositor), re-measuring the
-  // stalest every 16 frames; while the compositor itself is being measured,
-  // the model's cheapest. The lossy
+  // model: after every frame (outside the timed part) each rank codes and
+  // decodes a quarter of the rows of each of its regions once more with the
+  // header's probes (after the first frame every codec, then one a frame in
+  // turn) and reports ratio and CPU time; rank 0 keeps a running mean per
+  // codec of the cost of one uncoded MB of the frame: code / N (the ranks
+  // code side by side) + decode (one CPU decodes what meets on one link) +
+  // transmit on the modelled link. The measurement: of the 3 codecs the
+  // model ranks cheapest (drawn up again every 16 frames), each is used
+  // once, then the one with the lowest measured compositing time (as for
+  // the compositor), re-measuring the stalest every 16 frames; while the
+  // compositor itself is being measured, the model's cheapest. The lossy
   // codecs compete only with `lossy = true`; the first frame uses lz4.
   FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
