@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -50,18 +51,49 @@ struct Input {
   double nodata = 0;
   GDALDataType type = GDT_Unknown;
 
-  bool isVoid(float v) const {
-    if (!std::isfinite(v)) {
-      return true; // NaN or infinite: no height at all
+  bool hasUserNodata = false; // --nodata, on top of the file's own
+  float userNodata = 0;
+  double scale = 1; // metres per raw unit and offset, for the plausibility check
+  double offset = 0;
+
+  enum class Sample { Valid, Void, Implausible };
+
+  Sample classify(float v) const {
+    if (std::isnan(v)) {
+      return Sample::Void; // no height at all
     }
     // Compared as the samples are read (float): a double no-data value such
     // as -3.40282346639e+38 or -2147483647 is not exact in float.
-    if (hasNodata && v == static_cast<float>(nodata)) {
-      return true;
+    if ((hasNodata && v == static_cast<float>(nodata)) || (hasUserNodata && v == userNodata)) {
+      return Sample::Void;
     }
     // No terrain lies 32 km below the sea: SRTM's -32768 and EarthExplorer's
     // -32767 are voids even where a file forgets to declare them.
-    return type == GDT_Int16 && v <= -32767.0f;
+    if (type == GDT_Int16 && v <= -32767.0f) {
+      return Sample::Void;
+    }
+    if (std::isinf(v)) {
+      return hasNodata || hasUserNodata ? Sample::Void : Sample::Implausible;
+    }
+    // Folded into the read pass: an undeclared void marker (-FLT_MAX, 9999999)
+    // must not become a mountain in the store.
+    const double h = double(v) * scale + offset;
+    return std::abs(h) <= kMaxPlausibleHeight ? Sample::Valid : Sample::Implausible;
+  }
+
+  // The error for an implausible sample at (column, row) of this input.
+  std::string implausible(float v, std::int64_t column, std::int64_t row) const {
+    const double metres = double(v) * scale + offset;
+    char text[64];
+    if (scale == 1 && offset == 0) {
+      std::snprintf(text, sizeof text, "%.8g", metres);
+    } else {
+      std::snprintf(text, sizeof text, "%.8g (raw %.8g)", metres, double(v));
+    }
+    return std::filesystem::path(path).filename().string() + ": height " + text + " at column " +
+           std::to_string(column) + ", row " + std::to_string(row) + " is not a plausible height (|h| > " +
+           std::to_string(static_cast<int>(kMaxPlausibleHeight)) +
+           " m); declare it no-data (--nodata VALUE) or fix the input (" + path + ")";
   }
 };
 
@@ -127,7 +159,11 @@ struct DemSource::State {
       const float* src = scratch.data() + std::size_t(r) * iw;
       const std::size_t base = std::size_t(iy0 - y0 + r) * w + (ix0 - x0);
       for (int c = 0; c < iw; ++c) {
-        if (voids[base + c] != 0 && !in.isVoid(src[c])) {
+        const Input::Sample kind = in.classify(src[c]);
+        if (kind == Input::Sample::Implausible) {
+          return fail(in.implausible(src[c], ix0 - in.ox + c, iy0 - in.oy + r));
+        }
+        if (voids[base + c] != 0 && kind == Input::Sample::Valid) {
           raw[base + c] = src[c];
           voids[base + c] = 0;
         }
@@ -156,7 +192,12 @@ Result<void> DemSource::read(int x0, int y0, int w, int h, float* raw, std::uint
     }
     const std::size_t n = std::size_t(w) * h;
     for (std::size_t i = 0; i < n; ++i) {
-      voids[i] = only.isVoid(raw[i]) ? 1 : 0;
+      const Input::Sample kind = only.classify(raw[i]);
+      if (kind == Input::Sample::Implausible) {
+        return fail(
+            only.implausible(raw[i], x0 + std::int64_t(i % std::size_t(w)), y0 + std::int64_t(i / std::size_t(w))));
+      }
+      voids[i] = kind == Input::Sample::Void ? 1 : 0;
     }
     return {};
   }
@@ -176,6 +217,18 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
   GDALAllRegister();
   if (paths.empty()) {
     return fail("no input rasters given");
+  }
+  if (options.spacing != 0 && !(options.spacing > 1e-6 && options.spacing <= 1e6)) {
+    return fail("spacing " + std::to_string(options.spacing) + " is not a finite number in (1e-6, 1e6] metres");
+  }
+  if (options.heightScale && !(std::isfinite(*options.heightScale) && *options.heightScale != 0)) {
+    return fail("height scale " + std::to_string(*options.heightScale) + " is not a finite, non-zero number");
+  }
+  if (options.heightOffset && !std::isfinite(*options.heightOffset)) {
+    return fail("height offset " + std::to_string(*options.heightOffset) + " is not a finite number");
+  }
+  if (options.nodata && !std::isfinite(*options.nodata)) {
+    return fail("no-data value " + std::to_string(*options.nodata) + " is not a finite number (NaN is always a void)");
   }
   auto s = std::make_unique<State>();
   for (const auto& path : paths) {
@@ -215,8 +268,10 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
       return fail(path + ": geotransform is not north-up (pixel size " + std::to_string(in.gt[1]) + " x " +
                   std::to_string(in.gt[5]) + ")");
     }
-    s->mayHaveVoids =
-        s->mayHaveVoids || in.hasNodata || in.type == GDT_Int16 || in.type == GDT_Float32 || in.type == GDT_Float64;
+    in.hasUserNodata = options.nodata.has_value();
+    in.userNodata = static_cast<float>(options.nodata.value_or(0.0));
+    s->mayHaveVoids = s->mayHaveVoids || in.hasNodata || in.hasUserNodata || in.type == GDT_Int16 ||
+                      in.type == GDT_Float32 || in.type == GDT_Float64;
     s->inputs.push_back(std::move(in));
   }
 
@@ -297,6 +352,35 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
     }
   }
 
+  // Vertical scale, known before any sample is read (for the plausibility
+  // check): the user's, else the band's scale/offset and unit. A given --height-scale takes over the vertical mapping
+  // (its offset is
+  // --height-offset or 0); a given --height-offset replaces the band's alone.
+  terrain::Manifest& d = s->description;
+  if (options.heightScale) {
+    d.heightScale = *options.heightScale;
+    d.heightOffset = options.heightOffset.value_or(0.0);
+  } else {
+    const double factor = metreFactor(first.band->GetUnitType());
+    if (factor == 0.0) {
+      return fail(first.path + ": vertical unit '" + first.band->GetUnitType() +
+                  "' is not metres or feet; give --height-scale");
+    }
+    int ok = 0;
+    const double scale = first.band->GetScale(&ok);
+    d.heightScale = (ok != 0 && scale != 0 ? scale : 1.0) * factor;
+    const double offset = first.band->GetOffset(&ok);
+    d.heightOffset = options.heightOffset.value_or(ok != 0 ? offset * factor : 0.0);
+  }
+  if (!std::isfinite(d.heightScale) || d.heightScale == 0 || !std::isfinite(d.heightOffset)) {
+    return fail(first.path + ": vertical scale " + std::to_string(d.heightScale) + " and offset " +
+                std::to_string(d.heightOffset) + " are not finite (and a non-zero scale); give --height-scale");
+  }
+  for (Input& in : s->inputs) {
+    in.scale = d.heightScale;
+    in.offset = d.heightOffset;
+  }
+
   // Overlaps must agree wherever both inputs are valid.
   for (std::size_t i = 0; i < s->inputs.size(); ++i) {
     for (std::size_t j = i + 1; j < s->inputs.size(); ++j) {
@@ -347,7 +431,6 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
   s->width = mosaicW;
   s->height = mosaicH;
 
-  terrain::Manifest& d = s->description;
   d.width = mosaicW;
   d.height = mosaicH;
   for (const Input& in : s->inputs) {
@@ -360,25 +443,6 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
   case GDT_Int16: d.sampleType = terrain::SampleType::Int16; break;
   case GDT_UInt16: d.sampleType = terrain::SampleType::UInt16; break;
   default: d.sampleType = terrain::SampleType::Float32; break;
-  }
-
-  // Vertical scale: the user's, else the band's scale/offset and unit.
-  if (options.heightScale != 0) {
-    d.heightScale = options.heightScale;
-    d.heightOffset = options.heightOffset;
-  } else {
-    int ok = 0;
-    const double scale = first.band->GetScale(&ok);
-    d.heightScale = ok != 0 && scale != 0 ? scale : 1.0;
-    const double offset = first.band->GetOffset(&ok);
-    d.heightOffset = ok != 0 ? offset : 0.0;
-    const double factor = metreFactor(first.band->GetUnitType());
-    if (factor == 0.0) {
-      return fail(first.path + ": vertical unit '" + first.band->GetUnitType() +
-                  "' is not metres or feet; give --height-scale");
-    }
-    d.heightScale *= factor;
-    d.heightOffset *= factor;
   }
 
   if (referenced) {

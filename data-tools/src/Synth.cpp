@@ -43,7 +43,7 @@ constexpr int kMaxOctaves = 24;
 constexpr double kOriginX = 500000.0;
 constexpr double kOriginY = 5300000.0;
 constexpr int kEpsgUtm10N = 32610;
-constexpr int kMaxSize = 262145; // keeps the float noise coordinates precise
+constexpr int kMaxSize = kMaxSynthSize;
 
 // ---------------------------------------------------------------------------------------------
 // 4-lane vectors.

@@ -379,8 +379,12 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   if (T < 16 || T > 4096 || (T & (T - 1)) != 0) {
     return fail("tile size " + std::to_string(T) + " is not a power of two in [16, 4096]");
   }
-  if (options.voidRadius < 1) {
-    return fail("void radius must be at least 1 sample");
+  if (options.voidRadius < 1 || options.voidRadius > kMaxVoidRadius) {
+    return fail("void radius " + std::to_string(options.voidRadius) + " is not in [1, " +
+                std::to_string(kMaxVoidRadius) + "] samples");
+  }
+  if (options.threads < 1 || options.threads > kMaxThreads) {
+    return fail("threads " + std::to_string(options.threads) + " is not in [1, " + std::to_string(kMaxThreads) + "]");
   }
   // GDAL's block cache counts against the budget too.
   GDALSetCacheMax64(static_cast<GIntBig>(std::clamp<std::uint64_t>(options.memoryBytes / 16, 4 * kMiB, 64 * kMiB)));
@@ -398,7 +402,7 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
 
   // The largest blocks that fit the budget, counting what the process
   // already holds (measured, not guessed).
-  const int threads = std::max(1, options.threads);
+  const int threads = options.threads;
   PlanInputs plan;
   plan.margin = margin;
   plan.mosaic = inputs.size() > 1;

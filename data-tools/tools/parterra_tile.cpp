@@ -9,9 +9,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <unistd.h>
 
 namespace {
@@ -43,6 +47,73 @@ private:
   int last_ = -100;
 };
 
+// Checks on option values, run by CLI11 before conversion; CLI11 prefixes
+// the message with the option: "--spacing: expected a finite number in
+// (1e-06, 1e+06] metres, got nan".
+enum class Bound { Closed, Open };
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::optional<double> parseReal(const std::string& text) {
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  const double v = std::strtod(begin, &end);
+  if (end == begin || *end != 0) {
+    return std::nullopt;
+  }
+  return v;
+}
+
+// A finite number in [lo, hi] (or (lo, hi] with Bound::Open).
+CLI::Validator realIn(double lo, double hi, Bound low, const std::string& unit) {
+  const std::string range =
+      (low == Bound::Open ? "(" : "[") + number(lo) + ", " + number(hi) + "]" + (unit.empty() ? "" : " " + unit);
+  return {[=](std::string& text) -> std::string {
+            const auto v = parseReal(text);
+            const bool ok = v && std::isfinite(*v) && (low == Bound::Open ? *v > lo : *v >= lo) && *v <= hi;
+            return ok ? std::string() : "expected a finite number in " + range + ", got " + text;
+          },
+          "in " + range};
+}
+
+// A finite, non-zero number whose magnitude is in [lo, hi] (either sign).
+CLI::Validator magnitudeIn(double lo, double hi, const std::string& unit) {
+  const std::string range = "[" + number(lo) + ", " + number(hi) + "]" + (unit.empty() ? "" : " " + unit);
+  return {[=](std::string& text) -> std::string {
+            const auto v = parseReal(text);
+            const bool ok = v && std::isfinite(*v) && std::abs(*v) >= lo && std::abs(*v) <= hi;
+            return ok ? std::string() : "expected a finite number with magnitude in " + range + ", got " + text;
+          },
+          "|value| in " + range};
+}
+
+// Any finite number.
+CLI::Validator finite() {
+  return {[](std::string& text) -> std::string {
+            const auto v = parseReal(text);
+            return v && std::isfinite(*v) ? std::string() : "expected a finite number, got " + text;
+          },
+          "finite"};
+}
+
+// An integer in [lo, hi].
+CLI::Validator integerIn(long long lo, long long hi, const std::string& unit) {
+  const std::string range =
+      "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]" + (unit.empty() ? "" : " " + unit);
+  return {[=](std::string& text) -> std::string {
+            long long v = 0;
+            const char* end = text.data() + text.size();
+            const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+            const bool ok = ec == std::errc() && ptr == end && v >= lo && v <= hi;
+            return ok ? std::string() : "expected an integer in " + range + ", got " + text;
+          },
+          "in " + range};
+}
+
 int failWith(const std::string& message) {
   std::fprintf(stderr, "parterra-tile: error: %s\n", message.c_str());
   return 1;
@@ -54,6 +125,9 @@ int main(int argc, char** argv) {
   CLI::App app{"parterra-tile: turn DEM rasters (SRTM .hgt, GeoTIFF, 16-bit PNG, anything GDAL reads) into a "
                "quadtree LOD tile store, and inspect, verify and export stores."};
   app.require_subcommand(1);
+  app.failure_message([](const CLI::App* /*app*/, const CLI::Error& e) {
+    return std::string("parterra-tile: error: ") + e.what() + "\n";
+  });
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "No progress output");
 
@@ -65,16 +139,35 @@ int main(int argc, char** argv) {
   std::string codec = "zstd", memory = "1G";
   build->add_option("inputs", inputs, "Input rasters (adjacent tiles become one mosaic)")->required();
   build->add_option("-o,--output", output, "Store directory to write")->required();
-  build->add_option("--tile-size", options.tileSize, "Cells per tile side, a power of two")->capture_default_str();
+  build->add_option("--tile-size", options.tileSize, "Cells per tile side, a power of two")
+      ->check(integerIn(16, 4096, "cells"))
+      ->capture_default_str();
   build->add_option("--codec", codec, "Tile compression: zstd, lz4 or none")->capture_default_str();
   build->add_option("--memory", memory, "Peak memory budget, e.g. 512M, 2G")->capture_default_str();
-  build->add_option("--threads", options.threads, "Encoding threads")->capture_default_str();
-  build->add_option("--spacing", options.source.spacing,
-                    "Metres between samples, for unreferenced rasters (Puget Sound 1k: 160)");
-  build->add_option("--height-scale", options.source.heightScale,
-                    "Metres per raw unit (Puget Sound: 0.1); default from the raster");
-  build->add_option("--height-offset", options.source.heightOffset, "Metres added after --height-scale");
-  build->add_option("--void-radius", options.voidRadius, "Void-fill search radius, samples")->capture_default_str();
+  build->add_option("--threads", options.threads, "Encoding threads")
+      ->check(integerIn(1, datatools::kMaxThreads, ""))
+      ->capture_default_str();
+  build
+      ->add_option("--spacing", options.source.spacing,
+                   "Metres between samples, for unreferenced rasters (Puget Sound 1k: 160)")
+      ->check(realIn(1e-6, 1e6, Bound::Open, "metres"));
+  // Given or not, independently: a given value is never a "not given" marker.
+  double heightScale = 1, heightOffset = 0, nodata = 0;
+  auto* heightScaleOption =
+      build
+          ->add_option("--height-scale", heightScale, "Metres per raw unit (Puget Sound: 0.1); default from the raster")
+          ->check(magnitudeIn(1e-6, 1e3, "metres per unit"));
+  auto* heightOffsetOption =
+      build
+          ->add_option("--height-offset", heightOffset,
+                       "Metres added after scaling; default from the raster (0 with --height-scale)")
+          ->check(realIn(-datatools::kMaxPlausibleHeight, datatools::kMaxPlausibleHeight, Bound::Closed, "metres"));
+  auto* nodataOption =
+      build->add_option("--nodata", nodata, "Raw sample value that is a void, besides the raster's own no-data value")
+          ->check(finite());
+  build->add_option("--void-radius", options.voidRadius, "Void-fill search radius, samples")
+      ->check(integerIn(1, datatools::kMaxVoidRadius, "samples"))
+      ->capture_default_str();
   build->add_flag("--force", options.force, "Replace an existing store");
 
   // info
@@ -88,14 +181,18 @@ int main(int argc, char** argv) {
   auto* verify = app.add_subcommand("verify", "Check every tile's checksum and the store's invariants");
   verify->add_option("store", store, "Store directory")->required();
   int verifyThreads = 2;
-  verify->add_option("--threads", verifyThreads, "Reader threads")->capture_default_str();
+  verify->add_option("--threads", verifyThreads, "Reader threads")
+      ->check(integerIn(1, datatools::kMaxThreads, ""))
+      ->capture_default_str();
 
   // export
   auto* exportCmd = app.add_subcommand("export", "Write one level as a GeoTIFF");
   int level = -1;
   std::string exportPath;
   bool exportForce = false;
-  exportCmd->add_option("--level", level, "Level to export (0 = root; default: the leaf level)");
+  constexpr int kMaxLevel = 31; // beyond any store: the library checks the store's own levels
+  exportCmd->add_option("--level", level, "Level to export (0 = root; default: the leaf level)")
+      ->check(integerIn(0, kMaxLevel, ""));
   exportCmd->add_option("store", store, "Store directory")->required();
   exportCmd->add_option("output", exportPath, "GeoTIFF to write")->required();
   exportCmd->add_flag("--force", exportForce, "Replace an existing file");
@@ -105,21 +202,31 @@ int main(int argc, char** argv) {
   int maxSide = 2048;
   relief->add_option("store", store, "Store directory")->required();
   relief->add_option("output", exportPath, "PNG to write")->required();
-  relief->add_option("--level", level, "Level to draw (default: the finest with at most --max-side samples)");
-  relief->add_option("--max-side", maxSide, "Largest overview side, samples")->capture_default_str();
+  relief->add_option("--level", level, "Level to draw (default: the finest with at most --max-side samples)")
+      ->check(integerIn(0, kMaxLevel, ""));
+  relief->add_option("--max-side", maxSide, "Largest overview side, samples")
+      ->check(integerIn(16, 65536, "samples"))
+      ->capture_default_str();
 
   // synth
   auto* synth = app.add_subcommand("synth", "Write a procedural, realistic-looking DEM as an Int16 GeoTIFF");
   datatools::SynthOptions synthOptions;
   std::string synthPath;
-  synth->add_option("--size", synthOptions.size, "Samples per side (e.g. 4097, 16385, 32769)")->capture_default_str();
+  synth->add_option("--size", synthOptions.size, "Samples per side (e.g. 4097, 16385, 32769)")
+      ->check(integerIn(2, datatools::kMaxSynthSize, "samples"))
+      ->capture_default_str();
   synth->add_option("--seed", synthOptions.seed, "Random seed")->capture_default_str();
-  synth->add_option("--spacing", synthOptions.spacing, "Metres between samples")->capture_default_str();
+  synth->add_option("--spacing", synthOptions.spacing, "Metres between samples")
+      ->check(realIn(1e-6, 1e6, Bound::Open, "metres"))
+      ->capture_default_str();
   synth
       ->add_option("--refine", synthOptions.refine,
                    "Same landscape as a (size-1)/K+1 DEM, K times finer (pair with --spacing 30/K)")
+      ->check(integerIn(1, 64, ""))
       ->capture_default_str();
-  synth->add_option("--threads", synthOptions.threads, "Generator threads")->capture_default_str();
+  synth->add_option("--threads", synthOptions.threads, "Generator threads (more than 64 cannot help)")
+      ->check(integerIn(1, 64, ""))
+      ->capture_default_str();
   synth->add_option("output", synthPath, "GeoTIFF to write")->required();
 
   CLI11_PARSE(app, argc, argv);
@@ -127,6 +234,15 @@ int main(int argc, char** argv) {
   const datatools::Progress progress = [&](double f, const std::string& s) { progressLine(f, s); };
 
   if (*build) {
+    if (heightScaleOption->count() > 0) {
+      options.source.heightScale = heightScale;
+    }
+    if (heightOffsetOption->count() > 0) {
+      options.source.heightOffset = heightOffset;
+    }
+    if (nodataOption->count() > 0) {
+      options.source.nodata = nodata;
+    }
     auto parsedCodec = terrain::parseCodec(codec);
     if (!parsedCodec) {
       return failWith("--codec: " + parsedCodec.error());

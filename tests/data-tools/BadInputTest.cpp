@@ -7,7 +7,10 @@
 #include "TestSupport.h"
 
 #include <fstream>
+#include <iterator>
 #include <limits>
+#include <utility>
+#include <vector>
 
 using namespace parterra::test;
 
@@ -390,4 +393,130 @@ TEST(BadInput, IndexPointingOutsideTheGridIsRefused) {
   auto r = good->read({0, 5, 5});
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("index out of range"), std::string::npos) << r.error();
+}
+
+namespace {
+
+// A side x side Float32 ramp, 20 + 0.1 x metres, in UTM 10N (epsg 0: unreferenced).
+Raster ramp(int side) {
+  Raster r;
+  r.width = r.height = side;
+  for (int y = 0; y < side; ++y) {
+    for (int x = 0; x < side; ++x) {
+      r.values.push_back(20.0 + 0.1 * x);
+    }
+  }
+  r.geoTransform = {500000, 30, 0, 5300000, 0, -30};
+  return r;
+}
+
+std::string manifestText(const std::string& store) {
+  std::ifstream in(store + "/manifest.json");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+} // namespace
+
+TEST(BadInput, OutOfRangeOptionValuesAreRefusedBeforeAnyOutput) {
+  ScratchDir dir;
+  ASSERT_TRUE(writeRaster(dir / "flat.tif", ramp(64), GDT_Float32, 0));
+  const std::string build = buildCommand({dir / "flat.tif"}, dir / "out");
+  const std::string store = quote(dir / "nostore");
+  // {arguments, option named in the message}
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {build + " --spacing nan", "--spacing"},
+      {build + " --spacing inf", "--spacing"},
+      {build + " --spacing 0", "--spacing"},
+      {build + " --spacing 1e-300", "--spacing"},
+      {build + " --spacing -30", "--spacing"},
+      {build + " --spacing 30 --height-scale nan", "--height-scale"},
+      {build + " --spacing 30 --height-scale 0", "--height-scale"},
+      {build + " --spacing 30 --height-scale 1e300", "--height-scale"},
+      {build + " --spacing 30 --height-offset inf", "--height-offset"},
+      {build + " --spacing 30 --height-offset nan", "--height-offset"},
+      {build + " --spacing 30 --nodata nan", "--nodata"},
+      {build + " --spacing 30 --threads 0", "--threads"},
+      {build + " --spacing 30 --threads -1", "--threads"},
+      {build + " --spacing 30 --void-radius 2147483647", "--void-radius"},
+      {build + " --spacing 30 --void-radius 0", "--void-radius"},
+      {build + " --spacing 30 --tile-size 0", "--tile-size"},
+      {"export --level -1 " + store + " " + quote(dir / "level.tif"), "--level"},
+      {"relief --level -1 " + store + " " + quote(dir / "relief.png"), "--level"},
+      {"relief --max-side 0 " + store + " " + quote(dir / "relief.png"), "--max-side"},
+      {"verify --threads 0 " + store, "--threads"},
+      {"synth --size 0 " + quote(dir / "synth.tif"), "--size"},
+      {"synth --spacing nan " + quote(dir / "synth.tif"), "--spacing"},
+      {"synth --threads 0 " + quote(dir / "synth.tif"), "--threads"},
+      {"synth --refine 0 " + quote(dir / "synth.tif"), "--refine"},
+  };
+  for (const auto& [args, option] : cases) {
+    SCOPED_TRACE(args);
+    expectFailure(runTile(args), {option + ": expected"});
+    expectOnly(dir, {"flat.tif"});
+  }
+}
+
+TEST(BadInput, UndeclaredFloatMaxBlockIsRefusedUnlessGivenAsNoData) {
+  ScratchDir dir;
+  Raster r = ramp(200);
+  for (int y = 40; y < 50; ++y) {
+    for (int x = 12; x < 20; ++x) {
+      r.values[std::size_t(y) * 200 + x] = std::numeric_limits<float>::lowest(); // -FLT_MAX, no nodata tag
+    }
+  }
+  ASSERT_TRUE(writeRaster(dir / "block.tif", r, GDT_Float32, 32610));
+  const std::string cmd = buildCommand({dir / "block.tif"}, dir / "store");
+  expectFailure(runTile(cmd), {"block.tif", "-3.4028235e+38", "column 12, row 40", "--nodata"});
+  expectOnly(dir, {"block.tif"});
+
+  const auto out = runTile(cmd + " --nodata -3.4028235e38");
+  ASSERT_EQ(out.exitCode, 0) << out.output;
+  auto s = terrain::TileStore::open(dir / "store");
+  ASSERT_TRUE(s.ok()) << s.error();
+  EXPECT_EQ(s->manifest().filledVoids, 80u);
+  EXPECT_GE(s->manifest().levelStats.back().minHeight, 20.0f);
+  EXPECT_LE(s->manifest().levelStats.back().maxHeight, 20.0f + 0.1f * 199 + 1e-3f);
+}
+
+TEST(BadInput, InfiniteSamplesAreRefusedUnlessNoDataIsDeclared) {
+  ScratchDir dir;
+  Raster r = ramp(100);
+  r.values[30 * 100 + 7] = std::numeric_limits<double>::infinity();
+  ASSERT_TRUE(writeRaster(dir / "inf.tif", r, GDT_Float32, 32610));
+  const std::string cmd = buildCommand({dir / "inf.tif"}, dir / "store");
+  expectFailure(runTile(cmd), {"inf.tif", "inf", "column 7, row 30"});
+  expectOnly(dir, {"inf.tif"});
+
+  // With no-data declared, an infinity is a void like NaN, never a null in the manifest.
+  const auto out = runTile(cmd + " --nodata -9999");
+  ASSERT_EQ(out.exitCode, 0) << out.output;
+  EXPECT_EQ(manifestText(dir / "store").find("null"), std::string::npos);
+  auto s = terrain::TileStore::open(dir / "store");
+  ASSERT_TRUE(s.ok()) << s.error();
+  EXPECT_EQ(s->manifest().filledVoids, 1u);
+}
+
+TEST(BadInput, HeightsBeyondTwentyKilometresAfterScalingAreRefused) {
+  ScratchDir dir;
+  ASSERT_TRUE(writeRaster(dir / "ramp.tif", ramp(64), GDT_Float32, 32610));
+  expectFailure(runTile(buildCommand({dir / "ramp.tif"}, dir / "store") + " --height-scale 1000"),
+                {"ramp.tif", "not a plausible height"});
+  expectOnly(dir, {"ramp.tif"});
+}
+
+TEST(BadInput, HeightOffsetAppliesWithoutHeightScale) {
+  ScratchDir dir;
+  ASSERT_TRUE(writeRaster(dir / "ramp.tif", ramp(64), GDT_Float32, 32610));
+  const auto plain = runTile(buildCommand({dir / "ramp.tif"}, dir / "plain"));
+  ASSERT_EQ(plain.exitCode, 0) << plain.output;
+  const auto raised = runTile(buildCommand({dir / "ramp.tif"}, dir / "raised") + " --height-offset 5");
+  ASSERT_EQ(raised.exitCode, 0) << raised.output;
+  auto a = terrain::TileStore::open(dir / "plain");
+  auto b = terrain::TileStore::open(dir / "raised");
+  ASSERT_TRUE(a.ok()) << a.error();
+  ASSERT_TRUE(b.ok()) << b.error();
+  EXPECT_DOUBLE_EQ(b->manifest().heightOffset, a->manifest().heightOffset + 5);
+  EXPECT_DOUBLE_EQ(b->manifest().heightScale, a->manifest().heightScale);
+  EXPECT_NEAR(b->manifest().levelStats.back().minHeight, a->manifest().levelStats.back().minHeight + 5, 1e-3);
+  EXPECT_NEAR(b->manifest().levelStats.back().maxHeight, a->manifest().levelStats.back().maxHeight + 5, 1e-3);
 }

@@ -13,15 +13,21 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace datatools {
 
+// Heights beyond this many metres from sea level are no terrain on Earth: a
+// sample that far out and not declared no-data is refused as bad input.
+constexpr double kMaxPlausibleHeight = 20000.0;
+
 struct SourceOptions {
-  double spacing = 0;      // metres between samples; required for unreferenced rasters
-  double heightScale = 0;  // metres per raw unit; 0 = from the band's scale and unit type
-  double heightOffset = 0; // metres added after scaling (with heightScale)
+  double spacing = 0;                 // metres between samples, for unreferenced rasters only (0: not given)
+  std::optional<double> heightScale;  // metres per raw unit (finite, non-zero); default: the band's scale and unit
+  std::optional<double> heightOffset; // metres added after scaling (finite); default: the band's offset
+  std::optional<double> nodata;       // raw value that is a void, besides each input's own no-data value
 };
 
 class DemSource {
@@ -42,7 +48,10 @@ public:
 
   // Reads the window [x0, x0+w) x [y0, y0+h) (inside the raster) as raw
   // values into `raw` (w*h, row-major); `voids[i]` is set to 1 where no input
-  // holds a valid sample, else 0.
+  // holds a valid sample, else 0. NaN, the inputs' no-data values and
+  // SourceOptions::nodata are voids (infinities too where no-data is
+  // declared); any other sample whose height is not finite or is beyond
+  // kMaxPlausibleHeight is an error naming the input and the sample.
   terrain::Result<void> read(int x0, int y0, int w, int h, float* raw, std::uint8_t* voids) const;
 
 private:

@@ -12,6 +12,8 @@
 namespace datatools {
 
 // Options of the procedural DEM ("parterra-tile synth").
+constexpr int kMaxSynthSize = 262145; // samples per side; keeps the float noise coordinates precise
+
 struct SynthOptions {
   int size = 4097;        // samples per side (e.g. 2049, 4097, 8193, 16385, 32769)
   std::uint64_t seed = 1; // same seed and size -> same bytes

@@ -24,13 +24,16 @@
 
 namespace datatools {
 
+constexpr int kMaxVoidRadius = 65536; // samples; keeps window arithmetic far from overflow
+constexpr int kMaxThreads = 256;
+
 struct TilerOptions {
   int tileSize = 64;                           // cells per tile side, a power of two in [16, 4096]
   terrain::Codec codec = terrain::Codec::Zstd; // tile compression
   std::uint64_t memoryBytes = 1024ull << 20;   // peak memory budget of the whole process
-  int threads = 2;                             // tile-encoding threads
+  int threads = 2;                             // tile-encoding threads, in [1, kMaxThreads]
   bool force = false;                          // replace an existing store
-  int voidRadius = 256;                        // void-fill search radius, samples
+  int voidRadius = 256;                        // void-fill search radius, samples, in [1, kMaxVoidRadius]
   SourceOptions source;                        // spacing and height scale for unreferenced rasters
 };
 
