@@ -1,8 +1,13 @@
 // parterra-view: fly over a tile store in a window (GLFW), with a statistics
 // overlay. Keys: W/S forward/back, A/D sideways, Q/E down/up, arrows or
 // mouse drag to look, Shift faster; 1 wireframe, 2 LOD colours, 3 tile
-// bounds, F freeze the selection, P screenshot, Esc quit.
+// bounds, F freeze the selection, R what region-of-interest read-back and
+// C what the image codec (--codec) would do with this frame on a rank of a
+// parallel run, P screenshot, Esc quit.
 
+#include <parallel/Codec.h>
+#include <parallel/PixelRegion.h>
+#include <parallel/Roi.h>
 #include <terrain/CameraPath.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
@@ -27,6 +32,56 @@ int failWith(const std::string& message) {
 }
 
 void* lookup(const char* name) { return reinterpret_cast<void*>(glfwGetProcAddress(name)); }
+
+double msSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+// The overlay's ROI and codec lines for the frame just drawn (empty when
+// both are off): what a rank of a parallel run would read back and send.
+std::string previewLine(terrain::gl::TerrainRenderer& renderer, int width, int height, bool roi, bool codec,
+                        parallel::CodecId codecId) {
+  std::ostringstream out;
+  out.precision(1);
+  out << std::fixed;
+  const terrain::ScreenRect full{0, 0, width, height};
+  std::vector<terrain::ScreenRect> rects{full};
+  if (roi) {
+    const auto start = std::chrono::steady_clock::now();
+    parallel::BlockMask mask;
+    mask.cols = (width + parallel::roiBlock - 1) / parallel::roiBlock;
+    mask.rows = (height + parallel::roiBlock - 1) / parallel::roiBlock;
+    mask.occupied = renderer.occupancy(full, parallel::roiBlock);
+    rects = parallel::toPixels(parallel::splitRegions(mask, {}, mask.cols * mask.rows), full);
+    long long covered = 0;
+    for (const auto& r : rects) {
+      covered += r.area();
+    }
+    out << "\nROI: " << rects.size() << " rectangles, " << 100.0 * double(covered) / double(full.area())
+        << " % of the frame, " << msSince(start) << " ms";
+  }
+  if (codec) {
+    parallel::PartialImage partial{width, height, {}};
+    for (const auto& r : rects) {
+      terrain::Image im = renderer.readBack(r, true);
+      partial.regions.push_back({r, std::move(im.rgba), std::move(im.depth)});
+    }
+    double raw = 0;
+    for (const auto& r : partial.regions) {
+      raw += double(r.rgba.size() + r.depth.size() * sizeof(float));
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const auto bytes = parallel::toBytes(partial, {codecId, {0, 0, 0, 255}});
+    const double encodeMs = msSince(start);
+    const auto decodeStart = std::chrono::steady_clock::now();
+    const auto decoded = parallel::parsePartialImage(bytes);
+    const double decodeMs = msSince(decodeStart);
+    out << "\ncodec " << parallel::codecFor(codecId).name() << ": ratio "
+        << (bytes.empty() ? 0.0 : raw / double(bytes.size())) << ", code " << encodeMs << " ms, decode " << decodeMs
+        << " ms" << (decoded ? "" : " (does not decode!)");
+  }
+  return out.str();
+}
 
 // Text overlay: stb_easy_font quads drawn as triangles in pixel coordinates.
 class Overlay {
@@ -96,8 +151,17 @@ int main(int argc, char** argv) {
   app.add_option("--threshold", threshold, "Screen-space error threshold, pixels")->capture_default_str();
   app.add_option("--screenshot", screenshot, "Where P (and --frames) writes the frame")->capture_default_str();
   app.add_option("--frames", frames, "Quit after N frames, writing a screenshot (scripted runs, tests)");
-  app.add_option("--toggle", toggles, "Toggles to start with: any of wireframe,lod,bounds,freeze (comma-separated)");
+  app.add_option("--toggle", toggles,
+                 "Toggles to start with: any of wireframe,lod,bounds,freeze,roi,codec (comma-separated)");
+  std::string codecName = "lz4";
+  app.add_option("--codec", codecName, "Image codec the C overlay measures on the frame (as parterra-render --codec)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  const auto codec = parallel::codecByName(codecName);
+  if (!codec || codecName == "auto") {
+    return failWith("--codec: " +
+                    (codec ? std::string("auto picks per frame in parallel runs; name one codec") : codec.error()));
+  }
 
   auto store = terrain::TileStore::open(storePath);
   if (!store) {
@@ -133,6 +197,7 @@ int main(int argc, char** argv) {
 
   terrain::gl::RenderOptions options;
   options.selection.pixelThreshold = threshold;
+  bool showRoi = false, showCodec = false;
   std::istringstream t(toggles);
   for (std::string name; std::getline(t, name, ',');) {
     if (name == "wireframe") {
@@ -143,8 +208,12 @@ int main(int argc, char** argv) {
       options.tileBounds = true;
     } else if (name == "freeze") {
       options.freezeSelection = true;
+    } else if (name == "roi") {
+      showRoi = true;
+    } else if (name == "codec") {
+      showCodec = true;
     } else if (!name.empty()) {
-      return failWith("--toggle: unknown '" + name + "' (expected wireframe, lod, bounds, freeze)");
+      return failWith("--toggle: unknown '" + name + "' (expected wireframe, lod, bounds, freeze, roi, codec)");
     }
   }
   // Start where the Turn path starts.
@@ -181,6 +250,8 @@ int main(int argc, char** argv) {
     options.lodColours ^= pressed(GLFW_KEY_2);
     options.tileBounds ^= pressed(GLFW_KEY_3);
     options.freezeSelection ^= pressed(GLFW_KEY_F);
+    showRoi ^= pressed(GLFW_KEY_R);
+    showCodec ^= pressed(GLFW_KEY_C);
     const bool shot = pressed(GLFW_KEY_P);
     // Look: arrows, or drag with the left button.
     const double turn = 1.2 * dt;
@@ -213,6 +284,7 @@ int main(int argc, char** argv) {
     glfwGetFramebufferSize(window, &fbw, &fbh);
     const bool last_frame = frames > 0 && frame + 1 >= frames;
     const auto s = (*renderer)->render(camera, options, shot || last_frame ? &image : nullptr);
+    const std::string preview = previewLine(**renderer, width, height, showRoi, showCodec, *codec);
     (*renderer)->blitTo(0, fbw, fbh);
     std::ostringstream text;
     text.precision(1);
@@ -225,9 +297,13 @@ int main(int argc, char** argv) {
     }
     text << "\n[1] wireframe " << (options.wireframe ? "on" : "off") << "  [2] LOD colours "
          << (options.lodColours ? "on" : "off") << "  [3] bounds " << (options.tileBounds ? "on" : "off")
-         << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << "  [P] screenshot";
+         << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << "  [R] ROI " << (showRoi ? "on" : "off")
+         << "  [C] codec " << (showCodec ? "on" : "off") << "  [P] screenshot" << preview;
     overlay.draw(text.str(), fbw, fbh);
     glfwSwapBuffers(window);
+    if (last_frame && !preview.empty()) {
+      std::printf("%s\n", preview.substr(1).c_str()); // scripted runs see what the overlay showed
+    }
     if (shot || last_frame) {
       if (auto r = terrain::gl::writePng(image, screenshot); !r) {
         std::fprintf(stderr, "parterra-view: %s\n", r.error().c_str());

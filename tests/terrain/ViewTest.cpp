@@ -35,4 +35,25 @@ TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   EXPECT_GT(differing, 50u) << "the bottom half of the centre column should be terrain";
   const auto bad = runCommand(view + " " + quote(dir / "store") + " --toggle sparkles");
   EXPECT_NE(bad.exitCode, 0);
+  const auto badCodec = runCommand(view + " " + quote(dir / "store") + " --codec jpeg");
+  EXPECT_NE(badCodec.exitCode, 0);
+  EXPECT_NE(badCodec.output.find("--codec"), std::string::npos) << badCodec.output;
+
+  // The ROI and codec overlay: what a rank would read back and send. The
+  // Turn view has sky above the terrain, so ROI reads back less than the
+  // frame, and the frame codes to fewer bytes than raw.
+  const auto preview = runCommand("xvfb-run -a -s '-screen 0 800x600x24' " + view + " " + quote(dir / "store") +
+                                  " --width 400 --height 300 --frames 25 --toggle roi,codec --codec rle-swizzle "
+                                  "--screenshot " +
+                                  quote(dir / "preview.png"));
+  ASSERT_EQ(preview.exitCode, 0) << preview.output;
+  const auto roi = preview.output.find("ROI: ");
+  ASSERT_NE(roi, std::string::npos) << preview.output;
+  const double share = std::stod(preview.output.substr(preview.output.find(" rectangles, ", roi) + 13));
+  EXPECT_GT(share, 0.0) << preview.output;
+  EXPECT_LT(share, 100.0) << preview.output;
+  const auto codec = preview.output.find("codec rle-swizzle: ratio ");
+  ASSERT_NE(codec, std::string::npos) << preview.output;
+  EXPECT_GT(std::stod(preview.output.substr(codec + 25)), 1.0) << preview.output;
+  EXPECT_EQ(preview.output.find("does not decode"), std::string::npos) << preview.output;
 }
