@@ -158,8 +158,6 @@ std::vector<Input> pngInputs() {
   return inputs;
 }
 
-std::size_t rawBytes(const PixelRegion& r) { return r.rgba.size() + r.depth.size() * sizeof(float); }
-
 void encodeBenchmark(benchmark::State& state, const parallel::Codec* codec, const Input* in) {
   std::vector<std::byte> out;
   for (auto _ : state) {
@@ -167,8 +165,8 @@ void encodeBenchmark(benchmark::State& state, const parallel::Codec* codec, cons
     codec->encode(in->region, in->background, out);
     benchmark::DoNotOptimize(out.data());
   }
-  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(rawBytes(in->region)));
-  state.counters["ratio"] = double(rawBytes(in->region)) / double(std::max<std::size_t>(out.size(), 1));
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(parallel::rawBytes(in->region)));
+  state.counters["ratio"] = double(parallel::rawBytes(in->region)) / double(std::max<std::size_t>(out.size(), 1));
 }
 
 void decodeBenchmark(benchmark::State& state, const parallel::Codec* codec, const Input* in) {
@@ -183,8 +181,8 @@ void decodeBenchmark(benchmark::State& state, const parallel::Codec* codec, cons
     }
     benchmark::DoNotOptimize(r.rgba.data());
   }
-  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(rawBytes(in->region)));
-  state.counters["ratio"] = double(rawBytes(in->region)) / double(std::max<std::size_t>(payload.size(), 1));
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(parallel::rawBytes(in->region)));
+  state.counters["ratio"] = double(parallel::rawBytes(in->region)) / double(std::max<std::size_t>(payload.size(), 1));
 }
 
 } // namespace

@@ -293,7 +293,7 @@ std::vector<std::byte> TimedComm::encode(const Status& status, bool anyDepth, co
   std::int64_t raw =
       contributionHeaderBytes + std::int64_t(std::min(status.message.size(), maxStatusMessage)) + imageHeaderBytes;
   for (const PixelRegion& r : image.regions) {
-    raw += regionHeaderBytes + std::int64_t(r.rgba.size() + r.depth.size() * sizeof(float));
+    raw += regionHeaderBytes + std::int64_t(rawBytes(r));
   }
   trace_.messageBytesRaw += raw;
   trace_.messageBytesCoded += std::int64_t(bytes.size());

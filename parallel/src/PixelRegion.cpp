@@ -100,7 +100,7 @@ void detail::appendBytes(const PartialImage& image, std::vector<std::byte>& byte
   assert(checkPartialImage(image).ok() || (image.width == 0 && image.height == 0 && image.regions.empty()));
   std::size_t total = bytes.size() + std::size_t(detail::imageHeaderBytes);
   for (const PixelRegion& r : image.regions) {
-    total += std::size_t(detail::regionHeaderBytes) + r.rgba.size() + r.depth.size() * sizeof(float);
+    total += std::size_t(detail::regionHeaderBytes) + rawBytes(r);
   }
   bytes.reserve(total); // exact for `none`, and an upper bound of the others but on noise
   const Codec& codec = codecFor(encoding.codec);

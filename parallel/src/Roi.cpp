@@ -385,4 +385,19 @@ RoiBackoff& RoiTracker::backoffFor(const ScreenRect& window) {
   return match->backoff;
 }
 
+RegionsOfInterest regionsOfInterest(std::vector<std::uint8_t> occupied, const terrain::ScreenRect& window,
+                                    int viewportWidth, int viewportHeight, const RoiOptions& options) {
+  const auto blocks = [](int pixels) { return (pixels + roiBlock - 1) / roiBlock; };
+  BlockMask mask;
+  mask.cols = blocks(window.x1 - window.x0);
+  mask.rows = blocks(window.y1 - window.y0);
+  mask.occupied = std::move(occupied);
+  RegionsOfInterest roi;
+  roi.rects = toPixels(splitRegions(mask, options, blocks(viewportWidth) * blocks(viewportHeight)), window);
+  for (const terrain::ScreenRect& r : roi.rects) {
+    roi.pixels += r.area();
+  }
+  return roi;
+}
+
 } // namespace parallel

@@ -48,16 +48,10 @@ std::string previewLine(terrain::gl::TerrainRenderer& renderer, int width, int h
   std::vector<terrain::ScreenRect> rects{full};
   if (roi) {
     const auto start = std::chrono::steady_clock::now();
-    parallel::BlockMask mask;
-    mask.cols = (width + parallel::roiBlock - 1) / parallel::roiBlock;
-    mask.rows = (height + parallel::roiBlock - 1) / parallel::roiBlock;
-    mask.occupied = renderer.occupancy(full, parallel::roiBlock);
-    rects = parallel::toPixels(parallel::splitRegions(mask, {}, mask.cols * mask.rows), full);
-    long long covered = 0;
-    for (const auto& r : rects) {
-      covered += r.area();
-    }
-    out << "\nROI: " << rects.size() << " rectangles, " << 100.0 * double(covered) / double(full.area())
+    parallel::RegionsOfInterest found =
+        parallel::regionsOfInterest(renderer.occupancy(full, parallel::roiBlock), full, width, height);
+    rects = std::move(found.rects);
+    out << "\nROI: " << rects.size() << " rectangles, " << 100.0 * double(found.pixels) / double(full.area())
         << " % of the frame, " << msSince(start) << " ms";
   }
   if (codec) {
@@ -68,7 +62,7 @@ std::string previewLine(terrain::gl::TerrainRenderer& renderer, int width, int h
     }
     double raw = 0;
     for (const auto& r : partial.regions) {
-      raw += double(r.rgba.size() + r.depth.size() * sizeof(float));
+      raw += double(parallel::rawBytes(r));
     }
     const auto start = std::chrono::steady_clock::now();
     const auto bytes = parallel::toBytes(partial, {codecId, {0, 0, 0, 255}});

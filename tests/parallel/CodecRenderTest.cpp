@@ -165,7 +165,7 @@ TEST_P(CodecRenderTest, RoundTripsRealFrames) {
     ASSERT_TRUE(back.depth.empty() ||
                 std::memcmp(back.depth.data(), region->depth.data(), back.depth.size() * sizeof(float)) == 0)
         << name << ": depth is always lossless";
-    const double raw = double(region->rgba.size() + region->depth.size() * sizeof(float));
+    const double raw = double(parallel::rawBytes(*region));
     report << " " << name << " " << std::fixed << std::setprecision(2) << raw / double(payload.size()) << ":1";
     if (codec.lossless()) {
       EXPECT_EQ(back.rgba, region->rgba) << name;

@@ -45,6 +45,11 @@ struct PixelRegion {
   bool hasDepth() const { return !depth.empty(); }
 };
 
+// Bytes of a region's pixels uncoded: colour, and depth when it has depth.
+inline std::size_t rawBytes(const PixelRegion& region) {
+  return region.rgba.size() + region.depth.size() * sizeof(float);
+}
+
 struct PartialImage {
   int width = 0;
   int height = 0;

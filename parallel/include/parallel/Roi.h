@@ -97,6 +97,17 @@ std::vector<BlockRect> splitRegions(const BlockMask& mask, const RoiOptions& opt
 // (window.x0, window.y0), clipped to the window.
 std::vector<terrain::ScreenRect> toPixels(const std::vector<BlockRect>& regions, const terrain::ScreenRect& window);
 
+// The whole detection on the CPU: the ROI of `window` (of a viewport of
+// viewportWidth x viewportHeight pixels) from its block flags as
+// TerrainRenderer::occupancy gives them, as pixel rectangles, and the
+// pixels they cover.
+struct RegionsOfInterest {
+  std::vector<terrain::ScreenRect> rects;
+  long long pixels = 0;
+};
+RegionsOfInterest regionsOfInterest(std::vector<std::uint8_t> occupied, const terrain::ScreenRect& window,
+                                    int viewportWidth, int viewportHeight, const RoiOptions& options = {});
+
 // When to run detection (thesis ch. 5.2): always, until a detection fails
 // (its ROIs cover >= failShare of the window); then the next 1 frame reads
 // the whole window; after a second consecutive failure 3 frames, then 7,

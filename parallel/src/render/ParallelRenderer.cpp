@@ -223,6 +223,10 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   return p;
 }
 
+bool ParallelRenderer::measuringCompositor(std::uint8_t compositor) const {
+  return fixed_ < 0 && estimates_[compositor].samples == 0;
+}
+
 bool ParallelRenderer::eligible(CodecId codec) const { return config_.lossy || codecFor(codec).lossless(); }
 
 double ParallelRenderer::codecCost(CodecId codec) const {
@@ -298,7 +302,7 @@ ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t codec, c
     const int h = r.rect.y1 - r.rect.y0;
     const int y0 = r.rect.y0 + h * 3 / 8;
     PixelRegion band = detail::clip(r, {r.rect.x0, y0, r.rect.x1, std::max(y0 + 1, r.rect.y0 + h * 5 / 8)});
-    report.rawBytes += double(band.rgba.size() + band.depth.size() * sizeof(float));
+    report.rawBytes += double(rawBytes(band));
     sample.regions.push_back(std::move(band));
   }
   const double start = detail::threadCpuMs();
@@ -341,8 +345,7 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   }
   h.compositor = std::uint8_t(pick);
   // While the compositor is being measured the codec stays the model's pick.
-  const bool exploring = fixed_ < 0 && estimates_[std::size_t(pick)].samples == 0;
-  h.codec = fixedCodec_ >= 0 ? CodecId(fixedCodec_) : autoCodec(frame, exploring);
+  h.codec = fixedCodec_ >= 0 ? CodecId(fixedCodec_) : autoCodec(frame, measuringCompositor(h.compositor));
   if (fixedCodec_ < 0) {
     // First every codec not yet measured, at once; then the next one in turn.
     for (int c = 0; c < codecCount; ++c) {
@@ -535,21 +538,12 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       RoiBackoff& backoff = roiTracker_.backoffFor(window);
       if (backoff.detect()) {
         StageTimer roi(trace, "roi");
-        BlockMask mask;
-        mask.cols = (window.x1 - window.x0 + roiBlock - 1) / roiBlock;
-        mask.rows = (window.y1 - window.y0 + roiBlock - 1) / roiBlock;
-        mask.occupied = renderer_.occupancy(window, roiBlock);
-        const int viewportBlocks =
-            ((camera.width + roiBlock - 1) / roiBlock) * ((camera.height + roiBlock - 1) / roiBlock);
-        std::vector<terrain::ScreenRect> found = toPixels(splitRegions(mask, roiOptions_, viewportBlocks), window);
-        long long covered = 0;
-        for (const terrain::ScreenRect& r : found) {
-          covered += r.area();
-        }
-        const bool failed = double(covered) >= roiOptions_.failShare * double(window.area());
+        RegionsOfInterest found =
+            regionsOfInterest(renderer_.occupancy(window, roiBlock), window, camera.width, camera.height, roiOptions_);
+        const bool failed = double(found.pixels) >= roiOptions_.failShare * double(window.area());
         backoff.report(failed);
         if (!failed) {
-          rects = std::move(found);
+          rects = std::move(found.rects);
         }
         stats.roiRegions = int(rects.size());
         stats.roiMs = roi.end();
@@ -687,15 +681,15 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     ++e.samples;
   }
   const double cost = std::max(0.0, replayed->frameMs - drawn);
+  auto measured = [&](Estimate& e) {
+    e.ms = e.samples == 0 ? cost : 0.5 * e.ms + 0.5 * cost;
+    ++e.samples;
+  };
   // A frame that measured a compositor for the first time says nothing about its codec.
-  const bool compositorExplored = fixed_ < 0 && estimates_[h.compositor].samples == 0;
-  for (Estimate* e : {&estimates_[h.compositor], &codecMeasured_[std::size_t(h.codec)]}) {
-    if (e == &codecMeasured_[std::size_t(h.codec)] && compositorExplored) {
-      continue;
-    }
-    e->ms = e->samples == 0 ? cost : 0.5 * e->ms + 0.5 * cost;
-    ++e->samples;
+  if (!measuringCompositor(h.compositor)) {
+    measured(codecMeasured_[std::size_t(h.codec)]);
   }
+  measured(estimates_[h.compositor]);
   stats.virtualFrameMs = out.virtualFrameMs;
   out.image = std::move(*image);
   out.ranks.push_back(stats);

@@ -211,14 +211,18 @@ Result<void> TerrainRenderer::init() {
   g.BindRenderbuffer(GL_RENDERBUFFER, colour_);
   g.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width_, height_);
   g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_);
+  // Textures read texel by texel (no filtering, no depth comparison).
+  auto texture = [&](std::uint32_t& id, GLenum format, int w, int h) {
+    g.GenTextures(1, &id);
+    g.BindTexture(GL_TEXTURE_2D, id);
+    g.TexStorage2D(GL_TEXTURE_2D, 1, format, w, h);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+    g.BindTexture(GL_TEXTURE_2D, 0);
+  };
   // Depth is a texture so that the occupancy pass can read it.
-  g.GenTextures(1, &depth_);
-  g.BindTexture(GL_TEXTURE_2D, depth_);
-  g.TexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, width_, height_);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_NONE);
-  g.BindTexture(GL_TEXTURE_2D, 0);
+  texture(depth_, GL_DEPTH_COMPONENT32F, width_, height_);
   g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, depth_, 0);
   if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
     return fail("OpenGL: the " + std::to_string(width_) + "x" + std::to_string(height_) +
@@ -228,12 +232,7 @@ Result<void> TerrainRenderer::init() {
   // by the second pass) and one per block, each at most the viewport's count.
   const int cellCols = (width_ + kCell - 1) / kCell, cellRows = (height_ + kCell - 1) / kCell;
   const int blockCols = (width_ + kMinBlock - 1) / kMinBlock, blockRows = (height_ + kMinBlock - 1) / kMinBlock;
-  g.GenTextures(1, &cells_);
-  g.BindTexture(GL_TEXTURE_2D, cells_);
-  g.TexStorage2D(GL_TEXTURE_2D, 1, GL_R8, cellCols, cellRows);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  g.BindTexture(GL_TEXTURE_2D, 0);
+  texture(cells_, GL_R8, cellCols, cellRows);
   g.GenFramebuffers(1, &cellFbo_);
   g.BindFramebuffer(GL_FRAMEBUFFER, cellFbo_);
   g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, cells_, 0);

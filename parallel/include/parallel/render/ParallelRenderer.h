@@ -141,6 +141,8 @@ private:
   std::vector<Estimate> estimates_;
   int planned_ = 0;                   // the link model's first choice
   bool eligible(CodecId codec) const; // auto may pick it
+  // auto compositing measures this compositor for the first time (its frame says nothing about the codec).
+  bool measuringCompositor(std::uint8_t compositor) const;
   // Of `order`: the first never measured, else the lowest measured time,
   // or every 16 frames the one measured longest ago; marks it used in `frame`.
   static int chooseMeasured(const std::vector<int>& order, std::vector<Estimate>& estimates, int frame);
