@@ -39,6 +39,7 @@ pkg_check_modules(GEOLIB REQUIRED IMPORTED_TARGET geographiclib)
 add_subdirectory(terrain)
 add_subdirectory(data-tools)
 find_package(MPI COMPONENTS CXX REQUIRED)
+add_subdirectory(loadbalance)
 add_subdirectory(parallel)
 add_subdirectory(bench)
 

@@ -109,3 +109,9 @@ foreach(ranks 2 3 5)
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
     TIMEOUT 300 PROCESSORS 2 SKIP_RETURN_CODE 77)
 endforeach()
+
+# loadbalance/: the balancers on the simulator.
+add_executable(loadbalance_tests loadbalance/BalancerTest.cpp)
+parterra_target(loadbalance_tests)
+target_link_libraries(loadbalance_tests PRIVATE loadbalance GTest::gtest_main)
+gtest_discover_tests(loadbalance_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

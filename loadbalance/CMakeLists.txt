@@ -1,0 +1,13 @@
+# loadbalance: the balancing strategies (pure: no MPI, no GL), one per file.
+add_library(loadbalance
+  src/Balancers.cpp
+  src/CacheAwareBalancer.cpp
+  src/LodAwareBalancer.cpp
+  src/Simulator.cpp
+  src/Splits.cpp
+  src/StaticBalancer.cpp
+  src/TimeBasedBalancer.cpp)
+add_library(parterra::loadbalance ALIAS loadbalance)
+parterra_target(loadbalance)
+target_include_directories(loadbalance PUBLIC include)
+target_link_libraries(loadbalance PUBLIC terrain)

@@ -1,0 +1,107 @@
+#pragma once
+// Balancer: where to split the next frame's work between N ranks (thesis
+// ch. 4.7). Pure code: no MPI, no GL, no store; rank 0 of a run owns one
+// balancer and calls it from one thread, once per frame.
+//
+// Both decompositions are one problem on an axis of whole units:
+//  - sort-first: the axis is the viewport's columns (0 .. width); a tile
+//    covers the columns of its screen rectangle, and every rank whose strip
+//    meets them draws it (its triangles spread evenly over them, so each
+//    strip pays its part; a fetch is paid whole by every rank that needs it);
+//  - sort-last: the axis is the rendering set in its Z order, one unit per
+//    tile (0 .. tiles); a rank's range holds whole tiles.
+// A balancer returns N + 1 bounds rising from 0 to the axis length, every
+// part at least `minShare` of an equal share wide (when the axis has room
+// for it), so no rank is ever left without work.
+//
+// Strategies, one file each, picked by name (makeBalancer):
+//   static       equal parts: what the run did before balancing
+//   time-based   Equalizer's load equalizer: last frame's per-rank times, damped
+//   lod-aware    equal triangles in the current frame's rendering set
+//   cache-aware  per rank: draw cost at its measured speed, plus the fetch
+//                cost of each tile it does not hold
+
+#include <terrain/Result.h>
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace loadbalance {
+
+// One tile of the frame's rendering set, in the set's Z order.
+struct Tile {
+  std::uint64_t key = 0;  // the tile's key (terrain::TileKey::code())
+  double triangles = 0;   // what drawing it costs
+  int begin = 0, end = 0; // the units it covers: [begin, end) (sort-last: i, i + 1)
+  double bytes = 0;       // stored bytes: what fetching it reads
+};
+
+// What one rank measured in the last frame.
+struct RankReport {
+  double renderMs = 0;      // every stage its share drives: select .. read-back, fetch waits included
+  double fetchMs = 0;       // of which waiting for tiles to arrive
+  double drawMs = 0;        // of which uploading and drawing: what its triangles cost
+  double triangles = 0;     // drawn
+  double bytesLoaded = 0;   // read from the store
+  double capacityTiles = 0; // tiles its RAM pool holds (0: unlimited); a part of more is fetched again each frame
+  double slowdown = 1;      // the emulated factor the run gave this rank (1: none); not read by balancers
+  std::vector<std::uint64_t> resident; // keys of the tiles it holds (GPU or RAM), sorted; only cache-aware reads them
+};
+
+// The store as a rank sees it: what fetching costs.
+struct FetchModel {
+  double latencyMs = 0.1;    // per device read
+  double bytesPerMs = 500e3; // device bandwidth
+  double tilesPerRead = 8;   // tiles one read brings on average (runs of Z-order neighbours)
+  double ms(double bytes) const { return latencyMs / tilesPerRead + bytes / bytesPerMs; }
+};
+
+struct Frame {
+  int length = 0;                // axis units: columns (sort-first) or tiles (sort-last)
+  std::vector<Tile> tiles;       // the rendering set
+  std::vector<int> bounds;       // the last frame's N + 1 bounds in this frame's units (empty: none yet)
+  std::vector<RankReport> ranks; // the last frame's reports, one per rank (empty: none yet)
+  FetchModel fetch;
+};
+
+struct BalancerOptions {
+  double damping = 0.5;  // time-based, and cache-aware's speed estimates: 0 follows the last frame, 1 never moves
+  double minShare = 0.1; // every part at least this fraction of an equal share
+};
+
+class Balancer {
+public:
+  virtual ~Balancer() = default;
+  virtual std::string_view name() const = 0;
+  // N + 1 bounds for `ranks` parts of `frame`'s axis (ranks >= 1).
+  virtual std::vector<int> split(const Frame& frame, int ranks) = 0;
+};
+
+// Every strategy's name, in the order above.
+std::span<const std::string_view> balancerNames();
+// The strategy called `name`; an unknown name is an error listing the valid ones.
+terrain::Result<std::unique_ptr<Balancer>> makeBalancer(std::string_view name, BalancerOptions options = {});
+
+// Helpers the strategies share (Splits.cpp).
+// Equal parts of [0, length].
+std::vector<int> equalBounds(int length, int ranks);
+// Bounds that cut `cumulative` (length + 1 non-decreasing values: the cost
+// of units [0, u)) into parts of equal cost, rounded to the nearest unit.
+std::vector<int> equalCostBounds(const std::vector<double>& cumulative, int ranks);
+// The cost of each unit of the axis when each tile's triangles are spread
+// evenly over the units it covers; returned as the running sum (length + 1).
+std::vector<double> cumulativeTriangles(const Frame& frame);
+// The narrowest part: minShare of an equal share, floored, at least 1 unit
+// (0 when the axis has fewer units than ranks).
+int minimumUnits(int length, int ranks, double minShare);
+// `bounds` made valid: 0 first, length last, non-decreasing, every part at
+// least minimumUnits wide.
+std::vector<int> withMinimumShare(std::vector<int> bounds, int length, double minShare);
+// Largest over the mean of `values` (1 when all are 0): the imbalance of per-rank times.
+double imbalance(const std::vector<double>& values);
+
+} // namespace loadbalance

@@ -1,0 +1,93 @@
+#include <loadbalance/Balancer.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace loadbalance {
+
+std::vector<int> equalBounds(int length, int ranks) {
+  std::vector<int> bounds(std::size_t(ranks) + 1);
+  for (int k = 0; k <= ranks; ++k) {
+    bounds[std::size_t(k)] = int((long long)k * length / ranks);
+  }
+  return bounds;
+}
+
+std::vector<int> equalCostBounds(const std::vector<double>& cumulative, int ranks) {
+  const int length = int(cumulative.size()) - 1;
+  const double total = cumulative.back();
+  if (!(total > 0)) {
+    return equalBounds(length, ranks);
+  }
+  std::vector<int> bounds{0};
+  int u = 0;
+  for (int k = 1; k < ranks; ++k) {
+    const double target = total * k / ranks;
+    while (u < length && cumulative[std::size_t(u) + 1] < target) {
+      ++u;
+    }
+    // The cut lies in unit u: take the nearer of its two edges.
+    const int cut =
+        u < length && target - cumulative[std::size_t(u)] > cumulative[std::size_t(u) + 1] - target ? u + 1 : u;
+    bounds.push_back(std::max(cut, bounds.back()));
+  }
+  bounds.push_back(length);
+  return bounds;
+}
+
+std::vector<double> cumulativeTriangles(const Frame& frame) {
+  const int length = std::max(frame.length, 0);
+  // A difference array of each tile's triangles per unit: O(tiles + units).
+  std::vector<double> step(std::size_t(length) + 1, 0.0);
+  for (const Tile& t : frame.tiles) {
+    const int b = std::clamp(t.begin, 0, length), e = std::clamp(t.end, 0, length);
+    if (e > b && t.triangles > 0) {
+      const double perUnit = t.triangles / (e - b);
+      step[std::size_t(b)] += perUnit;
+      step[std::size_t(e)] -= perUnit;
+    }
+  }
+  std::vector<double> cumulative(std::size_t(length) + 1, 0.0);
+  double density = 0;
+  for (int u = 0; u < length; ++u) {
+    density = std::max(0.0, density + step[std::size_t(u)]); // rounding never makes a unit negative
+    cumulative[std::size_t(u) + 1] = cumulative[std::size_t(u)] + density;
+  }
+  return cumulative;
+}
+
+int minimumUnits(int length, int ranks, double minShare) {
+  if (ranks < 1 || length < ranks) {
+    return 0;
+  }
+  return std::max(1, int(std::floor(std::clamp(minShare, 0.0, 1.0) * length / ranks)));
+}
+
+std::vector<int> withMinimumShare(std::vector<int> bounds, int length, double minShare) {
+  const int ranks = int(bounds.size()) - 1;
+  if (ranks < 1) {
+    return equalBounds(std::max(length, 0), 1);
+  }
+  length = std::max(length, 0);
+  const int least = minimumUnits(length, ranks, minShare);
+  bounds.front() = 0;
+  bounds.back() = length;
+  for (int k = 1; k < ranks; ++k) {
+    bounds[std::size_t(k)] = std::clamp(bounds[std::size_t(k)], bounds[std::size_t(k) - 1] + least, length);
+  }
+  for (int k = ranks - 1; k >= 1; --k) {
+    bounds[std::size_t(k)] = std::min(bounds[std::size_t(k)], bounds[std::size_t(k) + 1] - least);
+  }
+  return bounds;
+}
+
+double imbalance(const std::vector<double>& values) {
+  double sum = 0, most = 0;
+  for (const double v : values) {
+    sum += v;
+    most = std::max(most, v);
+  }
+  return sum > 0 ? most / (sum / double(values.size())) : 1.0;
+}
+
+} // namespace loadbalance

@@ -1,0 +1,266 @@
+// The balancers on the simulator: valid splits always, each strategy's
+// defining property, convergence without oscillation.
+
+#include <loadbalance/Balancer.h>
+#include <loadbalance/Simulator.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+namespace {
+
+using loadbalance::Balancer;
+using loadbalance::Frame;
+using loadbalance::makeBalancer;
+using loadbalance::SimulatedCluster;
+using loadbalance::SimulatedStep;
+using loadbalance::Simulator;
+using loadbalance::Tile;
+
+std::unique_ptr<Balancer> make(std::string_view name) {
+  auto b = makeBalancer(name);
+  EXPECT_TRUE(b.ok()) << name;
+  return std::move(*b);
+}
+
+SimulatedCluster cluster(std::vector<double> slowdown, std::size_t cacheTiles = 0) {
+  SimulatedCluster c;
+  c.slowdown = std::move(slowdown);
+  c.cacheTiles = cacheTiles;
+  c.fetch = {8.0, 140e3, 16}; // the HDD model: 8 ms per read, 140 MB/s, 16 tiles a read
+  return c;
+}
+
+double triangles(const std::vector<Tile>& tiles, int a, int b) {
+  double sum = 0;
+  for (const Tile& t : tiles) {
+    const int lo = std::max(t.begin, a), hi = std::min(t.end, b);
+    sum += hi > lo ? t.triangles * (hi - lo) / (t.end - t.begin) : 0.0;
+  }
+  return sum;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+class EveryBalancer : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryBalancer, SplitsAreValidWithNoEmptyShareAtEveryRankCount) {
+  for (const int n : {1, 2, 3, 5, 6, 7}) {
+    auto balancer = make(GetParam());
+    std::vector<double> slowdown(std::size_t(n), 1.0);
+    slowdown.back() = 3.0; // one slow rank pulls hard on the shares
+    Simulator sim(cluster(slowdown, 300));
+    for (int f = 0; f < 30; ++f) {
+      const bool strips = f % 2 == 1;
+      const int length = strips ? 1280 : 400 + 37 * f;
+      const auto tiles = strips ? loadbalance::syntheticStrips(std::uint64_t(f) * 50, 600, 1280, std::uint32_t(f))
+                                : loadbalance::syntheticSet(std::uint64_t(f) * 50, length, std::uint32_t(f));
+      const SimulatedStep s = sim.step(*balancer, tiles, length);
+      ASSERT_EQ(s.bounds.size(), std::size_t(n) + 1);
+      EXPECT_EQ(s.bounds.front(), 0);
+      EXPECT_EQ(s.bounds.back(), length);
+      for (int k = 0; k < n; ++k) {
+        EXPECT_GE(s.bounds[std::size_t(k) + 1] - s.bounds[std::size_t(k)], loadbalance::minimumUnits(length, n, 0.1))
+            << GetParam() << " rank " << k << " of " << n << ", frame " << f;
+        EXPECT_GT(s.bounds[std::size_t(k) + 1], s.bounds[std::size_t(k)]);
+      }
+    }
+  }
+}
+
+TEST_P(EveryBalancer, FewerUnitsThanRanksStillPartitionTheAxis) {
+  auto balancer = make(GetParam());
+  Simulator sim(cluster({1, 1, 1, 1, 1}));
+  for (const int length : {0, 1, 3}) {
+    const SimulatedStep s = sim.step(*balancer, loadbalance::syntheticSet(0, length, 1), length);
+    ASSERT_EQ(s.bounds.size(), 6u);
+    EXPECT_EQ(s.bounds.front(), 0);
+    EXPECT_EQ(s.bounds.back(), length);
+    EXPECT_TRUE(std::is_sorted(s.bounds.begin(), s.bounds.end()));
+  }
+}
+
+TEST_P(EveryBalancer, IgnoresNonFiniteAndNegativeReports) {
+  auto balancer = make(GetParam());
+  Frame frame;
+  frame.length = 100;
+  frame.tiles = loadbalance::syntheticSet(0, 100, 3);
+  frame.bounds = {0, 50, 100};
+  frame.ranks.resize(2);
+  frame.ranks[0].renderMs = std::nan("");
+  frame.ranks[0].drawMs = -5;
+  frame.ranks[1].renderMs = -1;
+  frame.ranks[1].drawMs = std::numeric_limits<double>::infinity();
+  frame.ranks[1].triangles = 10;
+  const std::vector<int> b = balancer->split(frame, 2);
+  ASSERT_EQ(b.size(), 3u);
+  EXPECT_EQ(b[0], 0);
+  EXPECT_EQ(b[2], 100);
+  EXPECT_GE(b[1], 5);
+  EXPECT_LE(b[1], 95);
+}
+
+INSTANTIATE_TEST_SUITE_P(Balancers, EveryBalancer,
+                         ::testing::Values("static", "time-based", "lod-aware", "cache-aware"));
+
+TEST(Balancers, UnknownNameIsAnErrorListingTheValidOnes) {
+  auto b = makeBalancer("equalizer");
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.error().find("equalizer"), std::string::npos);
+  for (const std::string_view name : loadbalance::balancerNames()) {
+    EXPECT_NE(b.error().find(std::string(name)), std::string::npos) << name;
+  }
+}
+
+TEST(StaticBalancer, GivesEqualPartsWhateverTheLoad) {
+  auto balancer = make("static");
+  Simulator sim(cluster({1, 4, 1}));
+  for (int f = 0; f < 5; ++f) {
+    const SimulatedStep s = sim.step(*balancer, loadbalance::syntheticSet(0, 300, 7), 300);
+    EXPECT_EQ(s.bounds, (std::vector<int>{0, 100, 200, 300}));
+  }
+}
+
+TEST(LodAwareBalancer, GivesEqualTrianglesWithinOneTileAndNoLag) {
+  auto balancer = make("lod-aware");
+  for (const int n : {2, 3, 6}) {
+    const auto tiles = loadbalance::syntheticSet(0, 500, 11);
+    Frame frame;
+    frame.length = 500;
+    frame.tiles = tiles;
+    const std::vector<int> b = balancer->split(frame, n);
+    const double total = triangles(tiles, 0, 500);
+    const double largest = std::max_element(tiles.begin(), tiles.end(), [](const Tile& x, const Tile& y) {
+                             return x.triangles < y.triangles;
+                           })->triangles;
+    for (int k = 0; k < n; ++k) {
+      EXPECT_NEAR(triangles(tiles, b[std::size_t(k)], b[std::size_t(k) + 1]), total / n, largest) << n;
+    }
+    // No history: last frame's bounds and times change nothing.
+    frame.bounds = loadbalance::equalBounds(500, n);
+    frame.ranks.assign(std::size_t(n), loadbalance::RankReport{});
+    frame.ranks[0].renderMs = 1000;
+    EXPECT_EQ(balancer->split(frame, n), b);
+  }
+}
+
+TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
+  auto balancer = make("lod-aware");
+  const auto tiles = loadbalance::syntheticStrips(0, 800, 1280, 5);
+  Frame frame;
+  frame.length = 1280;
+  frame.tiles = tiles;
+  const std::vector<int> b = balancer->split(frame, 4);
+  const double total = triangles(tiles, 0, 1280);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(triangles(tiles, b[std::size_t(k)], b[std::size_t(k) + 1]) / (total / 4), 1.0, 0.02);
+  }
+}
+
+TEST(TimeBasedBalancer, MovesHalfWayWithTheDefaultDamping) {
+  auto balancer = make("time-based");
+  Frame frame;
+  frame.length = 1000;
+  frame.bounds = {0, 500, 1000};
+  frame.ranks.resize(2);
+  frame.ranks[0].renderMs = 30; // rank 0 took 3x as long for the same width
+  frame.ranks[1].renderMs = 10;
+  // Even time: rank 0 should have 1/3 of its old part's time... 20 ms each:
+  // 20 / (30 / 500) = 333 units; half way from 500: 417.
+  const std::vector<int> b = balancer->split(frame, 2);
+  EXPECT_NEAR(b[1], 417, 1);
+}
+
+TEST(TimeBasedBalancer, ConvergesOnUnequalRanksWithoutOscillating) {
+  for (const int n : {2, 3, 5}) {
+    auto balancer = make("time-based");
+    std::vector<double> slowdown(std::size_t(n), 1.0);
+    slowdown[1] = 2.0;
+    Simulator sim(cluster(slowdown));
+    const auto tiles = loadbalance::syntheticSet(0, 2000, 3); // the same frame again: a still camera
+    std::vector<int> previous;
+    int reversals = 0, lastSign = 0;
+    SimulatedStep s;
+    for (int f = 0; f < 40; ++f) {
+      s = sim.step(*balancer, tiles, 2000);
+      if (!previous.empty()) {
+        const int move = s.bounds[1] - previous[1];
+        const int sign = (move > 0) - (move < 0);
+        reversals += sign != 0 && lastSign != 0 && sign != lastSign ? 1 : 0;
+        lastSign = sign != 0 ? sign : lastSign;
+      }
+      previous = s.bounds;
+    }
+    // Converged to even times (within a tile or two of a dense cluster).
+    EXPECT_LT(s.imbalance, 1.05) << n;
+    EXPECT_LE(reversals, 3) << n;
+  }
+}
+
+TEST(CacheAwareBalancer, EqualsLodAwareWhenRanksAreEqualAndHoldEverything) {
+  auto cache = make("cache-aware");
+  auto lod = make("lod-aware");
+  Simulator simCache(cluster({1, 1, 1}));
+  Simulator simLod(cluster({1, 1, 1}));
+  const auto tiles = loadbalance::syntheticSet(0, 900, 9);
+  SimulatedStep a, b;
+  for (int f = 0; f < 6; ++f) { // the caches fill in the first frames
+    a = simCache.step(*cache, tiles, 900);
+    b = simLod.step(*lod, tiles, 900);
+  }
+  for (std::size_t k = 0; k < a.bounds.size(); ++k) {
+    EXPECT_NEAR(a.bounds[k], b.bounds[k], 2) << k;
+  }
+  EXPECT_LT(a.imbalance, 1.02);
+}
+
+TEST(CacheAwareBalancer, BalancesAnUnequalClusterThatLodAwareDoesNot) {
+  auto cache = make("cache-aware");
+  auto lod = make("lod-aware");
+  Simulator simCache(cluster({1, 2, 1, 1}));
+  Simulator simLod(cluster({1, 2, 1, 1}));
+  std::vector<double> withCache, withLod;
+  for (int f = 0; f < 30; ++f) {
+    const auto tiles = loadbalance::syntheticSet(0, 1600, 4);
+    withCache.push_back(simCache.step(*cache, tiles, 1600).imbalance);
+    withLod.push_back(simLod.step(*lod, tiles, 1600).imbalance);
+  }
+  EXPECT_LT(median(withCache), 1.05);
+  EXPECT_GT(median(withLod), 1.3); // 2 / mean(1, 2, 1, 1) = 1.6 when the parts are equal
+}
+
+TEST(CacheAwareBalancer, KeepsPartsWhereTheDataIsAndLoadsLessThanTheOthers) {
+  // A moving camera: every frame the set slides by 20 tiles along the Z
+  // order, and each rank's cache holds a little more than its part.
+  const int length = 1200;
+  auto run = [&](std::string_view name, double& frameMs, double& bytes) {
+    auto balancer = make(name);
+    Simulator sim(cluster({1, 1, 1, 1}, 400));
+    std::vector<double> times;
+    bytes = 0;
+    for (int f = 0; f < 40; ++f) {
+      const SimulatedStep s = sim.step(*balancer, loadbalance::syntheticSet(std::uint64_t(f) * 20, length, 2), length);
+      if (f >= 5) { // after the cold start
+        times.push_back(s.frameMs);
+        bytes += std::accumulate(s.bytesLoaded.begin(), s.bytesLoaded.end(), 0.0);
+      }
+    }
+    frameMs = median(times);
+  };
+  double cacheMs = 0, cacheBytes = 0, lodMs = 0, lodBytes = 0, timeMs = 0, timeBytes = 0;
+  run("cache-aware", cacheMs, cacheBytes);
+  run("lod-aware", lodMs, lodBytes);
+  run("time-based", timeMs, timeBytes);
+  EXPECT_LT(cacheBytes, lodBytes);
+  EXPECT_LT(cacheMs, lodMs);
+  EXPECT_LT(cacheMs, timeMs);
+}
+
+} // namespace
