@@ -89,7 +89,7 @@ endforeach()
 
 # parterra-render under mpirun on the real DEMs, and the run configurations.
 parterra_test(parallel_render_tests parallel/RunConfigTest.cpp parallel/ParallelRenderTest.cpp)
-target_link_libraries(parallel_render_tests PRIVATE parallel nlohmann_json::nlohmann_json)
+target_link_libraries(parallel_render_tests PRIVATE parallel loadbalance nlohmann_json::nlohmann_json)
 target_compile_definitions(parallel_render_tests PRIVATE
   PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>"
   PARTERRA_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/parallel-fixtures")

@@ -48,6 +48,9 @@ constexpr std::array<std::string_view, 9> kCodecs = {"none",       "rle64", "rle
                                                      "yuv420-rle", "lz4",   "zstd",          "auto"};
 constexpr std::array<std::string_view, 3> kBenchmarks = {"none", "no-render", "transmit-only"};
 constexpr std::array<std::string_view, 3> kStorages = {"none", "hdd", "network"};
+// As loadbalance::balancerNames() (a test checks that they agree).
+constexpr std::array<std::string_view, 4> kBalancers = {"static", "time-based", "lod-aware", "cache-aware"};
+constexpr double kMaxSlowdown = 100;
 
 // ---- Values as given -------------------------------------------------------
 
@@ -329,6 +332,53 @@ Result<std::uint64_t> budgetIn(const Input& in) {
               " (K, M, G, T: powers of 1024), e.g. \"512M\", got " + describe(in));
 }
 
+// "RANK:FACTOR,..." as per-rank factors (ranks not named: 1); "" is none.
+Result<std::vector<double>> parseSlowdown(std::string_view text) {
+  std::vector<double> factors;
+  std::vector<bool> named;
+  while (!text.empty()) {
+    const std::size_t comma = text.find(',');
+    const std::string_view pair = text.substr(0, comma);
+    text = comma == std::string_view::npos ? std::string_view{} : text.substr(comma + 1);
+    const std::size_t colon = pair.find(':');
+    if (colon == std::string_view::npos) {
+      return fail("'" + std::string(pair) + "' has no ':'");
+    }
+    const std::string_view rankText = pair.substr(0, colon), factorText = pair.substr(colon + 1);
+    int rank = -1;
+    double factor = 0;
+    const auto r = std::from_chars(rankText.data(), rankText.data() + rankText.size(), rank);
+    const auto f = std::from_chars(factorText.data(), factorText.data() + factorText.size(), factor);
+    if (r.ec != std::errc{} || r.ptr != rankText.data() + rankText.size() || rank < 0 || rank >= kMaxRanks) {
+      return fail("rank '" + std::string(rankText) + "'");
+    }
+    if (f.ec != std::errc{} || f.ptr != factorText.data() + factorText.size() || !std::isfinite(factor) || factor < 1 ||
+        factor > kMaxSlowdown) {
+      return fail("factor '" + std::string(factorText) + "' of rank " + std::to_string(rank));
+    }
+    if (std::size_t(rank) >= factors.size()) {
+      factors.resize(std::size_t(rank) + 1, 1.0);
+      named.resize(std::size_t(rank) + 1, false);
+    }
+    if (named[std::size_t(rank)]) {
+      return fail("rank " + std::to_string(rank) + " named twice");
+    }
+    named[std::size_t(rank)] = true;
+    factors[std::size_t(rank)] = factor;
+  }
+  return factors;
+}
+
+std::string formatSlowdown(const std::vector<double>& factors) {
+  std::string out;
+  for (std::size_t k = 0; k < factors.size(); ++k) {
+    if (factors[k] != 1.0) {
+      out += (out.empty() ? "" : ",") + std::to_string(k) + ":" + shortest(factors[k]);
+    }
+  }
+  return out;
+}
+
 // ---- The keys --------------------------------------------------------------
 
 using Getter = Input (*)(const RunConfig&);
@@ -392,7 +442,7 @@ template <auto Member> constexpr Field budgetField(RunConfigKey info) {
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 20> kFields = {
+constexpr std::array<Field, 24> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -418,6 +468,24 @@ constexpr std::array<Field, 20> kFields = {
          "Image codec: none, rle64, rle-component, rle-swizzle, yuv420, yuv420-rle, lz4, zstd or auto"}),
     boolField<&RunConfig::lossy>(
         {"lossy", "lossy", "true|false", "codec = auto may pick the lossy codecs (yuv420, yuv420-rle)"}),
+    nameField<&RunConfig::balancer, kBalancers>(
+        {"balancer", "balancer", "NAME", "Load balancing: static, time-based, lod-aware or cache-aware"}),
+    Field{{"slowdown", "slowdown", "RANK:FACTOR,...",
+           "Emulated slower ranks: rank RANK uploads and draws FACTOR times as long, e.g. \"1:2\""},
+          Kind::Text,
+          [](const RunConfig& c) -> Input { return formatSlowdown(c.slowdown); },
+          [](RunConfig& c, const Input& in) -> Result<void> {
+            const auto* s = std::get_if<std::string>(&in);
+            auto v = s != nullptr ? parseSlowdown(*s) : Result<std::vector<double>>(fail("not text"));
+            if (!v) {
+              return fail("expected RANK:FACTOR pairs separated by commas, each rank in 0.." +
+                          std::to_string(kMaxRanks - 1) + " once and each factor a number in 1.." +
+                          shortest(kMaxSlowdown) + ", e.g. \"1:2\" (\"\": none), got " + describe(in) +
+                          (s != nullptr ? ": " + v.error() : ""));
+            }
+            c.slowdown = std::move(*v);
+            return {};
+          }},
     Field{{"render.path", "path", "NAME|FILE", "Camera path: turn, zoom, flyover, or a keyframe file"},
           Kind::Text,
           [](const RunConfig& c) -> Input { return c.path; },
@@ -467,6 +535,11 @@ constexpr std::array<Field, 20> kFields = {
         {"render.storage", "storage", "NAME", "Storage model: none, hdd (140 MB/s, 8 ms) or network (110 MB/s, 2 ms)"}),
     boolField<&RunConfig::complete>(
         {"render.complete", "complete", "true|false", "Wait for every wanted tile before each frame"}),
+    boolField<&RunConfig::waitForTiles>(
+        {"render.wait_for_tiles", "wait-for-tiles", "true|false",
+         "Each rank's frame waits for its share's tiles, and the wait counts in its time (out-of-core runs)"}),
+    boolField<&RunConfig::rankColours>(
+        {"render.rank_colours", "rank-colours", "true|false", "Tint tiles by the rank that draws them"}),
     integerField<&RunConfig::every, 0, kMaxFrames>(
         {"render.every", "every", "N", "Write every Nth frame as PNG (0: none)"}),
     Field{{"link.bandwidth", "link-bandwidth", "RATE", "Virtual-cluster link bandwidth, e.g. 115MB/s or 1Gbit/s"},
@@ -801,6 +874,25 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
     if (config.lossy && config.codec != "auto") {
       problems.push_back("lossy = true lets codec = \"auto\" pick a lossy codec; codec = " + quotedText(config.codec) +
                          " is fixed (name yuv420 or yuv420-rle to use one)");
+    }
+    const bool parallel = config.mode != Mode::Single;
+    if (config.balancer != "static" && !parallel) {
+      problems.push_back("balancer = " + quotedText(config.balancer) + " splits the frame between ranks; " + mode +
+                         " does not");
+    }
+    if (config.rankColours && !parallel) {
+      problems.push_back("rank_colours = true tints each rank's share; " + mode + " has one rank");
+    }
+    if (config.waitForTiles && config.complete) {
+      problems.push_back("render.wait_for_tiles = true times the wait that render.complete = true leaves out: "
+                         "set one of them");
+    }
+    for (std::size_t k = 0; k < config.slowdown.size(); ++k) {
+      if (config.slowdown[k] != 1.0 && (!parallel || int(k) >= launchedRanks)) {
+        problems.push_back("slowdown names rank " + std::to_string(k) + ", but " +
+                           (parallel ? launched : mode + " has no ranks to slow"));
+        break;
+      }
     }
     if (config.benchmark != "none" && config.mode == Mode::Single) {
       problems.push_back("benchmark = " + quotedText(config.benchmark) +

@@ -33,6 +33,16 @@ std::string FrameStats::json() const {
     j["roi_regions"] = roiRegions;
     j["roi_pixels"] = roiPixels;
   }
+  if (!balancer.empty()) {
+    j["balancer"] = balancer;
+    j["render_ms"] = renderMs;
+    j["slowdown"] = slowdown;
+    if (!bounds.empty()) {
+      j["bounds"] = bounds;
+      j["imbalance"] = imbalance;
+      j["balance_ms"] = balanceMs;
+    }
+  }
   j["frame_ms"] = frameMs;
   j["virtual_frame_ms"] = virtualFrameMs;
   if (!tracedMs.empty()) {

@@ -162,6 +162,16 @@ std::size_t TileCache::residentTiles() const {
   return resident_.size();
 }
 
+std::vector<std::uint64_t> TileCache::residentKeys() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::uint64_t> keys;
+  keys.reserve(resident_.size());
+  for (const auto& [code, entry] : resident_) {
+    keys.push_back(code);
+  }
+  return keys;
+}
+
 std::string TileCache::fatalError() const {
   const std::lock_guard<std::mutex> lock(mutex_);
   return fatal_;

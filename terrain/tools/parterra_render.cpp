@@ -134,6 +134,10 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--codec", "codec",
         "Image codec of the pixels sent: none, rle64, rle-component, rle-swizzle, yuv420, yuv420-rle, lz4, zstd or "
         "auto (measured per frame) (none)");
+  keyed("--balancer", "balancer",
+        "Load balancing of the strips or ranges: static, time-based, lod-aware or cache-aware (static)");
+  keyed("--slowdown", "slowdown",
+        "Emulated slower ranks, RANK:FACTOR,...: e.g. 1:2 makes rank 1 upload and draw twice as long");
   keyed("--link-bandwidth", "link.bandwidth", "Virtual-cluster link bandwidth, e.g. 1gbit or 115MB/s (115MB/s)");
   keyed("--link-latency-us", "link.latency_us", "Virtual-cluster latency per message, microseconds (50)");
   flags.push_back(
@@ -144,6 +148,13 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   flags.push_back({app.add_flag("--roi")->description("Region of interest: read back, send and composite only the "
                                                       "16x16 blocks that hold drawn pixels"),
                    "roi", true});
+  flags.push_back({app.add_flag("--wait-for-tiles")
+                       ->description("Each rank's frame waits for its share's tiles, and the wait counts in its "
+                                     "time (out-of-core comparisons)"),
+                   "render.wait_for_tiles", true});
+  flags.push_back(
+      {app.add_flag("--rank-colours")->description("Tint tiles by the rank that draws them (sort-first, sort-last)"),
+       "render.rank_colours", true});
   flags.push_back({app.add_flag("--lossy")->description("--codec auto may pick the lossy codecs (yuv420, yuv420-rle)"),
                    "lossy", true});
   try {

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -180,6 +181,85 @@ INSTANTIATE_TEST_SUITE_P(RanksAndDems, ParallelRenderTest,
                          [](const auto& p) {
                            return std::get<0>(p.param) + "_" + std::to_string(std::get<1>(p.param)) + "ranks";
                          });
+
+// Every balancer moves the splits, never the image: sort-first equals the
+// single rank bit for bit, sort-last up to depth ties, and the bounds each
+// frame records partition the axis with no empty share.
+class ParallelBalancerTest : public ParallelRenderTest {};
+
+TEST_P(ParallelBalancerTest, MovesTheSplitsButNotTheImage) {
+  const auto& [balancer, ranks] = GetParam();
+  const Store& s = store("n49");
+  for (const std::string mode : {"sort-first", "sort-last"}) {
+    const std::string out =
+        (scratch() / "n49" / ("balancer-" + balancer + "-" + mode + "-" + std::to_string(ranks))).string();
+    const RunResult r = runParallel(s, ranks, "--mode " + mode + " --balancer " + balancer, out, s.reference);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    expectOneSetPerFrame(r, ranks, 3);
+    for (const auto& line : r.lines) {
+      EXPECT_EQ(line["balancer"], balancer);
+      EXPECT_GE(line["render_ms"].get<double>(), 0.0);
+      if (line["rank"] != 0) {
+        continue;
+      }
+      const double share = line["differing_share"].get<double>();
+      if (mode == "sort-first") {
+        EXPECT_EQ(share, 0.0) << balancer << " frame " << line["frame"];
+      } else {
+        EXPECT_LE(share, 0.001) << balancer << " frame " << line["frame"];
+      }
+      const auto bounds = line["bounds"].get<std::vector<double>>();
+      ASSERT_EQ(bounds.size(), std::size_t(ranks) + 1);
+      EXPECT_EQ(bounds.front(), 0.0);
+      EXPECT_EQ(bounds.back(), mode == "sort-first" ? 320.0 : 1.0);
+      for (int k = 0; k < ranks; ++k) {
+        EXPECT_LT(bounds[std::size_t(k)], bounds[std::size_t(k) + 1]) << "rank " << k << " has no share";
+      }
+      EXPECT_GE(line["imbalance"].get<double>(), 1.0);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BalancersAndRanks, ParallelBalancerTest,
+                         ::testing::Combine(::testing::Values("time-based", "lod-aware", "cache-aware"),
+                                            ::testing::Values(2, 3)),
+                         [](const auto& p) {
+                           std::string name = std::get<0>(p.param) + "_" + std::to_string(std::get<1>(p.param));
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name + "ranks";
+                         });
+
+class ParallelBalancingTest : public ParallelRenderTest {};
+
+TEST_F(ParallelBalancingTest, ASlowRankGetsANarrowerStripFromTheTimeBasedBalancer) {
+  const Store& s = store("n49");
+  const std::string out = (scratch() / "n49" / "slowdown").string();
+  const auto c = runCommand(mpirun(2) + kRender + " " + quote(s.path) +
+                            " --path turn --frames 8 --size 320x256 --complete --every 0 --mode sort-first"
+                            " --balancer time-based --slowdown 1:4 -o " +
+                            quote(out));
+  ASSERT_EQ(c.exitCode, 0) << c.output;
+  std::ifstream in(out + "/stats.jsonl");
+  std::vector<nlohmann::json> lines;
+  for (std::string line; std::getline(in, line);) {
+    lines.push_back(nlohmann::json::parse(line));
+  }
+  ASSERT_EQ(lines.size(), 16u);
+  EXPECT_EQ(lines[1]["slowdown"], 4.0);
+  const auto bounds = lines[14]["bounds"].get<std::vector<double>>(); // rank 0's line of the last frame
+  ASSERT_EQ(bounds.size(), 3u);
+  EXPECT_LT(bounds[2] - bounds[1], 0.6 * (bounds[1] - bounds[0])) << "rank 1 draws 4x as slowly";
+}
+
+TEST_F(ParallelBalancingTest, RankColoursTintEachRanksShare) {
+  const Store& s = store("n49");
+  const std::string out = (scratch() / "n49" / "rank-colours").string();
+  const RunResult r = runParallel(s, 2, "--mode sort-last --rank-colours", out, s.reference);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  ASSERT_FALSE(r.lines.empty());
+  EXPECT_GT(r.lines[0]["differing_share"].get<double>(), 0.3) << "the terrain is tinted";
+  EXPECT_TRUE(std::filesystem::exists(out + "/frame-0000.png"));
+}
 
 class ParallelCompositorTest : public ParallelRenderTest {};
 

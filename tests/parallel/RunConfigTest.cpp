@@ -1,6 +1,8 @@
 #include <parallel/Codec.h>
 #include <parallel/RunConfig.h>
 
+#include <loadbalance/Balancer.h>
+
 #include "TestSupport.h"
 
 #include <algorithm>
@@ -43,6 +45,8 @@ benchmark = "no-render"
 roi = true
 codec = "auto"
 lossy = true
+balancer = "cache-aware"
+slowdown = "1:2,3:1.5"
 
 [render]
 path = "scenarios/paths/coast-pass.toml"
@@ -55,6 +59,8 @@ gpu_budget = "768M"
 upload_budget = "8M"
 storage = "hdd"
 complete = true
+wait_for_tiles = true
+rank_colours = true
 every = 0
 
 [link]
@@ -70,6 +76,8 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"roi", "true"},
     {"codec", "auto"},
     {"lossy", "true"},
+    {"balancer", "cache-aware"},
+    {"slowdown", "1:2,3:1.5"},
     {"render.path", "scenarios/paths/coast-pass.toml"},
     {"render.frames", "120"},
     {"render.size", "1920x1080"},
@@ -80,6 +88,8 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"render.upload_budget", "8M"},
     {"render.storage", "hdd"},
     {"render.complete", "true"},
+    {"render.wait_for_tiles", "true"},
+    {"render.rank_colours", "true"},
     {"render.every", "0"},
     {"link.bandwidth", "1Gbit/s"},
     {"link.latency_us", "120"},
@@ -114,6 +124,10 @@ TEST(RunConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(c.codec, "none");
   EXPECT_FALSE(c.lossy);
   EXPECT_FALSE(c.complete);
+  EXPECT_EQ(c.balancer, "static");
+  EXPECT_TRUE(c.slowdown.empty());
+  EXPECT_FALSE(c.waitForTiles);
+  EXPECT_FALSE(c.rankColours);
   EXPECT_EQ(c.every, 1);
   EXPECT_EQ(c.linkBandwidth, 115e6);
   EXPECT_EQ(c.linkLatency, 50e-6);
@@ -149,7 +163,14 @@ TEST(RunConfig, EveryKeySetsItsField) {
   EXPECT_EQ(c.every, 0);
   EXPECT_EQ(c.linkBandwidth, 125e6); // 1 Gbit/s nominal
   EXPECT_EQ(c.linkLatency, 120e-6);
-  EXPECT_TRUE(checkRunConfig(c, 4).ok());
+  EXPECT_EQ(c.balancer, "cache-aware");
+  EXPECT_EQ(c.slowdown, (std::vector<double>{1, 2, 1, 1.5}));
+  EXPECT_TRUE(c.waitForTiles);
+  EXPECT_TRUE(c.rankColours);
+  // complete and wait_for_tiles exclude each other; the rest checks out.
+  RunConfig checkable = c;
+  checkable.waitForTiles = false;
+  EXPECT_TRUE(checkRunConfig(checkable, 4).ok());
 
   // The test covers every key the parser knows.
   EXPECT_EQ(kEveryFlag.size(), runConfigKeys().size());
@@ -257,10 +278,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"UnknownKeyInTable",
                  "[render]\nframs = 3\n",
                  {"bad.toml:2:1: unknown key render.frams", "valid keys in [render]: path, frames, size"}},
-        BadValue{"UnknownTopLevelKey",
-                 "\nrank = 3\n",
-                 {"bad.toml:2:1: unknown key rank",
-                  "ranks, mode, compositor, benchmark, roi, codec, lossy; tables: [render], [link]"}},
+        BadValue{
+            "UnknownTopLevelKey",
+            "\nrank = 3\n",
+            {"bad.toml:2:1: unknown key rank",
+             "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, slowdown; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
                  {"bad.toml:1:2: unknown table [linkk] (valid tables: [render], [link])"}},
@@ -670,4 +692,67 @@ TEST(RunConfig, EveryKeyIsDocumented) {
   for (const auto& key : runConfigKeys()) {
     EXPECT_TRUE(contains(doc, "`" + std::string(key.key) + "`")) << key.key << " is not in doc/configs.md";
   }
+}
+
+TEST(RunConfig, BalancerNamesAreTheLoadBalancersOwn) {
+  std::vector<std::string> names;
+  for (const std::string_view n : loadbalance::balancerNames()) {
+    RunConfig c;
+    EXPECT_TRUE(setRunConfigField(c, "balancer", n).ok()) << n;
+    EXPECT_EQ(c.balancer, n);
+  }
+  RunConfig c;
+  const auto bad = setRunConfigField(c, "balancer", "equalizer");
+  ASSERT_FALSE(bad.ok());
+  for (const std::string_view n : loadbalance::balancerNames()) {
+    EXPECT_TRUE(contains(bad.error(), std::string(n))) << bad.error();
+  }
+}
+
+TEST(RunConfig, SlowdownIsCheckedPairByPair) {
+  RunConfig c;
+  ASSERT_TRUE(setRunConfigField(c, "slowdown", "2:3").ok());
+  EXPECT_EQ(c.slowdown, (std::vector<double>{1, 1, 3}));
+  ASSERT_TRUE(setRunConfigField(c, "slowdown", "").ok());
+  EXPECT_TRUE(c.slowdown.empty());
+  for (const char* bad :
+       {"1", "1:", ":2", "1:0.5", "1:nan", "1:inf", "1:2,1:3", "-1:2", "a:2", "1:2x", "99999:2", "1:101"}) {
+    RunConfig d;
+    d.slowdown = {1, 4};
+    const auto r = setRunConfigField(d, "slowdown", bad);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_TRUE(contains(r.error(), "RANK:FACTOR")) << r.error();
+    EXPECT_EQ(d.slowdown, (std::vector<double>{1, 4})) << "unchanged on error";
+  }
+  // The round trip through the file keeps the factors.
+  c.slowdown = {1, 2.5, 1, 1.25};
+  c.mode = Mode::SortLast;
+  auto back = parseRunConfig(formatRunConfig(c), "round.toml");
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back->slowdown, c.slowdown);
+}
+
+TEST(RunConfig, BalancingKeysNeedRanksToBalance) {
+  RunConfig single;
+  single.balancer = "lod-aware";
+  single.rankColours = true;
+  single.slowdown = {2};
+  const auto r = checkRunConfig(single, 1);
+  ASSERT_FALSE(r.ok());
+  expectErrorNames(r.error(), {"balancer = \"lod-aware\"", "rank_colours = true", "slowdown names rank 0"});
+
+  RunConfig tooFew;
+  tooFew.mode = Mode::SortFirst;
+  tooFew.slowdown = {1, 1, 1, 2};
+  const auto few = checkRunConfig(tooFew, 3);
+  ASSERT_FALSE(few.ok());
+  expectErrorNames(few.error(), {"slowdown names rank 3", "launched on 3 ranks"});
+
+  RunConfig both;
+  both.mode = Mode::SortLast;
+  both.complete = true;
+  both.waitForTiles = true;
+  const auto b = checkRunConfig(both, 2);
+  ASSERT_FALSE(b.ok());
+  expectErrorNames(b.error(), {"render.wait_for_tiles", "render.complete"});
 }

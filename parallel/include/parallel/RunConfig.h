@@ -20,6 +20,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace parallel {
 
@@ -38,6 +39,11 @@ struct RunConfig {
   bool roi = false;                // region of interest: read back, send and composite only the drawn parts
   std::string codec = "none";      // image codec of the pixels sent (Codec.h), or "auto" (per frame, by measurement)
   bool lossy = false;              // codec = "auto" may pick the lossy codecs (yuv420, yuv420-rle)
+  std::string balancer = "static"; // how splits follow the load: "static", "time-based", "lod-aware", "cache-aware"
+  // Emulated unequal ranks: factor per rank (missing ranks: 1); rank k's
+  // upload and draw count factor times in the virtual cluster's timing.
+  // In the file and on the command line "RANK:FACTOR,...", e.g. "1:2".
+  std::vector<double> slowdown;
 
   // [render]
   std::string path = "turn";       // camera path: "turn", "zoom", "flyover" or a keyframe file (doc/camera-paths.md)
@@ -51,7 +57,9 @@ struct RunConfig {
   std::uint64_t uploadBudget = 16ull << 20; // most mesh bytes uploaded per frame (at least one tile), bytes
   std::string storage = "none";             // storage model: "none", "hdd" (140 MB/s, 8 ms), "network" (110 MB/s, 2 ms)
   bool complete = false;                    // wait for every wanted tile before each frame (reference renders)
-  int every = 1;                            // write every Nth frame as PNG; 0: none
+  bool waitForTiles = false; // each rank's frame waits for its share's tiles, and the wait counts in its time
+  bool rankColours = false;  // tiles tinted by the rank that draws them
+  int every = 1;             // write every Nth frame as PNG; 0: none
 
   // [link]: the virtual-cluster model of the network between ranks
   double linkBandwidth = 115e6; // bytes/s (1 Gbit as the thesis measured it: 115 MB/s)

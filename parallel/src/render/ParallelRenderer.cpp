@@ -17,21 +17,27 @@ namespace {
 using detail::processCpuMs;
 using detail::wallMs;
 
-// A stage's CPU and wall time, recorded into the trace when it ends.
+// A stage's CPU and wall time, recorded into the trace when it ends;
+// `scale` emulates a rank that slow (RunConfig::slowdown).
 class StageTimer {
 public:
-  StageTimer(Trace& trace, const char* name) : trace_(trace), name_(name), cpu_(processCpuMs()), wall_(wallMs()) {}
-  // Ends the stage; returns its wall time.
+  StageTimer(Trace& trace, const char* name, double scale = 1)
+      : trace_(trace), name_(name), scale_(scale), cpu_(processCpuMs()), wall_(wallMs()) {}
+  // Ends the stage; returns its wall time (scaled).
   double end() {
-    trace_.compute(name_, processCpuMs() - cpu_);
-    return wallMs() - wall_;
+    trace_.compute(name_, (processCpuMs() - cpu_) * scale_);
+    return (wallMs() - wall_) * scale_;
   }
 
 private:
   Trace& trace_;
   const char* name_;
-  double cpu_, wall_;
+  double scale_, cpu_, wall_;
 };
+
+// The stages a rank's share drives, before compositing: its render time.
+constexpr const char* kRenderStages[] = {"select", "fetch", "upload", "clear", "draw", "roi", "readback"};
+constexpr std::uint32_t kMaxReportedTiles = 1u << 24;
 
 constexpr std::uint32_t kHeaderMagic = 0x50544648; // "PTFH"
 constexpr std::size_t kMaxStatsLine = 1u << 20;    // one rank's statistics line, JSON
@@ -207,6 +213,14 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
     }
   }
   p->planned_ = std::max(0, indexOf(autoChoice(comm.size(), 0, co)));
+  auto balancer = loadbalance::makeBalancer(config.balancer);
+  if (!balancer) {
+    return terrain::fail(balancer.error());
+  }
+  p->balancer_ = std::move(*balancer);
+  if (std::size_t(comm.rank()) < config.slowdown.size()) {
+    p->slowdown_ = config.slowdown[std::size_t(comm.rank())];
+  }
   if (config.codec != "auto") {
     auto id = codecByName(config.codec);
     if (!id) {
@@ -364,18 +378,99 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   h.camera = camera;
   h.mode = config_.mode;
   const int n = comm_.size();
-  if (h.mode == Mode::SortFirst) {
-    for (const terrain::ScreenRect& s : verticalStrips(camera.width, camera.height, n)) {
-      h.splits.push_back(s.x0);
+  if (h.mode == Mode::SortFirst || h.mode == Mode::SortLast) {
+    // The set every rank will select, and the balancer's split of it.
+    const double selectStart = processCpuMs();
+    set_ = renderer_.selector().select(camera, options_.selection);
+    preselected_ = frame;
+    const double balanceStart = processCpuMs();
+    headerSelectMs_ = balanceStart - selectStart;
+    const loadbalance::Frame input = balanceFrame(h);
+    const std::vector<int> bounds = balancer_->split(input, n);
+    balanceMs_ = processCpuMs() - balanceStart;
+    if (h.mode == Mode::SortFirst) {
+      h.splits.assign(bounds.begin(), bounds.end());
+    } else if (input.length == 0) {
+      for (const DataRange& r : equalRanges(n)) {
+        h.ranges.push_back(r.begin);
+      }
+      h.ranges.push_back(1.0);
+    } else {
+      for (const int b : bounds) {
+        h.ranges.push_back(double(b) / input.length);
+      }
+      h.ranges.back() = 1.0;
     }
-    h.splits.push_back(camera.width);
-  } else if (h.mode == Mode::SortLast) {
-    for (const DataRange& r : equalRanges(n)) {
-      h.ranges.push_back(r.begin);
-    }
-    h.ranges.push_back(1.0);
   }
+  last_ = h;
   return h;
+}
+
+loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
+  loadbalance::Frame f;
+  const bool strips = h.mode == Mode::SortFirst;
+  const int width = h.camera.width;
+  f.length = strips ? width : int(set_.tiles.size());
+  const terrain::TileStore& store = cache_.store();
+  for (std::size_t i = 0; i < set_.tiles.size(); ++i) {
+    const terrain::RenderTile& t = set_.tiles[i];
+    loadbalance::Tile tile;
+    tile.key = t.key.code();
+    tile.triangles = double(t.triangles);
+    tile.begin = strips ? std::clamp(t.rect.x0, 0, width) : int(i);
+    tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1;
+    const terrain::TileEntry* entry = store.find(t.key);
+    tile.bytes = entry != nullptr ? double(entry->storedBytes) : 0.0;
+    f.tiles.push_back(tile);
+  }
+  // The last frame's bounds in this frame's units.
+  const int n = comm_.size();
+  if (strips && last_.splits.size() == std::size_t(n) + 1 && last_.splits.back() == width) {
+    f.bounds.assign(last_.splits.begin(), last_.splits.end());
+  } else if (!strips && last_.ranges.size() == std::size_t(n) + 1) {
+    for (const double r : last_.ranges) {
+      f.bounds.push_back(int(std::lround(r * f.length)));
+    }
+  }
+  f.ranks = reports_;
+  // The storage model the ranks fetch through, with the run lengths rank 0's reads measured.
+  if (config_.storage == "hdd") {
+    f.fetch.latencyMs = 8;
+    f.fetch.bytesPerMs = 140e3;
+  } else if (config_.storage == "network") {
+    f.fetch.latencyMs = 2;
+    f.fetch.bytesPerMs = 110e3;
+  }
+  const terrain::CacheStats cs = cache_.stats();
+  if (cs.reads > 0 && cs.loads >= cs.reads) {
+    f.fetch.tilesPerRead = double(cs.loads) / double(cs.reads);
+  }
+  return f;
+}
+
+loadbalance::RankReport ParallelRenderer::report(const Trace& trace, const terrain::FrameStats& stats) const {
+  loadbalance::RankReport r;
+  for (const char* s : kRenderStages) {
+    r.renderMs += trace.stageMs(s);
+  }
+  r.fetchMs = trace.stageMs("fetch");
+  r.drawMs = trace.stageMs("upload") + trace.stageMs("draw");
+  r.triangles = double(stats.triangles);
+  r.bytesLoaded = double(stats.bytesRead);
+  r.slowdown = slowdown_;
+  const std::size_t held = cache_.residentTiles();
+  if (held > 0) {
+    r.capacityTiles = double(config_.ramBudget) / (double(cache_.residentBytes()) / double(held));
+  }
+  if (balancer_->name() == "cache-aware") {
+    r.resident = cache_.residentKeys();
+    for (const terrain::TileKey& k : renderer_.gpuCache().held()) {
+      r.resident.push_back(k.code());
+    }
+    std::sort(r.resident.begin(), r.resident.end());
+    r.resident.erase(std::unique(r.resident.begin(), r.resident.end()), r.resident.end());
+  }
+  return r;
 }
 
 std::vector<terrain::RenderTile> ParallelRenderer::share(const terrain::RenderingSet& set, const FrameHeader& h,
@@ -389,11 +484,8 @@ std::vector<terrain::RenderTile> ParallelRenderer::share(const terrain::Renderin
       }
     }
   } else if (h.mode == Mode::SortLast) {
-    std::vector<std::int64_t> costs;
-    costs.reserve(set.tiles.size());
-    for (const terrain::RenderTile& t : set.tiles) {
-      costs.push_back(t.triangles);
-    }
+    // Ranges are over the set's tiles by count (the balancer weighs them).
+    const std::vector<std::int64_t> costs(set.tiles.size(), 1);
     std::vector<DataRange> ranges;
     for (std::size_t k = 0; k + 1 < h.ranges.size(); ++k) {
       ranges.push_back({h.ranges[k], h.ranges[k + 1]});
@@ -468,13 +560,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   } else {
     std::vector<terrain::RenderTile> mine;
     double waited = 0;
-    if (config_.complete) {
-      // Reference renders: first bring the whole share (and the neighbours
-      // its normals use) onto this rank's GPU, or until nothing more can
-      // arrive; then every rank starts the timed frame together.
-      const double t = wallMs();
-      set_ = renderer_.selector().select(camera, options_.selection);
-      mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
+    // Brings the share (and the neighbours its normals use) onto this
+    // rank's GPU, or until nothing more can arrive.
+    auto settle = [&] {
       for (int i = 0; i < 1000; ++i) {
         const terrain::CacheStats before = cache_.stats();
         const terrain::gl::PrepareStats p = renderer_.prepare(mine, renderer_.fetchFor(mine), options_);
@@ -487,17 +575,44 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
           break;
         }
       }
+    };
+    if (config_.complete) {
+      // Reference renders: the share settled first, then every rank starts
+      // the timed frame together.
+      const double t = wallMs();
+      set_ = renderer_.selector().select(camera, options_.selection);
+      mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
+      settle();
       comm_.barrier();
       waited = wallMs() - t;
     }
     const double timedStart = wallMs();
     StageTimer select(trace, "select");
-    // Selection from the camera and options alone: the same set on every rank.
-    set_ = renderer_.selector().select(camera, options_.selection);
+    // Selection from the camera and options alone: the same set on every
+    // rank (rank 0's header() has selected it already).
+    const bool preselected = rank == 0 && preselected_ == h.frame;
+    if (!preselected) {
+      set_ = renderer_.selector().select(camera, options_.selection);
+    }
     mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
     stats.selectMs = select.end();
+    if (preselected) {
+      trace.compute("select", headerSelectMs_);
+      trace.compute("balance", balanceMs_);
+      stats.selectMs += headerSelectMs_;
+      stats.balanceMs = balanceMs_;
+      preselected_ = -1;
+    }
+    if (config_.waitForTiles && !noRender) {
+      // Out of core as a frame that waits for its data: the wait is this
+      // rank's time (a node blocked on its disk), in wall time.
+      const double t = wallMs();
+      settle();
+      waited = wallMs() - t;
+      trace.compute("fetch", waited);
+    }
 
-    StageTimer upload(trace, "upload");
+    StageTimer upload(trace, "upload", slowdown_);
     const terrain::gl::PrepareStats p = renderer_.prepare(mine, renderer_.fetchFor(mine), options_);
     stats.uploadMs = upload.end();
     if (const std::string fatal = cache_.fatalError(); !fatal.empty()) {
@@ -512,8 +627,10 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     StageTimer clear(trace, "clear");
     renderer_.clear(window);
     stats.clearMs = clear.end();
-    StageTimer draw(trace, "draw");
-    const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, options_);
+    StageTimer draw(trace, "draw", slowdown_);
+    terrain::gl::RenderOptions drawOptions = options_;
+    drawOptions.tint = config_.rankColours ? rank : -1;
+    const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
     stats.drawMs = draw.end();
     stats.triangles = d.triangles;
     stats.tiles = d.tiles;
@@ -589,6 +706,10 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   trace.rank = rank;
   trace.frame = h.frame;
   std::vector<std::byte> mineBytes = toBytes(trace);
+  const loadbalance::RankReport balance = report(trace, stats);
+  stats.balancer = std::string(balancer_->name());
+  stats.renderMs = balance.renderMs;
+  stats.slowdown = slowdown_;
   const std::string line = stats.json();
   std::vector<ProbeReport> probes;
   for (int c = 0; c < codecCount; ++c) {
@@ -607,6 +728,14 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     w.put(p.encodeMs);
     w.put(p.decodeMs);
   }
+  for (const double v : {balance.renderMs, balance.fetchMs, balance.drawMs, balance.triangles, balance.bytesLoaded,
+                         balance.capacityTiles, balance.slowdown}) {
+    w.put(v);
+  }
+  w.put(std::uint32_t(std::min<std::size_t>(balance.resident.size(), kMaxReportedTiles)));
+  for (std::size_t i = 0; i < balance.resident.size() && i < kMaxReportedTiles; ++i) {
+    w.put(balance.resident[i]);
+  }
   w.append(mineBytes.data(), mineBytes.size());
   std::vector<std::vector<std::byte>> all = comm_.gather(std::move(message), 0);
   if (rank != 0) {
@@ -616,6 +745,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   std::vector<Trace> traces;
   std::vector<std::string> lines;
   std::array<ProbeReport, codecCount> probed{}; // every rank's probes of this frame, summed per codec
+  std::vector<loadbalance::RankReport> reports(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) {
     detail::ByteReader r(all[std::size_t(k)]);
     std::string statsLine;
@@ -645,6 +775,25 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       sum.encodeMs += p.encodeMs;
       sum.decodeMs += p.decodeMs;
     }
+    loadbalance::RankReport& b = reports[std::size_t(k)];
+    bool valid = true;
+    for (double* v :
+         {&b.renderMs, &b.fetchMs, &b.drawMs, &b.triangles, &b.bytesLoaded, &b.capacityTiles, &b.slowdown}) {
+      valid = valid && r.get(*v) && std::isfinite(*v) && *v >= 0;
+    }
+    std::uint32_t held = 0;
+    if (!valid || !r.get(held) || held > kMaxReportedTiles || r.remaining() < std::size_t(held) * 8) {
+      return terrain::fail("balancing report of rank " + std::to_string(k) +
+                           ": truncated, or with negative or non-finite figures, or over " +
+                           std::to_string(kMaxReportedTiles) + " tiles");
+    }
+    b.resident.resize(held);
+    for (std::uint64_t& key : b.resident) {
+      (void)r.get(key); // room checked above
+    }
+    if (!std::is_sorted(b.resident.begin(), b.resident.end())) {
+      return terrain::fail("balancing report of rank " + std::to_string(k) + ": resident tiles out of order");
+    }
     lines.push_back(std::move(statsLine));
     auto t = parseTrace(r.rest());
     if (!t) {
@@ -661,7 +810,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   double drawn = 0;
   for (const Trace& t : traces) {
     double mine = 0;
-    for (const char* s : {"select", "upload", "clear", "draw", "roi", "readback"}) {
+    for (const char* s : kRenderStages) {
       mine += t.stageMs(s);
     }
     drawn = std::max(drawn, mine);
@@ -691,6 +840,17 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   }
   measured(estimates_[h.compositor]);
   stats.virtualFrameMs = out.virtualFrameMs;
+  std::vector<double> renderMs;
+  for (const loadbalance::RankReport& b : reports) {
+    renderMs.push_back(b.renderMs);
+  }
+  stats.imbalance = loadbalance::imbalance(renderMs);
+  if (h.mode == Mode::SortFirst) {
+    stats.bounds.assign(h.splits.begin(), h.splits.end());
+  } else {
+    stats.bounds = h.ranges;
+  }
+  reports_ = std::move(reports);
   out.image = std::move(*image);
   out.ranks.push_back(stats);
   out.rankLines = std::move(lines);

@@ -36,8 +36,19 @@ struct FrameStats {
   double roiMs = 0;           // region of interest: the occupancy mask and the split (0: not run)
   int roiRegions = -1;        // rectangles read back after detection; -1: no detection this frame
   std::int64_t roiPixels = 0; // pixels read back (the whole window without ROI)
-  double frameMs = 0;         // wall time of the whole frame on this rank
-  double virtualFrameMs = 0;  // modelled cluster frame time (rank 0 of a parallel run)
+  // Load balancing (parallel runs): the balancer, this rank's time of the
+  // stages its share drives (select .. read-back, fetch waits: what the
+  // virtual cluster replays), its emulated slowdown; rank 0 also has the
+  // frame's split bounds (sort-first columns, sort-last range bounds), the
+  // imbalance (slowest rank's render_ms over the mean) and its own cost.
+  std::string balancer;
+  double renderMs = 0;
+  double slowdown = 1;
+  std::vector<double> bounds;
+  double imbalance = 0;
+  double balanceMs = 0;
+  double frameMs = 0;        // wall time of the whole frame on this rank
+  double virtualFrameMs = 0; // modelled cluster frame time (rank 0 of a parallel run)
   // Per stage as the trace holds it, in the order the stages ran: process
   // CPU time of compute stages (on a one-core node, the stage's time), wall
   // time blocked or posting for transmit and wait. What the model replays.

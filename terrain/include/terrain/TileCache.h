@@ -95,6 +95,9 @@ public:
   CacheStats stats(int consumer) const;
   std::uint64_t residentBytes() const;
   std::size_t residentTiles() const;
+  const TileStore& store() const { return store_; }
+  // The codes (TileKey::code()) of the tiles held, unordered.
+  std::vector<std::uint64_t> residentKeys() const;
   // Messages of failed reads, each naming the store and the tile.
   std::vector<std::string> errors() const;
   // A resource failure of a loader (out of memory), "" if none: the run

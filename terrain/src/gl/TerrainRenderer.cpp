@@ -77,6 +77,7 @@ uniform float uMinH;
 uniform float uMaxH;
 uniform int uLevel;
 uniform int uFlags; // 1: colour by level, 2: tile bounds
+uniform int uTint;  // >= 0: the palette colour mixed in (the drawing rank)
 uniform vec3 uSun;
 out vec4 fragColor;
 vec3 ramp(float t) {
@@ -90,6 +91,9 @@ vec3 ramp(float t) {
 const vec3 kLevels[8] = vec3[](vec3(0.90, 0.30, 0.30), vec3(0.95, 0.60, 0.20), vec3(0.90, 0.90, 0.30),
                                vec3(0.40, 0.80, 0.35), vec3(0.30, 0.75, 0.85), vec3(0.35, 0.45, 0.90),
                                vec3(0.65, 0.40, 0.85), vec3(0.85, 0.85, 0.85));
+const vec3 kRanks[8] = vec3[](vec3(0.95, 0.25, 0.25), vec3(0.25, 0.55, 0.95), vec3(0.30, 0.85, 0.30),
+                              vec3(0.95, 0.80, 0.20), vec3(0.75, 0.35, 0.90), vec3(0.20, 0.85, 0.85),
+                              vec3(0.95, 0.55, 0.15), vec3(0.90, 0.90, 0.90));
 void main() {
   vec3 n = normalize(vNormal);
   float light = 0.3 + 0.7 * max(dot(n, normalize(uSun)), 0.0);
@@ -103,6 +107,9 @@ void main() {
     base = ramp(clamp((vHeight - lo) / max(uMaxH - lo, 1.0), 0.0, 1.0));
   }
   vec3 c = base * light;
+  if (uTint >= 0) {
+    c = mix(c, kRanks[uTint % 8] * light, 0.6);
+  }
   if ((uFlags & 2) != 0) {
     vec2 d = min(vUv, 1.0 - vUv);
     vec2 w = fwidth(vUv) * 1.5;
@@ -273,6 +280,7 @@ Result<void> TerrainRenderer::init() {
   uMinH_ = g.GetUniformLocation(program_, "uMinH");
   uMaxH_ = g.GetUniformLocation(program_, "uMaxH");
   uFlags_ = g.GetUniformLocation(program_, "uFlags");
+  uTint_ = g.GetUniformLocation(program_, "uTint");
   uSun_ = g.GetUniformLocation(program_, "uSun");
   uGrid_ = g.GetUniformLocation(program_, "uGrid");
   // Which way a cell's triangles (a, b, d) turn seen from above: east then
@@ -688,6 +696,7 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
   g.Uniform1f(uMinH_, m.levelStats.empty() ? 0.0f : m.levelStats.front().minHeight);
   g.Uniform1f(uMaxH_, m.levelStats.empty() ? 1.0f : m.levelStats.front().maxHeight);
   g.Uniform1i(uFlags_, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
+  g.Uniform1i(uTint_, options.tint);
   g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
   const glm::dmat4 viewProjection = camera.projection() * camera.view();
   const TileGrid& grid = store_.grid();

@@ -21,7 +21,9 @@
 //     (depth test with the shared reversed-Z mapping, ties to the lower rank);
 //  6. every rank's trace (stage CPU times, transfers) goes to rank 0, whose
 //     link model replays them: the frame time N one-core nodes on the
-//     modelled network would see.
+//     modelled network would see; with its balancing report (times,
+//     triangles, bytes loaded and, for cache-aware, the tiles it holds),
+//     from which rank 0's balancer (loadbalance/) splits the next frame.
 // One object per rank, used from the thread that owns the GL context.
 
 #include <parallel/Codec.h>
@@ -38,6 +40,8 @@
 #include <terrain/Result.h>
 #include <terrain/TileCache.h>
 #include <terrain/gl/TerrainRenderer.h>
+
+#include <loadbalance/Balancer.h>
 
 #include <array>
 #include <cstdint>
@@ -97,6 +101,13 @@ public:
   // the compositor), re-measuring the stalest every 16 frames; while the
   // compositor itself is being measured, the model's cheapest. The lossy
   // codecs compete only with `lossy = true`; the first frame uses lz4.
+  //
+  // The decomposition comes from the configured balancer (loadbalance/):
+  // rank 0 selects the frame's rendering set here (the same set every rank
+  // selects) and gives it, with every rank's last report, to the balancer;
+  // the selection and the balancer's CPU time are rank 0's in the frame's
+  // trace. Sort-last ranges are over the set's tiles by count, in Z order:
+  // bound b of a set of n tiles is the position b / n.
   FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
   // receive it). Returns false in `stop` when rank 0 ended the run.
@@ -160,6 +171,17 @@ private:
   std::array<CodecEstimate, codecCount> codecEstimates_{};
   std::vector<Estimate> codecMeasured_ = std::vector<Estimate>(codecCount); // compositing time per codec
   int nextProbe_ = 0;
+  // Load balancing (rank 0): the strategy, every rank's last report, the
+  // last header's bounds, and what header() did for the frame it set up.
+  std::unique_ptr<loadbalance::Balancer> balancer_;
+  std::vector<loadbalance::RankReport> reports_;
+  FrameHeader last_;
+  int preselected_ = -1; // the frame whose rendering set header() selected into set_
+  double headerSelectMs_ = 0, balanceMs_ = 0;
+  double slowdown_ = 1; // this rank's emulated factor on upload and draw
+  loadbalance::Frame balanceFrame(const FrameHeader& h) const;
+  // This rank's report of the frame just drawn (after it: not timed).
+  loadbalance::RankReport report(const Trace& trace, const terrain::FrameStats& stats) const;
   RoiTracker roiTracker_;
   RoiOptions roiOptions_;
   LinkModel link_;
