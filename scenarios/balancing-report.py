@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""The balancer comparison's report: RUNS/<case>.<mode>.<ranks>.<path>.<balancer>/stats.jsonl
+(scenarios/compare-balancers.sh) into a markdown table, the issue's goals
+checked against the figures, and per-frame imbalance plots beside it.
+    usage: balancing-report.py RUNS REPORT.md"""
+import collections
+import json
+import os
+import statistics
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+BALANCERS = ["static", "time-based", "lod-aware", "cache-aware"]
+CASES = ["in-core", "out-of-core", "unequal"]
+
+
+def p99(values):
+    s = sorted(values)
+    return s[min(len(s) - 1, int(round(0.99 * (len(s) - 1))))]
+
+
+def load(directory):
+    lines = [json.loads(l) for l in open(os.path.join(directory, "stats.jsonl")) if l.strip()]
+    head = [l for l in lines if l["rank"] == 0]
+    per_rank = collections.defaultdict(float)
+    for l in lines:
+        per_rank[l["rank"]] += l.get("bytes_read", 0)
+    frames = [l["virtual_frame_ms"] for l in head]
+    imbalance = [l["imbalance"] for l in head]
+    return {
+        "median_ms": statistics.median(frames),
+        "p99_ms": p99(frames),
+        "imbalance": statistics.median(imbalance),
+        "imbalance_frames": imbalance,
+        "mib_per_rank": statistics.mean(per_rank.values()) / 2**20,
+        "mib_max_rank": max(per_rank.values()) / 2**20,
+        "frames": len(head),
+    }
+
+
+def main():
+    runs, report = sys.argv[1], sys.argv[2]
+    cells = {}
+    for name in sorted(os.listdir(runs)):
+        parts = name.split(".")
+        path = os.path.join(runs, name)
+        if len(parts) != 5 or not os.path.isfile(os.path.join(path, "stats.jsonl")):
+            continue
+        case, mode, ranks, route, balancer = parts
+        cells[(case, mode, int(ranks), route, balancer)] = load(path)
+    if not cells:
+        sys.exit(f"balancing-report: no runs under {runs}")
+    plots = os.path.join(os.path.dirname(os.path.abspath(report)), "plots")
+    os.makedirs(plots, exist_ok=True)
+    groups = sorted({k[:4] for k in cells}, key=lambda k: (CASES.index(k[0]) if k[0] in CASES else 9, k[1], k[2], k[3]))
+    out = ["# Balancer comparison", "",
+           "Virtual-cluster frame time (1 Gbit model) on rank 0; imbalance: slowest rank's render time "
+           "(select .. read-back, fetch waits) over the mean, per frame; MiB: store bytes read per rank "
+           "(mean, and the most any rank read) over the flight.", "",
+           "| case | mode | ranks | path | balancer | median ms | p99 ms | imbalance (median) | MiB/rank | MiB max rank |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for g in groups:
+        fig, ax = plt.subplots(figsize=(6, 3))
+        for b in BALANCERS:
+            c = cells.get(g + (b,))
+            if c is None:
+                continue
+            out.append(f"| {g[0]} | {g[1]} | {g[2]} | {g[3]} | {b} | {c['median_ms']:.1f} | {c['p99_ms']:.1f} | "
+                       f"{c['imbalance']:.2f} | {c['mib_per_rank']:.1f} | {c['mib_max_rank']:.1f} |")
+            ax.plot(range(len(c["imbalance_frames"])), c["imbalance_frames"], label=b)
+        ax.set_title(f"{g[0]}, {g[1]}, {g[2]} ranks, {g[3]}")
+        ax.set_xlabel("frame")
+        ax.set_ylabel("imbalance")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(plots, "imbalance-" + ".".join(map(str, g)) + ".png"), dpi=80)
+        plt.close(fig)
+
+    # The issue's goals, cell by cell.
+    def cell(g, b):
+        return cells.get(g + (b,))
+
+    checks = []
+    for g in groups:
+        case = g[0]
+        lod, tb, st, ca = (cell(g, b) for b in ("lod-aware", "time-based", "static", "cache-aware"))
+        label = f"{g[1]}, {g[2]} ranks, {g[3]}"
+        if case == "in-core" and lod:
+            checks.append(("in core: lod-aware imbalance <= 1.10", label, f"{lod['imbalance']:.2f}",
+                           lod["imbalance"] <= 1.10))
+        if case == "in-core" and lod and ca:
+            r = ca["median_ms"] / lod["median_ms"]
+            checks.append(("in core: cache-aware within 10 % of lod-aware", label, f"{r:.2f}x", r <= 1.10))
+        if case == "out-of-core" and g[1] == "sort-last" and tb and st:
+            r = tb["median_ms"] / st["median_ms"]
+            checks.append(("out of core, sort-last: time-based no better than static", label, f"{r:.2f}x",
+                           r >= 0.95))
+        if case == "unequal" and lod:
+            for b, c in (("time-based", tb), ("cache-aware", ca)):
+                if c:
+                    r = c["median_ms"] / lod["median_ms"]
+                    checks.append((f"unequal: {b} beats lod-aware", label, f"{r:.2f}x", r < 1.0))
+        if case == "out-of-core" and ca:
+            others = [cell(g, b) for b in BALANCERS if b != "cache-aware" and cell(g, b)]
+            if others:
+                m = min(o["median_ms"] for o in others)
+                p = min(o["p99_ms"] for o in others)
+                checks.append(("out of core: cache-aware best median and p99", label,
+                               f"{ca['median_ms'] / m:.2f}x / {ca['p99_ms'] / p:.2f}x of the best other",
+                               ca["median_ms"] <= m and ca["p99_ms"] <= p))
+            if lod:
+                checks.append(("out of core: cache-aware loads less than lod-aware", label,
+                               f"{ca['mib_per_rank']:.1f} vs {lod['mib_per_rank']:.1f} MiB/rank",
+                               ca["mib_per_rank"] < lod["mib_per_rank"]))
+    out += ["", "## The goals, cell by cell", "", "| goal | cell | measured | met |", "|---|---|---|---|"]
+    for goal, label, measured, met in checks:
+        out.append(f"| {goal} | {label} | {measured} | {'yes' if met else 'no'} |")
+    met = collections.Counter((goal, ok) for goal, _, _, ok in checks)
+    out += ["", "Summary: " + "; ".join(
+        f"{goal}: {met[(goal, True)]} of {met[(goal, True)] + met[(goal, False)]}"
+        for goal in dict.fromkeys(goal for goal, _, _, _ in checks))]
+    out += ["", "Per-frame imbalance plots: `plots/imbalance-CASE.MODE.RANKS.PATH.png`.", ""]
+    with open(report + ".partial", "w") as f:
+        f.write("\n".join(out))
+    os.replace(report + ".partial", report)
+
+
+if __name__ == "__main__":
+    main()
