@@ -1,13 +1,16 @@
 // parterra-view: fly over a tile store in a window (GLFW), with a statistics
 // overlay. Keys: W/S forward/back, A/D sideways, Q/E down/up, arrows or
 // mouse drag to look, Shift faster; 1 wireframe, 2 LOD colours, 3 tile
-// bounds, F freeze the selection, R what region-of-interest read-back and
+// bounds, 4 rank colours (the share each of N ranks would draw under a
+// balancer that needs no history: static or lod-aware), F freeze the selection, R what region-of-interest read-back and
 // C what the image codec (--codec) would do with this frame on a rank of a
 // parallel run, P screenshot, Esc quit.
 
 #include <parallel/Codec.h>
 #include <parallel/PixelRegion.h>
 #include <parallel/Roi.h>
+
+#include <loadbalance/Balancer.h>
 #include <terrain/CameraPath.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
@@ -135,7 +138,8 @@ private:
 
 int main(int argc, char** argv) {
   CLI::App app{"parterra-view: fly over a tile store in a window. Keys: W/S A/D Q/E move, arrows or mouse drag look, "
-               "Shift faster, 1 wireframe, 2 LOD colours, 3 tile bounds, F freeze selection, P screenshot, Esc quit."};
+               "Shift faster, 1 wireframe, 2 LOD colours, 3 tile bounds, 4 rank colours, F freeze selection, R ROI, "
+               "C codec, P screenshot, Esc quit."};
   std::string storePath, screenshot = "parterra-view.png", toggles;
   int width = 1280, height = 1024, frames = 0;
   double threshold = 1.0;
@@ -146,7 +150,20 @@ int main(int argc, char** argv) {
   app.add_option("--screenshot", screenshot, "Where P (and --frames) writes the frame")->capture_default_str();
   app.add_option("--frames", frames, "Quit after N frames, writing a screenshot (scripted runs, tests)");
   app.add_option("--toggle", toggles,
-                 "Toggles to start with: any of wireframe,lod,bounds,freeze,roi,codec (comma-separated)");
+                 "Toggles to start with: any of wireframe,lod,bounds,ranks,freeze,roi,codec (comma-separated)");
+  int ranks = 4;
+  std::string balanceMode = "sort-last", balancerName = "lod-aware";
+  app.add_option("--ranks", ranks, "Rank colours ([4], --toggle ranks): ranks that share the frame (1..8)")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
+  app.add_option("--balance-mode", balanceMode, "Rank colours: sort-last (ranges) or sort-first (strips)")
+      ->check(CLI::IsMember({"sort-last", "sort-first"}))
+      ->capture_default_str();
+  app.add_option("--balancer", balancerName,
+                 "Rank colours: static or lod-aware (time-based and cache-aware need a parallel run's times: "
+                 "parterra-render --rank-colours)")
+      ->check(CLI::IsMember({"static", "lod-aware"}))
+      ->capture_default_str();
   std::string codecName = "lz4";
   app.add_option("--codec", codecName, "Image codec the C overlay measures on the frame (as parterra-render --codec)")
       ->capture_default_str();
@@ -191,15 +208,17 @@ int main(int argc, char** argv) {
 
   terrain::gl::RenderOptions options;
   options.selection.pixelThreshold = threshold;
-  bool showRoi = false, showCodec = false;
-  std::istringstream t(toggles);
-  for (std::string name; std::getline(t, name, ',');) {
+  bool showRoi = false, showCodec = false, rankColours = false;
+  std::istringstream toggleList(toggles);
+  for (std::string name; std::getline(toggleList, name, ',');) {
     if (name == "wireframe") {
       options.wireframe = true;
     } else if (name == "lod") {
       options.lodColours = true;
     } else if (name == "bounds") {
       options.tileBounds = true;
+    } else if (name == "ranks") {
+      rankColours = true;
     } else if (name == "freeze") {
       options.freezeSelection = true;
     } else if (name == "roi") {
@@ -207,9 +226,45 @@ int main(int argc, char** argv) {
     } else if (name == "codec") {
       showCodec = true;
     } else if (!name.empty()) {
-      return failWith("--toggle: unknown '" + name + "' (expected wireframe, lod, bounds, freeze, roi, codec)");
+      return failWith("--toggle: unknown '" + name + "' (expected wireframe, lod, bounds, ranks, freeze, roi, codec)");
     }
   }
+  // Rank colours: the shares `ranks` ranks would draw this frame.
+  auto balancer = loadbalance::makeBalancer(balancerName);
+  if (!balancer) {
+    return failWith("--balancer: " + balancer.error());
+  }
+  std::vector<double> shareTriangles;
+  options.tints = [&](const std::vector<terrain::RenderTile>& tiles) {
+    terrain::gl::RenderOptions::Tints tints;
+    shareTriangles.assign(std::size_t(ranks), 0.0);
+    if (!rankColours) {
+      return tints;
+    }
+    const bool strips = balanceMode == "sort-first";
+    loadbalance::Frame f;
+    f.length = strips ? width : int(tiles.size());
+    for (std::size_t i = 0; i < tiles.size(); ++i) {
+      const terrain::RenderTile& t = tiles[i];
+      f.tiles.push_back({t.key.code(), double(t.triangles), strips ? std::clamp(t.rect.x0, 0, width) : int(i),
+                         strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1, 0.0});
+    }
+    const std::vector<int> bounds = (*balancer)->split(f, ranks);
+    for (const loadbalance::Tile& t : f.tiles) {
+      for (int k = 0; k < ranks; ++k) {
+        const int lo = std::max(t.begin, bounds[std::size_t(k)]), hi = std::min(t.end, bounds[std::size_t(k) + 1]);
+        shareTriangles[std::size_t(k)] += hi > lo ? t.triangles * (hi - lo) / (t.end - t.begin) : 0.0;
+      }
+    }
+    if (strips) {
+      tints.strips = bounds;
+    } else {
+      for (int k = 0; k < ranks; ++k) {
+        tints.perTile.resize(std::size_t(bounds[std::size_t(k) + 1]), k);
+      }
+    }
+    return tints;
+  };
   // Start where the Turn path starts.
   const auto path = terrain::CameraPath::builtin("turn", store->manifest());
   terrain::Camera camera = path->at(0.0, width, height);
@@ -243,6 +298,7 @@ int main(int argc, char** argv) {
     options.wireframe ^= pressed(GLFW_KEY_1);
     options.lodColours ^= pressed(GLFW_KEY_2);
     options.tileBounds ^= pressed(GLFW_KEY_3);
+    rankColours ^= pressed(GLFW_KEY_4);
     options.freezeSelection ^= pressed(GLFW_KEY_F);
     showRoi ^= pressed(GLFW_KEY_R);
     showCodec ^= pressed(GLFW_KEY_C);
@@ -292,11 +348,25 @@ int main(int argc, char** argv) {
     text << "\n[1] wireframe " << (options.wireframe ? "on" : "off") << "  [2] LOD colours "
          << (options.lodColours ? "on" : "off") << "  [3] bounds " << (options.tileBounds ? "on" : "off")
          << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << "  [R] ROI " << (showRoi ? "on" : "off")
-         << "  [C] codec " << (showCodec ? "on" : "off") << "  [P] screenshot" << preview;
+         << "  [C] codec " << (showCodec ? "on" : "off") << "  [4] ranks " << (rankColours ? "on" : "off")
+         << "  [P] screenshot" << preview;
+    if (rankColours) {
+      text << "\n" << ranks << " ranks, " << balanceMode << ", " << balancerName << ": triangles per rank";
+      for (const double t : shareTriangles) {
+        text << " " << std::int64_t(t);
+      }
+    }
     overlay.draw(text.str(), fbw, fbh);
     glfwSwapBuffers(window);
     if (last_frame && !preview.empty()) {
       std::printf("%s\n", preview.substr(1).c_str()); // scripted runs see what the overlay showed
+    }
+    if (last_frame && rankColours) {
+      std::printf("%d ranks, %s, %s: triangles per rank", ranks, balanceMode.c_str(), balancerName.c_str());
+      for (const double t : shareTriangles) {
+        std::printf(" %lld", static_cast<long long>(t));
+      }
+      std::printf("\n");
     }
     if (shot || last_frame) {
       if (auto r = terrain::gl::writePng(image, screenshot); !r) {

@@ -596,6 +596,9 @@ TEST(RunConfig, CheckRefusesFieldsSetOutOfRangeInCode) {
 // doc/configs.md and this table.
 const std::map<std::string, std::string> kCompositorTags = {
     {"ds", "direct-send"}, {"bs", "binary-swap"}, {"serial", "serial"}};
+// lb-NAME: balancer = NAME (lb-time: time-based, lb-lod: lod-aware, lb-cache: cache-aware).
+const std::map<std::string, std::string> kBalancerTags = {
+    {"lb-time", "time-based"}, {"lb-lod", "lod-aware"}, {"lb-cache", "cache-aware"}};
 
 std::vector<std::string> shippedConfigs() {
   std::vector<std::string> names;
@@ -627,8 +630,14 @@ TEST_P(ShippedConfig, ParsesAndItsNameMatchesItsContent) {
   std::string compositor = "auto";
   std::string codec = "none";
   bool roi = false;
+  std::string balancer = "static";
   const auto codecs = parallel::codecNames();
   for (std::size_t i = 2; i < parts.size(); ++i) {
+    if (const auto lb = kBalancerTags.find(parts[i]); lb != kBalancerTags.end()) {
+      EXPECT_EQ(balancer, "static") << name << ": two balancer tags";
+      balancer = lb->second;
+      continue;
+    }
     if (parts[i] == "roi") {
       EXPECT_FALSE(roi) << name << ": two roi tags";
       roi = true;
@@ -647,6 +656,7 @@ TEST_P(ShippedConfig, ParsesAndItsNameMatchesItsContent) {
   EXPECT_EQ(c.compositor, compositor) << name;
   EXPECT_EQ(c.codec, codec) << name;
   EXPECT_EQ(c.roi, roi) << name;
+  EXPECT_EQ(c.balancer, balancer) << name;
   auto check = checkRunConfig(c, c.ranks);
   EXPECT_TRUE(check.ok()) << name << ": " << check.error();
 }

@@ -6,6 +6,9 @@
 #include "TestSupport.h"
 
 #include <cstdlib>
+#include <sstream>
+#include <string>
+#include <vector>
 
 using namespace parterra::test;
 
@@ -56,4 +59,26 @@ TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   ASSERT_NE(codec, std::string::npos) << preview.output;
   EXPECT_GT(std::stod(preview.output.substr(codec + 25)), 1.0) << preview.output;
   EXPECT_EQ(preview.output.find("does not decode"), std::string::npos) << preview.output;
+
+  // Rank colours: the shares of 3 ranks under lod-aware, tinted; equal
+  // triangles per rank within a few tiles' worth.
+  for (const std::string mode : {"sort-last", "sort-first"}) {
+    const auto ranks = runCommand("xvfb-run -a -s '-screen 0 800x600x24' " + view + " " + quote(dir / "store") +
+                                  " --width 400 --height 300 --frames 25 --toggle ranks --ranks 3 --balance-mode " +
+                                  mode + " --screenshot " + quote(dir / ("ranks-" + mode + ".png")));
+    ASSERT_EQ(ranks.exitCode, 0) << ranks.output;
+    const auto line = ranks.output.find("3 ranks, " + mode + ", lod-aware: triangles per rank ");
+    ASSERT_NE(line, std::string::npos) << ranks.output;
+    std::istringstream counts(ranks.output.substr(ranks.output.find("rank ", line + 10) + 5));
+    std::vector<double> perRank(3);
+    counts >> perRank[0] >> perRank[1] >> perRank[2];
+    const double mean = (perRank[0] + perRank[1] + perRank[2]) / 3;
+    EXPECT_GT(mean, 0) << ranks.output;
+    for (const double t : perRank) {
+      EXPECT_NEAR(t / mean, 1.0, 0.25) << mode << ": " << ranks.output;
+    }
+  }
+  const auto badRanks = runCommand(view + " " + quote(dir / "store") + " --ranks 9 --frames 1");
+  EXPECT_NE(badRanks.exitCode, 0);
+  EXPECT_NE(badRanks.output.find("--ranks"), std::string::npos) << badRanks.output;
 }

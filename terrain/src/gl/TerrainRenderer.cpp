@@ -78,6 +78,8 @@ uniform float uMaxH;
 uniform int uLevel;
 uniform int uFlags; // 1: colour by level, 2: tile bounds
 uniform int uTint;  // >= 0: the palette colour mixed in (the drawing rank)
+uniform int uStrips[9]; // sort-first rank colours: strip k covers columns uStrips[k] .. uStrips[k + 1]
+uniform int uStripCount;
 uniform vec3 uSun;
 out vec4 fragColor;
 vec3 ramp(float t) {
@@ -107,8 +109,12 @@ void main() {
     base = ramp(clamp((vHeight - lo) / max(uMaxH - lo, 1.0), 0.0, 1.0));
   }
   vec3 c = base * light;
-  if (uTint >= 0) {
-    c = mix(c, kRanks[uTint % 8] * light, 0.6);
+  int tint = uTint;
+  for (int k = 0; k < uStripCount; ++k) {
+    if (gl_FragCoord.x >= float(uStrips[k]) && gl_FragCoord.x < float(uStrips[k + 1])) tint = k;
+  }
+  if (tint >= 0) {
+    c = mix(c, kRanks[tint % 8] * light, 0.6);
   }
   if ((uFlags & 2) != 0) {
     vec2 d = min(vUv, 1.0 - vUv);
@@ -281,6 +287,8 @@ Result<void> TerrainRenderer::init() {
   uMaxH_ = g.GetUniformLocation(program_, "uMaxH");
   uFlags_ = g.GetUniformLocation(program_, "uFlags");
   uTint_ = g.GetUniformLocation(program_, "uTint");
+  uStrips_ = g.GetUniformLocation(program_, "uStrips");
+  uStripCount_ = g.GetUniformLocation(program_, "uStripCount");
   uSun_ = g.GetUniformLocation(program_, "uSun");
   uGrid_ = g.GetUniformLocation(program_, "uGrid");
   // Which way a cell's triangles (a, b, d) turn seen from above: east then
@@ -697,10 +705,24 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
   g.Uniform1f(uMaxH_, m.levelStats.empty() ? 1.0f : m.levelStats.front().maxHeight);
   g.Uniform1i(uFlags_, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
   g.Uniform1i(uTint_, options.tint);
+  RenderOptions::Tints tints;
+  if (options.tints) {
+    tints = options.tints(tiles);
+  }
+  const int strips = std::min(int(tints.strips.size()) - 1, 8);
+  if (strips > 0) {
+    g.Uniform1iv(uStrips_, strips + 1, tints.strips.data());
+  }
+  g.Uniform1i(uStripCount_, std::max(strips, 0));
+  std::size_t index = 0;
   g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
   const glm::dmat4 viewProjection = camera.projection() * camera.view();
   const TileGrid& grid = store_.grid();
   for (const RenderTile& rt : tiles) {
+    if (index < tints.perTile.size()) {
+      g.Uniform1i(uTint_, tints.perTile[index]);
+    }
+    ++index;
     TileKey key;
     const GpuTile* tile = drawable(rt.key, key);
     if (tile == nullptr) {

@@ -58,6 +58,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                                                                       \
   X(PFNGLUNIFORM1FPROC, Uniform1f)                                                                                     \
   X(PFNGLUNIFORM1IPROC, Uniform1i)                                                                                     \
+  X(PFNGLUNIFORM1IVPROC, Uniform1iv)                                                                                   \
   X(PFNGLUNIFORM3FPROC, Uniform3f)                                                                                     \
   X(PFNGLUNIFORM2FPROC, Uniform2f)                                                                                     \
   X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                                                                         \

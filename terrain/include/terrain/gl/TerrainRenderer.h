@@ -30,6 +30,7 @@
 #include <terrain/gl/GlFunctions.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <unordered_map>
@@ -44,7 +45,16 @@ struct RenderOptions {
   // stalls on uploads: 16 MiB is ~180 leaf meshes of 64-cell tiles.
   std::uint64_t uploadBytesPerFrame = 16ull << 20;
   bool lodColours = false; // colour tiles by level instead of height
-  int tint = -1;           // >= 0: tint every tile drawn with colour `tint` of an 8-colour palette (its rank)
+  // Rank colours (thesis fig. 5.12), from an 8-colour palette: `tint` >= 0
+  // tints every tile drawn; `tints`, when set, is asked once per draw for
+  // the drawn tiles' colours (perTile, -1: none) or for sort-first strip
+  // bounds (strips: N + 1 columns, N <= 8; each pixel takes its strip's).
+  int tint = -1;
+  struct Tints {
+    std::vector<int> perTile;
+    std::vector<int> strips;
+  };
+  std::function<Tints(const std::vector<RenderTile>&)> tints;
   bool tileBounds = false; // draw tile outlines
   bool wireframe = false;
   bool readDepth = false;       // also read the depth buffer back
@@ -203,7 +213,8 @@ private:
   std::uint32_t cellProgram_ = 0, blockProgram_ = 0;
   std::int32_t uCellWindow_ = -1, uBlockCells_ = -1, uBlockRows_ = -1;
   std::uint32_t frontFace_ = 0x0900; // GL_CW, set from the store's frame
-  std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uTint_ = -1, uSun_ = -1, uGrid_ = -1;
+  std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uTint_ = -1, uStrips_ = -1,
+               uStripCount_ = -1, uSun_ = -1, uGrid_ = -1;
   std::unordered_map<std::uint64_t, GpuTile> gpu_;
   std::unordered_map<std::uint64_t, SharedIndices> shapes_; // by vx << 32 | vy; never evicted
   GpuCachePolicy policy_{1ull << 30};
