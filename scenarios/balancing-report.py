@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 BALANCERS = ["static", "time-based", "lod-aware", "cache-aware"]
-CASES = ["in-core", "out-of-core", "unequal"]
+CASES = ["in-core", "out-of-core", "unequal", "noise"]
 
 
 def p99(values):
@@ -29,16 +29,21 @@ def load(directory):
     per_rank = collections.defaultdict(float)
     for l in lines:
         per_rank[l["rank"]] += l.get("bytes_read", 0)
+    by_frame = collections.defaultdict(dict)
+    for l in lines:
+        by_frame[l["frame"]][l["rank"]] = l["render_ms"]
     frames = [l["virtual_frame_ms"] for l in head]
     imbalance = [l["imbalance"] for l in head]
     return {
-        "median_ms": statistics.median(frames),
-        "p99_ms": p99(frames),
-        "imbalance": statistics.median(imbalance),
+                "median_ms": statistics.median(frames[1:] or frames),
+        "first_ms": frames[0],
+        "p99_ms": p99(frames[1:] or frames),
+        "imbalance": statistics.median(imbalance[1:] or imbalance),
         "imbalance_frames": imbalance,
         "mib_per_rank": statistics.mean(per_rank.values()) / 2**20,
         "mib_max_rank": max(per_rank.values()) / 2**20,
         "frames": len(head),
+        "render_ms": [[by_frame[f][k] for k in sorted(by_frame[f])] for f in sorted(by_frame)],
     }
 
 
@@ -56,20 +61,33 @@ def main():
         sys.exit(f"balancing-report: no runs under {runs}")
     plots = os.path.join(os.path.dirname(os.path.abspath(report)), "plots")
     os.makedirs(plots, exist_ok=True)
-    groups = sorted({k[:4] for k in cells}, key=lambda k: (CASES.index(k[0]) if k[0] in CASES else 9, k[1], k[2], k[3]))
+    noise_rows = []
+    for key, c in sorted(cells.items()):
+        if key[0] != "noise" or ("in-core",) + key[1:] not in cells:
+            continue
+        first = cells[("in-core",) + key[1:]]["render_ms"]
+        floor = []
+        for a, b in zip(first, c["render_ms"]):
+            ratios = [x / y for x, y in zip(a, b) if y > 0]
+            if ratios:
+                floor.append(max(ratios) / statistics.mean(ratios))
+        if floor:
+            noise_rows.append(f"| {key[1]} | {key[2]} | {key[3]} | {statistics.median(floor):.2f} |")
+    groups = sorted({k[:4] for k in cells if k[0] != "noise"}, key=lambda k: (CASES.index(k[0]) if k[0] in CASES else 9, k[1], k[2], k[3]))
     out = ["# Balancer comparison", "",
            "Virtual-cluster frame time (1 Gbit model) on rank 0; imbalance: slowest rank's render time "
            "(select .. read-back, fetch waits) over the mean, per frame; MiB: store bytes read per rank "
-           "(mean, and the most any rank read) over the flight.", "",
-           "| case | mode | ranks | path | balancer | median ms | p99 ms | imbalance (median) | MiB/rank | MiB max rank |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "(mean, and the most any rank read) over the flight. The first frame (cold: no history, so every balancer "
+           "splits it as its frame-only rule does) is apart; median and p99 are over the frames after it.", "",
+           "| case | mode | ranks | path | balancer | first ms | median ms | p99 ms | imbalance (median) | MiB/rank | MiB max rank |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for g in groups:
         fig, ax = plt.subplots(figsize=(6, 3))
         for b in BALANCERS:
             c = cells.get(g + (b,))
             if c is None:
                 continue
-            out.append(f"| {g[0]} | {g[1]} | {g[2]} | {g[3]} | {b} | {c['median_ms']:.1f} | {c['p99_ms']:.1f} | "
+            out.append(f"| {g[0]} | {g[1]} | {g[2]} | {g[3]} | {b} | {c['first_ms']:.0f} | {c['median_ms']:.1f} | {c['p99_ms']:.1f} | "
                        f"{c['imbalance']:.2f} | {c['mib_per_rank']:.1f} | {c['mib_max_rank']:.1f} |")
             ax.plot(range(len(c["imbalance_frames"])), c["imbalance_frames"], label=b)
         ax.set_title(f"{g[0]}, {g[1]}, {g[2]} ranks, {g[3]}")
@@ -116,6 +134,13 @@ def main():
                 checks.append(("out of core: cache-aware loads less than lod-aware", label,
                                f"{ca['mib_per_rank']:.1f} vs {lod['mib_per_rank']:.1f} MiB/rank",
                                ca["mib_per_rank"] < lod["mib_per_rank"]))
+    if noise_rows:
+        out += ["", "## The noise floor of the imbalance", "",
+                "The in-core static flight twice: the same frames, the same splits, so each rank's time differs "
+                "between the two runs only by the machine's noise. Per frame, the imbalance of the ratios "
+                "(run 1 over run 2, per rank; largest over mean) is the imbalance noise alone gives; median "
+                "over the frames.", "", "| mode | ranks | path | noise imbalance |", "|---|---|---|---|"]
+        out += noise_rows
     out += ["", "## The goals, cell by cell", "", "| goal | cell | measured | met |", "|---|---|---|---|"]
     for goal, label, measured, met in checks:
         out.append(f"| {goal} | {label} | {measured} | {'yes' if met else 'no'} |")

@@ -5,13 +5,16 @@
 # 16385^2, RAM pool and GPU cache 64M per rank, under a quarter of the
 # store's 270 MiB pack and 1.4 GiB decoded; HDD model, page cache dropped,
 # cold start; each frame waits for its share's tiles and the wait counts),
-# unequal (N49 in core, rank 1 drawing 2x as slowly). Writes every run's
+# unequal (N49 in core, rank 1 drawing 2x as slowly), and noise (the
+# in-core static run once more: the two runs' per-rank times differ only by
+# the machine's noise, which bounds the imbalance any balancer can show
+# here; static only). Writes every run's
 # stats.jsonl under WORK and the report WORK/report.md with its plots
 # (scenarios/balancing-report.py).
 #   usage: scenarios/compare-balancers.sh [WORK]
 #   env: PARTERRA_DATA, FRAMES=36, SIZE=1280x1024, RANKS="2 4 6",
 #        PATHS="turn zoom flyover", MODES="sort-first sort-last",
-#        CASES="in-core out-of-core unequal",
+#        CASES="in-core out-of-core unequal noise",
 #        BALANCERS="static time-based lod-aware cache-aware"
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,7 +25,7 @@ size=${SIZE:-1280x1024}
 ranks=${RANKS:-2 4 6}
 paths=${PATHS:-turn zoom flyover}
 modes=${MODES:-sort-first sort-last}
-cases=${CASES:-in-core out-of-core unequal}
+cases=${CASES:-in-core out-of-core unequal noise}
 balancers=${BALANCERS:-static time-based lod-aware cache-aware}
 . scenarios/bench-stores.sh "$work" "$data"
 synth="$work/synth-16385.store"
@@ -34,7 +37,7 @@ fi
 mkdir -p "$work/runs"
 total=0
 for c in $cases; do for m in $modes; do for n in $ranks; do for p in $paths; do for b in $balancers; do
-  total=$((total + 1))
+  [[ $c == noise && $b != static ]] || total=$((total + 1))
 done; done; done; done; done
 i=0
 for c in $cases; do
@@ -42,9 +45,11 @@ for c in $cases; do
   in-core) store=$work/n49.store args=(--complete) ;;
   out-of-core) store=$synth args=(--wait-for-tiles --ram-budget 64M --gpu-budget 64M --storage hdd --drop-page-cache) ;;
   unequal) store=$work/n49.store args=(--complete --slowdown 1:2) ;;
-  *) echo "compare-balancers: unknown case '$c' (expected in-core, out-of-core, unequal)" >&2; exit 2 ;;
+  noise) store=$work/n49.store args=(--complete) ;;
+  *) echo "compare-balancers: unknown case '$c' (expected in-core, out-of-core, unequal, noise)" >&2; exit 2 ;;
   esac
   for m in $modes; do for n in $ranks; do for p in $paths; do for b in $balancers; do
+    [[ $c == noise && $b != static ]] && continue
     i=$((i + 1))
     dir=$work/runs/$c.$m.$n.$p.$b
     echo "[$i/$total] $c $m $n ranks $p $b" >&2

@@ -66,15 +66,19 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const int length = std::max(frame.length, 0);
   const bool reported = frame.ranks.size() == std::size_t(ranks);
   msPerTriangle_.resize(std::size_t(ranks), 0.0);
+  msPerFetch_.resize(std::size_t(ranks), 0.0);
   if (reported) {
     const double damping = std::clamp(options_.damping, 0.0, 1.0);
-    for (int k = 0; k < ranks; ++k) {
-      const RankReport& r = frame.ranks[std::size_t(k)];
-      if (r.triangles > 0 && std::isfinite(r.drawMs) && r.drawMs > 0) {
-        double& rate = msPerTriangle_[std::size_t(k)];
-        const double now = r.drawMs / r.triangles;
+    auto update = [&](double& rate, double ms, double count) {
+      if (count > 0 && std::isfinite(ms) && ms > 0 && std::isfinite(count)) {
+        const double now = ms / count;
         rate = rate > 0 ? damping * rate + (1 - damping) * now : now;
       }
+    };
+    for (int k = 0; k < ranks; ++k) {
+      const RankReport& r = frame.ranks[std::size_t(k)];
+      update(msPerTriangle_[std::size_t(k)], r.drawMs, r.triangles);
+      update(msPerFetch_[std::size_t(k)], r.fetchMs, r.tilesLoaded);
     }
   }
   double known = 0;
@@ -86,10 +90,12 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const double fallback = measured > 0 ? known / measured : 1e-4; // ~10M triangles/s until measured
 
   const std::vector<double> triangles = cumulativeTriangles(frame);
-  const Overlap all(frame, length, [&](const Tile& t) { return frame.fetch.ms(std::max(t.bytes, 0.0)); });
+
   const Overlap count(frame, length, [](const Tile&) { return 1.0; });
   std::vector<RankCost> costs;
   for (int k = 0; k < ranks; ++k) {
+    const double fetchRate = msPerFetch_[std::size_t(k)];
+    auto fetch = [&](const Tile& t) { return frame.fetch.ms(std::max(t.bytes, 0.0), fetchRate); };
     static const std::vector<std::uint64_t> none;
     const std::vector<std::uint64_t>& held = reported ? frame.ranks[std::size_t(k)].resident : none;
     const double capacity = reported ? frame.ranks[std::size_t(k)].capacityTiles : 0.0;
@@ -97,12 +103,11 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
                              std::isfinite(capacity) ? std::max(capacity, 0.0) : 0.0,
                              reported ? Overlap(frame, length,
                                                 [&](const Tile& t) {
-                                                  return std::binary_search(held.begin(), held.end(), t.key)
-                                                             ? 0.0
-                                                             : frame.fetch.ms(std::max(t.bytes, 0.0));
+                                                  return std::binary_search(held.begin(), held.end(), t.key) ? 0.0
+                                                                                                             : fetch(t);
                                                 })
                                       : Overlap(frame, length, [](const Tile&) { return 0.0; }),
-                             all, count});
+                             Overlap(frame, length, fetch), count});
   }
 
   const int least = minimumUnits(length, ranks, options_.minShare);

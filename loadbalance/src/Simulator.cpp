@@ -53,6 +53,7 @@ SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int l
       if (it == cache.where.end()) {
         r.fetchMs += cluster_.fetch.ms(t.bytes);
         r.bytesLoaded += t.bytes;
+        r.tilesLoaded += 1;
         cache.order.push_front(t.key);
         cache.where[t.key] = cache.order.begin();
         if (cluster_.cacheTiles > 0 && cache.order.size() > cluster_.cacheTiles) {

@@ -44,6 +44,7 @@ public:
 private:
   BalancerOptions options_;
   std::vector<double> msPerTriangle_; // per rank, damped; 0: not measured yet
+  std::vector<double> msPerFetch_;    // per rank: fetch wait per tile loaded, damped; 0: not measured yet
 };
 
 } // namespace loadbalance

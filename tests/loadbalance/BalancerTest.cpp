@@ -221,6 +221,28 @@ TEST(CacheAwareBalancer, EqualsLodAwareWhenRanksAreEqualAndHoldEverything) {
   EXPECT_LT(a.imbalance, 1.02);
 }
 
+TEST(CacheAwareBalancer, ChargesEachRankItsOwnMeasuredFetchCost) {
+  // Nothing is resident anywhere; rank 1 measured a tile's fetch at 10x rank 0's.
+  auto balancer = make("cache-aware");
+  Frame frame;
+  frame.length = 200;
+  frame.tiles = loadbalance::syntheticSet(0, 200, 1);
+  for (Tile& t : frame.tiles) {
+    t.triangles = 1000;
+  }
+  frame.bounds = {0, 100, 200};
+  frame.ranks.resize(2);
+  for (int k = 0; k < 2; ++k) {
+    frame.ranks[std::size_t(k)].triangles = 1e5;
+    frame.ranks[std::size_t(k)].drawMs = 10; // 1e-4 ms per triangle each: 0.1 ms a tile
+    frame.ranks[std::size_t(k)].tilesLoaded = 100;
+    frame.ranks[std::size_t(k)].fetchMs = k == 0 ? 50 : 500; // 0.5 and 5 ms a tile
+  }
+  const std::vector<int> b = balancer->split(frame, 2);
+  // Even cost: 0.6 a = 5.1 (200 - a): a = 179.
+  EXPECT_NEAR(b[1], 179, 2);
+}
+
 TEST(CacheAwareBalancer, BalancesAnUnequalClusterThatLodAwareDoesNot) {
   auto cache = make("cache-aware");
   auto lod = make("lod-aware");

@@ -47,6 +47,7 @@ struct RankReport {
   double drawMs = 0;        // of which uploading and drawing: what its triangles cost
   double triangles = 0;     // drawn
   double bytesLoaded = 0;   // read from the store
+  double tilesLoaded = 0;   // read from the store (with fetchMs: what a fetch cost this rank)
   double capacityTiles = 0; // tiles its RAM pool holds (0: unlimited); a part of more is fetched again each frame
   double slowdown = 1;      // the emulated factor the run gave this rank (1: none); not read by balancers
   std::vector<std::uint64_t> resident; // keys of the tiles it holds (GPU or RAM), sorted; only cache-aware reads them
@@ -58,6 +59,9 @@ struct FetchModel {
   double bytesPerMs = 500e3; // device bandwidth
   double tilesPerRead = 8;   // tiles one read brings on average (runs of Z-order neighbours)
   double ms(double bytes) const { return latencyMs / tilesPerRead + bytes / bytesPerMs; }
+  // What fetching one tile of `bytes` costs a rank that measured
+  // `msPerTile` (0: not measured): the measurement, else the model.
+  double ms(double bytes, double msPerTile) const { return msPerTile > 0 ? msPerTile : ms(bytes); }
 };
 
 struct Frame {

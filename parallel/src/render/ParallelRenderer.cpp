@@ -457,6 +457,7 @@ loadbalance::RankReport ParallelRenderer::report(const Trace& trace, const terra
   r.drawMs = trace.stageMs("upload") + trace.stageMs("draw");
   r.triangles = double(stats.triangles);
   r.bytesLoaded = double(stats.bytesRead);
+  r.tilesLoaded = double(tilesLoaded_);
   r.slowdown = slowdown_;
   const std::size_t held = cache_.residentTiles();
   if (held > 0) {
@@ -698,6 +699,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   stats.codecRatio =
       trace.messageBytesCoded > 0 ? double(trace.messageBytesRaw) / double(trace.messageBytesCoded) : 0.0;
   renderer_.cacheCountsInto(stats);
+  const std::int64_t loads = cache_.stats().loads;
+  tilesLoaded_ = loads - loadsBefore_;
+  loadsBefore_ = loads;
   stats.frameMs = wallMs() - frameStart;
 
   // Every rank's trace and statistics to rank 0 (after the frame: not part
@@ -729,7 +733,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     w.put(p.decodeMs);
   }
   for (const double v : {balance.renderMs, balance.fetchMs, balance.drawMs, balance.triangles, balance.bytesLoaded,
-                         balance.capacityTiles, balance.slowdown}) {
+                         balance.tilesLoaded, balance.capacityTiles, balance.slowdown}) {
     w.put(v);
   }
   w.put(std::uint32_t(std::min<std::size_t>(balance.resident.size(), kMaxReportedTiles)));
@@ -777,8 +781,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     loadbalance::RankReport& b = reports[std::size_t(k)];
     bool valid = true;
-    for (double* v :
-         {&b.renderMs, &b.fetchMs, &b.drawMs, &b.triangles, &b.bytesLoaded, &b.capacityTiles, &b.slowdown}) {
+    for (double* v : {&b.renderMs, &b.fetchMs, &b.drawMs, &b.triangles, &b.bytesLoaded, &b.tilesLoaded,
+                      &b.capacityTiles, &b.slowdown}) {
       valid = valid && r.get(*v) && std::isfinite(*v) && *v >= 0;
     }
     std::uint32_t held = 0;

@@ -178,7 +178,8 @@ private:
   FrameHeader last_;
   int preselected_ = -1; // the frame whose rendering set header() selected into set_
   double headerSelectMs_ = 0, balanceMs_ = 0;
-  double slowdown_ = 1; // this rank's emulated factor on upload and draw
+  double slowdown_ = 1;                            // this rank's emulated factor on upload and draw
+  std::int64_t loadsBefore_ = 0, tilesLoaded_ = 0; // the pool's loads: before this frame, in it
   loadbalance::Frame balanceFrame(const FrameHeader& h) const;
   // This rank's report of the frame just drawn (after it: not timed).
   loadbalance::RankReport report(const Trace& trace, const terrain::FrameStats& stats) const;
