@@ -144,11 +144,16 @@ int main(int argc, char** argv) {
   int width = 1280, height = 1024, frames = 0;
   double threshold = 1.0;
   app.add_option("store", storePath, "Tile store directory")->required();
-  app.add_option("--width", width, "Window width")->capture_default_str();
-  app.add_option("--height", height, "Window height")->capture_default_str();
-  app.add_option("--threshold", threshold, "Screen-space error threshold, pixels")->capture_default_str();
+  app.add_option("--width", width, "Window width, pixels")->check(CLI::Range(16, 16384))->capture_default_str();
+  app.add_option("--height", height, "Window height, pixels")->check(CLI::Range(16, 16384))->capture_default_str();
+  app.add_option("--threshold", threshold, "Screen-space error threshold, pixels (0: full resolution)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
   app.add_option("--screenshot", screenshot, "Where P (and --frames) writes the frame")->capture_default_str();
-  app.add_option("--frames", frames, "Quit after N frames, writing a screenshot (scripted runs, tests)");
+  app.add_option("--frames", frames,
+                 "Quit after N frames, writing a screenshot (scripted runs, tests); 0: until the window closes")
+      ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
   app.add_option("--toggle", toggles,
                  "Toggles to start with: any of wireframe,lod,bounds,ranks,freeze,roi,codec (comma-separated)");
   int ranks = 4;
@@ -167,7 +172,10 @@ int main(int argc, char** argv) {
   std::string codecName = "lz4";
   app.add_option("--codec", codecName, "Image codec the C overlay measures on the frame (as parterra-render --codec)")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+    CLI11_PARSE(app, argc, argv);
+  if (!std::isfinite(threshold)) { // CLI::Range lets NaN through
+    return failWith("--threshold: expected a number of pixels in 0..1000, got " + std::to_string(threshold));
+  }
   const auto codec = parallel::codecByName(codecName);
   if (!codec || codecName == "auto") {
     return failWith("--codec: " +
@@ -283,6 +291,8 @@ int main(int argc, char** argv) {
   double lastX = 0, lastY = 0;
   glfwGetCursorPos(window, &lastX, &lastY);
   auto last = std::chrono::steady_clock::now();
+  std::size_t reported = 0; // the pool's read errors said so far
+  int status = 0;
   terrain::gl::Image image;
   int frame = 0;
   double fps = 0;
@@ -368,9 +378,15 @@ int main(int argc, char** argv) {
       }
       std::printf("\n");
     }
+    // A tile that cannot be read is drawn from an ancestor or not at all: say which, once each.
+    const std::vector<std::string> errors = cache.errors();
+    for (; reported < errors.size(); ++reported) {
+      std::fprintf(stderr, "parterra-view: warning: %s\n", errors[reported].c_str());
+    }
     if (shot || last_frame) {
       if (auto r = terrain::gl::writePng(image, screenshot); !r) {
-        std::fprintf(stderr, "parterra-view: %s\n", r.error().c_str());
+        std::fprintf(stderr, "parterra-view: error: %s\n", r.error().c_str());
+        status = last_frame ? 1 : status; // a scripted run's screenshot is its output
       } else {
         std::printf("wrote %s\n", screenshot.c_str());
       }
@@ -382,5 +398,5 @@ int main(int argc, char** argv) {
   renderer->reset();
   glfwDestroyWindow(window);
   glfwTerminate();
-  return 0;
+  return status;
 }

@@ -78,6 +78,19 @@ TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
       EXPECT_NEAR(t / mean, 1.0, 0.25) << mode << ": " << ranks.output;
     }
   }
+  // Numbers out of range are refused before a window opens, naming the option.
+  for (const std::string args :
+       {"--frames -3", "--width -5", "--height 0", "--width 100000", "--threshold nan", "--threshold -1"}) {
+    const auto refused = runCommand(view + " " + quote(dir / "store") + " " + args);
+    EXPECT_NE(refused.exitCode, 0) << args;
+    EXPECT_NE(refused.output.find(args.substr(0, args.find(' '))), std::string::npos) << args << ": " << refused.output;
+  }
+  // A scripted run whose screenshot cannot be written fails, saying where.
+  const auto unwritable =
+      runCommand("xvfb-run -a -s '-screen 0 800x600x24' " + view + " " + quote(dir / "store") +
+                 " --width 200 --height 150 --frames 2 --screenshot " + quote(dir / "no-such-dir" + "/shot.png"));
+  EXPECT_NE(unwritable.exitCode, 0) << unwritable.output;
+  EXPECT_NE(unwritable.output.find("no-such-dir"), std::string::npos) << unwritable.output;
   const auto badRanks = runCommand(view + " " + quote(dir / "store") + " --ranks 9 --frames 1");
   EXPECT_NE(badRanks.exitCode, 0);
   EXPECT_NE(badRanks.output.find("--ranks"), std::string::npos) << badRanks.output;
