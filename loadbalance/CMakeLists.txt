@@ -3,6 +3,7 @@ add_library(loadbalance
   src/Balancers.cpp
   src/CacheAwareBalancer.cpp
   src/LodAwareBalancer.cpp
+  src/MinMaxSplit.cpp
   src/Simulator.cpp
   src/Splits.cpp
   src/StaticBalancer.cpp

@@ -48,7 +48,7 @@ SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int l
       if (hi <= lo) {
         continue;
       }
-      r.triangles += t.triangles * (hi - lo) / (t.end - t.begin);
+      r.triangles += t.triangles; // a rank draws every tile its part meets, whole (clipped to its strip)
       auto it = cache.where.find(t.key);
       if (it == cache.where.end()) {
         r.fetchMs += cluster_.fetch.ms(t.bytes);

@@ -35,11 +35,11 @@ SimulatedCluster cluster(std::vector<double> slowdown, std::size_t cacheTiles = 
   return c;
 }
 
+// What a part draws: every tile it meets, whole.
 double triangles(const std::vector<Tile>& tiles, int a, int b) {
   double sum = 0;
   for (const Tile& t : tiles) {
-    const int lo = std::max(t.begin, a), hi = std::min(t.end, b);
-    sum += hi > lo ? t.triangles * (hi - lo) / (t.end - t.begin) : 0.0;
+    sum += std::max(t.begin, a) < std::min(t.end, b) ? t.triangles : 0.0;
   }
   return sum;
 }
@@ -158,10 +158,21 @@ TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
   frame.length = 1280;
   frame.tiles = tiles;
   const std::vector<int> b = balancer->split(frame, 4);
-  const double total = triangles(tiles, 0, 1280);
+  // Each strip draws every tile it meets: tiles across a bound count twice.
+  std::vector<double> perStrip;
   for (int k = 0; k < 4; ++k) {
-    EXPECT_NEAR(triangles(tiles, b[std::size_t(k)], b[std::size_t(k) + 1]) / (total / 4), 1.0, 0.02);
+    perStrip.push_back(triangles(tiles, b[std::size_t(k)], b[std::size_t(k) + 1]));
   }
+  EXPECT_LT(loadbalance::imbalance(perStrip), 1.03);
+  EXPECT_LT(
+      loadbalance::imbalance(perStrip),
+      0.9 * [&] { // well below equal widths'
+        std::vector<double> equal;
+        for (int k = 0; k < 4; ++k) {
+          equal.push_back(triangles(tiles, 320 * k, 320 * (k + 1)));
+        }
+        return loadbalance::imbalance(equal);
+      }());
 }
 
 TEST(TimeBasedBalancer, MovesHalfWayWithTheDefaultDamping) {

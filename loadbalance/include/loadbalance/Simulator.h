@@ -1,6 +1,8 @@
 #pragma once
 // Simulator: a cluster of ranks on synthetic frames, to test the balancers
-// without MPI or GL. Each rank draws its part at its own speed and fetches
+// without MPI or GL. Each rank draws every tile its part meets at its own
+// speed (as the renderer does: a tile across a strip bound is drawn by both
+// strips) and fetches
 // the tiles its cache (LRU, a tile budget) lacks under the storage model;
 // its report feeds the balancer's next split, as ParallelRenderer's do.
 // Not thread-safe; deterministic.

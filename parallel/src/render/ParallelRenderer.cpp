@@ -213,7 +213,7 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
     }
   }
   p->planned_ = std::max(0, indexOf(autoChoice(comm.size(), 0, co)));
-  auto balancer = loadbalance::makeBalancer(config.balancer);
+    auto balancer = loadbalance::makeBalancer(config.balancer);
   if (!balancer) {
     return terrain::fail(balancer.error());
   }

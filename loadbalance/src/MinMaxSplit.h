@@ -1,0 +1,47 @@
+#pragma once
+// What lod-aware and cache-aware share: sums over the tiles that meet a
+// part, the triangles a part draws, and the exact min-max split.
+
+#include <loadbalance/Balancer.h>
+
+#include <functional>
+#include <vector>
+
+namespace loadbalance {
+
+// A sum over the tiles that meet units [a, b), b > a, in O(1): those
+// covering unit a, plus those beginning in (a, b).
+class Overlap {
+public:
+  Overlap(const Frame& frame, const std::function<double(const Tile&)>& value);
+  double of(int a, int b) const;
+
+private:
+  std::vector<double> covering_;   // per unit: the sum over the tiles covering it
+  std::vector<double> beginsHere_; // running sum over units of the tiles beginning there
+};
+
+// The triangles a part draws. A rank draws every tile its part meets: in
+// sort-first a tile across a strip bound is drawn by both strips, each
+// paying its vertices and set-up whole (`wholeShare` of a triangle's cost)
+// and the fill of its own columns only (the rest, spread over the tile's
+// columns). In sort-last a tile is one unit: both are its triangles.
+class DrawnTriangles {
+public:
+  DrawnTriangles(const Frame& frame, double wholeShare);
+  double of(int a, int b) const;
+
+private:
+  double wholeShare_;
+  std::vector<double> spread_; // cumulative, per unit
+  Overlap whole_;
+};
+
+// The contiguous parts, in rank order, each at least `least` units wide,
+// that make the largest cost(k, a, b) least; cost must not fall as b grows
+// or rise as a grows. Then giving each rank in turn as many units as fit
+// in a time T leaves the rest the least work any split could, so the least
+// feasible T is found by bisection.
+std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost);
+
+} // namespace loadbalance
