@@ -8,8 +8,10 @@ namespace loadbalance {
 // Equalizer's load equalizer: each rank's last time is taken as spread
 // evenly over the part it had, the bounds that would have given every rank
 // the same time are found on that piecewise-even load, and the bounds move
-// towards them by (1 - damping). It sees times only: not why a rank was
-// slow (data it had to fetch, a slower GPU), and not what the next frame holds.
+// towards them by (1 - damping). The time is what Equalizer measures, a
+// channel's drawing (select .. read-back), not the application's own data
+// loading (the fetch wait), as the thesis (ch. 4.7) describes. It sees
+// times only: not why a rank was slow, and not what the next frame holds.
 std::vector<int> TimeBasedBalancer::split(const Frame& frame, int ranks) {
   const int length = frame.length;
   if (frame.bounds.size() != std::size_t(ranks) + 1 || frame.ranks.size() != std::size_t(ranks)) {
@@ -19,8 +21,9 @@ std::vector<int> TimeBasedBalancer::split(const Frame& frame, int ranks) {
   std::vector<double> cumulative(std::size_t(length) + 1, 0.0);
   for (int k = 0; k < ranks; ++k) {
     const int b = previous[std::size_t(k)], e = previous[std::size_t(k) + 1];
-    const double t =
-        std::isfinite(frame.ranks[std::size_t(k)].renderMs) ? std::max(0.0, frame.ranks[std::size_t(k)].renderMs) : 0.0;
+    const RankReport& r = frame.ranks[std::size_t(k)];
+    const double drawn = r.renderMs - (std::isfinite(r.fetchMs) ? std::max(r.fetchMs, 0.0) : 0.0);
+    const double t = std::isfinite(drawn) ? std::max(0.0, drawn) : 0.0;
     for (int u = b; u < e; ++u) {
       cumulative[std::size_t(u) + 1] = cumulative[std::size_t(u)] + t / (e - b);
     }

@@ -189,6 +189,20 @@ TEST(TimeBasedBalancer, MovesHalfWayWithTheDefaultDamping) {
   EXPECT_NEAR(b[1], 417, 1);
 }
 
+TEST(TimeBasedBalancer, SeesDrawingButNotDataLoading) {
+  // Rank 0 spent 30 ms, 20 of them waiting for tiles: Equalizer times its
+  // drawing (10 ms, as rank 1's), so the split stays.
+  auto balancer = make("time-based");
+  Frame frame;
+  frame.length = 1000;
+  frame.bounds = {0, 500, 1000};
+  frame.ranks.resize(2);
+  frame.ranks[0].renderMs = 30;
+  frame.ranks[0].fetchMs = 20;
+  frame.ranks[1].renderMs = 10;
+  EXPECT_EQ(balancer->split(frame, 2), (std::vector<int>{0, 500, 1000}));
+}
+
 TEST(TimeBasedBalancer, ConvergesOnUnequalRanksWithoutOscillating) {
   for (const int n : {2, 3, 5}) {
     auto balancer = make("time-based");
