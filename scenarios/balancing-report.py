@@ -5,6 +5,7 @@ checked against the figures, and per-frame imbalance plots beside it.
     usage: balancing-report.py RUNS REPORT.md"""
 import collections
 import json
+import math
 import os
 import statistics
 import sys
@@ -97,6 +98,32 @@ def main():
         fig.tight_layout()
         fig.savefig(os.path.join(plots, "imbalance-" + ".".join(map(str, g)) + ".png"), dpi=80)
         plt.close(fig)
+
+        # Per case and mode, over ranks and paths: each balancer's median frame
+    # and p99 against static's (geometric mean of the ratios), its median
+    # imbalance, and its bytes loaded against static's.
+    def geomean(values):
+        return math.exp(statistics.mean(math.log(v) for v in values)) if values else float("nan")
+
+    out += ["", "## Summary per case and mode", "",
+            "Over ranks and paths: median and p99 frame time as a ratio to static's in the same cell (geometric "
+            "mean over the cells), the median of the cells' median imbalance, MiB read per rank as a ratio "
+            "to static's.", "",
+            "| case | mode | balancer | median / static | p99 / static | imbalance | MiB / static | cells |",
+            "|---|---|---|---|---|---|---|---|"]
+    for case in CASES:
+        for mode in ("sort-first", "sort-last"):
+            for b in BALANCERS:
+                keys = [g for g in groups if g[0] == case and g[1] == mode and g + (b,) in cells and
+                        g + ("static",) in cells]
+                if not keys:
+                    continue
+                med = geomean([cells[g + (b,)]["median_ms"] / cells[g + ("static",)]["median_ms"] for g in keys])
+                tail = geomean([cells[g + (b,)]["p99_ms"] / cells[g + ("static",)]["p99_ms"] for g in keys])
+                imb = statistics.median(cells[g + (b,)]["imbalance"] for g in keys)
+                mib = geomean([cells[g + (b,)]["mib_per_rank"] / cells[g + ("static",)]["mib_per_rank"]
+                               for g in keys if cells[g + ("static",)]["mib_per_rank"] > 0])
+                out.append(f"| {case} | {mode} | {b} | {med:.3f} | {tail:.3f} | {imb:.2f} | {mib:.3f} | {len(keys)} |")
 
     # The issue's goals, cell by cell.
     def cell(g, b):

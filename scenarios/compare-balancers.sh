@@ -15,7 +15,7 @@
 #   env: PARTERRA_DATA, FRAMES=36, SIZE=1280x1024, RANKS="2 4 6",
 #        PATHS="turn zoom flyover", MODES="sort-first sort-last",
 #        CASES="in-core out-of-core unequal noise",
-#        BALANCERS="static time-based lod-aware cache-aware"
+#        BALANCERS="static time-based lod-aware cache-aware", RENDER (the parterra-render binary)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-out/compare-balancers}
@@ -28,6 +28,7 @@ modes=${MODES:-sort-first sort-last}
 cases=${CASES:-in-core out-of-core unequal noise}
 balancers=${BALANCERS:-static time-based lod-aware cache-aware}
 . scenarios/bench-stores.sh "$work" "$data"
+render=${RENDER:-$render} # a copy of the binary, so that a rebuild cannot land in the middle of the matrix
 synth="$work/synth-16385.store"
 if [[ " $cases " == *" out-of-core "* && ! -d "$synth" ]]; then
   [ -f "$work/synth-16385.tif" ] || "$tile" --quiet synth --size 16385 --seed 1 "$work/synth-16385.tif"

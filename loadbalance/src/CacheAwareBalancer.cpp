@@ -64,8 +64,25 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     const double fetch = c.capacity > 0 && count.of(a, b) > c.capacity ? c.all.of(a, b) : c.missing.of(a, b);
     return c.rate * triangles.of(a, b) + fetch;
   };
-  return withMinimumShare(minMaxBounds(length, ranks, minimumUnits(length, ranks, options_.minShare), cost), length,
-                          options_.minShare);
+  const int least = minimumUnits(length, ranks, options_.minShare);
+  std::vector<int> bounds = withMinimumShare(minMaxBounds(length, ranks, least, cost), length, options_.minShare);
+  // Hysteresis: last frame's bounds stay while the model puts them within
+  // `hysteresis` of the best, so noise in the measured rates does not move
+  // tiles (each move is a fetch on the rank that gains the tile).
+  if (frame.bounds.size() == std::size_t(ranks) + 1) {
+    const std::vector<int> kept = withMinimumShare(frame.bounds, length, options_.minShare);
+    auto slowest = [&](const std::vector<int>& b) {
+      double worst = 0;
+      for (int k = 0; k < ranks; ++k) {
+        worst = std::max(worst, cost(k, b[std::size_t(k)], b[std::size_t(k) + 1]));
+      }
+      return worst;
+    };
+    if (slowest(kept) <= (1 + std::max(options_.hysteresis, 0.0)) * slowest(bounds)) {
+      bounds = kept;
+    }
+  }
+  return bounds;
 }
 
 } // namespace loadbalance

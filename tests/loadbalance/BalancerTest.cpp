@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <random>
 #include <string>
 
 namespace {
@@ -266,6 +267,39 @@ TEST(CacheAwareBalancer, ChargesEachRankItsOwnMeasuredFetchCost) {
   const std::vector<int> b = balancer->split(frame, 2);
   // Even cost: 0.6 a = 5.1 (200 - a): a = 179.
   EXPECT_NEAR(b[1], 179, 2);
+}
+
+TEST(CacheAwareBalancer, DoesNotChaseNoiseInTheMeasuredRates) {
+  // A still frame whose per-rank times carry +-3 % noise: once settled,
+  // cache-aware's bounds stay put (each move would be a fetch).
+  auto moves = [](double hysteresis) {
+    loadbalance::BalancerOptions options;
+    options.hysteresis = hysteresis;
+    auto balancer = std::move(makeBalancer("cache-aware", options).value());
+    Frame frame;
+    frame.length = 1000;
+    frame.tiles = loadbalance::syntheticSet(0, 1000, 6);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> noise(0.97, 1.03);
+    int count = 0;
+    std::vector<int> bounds;
+    for (int f = 0; f < 40; ++f) {
+      const std::vector<int> next = balancer->split(frame, 3);
+      count += f >= 10 && next != bounds ? 1 : 0;
+      bounds = next;
+      frame.bounds = bounds;
+      frame.ranks.assign(3, loadbalance::RankReport{});
+      for (int k = 0; k < 3; ++k) {
+        const double t = triangles(frame.tiles, bounds[std::size_t(k)], bounds[std::size_t(k) + 1]);
+        frame.ranks[std::size_t(k)].triangles = t;
+        frame.ranks[std::size_t(k)].drawMs = 1e-4 * t * noise(rng);
+        frame.ranks[std::size_t(k)].renderMs = frame.ranks[std::size_t(k)].drawMs;
+      }
+    }
+    return count;
+  };
+  EXPECT_EQ(moves(0.05), 0);
+  EXPECT_GT(moves(0.0), 10) << "without hysteresis the noise moves the bounds";
 }
 
 TEST(CacheAwareBalancer, BalancesAnUnequalClusterThatLodAwareDoesNot) {

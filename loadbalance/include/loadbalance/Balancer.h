@@ -76,10 +76,14 @@ struct BalancerOptions {
   double damping = 0.5;  // time-based, and cache-aware's speed estimates: 0 follows the last frame, 1 never moves
   double minShare = 0.1; // every part at least this fraction of an equal share
                          // lod-aware, cache-aware in sort-first: the share of a triangle's cost a
-  // strip pays whole for every tile it meets (vertices, set-up), the rest
-  // spread over the tile's columns (fill). On llvmpipe 1 balances best
-  // (doc/balancing.md); a GPU whose fill dominates may want less.
+                         // strip pays whole for every tile it meets (vertices, set-up), the rest
+                         // spread over the tile's columns (fill). On llvmpipe 1 balances best
+                         // (doc/balancing.md); a GPU whose fill dominates may want less.
   double wholeShare = 1.0;
+  // cache-aware: last frame's bounds stay while its model puts their slowest
+  // rank within this fraction of the best split's (the rates it measures are
+  // that noisy: doc/balancing.md).
+  double hysteresis = 0.05;
 };
 
 class Balancer {
