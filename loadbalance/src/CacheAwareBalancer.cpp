@@ -66,9 +66,10 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   };
   const int least = minimumUnits(length, ranks, options_.minShare);
   std::vector<int> bounds = withMinimumShare(minMaxBounds(length, ranks, least, cost), length, options_.minShare);
-  // Hysteresis: last frame's bounds stay while the model puts them within
-  // `hysteresis` of the best, so noise in the measured rates does not move
-  // tiles (each move is a fetch on the rank that gains the tile).
+  // Hysteresis: where moving costs fetches, last frame's bounds stay while
+  // the model puts them within `hysteresis` of the best, so noise in the
+  // measured rates does not move tiles (each move is a fetch on the rank
+  // that gains the tile). Where everything is resident, nothing is saved.
   if (frame.bounds.size() == std::size_t(ranks) + 1) {
     const std::vector<int> kept = withMinimumShare(frame.bounds, length, options_.minShare);
     auto slowest = [&](const std::vector<int>& b) {
@@ -78,7 +79,15 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
       }
       return worst;
     };
-    if (slowest(kept) <= (1 + std::max(options_.hysteresis, 0.0)) * slowest(bounds)) {
+    auto fetches = [&](const std::vector<int>& b) {
+      double sum = 0;
+      for (int k = 0; k < ranks; ++k) {
+        sum += costs[std::size_t(k)].missing.of(b[std::size_t(k)], b[std::size_t(k) + 1]);
+      }
+      return sum;
+    };
+    if (fetches(bounds) > fetches(kept) &&
+        slowest(kept) <= (1 + std::max(options_.hysteresis, 0.0)) * slowest(bounds)) {
       bounds = kept;
     }
   }

@@ -270,8 +270,9 @@ TEST(CacheAwareBalancer, ChargesEachRankItsOwnMeasuredFetchCost) {
 }
 
 TEST(CacheAwareBalancer, DoesNotChaseNoiseInTheMeasuredRates) {
-  // A still frame whose per-rank times carry +-3 % noise: once settled,
-  // cache-aware's bounds stay put (each move would be a fetch).
+  // A still frame whose per-rank times carry +-3 % noise, each rank holding
+  // only its own part: once settled, cache-aware's bounds stay put (each
+  // move would be a fetch).
   auto moves = [](double hysteresis) {
     loadbalance::BalancerOptions options;
     options.hysteresis = hysteresis;
@@ -294,6 +295,9 @@ TEST(CacheAwareBalancer, DoesNotChaseNoiseInTheMeasuredRates) {
         frame.ranks[std::size_t(k)].triangles = t;
         frame.ranks[std::size_t(k)].drawMs = 1e-4 * t * noise(rng);
         frame.ranks[std::size_t(k)].renderMs = frame.ranks[std::size_t(k)].drawMs;
+        for (int u = bounds[std::size_t(k)]; u < bounds[std::size_t(k) + 1]; ++u) {
+          frame.ranks[std::size_t(k)].resident.push_back(frame.tiles[std::size_t(u)].key);
+        }
       }
     }
     return count;

@@ -80,9 +80,9 @@ struct BalancerOptions {
                          // spread over the tile's columns (fill). On llvmpipe 1 balances best
                          // (doc/balancing.md); a GPU whose fill dominates may want less.
   double wholeShare = 1.0;
-  // cache-aware: last frame's bounds stay while its model puts their slowest
-  // rank within this fraction of the best split's (the rates it measures are
-  // that noisy: doc/balancing.md).
+  // cache-aware: where moving would fetch more, last frame's bounds stay
+  // while its model puts their slowest rank within this fraction of the best
+  // split's (the rates it measures are that noisy: doc/balancing.md).
   double hysteresis = 0.05;
 };
 
