@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
   std::string codecName = "lz4";
   app.add_option("--codec", codecName, "Image codec the C overlay measures on the frame (as parterra-render --codec)")
       ->capture_default_str();
-    CLI11_PARSE(app, argc, argv);
+  CLI11_PARSE(app, argc, argv);
   if (!std::isfinite(threshold)) { // CLI::Range lets NaN through
     return failWith("--threshold: expected a number of pixels in 0..1000, got " + std::to_string(threshold));
   }

@@ -161,6 +161,7 @@ TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
   const std::vector<int> b = balancer->split(frame, 4);
   // Each strip draws every tile it meets: tiles across a bound count twice.
   std::vector<double> perStrip;
+  perStrip.reserve(4);
   for (int k = 0; k < 4; ++k) {
     perStrip.push_back(triangles(tiles, b[std::size_t(k)], b[std::size_t(k) + 1]));
   }
@@ -169,6 +170,7 @@ TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
       loadbalance::imbalance(perStrip),
       0.9 * [&] { // well below equal widths'
         std::vector<double> equal;
+        equal.reserve(4);
         for (int k = 0; k < 4; ++k) {
           equal.push_back(triangles(tiles, 320 * k, 320 * (k + 1)));
         }

@@ -213,7 +213,7 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
     }
   }
   p->planned_ = std::max(0, indexOf(autoChoice(comm.size(), 0, co)));
-    auto balancer = loadbalance::makeBalancer(config.balancer);
+  auto balancer = loadbalance::makeBalancer(config.balancer);
   if (!balancer) {
     return terrain::fail(balancer.error());
   }
@@ -845,6 +845,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   measured(estimates_[h.compositor]);
   stats.virtualFrameMs = out.virtualFrameMs;
   std::vector<double> renderMs;
+  renderMs.reserve(reports.size());
   for (const loadbalance::RankReport& b : reports) {
     renderMs.push_back(b.renderMs);
   }
