@@ -1,6 +1,7 @@
 #include <datatools/DemSource.h>
 
 #include <terrain/GeoFrame.h>
+#include <terrain/Process.h>
 
 #include <cpl_conv.h>
 #include <cpl_error.h>
@@ -236,7 +237,7 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
     in.path = path;
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) {
-      return fail(path + ": no such file");
+      return fail(path + ": " + terrain::pathKind(path) + ", expected a raster file (.hgt, GeoTIFF, PNG, ...)");
     }
     GdalErrors errors;
     in.ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));

@@ -1,5 +1,7 @@
 #include <datatools/StoreWriter.h>
 
+#include <terrain/Process.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -85,7 +87,8 @@ Result<StoreWriter> StoreWriter::create(const std::string& storePath, bool repla
   }
   const fs::path parent = fs::absolute(storePath).parent_path();
   if (!fs::is_directory(parent, ec)) {
-    return fail(storePath + ": parent directory " + parent.string() + " does not exist");
+    return fail(storePath + ": cannot be created: its parent " + parent.string() + " " +
+                terrain::pathKind(parent.string()) + " (expected a directory)");
   }
   std::string temp = fs::absolute(storePath).lexically_normal().string();
   while (!temp.empty() && temp.back() == '/') {

@@ -229,6 +229,25 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   synth->add_option("output", synthPath, "GeoTIFF to write")->required();
 
+  // An unknown first word (the top level takes only flags) is a mistyped
+  // subcommand: CLI11 would say only that a subcommand is required.
+  int first = 1;
+  while (first < argc && argv[first][0] == '-') {
+    ++first;
+  }
+  if (first < argc) {
+    std::string names;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      known = known || sub->get_name() == argv[first];
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "parterra-tile: error: unknown subcommand '%s' (expected one of: %s; --help lists them)\n",
+                   argv[first], names.c_str());
+      return 2;
+    }
+  }
   CLI11_PARSE(app, argc, argv);
   ProgressLine progressLine(quiet);
   const datatools::Progress progress = [&](double f, const std::string& s) { progressLine(f, s); };

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <system_error>
@@ -100,5 +101,30 @@ bool parseByteSize(const std::string& text, std::uint64_t& bytes) {
 
 std::uint64_t residentBytes() { return procStatusBytes("VmRSS:"); }
 std::uint64_t peakResidentBytes() { return procStatusBytes("VmHWM:"); }
+
+} // namespace terrain
+
+namespace terrain {
+
+std::string pathKind(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (status.type() == fs::file_type::not_found) {
+    return fs::is_symlink(fs::symlink_status(path, ec)) ? "is a link to nothing" : "does not exist";
+  }
+  if (ec) {
+    return "cannot be examined (" + ec.message() + ")";
+  }
+  switch (status.type()) {
+  case fs::file_type::directory: return "is a directory";
+  case fs::file_type::regular: return "is a regular file";
+  case fs::file_type::fifo: return "is a FIFO";
+  case fs::file_type::character: return "is a character device";
+  case fs::file_type::block: return "is a block device";
+  case fs::file_type::socket: return "is a socket";
+  default: return "is not a file or a directory";
+  }
+}
 
 } // namespace terrain

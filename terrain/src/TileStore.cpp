@@ -1,3 +1,4 @@
+#include <terrain/Process.h>
 #include <terrain/StoreValidator.h>
 #include <terrain/TileCodec.h>
 #include <terrain/TileStore.h>
@@ -37,7 +38,8 @@ Result<TileStore> TileStore::open(const std::string& directory) {
   s->path = directory;
   struct stat st {};
   if (::stat(directory.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
-    return fail(directory + ": not a tile store (no such directory)");
+    return fail(directory + ": not a tile store: " + pathKind(directory) +
+                ", expected a store directory (parterra-tile build writes one)");
   }
   // The validator reads every byte that open() trusts: types, sizes, the
   // manifest against its grid and each entry against the grid.

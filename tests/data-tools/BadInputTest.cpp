@@ -6,11 +6,14 @@
 #include "RasterFiles.h"
 #include "TestSupport.h"
 
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
 #include <utility>
 #include <vector>
+
+#include <sys/stat.h>
 
 using namespace parterra::test;
 
@@ -90,8 +93,48 @@ TEST(BadInput, TextFileNamedTifIsRefused) {
 TEST(BadInput, MissingInputIsRefused) {
   ScratchDir dir;
   const auto r = runTile(buildCommand({dir / "nothing.hgt"}, dir / "out"));
-  expectFailure(r, {"nothing.hgt", "no such file"});
+  expectFailure(r, {"nothing.hgt", "does not exist, expected a raster file"});
   expectOnly(dir, {});
+}
+
+// Messages say what was found where something else was expected.
+TEST(BadInput, ADirectoryOrFifoAsInputIsNamedForWhatItIs) {
+  ScratchDir dir;
+  std::filesystem::create_directories(dir / "folder.tif");
+  const auto folder = runTile(buildCommand({dir / "folder.tif"}, dir / "out"));
+  expectFailure(folder, {"folder.tif", "is a directory, expected a raster file"});
+  ASSERT_EQ(::mkfifo((dir / "pipe.hgt").c_str(), 0600), 0);
+  const auto fifo = runTile(buildCommand({dir / "pipe.hgt"}, dir / "out"));
+  expectFailure(fifo, {"pipe.hgt", "is a FIFO, expected a raster file"});
+  expectOnly(dir, {"folder.tif", "pipe.hgt"});
+}
+
+TEST(BadInput, AFileGivenAsAStoreIsNamedForWhatItIs) {
+  ScratchDir dir;
+  std::ofstream(dir / "notes.txt") << "not a store\n";
+  for (const std::string sub : {"info", "verify"}) {
+    const auto r = runTile(sub + " " + quote(dir / "notes.txt"));
+    expectFailure(r, {"notes.txt", "not a tile store: is a regular file, expected a store directory"});
+  }
+  expectOnly(dir, {"notes.txt"});
+}
+
+TEST(BadInput, AnOutputUnderAFileSaysItsParentIsAFile) {
+  ScratchDir dir;
+  std::ofstream(dir / "plain") << "x\n";
+  Raster r;
+  r.width = r.height = 65;
+  r.values.assign(65 * 65, 100.0);
+  r.geoTransform = {10.0, 1.0 / 1200, 0, 50.0, 0, -1.0 / 1200};
+  ASSERT_TRUE(writeRaster(dir / "flat.tif", r, GDT_Int16, 4326));
+  const auto out = runTile(buildCommand({dir / "flat.tif"}, dir / "plain" + "/sub.store"));
+  expectFailure(out, {"sub.store", "its parent", "plain is a regular file (expected a directory)"});
+  expectOnly(dir, {"plain", "flat.tif"});
+}
+
+TEST(BadInput, AnUnknownSubcommandIsNamedWithTheValidOnes) {
+  const auto r = runTile("frobnicate x");
+  expectFailure(r, {"unknown subcommand 'frobnicate'", "build, info, verify, export, relief, synth"});
 }
 
 TEST(BadInput, AllVoidRasterIsRefusedAndLeavesNoStore) {

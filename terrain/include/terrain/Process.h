@@ -1,6 +1,7 @@
 #pragma once
 // Small process-level helpers shared by the tools: memory sizes given on a
-// command line, and what the process holds in memory (Linux /proc).
+// command line, what a path holds, and what the process holds in memory
+// (Linux /proc).
 
 #include <cstdint>
 #include <optional>
@@ -18,6 +19,11 @@ std::optional<std::uint64_t> parseBytes(std::string_view text);
 std::string lowerAscii(std::string_view text);
 // parseBytes for options that must be positive; false if malformed or 0.
 bool parseByteSize(const std::string& text, std::uint64_t& bytes);
+// What is at `path`, for messages that say what was found instead of what
+// was expected: "does not exist", "is a directory", "is a regular file",
+// "is a FIFO", "is a character device", "is a block device", "is a
+// socket", "is a link to nothing", or "cannot be examined (REASON)".
+std::string pathKind(const std::string& path);
 // Resident memory now (VmRSS) and at its peak so far (VmHWM), bytes.
 std::uint64_t residentBytes();
 std::uint64_t peakResidentBytes();
