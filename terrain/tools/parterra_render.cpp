@@ -407,7 +407,15 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   const double med = median(frameMs);
   std::printf("%s: %d frames, median %.1f ms (%.2f fps), 99th percentile %.1f ms, statistics in %s\n", pathName.c_str(),
               frames, med, med > 0 ? 1000.0 / med : 0.0, percentile(frameMs, 0.99), statsPath.c_str());
-  return cache.errors().empty() ? 0 : 1;
+  if (const std::size_t failed = cache.errors().size(); failed > 0) {
+    // The frames are written, but they are not what the store holds: a failed run, said as one.
+    std::fprintf(stderr,
+                 "parterra-render: error: %zu tile read(s) failed (above); the frames draw those tiles from a "
+                 "coarser level or not at all\n",
+                 failed);
+    return 1;
+  }
+  return 0;
 }
 
 int main(int argc, char** argv) {

@@ -260,6 +260,27 @@ TEST_F(StoreValidationTest, DamagedPayloadFailsTheTileNamingIt) {
   EXPECT_TRUE(s->read(s->entries()[4].key).ok());
 }
 
+TEST_F(StoreValidationTest, RenderingADamagedRootSaysSoAndFails) {
+  // The root is what every view draws first: damaged, the frames lack it,
+  // and the run says so as an error (not only as warnings) and exits 1.
+  auto s = TileStore::open(store_);
+  ASSERT_TRUE(s.ok()) << s.error();
+  const TileEntry* root = s->find(TileKey{0, 0, 0});
+  ASSERT_NE(root, nullptr);
+  {
+    std::fstream pack(file(kPackFile), std::ios::in | std::ios::out | std::ios::binary);
+    pack.seekp(static_cast<std::streamoff>(root->offset + root->storedBytes / 2));
+    const std::string junk(16, '\x5a');
+    pack.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  const auto r = runCommand(std::string(PARTERRA_RENDER_EXE) + " " + quote(store_) +
+                            " --frames 2 --size 160x128 --every 0 -o " + quote(dir_ / "frames"));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("warning: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("tile " + root->key.str()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("error: 1 tile read(s) failed"), std::string::npos) << r.output;
+}
+
 TEST_F(StoreValidationTest, ToolsReportShortLevelStatsWithoutCrashing) {
   editManifest([](json& j) { j["level_stats"].erase(2); });
   const std::vector<CommandResult> runs = {
