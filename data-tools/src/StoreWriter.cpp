@@ -59,6 +59,9 @@ StoreWriter::StoreWriter(StoreWriter&& o) noexcept
 StoreWriter::~StoreWriter() { abandon(); }
 
 void StoreWriter::abandon() {
+  if (!tempPath_.empty()) {
+    terrain::forgetPartial(tempPath_);
+  }
   if (pack_ != nullptr) {
     std::fclose(pack_);
     pack_ = nullptr;
@@ -95,6 +98,9 @@ Result<StoreWriter> StoreWriter::create(const std::string& storePath, bool repla
     temp.pop_back();
   }
   temp += ".partial-" + std::to_string(::getpid());
+  for (const std::string& stale : terrain::removeStalePartials(storePath)) {
+    std::fprintf(stderr, "note: removed %s, left by an earlier build whose process is gone\n", stale.c_str());
+  }
   fs::remove_all(temp, ec);
   if (!fs::create_directory(temp, ec)) {
     return fail(temp + ": cannot create temporary store directory (" + ec.message() + ")");
@@ -105,6 +111,7 @@ Result<StoreWriter> StoreWriter::create(const std::string& storePath, bool repla
     fs::remove_all(temp, ec);
     return fail(packPath + ": cannot create (" + std::strerror(errno) + ")");
   }
+  terrain::registerPartial(temp); // removed if the process is interrupted (removePartialsOnSignal)
   StoreWriter w(storePath, temp, replace, pack);
   const auto header = terrain::packHeader();
   if (std::fwrite(header.data(), 1, header.size(), pack) != header.size()) {

@@ -15,6 +15,8 @@
 
 #include <datatools/Synth.h>
 
+#include <terrain/Process.h>
+
 #include <cpl_conv.h>
 #include <cpl_error.h>
 #include <cpl_string.h>
@@ -595,7 +597,11 @@ struct DatasetCloser {
 struct PartialRemover {
   std::string path;
   bool armed = true;
+  explicit PartialRemover(std::string p) : path(std::move(p)) { terrain::registerPartial(path); }
+  PartialRemover(const PartialRemover&) = delete;
+  PartialRemover& operator=(const PartialRemover&) = delete;
   ~PartialRemover() {
+    terrain::forgetPartial(path);
     if (armed) {
       std::error_code ec;
       std::filesystem::remove(path, ec);
@@ -750,7 +756,7 @@ terrain::Result<void> synthesizeImpl(const std::string& path, const SynthOptions
     return terrain::fail("synth " + path + ": GDAL has no GTiff driver");
   }
 
-  PartialRemover remover{partial};
+  PartialRemover remover(partial);
   DatasetCloser dataset;
   {
     char** createOptions = nullptr;

@@ -122,6 +122,7 @@ int failWith(const std::string& message) {
 } // namespace
 
 int main(int argc, char** argv) {
+  terrain::removePartialsOnSignal("parterra-tile"); // first: before any thread starts
   CLI::App app{"parterra-tile: turn DEM rasters (SRTM .hgt, GeoTIFF, 16-bit PNG, anything GDAL reads) into a "
                "quadtree LOD tile store, and inspect, verify and export stores."};
   app.require_subcommand(1);

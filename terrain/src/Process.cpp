@@ -2,14 +2,25 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <mutex>
+#include <set>
 #include <system_error>
+#include <thread>
 #include <utility>
+
+#include <pthread.h>
+#include <signal.h>
+#include <unistd.h>
 
 namespace terrain {
 
@@ -125,6 +136,89 @@ std::string pathKind(const std::string& path) {
   case fs::file_type::socket: return "is a socket";
   default: return "is not a file or a directory";
   }
+}
+
+} // namespace terrain
+
+namespace terrain {
+
+namespace {
+
+std::mutex& partialsMutex() {
+  static std::mutex m;
+  return m;
+}
+std::set<std::string>& partials() {
+  static std::set<std::string> paths;
+  return paths;
+}
+
+} // namespace
+
+void registerPartial(const std::string& path) {
+  const std::lock_guard lock(partialsMutex());
+  partials().insert(path);
+}
+
+void forgetPartial(const std::string& path) {
+  const std::lock_guard lock(partialsMutex());
+  partials().erase(path);
+}
+
+void removePartialsOnSignal(const char* tool) {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGHUP);
+  if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) {
+    return; // signals keep their default action: partial outputs stay behind, as before
+  }
+  std::thread([set, tool] {
+    int sig = 0;
+    while (sigwait(&set, &sig) != 0) {
+    }
+    const std::lock_guard lock(partialsMutex());
+    for (const std::string& p : partials()) {
+      std::error_code ec;
+      std::filesystem::remove_all(p, ec);
+      std::fprintf(stderr, "%s: interrupted (%s): removed %s\n", tool, strsignal(sig), p.c_str());
+    }
+    std::fflush(stderr);
+    std::_Exit(128 + sig);
+  }).detach();
+}
+
+std::vector<std::string> removeStalePartials(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> removed;
+  std::string base = fs::absolute(path).lexically_normal().string();
+  while (!base.empty() && base.back() == '/') {
+    base.pop_back();
+  }
+  const fs::path parent = fs::path(base).parent_path();
+  const std::string prefix = fs::path(base).filename().string() + ".partial-";
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(parent, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) {
+      continue;
+    }
+    const std::string digits = name.substr(prefix.size());
+    long pid = 0;
+    const auto [end, err] = std::from_chars(digits.data(), digits.data() + digits.size(), pid);
+    if (err != std::errc{} || end != digits.data() + digits.size() || pid <= 0 || pid == long(::getpid())) {
+      continue;
+    }
+    if (::kill(pid_t(pid), 0) == -1 && errno == ESRCH) {
+      std::error_code removeError;
+      fs::remove_all(e.path(), removeError);
+      if (!removeError) {
+        removed.push_back(e.path().string());
+      }
+    }
+  }
+  return removed;
 }
 
 } // namespace terrain

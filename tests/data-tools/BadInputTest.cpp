@@ -563,3 +563,37 @@ TEST(BadInput, HeightOffsetAppliesWithoutHeightScale) {
   EXPECT_NEAR(b->manifest().levelStats.back().minHeight, a->manifest().levelStats.back().minHeight + 5, 1e-3);
   EXPECT_NEAR(b->manifest().levelStats.back().maxHeight, a->manifest().levelStats.back().maxHeight + 5, 1e-3);
 }
+
+// Interrupted runs leave nothing that looks like output.
+TEST(BadInput, SigtermRemovesThePartialOutputAndSaysSo) {
+  ScratchDir dir;
+  const std::string out = dir / "big.tif";
+  // synth 8193^2 writes for seconds: the signal lands while big.tif.partial exists.
+  const auto r = runCommand("sh -c '" + std::string(PARTERRA_TILE_EXE) + " synth --size 8193 --seed 1 " + out +
+                            " & pid=$!; i=0; while [ ! -e " + out + ".partial ] && [ $i -lt 600 ]; do sleep 0.05; " +
+                            "i=$((i+1)); done; kill -TERM $pid; wait $pid; echo rc=$?'");
+  EXPECT_NE(r.output.find("rc=143"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("interrupted (Terminated): removed " + out + ".partial"), std::string::npos) << r.output;
+  expectOnly(dir, {});
+}
+
+TEST(BadInput, AStalePartialStoreOfADeadProcessIsRemovedByTheNextBuild) {
+  ScratchDir dir;
+  // The pid of a process that has exited: nothing runs under it now.
+  const auto dead = runCommand("sh -c 'echo $$'");
+  const std::string pid = dead.output.substr(0, dead.output.find_first_of("\r\n"));
+  const std::string stale = dir / "out.store" + ".partial-" + pid;
+  std::filesystem::create_directories(stale);
+  std::ofstream(stale + "/tiles.pack") << "half a store";
+  Raster r;
+  r.width = r.height = 65;
+  r.values.assign(65 * 65, 100.0);
+  r.geoTransform = {10.0, 1.0 / 1200, 0, 50.0, 0, -1.0 / 1200};
+  ASSERT_TRUE(writeRaster(dir / "flat.tif", r, GDT_Int16, 4326));
+  const auto built = runTile(buildCommand({dir / "flat.tif"}, dir / "out.store"));
+  ASSERT_EQ(built.exitCode, 0) << built.output;
+  EXPECT_NE(built.output.find("removed " + stale + ", left by an earlier build whose process is gone"),
+            std::string::npos)
+      << built.output;
+  expectOnly(dir, {"flat.tif", "out.store"});
+}

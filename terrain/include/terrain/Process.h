@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace terrain {
 
@@ -24,6 +25,18 @@ bool parseByteSize(const std::string& text, std::uint64_t& bytes);
 // "is a FIFO", "is a character device", "is a block device", "is a
 // socket", "is a link to nothing", or "cannot be examined (REASON)".
 std::string pathKind(const std::string& path);
+// Temporary outputs (".partial" names) removed when the process is
+// interrupted: removePartialsOnSignal(tool), called at the top of main before
+// any thread starts, blocks SIGINT, SIGTERM and SIGHUP in every thread and
+// waits for them on its own thread, which removes every registered path,
+// says so on stderr and exits with 128 + the signal. Writers register a
+// temporary path while they write it. Thread-safe.
+void removePartialsOnSignal(const char* tool);
+void registerPartial(const std::string& path);
+void forgetPartial(const std::string& path);
+// Removes the ".partial-PID" siblings of `path` whose process is gone
+// (a crash or a kill -9 left them); returns the paths removed.
+std::vector<std::string> removeStalePartials(const std::string& path);
 // Resident memory now (VmRSS) and at its peak so far (VmHWM), bytes.
 std::uint64_t residentBytes();
 std::uint64_t peakResidentBytes();
