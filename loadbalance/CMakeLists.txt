@@ -4,6 +4,7 @@ add_library(loadbalance
   src/CacheAwareBalancer.cpp
   src/LodAwareBalancer.cpp
   src/MinMaxSplit.cpp
+  src/RenderingSet.cpp
   src/Simulator.cpp
   src/Splits.cpp
   src/StaticBalancer.cpp

@@ -199,11 +199,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   cacheOptions.budgetBytes = config.ramBudget;
   options.gpuBudgetBytes = config.gpuBudget;
   options.uploadBytesPerFrame = config.uploadBudget;
-  if (config.storage == "hdd") {
-    cacheOptions.storage = terrain::StorageModel::hdd();
-  } else if (config.storage == "network") {
-    cacheOptions.storage = terrain::StorageModel::network();
-  }
+  cacheOptions.storage = terrain::StorageModel::named(config.storage);
   cacheOptions.dropPageCache = dropCache;
   options.selection.pixelThreshold = threshold;
   options.selection.triangleBudget = triangleBudget;

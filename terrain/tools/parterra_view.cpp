@@ -11,6 +11,7 @@
 #include <parallel/Roi.h>
 
 #include <loadbalance/Balancer.h>
+#include <loadbalance/RenderingSet.h>
 #include <terrain/CameraPath.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
@@ -250,20 +251,9 @@ int main(int argc, char** argv) {
       return tints;
     }
     const bool strips = balanceMode == "sort-first";
-    loadbalance::Frame f;
-    f.length = strips ? width : int(tiles.size());
-    for (std::size_t i = 0; i < tiles.size(); ++i) {
-      const terrain::RenderTile& t = tiles[i];
-      f.tiles.push_back({t.key.code(), double(t.triangles), strips ? std::clamp(t.rect.x0, 0, width) : int(i),
-                         strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1, 0.0});
-    }
+    const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width);
     const std::vector<int> bounds = (*balancer)->split(f, ranks);
-    for (const loadbalance::Tile& t : f.tiles) {
-      for (int k = 0; k < ranks; ++k) {
-        const int lo = std::max(t.begin, bounds[std::size_t(k)]), hi = std::min(t.end, bounds[std::size_t(k) + 1]);
-        shareTriangles[std::size_t(k)] += hi > lo ? t.triangles * (hi - lo) / (t.end - t.begin) : 0.0;
-      }
-    }
+    shareTriangles = loadbalance::drawnTriangles(f, bounds);
     if (strips) {
       tints.strips = bounds;
     } else {

@@ -680,20 +680,27 @@ TEST(RunConfig, TheTopologiesAskedForAreShipped) {
   }
 }
 
+// A name key takes each of `names` into `field`, and refuses `bad` listing them all.
+template <typename Names>
+void expectTheNamesAndOnlyThem(std::string_view key, const Names& names, std::string_view bad,
+                               std::string RunConfig::*field) {
+  for (const std::string_view name : names) {
+    RunConfig c;
+    EXPECT_TRUE(setRunConfigField(c, key, name).ok()) << name;
+    EXPECT_EQ(c.*field, name);
+  }
+  RunConfig c;
+  const auto refused = setRunConfigField(c, key, bad);
+  ASSERT_FALSE(refused.ok());
+  for (const std::string_view name : names) {
+    EXPECT_TRUE(contains(refused.error(), std::string(name))) << refused.error();
+  }
+}
+
 TEST(RunConfig, CodecNamesAreTheCodecsAndAuto) {
   auto names = parallel::codecNames();
   names.emplace_back("auto");
-  for (const auto name : names) {
-    RunConfig c;
-    EXPECT_TRUE(setRunConfigField(c, "codec", name).ok()) << name;
-    EXPECT_EQ(c.codec, name);
-  }
-  RunConfig c;
-  const auto bad = setRunConfigField(c, "codec", "jpeg");
-  ASSERT_FALSE(bad.ok());
-  for (const auto name : names) {
-    EXPECT_TRUE(contains(bad.error(), std::string(name))) << bad.error();
-  }
+  expectTheNamesAndOnlyThem("codec", names, "jpeg", &RunConfig::codec);
 }
 
 TEST(RunConfig, EveryKeyIsDocumented) {
@@ -705,18 +712,7 @@ TEST(RunConfig, EveryKeyIsDocumented) {
 }
 
 TEST(RunConfig, BalancerNamesAreTheLoadBalancersOwn) {
-  std::vector<std::string> names;
-  for (const std::string_view n : loadbalance::balancerNames()) {
-    RunConfig c;
-    EXPECT_TRUE(setRunConfigField(c, "balancer", n).ok()) << n;
-    EXPECT_EQ(c.balancer, n);
-  }
-  RunConfig c;
-  const auto bad = setRunConfigField(c, "balancer", "equalizer");
-  ASSERT_FALSE(bad.ok());
-  for (const std::string_view n : loadbalance::balancerNames()) {
-    EXPECT_TRUE(contains(bad.error(), std::string(n))) << bad.error();
-  }
+  expectTheNamesAndOnlyThem("balancer", loadbalance::balancerNames(), "equalizer", &RunConfig::balancer);
 }
 
 TEST(RunConfig, SlowdownIsCheckedPairByPair) {

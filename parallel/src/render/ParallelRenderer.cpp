@@ -2,6 +2,8 @@
 #include <parallel/PixelRegion.h>
 #include <parallel/render/ParallelRenderer.h>
 
+#include <loadbalance/RenderingSet.h>
+
 #include "../Bytes.h"
 #include "../Clock.h"
 #include "../Compositing.h"
@@ -407,22 +409,9 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
 }
 
 loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
-  loadbalance::Frame f;
   const bool strips = h.mode == Mode::SortFirst;
   const int width = h.camera.width;
-  f.length = strips ? width : int(set_.tiles.size());
-  const terrain::TileStore& store = cache_.store();
-  for (std::size_t i = 0; i < set_.tiles.size(); ++i) {
-    const terrain::RenderTile& t = set_.tiles[i];
-    loadbalance::Tile tile;
-    tile.key = t.key.code();
-    tile.triangles = double(t.triangles);
-    tile.begin = strips ? std::clamp(t.rect.x0, 0, width) : int(i);
-    tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1;
-    const terrain::TileEntry* entry = store.find(t.key);
-    tile.bytes = entry != nullptr ? double(entry->storedBytes) : 0.0;
-    f.tiles.push_back(tile);
-  }
+  loadbalance::Frame f = loadbalance::frameOf(set_.tiles, strips, width, &cache_.store());
   // The last frame's bounds in this frame's units.
   const int n = comm_.size();
   if (strips && last_.splits.size() == std::size_t(n) + 1 && last_.splits.back() == width) {
@@ -434,12 +423,9 @@ loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
   }
   f.ranks = reports_;
   // The storage model the ranks fetch through, with the run lengths rank 0's reads measured.
-  if (config_.storage == "hdd") {
-    f.fetch.latencyMs = 8;
-    f.fetch.bytesPerMs = 140e3;
-  } else if (config_.storage == "network") {
-    f.fetch.latencyMs = 2;
-    f.fetch.bytesPerMs = 110e3;
+  if (const terrain::StorageModel m = terrain::StorageModel::named(config_.storage); m.bandwidth > 0) {
+    f.fetch.latencyMs = m.latency * 1e3;
+    f.fetch.bytesPerMs = m.bandwidth / 1e3;
   }
   const terrain::CacheStats cs = cache_.stats();
   if (cs.reads > 0 && cs.loads >= cs.reads) {

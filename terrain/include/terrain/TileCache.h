@@ -25,6 +25,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <unordered_map>
 #include <unordered_set>
@@ -39,6 +40,11 @@ struct StorageModel {
   static StorageModel hdd() { return {140e6, 0.008}; }
   // A share on a 1 Gbit network: 110 MB/s, 2 ms per read.
   static StorageModel network() { return {110e6, 0.002}; }
+  // The run configuration's names: "hdd", "network"; anything else (the
+  // configuration allows only "none") is no model.
+  static StorageModel named(std::string_view name) {
+    return name == "hdd" ? hdd() : name == "network" ? network() : StorageModel{};
+  }
 };
 
 struct CacheOptions {

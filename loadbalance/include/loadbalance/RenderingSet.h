@@ -1,0 +1,24 @@
+#pragma once
+// A frame's rendering set (terrain's types) on the balancer's axis, for the
+// frame loop and the viewer.
+
+#include <loadbalance/Balancer.h>
+
+#include <terrain/LodSelector.h>
+#include <terrain/TileStore.h>
+
+#include <vector>
+
+namespace loadbalance {
+
+// `tiles` (in the set's Z order) as a Frame's length and tiles: sort-first
+// (`strips`) over the columns 0 .. width, each tile on its screen
+// rectangle's columns; sort-last one unit per tile. Stored bytes from
+// `store`'s index when given (0 otherwise). Bounds, reports and the fetch
+// model are the caller's.
+Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width,
+              const terrain::TileStore* store = nullptr);
+// The triangles each part of `bounds` draws: those of every tile it meets.
+std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& bounds);
+
+} // namespace loadbalance

@@ -1,0 +1,35 @@
+#include <loadbalance/RenderingSet.h>
+
+#include <algorithm>
+
+namespace loadbalance {
+
+Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, const terrain::TileStore* store) {
+  Frame f;
+  f.length = strips ? width : int(tiles.size());
+  f.tiles.reserve(tiles.size());
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const terrain::RenderTile& t = tiles[i];
+    Tile tile;
+    tile.key = t.key.code();
+    tile.triangles = double(t.triangles);
+    tile.begin = strips ? std::clamp(t.rect.x0, 0, width) : int(i);
+    tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1;
+    const terrain::TileEntry* entry = store != nullptr ? store->find(t.key) : nullptr;
+    tile.bytes = entry != nullptr ? double(entry->storedBytes) : 0.0;
+    f.tiles.push_back(tile);
+  }
+  return f;
+}
+
+std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& bounds) {
+  std::vector<double> drawn(bounds.empty() ? 0 : bounds.size() - 1, 0.0);
+  for (const Tile& t : frame.tiles) {
+    for (std::size_t k = 0; k < drawn.size(); ++k) {
+      drawn[k] += std::max(t.begin, bounds[k]) < std::min(t.end, bounds[k + 1]) ? t.triangles : 0.0;
+    }
+  }
+  return drawn;
+}
+
+} // namespace loadbalance
