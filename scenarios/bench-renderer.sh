@@ -5,11 +5,15 @@
 #     tile resident before each frame (--complete);
 #  2. out of core on synth 16385^2: Fly Over with RAM and GPU budgets under a
 #     quarter of the store and the HDD model, reads dropped from the page
-#     cache, against an all-resident run.
+#     cache, against an all-resident run;
+#  3. (gl) the OpenGL contexts side by side on the N49 mosaic: OSMesa and EGL
+#     (Mesa surfaceless here; a GPU's EGL device where there is one), runs
+#     alternated REPS times, median frame per run, the EGL/OSMesa ratio of
+#     the medians, and whether every 8th frame is the same bit for bit.
 # Each run leaves its stats.jsonl under $WORK/render-*; the summary lines are
 # parterra-render's own (median, 99th percentile, memory).
 #
-#   scenarios/bench-renderer.sh [fps] [ooc]     default: both
+#   scenarios/bench-renderer.sh [fps] [ooc] [gl]     default: fps and ooc
 #   FRAMES=48 OOC_FRAMES=96 WORK=/tmp/parterra-bench PARTERRA_DATA=../shared/data scenarios/bench-renderer.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,6 +25,7 @@ frames=${FRAMES:-48}
 oocFrames=${OOC_FRAMES:-96}
 parts=("$@")
 [ ${#parts[@]} -gt 0 ] || parts=(fps ooc)
+reps=${REPS:-3}
 for exe in "$tile" "$render"; do
   [ -x "$exe" ] || { echo "bench-renderer: $exe not built (run ./run.sh or cmake --build build)" >&2; exit 1; }
 done
@@ -68,8 +73,42 @@ for part in "${parts[@]}"; do
       -o "$work/render-ooc-all" 2>/dev/null | tail -2
     summary "$work/render-ooc-all/stats.jsonl"
     ;;
+  gl)
+    n49="$work/n49.store"
+    [ -d "$n49" ] || "$tile" --quiet build "$data/srtm/N49W124.tif" "$data/srtm/N49W123.tif" -o "$n49" >/dev/null
+    echo "== OpenGL contexts, N49 mosaic, $frames frames, 1280x1024, 1 px, every tile resident, $reps runs each"
+    for path in turn zoom flyover; do
+      for rep in $(seq "$reps"); do
+        for gl in osmesa egl; do
+          "$render" "$n49" --gl "$gl" --path "$path" --frames "$frames" --every 8 --complete \
+            -o "$work/render-gl-$path-$gl-$rep" >/dev/null 2>&1
+        done
+      done
+      /usr/bin/python3 - "$work" "$path" "$reps" <<'PY'
+import filecmp, glob, json, os, statistics, sys
+work, path, reps = sys.argv[1], sys.argv[2], int(sys.argv[3])
+def run_median(d):
+    rows = [json.loads(line) for line in open(os.path.join(d, "stats.jsonl"))]
+    return statistics.median(r["select_ms"] + r["upload_ms"] + r["draw_ms"] + r["readback_ms"] for r in rows)
+medians, names = {}, {}
+for gl in ("osmesa", "egl"):
+    dirs = [f"{work}/render-gl-{path}-{gl}-{rep}" for rep in range(1, reps + 1)]
+    medians[gl] = [run_median(d) for d in dirs]
+    names[gl] = json.load(open(os.path.join(dirs[0], "run.json")))["contexts"][0]["summary"]
+frames = sorted(glob.glob(f"{work}/render-gl-{path}-osmesa-1/frame-*.png"))
+same = all(filecmp.cmp(f, f.replace("-osmesa-1/", "-egl-1/"), shallow=False) for f in frames)
+m = {gl: statistics.median(v) for gl, v in medians.items()}
+print(f"{path}: osmesa {m['osmesa']:.1f} ms ({1000 / m['osmesa']:.1f} fps), egl {m['egl']:.1f} ms "
+      f"({1000 / m['egl']:.1f} fps), egl/osmesa {m['egl'] / m['osmesa']:.2f}; runs "
+      + " ".join(f"{a:.1f}/{b:.1f}" for a, b in zip(medians['osmesa'], medians['egl']))
+      + f"; {len(frames)} frames {'identical' if same else 'DIFFER'}")
+if path == "turn":
+    print(f"   osmesa: {names['osmesa']}\n   egl: {names['egl']}")
+PY
+    done
+    ;;
   *)
-    echo "bench-renderer: unknown part '$part' (expected fps or ooc)" >&2
+    echo "bench-renderer: unknown part '$part' (expected fps, ooc or gl)" >&2
     exit 2
     ;;
   esac

@@ -22,8 +22,9 @@ target_link_libraries(terrain
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::GEOLIB)
 
 # The GL part, in its own targets: terrain_gl draws through an entry-point
-# table and never links a GL library; terrain_osmesa is the headless context
-# (OSMesa, never libGL beside it: see ENVIRONMENT.md).
+# table and never links a GL library; terrain_offscreen is the headless
+# context: OSMesa, or EGL opened at run time (never libGL beside OSMesa: see
+# ENVIRONMENT.md).
 add_library(terrain_gl
   src/gl/Flight.cpp
   src/gl/GlFunctions.cpp
@@ -35,13 +36,15 @@ target_include_directories(terrain_gl PUBLIC include PRIVATE /usr/include/stb)
 target_link_libraries(terrain_gl PUBLIC terrain)
 
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-add_library(terrain_osmesa src/gl/OffscreenContext.cpp)
-parterra_target(terrain_osmesa)
-target_link_libraries(terrain_osmesa PUBLIC terrain_gl PRIVATE PkgConfig::OSMESA)
+add_library(terrain_offscreen src/gl/OffscreenContext.cpp src/gl/OsMesaContext.cpp src/gl/EglContext.cpp)
+parterra_target(terrain_offscreen)
+target_link_libraries(terrain_offscreen
+  PUBLIC terrain_gl PRIVATE PkgConfig::OSMESA nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 
 add_executable(parterra-render tools/parterra_render.cpp)
 parterra_target(parterra-render)
-target_link_libraries(parterra-render PRIVATE terrain_osmesa parallel_render parallel_mpi CLI11::CLI11)
+target_link_libraries(parterra-render
+  PRIVATE terrain_offscreen parallel_render parallel_mpi CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 find_package(glfw3 REQUIRED)
 add_executable(parterra-view tools/parterra_view.cpp)

@@ -40,7 +40,7 @@ parterra_test(datatools_tests
   data-tools/VoidFillTest.cpp)
 
 parterra_test(render_tests terrain/RenderTest.cpp)
-target_link_libraries(render_tests PRIVATE terrain_osmesa)
+target_link_libraries(render_tests PRIVATE terrain_offscreen)
 
 parterra_test(view_tests terrain/ViewTest.cpp)
 add_dependencies(view_tests parterra-view)
@@ -61,7 +61,7 @@ gtest_discover_tests(parallel_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # The codecs on real renders (OSMesa) of a real DEM.
 parterra_test(codec_render_tests parallel/CodecRenderTest.cpp)
-target_link_libraries(codec_render_tests PRIVATE parallel terrain_osmesa)
+target_link_libraries(codec_render_tests PRIVATE parallel terrain_offscreen)
 
 # The codec decoders' fuzzer (bench/): a short seeded run and the replay of
 # the committed corpus; the long runs are by hand (bench/README.md).
@@ -89,7 +89,7 @@ endforeach()
 
 # parterra-render under mpirun on the real DEMs, and the run configurations.
 parterra_test(parallel_render_tests parallel/RunConfigTest.cpp parallel/ParallelRenderTest.cpp)
-target_link_libraries(parallel_render_tests PRIVATE parallel loadbalance nlohmann_json::nlohmann_json)
+target_link_libraries(parallel_render_tests PRIVATE parallel loadbalance terrain_offscreen nlohmann_json::nlohmann_json)
 target_compile_definitions(parallel_render_tests PRIVATE
   PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>"
   PARTERRA_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/parallel-fixtures")
@@ -99,7 +99,7 @@ add_dependencies(parallel_render_tests parterra-render)
 # lossless codec, ROI on and off, equal to the plain run bit for bit.
 add_executable(parallel_roi_codec_tests parallel/MpiRoiCodecTest.cpp)
 parterra_target(parallel_roi_codec_tests)
-target_link_libraries(parallel_roi_codec_tests PRIVATE parallel_render parallel_mpi terrain_osmesa datatools)
+target_link_libraries(parallel_roi_codec_tests PRIVATE parallel_render parallel_mpi terrain_offscreen datatools)
 target_compile_definitions(parallel_roi_codec_tests PRIVATE PARTERRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 foreach(ranks 2 3 5)
   add_test(NAME parallel_roi_codec_tests.${ranks}-ranks

@@ -45,6 +45,8 @@ struct MpiCommunicator::Impl {
   MPI_Comm comm = MPI_COMM_NULL;
   int rank = 0;
   int size = 1;
+  int localRank = 0; // among the ranks that share this node's memory
+  int localSize = 1;
   std::vector<std::vector<std::byte>> pending; // buffers owned until flush()
   std::vector<MPI_Request> requests;
 };
@@ -54,6 +56,12 @@ MpiCommunicator::MpiCommunicator() : impl_(std::make_unique<Impl>()) {
   check(MPI_Comm_set_errhandler(impl_->comm, MPI_ERRORS_RETURN), "MPI_Comm_set_errhandler");
   check(MPI_Comm_rank(impl_->comm, &impl_->rank), "MPI_Comm_rank");
   check(MPI_Comm_size(impl_->comm, &impl_->size), "MPI_Comm_size");
+  MPI_Comm node = MPI_COMM_NULL;
+  check(MPI_Comm_split_type(impl_->comm, MPI_COMM_TYPE_SHARED, impl_->rank, MPI_INFO_NULL, &node),
+        "MPI_Comm_split_type");
+  check(MPI_Comm_rank(node, &impl_->localRank), "MPI_Comm_rank");
+  check(MPI_Comm_size(node, &impl_->localSize), "MPI_Comm_size");
+  MPI_Comm_free(&node);
 }
 
 MpiCommunicator::~MpiCommunicator() {
@@ -65,6 +73,8 @@ MpiCommunicator::~MpiCommunicator() {
 
 int MpiCommunicator::rank() const { return impl_->rank; }
 int MpiCommunicator::size() const { return impl_->size; }
+int MpiCommunicator::localRank() const { return impl_->localRank; }
+int MpiCommunicator::localSize() const { return impl_->localSize; }
 
 void MpiCommunicator::post(int to, int tag, std::vector<std::byte> data) {
   const std::string what = "MPI_Isend to rank " + std::to_string(to) + " tag " + std::to_string(tag);

@@ -51,6 +51,9 @@ constexpr std::array<std::string_view, 3> kStorages = {"none", "hdd", "network"}
 // As loadbalance::balancerNames() (a test checks that they agree).
 constexpr std::array<std::string_view, 4> kBalancers = {"static", "time-based", "lod-aware", "cache-aware"};
 constexpr double kMaxSlowdown = 100;
+// As terrain::gl::contextApiName (a test checks that they agree).
+constexpr std::array<std::string_view, 3> kContexts = {"osmesa", "egl", "auto"};
+constexpr std::int64_t kMaxGpu = 4095;
 
 // ---- Values as given -------------------------------------------------------
 
@@ -442,7 +445,7 @@ template <auto Member> constexpr Field budgetField(RunConfigKey info) {
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 24> kFields = {
+constexpr std::array<Field, 26> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -484,6 +487,32 @@ constexpr std::array<Field, 24> kFields = {
                           (s != nullptr ? ": " + v.error() : ""));
             }
             c.slowdown = std::move(*v);
+            return {};
+          }},
+    nameField<&RunConfig::gl, kContexts>(
+        {"gl", "gl", "NAME", "OpenGL context: osmesa (CPU), egl (headless, a GPU if there is one) or auto"}),
+    Field{{"gpu", "gpu", "local-rank|N", "EGL device per rank: local-rank (the rank's index on its node) or an index"},
+          Kind::Text,
+          [](const RunConfig& c) -> Input {
+            return c.gpu < 0 ? Input(std::string("local-rank")) : Input(static_cast<std::int64_t>(c.gpu));
+          },
+          [](RunConfig& c, const Input& in) -> Result<void> {
+            std::int64_t index = -1;
+            if (const auto* s = std::get_if<std::string>(&in); s != nullptr && *s != "local-rank") {
+              const auto r = std::from_chars(s->data(), s->data() + s->size(), index);
+              if (r.ec != std::errc{} || r.ptr != s->data() + s->size() || index < 0) {
+                index = -2;
+              }
+            } else if (const auto* n = std::get_if<std::int64_t>(&in); n != nullptr) {
+              index = *n < 0 ? -2 : *n;
+            } else if (s == nullptr) {
+              index = -2;
+            }
+            if (index < -1 || index > kMaxGpu) {
+              return fail("expected \"local-rank\" or a GPU index in 0.." + std::to_string(kMaxGpu) + ", got " +
+                          describe(in));
+            }
+            c.gpu = static_cast<int>(index);
             return {};
           }},
     Field{{"render.path", "path", "NAME|FILE", "Camera path: turn, zoom, flyover, or a keyframe file"},
@@ -893,6 +922,10 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
                            (parallel ? launched : mode + " has no ranks to slow"));
         break;
       }
+    }
+    if (config.gpu >= 0 && config.gl == "osmesa") {
+      problems.push_back("gpu = " + std::to_string(config.gpu) +
+                         " picks an EGL device; gl = \"osmesa\" draws on the CPU (set gl = \"egl\" or \"auto\")");
     }
     if (config.benchmark != "none" && config.mode == Mode::Single) {
       problems.push_back("benchmark = " + quotedText(config.benchmark) +

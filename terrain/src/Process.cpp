@@ -221,4 +221,27 @@ std::vector<std::string> removeStalePartials(const std::string& path) {
   return removed;
 }
 
+Result<void> writeFileAtomically(const std::string& path, std::string_view bytes) {
+  const std::string temp = path + ".partial-" + std::to_string(::getpid());
+  std::FILE* file = std::fopen(temp.c_str(), "wb");
+  if (file == nullptr) {
+    return fail(path + ": cannot create (" + std::strerror(errno) + ")");
+  }
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
+  const int writeErrno = errno;
+  const bool closed = std::fclose(file) == 0;
+  std::error_code ec;
+  if (!written || !closed) {
+    std::filesystem::remove(temp, ec);
+    return fail(path + ": write failed (" + std::strerror(!written ? writeErrno : errno) + ")");
+  }
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    const std::string why = ec.message();
+    std::filesystem::remove(temp, ec);
+    return fail(path + ": cannot rename into place (" + why + ")");
+  }
+  return {};
+}
+
 } // namespace terrain

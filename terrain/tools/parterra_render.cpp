@@ -1,8 +1,9 @@
-// parterra-render: fly a camera path over a tile store offscreen (OSMesa),
-// write the frames as PNG and one JSON line of statistics per frame.
+// parterra-render: fly a camera path over a tile store offscreen (OSMesa or
+// EGL), write the frames as PNG and one JSON line of statistics per frame.
 
 #include <terrain/CameraPath.h>
 #include <terrain/Process.h>
+#include <terrain/Result.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
 #include <terrain/gl/Flight.h>
@@ -15,6 +16,7 @@
 #include <parallel/render/ParallelFlight.h>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -29,8 +31,9 @@
 
 namespace {
 
-int rank = 0;  // this process's MPI rank (0 without mpirun)
-int ranks = 1; // ranks launched
+int rank = 0;      // this process's MPI rank (0 without mpirun)
+int ranks = 1;     // ranks launched
+int localRank = 0; // this rank's index among the ranks on its node
 
 // An error every rank meets alike (bad flags, a bad configuration): said once, by rank 0.
 int failWith(const std::string& message) {
@@ -60,6 +63,47 @@ bool everyRankOk(parallel::Communicator* comm, const std::string& error) {
     }
   }
   return ok;
+}
+
+// Collective: prints every rank's OpenGL context (and why it is the one it
+// is) and writes them, with the effective configuration, to OUT/run.json.
+bool recordContexts(parallel::Communicator* comm, const terrain::gl::OffscreenContext& context,
+                    const parallel::RunConfig& config, const std::string& outDir) {
+  auto described = nlohmann::ordered_json::parse(context.info().json());
+  described["local_rank"] = localRank;
+  const std::string mine = described.dump();
+  std::vector<std::string> all;
+  if (comm == nullptr) {
+    all.push_back(mine);
+  } else {
+    std::vector<std::byte> bytes(mine.size());
+    std::memcpy(bytes.data(), mine.data(), mine.size());
+    for (const auto& b : comm->gather(std::move(bytes), 0)) {
+      all.emplace_back(reinterpret_cast<const char*>(b.data()), b.size());
+    }
+  }
+  std::string error;
+  if (rank == 0) {
+    nlohmann::ordered_json run;
+    run["ranks"] = ranks;
+    run["contexts"] = nlohmann::ordered_json::array();
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      auto info = nlohmann::ordered_json::parse(all[k], nullptr, false);
+      const std::string who = comm == nullptr ? "OpenGL" : "rank " + std::to_string(k) + ": OpenGL";
+      std::fprintf(stderr, "parterra-render: %s %s\n", who.c_str(), info.value("summary", "").c_str());
+      if (const std::string note = info.value("note", ""); !note.empty()) {
+        std::fprintf(stderr, "parterra-render: %s: %s\n", who.c_str(), note.c_str());
+      }
+      run["contexts"].push_back(info);
+    }
+    run["config"] = parallel::formatRunConfig(config);
+    std::error_code ec;
+    std::filesystem::create_directories(outDir, ec);
+    auto written = ec ? terrain::Result<void>(terrain::fail(outDir + ": cannot create (" + ec.message() + ")"))
+                      : terrain::writeFileAtomically(outDir + "/run.json", run.dump(2) + "\n");
+    error = written ? "" : written.error();
+  }
+  return everyRankOk(comm, error);
 }
 
 using terrain::median;
@@ -138,6 +182,10 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
         "Load balancing of the strips or ranges: static, time-based, lod-aware or cache-aware (static)");
   keyed("--slowdown", "slowdown",
         "Emulated slower ranks, RANK:FACTOR,...: e.g. 1:2 makes rank 1 upload and draw twice as long");
+  keyed("--gl", "gl",
+        "OpenGL context: osmesa (CPU), egl (headless: a GPU's EGL device, else Mesa surfaceless) or auto (an EGL "
+        "GPU if there is one, else osmesa) (auto)");
+  keyed("--gpu", "gpu", "EGL device of each rank: local-rank (its index on its node) or an index (local-rank)");
   keyed("--link-bandwidth", "link.bandwidth", "Virtual-cluster link bandwidth, e.g. 1gbit or 115MB/s (115MB/s)");
   keyed("--link-latency-us", "link.latency_us", "Virtual-cluster latency per message, microseconds (50)");
   flags.push_back(
@@ -258,8 +306,13 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     std::printf("\n");
     return 0;
   }
-  auto context = terrain::gl::OffscreenContext::create(width, height);
-  if (!everyRankOk(comm, context ? "" : context.error())) {
+  const terrain::gl::ContextOptions contextOptions{terrain::gl::parseContextApi(config.gl).value(),
+                                                   config.gpu >= 0 ? config.gpu : localRank};
+  auto context = terrain::gl::OffscreenContext::create(width, height, contextOptions);
+  if (!everyRankOk(comm, context ? "" : "--gl " + config.gl + ": " + context.error())) {
+    return 1;
+  }
+  if (!recordContexts(comm, **context, config, outDir)) {
     return 1;
   }
   terrain::TileCache cache(*store, cacheOptions);
@@ -403,6 +456,14 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   const double med = median(frameMs);
   std::printf("%s: %d frames, median %.1f ms (%.2f fps), 99th percentile %.1f ms, statistics in %s\n", pathName.c_str(),
               frames, med, med > 0 ? 1000.0 / med : 0.0, percentile(frameMs, 0.99), statsPath.c_str());
+  if (!compareTo.empty()) {
+    const auto compared = terrain::gl::compareFrames(outDir, compareTo, frames, every);
+    if (!compared) {
+      return failWith("--compare-to: " + compared.error());
+    }
+    std::printf("against %s: %d frame(s), at most %.4f %% of pixels differ in a frame, lowest PSNR %.1f dB\n",
+                compareTo.c_str(), compared->frames, 100.0 * compared->maxDifferingShare, compared->minPsnr);
+  }
   if (const std::size_t failed = cache.errors().size(); failed > 0) {
     // The frames are written, but they are not what the store holds: a failed run, said as one.
     std::fprintf(stderr,
@@ -425,6 +486,7 @@ int main(int argc, char** argv) {
       comm = std::make_unique<parallel::MpiCommunicator>();
       rank = comm->rank();
       ranks = comm->size();
+      localRank = comm->localRank();
     }
     return run(argc, argv, comm.get());
   } catch (const std::bad_alloc&) {

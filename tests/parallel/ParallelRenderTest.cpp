@@ -5,6 +5,9 @@
 
 #include "TestSupport.h"
 
+#include <terrain/Image.h>
+#include <terrain/gl/ImageFile.h>
+
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
@@ -79,7 +82,7 @@ const Store& store(const std::string& name) {
   }
   const auto built = runTile("build " + inputs + " -o " + quote(storeDir));
   EXPECT_EQ(built.exitCode, 0) << built.output;
-  const auto rendered = runCommand(kRender + " " + quote(storeDir) + kView + " -o " + quote(single));
+  const auto rendered = runCommand(kRender + " " + quote(storeDir) + kView + " --gl osmesa -o " + quote(single));
   EXPECT_EQ(rendered.exitCode, 0) << rendered.output;
   std::error_code ec;
   std::filesystem::rename(dir, ready, ec); // another test process may have been first: then use its
@@ -181,6 +184,90 @@ INSTANTIATE_TEST_SUITE_P(RanksAndDems, ParallelRenderTest,
                          [](const auto& p) {
                            return std::get<0>(p.param) + "_" + std::to_string(std::get<1>(p.param)) + "ranks";
                          });
+
+// The EGL context draws what OSMesa draws: here Mesa's surfaceless platform
+// (llvmpipe), bit for bit; on a machine with a GPU its device (only close).
+class GlContextTest : public ParallelRenderTest {};
+
+nlohmann::json runJson(const std::string& out) {
+  std::ifstream in(out + "/run.json");
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+TEST_P(GlContextTest, EglDrawsTheSameFramesAsOsMesa) {
+  const auto& [name, ranks] = GetParam();
+  const Store& s = store(name);
+  const std::string out = (scratch() / name / ("egl-" + std::to_string(ranks))).string();
+  const std::string launch = ranks > 1 ? mpirun(ranks) : "";
+  const auto r = runCommand(launch + kRender + " " + quote(s.path) + kView + (ranks > 1 ? " --mode sort-first" : "") +
+                            " --gl egl -o " + quote(out) + " --compare-to " + quote(s.reference));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const auto run = runJson(out);
+  ASSERT_FALSE(run.is_discarded()) << out << "/run.json";
+  ASSERT_EQ(run["contexts"].size(), std::size_t(ranks)) << run.dump();
+  bool onGpu = false;
+  for (const auto& c : run["contexts"]) {
+    EXPECT_EQ(c["api"], "egl");
+    EXPECT_EQ(c["version"].get<std::string>().rfind("4.", 0), 0u) << c.dump();
+    onGpu = onGpu || c["platform"] == "device";
+  }
+  EXPECT_NE(r.output.find("OpenGL egl"), std::string::npos) << r.output;
+  for (int f = 0; f < 3; ++f) {
+    char frame[32];
+    std::snprintf(frame, sizeof frame, "/frame-%04d.png", f);
+    auto egl = terrain::gl::readPng(out + frame);
+    auto osmesa = terrain::gl::readPng(s.reference + frame);
+    ASSERT_TRUE(egl.ok() && osmesa.ok()) << frame;
+    const auto e = terrain::imageError(*egl, *osmesa);
+    if (onGpu) {
+      EXPECT_GE(e.psnr, 30.0) << "frame " << f << " on " << run.dump(); // another rasteriser: close, not equal
+    } else {
+      EXPECT_EQ(egl->rgba, osmesa->rgba) << "frame " << f << ": " << e.differing << " pixels differ";
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(DemsAndRanks, GlContextTest,
+                         ::testing::Combine(::testing::Values("n49", "puget"), ::testing::Values(1, 3)),
+                         [](const auto& p) {
+                           return std::get<0>(p.param) + "_" + std::to_string(std::get<1>(p.param)) + "ranks";
+                         });
+
+TEST_F(ParallelRenderTest, EglThatCannotStartIsAnErrorAndAutoFallsBackSayingWhy) {
+  const Store& s = store("n49");
+  const std::string missing = " PARTERRA_EGL_LIBRARY=/nonexistent/libEGL.so.1 ";
+  const std::string out = (scratch() / "n49" / "gl-fallback").string();
+  const auto egl =
+      runCommand("env" + missing + kRender + " " + quote(s.path) + kView + " --gl egl -o " + quote(out + "-egl"));
+  EXPECT_EQ(egl.exitCode, 1) << egl.output;
+  EXPECT_NE(egl.output.find("error: --gl egl: EGL: cannot load /nonexistent/libEGL.so.1"), std::string::npos)
+      << egl.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "-egl/stats.jsonl"));
+
+  const auto fallback = runCommand("env" + missing + kRender + " " + quote(s.path) + kView + " --gl auto -o " +
+                                   quote(out) + " --compare-to " + quote(s.reference));
+  ASSERT_EQ(fallback.exitCode, 0) << fallback.output;
+  EXPECT_NE(fallback.output.find("auto: EGL: cannot load /nonexistent/libEGL.so.1"), std::string::npos)
+      << fallback.output;
+  EXPECT_NE(fallback.output.find("using OSMesa"), std::string::npos) << fallback.output;
+  EXPECT_NE(fallback.output.find("at most 0.0000 % of pixels differ"), std::string::npos) << fallback.output;
+  const auto run = runJson(out);
+  ASSERT_FALSE(run.is_discarded());
+  EXPECT_EQ(run["contexts"][0]["api"], "osmesa");
+  EXPECT_NE(run["contexts"][0]["note"].get<std::string>().find("cannot load"), std::string::npos);
+
+  // Without a driver behind libEGL (libglvnd with no vendor file) the error says so.
+  const auto noDriver = runCommand("env __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json " + kRender + " " +
+                                   quote(s.path) + kView + " --gl egl -o " + quote(out + "-nodriver"));
+  EXPECT_EQ(noDriver.exitCode, 1) << noDriver.output;
+  EXPECT_NE(noDriver.output.find("no EGL driver is installed"), std::string::npos) << noDriver.output;
+
+  // A GPU index for the CPU context is refused, not ignored.
+  const auto cpuGpu =
+      runCommand(kRender + " " + quote(s.path) + kView + " --gl osmesa --gpu 1 -o " + quote(out + "-x"));
+  EXPECT_EQ(cpuGpu.exitCode, 1) << cpuGpu.output;
+  EXPECT_NE(cpuGpu.output.find("gl = \"osmesa\""), std::string::npos) << cpuGpu.output;
+}
 
 // Every balancer moves the splits, never the image: sort-first equals the
 // single rank bit for bit, sort-last up to depth ties, and the bounds each

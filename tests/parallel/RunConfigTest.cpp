@@ -2,6 +2,7 @@
 #include <parallel/RunConfig.h>
 
 #include <loadbalance/Balancer.h>
+#include <terrain/gl/OffscreenContext.h>
 
 #include "TestSupport.h"
 
@@ -47,6 +48,8 @@ codec = "auto"
 lossy = true
 balancer = "cache-aware"
 slowdown = "1:2,3:1.5"
+gl = "egl"
+gpu = 3
 
 [render]
 path = "scenarios/paths/coast-pass.toml"
@@ -78,6 +81,8 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"lossy", "true"},
     {"balancer", "cache-aware"},
     {"slowdown", "1:2,3:1.5"},
+    {"gl", "egl"},
+    {"gpu", "3"},
     {"render.path", "scenarios/paths/coast-pass.toml"},
     {"render.frames", "120"},
     {"render.size", "1920x1080"},
@@ -128,6 +133,8 @@ TEST(RunConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_TRUE(c.slowdown.empty());
   EXPECT_FALSE(c.waitForTiles);
   EXPECT_FALSE(c.rankColours);
+  EXPECT_EQ(c.gl, "auto");
+  EXPECT_EQ(c.gpu, -1); // local-rank
   EXPECT_EQ(c.every, 1);
   EXPECT_EQ(c.linkBandwidth, 115e6);
   EXPECT_EQ(c.linkLatency, 50e-6);
@@ -167,6 +174,8 @@ TEST(RunConfig, EveryKeySetsItsField) {
   EXPECT_EQ(c.slowdown, (std::vector<double>{1, 2, 1, 1.5}));
   EXPECT_TRUE(c.waitForTiles);
   EXPECT_TRUE(c.rankColours);
+  EXPECT_EQ(c.gl, "egl");
+  EXPECT_EQ(c.gpu, 3);
   // complete and wait_for_tiles exclude each other; the rest checks out.
   RunConfig checkable = c;
   checkable.waitForTiles = false;
@@ -192,10 +201,22 @@ TEST(RunConfig, FlagsSetTheSameFieldsAsTheFile) {
 TEST(RunConfig, FlagsRefuseWhatTheFileRefusesAndLeaveTheConfigUnchanged) {
   RunConfig c;
   const std::vector<std::pair<std::string, std::string>> bad = {
-      {"render.frames", "0"},        {"render.frames", "60.0"},   {"render.frames", "sixty"},
-      {"render.size", "1280x0"},     {"render.threshold", "inf"}, {"render.threshold", "-1"},
-      {"render.ram_budget", "512X"}, {"render.complete", "yes"},  {"mode", "sort-middle"},
-      {"link.bandwidth", "115e6"},   {"link.latency_us", "nan"},  {"ranks", "-1"},
+      {"render.frames", "0"},
+      {"render.frames", "60.0"},
+      {"render.frames", "sixty"},
+      {"render.size", "1280x0"},
+      {"render.threshold", "inf"},
+      {"render.threshold", "-1"},
+      {"render.ram_budget", "512X"},
+      {"render.complete", "yes"},
+      {"mode", "sort-middle"},
+      {"link.bandwidth", "115e6"},
+      {"link.latency_us", "nan"},
+      {"ranks", "-1"},
+      {"gl", "glx"},
+      {"gpu", "-1"},
+      {"gpu", "first"},
+      {"gpu", "4096"},
   };
   for (const auto& [key, text] : bad) {
     auto set = setRunConfigField(c, key, text);
@@ -278,11 +299,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"UnknownKeyInTable",
                  "[render]\nframs = 3\n",
                  {"bad.toml:2:1: unknown key render.frams", "valid keys in [render]: path, frames, size"}},
-        BadValue{
-            "UnknownTopLevelKey",
-            "\nrank = 3\n",
-            {"bad.toml:2:1: unknown key rank",
-             "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, slowdown; tables: [render], [link]"}},
+        BadValue{"UnknownTopLevelKey",
+                 "\nrank = 3\n",
+                 {"bad.toml:2:1: unknown key rank", "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, "
+                                                    "slowdown, gl, gpu; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
                  {"bad.toml:1:2: unknown table [linkk] (valid tables: [render], [link])"}},
@@ -713,6 +733,37 @@ TEST(RunConfig, EveryKeyIsDocumented) {
 
 TEST(RunConfig, BalancerNamesAreTheLoadBalancersOwn) {
   expectTheNamesAndOnlyThem("balancer", loadbalance::balancerNames(), "equalizer", &RunConfig::balancer);
+}
+
+TEST(RunConfig, GlNamesAreTheContextBackends) {
+  std::vector<std::string_view> names;
+  for (const auto api :
+       {terrain::gl::ContextApi::OsMesa, terrain::gl::ContextApi::Egl, terrain::gl::ContextApi::Auto}) {
+    names.push_back(terrain::gl::contextApiName(api));
+    EXPECT_TRUE(terrain::gl::parseContextApi(names.back()).ok());
+  }
+  expectTheNamesAndOnlyThem("gl", names, "glx", &RunConfig::gl);
+}
+
+TEST(RunConfig, GpuIsLocalRankOrAnIndex) {
+  auto c = parseRunConfig("gpu = \"local-rank\"\n", "gpu.toml");
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->gpu, -1);
+  c = parseRunConfig("gpu = 2\n", "gpu.toml");
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->gpu, 2);
+  for (const char* bad : {"gpu = -1\n", "gpu = 1.5\n", "gpu = true\n", "gpu = 99999\n"}) {
+    const auto r = parseRunConfig(bad, "gpu.toml");
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_TRUE(contains(r.error(), "local-rank")) << r.error();
+  }
+  // A GPU index with the CPU context is a mistake said, not ignored.
+  RunConfig osmesa;
+  osmesa.gl = "osmesa";
+  osmesa.gpu = 1;
+  const auto checked = checkRunConfig(osmesa, 1);
+  ASSERT_FALSE(checked.ok());
+  EXPECT_TRUE(contains(checked.error(), "gl = \"osmesa\"")) << checked.error();
 }
 
 TEST(RunConfig, SlowdownIsCheckedPairByPair) {

@@ -38,6 +38,10 @@ public:
 
   int rank() const override;
   int size() const override;
+  // This rank's index among the ranks on its node (MPI_COMM_TYPE_SHARED), and
+  // their count: what picks a rank's GPU.
+  int localRank() const;
+  int localSize() const;
   void post(int to, int tag, std::vector<std::byte> data) override;
   std::vector<std::byte> receive(int from, int tag) override;
   void flush() override;

@@ -44,6 +44,8 @@ struct RunConfig {
   // upload and draw count factor times in the virtual cluster's timing.
   // In the file and on the command line "RANK:FACTOR,...", e.g. "1:2".
   std::vector<double> slowdown;
+  std::string gl = "auto"; // OpenGL context: "osmesa" (CPU), "egl" (headless GPU, else Mesa surfaceless), "auto"
+  int gpu = -1; // egl: GPU index per rank, modulo the devices seen; -1 ("local-rank"): the rank's index on its node
 
   // [render]
   std::string path = "turn";       // camera path: "turn", "zoom", "flyover" or a keyframe file (doc/camera-paths.md)

@@ -3,6 +3,8 @@
 // command line, what a path holds, and what the process holds in memory
 // (Linux /proc).
 
+#include <terrain/Result.h>
+
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -37,6 +39,10 @@ void forgetPartial(const std::string& path);
 // Removes the ".partial-PID" siblings of `path` whose process is gone
 // (a crash or a kill -9 left them); returns the paths removed.
 std::vector<std::string> removeStalePartials(const std::string& path);
+// `bytes` as the file `path`: written to "<path>.partial-PID", every write
+// and the close checked (a full disk is an error, not a short file), then
+// renamed over `path`. On error nothing is left but what was there before.
+Result<void> writeFileAtomically(const std::string& path, std::string_view bytes);
 // Resident memory now (VmRSS) and at its peak so far (VmHWM), bytes.
 std::uint64_t residentBytes();
 std::uint64_t peakResidentBytes();

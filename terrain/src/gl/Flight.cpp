@@ -90,4 +90,30 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
   return result;
 }
 
+Result<FrameComparison> compareFrames(const std::string& dir, const std::string& referenceDir, int frames, int every) {
+  FrameComparison c;
+  for (int f = 0; every > 0 && f < frames; f += every) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame-%04d.png", f);
+    auto written = readPng(dir + name);
+    if (!written) {
+      return fail(written.error());
+    }
+    auto reference = readPng(referenceDir + name);
+    if (!reference) {
+      return fail(reference.error());
+    }
+    if (reference->width != written->width || reference->height != written->height) {
+      return fail(referenceDir + name + ": " + std::to_string(reference->width) + "x" +
+                  std::to_string(reference->height) + ", expected " + std::to_string(written->width) + "x" +
+                  std::to_string(written->height) + " as rendered");
+    }
+    const ImageError e = imageError(*written, *reference);
+    c.maxDifferingShare = std::max(c.maxDifferingShare, e.differingShare());
+    c.minPsnr = std::min(c.minPsnr, e.psnr);
+    ++c.frames;
+  }
+  return c;
+}
+
 } // namespace terrain::gl

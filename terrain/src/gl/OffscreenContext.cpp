@@ -1,54 +1,95 @@
-#include <terrain/gl/OffscreenContext.h>
+#include "Contexts.h"
 
-#include <GL/osmesa.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
 
 namespace terrain::gl {
 
 namespace {
 
-void* lookup(const char* name) { return reinterpret_cast<void*>(OSMesaGetProcAddress(name)); }
+constexpr std::array<std::string_view, 3> kApiNames = {"osmesa", "egl", "auto"};
+
+std::string glString(const Functions& gl, GLenum name) {
+  const auto* s = gl.GetString(name);
+  return s != nullptr ? reinterpret_cast<const char*>(s) : "";
+}
 
 } // namespace
 
-Result<std::unique_ptr<OffscreenContext>> OffscreenContext::create(int width, int height) {
-  const int attribs[] = {OSMESA_FORMAT,
-                         OSMESA_RGBA,
-                         OSMESA_DEPTH_BITS,
-                         0,
-                         OSMESA_PROFILE,
-                         OSMESA_CORE_PROFILE,
-                         OSMESA_CONTEXT_MAJOR_VERSION,
-                         4,
-                         OSMESA_CONTEXT_MINOR_VERSION,
-                         5,
-                         0};
-  std::unique_ptr<OffscreenContext> c(new OffscreenContext());
-  c->context_ = OSMesaCreateContextAttribs(attribs, nullptr);
-  if (c->context_ == nullptr) {
-    return fail("OSMesa: cannot create an OpenGL 4.5 core context");
+std::string_view contextApiName(ContextApi api) { return kApiNames[static_cast<std::size_t>(api)]; }
+
+Result<ContextApi> parseContextApi(std::string_view name) {
+  for (std::size_t k = 0; k < kApiNames.size(); ++k) {
+    if (name == kApiNames[k]) {
+      return static_cast<ContextApi>(k);
+    }
   }
-  c->buffer_.resize(std::size_t(width) * height * 4);
-  if (OSMesaMakeCurrent(static_cast<OSMesaContext>(c->context_), c->buffer_.data(), GL_UNSIGNED_BYTE, width, height) ==
-      0) {
-    return fail("OSMesa: cannot make the context current at " + std::to_string(width) + "x" + std::to_string(height));
+  return fail("expected osmesa, egl or auto, got \"" + std::string(name) + "\"");
+}
+
+std::string ContextInfo::describe() const {
+  std::string where = api;
+  if (platform == "device") {
+    where += " (device " + std::to_string(gpu) + " of " + std::to_string(hardwareDevices) +
+             (device.empty() ? "" : ", " + device) + ")";
+  } else if (platform == "surfaceless") {
+    where += " (Mesa surfaceless)";
   }
-  auto functions = Functions::load(lookup);
+  return where + ": " + renderer + ", " + vendor + ", OpenGL " + version;
+}
+
+std::string ContextInfo::json() const {
+  nlohmann::ordered_json j;
+  j["api"] = api;
+  j["platform"] = platform;
+  j["device"] = device;
+  j["gpu"] = gpu;
+  j["hardware_devices"] = hardwareDevices;
+  j["vendor"] = vendor;
+  j["renderer"] = renderer;
+  j["version"] = version;
+  j["note"] = note;
+  j["summary"] = describe();
+  return j.dump();
+}
+
+Result<void> OffscreenContext::loadFunctions(ProcLoader loader) {
+  auto functions = Functions::load(loader);
   if (!functions) {
-    return fail("OSMesa: " + functions.error());
+    return fail(functions.error());
   }
-  c->gl_ = *functions;
-  return c;
+  gl_ = *functions;
+  info_.vendor = glString(gl_, GL_VENDOR);
+  info_.renderer = glString(gl_, GL_RENDERER);
+  info_.version = glString(gl_, GL_VERSION);
+  return {};
 }
 
-OffscreenContext::~OffscreenContext() {
-  if (context_ != nullptr) {
-    OSMesaDestroyContext(static_cast<OSMesaContext>(context_));
+Result<std::unique_ptr<OffscreenContext>> OffscreenContext::create(int width, int height,
+                                                                   const ContextOptions& options) {
+  if (width < 1 || height < 1) {
+    return fail("offscreen context: the frame size must be at least 1x1, got " + std::to_string(width) + "x" +
+                std::to_string(height));
   }
-}
-
-std::string OffscreenContext::renderer() const {
-  const auto* s = gl_.GetString(GL_RENDERER);
-  return s != nullptr ? reinterpret_cast<const char*>(s) : "";
+  if (options.gpu < 0) {
+    return fail("offscreen context: the GPU index must be 0 or more, got " + std::to_string(options.gpu));
+  }
+  switch (options.api) {
+  case ContextApi::OsMesa: return createOsMesaContext(width, height);
+  case ContextApi::Egl: return createEglContext(options.gpu, false);
+  case ContextApi::Auto: break;
+  }
+  auto egl = createEglContext(options.gpu, true);
+  if (egl) {
+    return egl;
+  }
+  auto osmesa = createOsMesaContext(width, height);
+  if (!osmesa) {
+    return fail(osmesa.error() + " (after " + egl.error() + ")");
+  }
+  (*osmesa)->info_.note = "auto: " + egl.error() + "; using OSMesa";
+  return osmesa;
 }
 
 } // namespace terrain::gl

@@ -36,4 +36,15 @@ struct FlightResult {
 Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
                              const RenderOptions& options, const FlightOptions& flight);
 
+// The frames a flight wrote (frame-NNNN.png in `dir`, every `every`th of
+// `frames`) against those of `referenceDir`: the largest share of differing
+// pixels in a frame and the lowest PSNR. A reference frame missing or of
+// another size is an error naming it.
+struct FrameComparison {
+  int frames = 0; // compared
+  double maxDifferingShare = 0;
+  double minPsnr = 99;
+};
+Result<FrameComparison> compareFrames(const std::string& dir, const std::string& referenceDir, int frames, int every);
+
 } // namespace terrain::gl
