@@ -39,7 +39,7 @@ parterra_test(datatools_tests
   data-tools/TilerRealDataTest.cpp
   data-tools/VoidFillTest.cpp)
 
-parterra_test(render_tests terrain/RenderTest.cpp)
+parterra_test(render_tests terrain/RenderTest.cpp terrain/FirstFrameTest.cpp)
 target_link_libraries(render_tests PRIVATE terrain_offscreen)
 
 parterra_test(view_tests terrain/ViewTest.cpp)

@@ -321,17 +321,17 @@ template <std::size_t N> Result<std::string> nameIn(const Input& in, const std::
   return fail("expected one of " + joined(names) + ", got " + describe(in));
 }
 
-Result<std::uint64_t> budgetIn(const Input& in) {
+Result<std::uint64_t> budgetIn(const Input& in, std::uint64_t least = kMinBudget) {
   std::optional<std::uint64_t> v;
   if (const auto* i = std::get_if<std::int64_t>(&in); i != nullptr && *i >= 0) {
     v = static_cast<std::uint64_t>(*i);
   } else if (const auto* s = std::get_if<std::string>(&in)) {
     v = terrain::parseBytes(*s);
   }
-  if (v && *v >= kMinBudget && *v <= kMaxBudget) {
+  if (v && *v >= least && *v <= kMaxBudget) {
     return *v;
   }
-  return fail("expected a byte size in " + formatBytes(kMinBudget) + ".." + formatBytes(kMaxBudget) +
+  return fail("expected a byte size in " + formatBytes(least) + ".." + formatBytes(kMaxBudget) +
               " (K, M, G, T: powers of 1024), e.g. \"512M\", got " + describe(in));
 }
 
@@ -432,10 +432,10 @@ template <auto Member> constexpr Field boolField(RunConfigKey info) {
           }};
 }
 
-template <auto Member> constexpr Field budgetField(RunConfigKey info) {
+template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetField(RunConfigKey info) {
   return {info, Kind::Text, [](const RunConfig& c) -> Input { return formatBytes(c.*Member); },
           [](RunConfig& c, const Input& in) -> Result<void> {
-            auto v = budgetIn(in);
+            auto v = budgetIn(in, Least);
             if (!v) {
               return fail(v.error());
             }
@@ -445,7 +445,7 @@ template <auto Member> constexpr Field budgetField(RunConfigKey info) {
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 26> kFields = {
+constexpr std::array<Field, 27> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -560,6 +560,9 @@ constexpr std::array<Field, 26> kFields = {
     budgetField<&RunConfig::gpuBudget>({"render.gpu_budget", "gpu-budget", "SIZE", "GPU mesh cache, e.g. 1G"}),
     budgetField<&RunConfig::uploadBudget>(
         {"render.upload_budget", "upload-budget", "SIZE", "Most mesh bytes uploaded per frame (at least one tile)"}),
+    budgetField<&RunConfig::primeBudget, 0>(
+        {"render.prime_budget", "prime-budget", "SIZE",
+         "Coarsest whole levels loaded before the first frame and kept on the GPU, e.g. 8M (0: none)"}),
     nameField<&RunConfig::storage, kStorages>(
         {"render.storage", "storage", "NAME", "Storage model: none, hdd (140 MB/s, 8 ms) or network (110 MB/s, 2 ms)"}),
     boolField<&RunConfig::complete>(

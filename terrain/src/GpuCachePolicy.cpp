@@ -22,7 +22,7 @@ void GpuCachePolicy::touch(const TileKey& key, std::uint64_t frame) {
 std::vector<TileKey> GpuCachePolicy::victims(std::uint64_t more, std::uint64_t frame, bool partial) const {
   std::vector<const Entry*> candidates;
   for (const auto& [code, e] : tiles_) {
-    if (e.lastUsed < frame) {
+    if (e.lastUsed < frame && pinned_.count(code) == 0) {
       candidates.push_back(&e);
     }
   }

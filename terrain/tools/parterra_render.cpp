@@ -169,6 +169,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--ram-budget", "render.ram_budget", "RAM pool budget, e.g. 512M (512M)");
   keyed("--gpu-budget", "render.gpu_budget", "GPU cache budget, e.g. 1G (1G)");
   keyed("--upload-budget", "render.upload_budget", "Most mesh bytes uploaded per frame (at least one tile) (16M)");
+  keyed("--prime-budget", "render.prime_budget",
+        "Coarsest whole levels read and kept on the GPU before the first frame, so no frame is empty (0: none) (8M)");
   keyed("--storage", "render.storage", "Storage model: none, hdd (140 MB/s, 8 ms) or network (none)");
   keyed("--every", "render.every", "Write every Nth frame as PNG (0: none) (1)");
   keyed("--mode", "mode", "single, sort-first (vertical strips) or sort-last (data ranges); under mpirun");
@@ -319,6 +321,19 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   auto renderer = terrain::gl::TerrainRenderer::create((*context)->gl(), *store, cache, width, height);
   if (!everyRankOk(comm, renderer ? "" : renderer.error())) {
     return 1;
+  }
+  if (thresholds.empty()) {
+    // Every rank holds the coarse levels, whatever share it draws.
+    const auto primed = (*renderer)->prime(config.primeBudget, options);
+    if (rank == 0 && primed.tiles > 0) {
+      std::fprintf(stderr,
+                   "parterra-render: before the first frame: levels 0-%d (%d tiles, %.1f MiB) on the GPU in %.0f ms\n",
+                   primed.levels - 1, primed.tiles, double(primed.bytes) / 1048576.0, primed.ms);
+    }
+    if (primed.failed > 0) {
+      std::fprintf(stderr, "parterra-render: warning: rank %d: %zu of the %d coarse tiles could not be read\n", rank,
+                   primed.failed, primed.tiles);
+    }
   }
   if (comm != nullptr && config.mode != parallel::Mode::Single) {
     auto flight = parallel::ParallelRenderer::create(*comm, **renderer, cache, config, options);

@@ -13,6 +13,7 @@
 #include <loadbalance/Balancer.h>
 #include <loadbalance/RenderingSet.h>
 #include <terrain/CameraPath.h>
+#include <terrain/Process.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
 #include <terrain/gl/ImageFile.h>
@@ -150,6 +151,11 @@ int main(int argc, char** argv) {
   app.add_option("--threshold", threshold, "Screen-space error threshold, pixels (0: full resolution)")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
+  std::string primeBudget = "8M";
+  app.add_option("--prime-budget", primeBudget,
+                 "Coarsest whole levels read and kept on the GPU before the first frame, so no frame is empty (0: "
+                 "none)")
+      ->capture_default_str();
   app.add_option("--screenshot", screenshot, "Where P (and --frames) writes the frame")->capture_default_str();
   app.add_option("--frames", frames,
                  "Quit after N frames, writing a screenshot (scripted runs, tests); 0: until the window closes")
@@ -237,6 +243,16 @@ int main(int argc, char** argv) {
     } else if (!name.empty()) {
       return failWith("--toggle: unknown '" + name + "' (expected wireframe, lod, bounds, ranks, freeze, roi, codec)");
     }
+  }
+  const auto primeBytes = terrain::parseBytes(primeBudget);
+  if (!primeBytes) {
+    return failWith("--prime-budget: expected a byte size such as 8M (K, M, G, T: powers of 1024; 0: none), got '" +
+                    primeBudget + "'");
+  }
+  if (const auto primed = (*renderer)->prime(*primeBytes, options); primed.tiles > 0) {
+    std::fprintf(stderr,
+                 "parterra-view: before the first frame: levels 0-%d (%d tiles, %.1f MiB) on the GPU in %.0f ms\n",
+                 primed.levels - 1, primed.tiles, double(primed.bytes) / 1048576.0, primed.ms);
   }
   // Rank colours: the shares `ranks` ranks would draw this frame.
   auto balancer = loadbalance::makeBalancer(balancerName);

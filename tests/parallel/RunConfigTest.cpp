@@ -60,6 +60,7 @@ triangle_budget = 3000000
 ram_budget = "2G"
 gpu_budget = "768M"
 upload_budget = "8M"
+prime_budget = "0"
 storage = "hdd"
 complete = true
 wait_for_tiles = true
@@ -91,6 +92,7 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"render.ram_budget", "2G"},
     {"render.gpu_budget", "768M"},
     {"render.upload_budget", "8M"},
+    {"render.prime_budget", "0"},
     {"render.storage", "hdd"},
     {"render.complete", "true"},
     {"render.wait_for_tiles", "true"},
@@ -124,6 +126,7 @@ TEST(RunConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(c.ramBudget, 512u << 20);
   EXPECT_EQ(c.gpuBudget, 1u << 30);
   EXPECT_EQ(c.uploadBudget, 16u << 20);
+  EXPECT_EQ(c.primeBudget, 8u << 20);
   EXPECT_EQ(c.storage, "none");
   EXPECT_FALSE(c.roi);
   EXPECT_EQ(c.codec, "none");
@@ -165,6 +168,7 @@ TEST(RunConfig, EveryKeySetsItsField) {
   EXPECT_EQ(c.ramBudget, 2ull << 30);
   EXPECT_EQ(c.gpuBudget, 768ull << 20);
   EXPECT_EQ(c.uploadBudget, 8ull << 20);
+  EXPECT_EQ(c.primeBudget, 0u);
   EXPECT_EQ(c.storage, "hdd");
   EXPECT_TRUE(c.complete);
   EXPECT_EQ(c.every, 0);

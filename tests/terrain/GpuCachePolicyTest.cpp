@@ -45,3 +45,20 @@ TEST(GpuCachePolicyTest, ShrinkingTheBudgetEvictsDownToIt) {
   EXPECT_EQ(v[0], (TileKey{1, 0, 0}));
   EXPECT_EQ(v[1], (TileKey{1, 1, 0}));
 }
+
+TEST(GpuCachePolicyTest, PinnedTilesAreNeverEvictedEvenAfterARebuild) {
+  GpuCachePolicy p(100);
+  p.pin({0, 0, 0});
+  p.insert({0, 0, 0}, 40, 1); // the primed root, drawn long ago
+  p.insert({1, 1, 0}, 40, 2);
+  auto room = p.roomFor(40, 5);
+  ASSERT_TRUE(room.has_value());
+  EXPECT_EQ(*room, (std::vector<TileKey>{{1, 1, 0}})); // the older root stays
+  p.erase({0, 0, 0});
+  p.insert({0, 0, 0}, 40, 1); // rebuilt with its neighbours' normals: still pinned
+  EXPECT_TRUE(p.pinned({0, 0, 0}));
+  p.setBudget(40);
+  EXPECT_EQ(p.overBudget(5), (std::vector<TileKey>{{1, 1, 0}}));
+  p.erase({1, 1, 0});
+  EXPECT_FALSE(p.roomFor(10, 5).has_value()) << "the pinned root fills the budget and may not go";
+}

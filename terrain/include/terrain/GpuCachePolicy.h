@@ -4,7 +4,8 @@
 // The renderer owns the GL objects; this class owns the bookkeeping: one
 // entry per tile mesh (its bytes and the frame that last drew it) within a
 // byte budget, least recently drawn evicted first, never a tile drawn in the
-// frame being prepared. Bytes outside any tile (shared index buffers) are
+// frame being prepared, never a pinned tile (the coarse levels primed before
+// the first frame, so every frame has a resident ancestor). Bytes outside any tile (shared index buffers) are
 // charged with `chargeShared`. The load balancer asks it what a rank holds.
 // Not thread-safe: one renderer (one GL context's thread) uses it.
 
@@ -13,6 +14,7 @@
 #include <cstdint>
 #include <optional>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 namespace terrain {
@@ -40,6 +42,10 @@ public:
   std::vector<TileKey> overBudget(std::uint64_t frame) const { return victims(0, frame, true); }
   void insert(const TileKey& key, std::uint64_t bytes, std::uint64_t frame);
   void erase(const TileKey& key);
+  // The tile is never evicted from now on (whether or not held yet; a
+  // rebuild keeps it pinned). Its bytes still count in the budget.
+  void pin(const TileKey& key) { pinned_.insert(key.code()); }
+  bool pinned(const TileKey& key) const { return pinned_.count(key.code()) != 0; }
   void chargeShared(std::uint64_t bytes) { bytes_ += bytes; }
 
 private:
@@ -52,6 +58,7 @@ private:
   std::uint64_t budget_;
   std::uint64_t bytes_ = 0;
   std::unordered_map<std::uint64_t, Entry> tiles_;
+  std::unordered_set<std::uint64_t> pinned_;
 };
 
 } // namespace terrain

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <sstream>
 
 namespace terrain::gl {
@@ -916,6 +917,65 @@ void TerrainRenderer::blitTo(std::uint32_t framebuffer, int w, int h) const {
   gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
   gl_.BlitFramebuffer(0, 0, width_, height_, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_LINEAR);
   gl_.BindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+}
+
+PrimeStats TerrainRenderer::prime(std::uint64_t budgetBytes, const RenderOptions& options) {
+  PrimeStats stats;
+  const auto t = std::chrono::steady_clock::now();
+  const std::uint64_t budget = std::min(budgetBytes, options.gpuBudgetBytes / 4);
+  std::vector<RenderTile> tiles;
+  const TileTable& table = selector_.table();
+  for (int level = 0; level < store_.grid().levels; ++level) {
+    std::vector<RenderTile> more;
+    std::uint64_t bytes = 0;
+    for (int y = 0; y < store_.grid().tilesY(level); ++y) {
+      for (int x = 0; x < store_.grid().tilesX(level); ++x) {
+        const TileKey k{level, x, y};
+        if (table.contains(k)) {
+          more.push_back(RenderTile{k, table.at(k).triangles, {}, 0, 0});
+          bytes += table.at(k).bytes;
+        }
+      }
+    }
+    if (stats.bytes + bytes > budget) {
+      break;
+    }
+    tiles.insert(tiles.end(), more.begin(), more.end());
+    stats.bytes += bytes;
+    stats.levels = level + 1;
+  }
+  stats.tiles = static_cast<int>(tiles.size());
+  // Every tile at once (no upload budget), coarsest first; the rounds end
+  // when each is on the GPU with its neighbours' normals, or when nothing
+  // more can arrive (a failed read).
+  RenderOptions o = options;
+  o.uploadBytesPerFrame = std::numeric_limits<std::uint64_t>::max();
+  for (const RenderTile& rt : tiles) {
+    policy_.pin(rt.key);
+  }
+  for (int round = 0; round < 100 && !tiles.empty(); ++round) {
+    std::vector<FetchRequest> missing;
+    for (const RenderTile& rt : tiles) {
+      if (gpu_.count(rt.key.code()) == 0) {
+        missing.push_back({rt.key, double(store_.grid().levels - rt.key.level)});
+      }
+    }
+    const CacheStats before = cache_.stats();
+    const PrepareStats p = prepare(tiles, missing, o);
+    if (missing.empty() && p.rebuilds == 0 && p.neighboursPending == 0) {
+      break;
+    }
+    cache_.waitIdle();
+    const CacheStats after = cache_.stats();
+    if (p.uploads == 0 && p.rebuilds == 0 && after.loads == before.loads && after.failures == before.failures) {
+      break;
+    }
+  }
+  for (const RenderTile& rt : tiles) {
+    stats.failed += gpu_.count(rt.key.code()) == 0 ? 1 : 0;
+  }
+  stats.ms = msSince(t);
+  return stats;
 }
 
 FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOptions& options, Image* out,

@@ -73,6 +73,15 @@ struct PrepareStats {
   std::size_t neighboursPending = 0; // same-level neighbours asked for, for normals across borders
 };
 
+// What prime() loaded before the first frame.
+struct PrimeStats {
+  int levels = 0;          // levels 0 .. levels - 1 are on the GPU whole, for good
+  int tiles = 0;           // their tiles
+  std::uint64_t bytes = 0; // their meshes
+  double ms = 0;           // the wait, reads and uploads
+  std::size_t failed = 0;  // of those tiles, how many could not be read (their areas may show nothing)
+};
+
 // What draw() drew.
 struct DrawStats {
   double drawMs = 0;
@@ -133,6 +142,13 @@ public:
   void cacheCountsInto(FrameStats& stats);
   int width() const { return width_; }
   int height() const { return height_; }
+
+  // Before the first frame: reads and uploads the coarsest whole levels
+  // whose meshes fit `budgetBytes` (and a quarter of the GPU budget), and
+  // keeps them on the GPU for good, so that every frame, the first
+  // included, draws all the visible terrain at some level. The one call
+  // that waits for the disk; 0 bytes: none.
+  PrimeStats prime(std::uint64_t budgetBytes, const RenderOptions& options);
 
   // Renders until everything the view wants is on the GPU (reference
   // renderings, tests), then once more; the wait is in fetchWaitMs.
