@@ -23,6 +23,7 @@ parterra_test(terrain_tests
   terrain/GpuCachePolicyTest.cpp
   terrain/LodSelectorTest.cpp
   terrain/ProcessTest.cpp
+  terrain/RtinTest.cpp
   terrain/StoreFormatTest.cpp
   terrain/StoreValidationTest.cpp
   terrain/TileCacheTest.cpp

@@ -48,6 +48,7 @@ constexpr std::array<std::string_view, 9> kCodecs = {"none",       "rle64", "rle
                                                      "yuv420-rle", "lz4",   "zstd",          "auto"};
 constexpr std::array<std::string_view, 3> kBenchmarks = {"none", "no-render", "transmit-only"};
 constexpr std::array<std::string_view, 3> kStorages = {"none", "hdd", "network"};
+constexpr std::array<std::string_view, 2> kMeshes = {"adaptive", "full"};
 // As loadbalance::balancerNames() (a test checks that they agree).
 constexpr std::array<std::string_view, 4> kBalancers = {"static", "time-based", "lod-aware", "cache-aware"};
 constexpr double kMaxSlowdown = 100;
@@ -445,7 +446,7 @@ template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetF
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 27> kFields = {
+constexpr std::array<Field, 28> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -563,6 +564,9 @@ constexpr std::array<Field, 27> kFields = {
     budgetField<&RunConfig::primeBudget, 0>(
         {"render.prime_budget", "prime-budget", "SIZE",
          "Coarsest whole levels loaded before the first frame and kept on the GPU, e.g. 8M (0: none)"}),
+    nameField<&RunConfig::meshes, kMeshes>(
+        {"render.meshes", "meshes", "NAME",
+         "Tile meshes: adaptive (each tile simplified within the threshold's slack) or full (every grid cell)"}),
     nameField<&RunConfig::storage, kStorages>(
         {"render.storage", "storage", "NAME", "Storage model: none, hdd (140 MB/s, 8 ms) or network (110 MB/s, 2 ms)"}),
     boolField<&RunConfig::complete>(

@@ -118,6 +118,28 @@ LodSelector::View LodSelector::view(const Camera& camera, const Frustum& frustum
   return v;
 }
 
+double LodSelector::tolerance(const Camera& camera, const Frustum& frustum, const TileKey& k, double threshold) const {
+  const TileInfo& info = table_.at(k);
+  double slack = 1e300;
+  for (int q = 0; q < 4; ++q) {
+    // As view(): quadrant q's points lie in child q's box (the tile's where
+    // the child is missing), here also where the error is 0, since
+    // simplifying adds error there too.
+    const TileKey child = k.child(q);
+    const TileInfo& where = table_.contains(child) ? table_.at(child) : info;
+    if (!frustum.intersects(where.bounds)) {
+      continue;
+    }
+    const double error = std::min(double(info.error), info.quadrantError[std::size_t(q)]);
+    const double perMetre =
+        verticalErrorFactor(where, camera.position) * camera.pixelsPerMetre(where.bounds.distance(camera.position));
+    if (perMetre > 0) {
+      slack = std::min(slack, threshold / perMetre - error);
+    }
+  }
+  return slack < 1e300 ? std::max(0.0, slack) : 0.0;
+}
+
 RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& options,
                                  const std::function<bool(const TileKey&)>& resident) const {
   const TileGrid& g = table_.grid();
@@ -214,6 +236,7 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     t.rect = frustum.screenRect(info.bounds);
     t.screenError = c.error;
     t.distance = info.bounds.distance(camera.position);
+    t.tolerance = c.error <= options.pixelThreshold ? tolerance(camera, frustum, c.key, options.pixelThreshold) : 0.0;
     set.triangles += t.triangles;
     set.bytes += info.bytes;
     set.maxScreenError = std::max(set.maxScreenError, c.error);

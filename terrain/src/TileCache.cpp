@@ -1,5 +1,7 @@
 #include <terrain/TileCache.h>
 
+#include <terrain/Rtin.h>
+
 #include <algorithm>
 #include <chrono>
 #include <new>
@@ -17,7 +19,9 @@ double nowSeconds() {
 
 } // namespace
 
-std::uint64_t TileCache::tileBytes(const Tile& tile) { return tile.raw.size() * sizeof(float) + sizeof(Tile); }
+std::uint64_t TileCache::tileBytes(const Tile& tile) {
+  return (tile.raw.size() + (tile.splitErrors ? tile.splitErrors->size() : 0)) * sizeof(float) + sizeof(Tile);
+}
 
 TileCache::TileCache(const TileStore& store, CacheOptions options) : store_(store), options_(options) {
   stats_.hits.assign(store.grid().levels, 0);
@@ -203,7 +207,7 @@ void TileCache::chargeStorage(std::uint64_t bytes) {
 
 std::uint64_t TileCache::oneTileBytes() const {
   const auto side = std::uint64_t(store_.grid().tileSize) + 1;
-  return side * side * sizeof(float) + sizeof(Tile);
+  return side * side * sizeof(float) * (options_.splitErrors ? 2 : 1) + sizeof(Tile);
 }
 
 std::vector<const TileEntry*> TileCache::runAround(const TileKey& key) const {
@@ -329,6 +333,12 @@ void TileCache::serveRequests() {
         tiles.push_back(store_.read(key, cache)); // no such entry: read() names the problem
       } else {
         tiles = store_.readRun(run, cache);
+      }
+      for (Result<Tile>& tile : tiles) {
+        if (options_.splitErrors && tile && rtin::fits(tile->size, tile->validX, tile->validY)) {
+          tile->splitErrors = std::make_shared<const std::vector<float>>(
+              rtin::splitErrors(tile->raw.data(), tile->size, store_.manifest().heightScale));
+        }
       }
     } catch (const std::bad_alloc&) {
       // A resource failure, not a damaged tile: every tile of the read fails,

@@ -171,6 +171,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--upload-budget", "render.upload_budget", "Most mesh bytes uploaded per frame (at least one tile) (16M)");
   keyed("--prime-budget", "render.prime_budget",
         "Coarsest whole levels read and kept on the GPU before the first frame, so no frame is empty (0: none) (8M)");
+  keyed("--meshes", "render.meshes",
+        "Tile meshes: adaptive (each tile simplified within the threshold's slack) or full (every cell) (adaptive)");
   keyed("--storage", "render.storage", "Storage model: none, hdd (140 MB/s, 8 ms) or network (none)");
   keyed("--every", "render.every", "Write every Nth frame as PNG (0: none) (1)");
   keyed("--mode", "mode", "single, sort-first (vertical strips) or sort-last (data ranges); under mpirun");
@@ -256,6 +258,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   options.lodColours = lodColours;
   options.tileBounds = bounds;
   options.wireframe = wireframe;
+  options.adaptiveMeshes = config.meshes == "adaptive";
 
   auto store = terrain::TileStore::open(storePath);
   if (!everyRankOk(comm, store ? "" : store.error())) {

@@ -61,6 +61,7 @@ ram_budget = "2G"
 gpu_budget = "768M"
 upload_budget = "8M"
 prime_budget = "0"
+meshes = "full"
 storage = "hdd"
 complete = true
 wait_for_tiles = true
@@ -93,6 +94,7 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"render.gpu_budget", "768M"},
     {"render.upload_budget", "8M"},
     {"render.prime_budget", "0"},
+    {"render.meshes", "full"},
     {"render.storage", "hdd"},
     {"render.complete", "true"},
     {"render.wait_for_tiles", "true"},
@@ -127,6 +129,7 @@ TEST(RunConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(c.gpuBudget, 1u << 30);
   EXPECT_EQ(c.uploadBudget, 16u << 20);
   EXPECT_EQ(c.primeBudget, 8u << 20);
+  EXPECT_EQ(c.meshes, "adaptive");
   EXPECT_EQ(c.storage, "none");
   EXPECT_FALSE(c.roi);
   EXPECT_EQ(c.codec, "none");
@@ -169,6 +172,7 @@ TEST(RunConfig, EveryKeySetsItsField) {
   EXPECT_EQ(c.gpuBudget, 768ull << 20);
   EXPECT_EQ(c.uploadBudget, 8ull << 20);
   EXPECT_EQ(c.primeBudget, 0u);
+  EXPECT_EQ(c.meshes, "full");
   EXPECT_EQ(c.storage, "hdd");
   EXPECT_TRUE(c.complete);
   EXPECT_EQ(c.every, 0);

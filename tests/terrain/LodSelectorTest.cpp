@@ -3,6 +3,7 @@
 #include <datatools/Tiler.h>
 #include <terrain/GeoFrame.h>
 #include <terrain/LodSelector.h>
+#include <terrain/Rtin.h>
 #include <terrain/TileStore.h>
 
 #include "TestSupport.h"
@@ -173,8 +174,9 @@ TEST_F(LodSelectorTest, HonoursTheErrorThreshold) {
 
 TEST_F(LodSelectorTest, NoLeafSampleInViewShowsMoreThanTheThreshold) {
   // Brute force: every leaf sample in view under a drawn tile, its height
-  // against the tile's surface there, as the angle the two points subtend
-  // at the eye, in pixels.
+  // against the tile's surface there -- its adaptive mesh at the tile's whole
+  // tolerance where it has one -- as the angle the two points subtend at the
+  // eye, in pixels.
   const TileGrid& g = grid();
   const Manifest& m = store().manifest();
   const GeoFrame frame(m);
@@ -208,23 +210,33 @@ TEST_F(LodSelectorTest, NoLeafSampleInViewShowsMoreThanTheThreshold) {
       const auto set = selector().select(c, o);
       double worst = 0;
       std::int64_t seen = 0;
+      int simplified = 0;
       for (const auto& t : set.tiles) {
-        if (t.key.level == g.leafLevel()) {
-          continue;
+        auto tile = store().read(t.key);
+        ASSERT_TRUE(tile.ok()) << tile.error();
+        // The coarsest mesh the renderer may draw the tile with: simplified
+        // by its whole tolerance (whole tiles), else its full grid.
+        std::optional<MeshSurface> adaptive;
+        if (rtin::fits(tile->size, tile->validX, tile->validY)) {
+          const auto errors = rtin::splitErrors(tile->raw.data(), tile->size, m.heightScale);
+          adaptive.emplace(*tile, rtin::extract(errors, tile->size, t.tolerance));
+          simplified += t.tolerance > 0 ? 1 : 0;
         }
-        bool childInView = false;
+        if (t.key.level == g.leafLevel() && !adaptive) {
+          continue; // the leaf samples themselves
+        }
+        bool childInView = t.key.level == g.leafLevel();
         for (int q = 0; q < 4; ++q) {
           const TileKey child = t.key.child(q);
           childInView = childInView ||
                         (selector().table().contains(child) && frustum.intersects(selector().table().at(child).bounds));
         }
         EXPECT_TRUE(childInView) << t.key.str() << " is drawn but nothing of it is in view";
-        auto tile = store().read(t.key);
-        ASSERT_TRUE(tile.ok()) << tile.error();
         const std::int64_t step = g.step(t.key.level), x0 = g.leafX(t.key), y0 = g.leafY(t.key);
         for (std::int64_t y = y0; y <= std::min<std::int64_t>(y0 + g.tileSize * step, g.height - 1); ++y) {
           for (std::int64_t x = x0; x <= std::min<std::int64_t>(x0 + g.tileSize * step, g.width - 1); ++x) {
-            const double drawn = surfaceAt(*tile, g.tileSize, step, x - x0, y - y0);
+            const double drawn = adaptive ? adaptive->at(double(x - x0) / double(step), double(y - y0) / double(step))
+                                          : surfaceAt(*tile, g.tileSize, step, x - x0, y - y0);
             const double truth = leaf[std::size_t(y) * std::size_t(g.width) + std::size_t(x)];
             const glm::dvec3 p = metric(x, y, truth);
             const glm::dvec4 clip = viewProjection * glm::dvec4(p, 1.0);
@@ -240,6 +252,7 @@ TEST_F(LodSelectorTest, NoLeafSampleInViewShowsMoreThanTheThreshold) {
         }
       }
       EXPECT_GT(seen, 100000) << "threshold " << threshold;
+      EXPECT_GT(simplified, 10) << "threshold " << threshold << ": few tiles had slack to simplify";
       // A bound, not much looser than the truth.
       EXPECT_GT(worst, 0.2 * threshold) << "threshold " << threshold;
     }

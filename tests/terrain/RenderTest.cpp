@@ -396,7 +396,7 @@ TEST_F(RenderTest, OutOfCoreBudgetsHoldAndEveryFetchedTileArrives) {
   auto store = TileStore::open(n49());
   ASSERT_TRUE(store.ok()) << store.error();
   CacheOptions co;
-  co.budgetBytes = 3 * 264 * 1024; // three decoded tiles of the 74
+  co.budgetBytes = 3 * 2 * 264 * 1024; // three decoded tiles of the 74, with their split errors
   co.storage = StorageModel{140e6, 0.002};
   co.dropPageCache = true;
   TileCache cache(*store, co);

@@ -37,7 +37,8 @@ protected:
     }
     return out;
   }
-  std::uint64_t oneTile() const { return std::uint64_t(65 * 65) * sizeof(float) + sizeof(Tile); }
+  // A decoded 64-cell tile: its samples and its split errors (adaptive meshes).
+  std::uint64_t oneTile() const { return 2 * std::uint64_t(65 * 65) * sizeof(float) + sizeof(Tile); }
 
   ScratchDir dir_;
   std::unique_ptr<TileStore> store_;

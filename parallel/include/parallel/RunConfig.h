@@ -58,6 +58,7 @@ struct RunConfig {
   std::uint64_t gpuBudget = 1ull << 30;     // GPU mesh cache, bytes
   std::uint64_t uploadBudget = 16ull << 20; // most mesh bytes uploaded per frame (at least one tile), bytes
   std::uint64_t primeBudget = 8ull << 20;   // coarsest whole levels loaded before frame 1, kept on the GPU; 0: none
+  std::string meshes = "adaptive";          // tile meshes: "adaptive" (simplified within the threshold) or "full"
   std::string storage = "none";             // storage model: "none", "hdd" (140 MB/s, 8 ms), "network" (110 MB/s, 2 ms)
   bool complete = false;                    // wait for every wanted tile before each frame (reference renders)
   bool waitForTiles = false; // each rank's frame waits for its share's tiles, and the wait counts in its time

@@ -82,6 +82,11 @@ struct RenderTile {
   ScreenRect rect;        // screen-space bounding rectangle
   double screenError = 0; // pixels
   double distance = 0;    // metres from the camera to the box
+  // Metres of vertical simplification its mesh may add (Rtin.h) with every
+  // point in view still within the pixel threshold: the threshold's slack
+  // over the tile's own error, quadrant by quadrant. 0 for a tile drawn over
+  // the threshold (a stand-in, or a budget's stop).
+  double tolerance = 0;
 };
 
 struct FetchRequest {
@@ -118,6 +123,7 @@ private:
     unsigned childrenInView = 0;
   };
   View view(const Camera& camera, const Frustum& frustum, const TileKey& k) const;
+  double tolerance(const Camera& camera, const Frustum& frustum, const TileKey& k, double threshold) const;
   TileTable table_;
 };
 

@@ -55,6 +55,9 @@ struct CacheOptions {
   // Most tiles one device read brings: a loader reads the wanted tiles stored
   // next to the one it serves in the same read (1: a read per tile).
   int maxTilesPerRead = 64;
+  // Loaders compute each whole tile's split errors (Tile::splitErrors) for
+  // the renderer's adaptive meshes: about 0.7 ms and 17 KiB a 64-cell tile.
+  bool splitErrors = true;
 };
 
 struct CacheStats {

@@ -23,6 +23,9 @@ struct Tile {
   int validX = 0; // samples per axis whose cells hold data; the rest is padding
   int validY = 0;
   std::vector<float> raw; // size*size raw samples, row-major from the north-west
+  // Adaptive meshes (Rtin.h): the split error at each sample, metres; set by
+  // the tile cache's loaders for whole tiles, null otherwise.
+  std::shared_ptr<const std::vector<float>> splitErrors;
   float rawAt(int col, int row) const { return raw[std::size_t(row) * size + col]; }
 };
 

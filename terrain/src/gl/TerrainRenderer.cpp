@@ -1,5 +1,7 @@
 #include <terrain/gl/TerrainRenderer.h>
 
+#include <terrain/Rtin.h>
+
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
@@ -505,6 +507,9 @@ void TerrainRenderer::release(const TileKey& key) {
   if (auto it = gpu_.find(key.code()); it != gpu_.end()) {
     gl_.DeleteVertexArrays(1, &it->second.vao);
     gl_.DeleteBuffers(1, &it->second.vbo);
+    for (const Band& b : it->second.bands) {
+      gl_.DeleteBuffers(1, &b.ibo);
+    }
     gpu_.erase(it);
   }
   policy_.erase(key);
@@ -548,8 +553,85 @@ void TerrainRenderer::upload(const Tile& tile) {
   g.BindVertexArray(0);
   t.origin = m.origin;
   t.bytes = m.vertices.size() * sizeof(Vertex);
+  t.splitErrors = tile.splitErrors;
   policy_.insert(tile.key, t.bytes, frameNumber_);
   gpu_[tile.key.code()] = t;
+}
+
+int TerrainRenderer::bandFor(double tolerance) {
+  if (!(tolerance >= bandTolerance(1))) {
+    return 0;
+  }
+  const int b = 1 + static_cast<int>(std::floor(std::log2(tolerance / bandTolerance(1))));
+  return std::min(b, kBands - 1);
+}
+
+double TerrainRenderer::bandTolerance(int band) { return band <= 0 ? 0.0 : std::ldexp(1.0, band - 8); }
+
+std::uint64_t TerrainRenderer::tileBytes(const GpuTile& tile) const {
+  std::uint64_t bytes = tile.bytes;
+  for (const Band& b : tile.bands) {
+    bytes += b.bytes;
+  }
+  return bytes;
+}
+
+const TerrainRenderer::Band* TerrainRenderer::bestBand(const GpuTile& tile, double tolerance) {
+  const Band* best = nullptr;
+  for (const Band& b : tile.bands) {
+    if (bandTolerance(b.band) <= tolerance && (best == nullptr || b.band > best->band)) {
+      best = &b;
+    }
+  }
+  return best;
+}
+
+const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const TileKey& key, int band) {
+  for (Band& b : tile.bands) {
+    if (b.band == band) {
+      b.lastUsed = frameNumber_;
+      return &b;
+    }
+  }
+  const int size = store_.grid().tileSize + 1;
+  const rtin::Mesh mesh = rtin::extract(*tile.splitErrors, size, bandTolerance(band));
+  // The triangles, then the skirt along the mesh's border edges (both faces,
+  // as the full grid's), hanging to the lowered ring after the grid.
+  const std::vector<std::uint32_t> ring = borderRing(size, size);
+  std::vector<std::uint32_t> lowered(std::size_t(size) * std::size_t(size), 0);
+  const auto base = std::uint32_t(size) * std::uint32_t(size);
+  for (std::size_t k = 0; k < ring.size(); ++k) {
+    lowered[ring[k]] = base + std::uint32_t(k);
+  }
+  std::vector<std::uint16_t> indices(mesh.triangles.begin(), mesh.triangles.end());
+  indices.reserve(indices.size() + 6 * mesh.border.size());
+  for (std::size_t k = 0; k < mesh.border.size(); k += 2) {
+    const std::uint32_t top0 = mesh.border[k], top1 = mesh.border[k + 1], low0 = lowered[top0], low1 = lowered[top1];
+    for (const std::uint32_t i : {top0, low0, top1, top1, low0, low1, top0, top1, low0, top1, low1, low0}) {
+      indices.push_back(static_cast<std::uint16_t>(i));
+    }
+  }
+  Band b;
+  b.band = band;
+  b.count = static_cast<std::int32_t>(indices.size());
+  b.bytes = indices.size() * sizeof(std::uint16_t);
+  b.lastUsed = frameNumber_;
+  if (!makeRoom(b.bytes)) {
+    return nullptr;
+  }
+  if (tile.bands.size() >= std::size_t(kMeshBands)) { // the least recently drawn band goes
+    auto oldest = std::min_element(tile.bands.begin(), tile.bands.end(),
+                                   [](const Band& x, const Band& y) { return x.lastUsed < y.lastUsed; });
+    gl_.DeleteBuffers(1, &oldest->ibo);
+    tile.bands.erase(oldest);
+  }
+  gl_.GenBuffers(1, &b.ibo);
+  gl_.BindBuffer(GL_ARRAY_BUFFER, b.ibo); // filled through GL_ARRAY_BUFFER, as the shared indices
+  gl_.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(b.bytes), indices.data(), GL_STATIC_DRAW);
+  gl_.BindBuffer(GL_ARRAY_BUFFER, 0);
+  tile.bands.push_back(b);
+  policy_.insert(key, tileBytes(tile), frameNumber_);
+  return &tile.bands.back();
 }
 
 const TerrainRenderer::GpuTile* TerrainRenderer::drawable(const TileKey& key, TileKey& found) const {
@@ -655,6 +737,26 @@ PrepareStats TerrainRenderer::prepare(const std::vector<RenderTile>& draw, const
       ++stats.rebuilds;
     }
   }
+  // Adaptive meshes for this frame's tolerances, within what is left of the
+  // upload budget (an index buffer is a few KiB); a tile whose band is not
+  // built yet is drawn with the finest one it has, or its full grid.
+  for (const RenderTile& rt : draw) {
+    const auto it = gpu_.find(rt.key.code());
+    if (!options.adaptiveMeshes || it == gpu_.end() || !it->second.splitErrors) {
+      continue;
+    }
+    const int band = bandFor(rt.tolerance);
+    const auto& bands = it->second.bands;
+    const bool held = std::any_of(bands.begin(), bands.end(), [&](const Band& b) { return b.band == band; });
+    if (!held && uploaded > 0 && uploaded >= options.uploadBytesPerFrame) {
+      continue;
+    }
+    const Band* b = meshBand(it->second, rt.key, band); // a held band is only marked as drawn
+    if (b != nullptr && !held) {
+      uploaded += b->bytes;
+      ++stats.meshes;
+    }
+  }
   stats.neighboursPending = neighbours.size();
   toLoad.insert(toLoad.end(), neighbours.begin(), neighbours.end());
   cache_.request(consumer_, toLoad);
@@ -739,10 +841,18 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     g.BindVertexArray(tile->vao);
     ++stats.tiles;
     if (key == rt.key) {
+      if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {
+        g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, band->ibo);
+        g.DrawElements(GL_TRIANGLES, band->count, GL_UNSIGNED_SHORT, nullptr);
+        stats.triangles += band->count / 3;
+        continue;
+      }
+      g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo);
       g.DrawElements(GL_TRIANGLES, tile->indices->count, tile->indices->type, nullptr);
       stats.triangles += selector_.table().at(key).triangles;
       continue;
     }
+    g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo); // the ancestor's full grid
     // The ancestor's cells over the tile's area: a run of cells per row of
     // its grid (cells come row by row, two triangles each, before the skirt).
     ++stats.substitutions;

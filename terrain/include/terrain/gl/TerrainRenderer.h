@@ -59,6 +59,11 @@ struct RenderOptions {
   bool wireframe = false;
   bool readDepth = false;       // also read the depth buffer back
   bool freezeSelection = false; // draw the previous frame's rendering set again (inspect LOD and culling)
+  // Adaptive meshes (Rtin.h): a whole tile is drawn with the coarsest mesh
+  // within its selection slack (RenderTile::tolerance), from a band of
+  // tolerances 0 and 2^-7 .. 2^16 m, built when first wanted and kept (at
+  // most kMeshBands per tile, within the GPU budget). false: full grids.
+  bool adaptiveMeshes = true;
 };
 
 using terrain::FrameStats;
@@ -69,6 +74,7 @@ struct PrepareStats {
   double uploadMs = 0;
   int uploads = 0;                   // meshes uploaded
   int rebuilds = 0;                  // meshes rebuilt with a neighbour's samples
+  int meshes = 0;                    // adaptive meshes built (index buffers of a tolerance band)
   std::size_t fetchPending = 0;      // wanted tiles not on the GPU after this frame's uploads
   std::size_t neighboursPending = 0; // same-level neighbours asked for, for normals across borders
 };
@@ -199,14 +205,33 @@ private:
     std::uint32_t type = 0; // GL_UNSIGNED_SHORT or GL_UNSIGNED_INT
   };
   const SharedIndices& indicesFor(int vx, int vy);
+  // One adaptive mesh of a tile: its own indices into the tile's vertices.
+  struct Band {
+    int band = 0;
+    std::uint32_t ibo = 0;
+    std::int32_t count = 0; // indices (skirt along the mesh's border included)
+    std::uint64_t bytes = 0;
+    std::uint64_t lastUsed = 0; // frame
+  };
+  static constexpr int kMeshBands = 3; // adaptive meshes kept per tile
+  static constexpr int kBands = 25;    // band 0: tolerance 0; band b: 2^(b - 8) m
   struct GpuTile {
     std::uint32_t vao = 0, vbo = 0;
     const SharedIndices* indices = nullptr;
     int validX = 0, validY = 0;
     unsigned missing = 0; // Mesh::missing: rebuilt once those neighbours are resident
     glm::dvec3 origin{0.0};
-    std::uint64_t bytes = 0;
+    std::uint64_t bytes = 0;                               // vertices (and bands: policy_ holds both)
+    std::shared_ptr<const std::vector<float>> splitErrors; // null: full grid only
+    std::vector<Band> bands;
   };
+  static int bandFor(double tolerance);  // the largest band whose tolerance is at most `tolerance`
+  static double bandTolerance(int band); // metres
+  // The tile's mesh of `band`, built now if it is not (nullptr: no room).
+  const Band* meshBand(GpuTile& tile, const TileKey& key, int band);
+  // The coarsest mesh at hand within `tolerance` (nullptr: the full grid).
+  static const Band* bestBand(const GpuTile& tile, double tolerance);
+  std::uint64_t tileBytes(const GpuTile& tile) const;
   Neighbours residentNeighbours(const TileKey& key) const;
   void upload(const Tile& tile);
   void release(const TileKey& key);
