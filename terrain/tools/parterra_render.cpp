@@ -390,6 +390,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       for (std::size_t r = 0; r < rows.size(); ++r) {
         terrain::gl::RenderOptions o = options;
         o.selection.pixelThreshold = rows[r].threshold;
+        o.adaptiveMeshes = o.adaptiveMeshes && rows[r].threshold > 0; // the reference: every cell of every leaf
         terrain::gl::Image image;
         (*renderer)->renderComplete(camera, o, nullptr);
         const auto s = (*renderer)->render(camera, o, &image); // all resident: a pure drawing frame

@@ -430,3 +430,40 @@ TEST_F(RenderTest, OutOfCoreBudgetsHoldAndEveryFetchedTileArrives) {
   // More tiles went through the pool than it can hold: the budgets were tight.
   EXPECT_GT(cache.stats().loads, 3) << "evictions " << cache.stats().evictions;
 }
+
+TEST_F(RenderTest, AdaptiveMeshesDrawFewerTrianglesAndLookLikeTheFullGrids) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  const Camera view = camera({0, -40000, 9000}, {0, 20000, 500});
+  auto frame = [&](bool adaptive, double threshold, gl::Image& image) {
+    gl::RenderOptions o;
+    o.adaptiveMeshes = adaptive;
+    o.selection.pixelThreshold = threshold;
+    return s.renderer->renderComplete(view, o, &image);
+  };
+  gl::Image reference, full, adaptive, exact;
+  frame(false, 0.0, reference);
+  const auto f = frame(false, 1.0, full);
+  const auto a = frame(true, 1.0, adaptive);
+  const auto e = frame(true, 0.0, exact);
+  // Same tiles, simplified within the threshold's slack: far fewer triangles.
+  EXPECT_EQ(a.tiles, f.tiles);
+  EXPECT_LT(2 * a.triangles, f.triangles) << a.triangles << " against " << f.triangles;
+  EXPECT_GT(a.triangles, 0);
+  gl::Image coarser;
+  const auto c = frame(false, 2.0, coarser);
+  std::printf(
+      "1 px: full %lld triangles %.1f dB, adaptive %lld triangles %.1f dB; full at 2 px %lld triangles %.1f dB\n",
+      static_cast<long long>(f.triangles), imageError(full, reference).psnr, static_cast<long long>(a.triangles),
+      imageError(adaptive, reference).psnr, static_cast<long long>(c.triangles), imageError(coarser, reference).psnr);
+  // On the speed-error frontier beyond the full grids: fewer triangles than
+  // they draw at 2 px, for an image nearer the full resolution, and within
+  // 2 dB of their 1 px image.
+  EXPECT_LT(a.triangles, c.triangles);
+  EXPECT_GT(imageError(adaptive, reference).psnr, imageError(coarser, reference).psnr);
+  EXPECT_GT(imageError(adaptive, reference).psnr, imageError(full, reference).psnr - 2.0);
+  EXPECT_LT(skyPixels(adaptive), skyPixels(reference) + std::size_t(kWidth)); // no holes: a row of pixels at most
+  // At 0 px the adaptive meshes merge only exactly planar ground: the full surface.
+  EXPECT_LE(e.triangles, frame(false, 0.0, reference).triangles);
+  EXPECT_GT(imageError(exact, reference).psnr, 50.0);
+}

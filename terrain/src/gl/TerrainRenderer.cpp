@@ -18,21 +18,28 @@ namespace {
 
 const char* kVertexShader = R"(#version 450 core
 layout(location = 0) in vec3 aPos;
-layout(location = 1) in vec4 aNormal; // 10-bit signed normalised components
-layout(location = 2) in float aHeight;
 uniform mat4 uMvp;
 uniform vec3 uGrid; // samples across, samples down, cells per tile side
-out vec3 vNormal;
-out float vHeight;
-out vec2 vUv;
+out vec2 vGrid;     // the vertex's grid coordinates (a skirt vertex: its top's)
+out float vSkirt;
 void main() {
   gl_Position = uMvp * vec4(aPos, 1.0);
-  vNormal = aNormal.xyz;
-  vHeight = aHeight;
-  // Grid vertices come row by row, so the vertex index gives the tile
-  // coordinates (for the bounds); the skirt ring after them gets none.
-  int across = int(uGrid.x);
-  vUv = gl_VertexID < across * int(uGrid.y) ? vec2(gl_VertexID % across, gl_VertexID / across) / uGrid.z : vec2(0.5);
+  // Grid vertices come row by row, then the lowered border ring, clockwise
+  // from the north-west corner: the vertex index gives the grid coordinates.
+  int across = int(uGrid.x), rows = int(uGrid.y);
+  int k = gl_VertexID - across * rows;
+  vSkirt = k < 0 ? 0.0 : 1.0;
+  if (k < 0) {
+    vGrid = vec2(gl_VertexID % across, gl_VertexID / across);
+  } else if (k < across) {
+    vGrid = vec2(k, 0);
+  } else if (k < across + rows - 1) {
+    vGrid = vec2(across - 1, k - across + 1);
+  } else if (k < 2 * across + rows - 2) {
+    vGrid = vec2(2 * across + rows - 3 - k, rows - 1);
+  } else {
+    vGrid = vec2(0, 2 * across + 2 * rows - 4 - k);
+  }
 }
 )";
 
@@ -72,10 +79,16 @@ std::uint64_t indexBytes(int vx, int vy) {
   return indices * (vertices <= 0xFFFFu ? 2 : 4);
 }
 
+// Shading comes from the tile's own vertices (its vertex buffer, read as a
+// shader storage buffer), interpolated on the full grid's NW-SE triangles
+// at the fragment's grid coordinates: an adaptive mesh's large triangles
+// shade exactly as the full grid's cells would, so simplifying moves only
+// the geometry, within its error bound.
 const char* kFragmentShader = R"(#version 450 core
-in vec3 vNormal;
-in float vHeight;
-in vec2 vUv;
+layout(std430, binding = 0) readonly buffer Vertices { uint data[]; }; // 5 words a vertex (Vertex)
+in vec2 vGrid;
+in float vSkirt;
+uniform vec3 uGrid;
 uniform float uMinH;
 uniform float uMaxH;
 uniform int uLevel;
@@ -99,8 +112,21 @@ const vec3 kLevels[8] = vec3[](vec3(0.90, 0.30, 0.30), vec3(0.95, 0.60, 0.20), v
 const vec3 kRanks[8] = vec3[](vec3(0.95, 0.25, 0.25), vec3(0.25, 0.55, 0.95), vec3(0.30, 0.85, 0.30),
                               vec3(0.95, 0.80, 0.20), vec3(0.75, 0.35, 0.90), vec3(0.20, 0.85, 0.85),
                               vec3(0.95, 0.55, 0.15), vec3(0.90, 0.90, 0.90));
+vec3 normalAt(int v) {
+  int p = int(data[v * 5 + 3]);
+  return max(vec3(bitfieldExtract(p, 0, 10), bitfieldExtract(p, 10, 10), bitfieldExtract(p, 20, 10)) / 511.0, -1.0);
+}
+float heightAt(int v) { return uintBitsToFloat(data[v * 5 + 4]); }
 void main() {
-  vec3 n = normalize(vNormal);
+  int across = int(uGrid.x), rows = int(uGrid.y);
+  vec2 cell = clamp(floor(vGrid), vec2(0.0), vec2(max(across - 2, 0), max(rows - 2, 0)));
+  vec2 f = clamp(vGrid - cell, 0.0, 1.0);
+  int a = int(cell.y) * across + int(cell.x), d = a + across + 1;
+  int b = f.x >= f.y ? a + 1 : a + across; // the upper-right triangle (a, a + 1, d) or the lower-left (a, a + across, d)
+  float u = f.x >= f.y ? f.x - f.y : f.y - f.x, w = min(f.x, f.y); // weights of b and d
+  vec3 n = normalize((1.0 - u - w) * normalAt(a) + u * normalAt(b) + w * normalAt(d));
+  float vHeight = (1.0 - u - w) * heightAt(a) + u * heightAt(b) + w * heightAt(d);
+  vec2 vUv = vGrid / uGrid.z;
   float light = 0.3 + 0.7 * max(dot(n, normalize(uSun)), 0.0);
   vec3 base;
   if ((uFlags & 1) != 0) {
@@ -119,7 +145,7 @@ void main() {
   if (tint >= 0) {
     c = mix(c, kRanks[tint % 8] * light, 0.6);
   }
-  if ((uFlags & 2) != 0) {
+  if ((uFlags & 2) != 0 && vSkirt == 0.0) {
     vec2 d = min(vUv, 1.0 - vUv);
     vec2 w = fwidth(vUv) * 1.5;
     if (d.x < w.x || d.y < w.y) c = vec3(1.0, 0.15, 0.1);
@@ -839,6 +865,7 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     g.Uniform1i(uLevel_, key.level);
     g.Uniform3f(uGrid_, float(tile->validX), float(tile->validY), float(grid.tileSize));
     g.BindVertexArray(tile->vao);
+    g.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, tile->vbo); // what the fragments shade with
     ++stats.tiles;
     if (key == rt.key) {
       if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {

@@ -67,6 +67,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLGENBUFFERSPROC, GenBuffers)                                                                                   \
   X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                                                             \
   X(PFNGLBINDBUFFERPROC, BindBuffer)                                                                                   \
+  X(PFNGLBINDBUFFERBASEPROC, BindBufferBase)                                                                           \
   X(PFNGLDRAWARRAYSPROC, DrawArrays)                                                                                   \
   X(PFNGLBLENDFUNCPROC, BlendFunc)                                                                                     \
   X(PFNGLBUFFERDATAPROC, BufferData)                                                                                   \
