@@ -1,5 +1,7 @@
 #include <terrain/CameraPath.h>
 
+#include <terrain/GeoFrame.h>
+
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -7,6 +9,8 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <sstream>
 
 namespace terrain {
@@ -28,7 +32,10 @@ glm::dvec3 catmullRom(const std::vector<glm::dvec3>& p, double t) {
   if (n == 1) {
     return p[0];
   }
-  const double x = std::clamp(t, 0.0, 1.0) * (n - 1);
+  double x = std::clamp(t, 0.0, 1.0) * (n - 1);
+  if (std::abs(x - std::round(x)) < 1e-9) { // a keyframe's own t: its point, not the spline's rounding near it
+    return p[static_cast<std::size_t>(std::lround(x))];
+  }
   const int i = std::min(static_cast<int>(x), n - 2);
   const double s = x - i;
   const glm::dvec3& p0 = p[std::max(i - 1, 0)];
@@ -37,6 +44,71 @@ glm::dvec3 catmullRom(const std::vector<glm::dvec3>& p, double t) {
   const glm::dvec3& p3 = p[std::min(i + 2, n - 1)];
   return 0.5 * ((2.0 * p1) + (-p0 + p2) * s + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * s * s +
                 (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * s * s * s);
+}
+
+// One keyframe point of a file, in the store's metric frame: relative
+// { u, v, h, m }, geographic { lon, lat } or sample { col, row } with `alt`
+// (above the datum) or `agl` (above the ground). `where` names it.
+Result<glm::dvec3> keyPoint(const toml::table& p, const std::string& where, const Manifest& store,
+                            const GeoFrame& frame, const GroundHeight& ground) {
+  std::map<std::string, double> given;
+  for (const auto& [field, value] : p) {
+    const std::string f(field.str());
+    static const std::set<std::string> known = {"u", "v", "h", "m", "lon", "lat", "col", "row", "alt", "agl"};
+    if (known.count(f) == 0) {
+      return fail(where + "." + f + " is not one of u, v, h, m (relative), lon, lat, col, row, alt, agl");
+    }
+    const auto number = value.value<double>();
+    if (!number || !std::isfinite(*number) || std::abs(*number) > 1e9) {
+      return fail(where + "." + f + " is not a finite number of at most 1e9");
+    }
+    given[f] = *number;
+  }
+  auto has = [&](const char* f) { return given.count(f) != 0; };
+  const bool relative = has("u") || has("v") || has("h") || has("m");
+  const bool geographic = has("lon") || has("lat");
+  const bool sample = has("col") || has("row");
+  if (int(relative) + int(geographic) + int(sample) > 1) {
+    return fail(where + " mixes relative (u, v, h, m), geographic (lon, lat) and sample (col, row) coordinates");
+  }
+  if (relative || (!geographic && !sample)) {
+    if (has("alt") || has("agl")) {
+      return fail(where + ": alt and agl go with lon, lat or col, row (relative points take h and m)");
+    }
+    auto value = [&](const char* f, double fallback) { return has(f) ? given[f] : fallback; };
+    return toMetric(RelativePoint{value("u", 0.5), value("v", 0.5), value("h", 0.0), value("m", 0.0)}, store);
+  }
+  const char* x = geographic ? "lon" : "col";
+  const char* y = geographic ? "lat" : "row";
+  if (!has(x) || !has(y)) {
+    return fail(where + " needs both " + x + " and " + y);
+  }
+  if (has("alt") == has("agl")) {
+    return fail(where + " needs one of alt (metres above the datum) or agl (metres above the ground)");
+  }
+  if (geographic && store.frame != FrameKind::Geographic) {
+    return fail(where + ": lon, lat need a geographic store (this one is not: place the point by col, row)");
+  }
+  // Leaf sample coordinates of the point (the source's axes are linear in them).
+  double col = given[x], row = given[y];
+  if (geographic) {
+    const auto o = frame.sourceXY(0, 0), e = frame.sourceXY(1, 0), s = frame.sourceXY(0, 1);
+    col = (given[x] - o[0]) / (e[0] - o[0]);
+    row = (given[y] - o[1]) / (s[1] - o[1]);
+  }
+  double height = has("alt") ? given["alt"] : 0.0;
+  if (has("agl")) {
+    if (!ground) {
+      return fail(where + ".agl needs the store's heights, which this reader was not given");
+    }
+    auto below = ground(col, row);
+    if (!below) {
+      return fail(where + ".agl: " + below.error());
+    }
+    height = *below + given["agl"];
+  }
+  const auto m = geographic ? frame.geographicToMetric(given[y], given[x], height) : frame.toMetric(col, row, height);
+  return glm::dvec3(m[0], m[1], m[2]);
 }
 
 } // namespace
@@ -112,7 +184,7 @@ std::string CameraPath::toToml(const std::vector<RelativeKeyframe>& keys, const 
   return out.str();
 }
 
-Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest& store) {
+Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest& store, const GroundHeight& ground) {
   toml::table doc;
   try {
     doc = toml::parse_file(path);
@@ -132,51 +204,36 @@ Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest&
   if (frames == nullptr || frames->empty()) {
     return fail(path + ": no [[keyframe]] tables (expected at least one)");
   }
-  std::vector<RelativeKeyframe> keys;
+  const GeoFrame frame(store);
+  CameraPath out;
   for (std::size_t i = 0; i < frames->size(); ++i) {
     const toml::table* k = frames->get(i)->as_table();
     const std::string where = path + ": keyframe " + std::to_string(i + 1);
     if (k == nullptr) {
       return fail(where + ": not a table");
     }
-    RelativeKeyframe frame;
-    for (const auto& entry : {std::pair{"eye", &frame.eye}, std::pair{"target", &frame.target}}) {
-      const char* name = entry.first; // a plain variable: lambdas below capture it
-      RelativePoint* point = entry.second;
+    for (const auto& [key, value] : *k) {
+      if (key.str() != "eye" && key.str() != "target") {
+        return fail(where + ": unknown key '" + std::string(key.str()) + "' (expected eye, target)");
+      }
+    }
+    for (const char* name : {"eye", "target"}) {
       const toml::table* p = (*k)[name].as_table();
       if (p == nullptr) {
-        return fail(where + ": '" + name + "' missing (expected { u = .., v = .., h = .., m = .. })");
+        return fail(where + ": '" + name +
+                    "' missing (expected { u, v, h, m }, { lon, lat, alt } or { col, row, alt })");
       }
-      for (const auto& [field, _] : *p) {
-        const auto f = field.str();
-        if (f != "u" && f != "v" && f != "h" && f != "m") {
-          return fail(where + ": " + name + "." + std::string(f) + " is not one of u, v, h, m");
-        }
+      auto point = keyPoint(*p, where + ": " + name, store, frame, ground);
+      if (!point) {
+        return fail(point.error());
       }
-      auto number = [&](const char* field, double fallback) -> Result<double> {
-        const toml::node* n = p->get(field);
-        if (n == nullptr) {
-          return fallback;
-        }
-        if (auto v = n->value<double>()) {
-          return *v;
-        }
-        return fail(where + ": " + name + "." + field + " is not a number");
-      };
-      auto u = number("u", 0.5), v = number("v", 0.5), h = number("h", 0.0), m = number("m", 0.0);
-      for (const auto* r : {&u, &v, &h, &m}) {
-        if (!*r) {
-          return fail(r->error());
-        }
-      }
-      *point = RelativePoint{*u, *v, *h, *m};
+      (std::string(name) == "eye" ? out.eyes_ : out.targets_).push_back(*point);
     }
-    keys.push_back(frame);
   }
-  return fromKeyframes(keys, store);
+  return out;
 }
 
-Result<CameraPath> CameraPath::load(const std::string& nameOrFile, const Manifest& store) {
+Result<CameraPath> CameraPath::load(const std::string& nameOrFile, const Manifest& store, const GroundHeight& ground) {
   const auto names = builtinNames();
   if (std::find(names.begin(), names.end(), nameOrFile) != names.end()) {
     return builtin(nameOrFile, store);
@@ -185,7 +242,7 @@ Result<CameraPath> CameraPath::load(const std::string& nameOrFile, const Manifes
   if (!std::filesystem::is_regular_file(nameOrFile, ec)) {
     return fail("camera path '" + nameOrFile + "' is neither turn, zoom, flyover nor a keyframe file");
   }
-  return fromFile(nameOrFile, store);
+  return fromFile(nameOrFile, store, ground);
 }
 
 Camera CameraPath::at(double t, int width, int height) const {

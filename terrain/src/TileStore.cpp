@@ -3,6 +3,7 @@
 #include <terrain/TileCodec.h>
 #include <terrain/TileStore.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
@@ -200,6 +201,30 @@ std::vector<Result<Tile>> TileStore::readRun(const std::vector<const TileEntry*>
                             : read(e->key, cache));
   }
   return tiles;
+}
+
+Result<double> TileStore::heightAt(double col, double row) const {
+  const TileGrid& g = grid();
+  if (!(col >= 0 && row >= 0 && col <= g.width - 1 && row <= g.height - 1)) {
+    return fail(path() + ": sample (" + std::to_string(col) + ", " + std::to_string(row) + ") is outside the store (" +
+                std::to_string(g.width) + " x " + std::to_string(g.height) + " samples)");
+  }
+  const int level = g.leafLevel();
+  const int tx = std::min(int(col) / g.tileSize, g.tilesX(level) - 1),
+            ty = std::min(int(row) / g.tileSize, g.tilesY(level) - 1);
+  auto tile = read(TileKey{level, tx, ty});
+  if (!tile) {
+    return fail(tile.error());
+  }
+  const double fx = col - double(tx) * g.tileSize, fy = row - double(ty) * g.tileSize;
+  const int cx = std::clamp(int(fx), 0, std::max(tile->validX - 2, 0)),
+            cy = std::clamp(int(fy), 0, std::max(tile->validY - 2, 0));
+  const double u = std::clamp(fx - cx, 0.0, 1.0), v = std::clamp(fy - cy, 0.0, 1.0);
+  const int cx1 = std::min(cx + 1, tile->validX - 1), cy1 = std::min(cy + 1, tile->validY - 1);
+  const double a = tile->rawAt(cx, cy), b = tile->rawAt(cx1, cy), c = tile->rawAt(cx, cy1), d = tile->rawAt(cx1, cy1);
+  // The upper-right triangle (u >= v) is a, b, d; the lower-left a, c, d.
+  const double raw = u >= v ? a + u * (b - a) + v * (d - b) : a + v * (c - a) + u * (d - c);
+  return raw * manifest().heightScale + manifest().heightOffset;
 }
 
 } // namespace terrain

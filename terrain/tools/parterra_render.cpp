@@ -264,7 +264,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   if (!everyRankOk(comm, store ? "" : store.error())) {
     return 1;
   }
-  auto path = terrain::CameraPath::load(pathName, store->manifest());
+  auto path = terrain::CameraPath::load(pathName, store->manifest(),
+                                        [&](double col, double row) { return store->heightAt(col, row); });
   if (!everyRankOk(comm, path ? "" : path.error())) {
     return 1;
   }

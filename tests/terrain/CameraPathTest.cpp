@@ -1,8 +1,12 @@
+#include <datatools/Tiler.h>
 #include <terrain/CameraPath.h>
+#include <terrain/GeoFrame.h>
+#include <terrain/TileStore.h>
 
 #include "TestSupport.h"
 
 #include <fstream>
+#include <unistd.h>
 
 using namespace parterra::test;
 using namespace terrain;
@@ -101,4 +105,132 @@ TEST(CameraPath, BuiltinPathsWrittenAsKeyframeFilesFlyTheSame) {
   // A name that needs quoting still gives a file that parses.
   std::ofstream(dir / "odd.toml") << CameraPath::toToml(*CameraPath::builtinKeyframes("zoom"), "it's \"odd\"\n");
   EXPECT_TRUE(CameraPath::fromFile(dir / "odd.toml", store()).ok());
+}
+
+namespace {
+
+std::string writeFile(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+} // namespace
+
+class CameraReplayTest : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    const auto tif = dataDir() / "srtm/N49W124.tif";
+    if (!std::filesystem::exists(tif)) {
+      return;
+    }
+    dir_ = std::filesystem::temp_directory_path() / ("parterra-replay-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    auto built = datatools::buildStore({tif.string()}, (dir_ / "n49w124").string(), {}, {});
+    ASSERT_TRUE(built.ok()) << built.error();
+    auto opened = TileStore::open((dir_ / "n49w124").string());
+    ASSERT_TRUE(opened.ok()) << opened.error();
+    store_ = std::make_unique<TileStore>(std::move(*opened));
+  }
+  static void TearDownTestSuite() {
+    store_.reset();
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  void SetUp() override {
+    if (store_ == nullptr) {
+      if (inCi()) {
+        FAIL() << "real test data missing in CI (set PARTERRA_DATA)";
+      }
+      GTEST_SKIP() << "real test data missing (set PARTERRA_DATA)";
+    }
+  }
+  static Result<CameraPath> load(const std::string& name, const std::string& text) {
+    return CameraPath::load(writeFile(dir_ / name, text), store_->manifest(),
+                            [](double col, double row) { return store_->heightAt(col, row); });
+  }
+  static inline std::filesystem::path dir_;
+  static inline std::unique_ptr<TileStore> store_;
+};
+
+TEST_F(CameraReplayTest, GeographicAndSampleKeyframesLandWhereTheStoreSaysAndReplayExactly) {
+  const GeoFrame frame(store_->manifest());
+  // Five cameras, one per frame: lon/lat above the datum, col/row above the ground.
+  auto path = load("replay.toml", R"([[keyframe]]
+eye = { lon = -123.6, lat = 49.2, alt = 2500 }
+target = { lon = -123.5, lat = 49.4, alt = 500 }
+[[keyframe]]
+eye = { lon = -123.55, lat = 49.25, alt = 2400 }
+target = { lon = -123.45, lat = 49.45, alt = 500 }
+[[keyframe]]
+eye = { col = 600, row = 600, agl = 300 }
+target = { col = 700, row = 400, agl = 0 }
+[[keyframe]]
+eye = { col = 610.5, row = 590.25, agl = 300 }
+target = { col = 710, row = 390, alt = 0 }
+[[keyframe]]
+eye = { u = 0.5, v = 0.5, h = 1, m = 100 }
+target = { u = 0.6, v = 0.6 }
+)");
+  ASSERT_TRUE(path.ok()) << path.error();
+  ASSERT_EQ(path->eyes().size(), 5u);
+  const auto first = frame.geographicToMetric(49.2, -123.6, 2500);
+  EXPECT_EQ(path->eyes()[0], glm::dvec3(first[0], first[1], first[2]));
+  const auto ground = store_->heightAt(600, 600);
+  ASSERT_TRUE(ground.ok()) << ground.error();
+  const auto third = frame.toMetric(600, 600, *ground + 300);
+  EXPECT_EQ(path->eyes()[2], glm::dvec3(third[0], third[1], third[2]));
+  // lon/lat and col/row agree: the same point both ways.
+  const auto xy = frame.sourceXY(600, 600);
+  const auto same = frame.geographicToMetric(xy[1], xy[0], 100), bySample = frame.toMetric(600, 600, 100);
+  EXPECT_NEAR(glm::length(glm::dvec3(same[0], same[1], same[2]) - glm::dvec3(bySample[0], bySample[1], bySample[2])),
+              0.0, 1e-3);
+  // --frames 5 flies exactly those cameras: t = f / (frames - 1), as the tools step.
+  for (int f = 0; f < 5; ++f) {
+    const Camera c = path->at(double(f) / 4.0, 1280, 1024);
+    EXPECT_EQ(c.position, path->eyes()[std::size_t(f)]) << "frame " << f;
+  }
+}
+
+TEST_F(CameraReplayTest, AStraightDownCameraHasNorthUp) {
+  auto path = load("down.toml", R"([[keyframe]]
+eye = { lon = -123.5, lat = 49.5, alt = 60000 }
+target = { lon = -123.5, lat = 49.5, alt = 0 }
+)");
+  ASSERT_TRUE(path.ok()) << path.error();
+  const Camera c = path->at(0.0, 1280, 1024);
+  EXPECT_LT(c.forward().z, -0.999);
+  EXPECT_GT(c.trueUp().y, 0.999) << "north is up on the screen";
+  for (const double v : {c.view()[0][0], c.view()[1][1], c.view()[3][2]}) {
+    EXPECT_TRUE(std::isfinite(v));
+  }
+}
+
+TEST_F(CameraReplayTest, BadAbsoluteKeyframesAreRefusedNamingTheKey) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"eye = { lon = -123.5, lat = 49.5, u = 0.5, alt = 1 }", "mixes relative"},
+      {"eye = { lon = -123.5, alt = 1 }", "needs both lon and lat"},
+      {"eye = { col = 10, row = 10 }", "needs one of alt"},
+      {"eye = { col = 10, row = 10, alt = 1, agl = 1 }", "needs one of alt"},
+      {"eye = { col = 1e12, row = 10, alt = 1 }", "eye.col is not a finite number"},
+      {"eye = { col = 10, row = 10, agl = nan }", "eye.agl is not a finite number"},
+      {"eye = { col = 99999, row = 10, agl = 1 }", "outside the store"},
+      {"eye = { u = 0.5, alt = 1 }", "alt and agl go with"},
+      {"eye = { lon = -123.5, lat = 49.5, height = 1 }", "eye.height is not one of"},
+  };
+  for (const auto& [line, expected] : bad) {
+    auto path = load("bad.toml", "[[keyframe]]\n" + line + "\ntarget = { u = 0.5, v = 0.5 }\n");
+    ASSERT_FALSE(path.ok()) << line;
+    EXPECT_NE(path.error().find("bad.toml: keyframe 1"), std::string::npos) << path.error();
+    EXPECT_NE(path.error().find(expected), std::string::npos) << line << ": " << path.error();
+  }
+  // Geographic coordinates on a store without them; heights above the ground with no heights given.
+  const auto file = writeFile(dir_ / "geo.toml", "[[keyframe]]\neye = { lon = 1, lat = 2, alt = 3 }\ntarget = {}\n");
+  auto plain = CameraPath::load(file, store());
+  ASSERT_FALSE(plain.ok());
+  EXPECT_NE(plain.error().find("need a geographic store"), std::string::npos) << plain.error();
+  const auto agl = writeFile(dir_ / "agl.toml", "[[keyframe]]\neye = { col = 1, row = 2, agl = 3 }\ntarget = {}\n");
+  auto noGround = CameraPath::load(agl, store_->manifest());
+  ASSERT_FALSE(noGround.ok());
+  EXPECT_NE(noGround.error().find("agl needs the store's heights"), std::string::npos) << noGround.error();
 }

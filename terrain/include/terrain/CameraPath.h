@@ -8,11 +8,16 @@
 //
 // Relative keyframe coordinates: u, v in [0, 1] across the store's metric
 // bounds (u east, v north); height in metres = minH + h * (maxH - minH) + m.
+// A keyframe file may also place a point absolutely: { lon, lat } (a
+// geographic store) or { col, row } (leaf samples from the north-west
+// corner, any store), with `alt` metres above the datum or `agl` metres
+// above the ground (doc/camera-paths.md).
 
 #include <terrain/Camera.h>
 #include <terrain/Result.h>
 #include <terrain/StoreFormat.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,6 +35,10 @@ struct RelativeKeyframe {
   RelativePoint target;
 };
 
+// The ground's height in metres at leaf sample (col, row), for keyframes
+// placed above the ground (TileStore::heightAt).
+using GroundHeight = std::function<Result<double>(double col, double row)>;
+
 class CameraPath {
 public:
   // "turn", "zoom" or "flyover".
@@ -40,13 +49,17 @@ public:
   static std::string toToml(const std::vector<RelativeKeyframe>& keys, const std::string& name);
   static CameraPath fromKeyframes(const std::vector<RelativeKeyframe>& keys, const Manifest& store);
   // A keyframe file (doc/camera-paths.md): TOML, [[keyframe]] tables with
-  // `eye` and `target` = { u, v, h, m }. Errors name the file and the key.
-  static Result<CameraPath> fromFile(const std::string& path, const Manifest& store);
+  // `eye` and `target` = { u, v, h, m }, { lon, lat, alt | agl } or
+  // { col, row, alt | agl }. `ground` answers `agl` (none: such a file is
+  // refused). Errors name the file, the keyframe and the key.
+  static Result<CameraPath> fromFile(const std::string& path, const Manifest& store, const GroundHeight& ground = {});
   // A built-in name, or else a keyframe file.
-  static Result<CameraPath> load(const std::string& nameOrFile, const Manifest& store);
+  static Result<CameraPath> load(const std::string& nameOrFile, const Manifest& store, const GroundHeight& ground = {});
   static std::vector<std::string> builtinNames() { return {"turn", "zoom", "flyover"}; }
 
-  // The camera at t in [0, 1] along the path, for the given viewport.
+  // The camera at t in [0, 1] along the path, for the given viewport. With
+  // N keyframes, t = k / (N - 1) is keyframe k's camera exactly (a path of
+  // one keyframe per frame replays those cameras).
   Camera at(double t, int width, int height) const;
   const std::vector<glm::dvec3>& eyes() const { return eyes_; }
 

@@ -53,6 +53,9 @@ public:
   };
   // Reads, decodes and checks one tile.
   Result<Tile> read(const TileKey& key, Cache cache = Cache::Keep) const;
+  // The full-resolution surface's height in metres at leaf sample (col,
+  // row), fractional (cells split NW-SE, as drawn); reads one leaf tile.
+  Result<double> heightAt(double col, double row) const;
   // Reads the tiles of entries given in pack order with a single positioned
   // read of the span from the first one's start to the last one's end (the
   // bytes of tiles between them are read and skipped), then decodes and
