@@ -843,15 +843,25 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     g.Uniform1iv(uStrips_, strips + 1, tints.strips.data());
   }
   g.Uniform1i(uStripCount_, std::max(strips, 0));
-  std::size_t index = 0;
   g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
   const glm::dmat4 viewProjection = camera.projection() * camera.view();
   const TileGrid& grid = store_.grid();
-  for (const RenderTile& rt : tiles) {
+  // Nearest first: the depth test then rejects hidden fragments before they
+  // are shaded. (Ties by key, so every subset of a set draws in the same
+  // relative order and the ranks' shares match the whole frame.)
+  std::vector<std::size_t> order(tiles.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    order[k] = k;
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return tiles[a].distance != tiles[b].distance ? tiles[a].distance < tiles[b].distance
+                                                  : tiles[a].key.code() < tiles[b].key.code();
+  });
+  for (const std::size_t index : order) {
+    const RenderTile& rt = tiles[index];
     if (index < tints.perTile.size()) {
       g.Uniform1i(uTint_, tints.perTile[index]);
     }
-    ++index;
     TileKey key;
     const GpuTile* tile = drawable(rt.key, key);
     if (tile == nullptr) {
