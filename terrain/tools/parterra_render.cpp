@@ -102,6 +102,13 @@ bool recordContexts(parallel::Communicator* comm, const terrain::gl::OffscreenCo
     auto written = ec ? terrain::Result<void>(terrain::fail(outDir + ": cannot create (" + ec.message() + ")"))
                       : terrain::writeFileAtomically(outDir + "/run.json", run.dump(2) + "\n");
     error = written ? "" : written.error();
+    // The frames of an earlier run into this folder go, so its frames and
+    // statistics always come from one run.
+    if (const auto old = written ? terrain::gl::removeOldFrames(outDir) : terrain::Result<int>(0); !old) {
+      error = old.error();
+    } else if (*old > 0) {
+      std::fprintf(stderr, "parterra-render: removed %d frame(s) of an earlier run from %s\n", *old, outDir.c_str());
+    }
   }
   return everyRankOk(comm, error);
 }
@@ -234,6 +241,12 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     const std::string text = f.boolean ? "true" : f.option->results().back();
     if (auto set = parallel::setRunConfigField(config, f.key, text); !set) {
       return failWith(f.option->get_name() + ": " + set.error());
+    }
+  }
+  if (!compareTo.empty()) {
+    std::error_code same;
+    if (std::filesystem::equivalent(compareTo, outDir, same)) {
+      return failWith("--compare-to " + compareTo + " is the output folder: its frames would be replaced");
     }
   }
   if (auto checked = parallel::checkRunConfig(config, ranks); !checked) {

@@ -269,6 +269,32 @@ TEST_F(ParallelRenderTest, EglThatCannotStartIsAnErrorAndAutoFallsBackSayingWhy)
   EXPECT_NE(cpuGpu.output.find("gl = \"osmesa\""), std::string::npos) << cpuGpu.output;
 }
 
+TEST_F(ParallelRenderTest, RenderingIntoAFolderAgainKeepsOneRunsFrames) {
+  const Store& s = store("puget");
+  const auto out = scratch() / "puget" / "again";
+  std::filesystem::create_directories(out);
+  std::ofstream(out / "notes.txt") << "the user's\n";
+  std::ofstream(out / "frame-12.png") << "not one of ours (two digits)\n";
+  const std::string base =
+      kRender + " " + quote(s.path) + " --path turn --size 160x128 --gl osmesa -o " + quote(out.string());
+  const auto first = runCommand(base + " --frames 4");
+  ASSERT_EQ(first.exitCode, 0) << first.output;
+  ASSERT_TRUE(std::filesystem::exists(out / "frame-0003.png"));
+  const auto second = runCommand(base + " --frames 2");
+  ASSERT_EQ(second.exitCode, 0) << second.output;
+  EXPECT_NE(second.output.find("removed 4 frame(s) of an earlier run"), std::string::npos) << second.output;
+  EXPECT_TRUE(std::filesystem::exists(out / "frame-0001.png"));
+  EXPECT_FALSE(std::filesystem::exists(out / "frame-0002.png")) << "a frame of the first run beside the second's";
+  EXPECT_FALSE(std::filesystem::exists(out / "frame-0003.png"));
+  EXPECT_TRUE(std::filesystem::exists(out / "notes.txt"));
+  EXPECT_TRUE(std::filesystem::exists(out / "frame-12.png"));
+  // Comparing a folder with itself would replace the reference: refused.
+  const auto self = runCommand(base + " --frames 2 --compare-to " + quote(out.string()));
+  EXPECT_EQ(self.exitCode, 1) << self.output;
+  EXPECT_NE(self.output.find("is the output folder"), std::string::npos) << self.output;
+  EXPECT_TRUE(std::filesystem::exists(out / "frame-0001.png"));
+}
+
 // Every balancer moves the splits, never the image: sort-first equals the
 // single rank bit for bit, sort-last up to depth ties, and the bounds each
 // frame records partition the axis with no empty share.

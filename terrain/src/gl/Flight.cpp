@@ -90,6 +90,26 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
   return result;
 }
 
+Result<int> removeOldFrames(const std::string& dir) {
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    // frame-%04d.png: four digits or more.
+    const bool frame = name.size() >= 14 && name.rfind("frame-", 0) == 0 &&
+                       name.compare(name.size() - 4, 4, ".png") == 0 &&
+                       std::all_of(name.begin() + 6, name.end() - 4, [](char c) { return c >= '0' && c <= '9'; });
+    if (!frame || !entry.is_regular_file(ec)) {
+      continue;
+    }
+    if (!std::filesystem::remove(entry.path(), ec) || ec) {
+      return fail(entry.path().string() + ": cannot remove the earlier run's frame (" + ec.message() + ")");
+    }
+    ++removed;
+  }
+  return removed;
+}
+
 Result<FrameComparison> compareFrames(const std::string& dir, const std::string& referenceDir, int frames, int every) {
   FrameComparison c;
   for (int f = 0; every > 0 && f < frames; f += every) {

@@ -36,6 +36,12 @@ struct FlightResult {
 Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
                              const RenderOptions& options, const FlightOptions& flight);
 
+// Removes the frames an earlier flight left in `dir` (frame-NNNN.png, four or
+// more digits, and nothing else), so a folder rendered into twice never
+// mixes two runs' frames beside one run's statistics. Returns how many, or
+// an error naming one it could not remove.
+Result<int> removeOldFrames(const std::string& dir);
+
 // The frames a flight wrote (frame-NNNN.png in `dir`, every `every`th of
 // `frames`) against those of `referenceDir`: the largest share of differing
 // pixels in a frame and the lowest PSNR. A reference frame missing or of
