@@ -25,7 +25,7 @@ dem="$out/default-dem-$size.tif"
 "$tile" build "$dem" -o "$out/default.store" --force
 "$tile" info "$out/default.store"
 "$tile" verify "$out/default.store"
-"$tile" relief "$out/default.store" "$out/default-relief.png"
+"$tile" relief --force "$out/default.store" "$out/default-relief.png"
 
 echo "== Turn path, $frames frames at 1280x1024, 1 px"
 rm -rf "$out/turn"

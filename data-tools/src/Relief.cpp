@@ -27,6 +27,8 @@
 #endif
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb/stb_image_write.h>
+
+#include <terrain/Process.h>
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop
 #endif
@@ -145,18 +147,20 @@ terrain::Result<void> writeImpl(const HeightGrid& grid, const std::string& pngPa
     }
   }
 
-  const std::string partial = pngPath + ".partial";
-  if (stbi_write_png(partial.c_str(), w, h, 3, rgb.data(), w * 3) == 0) {
-    std::error_code ec;
-    std::filesystem::remove(partial, ec);
-    return terrain::fail("relief " + pngPath + ": cannot write the PNG " + partial);
+  // Encoded in memory, then written with every write checked (stb's file
+  // writer does not report a full disk) under a temporary name and renamed.
+  std::vector<unsigned char> png;
+  auto append = [](void* context, void* data, int size) {
+    auto* out = static_cast<std::vector<unsigned char>*>(context);
+    out->insert(out->end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
+  };
+  if (stbi_write_png_to_func(append, &png, w, h, 3, rgb.data(), w * 3) == 0) {
+    return terrain::fail("relief " + pngPath + ": cannot encode the PNG");
   }
-  std::error_code ec;
-  std::filesystem::rename(partial, pngPath, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(partial, ignored);
-    return terrain::fail("relief " + pngPath + ": cannot rename " + partial + ": " + ec.message());
+  if (auto written = terrain::writeFileAtomically(
+          pngPath, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+      !written) {
+    return terrain::fail("relief " + written.error());
   }
   return {};
 }
@@ -183,8 +187,6 @@ terrain::Result<void> writeShadedRelief(const HeightGrid& grid, const std::strin
   try {
     return writeImpl(grid, pngPath);
   } catch (const std::exception& e) {
-    std::error_code ec;
-    std::filesystem::remove(pngPath + ".partial", ec);
     return terrain::fail("relief " + pngPath + ": " + e.what());
   }
 }

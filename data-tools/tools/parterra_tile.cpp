@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <unistd.h>
@@ -208,6 +209,8 @@ int main(int argc, char** argv) {
   relief->add_option("--max-side", maxSide, "Largest overview side, samples")
       ->check(integerIn(16, 65536, "samples"))
       ->capture_default_str();
+  bool reliefForce = false;
+  relief->add_flag("--force", reliefForce, "Replace an existing file");
 
   // synth
   auto* synth = app.add_subcommand("synth", "Write a procedural, realistic-looking DEM as an Int16 GeoTIFF");
@@ -229,6 +232,8 @@ int main(int argc, char** argv) {
       ->check(integerIn(1, 64, ""))
       ->capture_default_str();
   synth->add_option("output", synthPath, "GeoTIFF to write")->required();
+  bool synthForce = false;
+  synth->add_flag("--force", synthForce, "Replace an existing file");
 
   // An unknown first word (the top level takes only flags) is a mistyped
   // subcommand: CLI11 would say only that a subcommand is required.
@@ -288,6 +293,10 @@ int main(int argc, char** argv) {
   }
 
   if (*synth) {
+    std::error_code ec;
+    if (std::filesystem::exists(synthPath, ec) && !synthForce) {
+      return failWith(synthPath + ": already exists (use --force to replace it)");
+    }
     const auto start = std::chrono::steady_clock::now();
     auto r = datatools::synthesize(synthPath, synthOptions, [&](double f) { progressLine(f, "synth"); });
     if (!r) {
@@ -323,6 +332,10 @@ int main(int argc, char** argv) {
                 store.c_str(), static_cast<long long>(report.tilesChecked));
     return 0;
   }
+  // An output inside the store would replace what is being read, --force or not.
+  if ((*exportCmd || *relief) && terrain::isWithin(exportPath, store)) {
+    return failWith(exportPath + ": inside the store " + store + " being read (write it elsewhere)");
+  }
   if (*exportCmd) {
     const int l = level < 0 ? s.grid().leafLevel() : level;
     if (auto r = datatools::exportLevel(s, l, exportPath, exportForce, progress); !r) {
@@ -333,6 +346,10 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (*relief) {
+    std::error_code ec;
+    if (std::filesystem::exists(exportPath, ec) && !reliefForce) {
+      return failWith(exportPath + ": already exists (use --force to replace it)");
+    }
     const int l = level < 0 ? datatools::overviewLevel(s, maxSide) : level;
     auto grid = datatools::levelHeights(s, l);
     if (!grid) {

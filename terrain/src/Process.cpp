@@ -244,4 +244,23 @@ Result<void> writeFileAtomically(const std::string& path, std::string_view bytes
   return {};
 }
 
+bool isWithin(const std::string& path, const std::string& directory) {
+  std::error_code ec;
+  const auto p = std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec);
+  const auto d = std::filesystem::weakly_canonical(std::filesystem::absolute(directory, ec), ec);
+  if (ec) {
+    return false;
+  }
+  auto pi = p.begin();
+  for (auto di = d.begin(); di != d.end(); ++di, ++pi) {
+    if (di->empty()) {
+      continue; // a trailing separator
+    }
+    if (pi == p.end() || *pi != *di) {
+      return false;
+    }
+  }
+  return true;
+}
+
 } // namespace terrain

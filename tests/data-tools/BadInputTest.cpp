@@ -597,3 +597,47 @@ TEST(BadInput, AStalePartialStoreOfADeadProcessIsRemovedByTheNextBuild) {
       << built.output;
   expectOnly(dir, {"flat.tif", "out.store"});
 }
+
+// A full disk, as a file-size limit makes it (each write past it fails with
+// EFBIG; SIGXFSZ ignored): relief reports the failed write and leaves no
+// PNG, truncated or temporary, where stb's file writer used to report success.
+TEST(BadInput, ReliefOnAFullDiskFailsAndLeavesNoPng) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  const std::string png = dir / "relief.png";
+  const auto r = runCommand("sh -c \"trap '' XFSZ; ulimit -f 8; " + std::string(PARTERRA_TILE_EXE) + " relief " +
+                            quote(store) + " " + quote(png) + "\"");
+  expectFailure(r, {"relief.png", "write failed"});
+  expectOnly(dir, {"store"});
+  const auto ok = runTile("relief " + quote(store) + " " + quote(png));
+  EXPECT_EQ(ok.exitCode, 0) << ok.output;
+  expectOnly(dir, {"relief.png", "store"});
+}
+
+// Outputs never replace a file without --force, and never land in the store
+// being read, --force or not (export --force STORE STORE/manifest.json, or
+// relief into tiles.pack, destroyed the store).
+TEST(BadInput, ReliefSynthAndExportGuardWhatTheyWouldReplace) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const std::string store = makeStore(dir, "store");
+  const std::string png = dir / "relief.png", tif = dir / "synth.tif";
+  std::ofstream(png) << "mine";
+  std::ofstream(tif) << "mine";
+  expectFailure(runTile("relief " + quote(store) + " " + quote(png)), {"relief.png: already exists", "--force"});
+  expectFailure(runTile("synth --size 65 " + quote(tif)), {"synth.tif: already exists", "--force"});
+  for (const auto& file : {png, tif}) {
+    std::ifstream in(file);
+    EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), "mine") << file;
+  }
+  EXPECT_EQ(runTile("relief --force " + quote(store) + " " + quote(png)).exitCode, 0);
+  EXPECT_EQ(runTile("synth --force --size 65 " + quote(tif)).exitCode, 0);
+  for (const std::string& inside : {store + "/manifest.json", store + "/tiles.pack", store + "/../store/new.png"}) {
+    expectFailure(runTile("relief --force " + quote(store) + " " + quote(inside)), {"inside the store"});
+    expectFailure(runTile("export --force " + quote(store) + " " + quote(inside)), {"inside the store"});
+  }
+  EXPECT_TRUE(terrain::TileStore::open(store).ok());
+  const auto verified = runTile("verify " + quote(store));
+  EXPECT_EQ(verified.exitCode, 0) << verified.output;
+}

@@ -2,6 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 using terrain::parseBytes;
 using terrain::parseByteSize;
 
@@ -28,4 +35,45 @@ TEST(ByteSizeTest, RefusesOverflowAndOddNumbers) {
   EXPECT_EQ(v, 7u);
   EXPECT_TRUE(parseByteSize("1G", v));
   EXPECT_EQ(v, 1ull << 30);
+}
+
+// A full disk, as a file-size limit makes it (in a child, so the limit and
+// the ignored SIGXFSZ stay there): the write fails naming the file, and what
+// was there before is untouched, with no temporary left beside it.
+TEST(WriteFileAtomically, ReportsAFullDiskAndKeepsWhatWasThere) {
+  const auto dir = std::filesystem::temp_directory_path() / ("parterra-full-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "out.bin").string();
+  ASSERT_TRUE(terrain::writeFileAtomically(path, "before").ok());
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{4096, 4096};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    const auto r = terrain::writeFileAtomically(path, std::string(1 << 20, 'x'));
+    const bool named = !r.ok() && r.error().find(path + ": write failed") != std::string::npos;
+    ::_exit(named ? 0 : 1);
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "before");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator{}), 1);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(IsWithin, ComparesWholePathComponentsAfterResolvingDots) {
+  const auto dir = std::filesystem::temp_directory_path() / ("parterra-within-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "store");
+  const std::string store = (dir / "store").string();
+  EXPECT_TRUE(terrain::isWithin(store, store));
+  EXPECT_TRUE(terrain::isWithin(store + "/manifest.json", store));
+  EXPECT_TRUE(terrain::isWithin(store + "/../store/x/y.png", store + "/"));
+  EXPECT_FALSE(terrain::isWithin(store + "2/manifest.json", store)); // a sibling sharing the prefix
+  EXPECT_FALSE(terrain::isWithin(store + "/../out.png", store));
+  std::filesystem::remove_all(dir);
 }

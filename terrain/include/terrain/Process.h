@@ -39,6 +39,10 @@ void forgetPartial(const std::string& path);
 // Removes the ".partial-PID" siblings of `path` whose process is gone
 // (a crash or a kill -9 left them); returns the paths removed.
 std::vector<std::string> removeStalePartials(const std::string& path);
+// Whether `path` names `directory` itself or something under it (links and
+// ".." resolved as far as the path exists): an output that would overwrite
+// the store being read.
+bool isWithin(const std::string& path, const std::string& directory);
 // `bytes` as the file `path`: written to "<path>.partial-PID", every write
 // and the close checked (a full disk is an error, not a short file), then
 // renamed over `path`. On error nothing is left but what was there before.

@@ -1,5 +1,7 @@
 #include <terrain/gl/ImageFile.h>
 
+#include <terrain/Process.h>
+
 #define STB_IMAGE_WRITE_STATIC // private to this file: data-tools has its own copy
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb/stb_image_write.h>
@@ -19,20 +21,18 @@ Result<void> writePng(const Image& image, const std::string& path) {
   if (image.width <= 0 || image.height <= 0 || image.rgba.size() != std::size_t(image.width) * image.height * 4) {
     return fail(path + ": no image to write");
   }
-  const std::string temp = path + ".partial-" + std::to_string(::getpid());
+  // Encoded in memory, then written with every write checked (stb's file
+  // writer does not report a full disk) under a temporary name and renamed.
+  std::vector<unsigned char> png;
+  auto append = [](void* context, void* data, int size) {
+    auto* out = static_cast<std::vector<unsigned char>*>(context);
+    out->insert(out->end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
+  };
   // Images are top row first, as PNG is.
-  if (stbi_write_png(temp.c_str(), image.width, image.height, 4, image.rgba.data(), image.width * 4) == 0) {
-    std::error_code ec;
-    std::filesystem::remove(temp, ec);
-    return fail(path + ": cannot write PNG");
+  if (stbi_write_png_to_func(append, &png, image.width, image.height, 4, image.rgba.data(), image.width * 4) == 0) {
+    return fail(path + ": cannot encode the PNG");
   }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::filesystem::remove(temp, ec);
-    return fail(path + ": cannot rename into place (" + ec.message() + ")");
-  }
-  return {};
+  return writeFileAtomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 Result<Image> readPng(const std::string& path) {
