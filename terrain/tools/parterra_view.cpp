@@ -2,7 +2,8 @@
 // overlay. Keys: W/S forward/back, A/D sideways, Q/E down/up, arrows or
 // mouse drag to look, Shift faster; 1 wireframe, 2 LOD colours, 3 tile
 // bounds, 4 rank colours (the share each of N ranks would draw under a
-// balancer that needs no history: static or lod-aware), F freeze the selection, R what region-of-interest read-back and
+// balancer that needs no history: static or lod-aware), M full grids
+// instead of adaptive meshes, F freeze the selection, R what region-of-interest read-back and
 // C what the image codec (--codec) would do with this frame on a rank of a
 // parallel run, P screenshot, Esc quit.
 
@@ -140,8 +141,8 @@ private:
 
 int main(int argc, char** argv) {
   CLI::App app{"parterra-view: fly over a tile store in a window. Keys: W/S A/D Q/E move, arrows or mouse drag look, "
-               "Shift faster, 1 wireframe, 2 LOD colours, 3 tile bounds, 4 rank colours, F freeze selection, R ROI, "
-               "C codec, P screenshot, Esc quit."};
+               "Shift faster, 1 wireframe, 2 LOD colours, 3 tile bounds, 4 rank colours, M full grids (not adaptive "
+               "meshes), F freeze selection, R ROI, C codec, P screenshot, Esc quit."};
   std::string storePath, screenshot = "parterra-view.png", toggles;
   int width = 1280, height = 1024, frames = 0;
   double threshold = 1.0;
@@ -162,7 +163,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
   app.add_option("--toggle", toggles,
-                 "Toggles to start with: any of wireframe,lod,bounds,ranks,freeze,roi,codec (comma-separated)");
+                 "Toggles to start with: any of wireframe,lod,bounds,ranks,full,freeze,roi,codec (comma-separated)");
   int ranks = 4;
   std::string balanceMode = "sort-last", balancerName = "lod-aware";
   app.add_option("--ranks", ranks, "Rank colours ([4], --toggle ranks): ranks that share the frame (1..8)")
@@ -234,6 +235,8 @@ int main(int argc, char** argv) {
       options.tileBounds = true;
     } else if (name == "ranks") {
       rankColours = true;
+    } else if (name == "full") {
+      options.adaptiveMeshes = false;
     } else if (name == "freeze") {
       options.freezeSelection = true;
     } else if (name == "roi") {
@@ -241,7 +244,8 @@ int main(int argc, char** argv) {
     } else if (name == "codec") {
       showCodec = true;
     } else if (!name.empty()) {
-      return failWith("--toggle: unknown '" + name + "' (expected wireframe, lod, bounds, ranks, freeze, roi, codec)");
+      return failWith("--toggle: unknown '" + name +
+                      "' (expected wireframe, lod, bounds, ranks, full, freeze, roi, codec)");
     }
   }
   const auto primeBytes = terrain::parseBytes(primeBudget);
@@ -315,6 +319,7 @@ int main(int argc, char** argv) {
     options.lodColours ^= pressed(GLFW_KEY_2);
     options.tileBounds ^= pressed(GLFW_KEY_3);
     rankColours ^= pressed(GLFW_KEY_4);
+    options.adaptiveMeshes ^= pressed(GLFW_KEY_M);
     options.freezeSelection ^= pressed(GLFW_KEY_F);
     showRoi ^= pressed(GLFW_KEY_R);
     showCodec ^= pressed(GLFW_KEY_C);
@@ -365,7 +370,7 @@ int main(int argc, char** argv) {
          << (options.lodColours ? "on" : "off") << "  [3] bounds " << (options.tileBounds ? "on" : "off")
          << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << "  [R] ROI " << (showRoi ? "on" : "off")
          << "  [C] codec " << (showCodec ? "on" : "off") << "  [4] ranks " << (rankColours ? "on" : "off")
-         << "  [P] screenshot" << preview;
+         << "  [M] meshes " << (options.adaptiveMeshes ? "adaptive" : "full") << "  [P] screenshot" << preview;
     if (rankColours) {
       text << "\n" << ranks << " ranks, " << balanceMode << ", " << balancerName << ": triangles per rank";
       for (const double t : shareTriangles) {
