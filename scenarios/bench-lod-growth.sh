@@ -13,7 +13,7 @@
 # and at coarser thresholds: where the 4097^2 data stops limiting the view.
 #
 #   scenarios/bench-lod-growth.sh
-#   FRAMES=48 THRESHOLD=1 TILE_SIZE=64 ALTITUDES="0.9 1.5 2 3" THRESHOLDS="1 2 4" \
+#   FRAMES=48 THRESHOLD=1 TILE_SIZE=64 ALTITUDES="0.9 1.5 2 3" THRESHOLDS="1 2 4" SEED=1 \
 #     WORK=/tmp/parterra-bench scenarios/bench-lod-growth.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,15 +25,17 @@ threshold=${THRESHOLD:-1}
 tileSize=${TILE_SIZE:-64}
 altitudes=${ALTITUDES:-0.9 1.5 2 3}
 thresholds=${THRESHOLDS:-1 2 4}
+seed=${SEED:-1} # the landscape: both DEMs share it
 for exe in "$tile" "$render"; do
   [ -x "$exe" ] || { echo "bench-lod-growth: $exe not built (run ./run.sh or cmake --build build)" >&2; exit 1; }
 done
 mkdir -p "$work"
 
-coarse="$work/synth-4097.tif"
-fine="$work/synth-16385-refine4.tif"
-[ -f "$coarse" ] || "$tile" --quiet synth --size 4097 --seed 1 "$coarse" >/dev/null
-[ -f "$fine" ] || "$tile" --quiet synth --size 16385 --refine 4 --spacing 7.5 --seed 1 "$fine" >/dev/null
+suffix=$([ "$seed" = 1 ] && echo "" || echo "-seed$seed")
+coarse="$work/synth-4097$suffix.tif"
+fine="$work/synth-16385-refine4$suffix.tif"
+[ -f "$coarse" ] || "$tile" --quiet synth --size 4097 --seed "$seed" "$coarse" >/dev/null
+[ -f "$fine" ] || "$tile" --quiet synth --size 16385 --refine 4 --spacing 7.5 --seed "$seed" "$fine" >/dev/null
 for dem in "$coarse" "$fine"; do
   store="${dem%.tif}-t$tileSize.store"
   [ -d "$store" ] || "$tile" --quiet build "$dem" -o "$store" --tile-size "$tileSize" --memory 512M >/dev/null
@@ -42,7 +44,7 @@ done
 # "median N triangles" from the summary line of --select-only.
 triangles() { sed -n 's/.*: median \([0-9]*\) triangles.*/\1/p'; }
 
-echo "synth 4097^2 (30 m) against 16385^2 --refine 4 (7.5 m), $tileSize-cell tiles, $frames frames, $threshold px, 1280x1024"
+echo "synth 4097^2 (30 m) against 16385^2 --refine 4 (7.5 m), seed $seed, $tileSize-cell tiles, $frames frames, $threshold px, 1280x1024"
 printf '%-8s %14s %14s %7s\n' path tris_4097 tris_16385 ratio
 for path in turn zoom flyover; do
   a=$("$render" "${coarse%.tif}-t$tileSize.store" --path "$path" --frames "$frames" --threshold "$threshold" --select-only)
