@@ -56,6 +56,9 @@ protected:
       inputs.push_back((dataDir() / f).string());
     }
     datatools::TilerOptions options;
+    // The tiler's budget counts the whole process, which has rendered
+    // before when the suite runs in one process (sanitizer builds).
+    options.memoryBytes = 4ull << 30;
     options.source.spacing = GetParam().spacing;
     if (GetParam().heightScale != 0) {
       options.source.heightScale = GetParam().heightScale;
