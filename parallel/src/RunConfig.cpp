@@ -498,22 +498,24 @@ constexpr std::array<Field, 28> kFields = {
             return c.gpu < 0 ? Input(std::string("local-rank")) : Input(static_cast<std::int64_t>(c.gpu));
           },
           [](RunConfig& c, const Input& in) -> Result<void> {
-            std::int64_t index = -1;
-            if (const auto* s = std::get_if<std::string>(&in); s != nullptr && *s != "local-rank") {
-              const auto r = std::from_chars(s->data(), s->data() + s->size(), index);
-              if (r.ec != std::errc{} || r.ptr != s->data() + s->size() || index < 0) {
-                index = -2;
+            // -1 is "local-rank"; an index is an integer, or a flag's digits.
+            std::optional<std::int64_t> index;
+            if (const auto* s = std::get_if<std::string>(&in); s != nullptr && *s == "local-rank") {
+              index = -1;
+            } else if (s != nullptr) {
+              std::int64_t n = -1;
+              const auto r = std::from_chars(s->data(), s->data() + s->size(), n);
+              if (r.ec == std::errc{} && r.ptr == s->data() + s->size() && n >= 0) {
+                index = n;
               }
-            } else if (const auto* n = std::get_if<std::int64_t>(&in); n != nullptr) {
-              index = *n < 0 ? -2 : *n;
-            } else if (s == nullptr) {
-              index = -2;
+            } else if (const auto* n = std::get_if<std::int64_t>(&in); n != nullptr && *n >= 0) {
+              index = *n;
             }
-            if (index < -1 || index > kMaxGpu) {
+            if (!index || *index > kMaxGpu) {
               return fail("expected \"local-rank\" or a GPU index in 0.." + std::to_string(kMaxGpu) + ", got " +
                           describe(in));
             }
-            c.gpu = static_cast<int>(index);
+            c.gpu = static_cast<int>(*index);
             return {};
           }},
     Field{{"render.path", "path", "NAME|FILE", "Camera path: turn, zoom, flyover, or a keyframe file"},

@@ -43,6 +43,21 @@ int failWith(const std::string& message) {
   return 1;
 }
 
+// Collective: every rank's `mine`, in rank order, on rank 0 (elsewhere
+// empty); without MPI, `mine` alone.
+std::vector<std::string> gatherText(parallel::Communicator* comm, const std::string& mine) {
+  if (comm == nullptr) {
+    return {mine};
+  }
+  std::vector<std::byte> bytes(mine.size());
+  std::memcpy(bytes.data(), mine.data(), mine.size());
+  std::vector<std::string> all;
+  for (const auto& b : comm->gather(std::move(bytes), 0)) {
+    all.emplace_back(reinterpret_cast<const char*>(b.data()), b.size());
+  }
+  return all;
+}
+
 // Collective: whether every rank succeeded at a step; rank 0 names each
 // rank that did not and why (`error` empty: this rank succeeded).
 bool everyRankOk(parallel::Communicator* comm, const std::string& error) {
@@ -52,14 +67,11 @@ bool everyRankOk(parallel::Communicator* comm, const std::string& error) {
     }
     return error.empty();
   }
-  std::vector<std::byte> mine(error.size());
-  std::memcpy(mine.data(), error.data(), error.size());
-  const auto all = comm->gather(std::move(mine), 0);
+  const auto all = gatherText(comm, error);
   const bool ok = comm->allOk(error.empty());
   for (std::size_t k = 0; k < all.size(); ++k) {
     if (!all[k].empty()) {
-      const std::string text(reinterpret_cast<const char*>(all[k].data()), all[k].size());
-      std::fprintf(stderr, "parterra-render: error: rank %zu: %s\n", k, text.c_str());
+      std::fprintf(stderr, "parterra-render: error: rank %zu: %s\n", k, all[k].c_str());
     }
   }
   return ok;
@@ -71,17 +83,7 @@ bool recordContexts(parallel::Communicator* comm, const terrain::gl::OffscreenCo
                     const parallel::RunConfig& config, const std::string& outDir) {
   auto described = nlohmann::ordered_json::parse(context.info().json());
   described["local_rank"] = localRank;
-  const std::string mine = described.dump();
-  std::vector<std::string> all;
-  if (comm == nullptr) {
-    all.push_back(mine);
-  } else {
-    std::vector<std::byte> bytes(mine.size());
-    std::memcpy(bytes.data(), mine.data(), mine.size());
-    for (const auto& b : comm->gather(std::move(bytes), 0)) {
-      all.emplace_back(reinterpret_cast<const char*>(b.data()), b.size());
-    }
-  }
+  const std::vector<std::string> all = gatherText(comm, described.dump());
   std::string error;
   if (rank == 0) {
     nlohmann::ordered_json run;
@@ -372,11 +374,6 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       std::fputs(summary->table.c_str(), stdout);
     }
     return everyRankOk(comm, cache.errors().empty() ? "" : cache.errors().front()) ? 0 : 1;
-  }
-  std::error_code ec;
-  std::filesystem::create_directories(outDir, ec);
-  if (ec) {
-    return failWith(outDir + ": cannot create (" + ec.message() + ")");
   }
   std::fprintf(stderr, "parterra-render: %s, %s path, %d frames at %dx%d, %.2f px, on %s\n", storePath.c_str(),
                pathName.c_str(), frames, width, height, threshold, (*context)->renderer().c_str());

@@ -1,5 +1,6 @@
 #include <parallel/render/ParallelFlight.h>
 
+#include <terrain/gl/Flight.h>
 #include <terrain/gl/ImageFile.h>
 
 #include <nlohmann/json.hpp>
@@ -16,12 +17,6 @@ namespace parallel {
 namespace {
 
 using terrain::median;
-
-std::string frameName(int f) {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame-%04d.png", f);
-  return name;
-}
 
 } // namespace
 
@@ -71,13 +66,13 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     // 0's statistics line carries the difference.
     nlohmann::ordered_json extra;
     if (config.every > 0 && f % config.every == 0 && config.benchmark != "transmit-only") {
-      const std::string file = outDir + "/" + frameName(f);
+      const std::string file = outDir + "/" + terrain::gl::frameFileName(f);
       if (auto w = terrain::gl::writePng(frame->image, file); !w) {
         renderer.stop();
         return terrain::fail(w.error());
       }
       if (!compareTo.empty()) {
-        auto reference = terrain::gl::readPng(compareTo + "/" + frameName(f));
+        auto reference = terrain::gl::readPng(compareTo + "/" + terrain::gl::frameFileName(f));
         if (!reference) {
           renderer.stop();
           return terrain::fail(reference.error());

@@ -10,6 +10,12 @@
 
 namespace terrain::gl {
 
+std::string frameFileName(int frame) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame-%04d.png", frame);
+  return name;
+}
+
 Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
                              const RenderOptions& options, const FlightOptions& flight) {
   if (flight.frames < 1) {
@@ -48,9 +54,7 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
     s.frameMs = result.frameMs.back();
     stats << s.json() << "\n";
     if (write) {
-      char name[64];
-      std::snprintf(name, sizeof name, "/frame-%04d.png", f);
-      if (auto r = writePng(image, flight.outDir + name); !r) {
+      if (auto r = writePng(image, flight.outDir + "/" + frameFileName(f)); !r) {
         return abandon(r.error());
       }
     }
@@ -95,7 +99,7 @@ Result<int> removeOldFrames(const std::string& dir) {
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    // frame-%04d.png: four digits or more.
+    // frameFileName's pattern: frame-, four digits or more, .png.
     const bool frame = name.size() >= 14 && name.rfind("frame-", 0) == 0 &&
                        name.compare(name.size() - 4, 4, ".png") == 0 &&
                        std::all_of(name.begin() + 6, name.end() - 4, [](char c) { return c >= '0' && c <= '9'; });
@@ -113,8 +117,7 @@ Result<int> removeOldFrames(const std::string& dir) {
 Result<FrameComparison> compareFrames(const std::string& dir, const std::string& referenceDir, int frames, int every) {
   FrameComparison c;
   for (int f = 0; every > 0 && f < frames; f += every) {
-    char name[32];
-    std::snprintf(name, sizeof name, "/frame-%04d.png", f);
+    const std::string name = "/" + frameFileName(f);
     auto written = readPng(dir + name);
     if (!written) {
       return fail(written.error());

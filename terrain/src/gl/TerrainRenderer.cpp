@@ -70,6 +70,17 @@ std::vector<std::uint32_t> borderRing(int vx, int vy) {
   return ring;
 }
 
+// The skirt under one border edge (top0, top1) to its lowered copy (low0,
+// low1): two triangles, both faces, since a crack can be seen from either
+// side of the edge.
+template <typename Index>
+void appendSkirt(std::vector<Index>& indices, std::uint32_t top0, std::uint32_t top1, std::uint32_t low0,
+                 std::uint32_t low1) {
+  for (const std::uint32_t i : {top0, low0, top1, top1, low0, low1, top0, top1, low0, top1, low1, low0}) {
+    indices.push_back(static_cast<Index>(i));
+  }
+}
+
 std::uint64_t shapeKey(int vx, int vy) { return std::uint64_t(std::uint32_t(vx)) << 32 | std::uint32_t(vy); }
 
 // Bytes of the shared index buffer of a vx x vy tile (16-bit indices when its vertices allow).
@@ -484,9 +495,7 @@ std::vector<std::uint32_t> TerrainRenderer::meshIndices(int vx, int vy) {
   const auto base = std::uint32_t(vx) * std::uint32_t(vy);
   for (std::size_t k = 0; k < ring.size(); ++k) {
     const std::size_t n = (k + 1) % ring.size();
-    const std::uint32_t top0 = ring[k], top1 = ring[n], low0 = base + std::uint32_t(k), low1 = base + std::uint32_t(n);
-    // Both faces: a crack can be seen from either side of the edge.
-    indices.insert(indices.end(), {top0, low0, top1, top1, low0, low1, top0, top1, low0, top1, low1, low0});
+    appendSkirt(indices, ring[k], ring[n], base + std::uint32_t(k), base + std::uint32_t(n));
   }
   return indices;
 }
@@ -621,8 +630,8 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
   }
   const int size = store_.grid().tileSize + 1;
   const rtin::Mesh mesh = rtin::extract(*tile.splitErrors, size, bandTolerance(band));
-  // The triangles, then the skirt along the mesh's border edges (both faces,
-  // as the full grid's), hanging to the lowered ring after the grid.
+  // The triangles, then the skirt along the mesh's border edges, hanging to
+  // the lowered ring after the grid, as the full grid's.
   const std::vector<std::uint32_t> ring = borderRing(size, size);
   std::vector<std::uint32_t> lowered(std::size_t(size) * std::size_t(size), 0);
   const auto base = std::uint32_t(size) * std::uint32_t(size);
@@ -632,10 +641,7 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
   std::vector<std::uint16_t> indices(mesh.triangles.begin(), mesh.triangles.end());
   indices.reserve(indices.size() + 6 * mesh.border.size());
   for (std::size_t k = 0; k < mesh.border.size(); k += 2) {
-    const std::uint32_t top0 = mesh.border[k], top1 = mesh.border[k + 1], low0 = lowered[top0], low1 = lowered[top1];
-    for (const std::uint32_t i : {top0, low0, top1, top1, low0, low1, top0, top1, low0, top1, low1, low0}) {
-      indices.push_back(static_cast<std::uint16_t>(i));
-    }
+    appendSkirt(indices, mesh.border[k], mesh.border[k + 1], lowered[mesh.border[k]], lowered[mesh.border[k + 1]]);
   }
   Band b;
   b.band = band;

@@ -36,6 +36,9 @@ struct FlightResult {
 Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
                              const RenderOptions& options, const FlightOptions& flight);
 
+// A written frame's file name: "frame-0042.png" (four digits or more).
+std::string frameFileName(int frame);
+
 // Removes the frames an earlier flight left in `dir` (frame-NNNN.png, four or
 // more digits, and nothing else), so a folder rendered into twice never
 // mixes two runs' frames beside one run's statistics. Returns how many, or
