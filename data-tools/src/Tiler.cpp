@@ -350,9 +350,10 @@ std::uint64_t plannedBytes(const TileGrid& g, int blockLevel, const PlanInputs& 
   const std::int64_t side = std::int64_t{g.tileSize} << (g.leafLevel() - blockLevel);
   const std::int64_t wx = std::min<std::int64_t>(side + 1, g.width) + 2 * in.margin;
   const std::int64_t wy = std::min<std::int64_t>(side + 1, g.height) + 2 * in.margin;
-  // Window: raw + void flags, void-fill scratch (8 bytes per void, all void
-  // at worst), the mosaic's per-input scratch.
-  const std::uint64_t window = std::uint64_t(wx) * wy * (5 + (in.margin > 0 ? 8 : 0) + (in.mosaic ? 4 : 0));
+  // Window: raw + void flags, void-fill scratch (all void at worst), the
+  // mosaic's per-input scratch.
+  const std::uint64_t window =
+      std::uint64_t(wx) * wy * (5 + (in.margin > 0 ? kVoidFillBytesPerVoid : 0) + (in.mosaic ? 4 : 0));
   const std::uint64_t pyramid = std::uint64_t(side + 1) * (side + 1) * 7; // raw + fill flags, all levels
   const std::uint64_t output = std::uint64_t(side + 1) * (side + 1) * in.outputPerSample; // one level's tiles
   // Kept block roots, the recursion above them, per-thread codec scratch.
@@ -476,8 +477,15 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
       // the samples within the radius, which the margin holds, so blocks
       // agree on their shared borders. Voids one pass cannot close are refused.
       const bool oneBlock = blocks.size() == 1;
+      const VoidFillProgress onPass = [&](int pass, std::uint64_t left) {
+        if (progress) {
+          progress(double(bi) / double(blocks.size() + 1),
+                   "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks.size()) + ": filling " +
+                       std::to_string(left) + " voids, pass " + std::to_string(pass));
+        }
+      };
       const VoidFillResult fill =
-          fillVoids(window.data(), voids.data(), ww, wh, options.voidRadius, integer, oneBlock ? 0 : 1);
+          fillVoids(window.data(), voids.data(), ww, wh, options.voidRadius, integer, oneBlock ? 0 : 1, onPass);
       if (!fill.complete) {
         if (oneBlock) {
           return fail(inputList + ": the input holds no valid sample (all void): nothing to tile");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 using datatools::fillVoids;
@@ -81,4 +82,133 @@ TEST(VoidFill, LeavesValidSamplesUntouched) {
     }
   }
   EXPECT_FLOAT_EQ(raw[4], 5.0f); // symmetric neighbours
+}
+
+namespace {
+
+// The definition, searched directly: each void sample's first known sample
+// along each of the 8 rays within the radius, weighted 1/d^2, summed in ray
+// order. One pass, committed after it.
+std::vector<float> rayMeans(const std::vector<float>& raw, const std::vector<std::uint8_t>& voids, int w, int h,
+                            int radius) {
+  constexpr int dx[8] = {1, 1, 0, -1, -1, -1, 0, 1};
+  constexpr int dy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+  std::vector<float> out = raw;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (voids[std::size_t(y) * w + x] == 0) {
+        continue;
+      }
+      double sum = 0, weights = 0;
+      for (int d = 0; d < 8; ++d) {
+        for (int step = 1; step <= radius; ++step) {
+          const int cx = x + dx[d] * step, cy = y + dy[d] * step;
+          if (cx < 0 || cy < 0 || cx >= w || cy >= h) {
+            break;
+          }
+          if (voids[std::size_t(cy) * w + cx] == 0) {
+            const double dist2 = double(step) * step * (dx[d] != 0 && dy[d] != 0 ? 2.0 : 1.0);
+            sum += raw[std::size_t(cy) * w + cx] / dist2;
+            weights += 1.0 / dist2;
+            break;
+          }
+        }
+      }
+      out[std::size_t(y) * w + x] = weights > 0 ? static_cast<float>(sum / weights) : -32768.0f;
+    }
+  }
+  return out;
+}
+
+} // namespace
+
+TEST(VoidFill, OnePassEqualsTheDirectRaySearchBitForBit) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int w = 1 + int(rng() % 70), h = 1 + int(rng() % 50), radius = 1 + int(rng() % 12);
+    const double voidShare = 0.2 + 0.75 * double(rng() % 100) / 100.0;
+    std::vector<float> raw(std::size_t(w) * h);
+    std::vector<std::uint8_t> voids(raw.size());
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      raw[i] = float(rng() % 4000) * 0.37f - 200.0f;
+      voids[i] = double(rng() % 1000) / 1000.0 < voidShare ? 1 : 0;
+    }
+    // Runs of voids, so rays travel.
+    for (int k = 0; k < 6; ++k) {
+      const int y = int(rng() % unsigned(h)), x0 = int(rng() % unsigned(w)), len = int(rng() % unsigned(w));
+      for (int x = x0; x < std::min(w, x0 + len); ++x) {
+        voids[std::size_t(y) * w + x] = 1;
+      }
+    }
+    const auto expected = rayMeans(raw, voids, w, h, radius);
+    std::vector<float> got = raw;
+    std::vector<std::uint8_t> marks = voids;
+    fillVoids(got.data(), marks.data(), w, h, radius, false, 1);
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      if (marks[i] == 2) { // filled: exactly the definition
+        ASSERT_EQ(got[i], expected[i]) << "trial " << trial << " sample " << i % w << "," << i / w;
+      } else if (voids[i] != 0) { // left: no known sample within the radius on any ray
+        ASSERT_EQ(expected[i], -32768.0f) << "trial " << trial << " sample " << i % w << "," << i / w;
+      } else {
+        ASSERT_EQ(got[i], raw[i]);
+      }
+    }
+  }
+}
+
+TEST(VoidFill, OneValidSampleFillsAWideRasterInAFewPasses) {
+  const int w = 1537, h = 1025;
+  std::vector<float> raw(std::size_t(w) * h, -32768.0f);
+  std::vector<std::uint8_t> voids(raw.size(), 1);
+  raw[std::size_t(300) * w + 1000] = 1234;
+  voids[std::size_t(300) * w + 1000] = 0;
+  int passes = 0;
+  std::uint64_t firstLeft = 0;
+  const auto r = fillVoids(raw.data(), voids.data(), w, h, 16, true, 0, [&](int pass, std::uint64_t left) {
+    passes = pass;
+    firstLeft = pass == 1 ? left : firstLeft;
+  });
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.filled, raw.size() - 1);
+  EXPECT_EQ(firstLeft, raw.size() - 1);
+  EXPECT_LE(passes, 4); // the radius, then every ray to its end
+  for (float v : raw) {
+    ASSERT_EQ(v, 1234.0f); // within the border's range: the one value
+  }
+}
+
+TEST(VoidFill, AHoleWiderThanTheRadiusStaysWithinItsBorderRange) {
+  const int w = 600, h = 500;
+  std::vector<float> raw(std::size_t(w) * h);
+  std::vector<std::uint8_t> voids(raw.size(), 0);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      raw[std::size_t(y) * w + x] = float(500 + 0.8 * x - 0.3 * y + 40 * std::sin(x * 0.05) * std::cos(y * 0.07));
+    }
+  }
+  float lo = 1e9f, hi = -1e9f;
+  for (int y = 49; y <= 450; ++y) {
+    for (int x = 99; x <= 500; ++x) {
+      const bool inside = x >= 100 && x < 500 && y >= 50 && y < 450;
+      if (inside) {
+        voids[std::size_t(y) * w + x] = 1;
+        raw[std::size_t(y) * w + x] = -32768.0f;
+      } else {
+        lo = std::min(lo, raw[std::size_t(y) * w + x]);
+        hi = std::max(hi, raw[std::size_t(y) * w + x]);
+      }
+    }
+  }
+  int passes = 0;
+  const auto r =
+      fillVoids(raw.data(), voids.data(), w, h, 8, false, 0, [&](int pass, std::uint64_t) { passes = pass; });
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.filled, 400u * 400u);
+  EXPECT_LE(passes, 4);
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    if (voids[i] == 2) {
+      ASSERT_GE(raw[i], lo) << i % w << "," << i / w;
+      ASSERT_LE(raw[i], hi) << i % w << "," << i / w;
+    }
+  }
 }
