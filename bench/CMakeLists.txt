@@ -1,14 +1,25 @@
 # bench: the codec benchmark and fuzzers (run by hand, not in ctest; ctest
 # runs a short seeded fuzz and the corpus replay, see tests/CMakeLists.txt).
 
-# The decode harness both fuzzers share.
+# What the seeded fuzzers share, and the harnesses the seeded and the
+# libFuzzer entry points share.
+add_library(fuzz_support STATIC FuzzSupport.cpp)
+parterra_target(fuzz_support)
+target_link_libraries(fuzz_support PUBLIC CLI11::CLI11)
 add_library(codec_fuzz_harness STATIC CodecFuzz.cpp)
 parterra_target(codec_fuzz_harness)
 target_link_libraries(codec_fuzz_harness PUBLIC parallel)
+add_library(store_fuzz_harness STATIC StoreFuzz.cpp)
+parterra_target(store_fuzz_harness)
+target_link_libraries(store_fuzz_harness PUBLIC terrain)
 
 add_executable(parterra-codec-fuzz codec_fuzz_main.cpp)
 parterra_target(parterra-codec-fuzz)
-target_link_libraries(parterra-codec-fuzz PRIVATE codec_fuzz_harness CLI11::CLI11)
+target_link_libraries(parterra-codec-fuzz PRIVATE codec_fuzz_harness fuzz_support CLI11::CLI11)
+
+add_executable(parterra-store-fuzz store_fuzz_main.cpp)
+parterra_target(parterra-store-fuzz)
+target_link_libraries(parterra-store-fuzz PRIVATE store_fuzz_harness fuzz_support CLI11::CLI11)
 
 find_package(benchmark REQUIRED)
 add_executable(parterra-codec-bench codec_bench.cpp)
@@ -16,7 +27,7 @@ parterra_target(parterra-codec-bench)
 target_link_libraries(parterra-codec-bench PRIVATE parallel terrain_gl benchmark::benchmark)
 
 # libFuzzer (clang only): cmake -DCMAKE_CXX_COMPILER=clang++-14 -DPARTERRA_LIBFUZZER=ON
-option(PARTERRA_LIBFUZZER "Build the libFuzzer entry point of the codec decoders (clang)" OFF)
+option(PARTERRA_LIBFUZZER "Build the libFuzzer entry points of the codec decoders and the store readers (clang)" OFF)
 if(PARTERRA_LIBFUZZER)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "PARTERRA_LIBFUZZER needs clang (CMAKE_CXX_COMPILER=clang++-14)")
@@ -26,4 +37,9 @@ if(PARTERRA_LIBFUZZER)
   target_compile_options(parterra-codec-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(parterra-codec-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(parterra-codec-libfuzzer PRIVATE codec_fuzz_harness)
+  add_executable(parterra-store-libfuzzer store_libfuzzer.cpp)
+  parterra_target(parterra-store-libfuzzer)
+  target_compile_options(parterra-store-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(parterra-store-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(parterra-store-libfuzzer PRIVATE store_fuzz_harness)
 endif()

@@ -10,6 +10,7 @@
 //   parterra-codec-fuzz [--codec NAME|all] [--executions N] [--seed S] [--corpus DIR] [--replay DIR]...
 
 #include "CodecFuzz.h"
+#include "FuzzSupport.h"
 
 #include <CLI/CLI.hpp>
 
@@ -19,7 +20,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <random>
 #include <string>
@@ -28,8 +28,10 @@
 using parallel::CodecId;
 using parallel::PixelRegion;
 using parterra::bench::fuzzInput;
+using parterra::bench::mutateOnce;
 using parterra::bench::parseFuzzInput;
 using parterra::bench::runFuzzCase;
+using parterra::bench::writeBytes;
 
 namespace {
 
@@ -90,35 +92,7 @@ void mutate(std::vector<std::byte>& bytes, const std::vector<Seed>& pool, std::m
     const std::size_t size = bytes.size();
     const std::size_t at = size == 0 ? 0 : rng() % size;
     switch (rng() % 9) {
-    case 0:
-      if (size > 0) {
-        bytes[at] ^= std::byte(1U << (rng() % 8));
-      }
-      break;
-    case 1:
-      if (size > 0) {
-        static constexpr std::uint8_t interesting[] = {0x00, 0x01, 0x7f, 0x80, 0xfe, 0xff};
-        bytes[at] = std::byte(rng() % 2 == 0 ? interesting[rng() % 6] : std::uint8_t(rng()));
-      }
-      break;
-    case 2: bytes.resize(at); break; // truncation
-    case 3: {                        // extension
-      const std::size_t more = 1 + rng() % 16;
-      for (std::size_t k = 0; k < more; ++k) {
-        bytes.push_back(std::byte(rng()));
-      }
-      break;
-    }
-    case 4: { // splice: the tail of another payload of this codec
-      const auto& other = pool[rng() % pool.size()].payload;
-      if (!other.empty()) {
-        const std::size_t from = rng() % other.size();
-        bytes.resize(at);
-        bytes.insert(bytes.end(), other.begin() + std::ptrdiff_t(from), other.end());
-      }
-      break;
-    }
-    case 5: // a huge run header (LEB128) in place
+    case 0: // a huge run header (LEB128) in place
       if (size > 0) {
         static constexpr std::uint8_t huge[] = {0xff, 0xff, 0xff, 0xff, 0x0f};
         for (std::size_t k = 0; k < 5 && at + k < size; ++k) {
@@ -126,7 +100,7 @@ void mutate(std::vector<std::byte>& bytes, const std::vector<Seed>& pool, std::m
         }
       }
       break;
-    case 6: // a length field: the first u32 (lz4, zstd), grown or shrunk
+    case 1: // a length field: the first u32 (lz4, zstd), grown or shrunk
       if (size >= 4) {
         std::uint32_t v;
         std::memcpy(&v, bytes.data(), 4);
@@ -134,28 +108,9 @@ void mutate(std::vector<std::byte>& bytes, const std::vector<Seed>& pool, std::m
         std::memcpy(bytes.data(), &v, 4);
       }
       break;
-    case 7: // delete a chunk
-      if (size > 0) {
-        const std::size_t len = 1 + rng() % std::min<std::size_t>(size - at, 8);
-        bytes.erase(bytes.begin() + std::ptrdiff_t(at), bytes.begin() + std::ptrdiff_t(at + len));
-      }
-      break;
-    default: // duplicate a chunk
-      if (size > 0) {
-        const std::size_t len = 1 + rng() % std::min<std::size_t>(size - at, 8);
-        const std::vector<std::byte> chunk(bytes.begin() + std::ptrdiff_t(at),
-                                           bytes.begin() + std::ptrdiff_t(at + len));
-        bytes.insert(bytes.begin() + std::ptrdiff_t(at), chunk.begin(), chunk.end());
-      }
-      break;
+    default: mutateOnce(bytes, pool[rng() % pool.size()].payload, rng); break;
     }
   }
-}
-
-bool writeFile(const std::filesystem::path& path, const std::vector<std::byte>& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-  return bool(out);
 }
 
 // Fuzzes one codec; returns false when an unmutated payload does not round-trip.
@@ -199,15 +154,15 @@ bool fuzzCodec(CodecId id, long long executions, std::uint64_t seed, const std::
           (codec.lossless() && back.rgba != s.region.rgba)) {
         std::cerr << codec.name() << ": a valid " << s.width << "x" << s.height << " payload does not round-trip\n";
         if (!corpus.empty()) {
-          writeFile(std::filesystem::path(corpus) / (std::string(codec.name()) + "-roundtrip.bin"), input);
+          writeBytes(std::filesystem::path(corpus) / (std::string(codec.name()) + "-roundtrip.bin"), input);
         }
         return false;
       }
     } else if (ok && !corpus.empty() && saved < 4 && bytes != s.payload) {
       // A damaged payload that still decodes: an interesting seed.
-      writeFile(std::filesystem::path(corpus) /
-                    (std::string(codec.name()) + "-accepted-" + std::to_string(saved++) + ".bin"),
-                input);
+      writeBytes(std::filesystem::path(corpus) /
+                     (std::string(codec.name()) + "-accepted-" + std::to_string(saved++) + ".bin"),
+                 input);
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -217,8 +172,8 @@ bool fuzzCodec(CodecId id, long long executions, std::uint64_t seed, const std::
   std::fflush(stdout);
   if (!corpus.empty()) { // a valid payload of each codec
     const Seed& s = pool.front();
-    writeFile(std::filesystem::path(corpus) / (std::string(codec.name()) + "-valid.bin"),
-              fuzzInput(id, s.width, s.height, s.withDepth, s.payload));
+    writeBytes(std::filesystem::path(corpus) / (std::string(codec.name()) + "-valid.bin"),
+               fuzzInput(id, s.width, s.height, s.withDepth, s.payload));
   }
   return true;
 }
@@ -228,39 +183,15 @@ bool fuzzCodec(CodecId id, long long executions, std::uint64_t seed, const std::
 int main(int argc, char** argv) {
   CLI::App app{"parterra-codec-fuzz: seeded mutation fuzzing of the image codecs' decoders"};
   std::string codecName = "all";
-  long long executions = 10'000'000;
-  std::uint64_t seed = 1;
-  std::string corpus;
-  std::vector<std::string> replay;
+  parterra::bench::FuzzOptions options;
   app.add_option("--codec", codecName, "codec to fuzz, or all");
-  app.add_option("--executions", executions, "decodes per codec")->check(CLI::NonNegativeNumber);
-  app.add_option("--seed", seed, "random seed");
-  app.add_option("--corpus", corpus, "directory to write seeds and failing inputs to");
-  app.add_option("--replay", replay, "decode every file of these directories (or files) and exit");
+  parterra::bench::addFuzzOptions(app, options, "decodes per codec");
   CLI11_PARSE(app, argc, argv);
 
-  if (!replay.empty()) {
-    int files = 0;
-    for (const auto& where : replay) {
-      std::vector<std::filesystem::path> paths;
-      if (std::filesystem::is_directory(where)) {
-        for (const auto& entry : std::filesystem::directory_iterator(where)) {
-          paths.push_back(entry.path());
-        }
-      } else {
-        paths.emplace_back(where);
-      }
-      for (const auto& path : paths) {
-        std::ifstream in(path, std::ios::binary);
-        const std::vector<char> chars((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        std::vector<std::byte> bytes(chars.size());
-        std::memcpy(bytes.data(), chars.data(), chars.size());
-        runFuzzCase(parseFuzzInput(bytes));
-        ++files;
-      }
-    }
-    std::printf("replayed %d inputs\n", files);
-    return files > 0 ? 0 : 1;
+  if (!options.replay.empty()) {
+    return parterra::bench::replayInputs("parterra-codec-fuzz", options.replay, [](std::span<const std::byte> input) {
+      return runFuzzCase(parseFuzzInput(input));
+    });
   }
 
   std::vector<CodecId> ids;
@@ -276,13 +207,13 @@ int main(int argc, char** argv) {
     }
     ids.push_back(*id);
   }
-  if (!corpus.empty()) {
-    std::filesystem::create_directories(corpus);
+  if (!options.corpus.empty()) {
+    std::filesystem::create_directories(options.corpus);
   }
   const auto start = std::chrono::steady_clock::now();
   bool ok = true;
   for (const CodecId id : ids) {
-    ok = fuzzCodec(id, executions, seed, corpus) && ok;
+    ok = fuzzCodec(id, options.executions, options.seed, options.corpus) && ok;
   }
   std::printf("total %.1f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return ok ? 0 : 1;

@@ -71,6 +71,11 @@ add_test(NAME codec_fuzz.short-seeded
 add_test(NAME codec_fuzz.corpus
          COMMAND parterra-codec-fuzz --replay ${CMAKE_CURRENT_SOURCE_DIR}/parallel/codec-corpus)
 set_tests_properties(codec_fuzz.short-seeded codec_fuzz.corpus PROPERTIES TIMEOUT 120)
+add_test(NAME store_fuzz.short-seeded
+         COMMAND parterra-store-fuzz --target all --executions 20000 --seed 1)
+add_test(NAME store_fuzz.corpus
+         COMMAND parterra-store-fuzz --replay ${CMAKE_CURRENT_SOURCE_DIR}/terrain/store-corpus)
+set_tests_properties(store_fuzz.short-seeded store_fuzz.corpus PROPERTIES TIMEOUT 120)
 
 add_executable(parallel_mpi_tests parallel/MpiCompositorTest.cpp)
 parterra_target(parallel_mpi_tests)

@@ -1,6 +1,7 @@
 #include <terrain/CameraPath.h>
 
 #include <terrain/GeoFrame.h>
+#include <terrain/StoreValidator.h>
 
 #include <toml++/toml.h>
 
@@ -89,6 +90,10 @@ Result<glm::dvec3> keyPoint(const toml::table& p, const std::string& where, cons
   if (geographic && store.frame != FrameKind::Geographic) {
     return fail(where + ": lon, lat need a geographic store (this one is not: place the point by col, row)");
   }
+  if (geographic && (std::abs(given["lat"]) > 90 || std::abs(given["lon"]) > 540)) {
+    return fail(where + ": lat " + std::to_string(given["lat"]) + ", lon " + std::to_string(given["lon"]) +
+                " is not a place on the globe (expected lat in [-90, 90], lon in [-540, 540])");
+  }
   // Leaf sample coordinates of the point (the source's axes are linear in them).
   double col = given[x], row = given[y];
   if (geographic) {
@@ -108,6 +113,9 @@ Result<glm::dvec3> keyPoint(const toml::table& p, const std::string& where, cons
     height = *below + given["agl"];
   }
   const auto m = geographic ? frame.geographicToMetric(given[y], given[x], height) : frame.toMetric(col, row, height);
+  if (!std::isfinite(m[0]) || !std::isfinite(m[1]) || !std::isfinite(m[2])) {
+    return fail(where + " lands at a non-finite point of the store's frame (coordinates too far from the store)");
+  }
   return glm::dvec3(m[0], m[1], m[2]);
 }
 
@@ -185,9 +193,18 @@ std::string CameraPath::toToml(const std::vector<RelativeKeyframe>& keys, const 
 }
 
 Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest& store, const GroundHeight& ground) {
+  auto bytes = readStoreFile(path, kMaxKeyframeFileBytes);
+  if (!bytes) {
+    return fail(bytes.error());
+  }
+  return fromToml(std::string(bytes->begin(), bytes->end()), path, store, ground);
+}
+
+Result<CameraPath> CameraPath::fromToml(const std::string& text, const std::string& path, const Manifest& store,
+                                        const GroundHeight& ground) {
   toml::table doc;
   try {
-    doc = toml::parse_file(path);
+    doc = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     std::string where = path;
     if (e.source().begin) {

@@ -1,9 +1,12 @@
+#include <terrain/GeoFrame.h>
 #include <terrain/StoreValidator.h>
 #include <terrain/TileCodec.h>
 
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fcntl.h>
 #include <limits>
@@ -92,6 +95,13 @@ std::string entryProblem(const TileEntry& e, const EntryLimits& limits) {
            std::to_string(limits.maxPack) + "], the bytes a pack of this grid can span";
   }
   return {};
+}
+
+// A number for a message: shortest useful form, never a 300-digit %f.
+std::string shortNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return text;
 }
 
 } // namespace
@@ -185,7 +195,66 @@ Result<Manifest> readManifest(const std::string& directory) {
   if (auto r = checkManifestGrid(*m, path); !r) {
     return fail(r.error());
   }
+  if (auto r = checkManifestFrame(*m, path); !r) {
+    return fail(r.error());
+  }
   return m;
+}
+
+Result<void> checkManifestFrame(const Manifest& m, const std::string& where) {
+  const auto& gt = m.geoTransform;
+  const double determinant = gt[1] * gt[5] - gt[2] * gt[4];
+  if (!std::isfinite(determinant) || determinant == 0) {
+    return fail(where + ": geotransform has pixel sizes " + shortNumber(gt[1]) + ", " + shortNumber(gt[5]) +
+                " and rotations " + shortNumber(gt[2]) + ", " + shortNumber(gt[4]) +
+                " that collapse the samples (expected a non-zero, finite determinant)");
+  }
+  if (m.heightScale == 0) {
+    return fail(where + ": height_scale is 0 (expected a non-zero number of metres per raw unit)");
+  }
+  if (m.frame == FrameKind::Projected && !(m.linearUnit > 0)) {
+    return fail(where + ": linear_unit is " + shortNumber(m.linearUnit) + " (expected metres per CRS unit, > 0)");
+  }
+  if (m.frame == FrameKind::Unreferenced && !(m.spacing > 0 && m.spacing <= 1e6)) {
+    return fail(where + ": spacing is " + shortNumber(m.spacing) + " (expected metres between samples in (0, 1e6])");
+  }
+  const GeoFrame frame(m);
+  const double lastCol = m.width - 1, lastRow = m.height - 1;
+  if (m.frame == FrameKind::Geographic) {
+    auto geographic = [](double lat, double lon) { return std::abs(lat) <= 90 && std::abs(lon) <= 540; };
+    if (!geographic(m.frameOrigin[0], m.frameOrigin[1])) {
+      return fail(where + ": frame_origin is at latitude " + shortNumber(m.frameOrigin[0]) + ", longitude " +
+                  shortNumber(m.frameOrigin[1]) + " (expected latitude in [-90, 90], longitude in [-540, 540])");
+    }
+    for (const auto& [col, row] : {std::array<double, 2>{0, 0}, {lastCol, 0}, {0, lastRow}, {lastCol, lastRow}}) {
+      const auto [lon, lat] = frame.sourceXY(col, row);
+      if (!geographic(lat, lon)) {
+        return fail(where + ": geotransform places sample " + std::to_string(std::lround(col)) + ", " +
+                    std::to_string(std::lround(row)) + " at latitude " + shortNumber(lat) + ", longitude " +
+                    shortNumber(lon) + " (expected latitude in [-90, 90], longitude in [-540, 540])");
+      }
+    }
+  }
+  const auto& b = m.metricBounds;
+  if (!(b[0] <= b[3] && b[1] <= b[4] && b[2] <= b[5])) {
+    return fail(where + ": metric_bounds is not min x, y, z then max x, y, z in order");
+  }
+  constexpr double kMaxHeight = 1e5, kMaxDistance = 1e9; // metres
+  for (const LevelStats& s : m.levelStats) {
+    if (!(s.minHeight <= s.maxHeight && std::abs(s.minHeight) <= kMaxHeight && std::abs(s.maxHeight) <= kMaxHeight)) {
+      return fail(where + ": level_stats[" + std::to_string(s.level) + "] heights " + shortNumber(s.minHeight) +
+                  " .. " + shortNumber(s.maxHeight) + " m (expected min <= max, within +-100 km)");
+    }
+  }
+  for (const auto& [col, row] : {std::array<double, 2>{0, 0}, {lastCol, 0}, {0, lastRow}, {lastCol, lastRow}}) {
+    const auto p = frame.toMetric(col, row, 0);
+    if (!(std::abs(p[0]) <= kMaxDistance && std::abs(p[1]) <= kMaxDistance && std::abs(p[2]) <= kMaxDistance)) {
+      return fail(where + ": geotransform and frame_origin place sample " + std::to_string(std::lround(col)) + ", " +
+                  std::to_string(std::lround(row)) + " at " + shortNumber(p[0]) + ", " + shortNumber(p[1]) + ", " +
+                  shortNumber(p[2]) + " m (expected finite, within 1e9 m of the origin)");
+    }
+  }
+  return {};
 }
 
 Result<void> checkEntry(const TileEntry& e, const Manifest& m, const std::string& where) {

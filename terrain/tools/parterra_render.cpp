@@ -49,8 +49,8 @@ std::vector<std::string> gatherText(parallel::Communicator* comm, const std::str
   if (comm == nullptr) {
     return {mine};
   }
-  std::vector<std::byte> bytes(mine.size());
-  std::memcpy(bytes.data(), mine.data(), mine.size());
+  const auto* text = reinterpret_cast<const std::byte*>(mine.data());
+  std::vector<std::byte> bytes(text, text + mine.size()); // not memcpy: an empty vector has no data() to copy to
   std::vector<std::string> all;
   for (const auto& b : comm->gather(std::move(bytes), 0)) {
     all.emplace_back(reinterpret_cast<const char*>(b.data()), b.size());

@@ -203,6 +203,7 @@ TEST(BadInput, TruncatedGeoTiffIsRefusedWhileTiling) {
 }
 
 TEST(BadInput, VoidTooWideForTheBlocksIsRefusedAndOneBlockFillsIt) {
+  PARTERRA_SKIP_MEMORY_BUDGET_UNDER_ASAN();
   ScratchDir dir;
   Raster r;
   r.width = r.height = 1025;

@@ -104,6 +104,7 @@ TEST(Synth, UnwritablePathIsAnError) {
 }
 
 TEST(Synth, TilerStaysWithinItsMemoryBudgetOutOfCore) {
+  PARTERRA_SKIP_MEMORY_BUDGET_UNDER_ASAN();
   ScratchDir dir;
   datatools::SynthOptions o;
   o.size = 4097;

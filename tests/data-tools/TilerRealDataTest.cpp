@@ -348,6 +348,7 @@ TEST(TilerRealData, QuadrantErrorsBoundEachQuadrantAndAreTight) {
 }
 
 TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
+  PARTERRA_SKIP_MEMORY_BUDGET_UNDER_ASAN();
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
   PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
   ScratchDir dir;

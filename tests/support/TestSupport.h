@@ -41,6 +41,19 @@ inline bool inCi() {
   }
 // NOLINTEND(bugprone-macro-parentheses)
 
+// Whether this build runs under AddressSanitizer (the asan preset, .ci/run's
+// sanitizer pass). Its shadow memory and quarantine are resident memory too,
+// so checks of the tools' own memory budgets do not hold there.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kUnderAddressSanitizer = true;
+#else
+inline constexpr bool kUnderAddressSanitizer = false;
+#endif
+#define PARTERRA_SKIP_MEMORY_BUDGET_UNDER_ASAN()                                                                       \
+  if (parterra::test::kUnderAddressSanitizer) {                                                                        \
+    GTEST_SKIP() << "memory budgets count resident memory, which AddressSanitizer's shadow and quarantine inflate";    \
+  }
+
 // A fresh scratch directory per test, removed afterwards.
 class ScratchDir {
 public:

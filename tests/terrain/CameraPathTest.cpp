@@ -217,6 +217,9 @@ TEST_F(CameraReplayTest, BadAbsoluteKeyframesAreRefusedNamingTheKey) {
       {"eye = { col = 99999, row = 10, agl = 1 }", "outside the store"},
       {"eye = { u = 0.5, alt = 1 }", "alt and agl go with"},
       {"eye = { lon = -123.5, lat = 49.5, height = 1 }", "eye.height is not one of"},
+      // Found by parterra-store-fuzz: a latitude off the globe gave NaN cameras.
+      {"eye = { lon = -123.5, lat = 410009.99, alt = 900 }", "is not a place on the globe"},
+      {"eye = { lon = 1e6, lat = 49.5, agl = 1 }", "is not a place on the globe"},
   };
   for (const auto& [line, expected] : bad) {
     auto path = load("bad.toml", "[[keyframe]]\n" + line + "\ntarget = { u = 0.5, v = 0.5 }\n");

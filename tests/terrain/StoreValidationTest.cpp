@@ -172,6 +172,24 @@ TEST_F(StoreValidationTest, NonFiniteNumberIsRefused) {
   expectRefused({"manifest.json: key height_scale: expected a finite number"});
 }
 
+// Found by parterra-store-fuzz: finite fields that place the samples nowhere.
+TEST_F(StoreValidationTest, GeoreferenceThatPlacesNoSampleIsRefusedNamingTheKey) {
+  const std::vector<std::pair<std::function<void(json&)>, std::string>> bad = {
+      {[](json& j) { j["geotransform"][5] = -2.7e296; }, "place sample 0, 0 at"},
+      {[](json& j) { j["geotransform"][1] = 0.0; }, "collapse the samples"},
+      {[](json& j) { j["linear_unit"] = 0.0; }, "linear_unit is 0"},
+      {[](json& j) { j["height_scale"] = 0.0; }, "height_scale is 0"},
+      {[](json& j) { j["metric_bounds"][0] = 1e7; }, "metric_bounds is not"},
+      {[](json& j) { j["level_stats"][0]["max_height"] = -5000.0; }, "level_stats[0] heights"},
+  };
+  for (const auto& [edit, expected] : bad) {
+    editManifest(edit);
+    expectRefused({"manifest.json", expected});
+    std::filesystem::copy_file(source_ / "store" / kManifestFile, file(kManifestFile),
+                               std::filesystem::copy_options::overwrite_existing);
+  }
+}
+
 TEST_F(StoreValidationTest, MissingRequiredKeyIsRefusedNamingIt) {
   editManifest([](json& j) { j.erase("tile_size"); });
   expectRefused({"manifest.json: key tile_size: missing"});

@@ -17,11 +17,15 @@
 #include <terrain/Result.h>
 #include <terrain/StoreFormat.h>
 
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
 
 namespace terrain {
+
+// Far above any real path (200k keyframes take about 25 MB).
+inline constexpr std::uint64_t kMaxKeyframeFileBytes = std::uint64_t{256} << 20;
 
 struct RelativePoint {
   double u = 0.5;
@@ -52,7 +56,11 @@ public:
   // `eye` and `target` = { u, v, h, m }, { lon, lat, alt | agl } or
   // { col, row, alt | agl }. `ground` answers `agl` (none: such a file is
   // refused). Errors name the file, the keyframe and the key.
+  // The file must be a regular one of at most kMaxKeyframeFileBytes.
   static Result<CameraPath> fromFile(const std::string& path, const Manifest& store, const GroundHeight& ground = {});
+  // The same from the file's text; `path` names it in errors.
+  static Result<CameraPath> fromToml(const std::string& text, const std::string& path, const Manifest& store,
+                                     const GroundHeight& ground = {});
   // A built-in name, or else a keyframe file.
   static Result<CameraPath> load(const std::string& nameOrFile, const Manifest& store, const GroundHeight& ground = {});
   static std::vector<std::string> builtinNames() { return {"turn", "zoom", "flyover"}; }

@@ -28,11 +28,20 @@ inline constexpr std::uint64_t kMaxManifestBytes = std::uint64_t{16} << 20;
 Result<std::vector<std::uint8_t>> readStoreFile(const std::string& path, std::uint64_t maxBytes);
 
 // The manifest of the store in `directory`: read under kMaxManifestBytes,
-// parsed field by field (manifestFromJson) and checked against its grid.
+// parsed field by field (manifestFromJson) and checked against its grid and
+// its frame (checkManifestGrid, checkManifestFrame).
 Result<Manifest> readManifest(const std::string& directory);
 // The checks against the grid: level_stats holds one entry per level, each
 // matching the grid's steps, samples and tiles; the index can count the tiles.
 Result<void> checkManifestGrid(const Manifest& m, const std::string& where);
+
+// The checks of what places the samples: a geotransform that does not
+// collapse them (a non-zero, finite determinant); a geographic store's
+// corners and frame origin within latitude +-90 and longitude +-540; a
+// positive linear unit or spacing; a non-zero height scale; metric bounds in
+// order and heights within +-100 km; and every corner sample at a finite
+// point within 1e9 m of the frame's origin. The key is named in the message.
+Result<void> checkManifestFrame(const Manifest& m, const std::string& where);
 
 // The index of the store in `directory`, its size checked to be exactly the
 // header and one entry per tile of `grid` before it is read, and each entry
