@@ -13,7 +13,8 @@ add_library(terrain
   src/TileCache.cpp
   src/TileCodec.cpp
   src/TileGrid.cpp
-  src/TileStore.cpp)
+  src/TileStore.cpp
+  src/TomlText.cpp)
 add_library(parterra::terrain ALIAS terrain)
 parterra_target(terrain)
 target_include_directories(terrain PUBLIC include)

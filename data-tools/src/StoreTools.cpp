@@ -3,6 +3,7 @@
 #include "Parallel.h"
 
 #include <terrain/GeoFrame.h>
+#include <terrain/Process.h>
 
 #include <cpl_conv.h>
 #include <cpl_error.h>
@@ -279,7 +280,9 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
   if (driver == nullptr) {
     return fail("GDAL has no GTiff driver");
   }
-  const std::string temp = path + ".partial-" + std::to_string(::getpid()) + ".tif";
+  // Removed on an error, an exception or a signal; kept once renamed.
+  terrain::PartialFile partial(path + ".partial-" + std::to_string(::getpid()) + ".tif");
+  const std::string& temp = partial.path();
   const char* options[] = {"TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=2", "BIGTIFF=IF_SAFER", nullptr};
   CPLErrorReset();
   std::unique_ptr<GDALDataset> ds(driver->Create(temp.c_str(), w, h, 1, type, const_cast<char**>(options)));
@@ -287,8 +290,7 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
     return fail(path + ": cannot create GeoTIFF (" + CPLGetLastErrorMsg() + ")");
   }
   auto cleanup = [&](const std::string& why) -> Result<void> {
-    ds.reset();
-    std::filesystem::remove(temp, ec);
+    ds.reset(); // closed before the partial file is removed
     return fail(why);
   };
   // Sample i of the level sits on leaf sample i*step: scale the pixel size
@@ -338,9 +340,9 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
   }
   std::filesystem::rename(temp, path, ec);
   if (ec) {
-    std::filesystem::remove(temp, ec);
     return fail(path + ": cannot rename into place (" + ec.message() + ")");
   }
+  partial.keep();
   return {};
 }
 

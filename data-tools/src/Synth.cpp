@@ -594,21 +594,6 @@ struct DatasetCloser {
   }
 };
 
-struct PartialRemover {
-  std::string path;
-  bool armed = true;
-  explicit PartialRemover(std::string p) : path(std::move(p)) { terrain::registerPartial(path); }
-  PartialRemover(const PartialRemover&) = delete;
-  PartialRemover& operator=(const PartialRemover&) = delete;
-  ~PartialRemover() {
-    terrain::forgetPartial(path);
-    if (armed) {
-      std::error_code ec;
-      std::filesystem::remove(path, ec);
-    }
-  }
-};
-
 // Strip pipeline: workers generate strips in order into a ring of buffers; the calling thread
 // writes them in order. A strip can be generated once the strip that used its slot is written.
 class StripPipeline {
@@ -756,7 +741,7 @@ terrain::Result<void> synthesizeImpl(const std::string& path, const SynthOptions
     return terrain::fail("synth " + path + ": GDAL has no GTiff driver");
   }
 
-  PartialRemover remover(partial);
+  terrain::PartialFile remover(partial); // removed on an error, an exception or a signal
   DatasetCloser dataset;
   {
     char** createOptions = nullptr;
@@ -831,7 +816,7 @@ terrain::Result<void> synthesizeImpl(const std::string& path, const SynthOptions
   if (ec) {
     return terrain::fail("synth " + path + ": cannot rename " + partial + " to " + path + ": " + ec.message());
   }
-  remover.armed = false;
+  remover.keep();
   return {};
 }
 

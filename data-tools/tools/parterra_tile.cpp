@@ -115,6 +115,8 @@ CLI::Validator integerIn(long long lo, long long hi, const std::string& unit) {
           "in " + range};
 }
 
+constexpr std::uint64_t kDefaultMemory = std::uint64_t{1} << 30; // --memory without a limit below it
+
 int failWith(const std::string& message) {
   std::fprintf(stderr, "parterra-tile: error: %s\n", message.c_str());
   return 1;
@@ -122,8 +124,7 @@ int failWith(const std::string& message) {
 
 } // namespace
 
-int main(int argc, char** argv) {
-  terrain::removePartialsOnSignal("parterra-tile"); // first: before any thread starts
+int run(int argc, char** argv) {
   CLI::App app{"parterra-tile: turn DEM rasters (SRTM .hgt, GeoTIFF, 16-bit PNG, anything GDAL reads) into a "
                "quadtree LOD tile store, and inspect, verify and export stores."};
   app.require_subcommand(1);
@@ -138,14 +139,16 @@ int main(int argc, char** argv) {
   std::vector<std::string> inputs;
   std::string output;
   datatools::TilerOptions options;
-  std::string codec = "zstd", memory = "1G";
+  std::string codec = "zstd", memory;
   build->add_option("inputs", inputs, "Input rasters (adjacent tiles become one mosaic)")->required();
   build->add_option("-o,--output", output, "Store directory to write")->required();
   build->add_option("--tile-size", options.tileSize, "Cells per tile side, a power of two")
       ->check(integerIn(16, 4096, "cells"))
       ->capture_default_str();
   build->add_option("--codec", codec, "Tile compression: zstd, lz4 or none")->capture_default_str();
-  build->add_option("--memory", memory, "Peak memory budget, e.g. 512M, 2G")->capture_default_str();
+  build->add_option("--memory", memory,
+                    "Peak memory budget of the whole process, e.g. 512M, 2G (default: 1G, or less where ulimit -v, "
+                    "the memory cgroup or the available memory allow less)");
   build->add_option("--threads", options.threads, "Encoding threads")
       ->check(integerIn(1, datatools::kMaxThreads, ""))
       ->capture_default_str();
@@ -273,8 +276,18 @@ int main(int argc, char** argv) {
       return failWith("--codec: " + parsedCodec.error());
     }
     options.codec = *parsedCodec;
-    if (!terrain::parseByteSize(memory, options.memoryBytes)) {
+    const terrain::MemoryBudget allowed = terrain::defaultMemoryBudget(kDefaultMemory);
+    if (memory.empty()) {
+      options.memoryBytes = allowed.bytes;
+      if (!allowed.limit.empty() && !quiet) {
+        std::fprintf(stderr, "parterra-tile: --memory defaults to %llu MiB: %s\n",
+                     static_cast<unsigned long long>(allowed.bytes >> 20), allowed.limit.c_str());
+      }
+    } else if (!terrain::parseByteSize(memory, options.memoryBytes)) {
       return failWith("--memory: '" + memory + "' is not a size (expected e.g. 512M or 2G)");
+    } else if (const auto room = terrain::defaultMemoryBudget(options.memoryBytes); room.bytes < options.memoryBytes) {
+      std::fprintf(stderr, "parterra-tile: warning: --memory %s is more than the %llu MiB the limits allow (%s)\n",
+                   memory.c_str(), static_cast<unsigned long long>(room.bytes >> 20), room.limit.c_str());
     }
     const auto start = std::chrono::steady_clock::now();
     auto report = datatools::buildStore(inputs, output, options, progress);
@@ -362,4 +375,22 @@ int main(int argc, char** argv) {
     return 0;
   }
   return 0;
+}
+
+// The boundary: a resource failure anywhere (memory, threads) ends the tool
+// with one line, after the unwinding has removed what it was writing.
+int main(int argc, char** argv) {
+  terrain::fitAllocatorToAddressSpaceLimit();
+  terrain::removePartialsOnSignal("parterra-tile"); // first: before any thread starts
+  try {
+    return run(argc, argv);
+  } catch (const std::bad_alloc&) {
+    return failWith("out of memory (the process limit, ulimit -v or the cgroup, is below what this needs: lower "
+                    "--memory or --threads, or raise the limit); nothing was left half-written");
+  } catch (const std::system_error& e) {
+    return failWith(std::string("the system refused a resource: ") + e.what() +
+                    " (a process or memory limit?); nothing was left half-written");
+  } catch (const std::exception& e) {
+    return failWith(std::string("unexpected failure: ") + e.what());
+  }
 }

@@ -1,6 +1,7 @@
 #include <parallel/RunConfig.h>
 
 #include <terrain/Process.h>
+#include <terrain/TomlText.h>
 
 #include <toml++/toml.h>
 
@@ -813,6 +814,9 @@ Result<RunConfig> parseRunConfig(std::string_view tomlText, const std::string& s
   try {
     if (tomlText.size() > kMaxRunConfigBytes) {
       return fail(tooLarge(sourceName, tomlText.size()));
+    }
+    if (auto ascii = terrain::checkTomlText(tomlText, sourceName); !ascii) {
+      return fail(ascii.error());
     }
     Problems problems(sourceName);
     toml::table doc;

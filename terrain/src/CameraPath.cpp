@@ -2,6 +2,7 @@
 
 #include <terrain/GeoFrame.h>
 #include <terrain/StoreValidator.h>
+#include <terrain/TomlText.h>
 
 #include <toml++/toml.h>
 
@@ -202,6 +203,9 @@ Result<CameraPath> CameraPath::fromFile(const std::string& path, const Manifest&
 
 Result<CameraPath> CameraPath::fromToml(const std::string& text, const std::string& path, const Manifest& store,
                                         const GroundHeight& ground) {
+  if (auto ascii = checkTomlText(text, path); !ascii) {
+    return fail(ascii.error());
+  }
   toml::table doc;
   try {
     doc = toml::parse(text, path);

@@ -13,13 +13,17 @@
 #include <fstream>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <system_error>
 #include <thread>
 #include <utility>
+#include <vector>
 
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 namespace terrain {
@@ -112,6 +116,106 @@ bool parseByteSize(const std::string& text, std::uint64_t& bytes) {
 
 std::uint64_t residentBytes() { return procStatusBytes("VmRSS:"); }
 std::uint64_t peakResidentBytes() { return procStatusBytes("VmHWM:"); }
+
+namespace {
+
+// The first number in `path`, if it holds one ("max" and the like: none).
+std::optional<std::uint64_t> fileNumber(const std::string& path) {
+  std::ifstream in(path);
+  std::string text;
+  if (!(in >> text)) {
+    return std::nullopt;
+  }
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size()) {
+    return std::nullopt;
+  }
+  return v;
+}
+
+// "MemAvailable:  N kB" of /proc/meminfo, in bytes.
+std::optional<std::uint64_t> availableMemory() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string line;
+  while (std::getline(meminfo, line)) {
+    if (line.rfind("MemAvailable:", 0) == 0) {
+      return std::stoull(line.substr(13)) * 1024;
+    }
+  }
+  return std::nullopt;
+}
+
+// The memory cgroup's limit and usage: v2 (memory.max, memory.current) or
+// v1 (memory.limit_in_bytes, memory.usage_in_bytes), at the cgroup root a
+// container sees and at this process's own cgroup path where it is visible.
+std::optional<std::pair<std::uint64_t, std::uint64_t>> cgroupMemory() {
+  std::vector<std::string> dirs = {"/sys/fs/cgroup", "/sys/fs/cgroup/memory"};
+  std::ifstream self("/proc/self/cgroup");
+  std::string line;
+  while (std::getline(self, line)) {
+    const auto colon = line.find(':'), second = line.find(':', colon + 1);
+    if (colon == std::string::npos || second == std::string::npos) {
+      continue;
+    }
+    const std::string controllers = line.substr(colon + 1, second - colon - 1), path = line.substr(second + 1);
+    if (controllers.empty()) {
+      dirs.push_back("/sys/fs/cgroup" + path); // v2
+    } else if (controllers.find("memory") != std::string::npos) {
+      dirs.push_back("/sys/fs/cgroup/memory" + path);
+    }
+  }
+  std::optional<std::pair<std::uint64_t, std::uint64_t>> tightest;
+  for (const auto& d : dirs) {
+    for (const auto& [limitFile, usageFile] : {std::pair<const char*, const char*>{"/memory.max", "/memory.current"},
+                                               {"/memory.limit_in_bytes", "/memory.usage_in_bytes"}}) {
+      const auto limit = fileNumber(d + limitFile), usage = fileNumber(d + usageFile);
+      // v1 writes "no limit" as a number near 2^63.
+      if (limit && usage && *limit < (std::uint64_t{1} << 60) &&
+          (!tightest || *limit - std::min(*limit, *usage) < tightest->first - tightest->second)) {
+        tightest = std::pair{*limit, std::min(*limit, *usage)};
+      }
+    }
+  }
+  return tightest;
+}
+
+std::string mebibytes(std::uint64_t bytes) { return std::to_string(bytes >> 20) + " MiB"; }
+
+} // namespace
+
+void fitAllocatorToAddressSpaceLimit() {
+  rlimit as{};
+  if (::getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY) {
+    ::mallopt(M_ARENA_MAX, 2);
+  }
+}
+
+MemoryBudget defaultMemoryBudget(std::uint64_t cap) {
+  MemoryBudget budget{cap, ""};
+  const std::uint64_t resident = residentBytes();
+  auto consider = [&](std::uint64_t bytes, const std::string& why) {
+    if (bytes < budget.bytes) {
+      budget = {bytes, why};
+    }
+  };
+  rlimit as{};
+  if (::getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY) {
+    // Half of the address space left: allocators and thread stacks reserve
+    // more address space than they touch.
+    const std::uint64_t mapped = procStatusBytes("VmSize:"), limit = as.rlim_cur;
+    consider(resident + (limit - std::min(limit, mapped)) / 2,
+             "ulimit -v allows " + mebibytes(limit) + ", " + mebibytes(mapped) + " of it mapped already");
+  }
+  if (const auto cgroup = cgroupMemory()) {
+    consider(resident + (cgroup->first - cgroup->second) / 5 * 4,
+             "the memory cgroup allows " + mebibytes(cgroup->first) + ", " + mebibytes(cgroup->second) + " in use");
+  }
+  if (const auto available = availableMemory()) {
+    consider(resident + *available / 5 * 4, "the system has " + mebibytes(*available) + " available");
+  }
+  return budget;
+}
 
 } // namespace terrain
 
@@ -221,26 +325,34 @@ std::vector<std::string> removeStalePartials(const std::string& path) {
   return removed;
 }
 
+PartialFile::PartialFile(std::string path) : path_(std::move(path)) { registerPartial(path_); }
+
+PartialFile::~PartialFile() {
+  forgetPartial(path_);
+  if (!keep_) {
+    std::error_code ec;
+    std::filesystem::remove(path_, ec);
+  }
+}
+
 Result<void> writeFileAtomically(const std::string& path, std::string_view bytes) {
-  const std::string temp = path + ".partial-" + std::to_string(::getpid());
-  std::FILE* file = std::fopen(temp.c_str(), "wb");
+  PartialFile temp(path + ".partial-" + std::to_string(::getpid()));
+  std::FILE* file = std::fopen(temp.path().c_str(), "wb");
   if (file == nullptr) {
     return fail(path + ": cannot create (" + std::strerror(errno) + ")");
   }
   const bool written = std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
   const int writeErrno = errno;
   const bool closed = std::fclose(file) == 0;
-  std::error_code ec;
   if (!written || !closed) {
-    std::filesystem::remove(temp, ec);
     return fail(path + ": write failed (" + std::strerror(!written ? writeErrno : errno) + ")");
   }
-  std::filesystem::rename(temp, path, ec);
+  std::error_code ec;
+  std::filesystem::rename(temp.path(), path, ec);
   if (ec) {
-    const std::string why = ec.message();
-    std::filesystem::remove(temp, ec);
-    return fail(path + ": cannot rename into place (" + why + ")");
+    return fail(path + ": cannot rename into place (" + ec.message() + ")");
   }
+  temp.keep();
   return {};
 }
 

@@ -642,3 +642,37 @@ TEST(BadInput, ReliefSynthAndExportGuardWhatTheyWouldReplace) {
   const auto verified = runTile("verify " + quote(store));
   EXPECT_EQ(verified.exitCode, 0) << verified.output;
 }
+
+// Under ulimit -v the default --memory follows the limit (it was a fixed 1G,
+// and eight threads' malloc arenas alone exhausted the address space: an
+// uncaught std::bad_alloc, a core dump and a partial store left behind).
+TEST(BadInput, UnderAnAddressSpaceLimitTheDefaultBudgetFollowsItAndNothingCrashes) {
+  PARTERRA_SKIP_MEMORY_BUDGET_UNDER_ASAN(); // ASan's shadow cannot even map under ulimit -v
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  auto limited = [&](int kib, const std::string& args) {
+    return runCommand("sh -c \"ulimit -v " + std::to_string(kib) + "; exec " + std::string(PARTERRA_TILE_EXE) + " " +
+                      args + "\"");
+  };
+  const auto fits = limited(400000, buildCommand({hgt}, dir / "store") + " --threads 8");
+  ASSERT_EQ(fits.exitCode, 0) << fits.output;
+  EXPECT_NE(fits.output.find("--memory defaults to"), std::string::npos) << fits.output;
+  EXPECT_NE(fits.output.find("ulimit -v allows 390 MiB"), std::string::npos) << fits.output;
+  EXPECT_EQ(runTile("verify " + quote(dir / "store")).exitCode, 0);
+  // Tighter: refused with the budget's reason, or out of memory, never a crash; nothing left behind.
+  for (const int kib : {260000, 230000}) {
+    const auto tight = limited(kib, buildCommand({hgt}, dir / "tight") + " --threads 8");
+    if (tight.exitCode != 0) {
+      EXPECT_EQ(tight.exitCode, 1) << tight.output;
+      EXPECT_TRUE(tight.output.find("memory budget of") != std::string::npos ||
+                  tight.output.find("out of memory") != std::string::npos)
+          << tight.output;
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(dir / "tight", ec);
+    expectOnly(dir, {"store"});
+  }
+  // A budget above the limit is said to be so.
+  const auto over = limited(400000, buildCommand({hgt}, dir / "over") + " --memory 4G");
+  EXPECT_NE(over.output.find("--memory 4G is more than"), std::string::npos) << over.output;
+}

@@ -221,6 +221,10 @@ TEST_F(CameraReplayTest, BadAbsoluteKeyframesAreRefusedNamingTheKey) {
       {"eye = { lon = -123.5, lat = 410009.99, alt = 900 }", "is not a place on the globe"},
       {"eye = { lon = 1e6, lat = 49.5, agl = 1 }", "is not a place on the globe"},
   };
+  // Found by parterra-store-fuzz under UBSan: toml++ 3.3.0 misbehaves on U+00E9 where whitespace may be.
+  auto accent = load("bad.toml", "[[keyframe]]\neye = { u = 0.5 }\ttarget = { u = 0.5 } \xc3\xa9\n");
+  ASSERT_FALSE(accent.ok());
+  EXPECT_NE(accent.error().find("bad.toml:2:40: byte 0xC3 is not ASCII"), std::string::npos) << accent.error();
   for (const auto& [line, expected] : bad) {
     auto path = load("bad.toml", "[[keyframe]]\n" + line + "\ntarget = { u = 0.5, v = 0.5 }\n");
     ASSERT_FALSE(path.ok()) << line;

@@ -36,6 +36,21 @@ std::string pathKind(const std::string& path);
 void removePartialsOnSignal(const char* tool);
 void registerPartial(const std::string& path);
 void forgetPartial(const std::string& path);
+// A temporary output file while it is written: registered for removal on a
+// signal, and removed when the writer leaves its scope (an error, an
+// exception unwinding) unless it was renamed into place and kept().
+class PartialFile {
+public:
+  explicit PartialFile(std::string path);
+  ~PartialFile();
+  PartialFile(const PartialFile&) = delete;
+  PartialFile& operator=(const PartialFile&) = delete;
+  const std::string& path() const { return path_; }
+  void keep() { keep_ = true; } // renamed: nothing to remove
+private:
+  std::string path_;
+  bool keep_ = false;
+};
 // Removes the ".partial-PID" siblings of `path` whose process is gone
 // (a crash or a kill -9 left them); returns the paths removed.
 std::vector<std::string> removeStalePartials(const std::string& path);
@@ -50,5 +65,20 @@ Result<void> writeFileAtomically(const std::string& path, std::string_view bytes
 // Resident memory now (VmRSS) and at its peak so far (VmHWM), bytes.
 std::uint64_t residentBytes();
 std::uint64_t peakResidentBytes();
+// A whole-process memory budget of at most `cap` that the real limits
+// allow: what the process holds now plus a share of the tightest headroom,
+// half of the address space left under ulimit -v (allocators and stacks
+// reserve more than they touch), 4/5 of the memory cgroup's limit less its
+// usage, 4/5 of the system's available memory. `limit` says which limit set
+// it when it is below `cap` (empty otherwise).
+struct MemoryBudget {
+  std::uint64_t bytes = 0;
+  std::string limit;
+};
+MemoryBudget defaultMemoryBudget(std::uint64_t cap);
+// Under an address-space limit (ulimit -v), keeps malloc to two arenas: each
+// thread's own arena reserves 64 MiB of address space, which would exhaust
+// such a limit long before the memory is used. Call first in main.
+void fitAllocatorToAddressSpaceLimit();
 
 } // namespace terrain
