@@ -6,7 +6,8 @@
 // them (byte edits, splices, and for the text formats the format's tokens and
 // numbers at the edges) and runs the reader. Run it under ASan and UBSan for
 // bad reads; it checks the invariants of every accepted input itself and that
-// every unmutated input is accepted.
+// every unmutated input is accepted. An input that aborts inside a library
+// (an assertion) is written to store-fuzz-crash.bin.
 //
 //   parterra-store-fuzz [--target NAME|all] [--executions N] [--seed S] [--corpus DIR] [--replay DIR]...
 
@@ -17,6 +18,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -24,9 +26,32 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 using parterra::bench::StoreTarget;
 
 namespace {
+
+// The input being run, for the abort handler: an assertion inside a
+// library aborts before the harness can say what it ran.
+const std::vector<std::byte>* running = nullptr;
+
+extern "C" void writeRunningInput(int sig) {
+  if (running != nullptr) {
+    const int fd = ::open("store-fuzz-crash.bin", O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      const ssize_t ignored = ::write(fd, running->data(), running->size());
+      (void)ignored;
+      ::close(fd);
+    }
+    static constexpr char note[] = "parterra-store-fuzz: the input that aborted is in store-fuzz-crash.bin\n";
+    const ssize_t ignored = ::write(2, note, sizeof note - 1);
+    (void)ignored;
+  }
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
 
 void mutate(std::vector<std::byte>& body, StoreTarget target, const std::vector<std::vector<std::byte>>& pool,
             std::mt19937_64& rng) {
@@ -75,7 +100,9 @@ bool fuzzTarget(StoreTarget target, long long executions, std::uint64_t seed, co
       mutate(body, target, pool, rng);
     }
     const auto input = parterra::bench::storeFuzzInput(target, body);
+    running = &input;
     const bool ok = parterra::bench::runStoreFuzzCase(input);
+    running = nullptr;
     accepted += ok ? 1 : 0;
     if (pristine && !ok) {
       std::cerr << name << ": a valid input is refused\n";
@@ -134,6 +161,7 @@ int main(int argc, char** argv) {
   if (!options.corpus.empty()) {
     std::filesystem::create_directories(options.corpus);
   }
+  std::signal(SIGABRT, writeRunningInput);
   const auto start = std::chrono::steady_clock::now();
   bool ok = true;
   for (const StoreTarget t : targets) {

@@ -3,8 +3,6 @@
 #include <terrain/Process.h>
 #include <terrain/TomlText.h>
 
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <array>
 #include <cerrno>

@@ -4,8 +4,6 @@
 #include <terrain/StoreValidator.h>
 #include <terrain/TomlText.h>
 
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <array>
 #include <charconv>

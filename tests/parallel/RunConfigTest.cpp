@@ -389,6 +389,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"IntegerOverflow", "ranks = 99999999999999999999\n", {"bad.toml:1:", "malformed TOML"}},
         BadValue{"InvalidUtf8", "path = \"\xff\xfe\"\n", {"bad.toml:1:9: byte 0xFF is not ASCII"}},
         // Found by fuzzing: toml++ 3.3.0 reaches __builtin_unreachable on U+00E9 where whitespace may be.
+        // Found by fuzzing: toml++ 3.3.0 asserted on it in Debug builds.
+        BadValue{"EmptyTableHeader", "ranks = 2\n[\n", {"bad.toml:2:2:", "malformed TOML"}},
         BadValue{"NonAsciiWhereWhitespaceMayBe", "ranks = 2 \xc3\xa9\n", {"bad.toml:1:11: byte 0xC3 is not ASCII"}},
         BadValue{"NulByte", std::string("ranks = 1\n\0\n", 12), {"bad.toml"}}),
     [](const ::testing::TestParamInfo<BadValue>& param) { return std::string(param.param.name); });
