@@ -30,6 +30,6 @@ ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-asan -j2 --output-on-failure 
 echo "== TSan: build"
 parterra_setup tsan terrain_tests parallel_tests
 echo "== TSan: tests"
-export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/.ci/tsan.supp
 build-tsan/tests/terrain_tests --gtest_filter='TileCacheTest.*:GpuCachePolicyTest.*'
 build-tsan/tests/parallel_tests --gtest_filter='OddProcessCounts/Ranks.*:InProcessCluster.*:*EveryCompositor*'

@@ -25,9 +25,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <new>
 #include <optional>
+#include <sstream>
 
 namespace {
 
@@ -378,11 +378,9 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   std::fprintf(stderr, "parterra-render: %s, %s path, %d frames at %dx%d, %.2f px, on %s\n", storePath.c_str(),
                pathName.c_str(), frames, width, height, threshold, (*context)->renderer().c_str());
   if (!thresholds.empty()) {
+    // Both files are written whole, checked and renamed into place at the end.
     const std::string statsPath = outDir + "/stats.jsonl";
-    std::ofstream statsFile(statsPath);
-    if (!statsFile) {
-      return failWith(statsPath + ": cannot create");
-    }
+    std::ostringstream statsFile;
     // Everything resident: the comparison measures drawing, not loading.
     options.gpuBudgetBytes = std::max<std::uint64_t>(options.gpuBudgetBytes, 8ull << 30);
     struct Row {
@@ -420,7 +418,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       std::fprintf(stderr, "  frame %d/%d compared\n", f + 1, frames);
     }
     const std::string csvPath = outDir + "/speed-vs-error.csv";
-    std::ofstream csv(csvPath);
+    std::ostringstream csv;
     csv << "threshold_px,median_frame_ms,median_triangles,mean_rmse,psnr_db\n";
     std::printf("| threshold (px) | median frame (ms) | median triangles | RMSE (8-bit) | PSNR (dB) |\n");
     std::printf("|---|---|---|---|---|\n");
@@ -444,6 +442,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                   r.threshold == 0 ? "full resolution (reference)" : std::to_string(r.threshold).substr(0, 4).c_str(),
                   median(r.ms), median(r.triangles), mean(r.rmse),
                   r.threshold == 0 ? "-" : std::to_string(psnr).substr(0, 5).c_str());
+    }
+    for (const auto& [file, text] : {std::pair{statsPath, statsFile.str()}, std::pair{csvPath, csv.str()}}) {
+      if (auto written = terrain::writeFileAtomically(file, text); !written) {
+        return failWith(written.error());
+      }
     }
     std::printf("(%s path, %d frames at %dx%d; frame = select + draw + read-back with every tile resident; "
                 "table in %s)\n",
