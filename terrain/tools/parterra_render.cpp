@@ -509,6 +509,10 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
 }
 
 int main(int argc, char** argv) {
+  // First, before MPI or a loader starts a thread: SIGINT, SIGTERM and SIGHUP
+  // (mpirun forwards them to every rank) remove the frame or statistics file
+  // being written.
+  terrain::removePartialsOnSignal("parterra-render");
   // Under mpirun (Open MPI sets OMPI_COMM_WORLD_SIZE) the ranks split each
   // frame; without it the renderer runs alone, as it always has.
   std::optional<parallel::MpiSession> mpi;

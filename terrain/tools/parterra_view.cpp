@@ -140,6 +140,7 @@ private:
 } // namespace
 
 int main(int argc, char** argv) {
+  terrain::removePartialsOnSignal("parterra-view"); // a screenshot being written is removed on Ctrl-C
   CLI::App app{"parterra-view: fly over a tile store in a window. Keys: W/S A/D Q/E move, arrows or mouse drag look, "
                "Shift faster, 1 wireframe, 2 LOD colours, 3 tile bounds, 4 rank colours, M full grids (not adaptive "
                "meshes), F freeze selection, R ROI, C codec, P screenshot, Esc quit."};

@@ -295,6 +295,35 @@ TEST_F(ParallelRenderTest, RenderingIntoAFolderAgainKeepsOneRunsFrames) {
   EXPECT_TRUE(std::filesystem::exists(out / "frame-0001.png"));
 }
 
+// SIGTERM ends a run without leaving the statistics or a frame half-written:
+// the partial files are removed and said so. (Under mpirun each rank does
+// the same when the signal reaches it, but mpirun may SIGKILL the others as
+// soon as one rank has exited, so there it is not something a test can hold.)
+TEST_F(ParallelRenderTest, SigtermRemovesThePartialOutputsOfARun) {
+  const Store& s = store("puget");
+  const auto out = scratch() / "puget" / "term";
+  std::filesystem::create_directories(out);
+  const std::string render = kRender + " " + quote(s.path) +
+                             " --path turn --frames 100000 --size 160x128 --gl osmesa -o " + quote(out.string());
+  // The statistics are written under a partial name from the first frame on.
+  const auto script = out.parent_path() / "term.sh";
+  std::ofstream(script) << render << " &\npid=$!\ni=0\nwhile ! ls " << quote(out.string())
+                        << "/stats.jsonl.partial-* >/dev/null 2>&1 && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); "
+                           "done\nls "
+                        << quote(out.string()) << "/stats.jsonl.partial-* >/dev/null 2>&1 && echo started\n"
+                        << "sleep 0.5\nkill -TERM $pid\nwait $pid\necho rc=$?\n";
+  const auto r = runCommand("sh " + quote(script.string()));
+  ASSERT_NE(r.output.find("started"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rc=143"), std::string::npos) << r.output;
+  EXPECT_NE(
+      r.output.find("parterra-render: interrupted (Terminated): removed " + out.string() + "/stats.jsonl.partial-"),
+      std::string::npos)
+      << r.output;
+  for (const auto& entry : std::filesystem::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().filename().string().find(".partial"), std::string::npos) << entry.path();
+  }
+}
+
 // Every balancer moves the splits, never the image: sort-first equals the
 // single rank bit for bit, sort-last up to depth ties, and the bounds each
 // frame records partition the axis with no empty share.

@@ -1,5 +1,6 @@
 #include <parallel/render/ParallelFlight.h>
 
+#include <terrain/Process.h>
 #include <terrain/gl/Flight.h>
 #include <terrain/gl/ImageFile.h>
 
@@ -42,7 +43,9 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     return terrain::fail(outDir + ": cannot create (" + ec.message() + ")");
   }
   const std::string statsPath = outDir + "/stats.jsonl";
-  const std::string statsTemp = statsPath + ".partial-" + std::to_string(::getpid());
+  // Removed on an error, an exception or a signal; kept once renamed.
+  terrain::PartialFile statsPartial(statsPath + ".partial-" + std::to_string(::getpid()));
+  const std::string& statsTemp = statsPartial.path();
   std::ofstream stats(statsTemp);
   if (!stats) {
     renderer.stop();
@@ -139,6 +142,7 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
   if (ec) {
     return terrain::fail(statsPath + ": cannot rename into place (" + ec.message() + ")");
   }
+  statsPartial.keep();
   summary.medianWallMs = median(wall);
   summary.medianVirtualMs = median(virt);
   char row[1024];

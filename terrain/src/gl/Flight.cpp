@@ -1,3 +1,4 @@
+#include <terrain/Process.h>
 #include <terrain/gl/Flight.h>
 #include <terrain/gl/ImageFile.h>
 
@@ -23,15 +24,15 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
   }
   FlightResult result;
   result.statsPath = flight.outDir + "/stats.jsonl";
-  const std::string temp = result.statsPath + ".partial-" + std::to_string(::getpid());
+  // Removed on an error, an exception or a signal; kept once renamed.
+  PartialFile partial(result.statsPath + ".partial-" + std::to_string(::getpid()));
+  const std::string& temp = partial.path();
   std::ofstream stats(temp);
   if (!stats) {
     return fail(result.statsPath + ": cannot create");
   }
   auto abandon = [&](const std::string& message) {
-    stats.close();
-    std::error_code ec;
-    std::filesystem::remove(temp, ec);
+    stats.close(); // `partial` removes it
     return fail(message);
   };
   Image image;
@@ -91,6 +92,7 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
   if (ec) {
     return abandon(result.statsPath + ": cannot rename into place (" + ec.message() + ")");
   }
+  partial.keep();
   return result;
 }
 
