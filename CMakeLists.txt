@@ -3,6 +3,17 @@ project(parterra VERSION 0.1.0 LANGUAGES CXX)
 
 option(PARTERRA_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(PARTERRA_BUILD_TESTS "Build the GoogleTest suites" ON)
+# libFuzzer entry points (clang): cmake -DCMAKE_CXX_COMPILER=clang++-14 -DPARTERRA_LIBFUZZER=ON.
+# Every target is built with libFuzzer's coverage counters and ASan + UBSan,
+# so the fuzzers see the code under test, not only their entry points.
+option(PARTERRA_LIBFUZZER "Build the libFuzzer entry points of the codec decoders and the store readers (clang)" OFF)
+if(PARTERRA_LIBFUZZER)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PARTERRA_LIBFUZZER needs clang (CMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

@@ -26,12 +26,8 @@ add_executable(parterra-codec-bench codec_bench.cpp)
 parterra_target(parterra-codec-bench)
 target_link_libraries(parterra-codec-bench PRIVATE parallel terrain_gl benchmark::benchmark)
 
-# libFuzzer (clang only): cmake -DCMAKE_CXX_COMPILER=clang++-14 -DPARTERRA_LIBFUZZER=ON
-option(PARTERRA_LIBFUZZER "Build the libFuzzer entry points of the codec decoders and the store readers (clang)" OFF)
+# libFuzzer entry points (PARTERRA_LIBFUZZER, top-level CMakeLists.txt).
 if(PARTERRA_LIBFUZZER)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "PARTERRA_LIBFUZZER needs clang (CMAKE_CXX_COMPILER=clang++-14)")
-  endif()
   add_executable(parterra-codec-libfuzzer codec_libfuzzer.cpp)
   parterra_target(parterra-codec-libfuzzer)
   target_compile_options(parterra-codec-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
