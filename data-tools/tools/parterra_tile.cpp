@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <unistd.h>
 
@@ -276,18 +278,19 @@ int run(int argc, char** argv) {
       return failWith("--codec: " + parsedCodec.error());
     }
     options.codec = *parsedCodec;
-    const terrain::MemoryBudget allowed = terrain::defaultMemoryBudget(kDefaultMemory);
+    // What the limits allow, read once: the default below 1G, or the warning over it.
+    const terrain::MemoryBudget allowed = terrain::defaultMemoryBudget(std::numeric_limits<std::uint64_t>::max());
     if (memory.empty()) {
-      options.memoryBytes = allowed.bytes;
-      if (!allowed.limit.empty() && !quiet) {
+      options.memoryBytes = std::min(kDefaultMemory, allowed.bytes);
+      if (allowed.bytes < kDefaultMemory && !quiet) {
         std::fprintf(stderr, "parterra-tile: --memory defaults to %llu MiB: %s\n",
                      static_cast<unsigned long long>(allowed.bytes >> 20), allowed.limit.c_str());
       }
     } else if (!terrain::parseByteSize(memory, options.memoryBytes)) {
       return failWith("--memory: '" + memory + "' is not a size (expected e.g. 512M or 2G)");
-    } else if (const auto room = terrain::defaultMemoryBudget(options.memoryBytes); room.bytes < options.memoryBytes) {
+    } else if (allowed.bytes < options.memoryBytes) {
       std::fprintf(stderr, "parterra-tile: warning: --memory %s is more than the %llu MiB the limits allow (%s)\n",
-                   memory.c_str(), static_cast<unsigned long long>(room.bytes >> 20), room.limit.c_str());
+                   memory.c_str(), static_cast<unsigned long long>(allowed.bytes >> 20), allowed.limit.c_str());
     }
     const auto start = std::chrono::steady_clock::now();
     auto report = datatools::buildStore(inputs, output, options, progress);
