@@ -2,6 +2,7 @@ add_library(terrain
   src/Camera.cpp
   src/CameraPath.cpp
   src/LodSelector.cpp
+  src/MeshCounts.cpp
   src/Rtin.cpp
   src/Process.cpp
   src/FrameStats.cpp

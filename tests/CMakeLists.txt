@@ -24,6 +24,7 @@ parterra_test(terrain_tests
   terrain/LodSelectorTest.cpp
   terrain/ProcessTest.cpp
   terrain/RtinTest.cpp
+  terrain/MeshCountsTest.cpp
   terrain/StoreFormatTest.cpp
   terrain/StoreValidationTest.cpp
   terrain/TileCacheTest.cpp

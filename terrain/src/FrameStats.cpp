@@ -55,6 +55,7 @@ std::string FrameStats::json() const {
   j["bytes_sent"] = bytesSent;
   j["bytes_received"] = bytesReceived;
   j["triangles"] = triangles;
+  j["set_triangles"] = setTriangles;
   j["tiles"] = tiles;
   j["substitutions"] = substitutions;
   j["missing"] = missing;

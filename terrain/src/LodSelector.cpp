@@ -1,5 +1,6 @@
 #include <terrain/GeoFrame.h>
 #include <terrain/LodSelector.h>
+#include <terrain/MeshCounts.h>
 #include <terrain/TileStore.h>
 
 #include <algorithm>
@@ -141,7 +142,7 @@ double LodSelector::tolerance(const Camera& camera, const Frustum& frustum, cons
 }
 
 RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& options,
-                                 const std::function<bool(const TileKey&)>& resident) const {
+                                 const std::function<bool(const TileKey&)>& resident, const MeshCounts* meshes) const {
   const TileGrid& g = table_.grid();
   const Frustum frustum(camera);
   auto isResident = [&](const TileKey& k) { return !resident || resident(k); };
@@ -237,6 +238,9 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     t.screenError = c.error;
     t.distance = info.bounds.distance(camera.position);
     t.tolerance = c.error <= options.pixelThreshold ? tolerance(camera, frustum, c.key, options.pixelThreshold) : 0.0;
+    if (meshes != nullptr) {
+      t.triangles = meshes->triangles(c.key, info.triangles, t.tolerance);
+    }
     set.triangles += t.triangles;
     set.bytes += info.bytes;
     set.maxScreenError = std::max(set.maxScreenError, c.error);

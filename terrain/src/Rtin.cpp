@@ -165,4 +165,55 @@ Mesh extract(const std::vector<float>& errors, int size, double tolerance) {
   return mesh;
 }
 
+double bandTolerance(int band) { return band <= 0 ? 0.0 : std::ldexp(1.0, band - 8); }
+
+int bandFor(double tolerance) {
+  if (!(tolerance >= bandTolerance(1))) {
+    return 0;
+  }
+  int b = std::clamp(1 + static_cast<int>(std::floor(std::log2(tolerance / bandTolerance(1)))), 1, kBands - 1);
+  // log2 may round across a power of two: the band's tolerance decides.
+  while (b > 1 && bandTolerance(b) > tolerance) {
+    --b;
+  }
+  while (b + 1 < kBands && bandTolerance(b + 1) <= tolerance) {
+    ++b;
+  }
+  return b;
+}
+
+BandTriangles trianglesPerBand(const std::vector<float>& errors, int size) {
+  const int n = size - 1;
+  // Vertices (interior, border) first active in each band's complement:
+  // a vertex with error e is in the mesh of every band whose tolerance is below e.
+  std::array<std::int64_t, kBands + 1> interior{}, border{};
+  for (int y = 0; y <= n; ++y) {
+    for (int x = 0; x <= n; ++x) {
+      const bool corner = (x == 0 || x == n) && (y == 0 || y == n);
+      const bool onBorder = x == 0 || x == n || y == 0 || y == n;
+      const double e = errors[at(x, y, size)];
+      // Bands 0 .. last have tolerance < e: count it in `last`, summed downwards below.
+      int last = kBands - 1;
+      if (!corner) {
+        if (!(e > 0.0)) {
+          continue;
+        }
+        last = bandFor(e); // the largest band with tolerance <= e
+        if (bandTolerance(last) >= e) {
+          --last; // e is exactly that band's tolerance: that band merges it
+        }
+      }
+      (onBorder ? border : interior)[std::size_t(last)] += 1;
+    }
+  }
+  BandTriangles triangles{};
+  std::int64_t v = 0, b = 0;
+  for (int band = kBands - 1; band >= 0; --band) {
+    b += border[std::size_t(band)];
+    v += interior[std::size_t(band)] + border[std::size_t(band)];
+    triangles[std::size_t(band)] = static_cast<std::uint32_t>(2 * v + 3 * b - 2);
+  }
+  return triangles;
+}
+
 } // namespace terrain::rtin

@@ -403,6 +403,52 @@ TEST_F(ParallelBalancingTest, RankColoursTintEachRanksShare) {
   EXPECT_TRUE(std::filesystem::exists(out + "/frame-0000.png"));
 }
 
+// Rank 0 costs the rendering set by what the ranks' adaptive meshes draw:
+// every rank reports the mesh counts of the tiles it loaded, so from the
+// second frame of a still camera rank 0's price of the set is exactly the
+// triangles the ranks drew together, and lod-aware splits them evenly.
+TEST_F(ParallelBalancingTest, RankZeroCostsTheSetByWhatEveryRanksMeshesDraw) {
+  const Store& s = store("n49");
+  const std::filesystem::path dir = scratch() / "n49" / "mesh-counts";
+  std::filesystem::create_directories(dir);
+  const std::string still = (dir / "still.toml").string();
+  {
+    std::ofstream f(still);
+    for (int k = 0; k < 4; ++k) {
+      f << "[[keyframe]]\neye = { u = 0.1, v = 0.1, h = 0.6, m = 300 }\ntarget = { u = 0.5, v = 0.5, h = 0.2 }\n";
+    }
+  }
+  auto run = [&](int ranks, const std::string& args, const std::string& name) {
+    const std::string out = (dir / name).string();
+    const auto c =
+        runCommand((ranks > 1 ? mpirun(ranks) : std::string()) + kRender + " " + quote(s.path) + " --path " +
+                   quote(still) + " --frames 4 --size 320x256 --complete --every 0 " + args + " -o " + quote(out));
+    EXPECT_EQ(c.exitCode, 0) << c.output;
+    std::vector<nlohmann::json> lines;
+    std::ifstream in(out + "/stats.jsonl");
+    for (std::string line; std::getline(in, line);) {
+      lines.push_back(nlohmann::json::parse(line));
+    }
+    return lines;
+  };
+  const auto single = run(1, "", "single");
+  ASSERT_EQ(single.size(), 4u);
+  const auto lines = run(3, "--mode sort-last --balancer lod-aware", "sort-last");
+  ASSERT_EQ(lines.size(), 12u);
+  for (int f = 1; f < 4; ++f) {
+    std::int64_t drawn = 0, most = 0;
+    for (int k = 0; k < 3; ++k) {
+      const auto t = lines[std::size_t(3) * std::size_t(f) + std::size_t(k)]["triangles"].get<std::int64_t>();
+      drawn += t;
+      most = std::max(most, t);
+    }
+    const auto& rank0 = lines[std::size_t(3) * std::size_t(f)];
+    EXPECT_EQ(rank0["set_triangles"].get<std::int64_t>(), drawn) << "frame " << f;
+    EXPECT_EQ(drawn, single[std::size_t(f)]["triangles"].get<std::int64_t>()) << "frame " << f;
+    EXPECT_LT(double(most), 1.15 * double(drawn) / 3) << "frame " << f << ": lod-aware splits the triangles evenly";
+  }
+}
+
 class ParallelCompositorTest : public ParallelRenderTest {};
 
 TEST_P(ParallelCompositorTest, EveryCompositorGivesTheSameImage) {

@@ -431,6 +431,35 @@ TEST_F(RenderTest, OutOfCoreBudgetsHoldAndEveryFetchedTileArrives) {
   EXPECT_GT(cache.stats().loads, 3) << "evictions " << cache.stats().evictions;
 }
 
+// Selection costs each tile by what it draws: with the renderer's mesh
+// counts, the set's triangles are the triangles the frame drew, exactly.
+TEST_F(RenderTest, TheRenderingSetCostsEachTileByWhatItsMeshDraws) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  const Camera view = camera({0, -40000, 9000}, {0, 20000, 500});
+  for (const double threshold : {0.5, 1.0, 4.0}) {
+    gl::RenderOptions o;
+    o.selection.pixelThreshold = threshold;
+    const FrameStats drawn = s.renderer->renderComplete(view, o);
+    const RenderingSet set = s.renderer->selector().select(view, o.selection, {}, &s.renderer->meshCounts());
+    const RenderingSet grids = s.renderer->selector().select(view, o.selection);
+    ASSERT_EQ(set.tiles.size(), grids.tiles.size()) << "the counts change the costs, not the tiles";
+    EXPECT_EQ(set.triangles, drawn.triangles) << threshold << " px";
+    EXPECT_LT(2 * set.triangles, grids.triangles) << threshold << " px";
+    std::int64_t sum = 0;
+    for (const RenderTile& t : set.tiles) {
+      ASSERT_NE(s.renderer->meshCounts().find(t.key), nullptr) << t.key.str() << " was drawn but not counted";
+      sum += t.triangles;
+    }
+    EXPECT_EQ(sum, set.triangles);
+  }
+  // Full grids: the index's counts, as before.
+  gl::RenderOptions full;
+  full.adaptiveMeshes = false;
+  const FrameStats drawn = s.renderer->renderComplete(view, full);
+  EXPECT_EQ(s.renderer->selector().select(view, full.selection).triangles, drawn.triangles);
+}
+
 TEST_F(RenderTest, AdaptiveMeshesDrawFewerTrianglesAndLookLikeTheFullGrids) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
   Scene s = makeScene(n49());

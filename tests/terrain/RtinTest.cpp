@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <random>
 #include <unistd.h>
@@ -134,6 +135,58 @@ TEST(Rtin, EveryMeshIsConformingAndWithinItsTolerance) {
   }
 }
 
+// What the renderer draws for a band: the mesh, and 4 skirt triangles per border edge.
+std::uint32_t drawn(const rtin::Mesh& mesh) {
+  return std::uint32_t(mesh.triangles.size() / 3 + 2 * mesh.border.size());
+}
+
+TEST(Rtin, BandsAreTheLargestToleranceAtMostTheGivenOne) {
+  EXPECT_EQ(rtin::bandFor(0.0), 0);
+  EXPECT_EQ(rtin::bandFor(std::nan("")), 0);
+  EXPECT_EQ(rtin::bandFor(-1.0), 0);
+  EXPECT_EQ(rtin::bandFor(1e300), rtin::kBands - 1);
+  for (int b = 1; b < rtin::kBands; ++b) {
+    const double t = rtin::bandTolerance(b);
+    EXPECT_EQ(t, std::ldexp(1.0, b - 8));
+    EXPECT_EQ(rtin::bandFor(t), b);
+    EXPECT_EQ(rtin::bandFor(std::nextafter(t, 0.0)), b - 1);
+    EXPECT_EQ(rtin::bandFor(std::nextafter(t, 1e300)), b);
+  }
+}
+
+TEST(Rtin, BandCountsAreWhatEachBandsMeshDraws) {
+  for (const int size : {3, 5, 17, 65}) {
+    for (const double roughness : {0.0, 2.0, 30.0}) {
+      const auto h = randomTile(size, unsigned(size * 11 + int(roughness)), roughness);
+      const auto errors = rtin::splitErrors(h.data(), size, 1.0);
+      const rtin::BandTriangles counts = rtin::trianglesPerBand(errors, size);
+      for (int b = 0; b < rtin::kBands; ++b) {
+        EXPECT_EQ(counts[std::size_t(b)], drawn(rtin::extract(errors, size, rtin::bandTolerance(b))))
+            << size << " samples, roughness " << roughness << ", band " << b;
+      }
+      // No four samples of these are coplanar: band 0 is the full grid.
+      EXPECT_EQ(counts[0], 2u * (size - 1) * (size - 1) + 16u * (size - 1)) << size << " samples";
+    }
+  }
+  // Errors exactly on the bands' tolerances: rounding every error up to
+  // the next band's tolerance keeps each split's error at least its
+  // children's (a monotone map), and a vertex whose error equals a
+  // band's tolerance is not in that band's mesh.
+  const int size = 33;
+  auto errors = rtin::splitErrors(randomTile(size, 5, 30.0).data(), size, 0.01);
+  for (float& e : errors) {
+    if (e > 0) {
+      const int b = rtin::bandFor(double(e));
+      e = float(rtin::bandTolerance(rtin::bandTolerance(b) == double(e) ? b : std::min(b + 1, rtin::kBands - 1)));
+    }
+  }
+  const rtin::BandTriangles counts = rtin::trianglesPerBand(errors, size);
+  for (int b = 0; b < rtin::kBands; ++b) {
+    EXPECT_EQ(counts[std::size_t(b)], drawn(rtin::extract(errors, size, rtin::bandTolerance(b)))) << "band " << b;
+  }
+  EXPECT_GT(counts[0], counts[rtin::kBands - 1]);
+}
+
 TEST(Rtin, PlanesCostTwoTrianglesAndTheScaleIsMetres) {
   const int size = 65;
   std::vector<float> h(std::size_t(size) * size);
@@ -173,6 +226,11 @@ TEST(Rtin, RealTilesStayWithinTheirToleranceAndSimplify) {
       metres[i] = float(store->toMetres(tile->raw[i]));
     }
     const auto errors = rtin::splitErrors(tile->raw.data(), tile->size, store->manifest().heightScale);
+    const rtin::BandTriangles counts = rtin::trianglesPerBand(errors, tile->size);
+    for (int b = 0; b < rtin::kBands; b += 3) {
+      EXPECT_EQ(counts[std::size_t(b)], drawn(rtin::extract(errors, tile->size, rtin::bandTolerance(b))))
+          << e.key.str() << ", band " << b;
+    }
     for (const double tolerance : {0.0, 1.0, 5.0}) {
       const auto mesh = rtin::extract(errors, tile->size, tolerance);
       EXPECT_LE(checkMesh(metres, tile->size, mesh, e.key.str()), tolerance + 1e-2) << e.key.str();

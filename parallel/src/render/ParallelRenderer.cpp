@@ -383,7 +383,7 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   if (h.mode == Mode::SortFirst || h.mode == Mode::SortLast) {
     // The set every rank will select, and the balancer's split of it.
     const double selectStart = processCpuMs();
-    set_ = renderer_.selector().select(camera, options_.selection);
+    set_ = selectSet(camera);
     preselected_ = frame;
     const double balanceStart = processCpuMs();
     headerSelectMs_ = balanceStart - selectStart;
@@ -406,6 +406,11 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   }
   last_ = h;
   return h;
+}
+
+terrain::RenderingSet ParallelRenderer::selectSet(const terrain::Camera& camera) const {
+  return renderer_.selector().select(camera, options_.selection, {},
+                                     options_.adaptiveMeshes ? &renderer_.meshCounts() : nullptr);
 }
 
 loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
@@ -567,7 +572,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       // Reference renders: the share settled first, then every rank starts
       // the timed frame together.
       const double t = wallMs();
-      set_ = renderer_.selector().select(camera, options_.selection);
+      set_ = selectSet(camera);
       mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
       settle();
       comm_.barrier();
@@ -579,7 +584,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     // rank (rank 0's header() has selected it already).
     const bool preselected = rank == 0 && preselected_ == h.frame;
     if (!preselected) {
-      set_ = renderer_.selector().select(camera, options_.selection);
+      set_ = selectSet(camera);
     }
     mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
     stats.selectMs = select.end();
@@ -628,6 +633,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       stats.tilesPerLevel[std::size_t(t.key.level)] += 1;
     }
     stats.maxScreenError = set_.maxScreenError;
+    stats.setTriangles = set_.triangles;
     std::uint64_t hash = 1469598103934665603ull; // FNV-1a over the set's tile keys, in order
     for (const terrain::RenderTile& t : set_.tiles) {
       hash = (hash ^ t.key.code()) * 1099511628211ull;
@@ -726,6 +732,19 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   for (std::size_t i = 0; i < balance.resident.size() && i < kMaxReportedTiles; ++i) {
     w.put(balance.resident[i]);
   }
+  // The mesh counts of the tiles this rank uploaded first in this frame
+  // (rank 0's own are in its table already), for rank 0's costs.
+  std::vector<terrain::MeshCounts::Record> counted = renderer_.meshCounts().takeNew();
+  if (rank == 0 || counted.size() > kMaxReportedTiles) {
+    counted.clear();
+  }
+  w.put(std::uint32_t(counted.size()));
+  for (const terrain::MeshCounts::Record& c : counted) {
+    w.put(c.key.code());
+    for (const std::uint32_t t : c.triangles) {
+      w.put(t);
+    }
+  }
   w.append(mineBytes.data(), mineBytes.size());
   std::vector<std::vector<std::byte>> all = comm_.gather(std::move(message), 0);
   if (rank != 0) {
@@ -783,6 +802,29 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     if (!std::is_sorted(b.resident.begin(), b.resident.end())) {
       return terrain::fail("balancing report of rank " + std::to_string(k) + ": resident tiles out of order");
+    }
+    std::uint32_t records = 0;
+    constexpr std::size_t kCountBytes = 8 + 4 * terrain::rtin::kBands;
+    if (!r.get(records) || records > kMaxReportedTiles || r.remaining() < std::size_t(records) * kCountBytes) {
+      return terrain::fail("mesh counts of rank " + std::to_string(k) + ": truncated, or over " +
+                           std::to_string(kMaxReportedTiles) + " tiles");
+    }
+    const terrain::TileTable& table = renderer_.selector().table();
+    for (std::uint32_t i = 0; i < records; ++i) {
+      std::uint64_t code = 0;
+      terrain::rtin::BandTriangles triangles{};
+      (void)r.get(code); // room checked above
+      for (std::uint32_t& t : triangles) {
+        (void)r.get(t);
+      }
+      const terrain::TileKey key{int(code >> 56), int((code >> 28) & 0xfffffffu), int(code & 0xfffffffu)};
+      if (key.code() != code || !table.contains(key) ||
+          !terrain::MeshCounts::plausible(table.at(key).triangles, triangles)) {
+        return terrain::fail("mesh counts of rank " + std::to_string(k) + ": tile " + std::to_string(i) +
+                             " is not a tile of the store, or its counts rise with the tolerance or pass its "
+                             "full grid's");
+      }
+      renderer_.meshCounts().record(key, table.at(key).triangles, triangles);
     }
     lines.push_back(std::move(statsLine));
     auto t = parseTrace(r.rest());

@@ -56,9 +56,13 @@ struct FrameStats {
   std::uint64_t bytesSent = 0;
   std::uint64_t bytesReceived = 0;
   std::int64_t triangles = 0; // drawn by this rank
-  int tiles = 0;              // drawn by this rank (substitutes included)
-  int substitutions = 0;      // tiles drawn from a resident ancestor's sub-grid
-  int missing = 0;            // tiles with nothing resident to draw them from
+  // What the whole rendering set costs as this rank prices it: each tile's
+  // adaptive mesh at its tolerance, from the mesh counts it holds (rank 0
+  // of a parallel run: every rank's), estimated for tiles none has loaded.
+  std::int64_t setTriangles = 0;
+  int tiles = 0;         // drawn by this rank (substitutes included)
+  int substitutions = 0; // tiles drawn from a resident ancestor's sub-grid
+  int missing = 0;       // tiles with nothing resident to draw them from
   std::vector<int> tilesPerLevel;
   std::vector<std::int64_t> hits; // RAM pool, this frame, per level
   std::vector<std::int64_t> misses;

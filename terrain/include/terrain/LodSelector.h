@@ -32,6 +32,7 @@
 
 namespace terrain {
 
+class MeshCounts;
 class TileStore;
 
 // What selection needs to know of one tile.
@@ -78,10 +79,10 @@ struct SelectionOptions {
 
 struct RenderTile {
   TileKey key;
-  std::int64_t triangles = 0;
-  ScreenRect rect;        // screen-space bounding rectangle
-  double screenError = 0; // pixels
-  double distance = 0;    // metres from the camera to the box
+  std::int64_t triangles = 0; // what it draws: its full grid, or its adaptive mesh at `tolerance`
+  ScreenRect rect;            // screen-space bounding rectangle
+  double screenError = 0;     // pixels
+  double distance = 0;        // metres from the camera to the box
   // Metres of vertical simplification its mesh may add (Rtin.h) with every
   // point in view still within the pixel threshold: the threshold's slack
   // over the tile's own error, quadrant by quadrant. 0 for a tile drawn over
@@ -110,8 +111,13 @@ public:
   const TileTable& table() const { return table_; }
 
   // `resident(key)`: whether a tile can be drawn now (empty: all are).
+  // `meshes`: what the tiles' adaptive meshes draw (null: full grids); it
+  // sets each drawn tile's triangles (RenderTile::triangles, the set's
+  // total) at the tile's tolerance. The triangle budget counts full grids
+  // either way, so that ranks whose tables differ select the same set.
   RenderingSet select(const Camera& camera, const SelectionOptions& options,
-                      const std::function<bool(const TileKey&)>& resident = {}) const;
+                      const std::function<bool(const TileKey&)>& resident = {},
+                      const MeshCounts* meshes = nullptr) const;
   // Screen-space error of tile `k` seen by `camera`, pixels.
   double screenError(const Camera& camera, const TileKey& k) const;
 

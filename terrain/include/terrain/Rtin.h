@@ -19,6 +19,7 @@
 //
 // Pure functions; any thread.
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -40,5 +41,23 @@ struct Mesh {
 
 // The coarsest conforming mesh within `tolerance` metres of the full surface.
 Mesh extract(const std::vector<float>& errors, int size, double tolerance);
+
+// The tolerances meshes are drawn at: band 0 is tolerance 0 (the full
+// surface), band b >= 1 is 2^(b - 8) m, up to 2^16 m.
+inline constexpr int kBands = 25;
+double bandTolerance(int band);
+// The largest band whose tolerance is at most `tolerance` (0 for NaN or less than band 1's).
+int bandFor(double tolerance);
+
+// What each band's mesh of a tile draws: its triangles plus the skirt the
+// renderer hangs on its border edges (4 triangles an edge: two quads' worth,
+// both faces).
+using BandTriangles = std::array<std::uint32_t, kBands>;
+// From the split errors alone, in one pass over the vertices, without
+// extracting: a mesh's vertices are the tile's corners and the split
+// vertices whose error exceeds the tolerance, and a triangulation of a
+// square with V vertices, B of them on its border, has 2V - B - 2 triangles
+// and B border edges (Euler), so a band draws 2V + 3B - 2.
+BandTriangles trianglesPerBand(const std::vector<float>& errors, int size);
 
 } // namespace terrain::rtin

@@ -589,19 +589,17 @@ void TerrainRenderer::upload(const Tile& tile) {
   t.origin = m.origin;
   t.bytes = m.vertices.size() * sizeof(Vertex);
   t.splitErrors = tile.splitErrors;
+  if (meshCounts_.find(tile.key) == nullptr) {
+    // A tile without split errors (an edge tile, or none computed) draws its full grid in every band.
+    const std::int64_t full = selector_.table().at(tile.key).triangles;
+    rtin::BandTriangles counts{};
+    counts.fill(std::uint32_t(full));
+    meshCounts_.record(tile.key, full,
+                       t.splitErrors ? rtin::trianglesPerBand(*t.splitErrors, store_.grid().tileSize + 1) : counts);
+  }
   policy_.insert(tile.key, t.bytes, frameNumber_);
   gpu_[tile.key.code()] = t;
 }
-
-int TerrainRenderer::bandFor(double tolerance) {
-  if (!(tolerance >= bandTolerance(1))) {
-    return 0;
-  }
-  const int b = 1 + static_cast<int>(std::floor(std::log2(tolerance / bandTolerance(1))));
-  return std::min(b, kBands - 1);
-}
-
-double TerrainRenderer::bandTolerance(int band) { return band <= 0 ? 0.0 : std::ldexp(1.0, band - 8); }
 
 std::uint64_t TerrainRenderer::tileBytes(const GpuTile& tile) const {
   std::uint64_t bytes = tile.bytes;
@@ -614,7 +612,7 @@ std::uint64_t TerrainRenderer::tileBytes(const GpuTile& tile) const {
 const TerrainRenderer::Band* TerrainRenderer::bestBand(const GpuTile& tile, double tolerance) {
   const Band* best = nullptr;
   for (const Band& b : tile.bands) {
-    if (bandTolerance(b.band) <= tolerance && (best == nullptr || b.band > best->band)) {
+    if (rtin::bandTolerance(b.band) <= tolerance && (best == nullptr || b.band > best->band)) {
       best = &b;
     }
   }
@@ -629,7 +627,7 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
     }
   }
   const int size = store_.grid().tileSize + 1;
-  const rtin::Mesh mesh = rtin::extract(*tile.splitErrors, size, bandTolerance(band));
+  const rtin::Mesh mesh = rtin::extract(*tile.splitErrors, size, rtin::bandTolerance(band));
   // The triangles, then the skirt along the mesh's border edges, hanging to
   // the lowered ring after the grid, as the full grid's.
   const std::vector<std::uint32_t> ring = borderRing(size, size);
@@ -777,7 +775,7 @@ PrepareStats TerrainRenderer::prepare(const std::vector<RenderTile>& draw, const
     if (!options.adaptiveMeshes || it == gpu_.end() || !it->second.splitErrors) {
       continue;
     }
-    const int band = bandFor(rt.tolerance);
+    const int band = rtin::bandFor(rt.tolerance);
     const auto& bands = it->second.bands;
     const bool held = std::any_of(bands.begin(), bands.end(), [&](const Band& b) { return b.band == band; });
     if (!held && uploaded > 0 && uploaded >= options.uploadBytesPerFrame) {
@@ -1014,7 +1012,9 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
     selection.memoryBudget = setBudget;
   }
   if (!options.freezeSelection || !haveLastSet_) {
-    lastSet_ = selector_.select(camera, selection, [&](const TileKey& k) { return gpu_.count(k.code()) != 0; });
+    lastSet_ = selector_.select(
+        camera, selection, [&](const TileKey& k) { return gpu_.count(k.code()) != 0; },
+        options.adaptiveMeshes ? &meshCounts_ : nullptr);
     haveLastSet_ = true;
   }
   const RenderingSet& set = lastSet_;
@@ -1047,6 +1047,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   stats.triangles = d.triangles;
   stats.tilesPerLevel = set.tilesPerLevel;
   stats.maxScreenError = set.maxScreenError;
+  stats.setTriangles = set.triangles;
   cacheCountsInto(stats);
   return stats;
 }

@@ -23,7 +23,9 @@
 //     link model replays them: the frame time N one-core nodes on the
 //     modelled network would see; with its balancing report (times,
 //     triangles, bytes loaded and, for cache-aware, the tiles it holds),
-//     from which rank 0's balancer (loadbalance/) splits the next frame.
+//     from which rank 0's balancer (loadbalance/) splits the next frame,
+//     and the mesh counts of the tiles it loaded (MeshCounts.h), with which
+//     rank 0 costs the next sets by what their adaptive meshes draw.
 // One object per rank, used from the thread that owns the GL context.
 
 #include <parallel/Codec.h>
@@ -181,6 +183,8 @@ private:
   double slowdown_ = 1;                            // this rank's emulated factor on upload and draw
   std::int64_t loadsBefore_ = 0, tilesLoaded_ = 0; // the pool's loads: before this frame, in it
   loadbalance::Frame balanceFrame(const FrameHeader& h) const;
+  // The frame's rendering set, costed with this rank's mesh counts (the same tiles on every rank).
+  terrain::RenderingSet selectSet(const terrain::Camera& camera) const;
   // This rank's report of the frame just drawn (after it: not timed).
   loadbalance::RankReport report(const Trace& trace, const terrain::FrameStats& stats) const;
   RoiTracker roiTracker_;

@@ -25,6 +25,7 @@
 #include <terrain/GpuCachePolicy.h>
 #include <terrain/Image.h>
 #include <terrain/LodSelector.h>
+#include <terrain/MeshCounts.h>
 #include <terrain/Result.h>
 #include <terrain/TileCache.h>
 #include <terrain/gl/GlFunctions.h>
@@ -162,6 +163,11 @@ public:
                             int maxFrames = 1000);
 
   const LodSelector& selector() const { return selector_; }
+  // What the adaptive meshes of the tiles this renderer has uploaded draw
+  // per band (MeshCounts.h); render() costs its rendering set with them
+  // when meshes are adaptive. A parallel run's rank 0 adds the other ranks'.
+  MeshCounts& meshCounts() { return meshCounts_; }
+  const MeshCounts& meshCounts() const { return meshCounts_; }
   // Copies the last frame into `framebuffer` (0: a window's), scaled to w x h.
   void blitTo(std::uint32_t framebuffer, int w, int h) const;
   std::uint64_t gpuBytes() const { return policy_.bytes(); }
@@ -214,7 +220,6 @@ private:
     std::uint64_t lastUsed = 0; // frame
   };
   static constexpr int kMeshBands = 3; // adaptive meshes kept per tile
-  static constexpr int kBands = 25;    // band 0: tolerance 0; band b: 2^(b - 8) m
   struct GpuTile {
     std::uint32_t vao = 0, vbo = 0;
     const SharedIndices* indices = nullptr;
@@ -225,8 +230,6 @@ private:
     std::shared_ptr<const std::vector<float>> splitErrors; // null: full grid only
     std::vector<Band> bands;
   };
-  static int bandFor(double tolerance);  // the largest band whose tolerance is at most `tolerance`
-  static double bandTolerance(int band); // metres
   // The tile's mesh of `band`, built now if it is not (nullptr: no room).
   const Band* meshBand(GpuTile& tile, const TileKey& key, int band);
   // The coarsest mesh at hand within `tolerance` (nullptr: the full grid).
@@ -245,6 +248,7 @@ private:
   TileCache& cache_;
   GeoFrame frame_;
   LodSelector selector_;
+  MeshCounts meshCounts_;
   int width_, height_;
   int consumer_ = 0;
   static constexpr int kMinBlock = 16; // the occupancy mask's smallest block
