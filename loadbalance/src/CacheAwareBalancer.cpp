@@ -27,7 +27,8 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     };
     for (int k = 0; k < ranks; ++k) {
       const RankReport& r = frame.ranks[std::size_t(k)];
-      update(msPerTriangle_[std::size_t(k)], r.drawMs, r.triangles);
+      const double fill = std::isfinite(options_.fillWeight) ? std::max(options_.fillWeight, 0.0) : 0.0;
+      update(msPerTriangle_[std::size_t(k)], r.drawMs, r.triangles + fill * r.pixels);
       update(msPerFetch_[std::size_t(k)], r.fetchMs, r.tilesLoaded);
     }
   }
@@ -39,7 +40,7 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   }
   const double fallback = measured > 0 ? known / measured : 1e-4; // ~10M triangles/s until measured
 
-  const DrawnTriangles triangles(frame, options_.wholeShare);
+  const DrawCost triangles(frame, options_.wholeShare, options_.fillWeight);
   const Overlap count(frame, [](const Tile&) { return 1.0; });
   struct RankCost {
     double rate, capacity;

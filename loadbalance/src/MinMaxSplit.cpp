@@ -1,5 +1,7 @@
 #include "MinMaxSplit.h"
 
+#include <cmath>
+
 #include <algorithm>
 
 namespace loadbalance {
@@ -30,15 +32,20 @@ double Overlap::of(int a, int b) const {
   return b <= a ? 0.0 : covering_[std::size_t(a)] + beginsHere_[std::size_t(b)] - beginsHere_[std::size_t(a) + 1];
 }
 
-DrawnTriangles::DrawnTriangles(const Frame& frame, double wholeShare)
-    : wholeShare_(std::clamp(wholeShare, 0.0, 1.0)), spread_(cumulativeTriangles(frame)),
+DrawCost::DrawCost(const Frame& frame, double wholeShare, double fillWeight)
+    : wholeShare_(std::clamp(wholeShare, 0.0, 1.0)),
+      spread_(cumulativeCost(frame,
+                             [&](const Tile& t) {
+                               const double fill = std::isfinite(fillWeight) ? std::max(fillWeight, 0.0) : 0.0;
+                               return (1 - wholeShare_) * std::max(t.triangles, 0.0) + fill * std::max(t.pixels, 0.0);
+                             })),
       whole_(frame, [](const Tile& t) { return std::max(t.triangles, 0.0); }) {}
 
-double DrawnTriangles::of(int a, int b) const {
+double DrawCost::of(int a, int b) const {
   if (b <= a) {
     return 0;
   }
-  return wholeShare_ * whole_.of(a, b) + (1 - wholeShare_) * (spread_[std::size_t(b)] - spread_[std::size_t(a)]);
+  return wholeShare_ * whole_.of(a, b) + (spread_[std::size_t(b)] - spread_[std::size_t(a)]);
 }
 
 std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost) {

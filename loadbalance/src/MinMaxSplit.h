@@ -21,14 +21,16 @@ private:
   std::vector<double> beginsHere_; // running sum over units of the tiles beginning there
 };
 
-// The triangles a part draws. A rank draws every tile its part meets: in
-// sort-first a tile across a strip bound is drawn by both strips, each
-// paying its vertices and set-up whole (`wholeShare` of a triangle's cost)
-// and the fill of its own columns only (the rest, spread over the tile's
-// columns). In sort-last a tile is one unit: both are its triangles.
-class DrawnTriangles {
+// What drawing a part costs, in triangles. A rank draws every tile its
+// part meets: in sort-first a tile across a strip bound is drawn by both
+// strips, each paying its vertices and set-up whole (`wholeShare` of a
+// triangle's cost) and the fill of its own columns only (the rest, spread
+// over the tile's columns). Fill: `fillWeight` triangles per pixel of the
+// tile's screen rectangle, spread over its columns. In sort-last a tile is
+// one unit: the part pays all of it.
+class DrawCost {
 public:
-  DrawnTriangles(const Frame& frame, double wholeShare);
+  DrawCost(const Frame& frame, double wholeShare, double fillWeight);
   double of(int a, int b) const;
 
 private:

@@ -4,7 +4,14 @@
 
 namespace loadbalance {
 
-Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, const terrain::TileStore* store) {
+long long viewportArea(const terrain::ScreenRect& rect, int width, int height) {
+  const terrain::ScreenRect in{std::max(rect.x0, 0), std::max(rect.y0, 0), std::min(rect.x1, width),
+                               std::min(rect.y1, height)};
+  return in.area();
+}
+
+Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, int height,
+              const terrain::TileStore* store) {
   Frame f;
   f.length = strips ? width : int(tiles.size());
   f.tiles.reserve(tiles.size());
@@ -17,6 +24,7 @@ Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int wi
     tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1;
     const terrain::TileEntry* entry = store != nullptr ? store->find(t.key) : nullptr;
     tile.bytes = entry != nullptr ? double(entry->storedBytes) : 0.0;
+    tile.pixels = double(viewportArea(t.rect, width, height));
     f.tiles.push_back(tile);
   }
   return f;

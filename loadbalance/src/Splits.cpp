@@ -35,14 +35,15 @@ std::vector<int> equalCostBounds(const std::vector<double>& cumulative, int rank
   return bounds;
 }
 
-std::vector<double> cumulativeTriangles(const Frame& frame) {
+std::vector<double> cumulativeCost(const Frame& frame, const std::function<double(const Tile&)>& cost) {
   const int length = std::max(frame.length, 0);
-  // A difference array of each tile's triangles per unit: O(tiles + units).
+  // A difference array of each tile's cost per unit: O(tiles + units).
   std::vector<double> step(std::size_t(length) + 1, 0.0);
   for (const Tile& t : frame.tiles) {
     const int b = std::clamp(t.begin, 0, length), e = std::clamp(t.end, 0, length);
-    if (e > b && t.triangles > 0) {
-      const double perUnit = t.triangles / (e - b);
+    const double c = e > b ? cost(t) : 0.0;
+    if (c > 0) {
+      const double perUnit = c / (e - b);
       step[std::size_t(b)] += perUnit;
       step[std::size_t(e)] -= perUnit;
     }
@@ -54,6 +55,10 @@ std::vector<double> cumulativeTriangles(const Frame& frame) {
     cumulative[std::size_t(u) + 1] = cumulative[std::size_t(u)] + density;
   }
   return cumulative;
+}
+
+std::vector<double> cumulativeTriangles(const Frame& frame) {
+  return cumulativeCost(frame, [](const Tile& t) { return t.triangles; });
 }
 
 int minimumUnits(int length, int ranks, double minShare) {

@@ -51,6 +51,7 @@ constexpr std::array<std::string_view, 2> kMeshes = {"adaptive", "full"};
 // As loadbalance::balancerNames() (a test checks that they agree).
 constexpr std::array<std::string_view, 4> kBalancers = {"static", "time-based", "lod-aware", "cache-aware"};
 constexpr double kMaxSlowdown = 100;
+constexpr double kMaxFillWeight = 1000; // triangles a pixel
 // As terrain::gl::contextApiName (a test checks that they agree).
 constexpr std::array<std::string_view, 3> kContexts = {"osmesa", "egl", "auto"};
 constexpr std::int64_t kMaxGpu = 4095;
@@ -445,7 +446,7 @@ template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetF
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 28> kFields = {
+constexpr std::array<Field, 29> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -473,6 +474,18 @@ constexpr std::array<Field, 28> kFields = {
         {"lossy", "lossy", "true|false", "codec = auto may pick the lossy codecs (yuv420, yuv420-rle)"}),
     nameField<&RunConfig::balancer, kBalancers>(
         {"balancer", "balancer", "NAME", "Load balancing: static, time-based, lod-aware or cache-aware"}),
+    Field{{"fill_weight", "fill-weight", "TRIANGLES",
+           "lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle costs to fill"},
+          Kind::Number,
+          [](const RunConfig& c) -> Input { return c.fillWeight; },
+          [](RunConfig& c, const Input& in) -> Result<void> {
+            auto v = numberIn(in, 0, kMaxFillWeight, " of triangles per pixel");
+            if (!v) {
+              return fail(v.error());
+            }
+            c.fillWeight = *v;
+            return {};
+          }},
     Field{{"slowdown", "slowdown", "RANK:FACTOR,...",
            "Emulated slower ranks: rank RANK uploads and draws FACTOR times as long, e.g. \"1:2\""},
           Kind::Text,
@@ -919,6 +932,10 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
     if (config.balancer != "static" && !parallel) {
       problems.push_back("balancer = " + quotedText(config.balancer) + " splits the frame between ranks; " + mode +
                          " does not");
+    }
+    if (config.fillWeight != kDefaultFillWeight && config.balancer != "lod-aware" && config.balancer != "cache-aware") {
+      problems.push_back("fill_weight weighs fill in the lod-aware and cache-aware balancers' costs; balancer = " +
+                         quotedText(config.balancer) + " does not cost tiles");
     }
     if (config.rankColours && !parallel) {
       problems.push_back("rank_colours = true tints each rank's share; " + mode + " has one rank");

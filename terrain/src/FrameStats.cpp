@@ -56,6 +56,7 @@ std::string FrameStats::json() const {
   j["bytes_received"] = bytesReceived;
   j["triangles"] = triangles;
   j["set_triangles"] = setTriangles;
+  j["share_pixels"] = sharePixels;
   j["tiles"] = tiles;
   j["substitutions"] = substitutions;
   j["missing"] = missing;

@@ -272,7 +272,7 @@ int main(int argc, char** argv) {
       return tints;
     }
     const bool strips = balanceMode == "sort-first";
-    const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width);
+    const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width, height);
     const std::vector<int> bounds = (*balancer)->split(f, ranks);
     shareTriangles = loadbalance::drawnTriangles(f, bounds);
     if (strips) {

@@ -28,6 +28,15 @@ std::unique_ptr<Balancer> make(std::string_view name) {
   return std::move(*b);
 }
 
+// lod-aware with a fill weight.
+std::unique_ptr<Balancer> lodAware(double fillWeight) {
+  loadbalance::BalancerOptions options;
+  options.fillWeight = fillWeight;
+  auto b = makeBalancer("lod-aware", options);
+  EXPECT_TRUE(b.ok());
+  return std::move(*b);
+}
+
 SimulatedCluster cluster(std::vector<double> slowdown, std::size_t cacheTiles = 0) {
   SimulatedCluster c;
   c.slowdown = std::move(slowdown);
@@ -176,6 +185,55 @@ TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
         }
         return loadbalance::imbalance(equal);
       }());
+}
+
+// With a fill weight a tile costs its triangles plus that many a pixel of
+// its screen rectangle: the near field's few large tiles weigh as much as
+// the horizon's many small ones.
+TEST(LodAwareBalancer, WeighsFillByTheTilesScreenPixelsWhenAsked) {
+  Frame frame;
+  frame.length = 100;
+  for (int i = 0; i < 100; ++i) {
+    Tile t;
+    t.key = std::uint64_t(i);
+    t.begin = i;
+    t.end = i + 1;
+    t.triangles = 1000;
+    t.pixels = i < 10 ? 50000 : 1000; // the first ten fill most of the screen
+    frame.tiles.push_back(t);
+  }
+  EXPECT_EQ(lodAware(0)->split(frame, 4), (std::vector<int>{0, 25, 50, 75, 100})) << "triangles alone";
+  const std::vector<int> b = lodAware(0.1)->split(frame, 4);
+  auto cost = [&](int a, int e) {
+    double sum = 0;
+    for (int i = a; i < e; ++i) {
+      sum += frame.tiles[std::size_t(i)].triangles + 0.1 * frame.tiles[std::size_t(i)].pixels;
+    }
+    return sum;
+  };
+  const double mean = cost(0, 100) / 4;
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(cost(b[std::size_t(k)], b[std::size_t(k) + 1]), mean, 6000) << "rank " << k; // one near tile
+  }
+  EXPECT_LT(b[1], 10) << "rank 0 holds part of the near field only";
+}
+
+TEST(LodAwareBalancer, SpreadsAStripsFillOverTheTilesColumns) {
+  // Ten tiles side by side, 100 columns each: the left five 100 pixels high, the right five 900.
+  Frame frame;
+  frame.length = 1000;
+  for (int i = 0; i < 10; ++i) {
+    Tile t;
+    t.key = std::uint64_t(i);
+    t.begin = 100 * i;
+    t.end = 100 * (i + 1);
+    t.triangles = 1000;
+    t.pixels = 100.0 * (i < 5 ? 100 : 900);
+    frame.tiles.push_back(t);
+  }
+  EXPECT_NEAR(lodAware(0)->split(frame, 2)[1], 500, 1);
+  // Weight 0.1: left tiles 2000, right tiles 10000; half of 60000 is at column 700.
+  EXPECT_NEAR(lodAware(0.1)->split(frame, 2)[1], 700, 15);
 }
 
 TEST(TimeBasedBalancer, MovesHalfWayWithTheDefaultDamping) {

@@ -47,6 +47,7 @@ roi = true
 codec = "auto"
 lossy = true
 balancer = "cache-aware"
+fill_weight = 0.25
 slowdown = "1:2,3:1.5"
 gl = "egl"
 gpu = 3
@@ -82,6 +83,7 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"codec", "auto"},
     {"lossy", "true"},
     {"balancer", "cache-aware"},
+    {"fill_weight", "0.25"},
     {"slowdown", "1:2,3:1.5"},
     {"gl", "egl"},
     {"gpu", "3"},
@@ -310,7 +312,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"UnknownTopLevelKey",
                  "\nrank = 3\n",
                  {"bad.toml:2:1: unknown key rank", "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, "
-                                                    "slowdown, gl, gpu; tables: [render], [link]"}},
+                                                    "fill_weight, slowdown, gl, gpu; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
                  {"bad.toml:1:2: unknown table [linkk] (valid tables: [render], [link])"}},
@@ -343,6 +345,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"NoFrames", "[render]\nframes = 0\n", {"render.frames: expected an integer in 1..1000000, got 0"}},
         BadValue{"NegativeEvery", "[render]\nevery = -1\n", {"render.every: expected an integer in 0..", "got -1"}},
         BadValue{"NegativeRanks", "ranks = -2\n", {"bad.toml:1:9: ranks: expected an integer in 0..4096"}},
+        BadValue{"NegativeFillWeight",
+                 "fill_weight = -0.1\n",
+                 {"bad.toml:1:15: fill_weight: expected a finite number of triangles per pixel in 0..1000, got -0.1"}},
         BadValue{"HugeTriangleBudget", "[render]\ntriangle_budget = 9223372036854775807\n", {"render.triangle_budget"}},
         BadValue{"ZeroWidth",
                  "[render]\nsize = \"0x1024\"\n",
@@ -740,6 +745,23 @@ TEST(RunConfig, EveryKeyIsDocumented) {
   ASSERT_FALSE(doc.empty()) << "doc/configs.md missing";
   for (const auto& key : runConfigKeys()) {
     EXPECT_TRUE(contains(doc, "`" + std::string(key.key) + "`")) << key.key << " is not in doc/configs.md";
+  }
+}
+
+TEST(RunConfig, FillWeightIsTheBalancersDefaultAndOnlyForTheBalancersThatCostTiles) {
+  EXPECT_EQ(RunConfig{}.fillWeight, loadbalance::BalancerOptions{}.fillWeight);
+  RunConfig c;
+  c.mode = Mode::SortLast;
+  c.fillWeight = 0.5;
+  for (const std::string b : {"lod-aware", "cache-aware"}) {
+    c.balancer = b;
+    EXPECT_TRUE(checkRunConfig(c, 3).ok()) << b;
+  }
+  for (const std::string b : {"static", "time-based"}) {
+    c.balancer = b;
+    auto check = checkRunConfig(c, 3);
+    ASSERT_FALSE(check.ok()) << b;
+    expectErrorNames(check.error(), {"fill_weight", "balancer = \"" + b + "\" does not cost tiles"});
   }
 }
 

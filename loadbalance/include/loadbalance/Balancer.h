@@ -17,13 +17,15 @@
 // Strategies, one file each, picked by name (makeBalancer):
 //   static       equal parts: what the run did before balancing
 //   time-based   Equalizer's load equalizer: last frame's per-rank times, damped
-//   lod-aware    equal triangles in the current frame's rendering set
+//   lod-aware    equal cost in the current frame's rendering set: each tile's
+//                triangles (what its mesh draws) plus its fill (fillWeight)
 //   cache-aware  per rank: draw cost at its measured speed, plus the fetch
 //                cost of each tile it does not hold
 
 #include <terrain/Result.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -38,6 +40,7 @@ struct Tile {
   double triangles = 0;   // what drawing it costs
   int begin = 0, end = 0; // the units it covers: [begin, end) (sort-last: i, i + 1)
   double bytes = 0;       // stored bytes: what fetching it reads
+  double pixels = 0;      // its screen rectangle's area within the viewport: what filling it may cost
 };
 
 // What one rank measured in the last frame.
@@ -46,6 +49,7 @@ struct RankReport {
   double fetchMs = 0;       // of which waiting for tiles to arrive
   double drawMs = 0;        // of which uploading and drawing: what its triangles cost
   double triangles = 0;     // drawn
+  double pixels = 0;        // of its tiles' screen rectangles within its window (Tile::pixels), summed
   double bytesLoaded = 0;   // read from the store
   double tilesLoaded = 0;   // read from the store (with fetchMs: what a fetch cost this rank)
   double capacityTiles = 0; // tiles its RAM pool holds (0: unlimited); a part of more is fetched again each frame
@@ -80,6 +84,11 @@ struct BalancerOptions {
                          // spread over the tile's columns (fill). On llvmpipe 1 balances best
                          // (doc/balancing.md); a GPU whose fill dominates may want less.
   double wholeShare = 1.0;
+  // lod-aware, cache-aware: what filling a tile costs, in triangles per
+  // pixel of its screen rectangle (Tile::pixels). Fitted on llvmpipe
+  // (scenarios/fit-fill-weight.py, doc/balancing.md); 0: triangles alone,
+  // the thesis's LOD-aware cost. RunConfig's fill_weight defaults to it.
+  double fillWeight = 0.2;
   // cache-aware: where moving would fetch more, last frame's bounds stay
   // while its model puts their slowest rank within this fraction of the best
   // split's (the rates it measures are that noisy: doc/balancing.md).
@@ -105,8 +114,10 @@ std::vector<int> equalBounds(int length, int ranks);
 // Bounds that cut `cumulative` (length + 1 non-decreasing values: the cost
 // of units [0, u)) into parts of equal cost, rounded to the nearest unit.
 std::vector<int> equalCostBounds(const std::vector<double>& cumulative, int ranks);
-// The cost of each unit of the axis when each tile's triangles are spread
+// The cost of each unit of the axis when each tile's `cost` is spread
 // evenly over the units it covers; returned as the running sum (length + 1).
+std::vector<double> cumulativeCost(const Frame& frame, const std::function<double(const Tile&)>& cost);
+// The same of the tiles' triangles.
 std::vector<double> cumulativeTriangles(const Frame& frame);
 // The narrowest part: minShare of an equal share, floored, at least 1 unit
 // (0 when the axis has fewer units than ranks).

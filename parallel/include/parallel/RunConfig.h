@@ -31,6 +31,9 @@ enum class Mode {
   SortLast,  // each rank draws a range of the rendering set into a full frame; a compositor merges them by depth
 };
 
+// loadbalance::BalancerOptions::fillWeight (a test checks that they agree).
+inline constexpr double kDefaultFillWeight = 0.2;
+
 struct RunConfig {
   int ranks = 0;                   // ranks the configuration is written for; 0: any
   Mode mode = Mode::Single;        // "single", "sort-first" (screen strips), "sort-last" (data ranges)
@@ -40,6 +43,9 @@ struct RunConfig {
   std::string codec = "none";      // image codec of the pixels sent (Codec.h), or "auto" (per frame, by measurement)
   bool lossy = false;              // codec = "auto" may pick the lossy codecs (yuv420, yuv420-rle)
   std::string balancer = "static"; // how splits follow the load: "static", "time-based", "lod-aware", "cache-aware"
+  // lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle
+  // costs to fill (loadbalance::BalancerOptions::fillWeight).
+  double fillWeight = kDefaultFillWeight;
   // Emulated unequal ranks: factor per rank (missing ranks: 1); rank k's
   // upload and draw count factor times in the virtual cluster's timing.
   // In the file and on the command line "RANK:FACTOR,...", e.g. "1:2".

@@ -215,7 +215,9 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
     }
   }
   p->planned_ = std::max(0, indexOf(autoChoice(comm.size(), 0, co)));
-  auto balancer = loadbalance::makeBalancer(config.balancer);
+  loadbalance::BalancerOptions balancing;
+  balancing.fillWeight = config.fillWeight;
+  auto balancer = loadbalance::makeBalancer(config.balancer, balancing);
   if (!balancer) {
     return terrain::fail(balancer.error());
   }
@@ -416,7 +418,7 @@ terrain::RenderingSet ParallelRenderer::selectSet(const terrain::Camera& camera)
 loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
   const bool strips = h.mode == Mode::SortFirst;
   const int width = h.camera.width;
-  loadbalance::Frame f = loadbalance::frameOf(set_.tiles, strips, width, &cache_.store());
+  loadbalance::Frame f = loadbalance::frameOf(set_.tiles, strips, width, h.camera.height, &cache_.store());
   // The last frame's bounds in this frame's units.
   const int n = comm_.size();
   if (strips && last_.splits.size() == std::size_t(n) + 1 && last_.splits.back() == width) {
@@ -539,6 +541,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   partial.width = camera.width;
   partial.height = camera.height;
   const bool depth = h.mode == Mode::SortLast;
+  double sharePixels = 0; // of the share's screen rectangles within the window: what the balancers' fill costs
 
   if (transmitOnly) {
     // Only the transfer: a region of the size this rank would send, no GL.
@@ -623,6 +626,11 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     terrain::gl::RenderOptions drawOptions = options_;
     drawOptions.tint = config_.rankColours ? rank : -1;
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
+    for (const terrain::RenderTile& t : mine) {
+      const terrain::ScreenRect r{std::max(t.rect.x0, window.x0), std::max(t.rect.y0, window.y0),
+                                  std::min(t.rect.x1, window.x1), std::min(t.rect.y1, window.y1)};
+      sharePixels += double(r.area());
+    }
     stats.drawMs = draw.end();
     stats.triangles = d.triangles;
     stats.tiles = d.tiles;
@@ -702,7 +710,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   trace.rank = rank;
   trace.frame = h.frame;
   std::vector<std::byte> mineBytes = toBytes(trace);
-  const loadbalance::RankReport balance = report(trace, stats);
+  loadbalance::RankReport balance = report(trace, stats);
+  balance.pixels = sharePixels;
+  stats.sharePixels = static_cast<std::int64_t>(sharePixels);
   stats.balancer = std::string(balancer_->name());
   stats.renderMs = balance.renderMs;
   stats.slowdown = slowdown_;
@@ -724,8 +734,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     w.put(p.encodeMs);
     w.put(p.decodeMs);
   }
-  for (const double v : {balance.renderMs, balance.fetchMs, balance.drawMs, balance.triangles, balance.bytesLoaded,
-                         balance.tilesLoaded, balance.capacityTiles, balance.slowdown}) {
+  for (const double v : {balance.renderMs, balance.fetchMs, balance.drawMs, balance.triangles, balance.pixels,
+                         balance.bytesLoaded, balance.tilesLoaded, balance.capacityTiles, balance.slowdown}) {
     w.put(v);
   }
   w.put(std::uint32_t(std::min<std::size_t>(balance.resident.size(), kMaxReportedTiles)));
@@ -786,7 +796,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     loadbalance::RankReport& b = reports[std::size_t(k)];
     bool valid = true;
-    for (double* v : {&b.renderMs, &b.fetchMs, &b.drawMs, &b.triangles, &b.bytesLoaded, &b.tilesLoaded,
+    for (double* v : {&b.renderMs, &b.fetchMs, &b.drawMs, &b.triangles, &b.pixels, &b.bytesLoaded, &b.tilesLoaded,
                       &b.capacityTiles, &b.slowdown}) {
       valid = valid && r.get(*v) && std::isfinite(*v) && *v >= 0;
     }

@@ -60,6 +60,9 @@ struct FrameStats {
   // adaptive mesh at its tolerance, from the mesh counts it holds (rank 0
   // of a parallel run: every rank's), estimated for tiles none has loaded.
   std::int64_t setTriangles = 0;
+  // Pixels of its drawn tiles' screen rectangles within its window, summed
+  // (overlaps counted each time): the fill the balancers' fill_weight prices.
+  std::int64_t sharePixels = 0;
   int tiles = 0;         // drawn by this rank (substitutes included)
   int substitutions = 0; // tiles drawn from a resident ancestor's sub-grid
   int missing = 0;       // tiles with nothing resident to draw them from
