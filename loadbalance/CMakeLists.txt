@@ -2,6 +2,7 @@
 add_library(loadbalance
   src/Balancers.cpp
   src/CacheAwareBalancer.cpp
+  src/FillFit.cpp
   src/LodAwareBalancer.cpp
   src/MinMaxSplit.cpp
   src/RenderingSet.cpp

@@ -15,6 +15,7 @@ namespace loadbalance {
 std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const int length = std::max(frame.length, 0);
   const bool reported = frame.ranks.size() == std::size_t(ranks);
+  const double fill = fill_.of(frame, ranks);
   msPerTriangle_.resize(std::size_t(ranks), 0.0);
   msPerFetch_.resize(std::size_t(ranks), 0.0);
   if (reported) {
@@ -27,7 +28,6 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     };
     for (int k = 0; k < ranks; ++k) {
       const RankReport& r = frame.ranks[std::size_t(k)];
-      const double fill = std::isfinite(options_.fillWeight) ? std::max(options_.fillWeight, 0.0) : 0.0;
       update(msPerTriangle_[std::size_t(k)], r.drawMs, r.triangles + fill * r.pixels);
       update(msPerFetch_[std::size_t(k)], r.fetchMs, r.tilesLoaded);
     }
@@ -40,7 +40,7 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   }
   const double fallback = measured > 0 ? known / measured : 1e-4; // ~10M triangles/s until measured
 
-  const DrawCost triangles(frame, options_.wholeShare, options_.fillWeight);
+  const DrawCost triangles(frame, options_.wholeShare, fill);
   const Overlap count(frame, [](const Tile&) { return 1.0; });
   struct RankCost {
     double rate, capacity;

@@ -1,18 +1,33 @@
 #include "MinMaxSplit.h"
 #include "Strategies.h"
 
+#include <cmath>
+
 namespace loadbalance {
 
 // Equal cost per rank from this frame's rendering set alone: each tile's
-// triangles plus `fillWeight` a pixel of its screen rectangle. No history,
-// so no lag, and blind to rank speed and residency. Sort-first strips
+// triangles plus the fill weight a pixel of its screen rectangle. No
+// history in the split, so no lag (a measured fill weight is a property of
+// the machine, fitted over the run), and blind to rank speed and residency. Sort-first strips
 // count every tile they meet (DrawCost): the split that makes the most any
 // strip costs least.
 std::vector<int> LodAwareBalancer::split(const Frame& frame, int ranks) {
-  const DrawCost triangles(frame, options_.wholeShare, options_.fillWeight);
+  const DrawCost triangles(frame, options_.wholeShare, fill_.of(frame, ranks));
   auto cost = [&](int, int a, int b) { return triangles.of(a, b); };
   return withMinimumShare(minMaxBounds(frame.length, ranks, minimumUnits(frame.length, ranks, options_.minShare), cost),
                           frame.length, options_.minShare);
+}
+
+double FillWeight::of(const Frame& frame, int ranks) {
+  if (fixed_ >= 0) {
+    last_ = std::isfinite(fixed_) ? fixed_ : 0.0;
+    return last_;
+  }
+  if (frame.ranks.size() == std::size_t(ranks)) {
+    fit_.add(frame.ranks);
+  }
+  last_ = fit_.weight();
+  return last_;
 }
 
 } // namespace loadbalance

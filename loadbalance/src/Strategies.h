@@ -2,6 +2,7 @@
 // The strategies behind Balancer.h, one class per file.
 
 #include <loadbalance/Balancer.h>
+#include <loadbalance/FillFit.h>
 
 namespace loadbalance {
 
@@ -25,24 +26,43 @@ private:
   BalancerOptions options_;
 };
 
+// The fill weight of lod-aware and cache-aware: the configured one, or,
+// with kAutoFill, fitted on every frame's reports.
+class FillWeight {
+public:
+  explicit FillWeight(const BalancerOptions& options) : fixed_(options.fillWeight), fit_(options.fillFallback) {}
+  // The weight for `frame` (its reports are added to the fit once: call once per frame).
+  double of(const Frame& frame, int ranks);
+  double last() const { return last_; }
+
+private:
+  double fixed_;
+  FillFit fit_;
+  double last_ = 0;
+};
+
 class LodAwareBalancer final : public Balancer {
 public:
-  explicit LodAwareBalancer(BalancerOptions options) : options_(options) {}
+  explicit LodAwareBalancer(BalancerOptions options) : options_(options), fill_(options) {}
   std::string_view name() const override { return "lod-aware"; }
   std::vector<int> split(const Frame& frame, int ranks) override;
+  double fillWeight() const override { return fill_.last(); }
 
 private:
   BalancerOptions options_;
+  FillWeight fill_;
 };
 
 class CacheAwareBalancer final : public Balancer {
 public:
-  explicit CacheAwareBalancer(BalancerOptions options) : options_(options) {}
+  explicit CacheAwareBalancer(BalancerOptions options) : options_(options), fill_(options) {}
   std::string_view name() const override { return "cache-aware"; }
   std::vector<int> split(const Frame& frame, int ranks) override;
+  double fillWeight() const override { return fill_.last(); }
 
 private:
   BalancerOptions options_;
+  FillWeight fill_;
   std::vector<double> msPerTriangle_; // per rank, damped; 0: not measured yet
   std::vector<double> msPerFetch_;    // per rank: fetch wait per tile loaded, damped; 0: not measured yet
 };

@@ -474,14 +474,21 @@ constexpr std::array<Field, 29> kFields = {
         {"lossy", "lossy", "true|false", "codec = auto may pick the lossy codecs (yuv420, yuv420-rle)"}),
     nameField<&RunConfig::balancer, kBalancers>(
         {"balancer", "balancer", "NAME", "Load balancing: static, time-based, lod-aware or cache-aware"}),
-    Field{{"fill_weight", "fill-weight", "TRIANGLES",
-           "lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle costs to fill"},
+    Field{{"fill_weight", "fill-weight", "auto|TRIANGLES",
+           "lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle costs to fill, or auto "
+           "(fitted on the run)"},
           Kind::Number,
-          [](const RunConfig& c) -> Input { return c.fillWeight; },
+          [](const RunConfig& c) -> Input { return c.fillWeight < 0 ? Input(std::string("auto")) : c.fillWeight; },
           [](RunConfig& c, const Input& in) -> Result<void> {
+            // -1 is "auto".
+            if (const auto* s = std::get_if<std::string>(&in); s != nullptr && *s == "auto") {
+              c.fillWeight = -1;
+              return {};
+            }
             auto v = numberIn(in, 0, kMaxFillWeight, " of triangles per pixel");
             if (!v) {
-              return fail(v.error());
+              return fail("expected \"auto\" or a finite number of triangles per pixel in 0.." + bound(kMaxFillWeight) +
+                          ", got " + describe(in));
             }
             c.fillWeight = *v;
             return {};

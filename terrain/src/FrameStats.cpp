@@ -41,6 +41,7 @@ std::string FrameStats::json() const {
       j["bounds"] = bounds;
       j["imbalance"] = imbalance;
       j["balance_ms"] = balanceMs;
+      j["fill_weight"] = fillWeight;
     }
   }
   j["frame_ms"] = frameMs;

@@ -171,6 +171,9 @@ int bandFor(double tolerance) {
   if (!(tolerance >= bandTolerance(1))) {
     return 0;
   }
+  if (!(tolerance < bandTolerance(kBands - 1))) {
+    return kBands - 1; // infinity included: no cast of a non-finite logarithm
+  }
   int b = std::clamp(1 + static_cast<int>(std::floor(std::log2(tolerance / bandTolerance(1)))), 1, kBands - 1);
   // log2 may round across a power of two: the band's tolerance decides.
   while (b > 1 && bandTolerance(b) > tolerance) {

@@ -194,7 +194,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--balancer", "balancer",
         "Load balancing of the strips or ranges: static, time-based, lod-aware or cache-aware (static)");
   keyed("--fill-weight", "fill_weight",
-        "lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle costs to fill (0)");
+        "lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle costs to fill, or auto (fitted on "
+        "the run) (auto)");
   keyed("--slowdown", "slowdown",
         "Emulated slower ranks, RANK:FACTOR,...: e.g. 1:2 makes rank 1 upload and draw twice as long");
   keyed("--gl", "gl",

@@ -2,6 +2,7 @@
 // defining property, convergence without oscillation.
 
 #include <loadbalance/Balancer.h>
+#include <loadbalance/FillFit.h>
 #include <loadbalance/Simulator.h>
 
 #include <gtest/gtest.h>
@@ -26,6 +27,22 @@ std::unique_ptr<Balancer> make(std::string_view name) {
   auto b = makeBalancer(name);
   EXPECT_TRUE(b.ok()) << name;
   return std::move(*b);
+}
+
+// A sort-last set of 100 tiles of 1000 triangles whose first ten fill most of the screen.
+Frame nearField() {
+  Frame frame;
+  frame.length = 100;
+  for (int i = 0; i < 100; ++i) {
+    Tile t;
+    t.key = std::uint64_t(i);
+    t.begin = i;
+    t.end = i + 1;
+    t.triangles = 1000;
+    t.pixels = i < 10 ? 50000 : 1000;
+    frame.tiles.push_back(t);
+  }
+  return frame;
 }
 
 // lod-aware with a fill weight.
@@ -191,17 +208,7 @@ TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
 // its screen rectangle: the near field's few large tiles weigh as much as
 // the horizon's many small ones.
 TEST(LodAwareBalancer, WeighsFillByTheTilesScreenPixelsWhenAsked) {
-  Frame frame;
-  frame.length = 100;
-  for (int i = 0; i < 100; ++i) {
-    Tile t;
-    t.key = std::uint64_t(i);
-    t.begin = i;
-    t.end = i + 1;
-    t.triangles = 1000;
-    t.pixels = i < 10 ? 50000 : 1000; // the first ten fill most of the screen
-    frame.tiles.push_back(t);
-  }
+  Frame frame = nearField();
   EXPECT_EQ(lodAware(0)->split(frame, 4), (std::vector<int>{0, 25, 50, 75, 100})) << "triangles alone";
   const std::vector<int> b = lodAware(0.1)->split(frame, 4);
   auto cost = [&](int a, int e) {
@@ -409,3 +416,69 @@ TEST(CacheAwareBalancer, KeepsPartsWhereTheDataIsAndLoadsLessThanTheOthers) {
 }
 
 } // namespace
+
+namespace {
+
+// Reports whose draw times are a x triangles + b x pixels + c, with noise.
+std::vector<loadbalance::RankReport> drawnAs(double a, double b, double c, std::mt19937& rng, int ranks) {
+  std::uniform_real_distribution<double> tri(2e4, 2e5), px(1e4, 1e6), noise(0.95, 1.05);
+  std::vector<loadbalance::RankReport> reports(static_cast<std::size_t>(ranks));
+  for (loadbalance::RankReport& r : reports) {
+    r.triangles = tri(rng);
+    r.pixels = px(rng);
+    r.drawMs = (a * r.triangles + b * r.pixels + c) * noise(rng);
+  }
+  return reports;
+}
+
+} // namespace
+
+TEST(FillFit, FindsTheWeightOfPixelsInTrianglesFromTheReports) {
+  std::mt19937 rng(7);
+  loadbalance::FillFit fit(0.1);
+  fit.add(drawnAs(1e-4, 2e-5, 4.0, rng, 4));
+  EXPECT_FALSE(fit.fitted()) << "4 samples are too few";
+  EXPECT_EQ(fit.weight(), 0.1) << "the fallback meanwhile";
+  for (int f = 0; f < 30; ++f) {
+    fit.add(drawnAs(1e-4, 2e-5, 4.0, rng, 4));
+  }
+  ASSERT_TRUE(fit.fitted());
+  EXPECT_NEAR(fit.weight(), 0.2, 0.03);
+  // The machine changes (fill 5x dearer): old samples are forgotten.
+  for (int f = 0; f < 200; ++f) {
+    fit.add(drawnAs(1e-4, 1e-4, 4.0, rng, 4));
+  }
+  EXPECT_NEAR(fit.weight(), 1.0, 0.1);
+}
+
+TEST(FillFit, KeepsTheFallbackWhenTheReportsCannotTellTrianglesFromPixels) {
+  std::mt19937 rng(3);
+  loadbalance::FillFit same(0.1), bad(0.1);
+  for (int f = 0; f < 40; ++f) {
+    auto reports = drawnAs(1e-4, 2e-5, 4.0, rng, 3);
+    for (loadbalance::RankReport& r : reports) {
+      r.pixels = 2 * r.triangles; // pixels always in proportion: a and b cannot be told apart
+    }
+    same.add(reports);
+    reports[0].drawMs = std::nan("");
+    reports[1].triangles = -1;
+    bad.add(reports);
+  }
+  EXPECT_FALSE(same.fitted());
+  EXPECT_EQ(same.weight(), 0.1);
+  EXPECT_EQ(bad.weight(), 0.1);
+}
+
+TEST(LodAwareBalancer, AutoFillSplitsAsTheFittedWeightWould) {
+  std::mt19937 rng(11);
+  Frame frame = nearField();
+  auto automatic = make("lod-aware"); // fill_weight auto is the default
+  for (int f = 0; f < 40; ++f) {
+    frame.ranks = drawnAs(1e-4, 5e-5, 2.0, rng, 4); // weight 0.5
+    (void)automatic->split(frame, 4);
+  }
+  EXPECT_NEAR(automatic->fillWeight(), 0.5, 0.08);
+  const std::vector<int> b = automatic->split(frame, 4);
+  EXPECT_EQ(b, lodAware(automatic->fillWeight())->split(frame, 4));
+  EXPECT_LT(b[1], 5) << "at 0.5 a near tile weighs 26 far ones";
+}

@@ -347,7 +347,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"NegativeRanks", "ranks = -2\n", {"bad.toml:1:9: ranks: expected an integer in 0..4096"}},
         BadValue{"NegativeFillWeight",
                  "fill_weight = -0.1\n",
-                 {"bad.toml:1:15: fill_weight: expected a finite number of triangles per pixel in 0..1000, got -0.1"}},
+                 {"bad.toml:1:15: fill_weight: expected \"auto\" or a finite number of triangles per pixel in 0..1000, "
+                  "got -0.1"}},
         BadValue{"HugeTriangleBudget", "[render]\ntriangle_budget = 9223372036854775807\n", {"render.triangle_budget"}},
         BadValue{"ZeroWidth",
                  "[render]\nsize = \"0x1024\"\n",

@@ -460,6 +460,33 @@ TEST_F(RenderTest, TheRenderingSetCostsEachTileByWhatItsMeshDraws) {
   EXPECT_EQ(s.renderer->selector().select(view, full.selection).triangles, drawn.triangles);
 }
 
+// 256-cell tiles have 67,073 vertices: their adaptive meshes need 32-bit
+// indices (16-bit ones wrapped around and drew other vertices).
+TEST_F(RenderTest, AdaptiveMeshesOfLargeTilesDrawTheirOwnVertices) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  const auto path = std::filesystem::temp_directory_path() / ("parterra-render-256-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(path);
+  datatools::TilerOptions big;
+  big.tileSize = 256;
+  ASSERT_TRUE(datatools::buildStore({west}, path.string(), big, {}).ok());
+  {
+    Scene s = makeScene(path.string());
+    ASSERT_EQ(s.store->grid().tileSize, 256);
+    const Camera view = camera({0, -40000, 9000}, {0, 20000, 500});
+    gl::RenderOptions full, adaptive;
+    full.adaptiveMeshes = false;
+    gl::Image grids, meshes;
+    const auto f = s.renderer->renderComplete(view, full, &grids);
+    const auto a = s.renderer->renderComplete(view, adaptive, &meshes);
+    EXPECT_LT(a.triangles, f.triangles);
+    EXPECT_EQ(s.renderer->selector().select(view, adaptive.selection, {}, &s.renderer->meshCounts()).triangles,
+              a.triangles);
+    EXPECT_GT(imageError(meshes, grids).psnr, 30.0) << "the meshes draw the tiles' own surface";
+    EXPECT_LT(skyPixels(meshes), skyPixels(grids) + std::size_t(kWidth));
+  }
+  std::filesystem::remove_all(path);
+}
+
 TEST_F(RenderTest, AdaptiveMeshesDrawFewerTrianglesAndLookLikeTheFullGrids) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
   Scene s = makeScene(n49());

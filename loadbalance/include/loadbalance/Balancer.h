@@ -85,10 +85,13 @@ struct BalancerOptions {
                          // (doc/balancing.md); a GPU whose fill dominates may want less.
   double wholeShare = 1.0;
   // lod-aware, cache-aware: what filling a tile costs, in triangles per
-  // pixel of its screen rectangle (Tile::pixels). Fitted on llvmpipe
-  // (scenarios/fit-fill-weight.py, doc/balancing.md); 0: triangles alone,
-  // the thesis's LOD-aware cost. RunConfig's fill_weight defaults to it.
-  double fillWeight = 0.2;
+  // pixel of its screen rectangle (Tile::pixels); 0: triangles alone, the
+  // thesis's LOD-aware cost; kAutoFill: measured on the run from the ranks'
+  // reports (FillFit.h), `fillFallback` until the reports determine it.
+  // RunConfig's fill_weight defaults to it (doc/balancing.md).
+  static constexpr double kAutoFill = -1;
+  double fillWeight = kAutoFill;
+  double fillFallback = 0.1;
   // cache-aware: where moving would fetch more, last frame's bounds stay
   // while its model puts their slowest rank within this fraction of the best
   // split's (the rates it measures are that noisy: doc/balancing.md).
@@ -101,6 +104,8 @@ public:
   virtual std::string_view name() const = 0;
   // N + 1 bounds for `ranks` parts of `frame`'s axis (ranks >= 1).
   virtual std::vector<int> split(const Frame& frame, int ranks) = 0;
+  // The fill weight the last split used (0 for the strategies that do not cost tiles).
+  virtual double fillWeight() const { return 0.0; }
 };
 
 // Every strategy's name, in the order above.

@@ -31,8 +31,8 @@ enum class Mode {
   SortLast,  // each rank draws a range of the rendering set into a full frame; a compositor merges them by depth
 };
 
-// loadbalance::BalancerOptions::fillWeight (a test checks that they agree).
-inline constexpr double kDefaultFillWeight = 0.2;
+// loadbalance::BalancerOptions::fillWeight (a test checks that they agree): -1 is "auto".
+inline constexpr double kDefaultFillWeight = -1;
 
 struct RunConfig {
   int ranks = 0;                   // ranks the configuration is written for; 0: any
@@ -44,7 +44,8 @@ struct RunConfig {
   bool lossy = false;              // codec = "auto" may pick the lossy codecs (yuv420, yuv420-rle)
   std::string balancer = "static"; // how splits follow the load: "static", "time-based", "lod-aware", "cache-aware"
   // lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle
-  // costs to fill (loadbalance::BalancerOptions::fillWeight).
+  // costs to fill (loadbalance::BalancerOptions::fillWeight); -1: "auto",
+  // fitted on the run from the ranks' reports.
   double fillWeight = kDefaultFillWeight;
   // Emulated unequal ranks: factor per rank (missing ranks: 1); rank k's
   // upload and draw count factor times in the virtual cluster's timing.

@@ -182,6 +182,7 @@ terrain::Result<std::unique_ptr<ParallelRenderer>>
 ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
                          const RunConfig& config, const terrain::gl::RenderOptions& options) {
   std::unique_ptr<ParallelRenderer> p(new ParallelRenderer(comm, renderer, cache, config, options));
+  renderer.meshCounts().setQueueing(comm.rank() != 0); // the other ranks report theirs to rank 0
   CompositorOptions co;
   co.link = p->link_;
   co.model.width = config.width;
@@ -392,6 +393,7 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
     const loadbalance::Frame input = balanceFrame(h);
     const std::vector<int> bounds = balancer_->split(input, n);
     balanceMs_ = processCpuMs() - balanceStart;
+    fillWeight_ = balancer_->fillWeight();
     if (h.mode == Mode::SortFirst) {
       h.splits.assign(bounds.begin(), bounds.end());
     } else if (input.length == 0) {
@@ -596,6 +598,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       trace.compute("balance", balanceMs_);
       stats.selectMs += headerSelectMs_;
       stats.balanceMs = balanceMs_;
+      stats.fillWeight = fillWeight_;
       preselected_ = -1;
     }
     if (config_.waitForTiles && !noRender) {
@@ -744,10 +747,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   }
   // The mesh counts of the tiles this rank uploaded first in this frame
   // (rank 0's own are in its table already), for rank 0's costs.
-  std::vector<terrain::MeshCounts::Record> counted = renderer_.meshCounts().takeNew();
-  if (rank == 0 || counted.size() > kMaxReportedTiles) {
-    counted.clear();
-  }
+  const std::vector<terrain::MeshCounts::Record> counted = renderer_.meshCounts().takeNew(kMaxReportedTiles);
   w.put(std::uint32_t(counted.size()));
   for (const terrain::MeshCounts::Record& c : counted) {
     w.put(c.key.code());
@@ -765,6 +765,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   std::vector<std::string> lines;
   std::array<ProbeReport, codecCount> probed{}; // every rank's probes of this frame, summed per codec
   std::vector<loadbalance::RankReport> reports(static_cast<std::size_t>(n));
+  std::vector<std::vector<terrain::MeshCounts::Record>> meshReports; // recorded once every message is checked
   for (int k = 0; k < n; ++k) {
     detail::ByteReader r(all[std::size_t(k)]);
     std::string statsLine;
@@ -820,28 +821,35 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
                            std::to_string(kMaxReportedTiles) + " tiles");
     }
     const terrain::TileTable& table = renderer_.selector().table();
+    std::vector<terrain::MeshCounts::Record> reported(records);
     for (std::uint32_t i = 0; i < records; ++i) {
       std::uint64_t code = 0;
-      terrain::rtin::BandTriangles triangles{};
+      terrain::MeshCounts::Record& c = reported[i];
       (void)r.get(code); // room checked above
-      for (std::uint32_t& t : triangles) {
+      for (std::uint32_t& t : c.triangles) {
         (void)r.get(t);
       }
-      const terrain::TileKey key{int(code >> 56), int((code >> 28) & 0xfffffffu), int(code & 0xfffffffu)};
-      if (key.code() != code || !table.contains(key) ||
-          !terrain::MeshCounts::plausible(table.at(key).triangles, triangles)) {
+      c.key = terrain::TileKey{int(code >> 56), int((code >> 28) & 0xfffffffu), int(code & 0xfffffffu)};
+      if (c.key.code() != code || !table.contains(c.key) ||
+          !renderer_.meshCounts().plausible(c.key, table.at(c.key).triangles, c.triangles)) {
         return terrain::fail("mesh counts of rank " + std::to_string(k) + ": tile " + std::to_string(i) +
-                             " is not a tile of the store, or its counts rise with the tolerance or pass its "
-                             "full grid's");
+                             " is not a tile of the store, or its counts rise with the tolerance, pass its full "
+                             "grid's, or simplify an edge tile");
       }
-      renderer_.meshCounts().record(key, table.at(key).triangles, triangles);
+      c.full = table.at(c.key).triangles;
     }
+    meshReports.push_back(std::move(reported));
     lines.push_back(std::move(statsLine));
     auto t = parseTrace(r.rest());
     if (!t) {
       return terrain::fail("trace of rank " + std::to_string(k) + ": " + t.error());
     }
     traces.push_back(std::move(*t));
+  }
+  for (const auto& counts : meshReports) {
+    for (const terrain::MeshCounts::Record& c : counts) {
+      renderer_.meshCounts().record(c.key, c.full, c.triangles, false);
+    }
   }
   auto replayed = replay(traces, link_);
   if (!replayed) {

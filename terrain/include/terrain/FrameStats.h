@@ -47,6 +47,7 @@ struct FrameStats {
   std::vector<double> bounds;
   double imbalance = 0;
   double balanceMs = 0;
+  double fillWeight = 0;     // rank 0: the fill weight the balancer used (lod-aware, cache-aware; fitted with auto)
   double frameMs = 0;        // wall time of the whole frame on this rank
   double virtualFrameMs = 0; // modelled cluster frame time (rank 0 of a parallel run)
   // Per stage as the trace holds it, in the order the stages ran: process

@@ -243,7 +243,8 @@ double msSince(std::chrono::steady_clock::time_point t) {
 
 TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
     : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()),
-      selector_(TileTable::fromStore(store, sizeof(Vertex))), width_(width), height_(height) {}
+      selector_(TileTable::fromStore(store, sizeof(Vertex))), meshCounts_(store.grid()), width_(width),
+      height_(height) {}
 
 Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions& gl, const TileStore& store,
                                                                  TileCache& cache, int width, int height) {
@@ -589,7 +590,7 @@ void TerrainRenderer::upload(const Tile& tile) {
   t.origin = m.origin;
   t.bytes = m.vertices.size() * sizeof(Vertex);
   t.splitErrors = tile.splitErrors;
-  if (meshCounts_.find(tile.key) == nullptr) {
+  if (!meshCounts_.countedHere(tile.key)) {
     // A tile without split errors (an edge tile, or none computed) draws its full grid in every band.
     const std::int64_t full = selector_.table().at(tile.key).triangles;
     rtin::BandTriangles counts{};
@@ -636,15 +637,20 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
   for (std::size_t k = 0; k < ring.size(); ++k) {
     lowered[ring[k]] = base + std::uint32_t(k);
   }
-  std::vector<std::uint16_t> indices(mesh.triangles.begin(), mesh.triangles.end());
+  std::vector<std::uint32_t> indices(mesh.triangles.begin(), mesh.triangles.end());
   indices.reserve(indices.size() + 6 * mesh.border.size());
   for (std::size_t k = 0; k < mesh.border.size(); k += 2) {
     appendSkirt(indices, mesh.border[k], mesh.border[k + 1], lowered[mesh.border[k]], lowered[mesh.border[k + 1]]);
   }
+  // 16-bit indices where the tile's vertices allow (64-cell tiles), else 32-bit (256-cell tiles: 67,073 vertices).
+  const bool narrow = base + ring.size() <= 0xFFFFu;
+  const std::vector<std::uint16_t> shorts =
+      narrow ? std::vector<std::uint16_t>(indices.begin(), indices.end()) : std::vector<std::uint16_t>{};
   Band b;
   b.band = band;
   b.count = static_cast<std::int32_t>(indices.size());
-  b.bytes = indices.size() * sizeof(std::uint16_t);
+  b.type = narrow ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT;
+  b.bytes = indices.size() * (narrow ? sizeof(std::uint16_t) : sizeof(std::uint32_t));
   b.lastUsed = frameNumber_;
   if (!makeRoom(b.bytes)) {
     return nullptr;
@@ -657,7 +663,8 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
   }
   gl_.GenBuffers(1, &b.ibo);
   gl_.BindBuffer(GL_ARRAY_BUFFER, b.ibo); // filled through GL_ARRAY_BUFFER, as the shared indices
-  gl_.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(b.bytes), indices.data(), GL_STATIC_DRAW);
+  gl_.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(b.bytes),
+                 narrow ? static_cast<const void*>(shorts.data()) : indices.data(), GL_STATIC_DRAW);
   gl_.BindBuffer(GL_ARRAY_BUFFER, 0);
   tile.bands.push_back(b);
   policy_.insert(key, tileBytes(tile), frameNumber_);
@@ -884,7 +891,7 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     if (key == rt.key) {
       if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {
         g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, band->ibo);
-        g.DrawElements(GL_TRIANGLES, band->count, GL_UNSIGNED_SHORT, nullptr);
+        g.DrawElements(GL_TRIANGLES, band->count, band->type, nullptr);
         stats.triangles += band->count / 3;
         continue;
       }

@@ -180,6 +180,7 @@ private:
   FrameHeader last_;
   int preselected_ = -1; // the frame whose rendering set header() selected into set_
   double headerSelectMs_ = 0, balanceMs_ = 0;
+  double fillWeight_ = 0;                          // the fill weight the balancer used for the frame header() set up
   double slowdown_ = 1;                            // this rank's emulated factor on upload and draw
   std::int64_t loadsBefore_ = 0, tilesLoaded_ = 0; // the pool's loads: before this frame, in it
   loadbalance::Frame balanceFrame(const FrameHeader& h) const;

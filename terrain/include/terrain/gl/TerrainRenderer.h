@@ -216,6 +216,7 @@ private:
     int band = 0;
     std::uint32_t ibo = 0;
     std::int32_t count = 0; // indices (skirt along the mesh's border included)
+    std::uint32_t type = 0; // GL_UNSIGNED_SHORT or GL_UNSIGNED_INT
     std::uint64_t bytes = 0;
     std::uint64_t lastUsed = 0; // frame
   };
