@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 
 namespace terrain::rtin {
 
@@ -194,17 +195,23 @@ BandTriangles trianglesPerBand(const std::vector<float>& errors, int size) {
     for (int x = 0; x <= n; ++x) {
       const bool corner = (x == 0 || x == n) && (y == 0 || y == n);
       const bool onBorder = x == 0 || x == n || y == 0 || y == n;
-      const double e = errors[at(x, y, size)];
+      const float e = errors[at(x, y, size)];
       // Bands 0 .. last have tolerance < e: count it in `last`, summed downwards below.
       int last = kBands - 1;
       if (!corner) {
-        if (!(e > 0.0)) {
+        if (!(e > 0.0f)) {
           continue;
         }
-        last = bandFor(e); // the largest band with tolerance <= e
-        if (bandTolerance(last) >= e) {
-          --last; // e is exactly that band's tolerance: that band merges it
-        }
+        // The largest band with tolerance below e: 2^(b - 8) < e, from the
+        // float's exponent and mantissa bits (no logarithm per vertex): e
+        // exactly a power of two is that band's tolerance, which merges it.
+        // Subnormals (exponent field 0) are below every band but 0; infinity
+        // above all.
+        std::uint32_t bits = 0;
+        std::memcpy(&bits, &e, sizeof bits);
+        const int field = int((bits >> 23) & 0xFFu);
+        const bool powerOfTwo = (bits & 0x7FFFFFu) == 0;
+        last = field == 0 ? 0 : std::clamp(field - 127 + 8 - (powerOfTwo ? 1 : 0), 0, kBands - 1);
       }
       (onBorder ? border : interior)[std::size_t(last)] += 1;
     }
