@@ -630,9 +630,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     drawOptions.tint = config_.rankColours ? rank : -1;
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
     for (const terrain::RenderTile& t : mine) {
-      const terrain::ScreenRect r{std::max(t.rect.x0, window.x0), std::max(t.rect.y0, window.y0),
-                                  std::min(t.rect.x1, window.x1), std::min(t.rect.y1, window.y1)};
-      sharePixels += double(r.area());
+      sharePixels += double(detail::intersect(t.rect, window).area());
     }
     stats.drawMs = draw.end();
     stats.triangles = d.triangles;
