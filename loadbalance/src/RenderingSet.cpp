@@ -5,9 +5,7 @@
 namespace loadbalance {
 
 long long viewportArea(const terrain::ScreenRect& rect, int width, int height) {
-  const terrain::ScreenRect in{std::max(rect.x0, 0), std::max(rect.y0, 0), std::min(rect.x1, width),
-                               std::min(rect.y1, height)};
-  return in.area();
+  return terrain::intersect(rect, {0, 0, width, height}).area();
 }
 
 Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, int height,

@@ -90,14 +90,6 @@ ScreenRect rowBand(int w, int h, int n, int i) {
   return {0, row(i), w, row(i + 1)};
 }
 
-ScreenRect intersect(ScreenRect a, ScreenRect b) {
-  ScreenRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
-  if (r.empty()) {
-    return {r.x0, r.y0, r.x0, r.y0};
-  }
-  return r;
-}
-
 bool inside(ScreenRect inner, ScreenRect outer) {
   return inner.empty() ||
          (inner.x0 >= outer.x0 && inner.y0 >= outer.y0 && inner.x1 <= outer.x1 && inner.y1 <= outer.y1);

@@ -71,7 +71,7 @@ private:
 
 // Row band i of n over the viewport: rows [floor(i*h/n), floor((i+1)*h/n)).
 ScreenRect rowBand(int width, int height, int n, int i);
-ScreenRect intersect(ScreenRect a, ScreenRect b);
+using terrain::intersect;
 bool inside(ScreenRect inner, ScreenRect outer); // an empty inner is inside anything
 
 // A dense buffer over `rect`. depth holds what wins so far: 0 nothing (the

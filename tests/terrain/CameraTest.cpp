@@ -83,3 +83,15 @@ TEST(CameraTest, FullWindowFrustumIsTheCamerasFrustum) {
     EXPECT_EQ(a.intersects(box), b.intersects(box));
   }
 }
+
+TEST(CameraTest, RectanglesIntersectToTheirOverlapOrToAnEmptyOne) {
+  const auto same = [](ScreenRect a, ScreenRect b) {
+    return a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1;
+  };
+  EXPECT_TRUE(same(terrain::intersect({-5, 10, 700, 30}, {0, 0, 640, 480}), {0, 10, 640, 30}));
+  EXPECT_TRUE(same(terrain::intersect({0, 0, 640, 480}, {0, 0, 640, 480}), {0, 0, 640, 480}));
+  const ScreenRect none = terrain::intersect({700, 10, 800, 30}, {0, 0, 640, 480});
+  EXPECT_TRUE(none.empty());
+  EXPECT_EQ(none.area(), 0);
+  EXPECT_TRUE(terrain::intersect({0, 0, 10, 10}, {10, 0, 20, 10}).empty()); // touching edges share no pixel
+}

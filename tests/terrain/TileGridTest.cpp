@@ -45,3 +45,11 @@ TEST(TileGrid, MortonCodeInterleavesBits) {
   EXPECT_EQ(terrain::mortonCode(3, 3), 15u);
   EXPECT_EQ(terrain::mortonCode(0xffffffffu, 0), 0x5555555555555555ull);
 }
+
+TEST(TileGrid, KeysRoundTripThroughTheirCodes) {
+  for (const TileKey k : {TileKey{0, 0, 0}, TileKey{3, 5, 7}, TileKey{7, 127, 0}, TileKey{27, (1 << 28) - 1, 1},
+                          TileKey{255, 0, (1 << 28) - 1}}) {
+    EXPECT_EQ(TileKey::fromCode(k.code()), k) << k.str();
+  }
+  EXPECT_NE((TileKey{1, 0, 1}.code()), (TileKey{1, 1, 0}.code()));
+}

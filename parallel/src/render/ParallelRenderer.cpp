@@ -630,7 +630,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     drawOptions.tint = config_.rankColours ? rank : -1;
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
     for (const terrain::RenderTile& t : mine) {
-      sharePixels += double(detail::intersect(t.rect, window).area());
+      sharePixels += double(terrain::intersect(t.rect, window).area());
     }
     stats.drawMs = draw.end();
     stats.triangles = d.triangles;
@@ -827,7 +827,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       for (std::uint32_t& t : c.triangles) {
         (void)r.get(t);
       }
-      c.key = terrain::TileKey{int(code >> 56), int((code >> 28) & 0xfffffffu), int(code & 0xfffffffu)};
+      c.key = terrain::TileKey::fromCode(code);
       if (c.key.code() != code || !table.contains(c.key) ||
           !renderer_.meshCounts().plausible(c.key, table.at(c.key).triangles, c.triangles)) {
         return terrain::fail("mesh counts of rank " + std::to_string(k) + ": tile " + std::to_string(i) +

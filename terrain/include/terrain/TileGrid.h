@@ -29,6 +29,10 @@ struct TileKey {
     return (std::uint64_t(level) << 56) | (std::uint64_t(std::uint32_t(x) & 0xfffffffu) << 28) |
            std::uint64_t(std::uint32_t(y) & 0xfffffffu);
   }
+  // The key of a code; fromCode(k.code()) == k for every key with x, y in [0, 2^28).
+  static TileKey fromCode(std::uint64_t code) {
+    return TileKey{int(code >> 56), int((code >> 28) & 0xfffffffu), int(code & 0xfffffffu)};
+  }
   // Child q in 0..3 (bit 0: east half, bit 1: south half) at the level below.
   TileKey child(int q) const { return TileKey{level + 1, 2 * x + (q & 1), 2 * y + (q >> 1)}; }
 };

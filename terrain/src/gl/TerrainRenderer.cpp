@@ -1056,9 +1056,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   stats.maxScreenError = set.maxScreenError;
   stats.setTriangles = set.triangles;
   for (const RenderTile& rt : set.tiles) {
-    const ScreenRect r{std::max(rt.rect.x0, 0), std::max(rt.rect.y0, 0), std::min(rt.rect.x1, width_),
-                       std::min(rt.rect.y1, height_)};
-    stats.sharePixels += r.area();
+    stats.sharePixels += intersect(rt.rect, {0, 0, width_, height_}).area();
   }
   cacheCountsInto(stats);
   return stats;
