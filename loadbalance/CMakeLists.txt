@@ -3,6 +3,7 @@ add_library(loadbalance
   src/Balancers.cpp
   src/CacheAwareBalancer.cpp
   src/FillFit.cpp
+  src/FillShares.cpp
   src/LodAwareBalancer.cpp
   src/MinMaxSplit.cpp
   src/RenderingSet.cpp

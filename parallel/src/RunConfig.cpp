@@ -50,6 +50,7 @@ constexpr std::array<std::string_view, 3> kStorages = {"none", "hdd", "network"}
 constexpr std::array<std::string_view, 2> kMeshes = {"adaptive", "full"};
 // As loadbalance::balancerNames() (a test checks that they agree).
 constexpr std::array<std::string_view, 4> kBalancers = {"static", "time-based", "lod-aware", "cache-aware"};
+constexpr std::array<std::string_view, 2> kFills = {"rectangle", "fragments"};
 constexpr double kMaxSlowdown = 100;
 constexpr double kMaxFillWeight = 1000; // triangles a pixel
 // As terrain::gl::contextApiName (a test checks that they agree).
@@ -446,7 +447,7 @@ template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetF
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 29> kFields = {
+constexpr std::array<Field, 30> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -493,6 +494,10 @@ constexpr std::array<Field, 29> kFields = {
             c.fillWeight = *v;
             return {};
           }},
+    nameField<&RunConfig::fill, kFills>(
+        {"fill", "fill", "NAME",
+         "lod-aware, cache-aware: a tile's fill is the pixels of its screen rectangle (rectangle), or those times "
+         "the share of them it filled when last drawn (fragments: an occlusion query per tile)"}),
     Field{{"slowdown", "slowdown", "RANK:FACTOR,...",
            "Emulated slower ranks: rank RANK uploads and draws FACTOR times as long, e.g. \"1:2\""},
           Kind::Text,
@@ -942,6 +947,11 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
     }
     if (config.fillWeight != kDefaultFillWeight && config.balancer != "lod-aware" && config.balancer != "cache-aware") {
       problems.push_back("fill_weight weighs fill in the lod-aware and cache-aware balancers' costs; balancer = " +
+                         quotedText(config.balancer) + " does not cost tiles");
+    }
+    if (config.fill != "rectangle" && config.balancer != "lod-aware" && config.balancer != "cache-aware") {
+      problems.push_back("fill = " + quotedText(config.fill) +
+                         " measures fill for the lod-aware and cache-aware balancers' costs; balancer = " +
                          quotedText(config.balancer) + " does not cost tiles");
     }
     if (config.rankColours && !parallel) {

@@ -58,6 +58,9 @@ std::string FrameStats::json() const {
   j["triangles"] = triangles;
   j["set_triangles"] = setTriangles;
   j["share_pixels"] = sharePixels;
+  if (fragments >= 0) {
+    j["fragments"] = fragments;
+  }
   j["tiles"] = tiles;
   j["substitutions"] = substitutions;
   j["missing"] = missing;

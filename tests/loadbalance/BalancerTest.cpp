@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <random>
 #include <string>
@@ -29,20 +30,26 @@ std::unique_ptr<Balancer> make(std::string_view name) {
   return std::move(*b);
 }
 
-// A sort-last set of 100 tiles of 1000 triangles whose first ten fill most of the screen.
-Frame nearField() {
+// A sort-last set of `count` tiles, one unit each: tile i has triangles(i) and pixels(i).
+Frame unitTiles(int count, double (*triangles)(int), double (*pixels)(int)) {
   Frame frame;
-  frame.length = 100;
-  for (int i = 0; i < 100; ++i) {
+  frame.length = count;
+  for (int i = 0; i < count; ++i) {
     Tile t;
     t.key = std::uint64_t(i);
     t.begin = i;
     t.end = i + 1;
-    t.triangles = 1000;
-    t.pixels = i < 10 ? 50000 : 1000;
+    t.triangles = triangles(i);
+    t.pixels = pixels(i);
     frame.tiles.push_back(t);
   }
   return frame;
+}
+
+// A sort-last set of 100 tiles of 1000 triangles whose first ten fill most of the screen.
+Frame nearField() {
+  return unitTiles(
+      100, [](int) { return 1000.0; }, [](int i) { return i < 10 ? 50000.0 : 1000.0; });
 }
 
 // lod-aware with a fill weight.
@@ -223,6 +230,35 @@ TEST(LodAwareBalancer, WeighsFillByTheTilesScreenPixelsWhenAsked) {
     EXPECT_NEAR(cost(b[std::size_t(k)], b[std::size_t(k) + 1]), mean, 6000) << "rank " << k; // one near tile
   }
   EXPECT_LT(b[1], 10) << "rank 0 holds part of the near field only";
+}
+
+// A tile that cannot be split sets the slowest rank's cost; the other
+// ranks then share the rest evenly instead of the first ones taking all
+// that fits and the last ones being left a tile each.
+TEST(LodAwareBalancer, ATileThatSetsTheSlowestCostLeavesTheOthersEven) {
+  // Tile 30: as much as 40 others, with 30 on either side.
+  const Frame frame = unitTiles(
+      61, [](int i) { return i == 30 ? 40000.0 : 1000.0; }, [](int) { return 0.0; });
+  // The big tile alone, and the 30 tiles on each side split over the
+  // ranks on that side as evenly as they divide (taking all that fits
+  // would give 30, 40, 29 and 1 tile's worth at 4 ranks).
+  const std::map<int, std::vector<double>> expected = {{2, {30000, 70000}}, // the big tile goes with one side
+                                                       {4, {15000, 15000, 30000, 40000}},
+                                                       {6, {10000, 10000, 10000, 15000, 15000, 40000}}};
+  for (const auto& [n, sizes] : expected) {
+    const std::vector<int> b = lodAware(0)->split(frame, n);
+    std::vector<double> sorted(static_cast<std::size_t>(n));
+    for (int k = 0; k < n; ++k) {
+      sorted[std::size_t(k)] = triangles(frame.tiles, b[std::size_t(k)], b[std::size_t(k) + 1]);
+    }
+    std::sort(sorted.begin(), sorted.end());
+    std::vector<double> want = sizes;
+    std::sort(want.begin(), want.end());
+    for (int k = 0; k < n; ++k) {
+      EXPECT_NEAR(sorted[std::size_t(k)], want[std::size_t(k)], 1000) << n << " ranks, part " << k;
+    }
+    EXPECT_DOUBLE_EQ(sorted.back(), want.back()) << n << " ranks: the least largest part";
+  }
 }
 
 TEST(LodAwareBalancer, SpreadsAStripsFillOverTheTilesColumns) {

@@ -449,6 +449,33 @@ TEST_F(ParallelBalancingTest, RankZeroCostsTheSetByWhatEveryRanksMeshesDraw) {
   }
 }
 
+// fill = "fragments": every rank counts what each tile it drew filled and
+// reports it; rank 0 prices the next split with it. The frames stay those
+// of one rank (sort-first bit for bit), whatever the split.
+TEST_F(ParallelBalancingTest, MeasuredFillReportsEachRanksFragmentsAndDrawsTheSameFrames) {
+  const Store& s = store("n49");
+  for (const std::string mode : {"sort-first", "sort-last"}) {
+    const std::string out = (scratch() / "n49" / ("fill-fragments-" + mode)).string();
+    const RunResult r =
+        runParallel(s, 3, "--mode " + mode + " --balancer lod-aware --fill fragments", out, s.reference);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    expectOneSetPerFrame(r, 3, 3);
+    for (const auto& line : r.lines) {
+      ASSERT_TRUE(line.contains("fragments")) << mode << ": rank " << line["rank"];
+      EXPECT_GT(line["fragments"].get<std::int64_t>(), 0) << mode << ": rank " << line["rank"] << " drew terrain";
+      if (line["rank"] == 0) {
+        EXPECT_LE(line["differing_share"].get<double>(), mode == "sort-first" ? 0.0 : 0.001)
+            << mode << " frame " << line["frame"];
+      }
+    }
+  }
+  // Without it nothing is measured.
+  const std::string out = (scratch() / "n49" / "fill-rectangle").string();
+  const RunResult r = runParallel(s, 3, "--mode sort-last --balancer lod-aware", out, s.reference);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_FALSE(r.lines.front().contains("fragments"));
+}
+
 class ParallelCompositorTest : public ParallelRenderTest {};
 
 TEST_P(ParallelCompositorTest, EveryCompositorGivesTheSameImage) {

@@ -48,6 +48,7 @@ codec = "auto"
 lossy = true
 balancer = "cache-aware"
 fill_weight = 0.25
+fill = "fragments"
 slowdown = "1:2,3:1.5"
 gl = "egl"
 gpu = 3
@@ -84,6 +85,7 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"lossy", "true"},
     {"balancer", "cache-aware"},
     {"fill_weight", "0.25"},
+    {"fill", "fragments"},
     {"slowdown", "1:2,3:1.5"},
     {"gl", "egl"},
     {"gpu", "3"},
@@ -312,7 +314,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"UnknownTopLevelKey",
                  "\nrank = 3\n",
                  {"bad.toml:2:1: unknown key rank", "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, "
-                                                    "fill_weight, slowdown, gl, gpu; tables: [render], [link]"}},
+                                                    "fill_weight, fill, slowdown, gl, gpu; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
                  {"bad.toml:1:2: unknown table [linkk] (valid tables: [render], [link])"}},
@@ -764,6 +766,24 @@ TEST(RunConfig, FillWeightIsTheBalancersDefaultAndOnlyForTheBalancersThatCostTil
     ASSERT_FALSE(check.ok()) << b;
     expectErrorNames(check.error(), {"fill_weight", "balancer = \"" + b + "\" does not cost tiles"});
   }
+}
+
+TEST(RunConfig, FillIsMeasuredOnlyForTheBalancersThatCostTiles) {
+  EXPECT_EQ(RunConfig{}.fill, "rectangle");
+  RunConfig c;
+  c.mode = Mode::SortFirst;
+  c.fill = "fragments";
+  for (const std::string b : {"lod-aware", "cache-aware"}) {
+    c.balancer = b;
+    EXPECT_TRUE(checkRunConfig(c, 2).ok()) << b;
+  }
+  for (const std::string b : {"static", "time-based"}) {
+    c.balancer = b;
+    auto check = checkRunConfig(c, 2);
+    ASSERT_FALSE(check.ok()) << b;
+    expectErrorNames(check.error(), {"fill = \"fragments\"", "balancer = \"" + b + "\" does not cost tiles"});
+  }
+  expectErrorNames(parseError("fill = \"pixels\"\n", "bad.toml"), {"bad.toml:1:8: fill", "rectangle", "fragments"});
 }
 
 TEST(RunConfig, BalancerNamesAreTheLoadBalancersOwn) {

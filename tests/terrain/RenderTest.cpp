@@ -11,6 +11,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <map>
+
 using namespace parterra::test;
 using namespace terrain;
 
@@ -522,4 +524,47 @@ TEST_F(RenderTest, AdaptiveMeshesDrawFewerTrianglesAndLookLikeTheFullGrids) {
   // At 0 px the adaptive meshes merge only exactly planar ground: the full surface.
   EXPECT_LE(e.triangles, frame(false, 0.0, reference).triangles);
   EXPECT_GT(imageError(exact, reference).psnr, 50.0);
+}
+
+// fill = "fragments": an occlusion query per tile counts the fragments that
+// passed the depth test. Every terrain pixel passed at least once, and
+// nearest-first drawing keeps a pixel from passing many times.
+TEST_F(RenderTest, EachTilesFragmentsCountWhatItsDrawingFilled) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  Scene s = makeScene(n49());
+  const Camera view = camera({0, -40000, 9000}, {0, 20000, 500});
+  gl::RenderOptions o;
+  o.readDepth = true;
+  s.renderer->renderComplete(view, o); // every tile of the view on the GPU
+  const RenderingSet set = s.renderer->selector().select(view, o.selection, {}, &s.renderer->meshCounts());
+  const ScreenRect full{0, 0, kWidth, kHeight};
+  s.renderer->clear(full);
+  const gl::DrawStats plain = s.renderer->draw(view, set.tiles, full, o);
+  EXPECT_EQ(plain.fragments, -1) << "not measured unless asked";
+  EXPECT_TRUE(plain.tileFragments.empty());
+  o.measureFill = true;
+  s.renderer->clear(full);
+  const gl::DrawStats measured = s.renderer->draw(view, set.tiles, full, o);
+  const gl::Image image = s.renderer->readBack(full, true);
+  ASSERT_EQ(measured.tileFragments.size(), std::size_t(measured.tiles));
+  std::int64_t sum = 0, rectangles = 0;
+  std::map<std::uint64_t, long long> rectOf;
+  for (const RenderTile& t : set.tiles) {
+    rectOf[t.key.code()] = terrain::intersect(t.rect, full).area();
+  }
+  for (const auto& [code, passed] : measured.tileFragments) {
+    ASSERT_TRUE(rectOf.contains(code)) << "a tile of the set";
+    EXPECT_LE(passed, rectOf[code]) << terrain::TileKey::fromCode(code).str() << " filled beyond its rectangle";
+    sum += passed;
+    rectangles += rectOf[code];
+  }
+  EXPECT_EQ(sum, measured.fragments);
+  const auto terrainPixels = std::int64_t(kWidth) * kHeight - std::int64_t(skyPixels(image));
+  EXPECT_GE(measured.fragments, terrainPixels);
+  EXPECT_LE(measured.fragments, 2 * terrainPixels);
+  EXPECT_LT(measured.fragments, rectangles * 3 / 4) << "rectangles count more than is filled";
+  // A window fills only its own pixels.
+  const ScreenRect strip{0, 0, kWidth / 4, kHeight};
+  s.renderer->clear(strip);
+  EXPECT_LT(s.renderer->draw(view, set.tiles, strip, o).fragments, measured.fragments / 2);
 }

@@ -47,6 +47,11 @@ struct RunConfig {
   // costs to fill (loadbalance::BalancerOptions::fillWeight); -1: "auto",
   // fitted on the run from the ranks' reports.
   double fillWeight = kDefaultFillWeight;
+  // lod-aware, cache-aware: what a tile's fill is measured by. "rectangle":
+  // the pixels of its screen rectangle; "fragments": those pixels times the
+  // share of them its last drawing filled (an occlusion query per tile on
+  // the rank that drew it, reported to rank 0).
+  std::string fill = "rectangle";
   // Emulated unequal ranks: factor per rank (missing ranks: 1); rank k's
   // upload and draw count factor times in the virtual cluster's timing.
   // In the file and on the command line "RANK:FACTOR,...", e.g. "1:2".

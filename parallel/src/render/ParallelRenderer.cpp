@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 namespace parallel {
 
@@ -421,6 +422,11 @@ loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
   const bool strips = h.mode == Mode::SortFirst;
   const int width = h.camera.width;
   loadbalance::Frame f = loadbalance::frameOf(set_.tiles, strips, width, h.camera.height, &cache_.store());
+  if (config_.fill == "fragments") {
+    for (loadbalance::Tile& t : f.tiles) {
+      t.pixels = fillShares_.estimate(t.key, t.pixels);
+    }
+  }
   // The last frame's bounds in this frame's units.
   const int n = comm_.size();
   if (strips && last_.splits.size() == std::size_t(n) + 1 && last_.splits.back() == width) {
@@ -544,6 +550,14 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   partial.height = camera.height;
   const bool depth = h.mode == Mode::SortLast;
   double sharePixels = 0; // of the share's screen rectangles within the window: what the balancers' fill costs
+  // fill = "fragments": per tile drawn, its code, the fragments that passed
+  // and its rectangle's pixels within the window.
+  struct FillRecord {
+    std::uint64_t code = 0;
+    std::uint32_t fragments = 0, pixels = 0;
+  };
+  std::vector<FillRecord> filled;
+  std::int64_t fragments = -1;
 
   if (transmitOnly) {
     // Only the transfer: a region of the size this rank would send, no GL.
@@ -628,11 +642,22 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     StageTimer draw(trace, "draw", slowdown_);
     terrain::gl::RenderOptions drawOptions = options_;
     drawOptions.tint = config_.rankColours ? rank : -1;
+    drawOptions.measureFill = config_.fill == "fragments";
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
-    for (const terrain::RenderTile& t : mine) {
-      sharePixels += double(terrain::intersect(t.rect, window).area());
-    }
     stats.drawMs = draw.end();
+    std::unordered_map<std::uint64_t, long long> pixelsOf;
+    for (const terrain::RenderTile& t : mine) {
+      const long long pixels = terrain::intersect(t.rect, window).area();
+      sharePixels += double(pixels);
+      pixelsOf[t.key.code()] = pixels;
+    }
+    fragments = d.fragments;
+    for (const auto& [code, passed] : d.tileFragments) {
+      const long long pixels = pixelsOf[code];
+      if (pixels > 0 && filled.size() < kMaxReportedTiles) {
+        filled.push_back({code, passed, std::uint32_t(std::min<long long>(pixels, 0xffffffffLL))});
+      }
+    }
     stats.triangles = d.triangles;
     stats.tiles = d.tiles;
     stats.substitutions = d.substitutions;
@@ -712,8 +737,10 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   trace.frame = h.frame;
   std::vector<std::byte> mineBytes = toBytes(trace);
   loadbalance::RankReport balance = report(trace, stats);
-  balance.pixels = sharePixels;
+  // The fill the balancers price: what was shaded, where it is measured.
+  balance.pixels = fragments >= 0 ? double(fragments) : sharePixels;
   stats.sharePixels = static_cast<std::int64_t>(sharePixels);
+  stats.fragments = fragments;
   stats.balancer = std::string(balancer_->name());
   stats.renderMs = balance.renderMs;
   stats.slowdown = slowdown_;
@@ -753,6 +780,13 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       w.put(t);
     }
   }
+  // fill = "fragments": what each tile drawn filled (rank 0's own included).
+  w.put(std::uint32_t(filled.size()));
+  for (const FillRecord& f : filled) {
+    w.put(f.code);
+    w.put(f.fragments);
+    w.put(f.pixels);
+  }
   w.append(mineBytes.data(), mineBytes.size());
   std::vector<std::vector<std::byte>> all = comm_.gather(std::move(message), 0);
   if (rank != 0) {
@@ -763,7 +797,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   std::vector<std::string> lines;
   std::array<ProbeReport, codecCount> probed{}; // every rank's probes of this frame, summed per codec
   std::vector<loadbalance::RankReport> reports(static_cast<std::size_t>(n));
-  std::vector<std::vector<terrain::MeshCounts::Record>> meshReports; // recorded once every message is checked
+  std::vector<std::vector<terrain::MeshCounts::Record>> meshReports;  // recorded once every message is checked
+  std::unordered_map<std::uint64_t, std::pair<double, double>> fills; // per tile: fragments, pixels over the ranks
   for (int k = 0; k < n; ++k) {
     detail::ByteReader r(all[std::size_t(k)]);
     std::string statsLine;
@@ -837,6 +872,29 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       c.full = table.at(c.key).triangles;
     }
     meshReports.push_back(std::move(reported));
+    std::uint32_t fillRecords = 0;
+    if (!r.get(fillRecords) || fillRecords > kMaxReportedTiles || r.remaining() < std::size_t(fillRecords) * 16) {
+      return terrain::fail("fill report of rank " + std::to_string(k) + ": truncated, or over " +
+                           std::to_string(kMaxReportedTiles) + " tiles");
+    }
+    const double viewport = double(h.camera.width) * double(h.camera.height);
+    for (std::uint32_t i = 0; i < fillRecords; ++i) {
+      std::uint64_t code = 0;
+      std::uint32_t passed = 0, pixels = 0;
+      (void)r.get(code); // room checked above
+      (void)r.get(passed);
+      (void)r.get(pixels);
+      const terrain::TileKey key = terrain::TileKey::fromCode(code);
+      if (key.code() != code || !table.contains(key) || pixels == 0 || double(pixels) > viewport ||
+          double(passed) > loadbalance::FillShares::kMaxShare * double(pixels)) {
+        return terrain::fail("fill report of rank " + std::to_string(k) + ": tile " + std::to_string(i) +
+                             " is not a tile of the store, or its pixels are none or beyond the viewport, or it "
+                             "passed more fragments than a drawing can");
+      }
+      auto& [sumPassed, sumPixels] = fills[code];
+      sumPassed += passed;
+      sumPixels += pixels;
+    }
     lines.push_back(std::move(statsLine));
     auto t = parseTrace(r.rest());
     if (!t) {
@@ -848,6 +906,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     for (const terrain::MeshCounts::Record& c : counts) {
       renderer_.meshCounts().record(c.key, c.full, c.triangles, false);
     }
+  }
+  for (const auto& [code, sums] : fills) {
+    fillShares_.record(code, sums.first, sums.second); // in sort-first a tile's parts over the strips, together
   }
   auto replayed = replay(traces, link_);
   if (!replayed) {

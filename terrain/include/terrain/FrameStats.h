@@ -64,6 +64,9 @@ struct FrameStats {
   // Pixels of its drawn tiles' screen rectangles within its window, summed
   // (overlaps counted each time): the fill the balancers' fill_weight prices.
   std::int64_t sharePixels = 0;
+  // With fill = "fragments": the fragments its drawing passed the depth
+  // test with (an occlusion query per tile); -1: not measured.
+  std::int64_t fragments = -1;
   int tiles = 0;         // drawn by this rank (substitutes included)
   int substitutions = 0; // tiles drawn from a resident ancestor's sub-grid
   int missing = 0;       // tiles with nothing resident to draw them from

@@ -353,6 +353,9 @@ TerrainRenderer::~TerrainRenderer() {
   for (auto& [k, shape] : shapes_) {
     gl_.DeleteBuffers(1, &shape.ibo);
   }
+  if (!queries_.empty()) {
+    gl_.DeleteQueries(GLsizei(queries_.size()), queries_.data());
+  }
   gl_.DeleteProgram(program_);
   gl_.DeleteProgram(cellProgram_);
   gl_.DeleteProgram(blockProgram_);
@@ -868,6 +871,30 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     return tiles[a].distance != tiles[b].distance ? tiles[a].distance < tiles[b].distance
                                                   : tiles[a].key.code() < tiles[b].key.code();
   });
+  if (options.measureFill && queries_.size() < tiles.size()) {
+    const std::size_t have = queries_.size();
+    queries_.resize(tiles.size());
+    g.GenQueries(GLsizei(tiles.size() - have), queries_.data() + have);
+  }
+  // The query of the tile being drawn ends when the next begins (and after the loop).
+  struct Measure {
+    const Functions& g;
+    bool on;
+    bool open = false;
+    void begin(std::uint32_t query) {
+      end();
+      if (on) {
+        g.BeginQuery(GL_SAMPLES_PASSED, query);
+        open = true;
+      }
+    }
+    void end() {
+      if (open) {
+        g.EndQuery(GL_SAMPLES_PASSED);
+        open = false;
+      }
+    }
+  } measure{g, options.measureFill};
   for (const std::size_t index : order) {
     const RenderTile& rt = tiles[index];
     if (index < tints.perTile.size()) {
@@ -887,6 +914,10 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     g.Uniform3f(uGrid_, float(tile->validX), float(tile->validY), float(grid.tileSize));
     g.BindVertexArray(tile->vao);
     g.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, tile->vbo); // what the fragments shade with
+    if (options.measureFill) {
+      measure.begin(queries_[stats.tileFragments.size()]);
+      stats.tileFragments.emplace_back(rt.key.code(), 0);
+    }
     ++stats.tiles;
     if (key == rt.key) {
       if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {
@@ -919,11 +950,21 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
       stats.triangles += 2 * (i1 - i0);
     }
   }
+  measure.end();
   g.BindVertexArray(0);
   g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
   g.Disable(GL_CULL_FACE); // left as found: a window's own drawing follows
   g.Disable(GL_SCISSOR_TEST);
   g.Finish();
+  if (options.measureFill) {
+    stats.fragments = 0;
+    for (std::size_t i = 0; i < stats.tileFragments.size(); ++i) {
+      GLuint64 passed = 0;
+      g.GetQueryObjectui64v(queries_[i], GL_QUERY_RESULT, &passed); // ready: the draw has finished
+      stats.tileFragments[i].second = std::uint32_t(std::min<GLuint64>(passed, 0xffffffffu));
+      stats.fragments += std::int64_t(passed);
+    }
+  }
   stats.drawMs = msSince(t);
   return stats;
 }

@@ -44,6 +44,7 @@
 #include <terrain/gl/TerrainRenderer.h>
 
 #include <loadbalance/Balancer.h>
+#include <loadbalance/FillShares.h>
 
 #include <array>
 #include <cstdint>
@@ -181,6 +182,7 @@ private:
   int preselected_ = -1; // the frame whose rendering set header() selected into set_
   double headerSelectMs_ = 0, balanceMs_ = 0;
   double fillWeight_ = 0;                          // the fill weight the balancer used for the frame header() set up
+  loadbalance::FillShares fillShares_;             // fill = "fragments": every rank's measured tiles
   double slowdown_ = 1;                            // this rank's emulated factor on upload and draw
   std::int64_t loadsBefore_ = 0, tilesLoaded_ = 0; // the pool's loads: before this frame, in it
   loadbalance::Frame balanceFrame(const FrameHeader& h) const;

@@ -76,6 +76,11 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLVERTEXATTRIBBINDINGPROC, VertexAttribBinding)                                                                 \
   X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)                                                         \
   X(PFNGLDRAWELEMENTSPROC, DrawElements)                                                                               \
+  X(PFNGLGENQUERIESPROC, GenQueries)                                                                                   \
+  X(PFNGLDELETEQUERIESPROC, DeleteQueries)                                                                             \
+  X(PFNGLBEGINQUERYPROC, BeginQuery)                                                                                   \
+  X(PFNGLENDQUERYPROC, EndQuery)                                                                                       \
+  X(PFNGLGETQUERYOBJECTUI64VPROC, GetQueryObjectui64v)                                                                 \
   X(PFNGLGENTEXTURESPROC, GenTextures)                                                                                 \
   X(PFNGLDELETETEXTURESPROC, DeleteTextures)                                                                           \
   X(PFNGLBINDTEXTUREPROC, BindTexture)                                                                                 \

@@ -65,6 +65,9 @@ struct RenderOptions {
   // tolerances 0 and 2^-7 .. 2^16 m, built when first wanted and kept (at
   // most kMeshBands per tile, within the GPU budget). false: full grids.
   bool adaptiveMeshes = true;
+  // Count each drawn tile's fragments that pass the depth test (an
+  // occlusion query per tile): what its fill really cost this rank.
+  bool measureFill = false;
 };
 
 using terrain::FrameStats;
@@ -96,6 +99,11 @@ struct DrawStats {
   int tiles = 0;         // tiles drawn, substitutes included
   int substitutions = 0; // tiles drawn from a resident ancestor's sub-grid
   int missing = 0;       // tiles with no resident ancestor at all (not drawn)
+  // With RenderOptions::measureFill: the fragments that passed the depth
+  // test, in all and per tile drawn (by the wanted tile's code, substitutes
+  // under the tile they stand in for), in drawing order.
+  std::int64_t fragments = -1;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> tileFragments;
 };
 
 class TerrainRenderer {
@@ -257,6 +265,7 @@ private:
   std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
   std::uint32_t cellFbo_ = 0, cells_ = 0, maskFbo_ = 0, mask_ = 0, emptyVao_ = 0;
   std::uint32_t cellProgram_ = 0, blockProgram_ = 0;
+  std::vector<std::uint32_t> queries_; // occlusion queries, one per tile drawn, grown as needed
   std::int32_t uCellWindow_ = -1, uBlockCells_ = -1, uBlockRows_ = -1;
   std::uint32_t frontFace_ = 0x0900; // GL_CW, set from the store's frame
   std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uTint_ = -1, uStrips_ = -1,

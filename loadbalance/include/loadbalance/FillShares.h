@@ -1,0 +1,46 @@
+#pragma once
+// FillShares: the share of its screen rectangle each tile filled when it was
+// last drawn (fragments that passed the depth test over the rectangle's
+// pixels within the window drawn), so that a balancer can price a tile's
+// fill by what its drawing really shades rather than by its rectangle,
+// which counts sky, hidden ground and the corners of a slanted footprint.
+// A tile not yet drawn is priced at the mean share of those that were (its
+// whole rectangle while there are none). A rectangle that grew or shrank
+// since the drawing scales the fill at most kMaxChange times: a tile that
+// reaches the near plane has the whole viewport as its rectangle, and what
+// it fills does not jump with it. Pure code, one thread.
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <unordered_map>
+
+namespace loadbalance {
+
+class FillShares {
+public:
+  // Overdraw within one tile (its own folds) lets a share pass 1; a report
+  // beyond this is not a drawing's.
+  static constexpr double kMaxShare = 16;
+  // Most tiles remembered: past it the table starts again.
+  static constexpr std::size_t kMaxTiles = std::size_t{1} << 22;
+  static constexpr double kMaxChange = 1.5;
+
+  // Tile `code` passed `fragments` over `pixels` (> 0) of its rectangle;
+  // false (nothing recorded) for pixels <= 0 or a share outside [0, kMaxShare].
+  bool record(std::uint64_t code, double fragments, double pixels);
+  // The tile's fill for a rectangle of `pixels` now: its share of it, the
+  // change from the rectangle it was measured on limited to kMaxChange.
+  double estimate(std::uint64_t code, double pixels) const;
+  double meanShare() const { return shares_.empty() ? 1.0 : std::max(0.0, sum_ / double(shares_.size())); }
+  std::size_t size() const { return shares_.size(); }
+
+private:
+  struct Measured {
+    double share = 0, pixels = 0; // of the rectangle it was drawn in
+  };
+  std::unordered_map<std::uint64_t, Measured> shares_;
+  double sum_ = 0; // of the shares
+};
+
+} // namespace loadbalance
