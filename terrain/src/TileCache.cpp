@@ -399,4 +399,25 @@ void TileCache::serveRequests() {
   }
 }
 
+Settled settle(TileCache& cache, int maxRounds, const std::function<SettleStep()>& step) {
+  Settled settled;
+  for (int i = 0; i < maxRounds; ++i) {
+    const CacheStats before = cache.stats();
+    const SettleStep s = step();
+    if (s.done) {
+      break;
+    }
+    ++settled.rounds;
+    const auto t = std::chrono::steady_clock::now();
+    cache.waitIdle();
+    settled.waitedMs += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+    const CacheStats after = cache.stats();
+    if (!s.progressed && after.loads == before.loads && after.failures == before.failures) {
+      settled.stalled = true;
+      break;
+    }
+  }
+  return settled;
+}
+
 } // namespace terrain

@@ -282,3 +282,45 @@ TEST_F(TileCacheTest, CountsHitsAndMissesPerConsumer) {
   EXPECT_EQ(all.misses[std::size_t(leaf)], 1);
   EXPECT_EQ(sa.loads, all.loads); // the pool's own counters are shared
 }
+
+// settle(): the loop behind every "until everything wanted has arrived".
+TEST_F(TileCacheTest, SettleRepeatsUntilDoneOrUntilNothingMoreCanArrive) {
+  TileCache cache(*store_, {});
+  const int me = cache.addConsumer();
+  const auto wanted = leaves(4);
+  // Done at once: no wait.
+  int calls = 0;
+  Settled s = settle(cache, 10, [&] {
+    ++calls;
+    return SettleStep{true, false};
+  });
+  EXPECT_EQ(s.rounds, 0);
+  EXPECT_FALSE(s.stalled);
+  EXPECT_EQ(calls, 1);
+  // The tiles asked for arrive in the wait after the first attempt; the second finds them all.
+  s = settle(cache, 10, [&] {
+    std::size_t here = 0;
+    for (const auto& r : wanted) {
+      here += cache.get(r.key) != nullptr ? 1 : 0;
+    }
+    if (here < wanted.size()) {
+      cache.request(me, wanted);
+    }
+    return SettleStep{here == wanted.size(), false};
+  });
+  EXPECT_EQ(s.rounds, 1);
+  EXPECT_FALSE(s.stalled);
+  // Never done, nothing arriving and no progress of its own: it stops after one wait, stalled.
+  s = settle(cache, 10, [] { return SettleStep{false, false}; });
+  EXPECT_EQ(s.rounds, 1);
+  EXPECT_TRUE(s.stalled);
+  // Progress of its own keeps it going, up to the limit.
+  calls = 0;
+  s = settle(cache, 5, [&] {
+    ++calls;
+    return SettleStep{false, true};
+  });
+  EXPECT_EQ(s.rounds, 5);
+  EXPECT_FALSE(s.stalled);
+  EXPECT_EQ(calls, 5);
+}

@@ -574,18 +574,11 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     // Brings the share (and the neighbours its normals use) onto this
     // rank's GPU, or until nothing more can arrive.
     auto settle = [&] {
-      for (int i = 0; i < 1000; ++i) {
-        const terrain::CacheStats before = cache_.stats();
+      terrain::settle(cache_, 1000, [&] {
         const terrain::gl::PrepareStats p = renderer_.prepare(mine, renderer_.fetchFor(mine), options_);
-        if (p.fetchPending == 0 && p.neighboursPending == 0 && p.uploads == 0 && p.rebuilds == 0) {
-          break;
-        }
-        cache_.waitIdle();
-        const terrain::CacheStats after = cache_.stats();
-        if (p.uploads == 0 && p.rebuilds == 0 && after.loads == before.loads && after.failures == before.failures) {
-          break;
-        }
-      }
+        return terrain::SettleStep{p.fetchPending == 0 && p.neighboursPending == 0 && p.uploads == 0 && p.rebuilds == 0,
+                                   p.uploads > 0 || p.rebuilds > 0};
+      });
     };
     if (config_.complete) {
       // Reference renders: the share settled first, then every rank starts

@@ -21,6 +21,7 @@
 
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <list>
 #include <memory>
 #include <mutex>
@@ -156,5 +157,25 @@ private:
   bool stop_ = false;
   std::vector<std::thread> loaders_;
 };
+
+// One attempt of a settle() loop: whether nothing more is wanted, and
+// whether the attempt itself made progress (put a mesh on the GPU, rebuilt
+// one with a neighbour's samples).
+struct SettleStep {
+  bool done = false;
+  bool progressed = false;
+};
+struct Settled {
+  int rounds = 0;       // attempts that were not done (each followed by a wait for the pool)
+  bool stalled = false; // stopped because nothing more could arrive
+  double waitedMs = 0;  // wall time in cache.waitIdle()
+};
+// Repeats `step` until it is done, or until nothing more can arrive: an
+// attempt that made no progress while the pool read and failed nothing new
+// in the wait after it (a failed read, a tile that does not fit the GPU
+// budget). At most `maxRounds` waits. The one loop behind every "until
+// everything wanted is on the GPU" of the renderers (priming, complete
+// renders, a flight's last view, a rank's share).
+Settled settle(TileCache& cache, int maxRounds, const std::function<SettleStep()>& step);
 
 } // namespace terrain

@@ -1,5 +1,7 @@
 #include <terrain/Process.h>
 #include <terrain/gl/Flight.h>
+
+#include <limits>
 #include <terrain/gl/ImageFile.h>
 
 #include <algorithm>
@@ -68,20 +70,14 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
   // or until what is pending cannot arrive (no progress over a frame).
   if (!flight.complete) {
     const Camera last = path.at(1.0, flight.width, flight.height);
-    for (;;) {
-      const CacheStats before = cache.stats();
+    std::size_t pending = 0;
+    const Settled settled = settle(cache, std::numeric_limits<int>::max(), [&] {
       const FrameStats s = renderer.render(last, options, nullptr);
-      if (s.fetchPending == 0) {
-        break;
-      }
-      ++result.settleFrames;
-      cache.waitIdle();
-      const CacheStats after = cache.stats();
-      if (s.uploads == 0 && after.loads == before.loads && after.failures == before.failures) {
-        result.unreachable = s.fetchPending;
-        break;
-      }
-    }
+      pending = s.fetchPending;
+      return SettleStep{s.fetchPending == 0, s.uploads > 0 || s.rebuilds > 0};
+    });
+    result.settleFrames = settled.rounds;
+    result.unreachable = settled.stalled ? pending : 0;
   }
   stats.close();
   if (!stats) {

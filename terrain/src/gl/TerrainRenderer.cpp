@@ -1158,23 +1158,18 @@ PrimeStats TerrainRenderer::prime(std::uint64_t budgetBytes, const RenderOptions
   for (const RenderTile& rt : tiles) {
     policy_.pin(rt.key);
   }
-  for (int round = 0; round < 100 && !tiles.empty(); ++round) {
-    std::vector<FetchRequest> missing;
-    for (const RenderTile& rt : tiles) {
-      if (gpu_.count(rt.key.code()) == 0) {
-        missing.push_back({rt.key, double(store_.grid().levels - rt.key.level)});
+  if (!tiles.empty()) {
+    settle(cache_, 100, [&] {
+      std::vector<FetchRequest> missing;
+      for (const RenderTile& rt : tiles) {
+        if (gpu_.count(rt.key.code()) == 0) {
+          missing.push_back({rt.key, double(store_.grid().levels - rt.key.level)});
+        }
       }
-    }
-    const CacheStats before = cache_.stats();
-    const PrepareStats p = prepare(tiles, missing, o);
-    if (missing.empty() && p.rebuilds == 0 && p.neighboursPending == 0) {
-      break;
-    }
-    cache_.waitIdle();
-    const CacheStats after = cache_.stats();
-    if (p.uploads == 0 && p.rebuilds == 0 && after.loads == before.loads && after.failures == before.failures) {
-      break;
-    }
+      const PrepareStats p = prepare(tiles, missing, o);
+      return SettleStep{missing.empty() && p.rebuilds == 0 && p.neighboursPending == 0,
+                        p.uploads > 0 || p.rebuilds > 0};
+    });
   }
   for (const RenderTile& rt : tiles) {
     stats.failed += gpu_.count(rt.key.code()) == 0 ? 1 : 0;
@@ -1185,23 +1180,13 @@ PrimeStats TerrainRenderer::prime(std::uint64_t budgetBytes, const RenderOptions
 
 FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOptions& options, Image* out,
                                            int maxFrames) {
-  double waited = 0;
-  for (int i = 0; i < maxFrames; ++i) {
-    const CacheStats before = cache_.stats();
+  const Settled settled = settle(cache_, maxFrames, [&] {
     const FrameStats s = render(camera, options, nullptr);
-    if (s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0 && lastNeighboursPending_ == 0) {
-      break;
-    }
-    const auto t = std::chrono::steady_clock::now();
-    cache_.waitIdle();
-    waited += msSince(t);
-    const CacheStats after = cache_.stats();
-    if (s.uploads == 0 && s.rebuilds == 0 && after.loads == before.loads && after.failures == before.failures) {
-      break; // no progress: what is left cannot arrive (a failed read, or it does not fit the GPU budget)
-    }
-  }
+    return SettleStep{s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0 && lastNeighboursPending_ == 0,
+                      s.uploads > 0 || s.rebuilds > 0};
+  });
   FrameStats last = render(camera, options, out);
-  last.fetchWaitMs = waited;
+  last.fetchWaitMs = settled.waitedMs;
   return last;
 }
 
