@@ -26,7 +26,9 @@ double FillShares::estimate(std::uint64_t code, double pixels) const {
     return pixels * meanShare();
   }
   const Measured& m = it->second;
-  return m.share * std::clamp(pixels, m.pixels / kMaxChange, m.pixels * kMaxChange);
+  // Never more than its rectangle now could hold (at its own overdraw).
+  return std::min(m.share * std::clamp(pixels, m.pixels / kMaxChange, m.pixels * kMaxChange),
+                  pixels * std::max(1.0, m.share));
 }
 
 } // namespace loadbalance

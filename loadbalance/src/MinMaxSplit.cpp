@@ -1,6 +1,7 @@
 #include "MinMaxSplit.h"
 
 #include <cmath>
+#include <cstdint>
 
 #include <algorithm>
 
@@ -49,70 +50,100 @@ double DrawCost::of(int a, int b) const {
 }
 
 std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost) {
-  // The largest b for rank k from unit a whose cost stays within `limit`
-  // (at least a + least, and leaving `least` units to each rank after k).
-  auto furthest = [&](int k, int a, double limit) {
-    const int most = length - least * (ranks - 1 - k);
-    int b = std::min(a + least, most);
-    while (b < most && cost(k, a, b + 1) <= limit) {
-      ++b;
+  least = std::max(least, 0);
+  // finish[k][a]: ranks k .. ranks - 1 can take units [a, length) in
+  // parts at least `least` wide, each costing at most `limit`. From the
+  // last rank back: rank k from a can end anywhere in [a + least, f(a)],
+  // f(a) the furthest within the limit, which never falls as a grows (a
+  // part's cost does not rise as it starts later), so one sweep of a with
+  // a pointer finds every f(a). Exact also where a rank must take `least`
+  // units, which "each rank in turn as much as fits" is not.
+  std::vector<std::vector<char>> finish;
+  auto feasible = [&](double limit) {
+    finish.assign(std::size_t(ranks) + 1, std::vector<char>(std::size_t(length) + 1, 0));
+    finish[std::size_t(ranks)][std::size_t(length)] = 1;
+    std::vector<int> count(std::size_t(length) + 2);
+    for (int k = ranks - 1; k >= 0; --k) {
+      const std::vector<char>& next = finish[std::size_t(k) + 1];
+      for (int u = 0; u <= length; ++u) {
+        count[std::size_t(u) + 1] = count[std::size_t(u)] + next[std::size_t(u)];
+      }
+      for (int from = 0, e = 0; from + least <= length; ++from) {
+        const int first = from + least;
+        e = std::max(e, first);
+        if (cost(k, from, first) > limit) {
+          continue;
+        }
+        while (e < length && cost(k, from, e + 1) <= limit) {
+          ++e;
+        }
+        finish[std::size_t(k)][std::size_t(from)] = count[std::size_t(e) + 1] - count[std::size_t(first)] > 0;
+      }
     }
-    return b;
+    return finish[0][0] != 0;
   };
-  // The slowest cost when ranks from `k` on, from unit `a`, each take in turn as much as fits in `limit`.
-  auto greedyWorst = [&](int k, int a, double limit) {
-    double worst = 0;
-    for (; k + 1 < ranks; ++k) {
-      const int b = furthest(k, a, limit);
-      worst = std::max(worst, cost(k, a, b));
-      a = b;
+  // The greedy split (each rank in turn all that fits) is a witness: a T
+  // it meets can be met. It is cheap and, unless a rank is forced to take
+  // `least` units, exact, so its least T is found first and the exact test
+  // only checks it, bisecting below it when a better split exists.
+  auto greedyMeets = [&](double limit) {
+    for (int k = 0, from = 0; k < ranks; ++k) {
+      const int most = k + 1 == ranks ? length : length - least * (ranks - 1 - k);
+      int e = std::min(from + least, most);
+      while (e < most && cost(k, from, e + 1) <= limit) {
+        ++e;
+      }
+      if (k + 1 == ranks ? cost(k, from, length) > limit : cost(k, from, e) > limit) {
+        return false;
+      }
+      from = e;
     }
-    return std::max(worst, cost(ranks - 1, a, length));
+    return true;
   };
   double lo = 0, hi = 0;
   for (int k = 0; k < ranks; ++k) {
     hi = std::max(hi, cost(k, 0, length));
   }
+  if (!feasible(hi)) { // parts `least` wide do not fit in `length`: equal parts
+    std::vector<int> bounds;
+    for (int k = 0; k <= ranks; ++k) {
+      bounds.push_back(int(std::int64_t{length} * k / std::max(ranks, 1)));
+    }
+    return bounds;
+  }
   for (int i = 0; i < 48 && hi - lo > 1e-6 * hi; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (greedyWorst(0, 0, mid) <= mid ? hi : lo) = mid;
+    (greedyMeets(mid) ? hi : lo) = mid;
   }
-  // hi is the least largest cost. Taking as much as fits would leave the
-  // last ranks little when one part must cost hi anyway (a tile that
-  // cannot be split). So each rank in turn takes the bound nearest an even
-  // share of what is left, among those that keep the rest within hi; then
-  // each bound moves to where its two parts cost most evenly, pass after
-  // pass. Neither raises the largest cost above hi: the other parts even
-  // out around it.
+  if (feasible(hi * (1 - 1e-6))) {
+    lo = 0;
+    for (int i = 0; i < 48 && hi - lo > 1e-6 * hi; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (feasible(mid) ? hi : lo) = mid;
+    }
+  }
+  // hi is the least largest cost. Any split within it would do; one that
+  // gave each rank in turn all that fits would leave the last ranks little
+  // when one part must cost hi anyway (a tile that cannot be split). So
+  // each rank in turn takes, among the bounds from which the others can
+  // still finish within hi, the one nearest an even share of what is
+  // left; then each bound moves to where its two parts cost most evenly,
+  // pass after pass, which never raises the larger of the two. The
+  // largest cost stays hi, and the other parts even out around it.
   const double limit = hi * (1 + 1e-9);
+  feasible(limit);
   std::vector<int> bounds{0};
-  for (int k = 0, a = 0; k + 1 < ranks; ++k) {
-    const int most = furthest(k, a, limit);
-    // The first bound from which ranks k + 1 on still fit (the rest only shrinks as it grows).
-    int lowest = std::min(a + least, most), top = most;
-    while (lowest < top) {
-      const int mid = lowest + (top - lowest) / 2;
-      if (greedyWorst(k + 1, mid, limit) <= limit) {
-        top = mid;
-      } else {
-        lowest = mid + 1;
+  for (int k = 0, from = 0; k + 1 < ranks; ++k) {
+    const double even = cost(k, from, length) / double(ranks - k);
+    int best = -1;
+    for (int e = from + least; e <= length && cost(k, from, e) <= limit; ++e) {
+      if (finish[std::size_t(k) + 1][std::size_t(e)] != 0 &&
+          (best < 0 || std::abs(cost(k, from, e) - even) < std::abs(cost(k, from, best) - even))) {
+        best = e;
       }
     }
-    const double even = cost(k, a, length) / double(ranks - k);
-    int b = lowest, high = most;
-    while (b < high) {
-      const int mid = b + (high - b) / 2;
-      if (cost(k, a, mid) >= even) {
-        high = mid;
-      } else {
-        b = mid + 1;
-      }
-    }
-    if (b > lowest && even - cost(k, a, b - 1) < cost(k, a, b) - even) {
-      --b;
-    }
-    bounds.push_back(b);
-    a = b;
+    from = best >= 0 ? best : std::min(from + least, length); // best exists: the others can finish from `from`
+    bounds.push_back(from);
   }
   bounds.push_back(length);
   for (int pass = 0; pass < 4 * ranks; ++pass) {

@@ -41,9 +41,10 @@ private:
 
 // The contiguous parts, in rank order, each at least `least` units wide,
 // that make the largest cost(k, a, b) least; cost must not fall as b grows
-// or rise as a grows. Then giving each rank in turn as many units as fit
-// in a time T leaves the rest the least work any split could, so the least
-// feasible T is found by bisection.
+// or rise as a grows. Whether a time T can be met is decided exactly (from
+// the last rank back: the units each could start from and still finish),
+// so the least T is found by bisection; the parts are then evened out
+// under it (the other parts as even as the largest allows).
 std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost);
 
 } // namespace loadbalance

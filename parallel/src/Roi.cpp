@@ -363,9 +363,7 @@ RoiBackoff& RoiTracker::backoffFor(const ScreenRect& window) {
   Entry* match = nullptr;
   long long matchOverlap = 0;
   for (Entry& entry : entries_) {
-    const ScreenRect overlap{std::max(entry.window.x0, window.x0), std::max(entry.window.y0, window.y0),
-                             std::min(entry.window.x1, window.x1), std::min(entry.window.y1, window.y1)};
-    const long long area = overlap.area();
+    const long long area = terrain::intersect(entry.window, window).area();
     if (3 * area > 2 * entry.window.area() && area > matchOverlap) {
       match = &entry;
       matchOverlap = area;

@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <random>
@@ -258,6 +260,62 @@ TEST(LodAwareBalancer, ATileThatSetsTheSlowestCostLeavesTheOthersEven) {
       EXPECT_NEAR(sorted[std::size_t(k)], want[std::size_t(k)], 1000) << n << " ranks, part " << k;
     }
     EXPECT_DOUBLE_EQ(sorted.back(), want.back()) << n << " ranks: the least largest part";
+  }
+}
+
+// Evening the parts never gives up the least largest one: against every
+// split of small random sets (parts at least `least` tiles wide, which
+// forces ranks to take tiles and makes feasibility jump as a bound moves).
+TEST(LodAwareBalancer, EvenPartsKeepTheLeastLargestPartOfEverySplit) {
+  std::mt19937 random(7);
+  std::uniform_int_distribution<int> heavy(0, 4), light(1, 3);
+  for (int trial = 0; trial < 400; ++trial) {
+    const int ranks = 2 + trial % 4, length = ranks * 2 + int(random() % 8);
+    std::vector<double> costs(static_cast<std::size_t>(length));
+    for (double& c : costs) {
+      c = heavy(random) == 0 ? 20.0 + 30.0 * light(random) : double(light(random));
+    }
+    const Frame frame = [&] {
+      Frame f;
+      f.length = length;
+      for (int i = 0; i < length; ++i) {
+        f.tiles.push_back(Tile{std::uint64_t(i), costs[std::size_t(i)], i, i + 1, 0, 0});
+      }
+      return f;
+    }();
+    loadbalance::BalancerOptions options;
+    options.fillWeight = 0;
+    options.minShare = 0.99; // at least floor(0.99 * length / ranks) >= 1 tiles a part
+    const int least = loadbalance::minimumUnits(length, ranks, options.minShare);
+    auto balancer = makeBalancer("lod-aware", options);
+    ASSERT_TRUE(balancer.ok());
+    const std::vector<int> b = (*balancer)->split(frame, ranks);
+    double largest = 0;
+    for (int k = 0; k < ranks; ++k) {
+      ASSERT_GE(b[std::size_t(k) + 1] - b[std::size_t(k)], least) << "trial " << trial;
+      largest = std::max(largest, triangles(frame.tiles, b[std::size_t(k)], b[std::size_t(k) + 1]));
+    }
+    // The best any split does, by trying them all.
+    double best = std::numeric_limits<double>::infinity();
+    std::vector<int> bounds(static_cast<std::size_t>(ranks) + 1, 0);
+    bounds.back() = length;
+    std::function<void(int, double)> tryFrom = [&](int k, double worst) {
+      if (worst >= best) {
+        return;
+      }
+      if (k == ranks - 1) {
+        if (length - bounds[std::size_t(k)] >= least) {
+          best = std::min(best, std::max(worst, triangles(frame.tiles, bounds[std::size_t(k)], length)));
+        }
+        return;
+      }
+      for (int e = bounds[std::size_t(k)] + least; e <= length - least * (ranks - 1 - k); ++e) {
+        bounds[std::size_t(k) + 1] = e;
+        tryFrom(k + 1, std::max(worst, triangles(frame.tiles, bounds[std::size_t(k)], e)));
+      }
+    };
+    tryFrom(0, 0);
+    EXPECT_NEAR(largest, best, 1e-6 * best) << "trial " << trial << ", " << ranks << " ranks, " << length << " tiles";
   }
 }
 

@@ -23,7 +23,8 @@ TEST(FillShares, ARectangleThatJumpsChangesTheFillOnlyAsFarAsItCan) {
   ASSERT_TRUE(s.record(7, 3000, 10000));
   // The tile reached the near plane: its rectangle is the whole viewport.
   EXPECT_DOUBLE_EQ(s.estimate(7, 1310720), 3000 * FillShares::kMaxChange);
-  EXPECT_DOUBLE_EQ(s.estimate(7, 10), 3000 / FillShares::kMaxChange); // and off screen: less, not nothing
+  EXPECT_DOUBLE_EQ(s.estimate(7, 5000), 3000 / FillShares::kMaxChange); // half the rectangle: 1.5x less
+  EXPECT_DOUBLE_EQ(s.estimate(7, 10), 10); // nearly off screen: no more than its rectangle now
 }
 
 TEST(FillShares, ATileNotYetDrawnCostsTheMeanShare) {

@@ -30,7 +30,8 @@ public:
   // false (nothing recorded) for pixels <= 0 or a share outside [0, kMaxShare].
   bool record(std::uint64_t code, double fragments, double pixels);
   // The tile's fill for a rectangle of `pixels` now: its share of it, the
-  // change from the rectangle it was measured on limited to kMaxChange.
+  // change from the rectangle it was measured on limited to kMaxChange,
+  // and never more than the rectangle now holds.
   double estimate(std::uint64_t code, double pixels) const;
   double meanShare() const { return shares_.empty() ? 1.0 : std::max(0.0, sum_ / double(shares_.size())); }
   std::size_t size() const { return shares_.size(); }

@@ -647,7 +647,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     fragments = d.fragments;
     for (const auto& [code, passed] : d.tileFragments) {
       const long long pixels = pixelsOf[code];
-      if (pixels > 0 && filled.size() < kMaxReportedTiles) {
+      // What rank 0 accepts (a drawing past 16 fragments a pixel is left out, not sent to fail the run).
+      if (pixels > 0 && double(passed) <= loadbalance::FillShares::kMaxShare * double(pixels) &&
+          filled.size() < kMaxReportedTiles) {
         filled.push_back({code, passed, std::uint32_t(std::min<long long>(pixels, 0xffffffffLL))});
       }
     }

@@ -33,7 +33,7 @@ struct ScreenRect {
   long long area() const { return empty() ? 0 : static_cast<long long>(x1 - x0) * (y1 - y0); }
 };
 
-// The overlap of two rectangles; an empty one (at a's or b's corner) if none.
+// The overlap of two rectangles; if none, an empty rectangle (zero area).
 inline ScreenRect intersect(ScreenRect a, ScreenRect b) {
   const ScreenRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
   return r.empty() ? ScreenRect{r.x0, r.y0, r.x0, r.y0} : r;

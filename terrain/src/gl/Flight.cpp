@@ -1,7 +1,5 @@
 #include <terrain/Process.h>
 #include <terrain/gl/Flight.h>
-
-#include <limits>
 #include <terrain/gl/ImageFile.h>
 
 #include <algorithm>
@@ -9,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <unistd.h>
 
 namespace terrain::gl {
@@ -74,7 +73,7 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
     const Settled settled = settle(cache, std::numeric_limits<int>::max(), [&] {
       const FrameStats s = renderer.render(last, options, nullptr);
       pending = s.fetchPending;
-      return SettleStep{s.fetchPending == 0, s.uploads > 0 || s.rebuilds > 0};
+      return SettleStep{s.fetchPending == 0, s.uploads > 0}; // as before: a rebuild alone is no progress here
     });
     result.settleFrames = settled.rounds;
     result.unreachable = settled.stalled ? pending : 0;
