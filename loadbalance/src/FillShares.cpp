@@ -5,11 +5,16 @@
 
 namespace loadbalance {
 
-bool FillShares::record(std::uint64_t code, double fragments, double pixels) {
+bool FillShares::plausible(double fragments, double pixels) {
   const double share = fragments / pixels;
-  if (!(pixels > 0) || !std::isfinite(share) || share < 0 || share > kMaxShare) {
+  return pixels > 0 && std::isfinite(share) && share >= 0 && share <= kMaxShare;
+}
+
+bool FillShares::record(std::uint64_t code, double fragments, double pixels) {
+  if (!plausible(fragments, pixels)) {
     return false;
   }
+  const double share = fragments / pixels;
   if (shares_.size() >= kMaxTiles && !shares_.contains(code)) {
     shares_.clear();
     sum_ = 0;

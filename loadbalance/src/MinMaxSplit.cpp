@@ -1,7 +1,6 @@
 #include "MinMaxSplit.h"
 
 #include <cmath>
-#include <cstdint>
 
 #include <algorithm>
 
@@ -105,11 +104,7 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
     hi = std::max(hi, cost(k, 0, length));
   }
   if (!feasible(hi)) { // parts `least` wide do not fit in `length`: equal parts
-    std::vector<int> bounds;
-    for (int k = 0; k <= ranks; ++k) {
-      bounds.push_back(int(std::int64_t{length} * k / std::max(ranks, 1)));
-    }
-    return bounds;
+    return equalBounds(length, ranks);
   }
   for (int i = 0; i < 48 && hi - lo > 1e-6 * hi; ++i) {
     const double mid = 0.5 * (lo + hi);

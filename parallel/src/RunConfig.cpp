@@ -945,11 +945,12 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
       problems.push_back("balancer = " + quotedText(config.balancer) + " splits the frame between ranks; " + mode +
                          " does not");
     }
-    if (config.fillWeight != kDefaultFillWeight && config.balancer != "lod-aware" && config.balancer != "cache-aware") {
+    const bool costsTiles = config.balancer == "lod-aware" || config.balancer == "cache-aware";
+    if (config.fillWeight != kDefaultFillWeight && !costsTiles) {
       problems.push_back("fill_weight weighs fill in the lod-aware and cache-aware balancers' costs; balancer = " +
                          quotedText(config.balancer) + " does not cost tiles");
     }
-    if (config.fill != "rectangle" && config.balancer != "lod-aware" && config.balancer != "cache-aware") {
+    if (config.fill != "rectangle" && !costsTiles) {
       problems.push_back("fill = " + quotedText(config.fill) +
                          " measures fill for the lod-aware and cache-aware balancers' costs; balancer = " +
                          quotedText(config.balancer) + " does not cost tiles");

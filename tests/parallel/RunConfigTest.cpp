@@ -751,21 +751,27 @@ TEST(RunConfig, EveryKeyIsDocumented) {
   }
 }
 
+// `c` is accepted with the balancers that cost tiles, and refused with the
+// others, naming `key` and saying why.
+void expectOnlyForTheBalancersThatCostTiles(RunConfig c, int ranks, const std::string& key) {
+  for (const std::string b : {"lod-aware", "cache-aware"}) {
+    c.balancer = b;
+    EXPECT_TRUE(checkRunConfig(c, ranks).ok()) << b;
+  }
+  for (const std::string b : {"static", "time-based"}) {
+    c.balancer = b;
+    auto check = checkRunConfig(c, ranks);
+    ASSERT_FALSE(check.ok()) << b;
+    expectErrorNames(check.error(), {key, "balancer = \"" + b + "\" does not cost tiles"});
+  }
+}
+
 TEST(RunConfig, FillWeightIsTheBalancersDefaultAndOnlyForTheBalancersThatCostTiles) {
   EXPECT_EQ(RunConfig{}.fillWeight, loadbalance::BalancerOptions{}.fillWeight);
   RunConfig c;
   c.mode = Mode::SortLast;
   c.fillWeight = 0.5;
-  for (const std::string b : {"lod-aware", "cache-aware"}) {
-    c.balancer = b;
-    EXPECT_TRUE(checkRunConfig(c, 3).ok()) << b;
-  }
-  for (const std::string b : {"static", "time-based"}) {
-    c.balancer = b;
-    auto check = checkRunConfig(c, 3);
-    ASSERT_FALSE(check.ok()) << b;
-    expectErrorNames(check.error(), {"fill_weight", "balancer = \"" + b + "\" does not cost tiles"});
-  }
+  expectOnlyForTheBalancersThatCostTiles(c, 3, "fill_weight");
 }
 
 TEST(RunConfig, FillIsMeasuredOnlyForTheBalancersThatCostTiles) {
@@ -773,16 +779,7 @@ TEST(RunConfig, FillIsMeasuredOnlyForTheBalancersThatCostTiles) {
   RunConfig c;
   c.mode = Mode::SortFirst;
   c.fill = "fragments";
-  for (const std::string b : {"lod-aware", "cache-aware"}) {
-    c.balancer = b;
-    EXPECT_TRUE(checkRunConfig(c, 2).ok()) << b;
-  }
-  for (const std::string b : {"static", "time-based"}) {
-    c.balancer = b;
-    auto check = checkRunConfig(c, 2);
-    ASSERT_FALSE(check.ok()) << b;
-    expectErrorNames(check.error(), {"fill = \"fragments\"", "balancer = \"" + b + "\" does not cost tiles"});
-  }
+  expectOnlyForTheBalancersThatCostTiles(c, 2, "fill = \"fragments\"");
   expectErrorNames(parseError("fill = \"pixels\"\n", "bad.toml"), {"bad.toml:1:8: fill", "rectangle", "fragments"});
 }
 

@@ -11,7 +11,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include <map>
+#include <set>
 
 using namespace parterra::test;
 using namespace terrain;
@@ -548,15 +548,15 @@ TEST_F(RenderTest, EachTilesFragmentsCountWhatItsDrawingFilled) {
   const gl::Image image = s.renderer->readBack(full, true);
   ASSERT_EQ(measured.tileFragments.size(), std::size_t(measured.tiles));
   std::int64_t sum = 0, rectangles = 0;
-  std::map<std::uint64_t, long long> rectOf;
-  for (const RenderTile& t : set.tiles) {
-    rectOf[t.key.code()] = terrain::intersect(t.rect, full).area();
-  }
-  for (const auto& [code, passed] : measured.tileFragments) {
-    ASSERT_TRUE(rectOf.contains(code)) << "a tile of the set";
-    EXPECT_LE(passed, rectOf[code]) << terrain::TileKey::fromCode(code).str() << " filled beyond its rectangle";
+  std::set<std::size_t> seen;
+  for (const auto& [index, passed] : measured.tileFragments) {
+    ASSERT_LT(index, set.tiles.size()) << "a tile of the set";
+    EXPECT_TRUE(seen.insert(index).second) << "each tile measured once";
+    const RenderTile& t = set.tiles[index];
+    const long long rect = terrain::intersect(t.rect, full).area();
+    EXPECT_LE(passed, rect) << t.key.str() << " filled beyond its rectangle";
     sum += passed;
-    rectangles += rectOf[code];
+    rectangles += rect;
   }
   EXPECT_EQ(sum, measured.fragments);
   const auto terrainPixels = std::int64_t(kWidth) * kHeight - std::int64_t(skyPixels(image));

@@ -26,8 +26,11 @@ public:
   static constexpr std::size_t kMaxTiles = std::size_t{1} << 22;
   static constexpr double kMaxChange = 1.5;
 
-  // Tile `code` passed `fragments` over `pixels` (> 0) of its rectangle;
-  // false (nothing recorded) for pixels <= 0 or a share outside [0, kMaxShare].
+  // Whether a drawing could pass `fragments` over `pixels` of a rectangle:
+  // pixels > 0 and a finite share in [0, kMaxShare].
+  static bool plausible(double fragments, double pixels);
+  // Tile `code` passed `fragments` over `pixels` of its rectangle; false
+  // (nothing recorded) when that is not plausible.
   bool record(std::uint64_t code, double fragments, double pixels);
   // The tile's fill for a rectangle of `pixels` now: its share of it, the
   // change from the rectangle it was measured on limited to kMaxChange,

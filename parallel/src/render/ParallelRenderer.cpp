@@ -638,19 +638,16 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     drawOptions.measureFill = config_.fill == "fragments";
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
     stats.drawMs = draw.end();
-    std::unordered_map<std::uint64_t, long long> pixelsOf;
     for (const terrain::RenderTile& t : mine) {
-      const long long pixels = terrain::intersect(t.rect, window).area();
-      sharePixels += double(pixels);
-      pixelsOf[t.key.code()] = pixels;
+      sharePixels += double(terrain::intersect(t.rect, window).area());
     }
     fragments = d.fragments;
-    for (const auto& [code, passed] : d.tileFragments) {
-      const long long pixels = pixelsOf[code];
-      // What rank 0 accepts (a drawing past 16 fragments a pixel is left out, not sent to fail the run).
-      if (pixels > 0 && double(passed) <= loadbalance::FillShares::kMaxShare * double(pixels) &&
-          filled.size() < kMaxReportedTiles) {
-        filled.push_back({code, passed, std::uint32_t(std::min<long long>(pixels, 0xffffffffLL))});
+    for (const auto& [index, passed] : d.tileFragments) {
+      const terrain::RenderTile& t = mine[index];
+      const long long pixels = terrain::intersect(t.rect, window).area();
+      // Only what rank 0 accepts: a record it would refuse would fail the run.
+      if (loadbalance::FillShares::plausible(passed, double(pixels)) && filled.size() < kMaxReportedTiles) {
+        filled.push_back({t.key.code(), passed, std::uint32_t(std::min<long long>(pixels, 0xffffffffLL))});
       }
     }
     stats.triangles = d.triangles;
@@ -880,8 +877,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       (void)r.get(passed);
       (void)r.get(pixels);
       const terrain::TileKey key = terrain::TileKey::fromCode(code);
-      if (key.code() != code || !table.contains(key) || pixels == 0 || double(pixels) > viewport ||
-          double(passed) > loadbalance::FillShares::kMaxShare * double(pixels)) {
+      if (key.code() != code || !table.contains(key) || double(pixels) > viewport ||
+          !loadbalance::FillShares::plausible(passed, pixels)) {
         return terrain::fail("fill report of rank " + std::to_string(k) + ": tile " + std::to_string(i) +
                              " is not a tile of the store, or its pixels are none or beyond the viewport, or it "
                              "passed more fragments than a drawing can");

@@ -916,7 +916,7 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     g.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, tile->vbo); // what the fragments shade with
     if (options.measureFill) {
       measure.begin(queries_[stats.tileFragments.size()]);
-      stats.tileFragments.emplace_back(rt.key.code(), 0);
+      stats.tileFragments.emplace_back(index, 0);
     }
     ++stats.tiles;
     if (key == rt.key) {

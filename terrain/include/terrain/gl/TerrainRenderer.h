@@ -100,10 +100,10 @@ struct DrawStats {
   int substitutions = 0; // tiles drawn from a resident ancestor's sub-grid
   int missing = 0;       // tiles with no resident ancestor at all (not drawn)
   // With RenderOptions::measureFill: the fragments that passed the depth
-  // test, in all and per tile drawn (by the wanted tile's code, substitutes
-  // under the tile they stand in for), in drawing order.
+  // test, in all and per tile drawn (its index in the tiles drawn;
+  // substitutes under the tile they stand in for), in drawing order.
   std::int64_t fragments = -1;
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> tileFragments;
+  std::vector<std::pair<std::size_t, std::uint32_t>> tileFragments;
 };
 
 class TerrainRenderer {
