@@ -8,6 +8,7 @@ add_library(parallel
   src/InProcessCluster.cpp
   src/LinkModel.cpp
   src/PixelRegion.cpp
+  src/RankChecks.cpp
   src/Roi.cpp
   src/SerialCompositor.cpp
   src/Trace.cpp)

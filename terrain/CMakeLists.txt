@@ -53,4 +53,7 @@ find_package(glfw3 REQUIRED)
 add_executable(parterra-view tools/parterra_view.cpp)
 parterra_target(parterra-view)
 target_include_directories(parterra-view SYSTEM PRIVATE /usr/include/stb)
-target_link_libraries(parterra-view PRIVATE terrain_gl parallel loadbalance glfw CLI11::CLI11)
+# Under mpirun the ranks other than 0 draw offscreen (terrain_offscreen); the
+# window's GL still comes through glfwGetProcAddress, never a linked libGL.
+target_link_libraries(parterra-view
+  PRIVATE terrain_offscreen parallel_render parallel_mpi loadbalance glfw CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -45,6 +45,7 @@ parterra_test(render_tests terrain/RenderTest.cpp terrain/FirstFrameTest.cpp)
 target_link_libraries(render_tests PRIVATE terrain_offscreen)
 
 parterra_test(view_tests terrain/ViewTest.cpp)
+target_link_libraries(view_tests PRIVATE terrain_gl)
 add_dependencies(view_tests parterra-view)
 
 # parallel/: the in-process suite, and the MPI program run under mpirun.
@@ -95,8 +96,10 @@ foreach(ranks 1 2 3 5)
 endforeach()
 
 # parterra-render under mpirun on the real DEMs, and the run configurations.
-parterra_test(parallel_render_tests parallel/RunConfigTest.cpp parallel/ParallelRenderTest.cpp)
-target_link_libraries(parallel_render_tests PRIVATE parallel loadbalance terrain_offscreen nlohmann_json::nlohmann_json)
+parterra_test(parallel_render_tests parallel/RunConfigTest.cpp parallel/ParallelRenderTest.cpp
+  parallel/FrameHeaderTest.cpp)
+target_link_libraries(parallel_render_tests
+  PRIVATE parallel parallel_render loadbalance terrain_offscreen nlohmann_json::nlohmann_json)
 target_compile_definitions(parallel_render_tests PRIVATE
   PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>"
   PARTERRA_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/parallel-fixtures")

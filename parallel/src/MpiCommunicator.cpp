@@ -5,7 +5,10 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <new>
+#include <optional>
 #include <string>
 
 namespace parallel {
@@ -167,6 +170,30 @@ void MpiCommunicator::barrier() { check(MPI_Barrier(impl_->comm), "MPI_Barrier")
 void MpiCommunicator::abort(int code) {
   MPI_Abort(impl_->comm, code);
   std::abort(); // MPI_Abort does not return; the compiler does not know
+}
+
+int mainUnderMpi(int argc, char** argv, std::string_view tool,
+                 const std::function<int(int argc, char** argv, Communicator* comm)>& run) {
+  const std::string name(tool);
+  std::optional<MpiSession> mpi;
+  std::unique_ptr<MpiCommunicator> comm;
+  int rank = 0;
+  try {
+    if (std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr) {
+      mpi.emplace(argc, argv);
+      comm = std::make_unique<MpiCommunicator>();
+      rank = comm->rank();
+    }
+    return run(argc, argv, comm.get());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "%s: error: rank %d: out of memory\n", name.c_str(), rank);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: rank %d: %s\n", name.c_str(), rank, e.what());
+  }
+  if (comm != nullptr) {
+    comm->abort(1);
+  }
+  return 1;
 }
 
 } // namespace parallel

@@ -12,6 +12,7 @@
 #include <terrain/gl/TerrainRenderer.h>
 
 #include <parallel/MpiCommunicator.h>
+#include <parallel/RankChecks.h>
 #include <parallel/RunConfig.h>
 #include <parallel/render/ParallelFlight.h>
 
@@ -43,38 +44,10 @@ int failWith(const std::string& message) {
   return 1;
 }
 
-// Collective: every rank's `mine`, in rank order, on rank 0 (elsewhere
-// empty); without MPI, `mine` alone.
-std::vector<std::string> gatherText(parallel::Communicator* comm, const std::string& mine) {
-  if (comm == nullptr) {
-    return {mine};
-  }
-  const auto* text = reinterpret_cast<const std::byte*>(mine.data());
-  std::vector<std::byte> bytes(text, text + mine.size()); // not memcpy: an empty vector has no data() to copy to
-  std::vector<std::string> all;
-  for (const auto& b : comm->gather(std::move(bytes), 0)) {
-    all.emplace_back(reinterpret_cast<const char*>(b.data()), b.size());
-  }
-  return all;
-}
-
 // Collective: whether every rank succeeded at a step; rank 0 names each
 // rank that did not and why (`error` empty: this rank succeeded).
 bool everyRankOk(parallel::Communicator* comm, const std::string& error) {
-  if (comm == nullptr) {
-    if (!error.empty()) {
-      failWith(error);
-    }
-    return error.empty();
-  }
-  const auto all = gatherText(comm, error);
-  const bool ok = comm->allOk(error.empty());
-  for (std::size_t k = 0; k < all.size(); ++k) {
-    if (!all[k].empty()) {
-      std::fprintf(stderr, "parterra-render: error: rank %zu: %s\n", k, all[k].c_str());
-    }
-  }
-  return ok;
+  return parallel::everyRankOk(comm, error, "parterra-render");
 }
 
 // Collective: prints every rank's OpenGL context (and why it is the one it
@@ -83,7 +56,7 @@ bool recordContexts(parallel::Communicator* comm, const terrain::gl::OffscreenCo
                     const parallel::RunConfig& config, const std::string& outDir) {
   auto described = nlohmann::ordered_json::parse(context.info().json());
   described["local_rank"] = localRank;
-  const std::vector<std::string> all = gatherText(comm, described.dump());
+  const std::vector<std::string> all = parallel::gatherText(comm, described.dump());
   std::string error;
   if (rank == 0) {
     nlohmann::ordered_json run;
@@ -121,6 +94,11 @@ using terrain::percentile;
 } // namespace
 
 int run(int argc, char** argv, parallel::Communicator* comm) {
+  if (comm != nullptr) {
+    rank = comm->rank();
+    ranks = comm->size();
+    localRank = comm->localRank();
+  }
   CLI::App app{"parterra-render: render a camera path over a tile store offscreen, writing PNG frames and "
                "per-frame statistics (JSON lines)."};
   std::string storePath, pathName = "turn", outDir = "render-out";
@@ -129,7 +107,6 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   bool lodColours = false, bounds = false, wireframe = false, complete = false, dropCache = false;
   std::vector<double> thresholds;
   bool selectOnly = false;
-  std::int64_t triangleBudget = 0;
   app.add_option("store", storePath, "Tile store directory")->required();
   app.add_option("--path", pathName, "Camera path: turn, zoom, flyover, or a keyframe file (doc/camera-paths.md)")
       ->capture_default_str();
@@ -264,22 +241,15 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   frames = config.frames;
   const int width = config.width, height = config.height;
   threshold = config.threshold;
-  triangleBudget = config.triangleBudget;
   every = config.every;
   complete = config.complete;
-  terrain::CacheOptions cacheOptions;
-  terrain::gl::RenderOptions options;
-  cacheOptions.budgetBytes = config.ramBudget;
-  options.gpuBudgetBytes = config.gpuBudget;
-  options.uploadBytesPerFrame = config.uploadBudget;
-  cacheOptions.storage = terrain::StorageModel::named(config.storage);
+  parallel::RunOptions setup = parallel::runOptions(config);
+  terrain::CacheOptions& cacheOptions = setup.cache;
+  terrain::gl::RenderOptions& options = setup.render;
   cacheOptions.dropPageCache = dropCache;
-  options.selection.pixelThreshold = threshold;
-  options.selection.triangleBudget = triangleBudget;
   options.lodColours = lodColours;
   options.tileBounds = bounds;
   options.wireframe = wireframe;
-  options.adaptiveMeshes = config.meshes == "adaptive";
 
   auto store = terrain::TileStore::open(storePath);
   if (!everyRankOk(comm, store ? "" : store.error())) {
@@ -519,27 +489,7 @@ int main(int argc, char** argv) {
   // (mpirun forwards them to every rank) remove the frame or statistics file
   // being written.
   terrain::removePartialsOnSignal("parterra-render");
-  // Under mpirun (Open MPI sets OMPI_COMM_WORLD_SIZE) the ranks split each
-  // frame; without it the renderer runs alone, as it always has.
-  std::optional<parallel::MpiSession> mpi;
-  std::unique_ptr<parallel::MpiCommunicator> comm;
-  try {
-    if (std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr) {
-      mpi.emplace(argc, argv);
-      comm = std::make_unique<parallel::MpiCommunicator>();
-      rank = comm->rank();
-      ranks = comm->size();
-      localRank = comm->localRank();
-    }
-    return run(argc, argv, comm.get());
-  } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "parterra-render: error: rank %d: out of memory\n", rank);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "parterra-render: error: rank %d: %s\n", rank, e.what());
-  }
-  // One rank failing ends every rank's run (MPI_Abort), so none waits forever.
-  if (comm != nullptr) {
-    comm->abort(1);
-  }
-  return 1;
+  // Under mpirun the ranks split each frame; without it the renderer runs
+  // alone, as it always has.
+  return parallel::mainUnderMpi(argc, argv, "parterra-render", run);
 }

@@ -1,5 +1,8 @@
 // parterra-view: fly over a tile store in a window (GLFW), with a statistics
-// overlay. Keys: W/S forward/back, A/D sideways, Q/E down/up, arrows or
+// overlay. Under mpirun the ranks draw each frame together, as
+// parterra-render's do (parallel::ParallelRenderer): rank 0 flies the camera
+// from the keys, draws its share in the window's context and shows the
+// composited frame; the other ranks draw theirs offscreen. Keys: W/S forward/back, A/D sideways, Q/E down/up, arrows or
 // mouse drag to look, Shift faster; 1 wireframe, 2 LOD colours, 3 tile
 // bounds, 4 rank colours (the share each of N ranks would draw under a
 // balancer that needs no history: static or lod-aware), M full grids
@@ -8,8 +11,13 @@
 // parallel run, P screenshot, Esc quit.
 
 #include <parallel/Codec.h>
+#include <parallel/MpiCommunicator.h>
 #include <parallel/PixelRegion.h>
+#include <parallel/RankChecks.h>
 #include <parallel/Roi.h>
+#include <parallel/RunConfig.h>
+#include <parallel/render/ParallelFlight.h>
+#include <parallel/render/ParallelRenderer.h>
 
 #include <loadbalance/Balancer.h>
 #include <loadbalance/RenderingSet.h>
@@ -18,9 +26,11 @@
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
 #include <terrain/gl/ImageFile.h>
+#include <terrain/gl/OffscreenContext.h>
 #include <terrain/gl/TerrainRenderer.h>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #define GLFW_INCLUDE_NONE // GL comes from our entry-point table
 #include <GLFW/glfw3.h>
 #include <stb_easy_font.h>
@@ -28,12 +38,23 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <new>
+#include <optional>
 #include <sstream>
 
 namespace {
 
+int rank = 0;      // this process's MPI rank (0 without mpirun)
+int ranks = 1;     // ranks launched
+int localRank = 0; // this rank's index among the ranks on its node
+
+// An error every rank meets alike (bad flags, a bad configuration): said once, by rank 0.
 int failWith(const std::string& message) {
-  std::fprintf(stderr, "parterra-view: error: %s\n", message.c_str());
+  if (rank == 0) {
+    std::fprintf(stderr, "parterra-view: error: %s\n", message.c_str());
+  }
   return 1;
 }
 
@@ -137,95 +158,202 @@ private:
   GLuint program_ = 0, vao_ = 0, vbo_ = 0;
 };
 
-} // namespace
+// The overlay's lines for a frame the ranks of a parallel run drew together
+// (rank 0's statistics and every rank's line), and, for scripted runs, the
+// triangles each rank drew.
+struct ParallelLines {
+  std::string text;
+  std::vector<std::int64_t> triangles; // per rank
+};
 
-int main(int argc, char** argv) {
-  terrain::removePartialsOnSignal("parterra-view"); // a screenshot being written is removed on Ctrl-C
-  CLI::App app{"parterra-view: fly over a tile store in a window. Keys: W/S A/D Q/E move, arrows or mouse drag look, "
-               "Shift faster, 1 wireframe, 2 LOD colours, 3 tile bounds, 4 rank colours, M full grids (not adaptive "
-               "meshes), F freeze selection, R ROI, C codec, P screenshot, Esc quit."};
+ParallelLines parallelLines(const parallel::ParallelFrame& frame, const parallel::RunConfig& config) {
+  ParallelLines out;
+  double sent = 0, roiPixels = 0;
+  std::int64_t substitutions = 0;
+  for (const std::string& line : frame.rankLines) {
+    const auto j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded()) {
+      out.triangles.push_back(0);
+      continue;
+    }
+    out.triangles.push_back(j.value("triangles", std::int64_t{0}));
+    sent += j.value("bytes_sent", 0.0);
+    roiPixels += j.value("roi_pixels", 0.0);
+    substitutions += j.value("substitutions", std::int64_t{0});
+  }
+  const terrain::FrameStats& mine = frame.ranks.front();
+  const double windows = double(config.width) * double(config.height) *
+                         (config.mode == parallel::Mode::SortLast ? double(frame.rankLines.size()) : 1.0);
+  std::ostringstream text;
+  text.precision(1);
+  text << std::fixed << frame.rankLines.size() << " ranks, " << parallel::modeName(config.mode) << ", "
+       << config.balancer << ": frame " << mine.frameMs << " ms wall, " << frame.virtualFrameMs
+       << " ms virtual (1 Gbit model)\ncompositor " << mine.compositor << ", codec " << mine.codec;
+  if (mine.codecRatio > 0) {
+    text << " (ratio " << mine.codecRatio << ")";
+  }
+  text << ", read back " << 100.0 * roiPixels / windows << " % of the windows, " << sent / 1e6 << " MB sent, "
+       << substitutions << " substitutions\ntriangles per rank:";
+  for (const std::int64_t t : out.triangles) {
+    text << " " << t;
+  }
+  out.text = text.str();
+  return out;
+}
+
+// A frame composited by the ranks, shown in the window: uploaded into a
+// texture and blitted upside down (the image's rows run top first, GL's
+// bottom up). Made and destroyed with the window's context current.
+class FramePresenter {
+public:
+  FramePresenter(const terrain::gl::Functions& gl, int width, int height) : gl_(gl), width_(width), height_(height) {
+    gl.GenTextures(1, &texture_);
+    gl.BindTexture(GL_TEXTURE_2D, texture_);
+    gl.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width, height);
+    gl.GenFramebuffers(1, &framebuffer_);
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer_);
+    gl.FramebufferTexture2D(GL_READ_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, texture_, 0);
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  }
+  ~FramePresenter() {
+    gl_.DeleteFramebuffers(1, &framebuffer_);
+    gl_.DeleteTextures(1, &texture_);
+  }
+  FramePresenter(const FramePresenter&) = delete;
+  FramePresenter& operator=(const FramePresenter&) = delete;
+  // Into the window's framebuffer of `fbw` x `fbh` pixels; an image of another size is not shown.
+  void present(const terrain::Image& image, int fbw, int fbh) const {
+    if (image.width != width_ || image.height != height_) {
+      return;
+    }
+    gl_.BindTexture(GL_TEXTURE_2D, texture_);
+    gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
+    gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer_);
+    gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+    gl_.BlitFramebuffer(0, 0, width_, height_, 0, fbh, fbw, 0, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+    gl_.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  }
+
+private:
+  const terrain::gl::Functions& gl_;
+  int width_, height_;
+  GLuint texture_ = 0, framebuffer_ = 0;
+};
+
+// The window (rank 0): GLFW started, and ended when this goes.
+struct Window {
+  GLFWwindow* handle = nullptr;
+  bool started = false;
+  ~Window() {
+    if (handle != nullptr) {
+      glfwDestroyWindow(handle);
+    }
+    if (started) {
+      glfwTerminate();
+    }
+  }
+  // An OpenGL 4.5 core window, current on this thread; "" or why not.
+  std::string open(int width, int height) {
+    if (glfwInit() == 0) {
+      return "GLFW cannot start (no display? try xvfb-run -a)";
+    }
+    started = true;
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    handle = glfwCreateWindow(width, height, "parterra-view", nullptr, nullptr);
+    if (handle == nullptr) {
+      return "GLFW cannot open an OpenGL 4.5 core window";
+    }
+    glfwMakeContextCurrent(handle);
+    glfwSwapInterval(0);
+    return "";
+  }
+};
+
+int run(int argc, char** argv, parallel::Communicator* comm) {
+  if (comm != nullptr) {
+    rank = comm->rank();
+    ranks = comm->size();
+    localRank = comm->localRank();
+  }
+  CLI::App app{"parterra-view: fly over a tile store in a window; under mpirun the ranks draw each frame together "
+               "(rank 0 shows it). Keys: W/S A/D Q/E move, arrows or mouse drag look, Shift faster, 1 wireframe, 2 "
+               "LOD colours, 3 tile bounds, 4 rank colours, M full grids (not adaptive meshes), F freeze selection, "
+               "R ROI, C codec, P screenshot, Esc quit."};
   std::string storePath, screenshot = "parterra-view.png", toggles;
   int width = 1280, height = 1024, frames = 0;
   double threshold = 1.0;
+  bool complete = false;
   app.add_option("store", storePath, "Tile store directory")->required();
-  app.add_option("--width", width, "Window width, pixels")->check(CLI::Range(16, 16384))->capture_default_str();
-  app.add_option("--height", height, "Window height, pixels")->check(CLI::Range(16, 16384))->capture_default_str();
-  app.add_option("--threshold", threshold, "Screen-space error threshold, pixels (0: full resolution)")
-      ->check(CLI::Range(0.0, 1000.0))
-      ->capture_default_str();
+  auto* widthOption =
+      app.add_option("--width", width, "Window width, pixels")->check(CLI::Range(16, 16384))->capture_default_str();
+  auto* heightOption =
+      app.add_option("--height", height, "Window height, pixels")->check(CLI::Range(16, 16384))->capture_default_str();
+  auto* thresholdOption =
+      app.add_option("--threshold", threshold, "Screen-space error threshold, pixels (0: full resolution)")
+          ->check(CLI::Range(0.0, 1000.0))
+          ->capture_default_str();
   std::string primeBudget = "8M";
-  app.add_option("--prime-budget", primeBudget,
-                 "Coarsest whole levels read and kept on the GPU before the first frame, so no frame is empty (0: "
-                 "none)")
-      ->capture_default_str();
+  auto* primeOption = app.add_option("--prime-budget", primeBudget,
+                                     "Coarsest whole levels read and kept on the GPU before the first frame, so no "
+                                     "frame is empty (0: none)")
+                          ->capture_default_str();
   app.add_option("--screenshot", screenshot, "Where P (and --frames) writes the frame")->capture_default_str();
   app.add_option("--frames", frames,
                  "Quit after N frames, writing a screenshot (scripted runs, tests); 0: until the window closes")
       ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
+  app.add_flag("--complete", complete,
+               "Draw each frame only once every tile it wants is on the GPU (slow; scripted comparisons)");
   app.add_option("--toggle", toggles,
                  "Toggles to start with: any of wireframe,lod,bounds,ranks,full,freeze,roi,codec (comma-separated)");
-  int ranks = 4;
-  std::string balanceMode = "sort-last", balancerName = "lod-aware";
-  app.add_option("--ranks", ranks, "Rank colours ([4], --toggle ranks): ranks that share the frame (1..8)")
-      ->check(CLI::Range(1, 8))
-      ->capture_default_str();
-  app.add_option("--balance-mode", balanceMode, "Rank colours: sort-last (ranges) or sort-first (strips)")
-      ->check(CLI::IsMember({"sort-last", "sort-first"}))
-      ->capture_default_str();
-  app.add_option("--balancer", balancerName,
-                 "Rank colours: static or lod-aware (time-based and cache-aware need a parallel run's times: "
-                 "parterra-render --rank-colours)")
-      ->check(CLI::IsMember({"static", "lod-aware"}))
-      ->capture_default_str();
+  int previewRanks = 4;
+  std::string modeName = "sort-last", balancerName = "lod-aware";
+  auto* ranksOption = app.add_option("--ranks", previewRanks,
+                                     "Rank colours ([4], --toggle ranks) alone: ranks that would share the frame "
+                                     "(1..8); under mpirun, mpirun's -n")
+                          ->check(CLI::Range(1, 8))
+                          ->capture_default_str();
+  auto* modeOption = app.add_option("--mode", modeName,
+                                    "sort-last (data ranges) or sort-first (strips): under mpirun how the ranks split "
+                                    "each frame; alone, what rank colours show")
+                         ->check(CLI::IsMember({"sort-last", "sort-first"}))
+                         ->capture_default_str();
+  auto* balancerOption = app.add_option("--balancer", balancerName,
+                                        "static, lod-aware, time-based or cache-aware; alone (rank colours) static "
+                                        "or lod-aware, the others need a parallel run's times")
+                             ->check(CLI::IsMember({"static", "lod-aware", "time-based", "cache-aware"}))
+                             ->capture_default_str();
   std::string codecName = "lz4";
-  app.add_option("--codec", codecName, "Image codec the C overlay measures on the frame (as parterra-render --codec)")
-      ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  auto* codecOption = app.add_option("--codec", codecName,
+                                     "Image codec: alone, what the C overlay measures on the frame; under mpirun, the "
+                                     "run's (as parterra-render --codec, auto included)")
+                          ->capture_default_str();
+  std::string configPath;
+  std::vector<std::string> settings;
+  app.add_option("--config", configPath,
+                 "Under mpirun: run configuration, TOML (configs/, doc/configs.md); the flags above override it");
+  app.add_option("--set", settings,
+                 "Under mpirun: KEY=VALUE of the run configuration (doc/configs.md), e.g. compositor=binary-swap; "
+                 "overrides the file and the flags")
+      ->take_all();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return rank == 0 ? app.exit(e) : e.get_exit_code();
+  }
   if (!std::isfinite(threshold)) { // CLI::Range lets NaN through
     return failWith("--threshold: expected a number of pixels in 0..1000, got " + std::to_string(threshold));
   }
-  const auto codec = parallel::codecByName(codecName);
-  if (!codec || codecName == "auto") {
-    return failWith("--codec: " +
-                    (codec ? std::string("auto picks per frame in parallel runs; name one codec") : codec.error()));
+  const auto primeBytes = terrain::parseBytes(primeBudget);
+  if (!primeBytes) {
+    return failWith("--prime-budget: expected a byte size such as 8M (K, M, G, T: powers of 1024; 0: none), got '" +
+                    primeBudget + "'");
   }
-
-  auto store = terrain::TileStore::open(storePath);
-  if (!store) {
-    return failWith(store.error());
-  }
-  if (glfwInit() == 0) {
-    return failWith("GLFW cannot start (no display? try xvfb-run -a)");
-  }
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  GLFWwindow* window = glfwCreateWindow(width, height, "parterra-view", nullptr, nullptr);
-  if (window == nullptr) {
-    glfwTerminate();
-    return failWith("GLFW cannot open an OpenGL 4.5 core window");
-  }
-  glfwMakeContextCurrent(window);
-  glfwSwapInterval(0);
-  auto gl = terrain::gl::Functions::load(lookup);
-  if (!gl) {
-    return failWith(gl.error());
-  }
-  terrain::TileCache cache(*store, {});
-  auto renderer = terrain::gl::TerrainRenderer::create(*gl, *store, cache, width, height);
-  if (!renderer) {
-    return failWith(renderer.error());
-  }
-  auto overlayProgram = terrain::gl::buildProgram(*gl, Overlay::kVertexShader, Overlay::kFragmentShader);
-  if (!overlayProgram) {
-    return failWith("overlay: " + overlayProgram.error());
-  }
-  Overlay overlay(*gl, *overlayProgram);
-
   terrain::gl::RenderOptions options;
-  options.selection.pixelThreshold = threshold;
-  bool showRoi = false, showCodec = false, rankColours = false;
+  bool showRoi = false, showCodec = false, rankColours = false, fullMeshes = false;
   std::istringstream toggleList(toggles);
   for (std::string name; std::getline(toggleList, name, ',');) {
     if (name == "wireframe") {
@@ -237,7 +365,7 @@ int main(int argc, char** argv) {
     } else if (name == "ranks") {
       rankColours = true;
     } else if (name == "full") {
-      options.adaptiveMeshes = false;
+      fullMeshes = true;
     } else if (name == "freeze") {
       options.freezeSelection = true;
     } else if (name == "roi") {
@@ -249,41 +377,211 @@ int main(int argc, char** argv) {
                       "' (expected wireframe, lod, bounds, ranks, full, freeze, roi, codec)");
     }
   }
-  const auto primeBytes = terrain::parseBytes(primeBudget);
-  if (!primeBytes) {
-    return failWith("--prime-budget: expected a byte size such as 8M (K, M, G, T: powers of 1024; 0: none), got '" +
-                    primeBudget + "'");
+
+  // Under mpirun: the run configuration, in three layers (file, flags, --set).
+  const bool parallelRun = comm != nullptr;
+  parallel::RunConfig config;
+  config.mode = parallel::Mode::SortLast;
+  config.balancer = "lod-aware";
+  config.width = width;
+  config.height = height;
+  config.threshold = threshold;
+  config.primeBudget = *primeBytes;
+  std::optional<parallel::CodecId> previewCodec;
+  if (parallelRun) {
+    if (ranksOption->count() > 0) {
+      return failWith("--ranks: under mpirun the ranks are mpirun's -n (" + std::to_string(ranks) + ")");
+    }
+    if (options.freezeSelection) {
+      return failWith("--toggle freeze: one rank only (under mpirun every rank selects from the camera)");
+    }
+    if (!configPath.empty()) {
+      auto loaded = parallel::loadRunConfig(configPath, config);
+      if (!loaded) {
+        return failWith(loaded.error());
+      }
+      config = *loaded;
+    }
+    struct Flag {
+      CLI::Option* option;
+      const char* key;
+      std::string text;
+    };
+    const Flag flags[] = {
+        {widthOption->count() > 0 ? widthOption : heightOption, "render.size",
+         std::to_string(widthOption->count() > 0 ? width : config.width) + "x" +
+             std::to_string(heightOption->count() > 0 ? height : config.height)},
+        {thresholdOption, "render.threshold", std::to_string(threshold)},
+        {primeOption, "render.prime_budget", primeBudget},
+        {modeOption, "mode", modeName},
+        {balancerOption, "balancer", balancerName},
+        {codecOption, "codec", codecName},
+    };
+    for (const Flag& f : flags) {
+      if (f.option->count() > 0) {
+        if (auto set = parallel::setRunConfigField(config, f.key, f.text); !set) {
+          return failWith(f.option->get_name() + ": " + set.error());
+        }
+      }
+    }
+    for (const std::string& s : settings) {
+      const auto eq = s.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        return failWith("--set " + s + ": expected KEY=VALUE, e.g. compositor=binary-swap");
+      }
+      if (auto set = parallel::setRunConfigField(config, s.substr(0, eq), s.substr(eq + 1)); !set) {
+        return failWith("--set " + s + ": " + set.error());
+      }
+    }
+    if (complete) {
+      config.complete = true;
+    }
+    if (fullMeshes) {
+      config.meshes = "full";
+    }
+    config.rankColours = config.rankColours || rankColours;
+    config.roi = config.roi || showRoi;
+    if (auto checked = parallel::checkRunConfig(config, ranks); !checked) {
+      return failWith((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
+    }
+    width = config.width;
+    height = config.height;
+  } else {
+    if (!configPath.empty() || !settings.empty()) {
+      return failWith(std::string(configPath.empty() ? "--set" : "--config") +
+                      ": configures a parallel run; start parterra-view under mpirun (mpirun -n N parterra-view ...)");
+    }
+    if (balancerName != "static" && balancerName != "lod-aware") {
+      return failWith("--balancer " + balancerName +
+                      ": alone, rank colours show static or lod-aware (time-based and cache-aware need a parallel "
+                      "run's times: mpirun -n N parterra-view, or parterra-render --rank-colours)");
+    }
+    const auto codec = parallel::codecByName(codecName);
+    if (!codec || codecName == "auto") {
+      return failWith("--codec: " +
+                      (codec ? std::string("auto picks per frame in parallel runs; name one codec") : codec.error()));
+    }
+    previewCodec = *codec;
   }
-  if (const auto primed = (*renderer)->prime(*primeBytes, options); primed.tiles > 0) {
+  const parallel::RunOptions setup = parallel::runOptions(config);
+  if (parallelRun) {
+    const bool wireframe = options.wireframe, lod = options.lodColours, bounds = options.tileBounds;
+    options = setup.render;
+    options.wireframe = wireframe;
+    options.lodColours = lod;
+    options.tileBounds = bounds;
+  } else {
+    options.selection.pixelThreshold = threshold;
+    options.adaptiveMeshes = !fullMeshes;
+  }
+  auto everyRankOk = [&](const std::string& error) { return parallel::everyRankOk(comm, error, "parterra-view"); };
+
+  auto store = terrain::TileStore::open(storePath);
+  if (!everyRankOk(store ? "" : store.error())) {
+    return 1;
+  }
+  // Rank 0 draws into the window's context; the other ranks offscreen.
+  Window window;
+  std::unique_ptr<terrain::gl::OffscreenContext> offscreen;
+  std::optional<terrain::gl::Functions> windowGl;
+  std::string contextError;
+  if (rank == 0) {
+    contextError = window.open(width, height);
+    if (contextError.empty()) {
+      auto gl = terrain::gl::Functions::load(lookup);
+      if (gl) {
+        windowGl = *gl;
+      } else {
+        contextError = gl.error();
+      }
+    }
+  } else {
+    auto context = terrain::gl::OffscreenContext::create(
+        width, height, {terrain::gl::parseContextApi(config.gl).value(), config.gpu >= 0 ? config.gpu : localRank});
+    if (context) {
+      offscreen = std::move(*context);
+    } else {
+      contextError = "--gl " + config.gl + ": " + context.error();
+    }
+  }
+  if (!everyRankOk(contextError)) {
+    return 1;
+  }
+  const terrain::gl::Functions& gl = rank == 0 ? *windowGl : offscreen->gl();
+  terrain::TileCache cache(*store, parallelRun ? setup.cache : terrain::CacheOptions{});
+  auto renderer = terrain::gl::TerrainRenderer::create(gl, *store, cache, width, height);
+  std::string rendererError = renderer ? "" : renderer.error();
+  std::optional<Overlay> overlay;
+  std::optional<FramePresenter> presenter;
+  if (rank == 0 && renderer) {
+    auto overlayProgram = terrain::gl::buildProgram(gl, Overlay::kVertexShader, Overlay::kFragmentShader);
+    if (overlayProgram) {
+      overlay.emplace(gl, *overlayProgram);
+      if (parallelRun) {
+        presenter.emplace(gl, width, height);
+      }
+    } else {
+      rendererError = "overlay: " + overlayProgram.error();
+    }
+  }
+  if (!everyRankOk(rendererError)) {
+    return 1;
+  }
+  // Every rank holds the coarse levels, whatever share it draws.
+  if (const auto primed = (*renderer)->prime(config.primeBudget, options); primed.tiles > 0 && rank == 0) {
     std::fprintf(stderr,
                  "parterra-view: before the first frame: levels 0-%d (%d tiles, %.1f MiB) on the GPU in %.0f ms\n",
                  primed.levels - 1, primed.tiles, double(primed.bytes) / 1048576.0, primed.ms);
   }
-  // Rank colours: the shares `ranks` ranks would draw this frame.
+  std::unique_ptr<parallel::ParallelRenderer> flight;
+  if (parallelRun) {
+    auto made = parallel::ParallelRenderer::create(*comm, **renderer, cache, config, options);
+    if (!everyRankOk(made ? "" : made.error())) {
+      return 1;
+    }
+    flight = std::move(*made);
+    if (rank != 0) {
+      // The other ranks draw their shares until rank 0's window closes.
+      if (auto followed = parallel::followFrames(*flight); !followed) {
+        std::fprintf(stderr, "parterra-view: error: rank %d: %s\n", rank, followed.error().c_str());
+        comm->abort(1);
+      }
+      for (const std::string& e : cache.errors()) {
+        std::fprintf(stderr, "parterra-view: warning: rank %d: %s\n", rank, e.c_str());
+      }
+      return 0;
+    }
+    std::fprintf(stderr, "parterra-view: %s on %d ranks, %s, %s\n",
+                 std::string(parallel::modeName(config.mode)).c_str(), ranks, config.balancer.c_str(),
+                 std::string(flight->compositorName()).c_str());
+  }
+  // Rank colours alone: the shares `previewRanks` ranks would draw this frame.
   auto balancer = loadbalance::makeBalancer(balancerName);
   if (!balancer) {
     return failWith("--balancer: " + balancer.error());
   }
   std::vector<double> shareTriangles;
-  options.tints = [&](const std::vector<terrain::RenderTile>& tiles) {
-    terrain::gl::RenderOptions::Tints tints;
-    shareTriangles.assign(std::size_t(ranks), 0.0);
-    if (!rankColours) {
-      return tints;
-    }
-    const bool strips = balanceMode == "sort-first";
-    const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width, height);
-    const std::vector<int> bounds = (*balancer)->split(f, ranks);
-    shareTriangles = loadbalance::drawnTriangles(f, bounds);
-    if (strips) {
-      tints.strips = bounds;
-    } else {
-      for (int k = 0; k < ranks; ++k) {
-        tints.perTile.resize(std::size_t(bounds[std::size_t(k) + 1]), k);
+  if (!parallelRun) {
+    options.tints = [&](const std::vector<terrain::RenderTile>& tiles) {
+      terrain::gl::RenderOptions::Tints tints;
+      shareTriangles.assign(std::size_t(previewRanks), 0.0);
+      if (!rankColours) {
+        return tints;
       }
-    }
-    return tints;
-  };
+      const bool strips = modeName == "sort-first";
+      const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width, height);
+      const std::vector<int> bounds = (*balancer)->split(f, previewRanks);
+      shareTriangles = loadbalance::drawnTriangles(f, bounds);
+      if (strips) {
+        tints.strips = bounds;
+      } else {
+        for (int k = 0; k < previewRanks; ++k) {
+          tints.perTile.resize(std::size_t(bounds[std::size_t(k) + 1]), k);
+        }
+      }
+      return tints;
+    };
+  }
   // Start where the Turn path starts.
   const auto path = terrain::CameraPath::builtin("turn", store->manifest());
   terrain::Camera camera = path->at(0.0, width, height);
@@ -292,48 +590,55 @@ int main(int argc, char** argv) {
   const auto& levels = store->manifest().levelStats;
   const double minHeight = levels.empty() ? 0.0 : levels.back().minHeight;
 
+  GLFWwindow* const w = window.handle;
   bool previous[GLFW_KEY_LAST + 1] = {};
   auto pressed = [&](int key) { // edge-triggered
-    const bool down = glfwGetKey(window, key) == GLFW_PRESS;
+    const bool down = glfwGetKey(w, key) == GLFW_PRESS;
     const bool edge = down && !previous[key];
     previous[key] = down;
     return edge;
   };
+  if (parallelRun) {
+    rankColours = config.rankColours;
+    showRoi = config.roi;
+  }
   double lastX = 0, lastY = 0;
-  glfwGetCursorPos(window, &lastX, &lastY);
+  glfwGetCursorPos(w, &lastX, &lastY);
   auto last = std::chrono::steady_clock::now();
   std::size_t reported = 0; // the pool's read errors said so far
   int status = 0;
   terrain::gl::Image image;
   int frame = 0;
   double fps = 0;
-  while (glfwWindowShouldClose(window) == 0) {
+  while (glfwWindowShouldClose(w) == 0) {
     glfwPollEvents();
     const auto now = std::chrono::steady_clock::now();
     const double dt = std::min(0.25, std::chrono::duration<double>(now - last).count());
     last = now;
     fps = 0.9 * fps + 0.1 * (dt > 0 ? 1.0 / dt : 0.0);
-    if (glfwGetKey(window, GLFW_KEY_ESCAPE) == GLFW_PRESS) {
+    if (glfwGetKey(w, GLFW_KEY_ESCAPE) == GLFW_PRESS) {
       break;
     }
     options.wireframe ^= pressed(GLFW_KEY_1);
     options.lodColours ^= pressed(GLFW_KEY_2);
     options.tileBounds ^= pressed(GLFW_KEY_3);
     rankColours ^= pressed(GLFW_KEY_4);
-    options.adaptiveMeshes ^= pressed(GLFW_KEY_M);
-    options.freezeSelection ^= pressed(GLFW_KEY_F);
     showRoi ^= pressed(GLFW_KEY_R);
     showCodec ^= pressed(GLFW_KEY_C);
+    if (!parallelRun) { // every rank selects from the camera, with the run's meshes
+      options.adaptiveMeshes ^= pressed(GLFW_KEY_M);
+      options.freezeSelection ^= pressed(GLFW_KEY_F);
+    }
     const bool shot = pressed(GLFW_KEY_P);
     // Look: arrows, or drag with the left button.
     const double turn = 1.2 * dt;
-    yaw += (glfwGetKey(window, GLFW_KEY_LEFT) == GLFW_PRESS ? turn : 0) -
-           (glfwGetKey(window, GLFW_KEY_RIGHT) == GLFW_PRESS ? turn : 0);
-    pitch += (glfwGetKey(window, GLFW_KEY_UP) == GLFW_PRESS ? turn : 0) -
-             (glfwGetKey(window, GLFW_KEY_DOWN) == GLFW_PRESS ? turn : 0);
+    yaw += (glfwGetKey(w, GLFW_KEY_LEFT) == GLFW_PRESS ? turn : 0) -
+           (glfwGetKey(w, GLFW_KEY_RIGHT) == GLFW_PRESS ? turn : 0);
+    pitch +=
+        (glfwGetKey(w, GLFW_KEY_UP) == GLFW_PRESS ? turn : 0) - (glfwGetKey(w, GLFW_KEY_DOWN) == GLFW_PRESS ? turn : 0);
     double mx = 0, my = 0;
-    glfwGetCursorPos(window, &mx, &my);
-    if (glfwGetMouseButton(window, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+    glfwGetCursorPos(w, &mx, &my);
+    if (glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
       yaw -= (mx - lastX) * 0.004;
       pitch -= (my - lastY) * 0.004;
     }
@@ -344,51 +649,90 @@ int main(int argc, char** argv) {
     const glm::dvec3 right = glm::normalize(glm::cross(forward, glm::dvec3(0, 0, 1)));
     // Move: faster the higher above the terrain.
     double speed = std::max(20.0, 0.5 * (camera.position.z - minHeight));
-    if (glfwGetKey(window, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS) {
+    if (glfwGetKey(w, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS) {
       speed *= 5;
     }
-    auto key = [&](int k) { return glfwGetKey(window, k) == GLFW_PRESS ? 1.0 : 0.0; };
+    auto key = [&](int k) { return glfwGetKey(w, k) == GLFW_PRESS ? 1.0 : 0.0; };
     camera.position += dt * speed *
                        ((key(GLFW_KEY_W) - key(GLFW_KEY_S)) * forward + (key(GLFW_KEY_D) - key(GLFW_KEY_A)) * right +
                         (key(GLFW_KEY_E) - key(GLFW_KEY_Q)) * glm::dvec3(0, 0, 1));
     camera.target = camera.position + forward;
     int fbw = 0, fbh = 0;
-    glfwGetFramebufferSize(window, &fbw, &fbh);
+    glfwGetFramebufferSize(w, &fbw, &fbh);
     const bool last_frame = frames > 0 && frame + 1 >= frames;
-    const auto s = (*renderer)->render(camera, options, shot || last_frame ? &image : nullptr);
-    const std::string preview = previewLine(**renderer, width, height, showRoi, showCodec, *codec);
-    (*renderer)->blitTo(0, fbw, fbh);
     std::ostringstream text;
     text.precision(1);
-    text << std::fixed << "parterra-view  " << fps << " fps  draw " << s.drawMs << " ms\n"
-         << s.triangles << " triangles, max error " << s.maxScreenError << " px, " << s.fetchPending << " pending, RAM "
-         << double(s.ramBytes) / 1048576.0 << " MiB, GPU " << double(s.gpuBytes) / 1048576.0 << " MiB\n"
-         << "tiles per level:";
-    for (const int n : s.tilesPerLevel) {
-      text << " " << n;
-    }
-    text << "\n[1] wireframe " << (options.wireframe ? "on" : "off") << "  [2] LOD colours "
-         << (options.lodColours ? "on" : "off") << "  [3] bounds " << (options.tileBounds ? "on" : "off")
-         << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << "  [R] ROI " << (showRoi ? "on" : "off")
-         << "  [C] codec " << (showCodec ? "on" : "off") << "  [4] ranks " << (rankColours ? "on" : "off")
-         << "  [M] meshes " << (options.adaptiveMeshes ? "adaptive" : "full") << "  [P] screenshot" << preview;
-    if (rankColours) {
-      text << "\n" << ranks << " ranks, " << balanceMode << ", " << balancerName << ": triangles per rank";
-      for (const double t : shareTriangles) {
-        text << " " << std::int64_t(t);
+    text << std::fixed << "parterra-view  " << fps << " fps";
+    std::string preview, perRank;
+    if (parallelRun) {
+      // Every rank draws its share of this frame; rank 0 shows the composite.
+      parallel::DrawToggles t;
+      t.wireframe = options.wireframe;
+      t.lodColours = options.lodColours;
+      t.tileBounds = options.tileBounds;
+      t.rankColours = rankColours;
+      t.roi = showRoi;
+      flight->setToggles(t);
+      bool stopped = false;
+      auto drawn = flight->renderFrame(flight->header(frame, camera), stopped);
+      if (!drawn) {
+        std::fprintf(stderr, "parterra-view: error: rank 0: %s\n", drawn.error().c_str());
+        comm->abort(1);
+      }
+      presenter->present(drawn->image, fbw, fbh);
+      const ParallelLines lines = parallelLines(*drawn, config);
+      const terrain::FrameStats& s = drawn->ranks.front();
+      text << "  " << lines.text << "\nrank 0: " << s.triangles << " triangles, max error " << s.maxScreenError
+           << " px, " << s.fetchPending << " pending, RAM " << double(s.ramBytes) / 1048576.0 << " MiB, GPU "
+           << double(s.gpuBytes) / 1048576.0 << " MiB";
+      std::ostringstream counts;
+      counts << ranks << " ranks, " << parallel::modeName(config.mode) << ", " << config.balancer
+             << ": triangles per rank";
+      for (const std::int64_t n : lines.triangles) {
+        counts << " " << n;
+      }
+      perRank = counts.str();
+      if (shot || last_frame) {
+        image = std::move(drawn->image);
+      }
+    } else {
+      const auto s = complete ? (*renderer)->renderComplete(camera, options, shot || last_frame ? &image : nullptr)
+                              : (*renderer)->render(camera, options, shot || last_frame ? &image : nullptr);
+      preview = previewLine(**renderer, width, height, showRoi, showCodec, *previewCodec);
+      (*renderer)->blitTo(0, fbw, fbh);
+      text << "  draw " << s.drawMs << " ms\n"
+           << s.triangles << " triangles, max error " << s.maxScreenError << " px, " << s.fetchPending
+           << " pending, RAM " << double(s.ramBytes) / 1048576.0 << " MiB, GPU " << double(s.gpuBytes) / 1048576.0
+           << " MiB\ntiles per level:";
+      for (const int n : s.tilesPerLevel) {
+        text << " " << n;
+      }
+      if (rankColours) {
+        std::ostringstream counts;
+        counts << previewRanks << " ranks, " << modeName << ", " << balancerName << ": triangles per rank";
+        for (const double t : shareTriangles) {
+          counts << " " << std::int64_t(t);
+        }
+        perRank = counts.str();
       }
     }
-    overlay.draw(text.str(), fbw, fbh);
-    glfwSwapBuffers(window);
+    const char* oneRank = parallelRun ? " (one rank only)" : "";
+    text << "\n[1] wireframe " << (options.wireframe ? "on" : "off") << "  [2] LOD colours "
+         << (options.lodColours ? "on" : "off") << "  [3] bounds " << (options.tileBounds ? "on" : "off")
+         << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << oneRank << "  [R] ROI "
+         << (showRoi ? "on" : "off") << "  [C] codec " << (showCodec ? "on" : "off") << "  [4] ranks "
+         << (rankColours ? "on" : "off") << "  [M] meshes " << (options.adaptiveMeshes ? "adaptive" : "full") << oneRank
+         << "  [P] screenshot" << preview;
+    if (rankColours && !perRank.empty()) {
+      text << "\n" << perRank;
+    }
+    overlay->draw(text.str(), fbw, fbh);
+    glfwSwapBuffers(w);
     if (last_frame && !preview.empty()) {
       std::printf("%s\n", preview.substr(1).c_str()); // scripted runs see what the overlay showed
     }
-    if (last_frame && rankColours) {
-      std::printf("%d ranks, %s, %s: triangles per rank", ranks, balanceMode.c_str(), balancerName.c_str());
-      for (const double t : shareTriangles) {
-        std::printf(" %lld", static_cast<long long>(t));
-      }
-      std::printf("\n");
+    if (last_frame && !perRank.empty() && (rankColours || parallelRun)) {
+      std::printf("%s\n", perRank.c_str());
     }
     // A tile that cannot be read is drawn from an ancestor or not at all: say which, once each.
     const std::vector<std::string> errors = cache.errors();
@@ -407,8 +751,20 @@ int main(int argc, char** argv) {
       break;
     }
   }
+  if (flight) {
+    flight->stop(); // the other ranks' followFrames return
+  }
+  presenter.reset();
+  overlay.reset();
   renderer->reset();
-  glfwDestroyWindow(window);
-  glfwTerminate();
   return status;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  terrain::removePartialsOnSignal("parterra-view"); // a screenshot being written is removed on Ctrl-C
+  // Under mpirun the ranks draw each frame together; without it the viewer
+  // draws alone, as it always has.
+  return parallel::mainUnderMpi(argc, argv, "parterra-view", run);
 }

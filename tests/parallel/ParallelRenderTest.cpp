@@ -22,6 +22,7 @@
 namespace {
 
 using parterra::test::dataDir;
+using parterra::test::mpirun;
 using parterra::test::quote;
 using parterra::test::runCommand;
 using parterra::test::runTile;
@@ -29,12 +30,6 @@ using parterra::test::runTile;
 const std::string kRender = PARTERRA_RENDER_EXE;
 // Small frames keep the suite fast; the path and the LOD are the real ones.
 const std::string kView = " --path turn --frames 3 --size 320x256 --threshold 1 --complete";
-
-std::string mpirun(int ranks) {
-  return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-         "timeout 300 mpirun --oversubscribe --bind-to none -n " +
-         std::to_string(ranks) + " ";
-}
 
 struct Store {
   std::string path;

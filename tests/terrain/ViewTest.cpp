@@ -1,27 +1,39 @@
-// parterra-view driven under xvfb: a real window (GLX on llvmpipe), scripted.
+// parterra-view driven under xvfb: a real window (GLX on llvmpipe), scripted;
+// alone and under mpirun.
 
 #include <datatools/Tiler.h>
+#include <terrain/Image.h>
+#include <terrain/gl/ImageFile.h>
 
 #include "RasterFiles.h"
 #include "TestSupport.h"
 
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
 
 using namespace parterra::test;
 
-TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
-  PARTERRA_REQUIRE_DATA(hgt, "srtm/N27E086.hgt");
-  if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) {
-    if (inCi()) {
-      FAIL() << "xvfb-run missing in CI";
+// A store of a real DEM (the Himalaya, N27E086) for the viewer to fly over,
+// and xvfb-run for its window (in CI both must be there).
+class ParterraView : public ::testing::Test {
+protected:
+  void SetUp() override {
+    PARTERRA_REQUIRE_DATA(hgt, "srtm/N27E086.hgt");
+    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) {
+      if (inCi()) {
+        FAIL() << "xvfb-run missing in CI";
+      }
+      GTEST_SKIP() << "xvfb-run missing";
     }
-    GTEST_SKIP() << "xvfb-run missing";
+    ASSERT_TRUE(datatools::buildStore({hgt}, dir / "store", {}, {}).ok());
   }
   ScratchDir dir;
-  ASSERT_TRUE(datatools::buildStore({hgt}, dir / "store", {}, {}).ok());
+};
+
+TEST_F(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   const std::string view = std::string(PARTERRA_VIEW_EXE);
   const auto r =
       runCommand("xvfb-run -a -s '-screen 0 800x600x24' " + view + " " + quote(dir / "store") +
@@ -64,8 +76,8 @@ TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   // triangles per rank within a few tiles' worth.
   for (const std::string mode : {"sort-last", "sort-first"}) {
     const auto ranks = runCommand("xvfb-run -a -s '-screen 0 800x600x24' " + view + " " + quote(dir / "store") +
-                                  " --width 400 --height 300 --frames 25 --toggle ranks --ranks 3 --balance-mode " +
-                                  mode + " --screenshot " + quote(dir / ("ranks-" + mode + ".png")));
+                                  " --width 400 --height 300 --frames 25 --toggle ranks --ranks 3 --mode " + mode +
+                                  " --screenshot " + quote(dir / ("ranks-" + mode + ".png")));
     ASSERT_EQ(ranks.exitCode, 0) << ranks.output;
     const auto line = ranks.output.find("3 ranks, " + mode + ", lod-aware: triangles per rank ");
     ASSERT_NE(line, std::string::npos) << ranks.output;
@@ -94,4 +106,67 @@ TEST(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   const auto badRanks = runCommand(view + " " + quote(dir / "store") + " --ranks 9 --frames 1");
   EXPECT_NE(badRanks.exitCode, 0);
   EXPECT_NE(badRanks.output.find("--ranks"), std::string::npos) << badRanks.output;
+}
+
+// Under mpirun the ranks draw the viewer's frames together, and rank 0's
+// window shows the composited frame (its screenshot holds it): the frame the
+// viewer draws alone, bit for bit in sort-first and within depth ties in
+// sort-last, whatever the compositor, with ROI and the codec chosen per frame.
+TEST_F(ParterraView, UnderMpirunTheRanksDrawTheFrameTheViewerDrawsAlone) {
+  const std::string view = std::string(PARTERRA_VIEW_EXE) + " " + quote(dir / "store") +
+                           " --width 320 --height 256 --frames 3 --complete --screenshot ";
+  const std::string xvfb = "xvfb-run -a -s '-screen 0 800x600x24' ";
+  const auto alone = runCommand(xvfb + view + quote(dir / "alone.png"));
+  ASSERT_EQ(alone.exitCode, 0) << alone.output;
+  auto reference = terrain::gl::readPng(dir / "alone.png");
+  ASSERT_TRUE(reference.ok()) << reference.error();
+
+  struct Case {
+    int ranks;
+    std::string mode, flags;
+  };
+  for (const Case& c : {Case{3, "sort-first", ""}, Case{2, "sort-last", "--set compositor=direct-send"},
+                        Case{3, "sort-last", "--set compositor=binary-swap --toggle roi --codec auto"},
+                        Case{5, "sort-last", "--set compositor=serial --balancer static"}}) {
+    const std::string what = std::to_string(c.ranks) + " ranks, " + c.mode + " " + c.flags;
+    const std::string shot = dir / ("ranks-" + std::to_string(c.ranks) + "-" + c.mode + ".png");
+    const auto r = runCommand(mpirun(c.ranks, xvfb) + view + quote(shot) + " --mode " + c.mode + " " + c.flags);
+    ASSERT_EQ(r.exitCode, 0) << what << ": " << r.output;
+    // Every rank drew a share.
+    const std::string balancer = c.flags.find("static") != std::string::npos ? "static" : "lod-aware";
+    const auto line =
+        r.output.find(std::to_string(c.ranks) + " ranks, " + c.mode + ", " + balancer + ": triangles per rank ");
+    ASSERT_NE(line, std::string::npos) << what << ": " << r.output;
+    std::istringstream counts(r.output.substr(r.output.find("rank ", line + 10) + 5));
+    for (int k = 0; k < c.ranks; ++k) {
+      double t = 0;
+      counts >> t;
+      EXPECT_GT(t, 0) << what << ", rank " << k << ": " << r.output;
+    }
+    auto frame = terrain::gl::readPng(shot);
+    ASSERT_TRUE(frame.ok()) << what << ": " << frame.error();
+    const terrain::ImageError e = terrain::imageError(*frame, *reference);
+    if (c.mode == "sort-first") {
+      EXPECT_EQ(e.differing, 0u) << what;
+    } else {
+      EXPECT_LE(e.differingShare(), 0.001) << what;
+    }
+  }
+
+  // Run flags that only make sense alone, or only under mpirun, are refused.
+  const auto ranksFlag = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --ranks 3");
+  EXPECT_NE(ranksFlag.exitCode, 0);
+  EXPECT_NE(ranksFlag.output.find("--ranks: under mpirun"), std::string::npos) << ranksFlag.output;
+  const auto badKey = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --set sparkles=1");
+  EXPECT_NE(badKey.exitCode, 0);
+  EXPECT_NE(badKey.output.find("unknown key sparkles"), std::string::npos) << badKey.output;
+  const auto configAlone = runCommand(view + quote(dir / "x.png") + " --set compositor=serial");
+  EXPECT_NE(configAlone.exitCode, 0);
+  EXPECT_NE(configAlone.output.find("under mpirun"), std::string::npos) << configAlone.output;
+  // Rank 0 cannot open its window: every rank ends, with rank 0 saying why.
+  const auto noDisplay = runCommand("env -u DISPLAY " + mpirun(3) + view + quote(dir / "x.png"));
+  EXPECT_NE(noDisplay.exitCode, 0);
+  EXPECT_NE(noDisplay.exitCode, 124) << "timed out: a rank waited for the window";
+  EXPECT_NE(noDisplay.output.find("rank 0: GLFW cannot start"), std::string::npos) << noDisplay.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
 }

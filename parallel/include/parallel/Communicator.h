@@ -1,5 +1,5 @@
 #pragma once
-// Communicator: the ten operations parterra's distributed code uses between
+// Communicator: the eleven operations parterra's distributed code uses between
 // ranks, in the spirit of IceT's communicator table. The core (compositing,
 // trace gathering, the frame loop) talks only to this interface; it is
 // implemented in-process on threads (InProcessCluster.h, for tests) and over
@@ -53,6 +53,9 @@ public:
 
   virtual int rank() const = 0;
   virtual int size() const = 0;
+  // This rank's index among the ranks on its node (which GPU it takes); in
+  // one process every rank is on the one node.
+  virtual int localRank() const { return rank(); }
 
   // Non-blocking: takes the bytes (any length up to maxMessageBytes); the
   // send completes by flush(). Sending to oneself is allowed.

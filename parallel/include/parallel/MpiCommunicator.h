@@ -19,7 +19,9 @@
 
 #include <parallel/Communicator.h>
 
+#include <functional>
 #include <memory>
+#include <string_view>
 
 namespace parallel {
 
@@ -40,7 +42,7 @@ public:
   int size() const override;
   // This rank's index among the ranks on its node (MPI_COMM_TYPE_SHARED), and
   // their count: what picks a rank's GPU.
-  int localRank() const;
+  int localRank() const override;
   int localSize() const;
   void post(int to, int tag, std::vector<std::byte> data) override;
   std::vector<std::byte> receive(int from, int tag) override;
@@ -55,5 +57,14 @@ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// A tool's main with MPI when launched by mpirun (Open MPI sets
+// OMPI_COMM_WORLD_SIZE): `run` gets the world communicator, and without
+// mpirun null, so the tool runs alone as it always has. An exception out of
+// `run` (out of memory, a transport failure) is said as "TOOL: error: rank
+// K: ..." and ends every rank's run (MPI_Abort), so no rank waits forever.
+// Returns run's exit code, or 1.
+int mainUnderMpi(int argc, char** argv, std::string_view tool,
+                 const std::function<int(int argc, char** argv, Communicator* comm)>& run);
 
 } // namespace parallel

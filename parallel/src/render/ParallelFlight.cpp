@@ -21,18 +21,35 @@ using terrain::median;
 
 } // namespace
 
+RunOptions runOptions(const RunConfig& config) {
+  RunOptions o;
+  o.cache.budgetBytes = config.ramBudget;
+  o.cache.storage = terrain::StorageModel::named(config.storage);
+  o.render.gpuBudgetBytes = config.gpuBudget;
+  o.render.uploadBytesPerFrame = config.uploadBudget;
+  o.render.selection.pixelThreshold = config.threshold;
+  o.render.selection.triangleBudget = config.triangleBudget;
+  o.render.adaptiveMeshes = config.meshes == "adaptive";
+  return o;
+}
+
+terrain::Result<void> followFrames(ParallelRenderer& renderer) {
+  for (bool stop = false; !stop;) {
+    if (auto frame = renderer.renderFrame(FrameHeader{}, stop); !frame) {
+      return terrain::fail(frame.error());
+    }
+  }
+  return {};
+}
+
 terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer& renderer,
                                            const terrain::CameraPath& path, const RunConfig& config,
                                            const std::string& outDir, const std::string& compareTo) {
   FlightSummary summary;
   bool stop = false;
   if (comm.rank() != 0) {
-    // The other ranks follow rank 0's headers until it ends the run.
-    while (!stop) {
-      auto frame = renderer.renderFrame(FrameHeader{}, stop);
-      if (!frame) {
-        return terrain::fail(frame.error());
-      }
+    if (auto followed = followFrames(renderer); !followed) {
+      return terrain::fail(followed.error());
     }
     return summary;
   }

@@ -48,7 +48,24 @@ constexpr std::uint8_t kCompositors = 3;           // serial, direct-send, binar
 
 bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
+constexpr std::uint8_t kToggleBits = 5;
+
 } // namespace
+
+std::uint8_t DrawToggles::bits() const {
+  return std::uint8_t((wireframe ? 1 : 0) | (lodColours ? 2 : 0) | (tileBounds ? 4 : 0) | (rankColours ? 8 : 0) |
+                      (roi ? 16 : 0));
+}
+
+DrawToggles DrawToggles::fromBits(std::uint8_t bits) {
+  DrawToggles t;
+  t.wireframe = (bits & 1) != 0;
+  t.lodColours = (bits & 2) != 0;
+  t.tileBounds = (bits & 4) != 0;
+  t.rankColours = (bits & 8) != 0;
+  t.roi = (bits & 16) != 0;
+  return t;
+}
 
 std::vector<std::byte> FrameHeader::serialise() const {
   std::vector<std::byte> bytes;
@@ -77,6 +94,7 @@ std::vector<std::byte> FrameHeader::serialise() const {
   w.put(compositor);
   w.put(std::uint8_t(codec));
   w.put(probes);
+  w.put(toggles.bits());
   return bytes;
 }
 
@@ -149,6 +167,14 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
                std::to_string(codecCount - 1) + ")");
   }
   h.codec = CodecId(codec);
+  std::uint8_t toggles = 0;
+  if (!r.get(toggles)) {
+    return bad("truncated toggles");
+  }
+  if (toggles >= (1U << kToggleBits)) {
+    return bad("toggles " + std::to_string(toggles) + " (expected bits 0.." + std::to_string(kToggleBits - 1) + ")");
+  }
+  h.toggles = DrawToggles::fromBits(toggles);
   if (r.remaining() != 0) {
     return bad("trailing bytes");
   }
@@ -175,6 +201,11 @@ ParallelRenderer::ParallelRenderer(Communicator& comm, terrain::gl::TerrainRende
                                    terrain::TileCache& cache, const RunConfig& config,
                                    const terrain::gl::RenderOptions& options)
     : comm_(comm), renderer_(renderer), cache_(cache), config_(config), options_(options) {
+  toggles_.wireframe = options.wireframe;
+  toggles_.lodColours = options.lodColours;
+  toggles_.tileBounds = options.tileBounds;
+  toggles_.rankColours = config.rankColours;
+  toggles_.roi = config.roi;
   link_.bandwidth = config.linkBandwidth;
   link_.latency = config.linkLatency;
 }
@@ -383,6 +414,7 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
   }
   h.camera = camera;
   h.mode = config_.mode;
+  h.toggles = toggles_;
   const int n = comm_.size();
   if (h.mode == Mode::SortFirst || h.mode == Mode::SortLast) {
     // The set every rank will select, and the balancer's split of it.
@@ -634,7 +666,10 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     stats.clearMs = clear.end();
     StageTimer draw(trace, "draw", slowdown_);
     terrain::gl::RenderOptions drawOptions = options_;
-    drawOptions.tint = config_.rankColours ? rank : -1;
+    drawOptions.wireframe = h.toggles.wireframe;
+    drawOptions.lodColours = h.toggles.lodColours;
+    drawOptions.tileBounds = h.toggles.tileBounds;
+    drawOptions.tint = h.toggles.rankColours ? rank : -1;
     drawOptions.measureFill = config_.fill == "fragments";
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
     stats.drawMs = draw.end();
@@ -670,7 +705,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     // around what was drawn; the whole window when detection is backing off
     // or its rectangles would cover most of the window anyway.
     std::vector<terrain::ScreenRect> rects{window};
-    if (config_.roi && !window.empty()) {
+    if (h.toggles.roi && !window.empty()) {
       RoiBackoff& backoff = roiTracker_.backoffFor(window);
       if (backoff.detect()) {
         StageTimer roi(trace, "roi");

@@ -12,6 +12,8 @@
 
 #include <terrain/CameraPath.h>
 #include <terrain/Result.h>
+#include <terrain/TileCache.h>
+#include <terrain/gl/TerrainRenderer.h>
 
 #include <string>
 
@@ -24,6 +26,20 @@ struct FlightSummary {
   double maxDifferingShare = 0; // rank 0, with a reference folder: the largest share of differing pixels
   double minPsnr = 99;
 };
+
+// The tile cache's and the renderer's options a run configuration sets:
+// budgets, storage model, threshold and meshes (the tools add their flags'
+// drawing options and page-cache dropping).
+struct RunOptions {
+  terrain::CacheOptions cache;
+  terrain::gl::RenderOptions render;
+};
+RunOptions runOptions(const RunConfig& config);
+
+// Every rank but 0: draws its share of the frames rank 0 sets up until rank
+// 0 ends the run (ParallelRenderer::stop). How a rank other than 0 takes
+// part in flyParallel and in parterra-view's interactive flight.
+terrain::Result<void> followFrames(ParallelRenderer& renderer);
 
 // `compareTo`: a folder of reference frames (frame-NNNN.png) to compare the
 // written frames with ("" for none).

@@ -54,6 +54,19 @@
 
 namespace parallel {
 
+// What a viewer switches between frames, sent in every header so that every
+// rank draws the frame alike (parterra-view's keys 1, 2, 3, 4 and R).
+struct DrawToggles {
+  bool wireframe = false;
+  bool lodColours = false;
+  bool tileBounds = false;
+  bool rankColours = false; // each rank tints its tiles (thesis fig. 5.12)
+  bool roi = false;         // region-of-interest read-back (RunConfig::roi)
+  std::uint8_t bits() const;
+  static DrawToggles fromBits(std::uint8_t bits); // bits() of a DrawToggles; higher bits are ignored
+  bool operator==(const DrawToggles&) const = default;
+};
+
 // What rank 0 sends every rank before a frame.
 struct FrameHeader {
   std::int32_t frame = 0;
@@ -65,6 +78,7 @@ struct FrameHeader {
   std::uint8_t compositor = 0;      // index into ParallelRenderer::candidates (rank 0 picks it)
   CodecId codec = CodecId::none;    // the codec of every compositing message (rank 0 picks it under auto)
   std::uint16_t probes = 0;         // codec = auto: bit c: after the frame every rank tries codec c on its image
+  DrawToggles toggles;              // how the frame is drawn and read back
   std::vector<std::byte> serialise() const;
   // Checks every field (sizes, finite numbers, bounds in order) against the run.
   static terrain::Result<FrameHeader> parse(const std::vector<std::byte>& bytes, int ranks);
@@ -117,6 +131,11 @@ public:
   terrain::Result<ParallelFrame> renderFrame(const FrameHeader& header, bool& stop);
   // Rank 0 ends the run: every other rank's renderFrame returns stop.
   void stop();
+  // Rank 0: how the next headers' frames are drawn. At first as the run
+  // configuration and the render options say (rank colours, ROI; wireframe,
+  // LOD colours, tile bounds).
+  void setToggles(const DrawToggles& toggles) { toggles_ = toggles; }
+  const DrawToggles& toggles() const { return toggles_; }
 
   // The share of `set` rank `rank` draws under `header` (tests: shares
   // cover the rendering set exactly once).
@@ -145,6 +164,7 @@ private:
   terrain::TileCache& cache_;
   RunConfig config_;
   terrain::gl::RenderOptions options_;
+  DrawToggles toggles_;
   std::vector<std::unique_ptr<Compositor>> candidates_; // serial, direct-send, binary-swap
   int fixed_ = -1;                                      // the configured one; -1: auto
   struct Estimate {

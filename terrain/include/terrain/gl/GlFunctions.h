@@ -86,6 +86,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLBINDTEXTUREPROC, BindTexture)                                                                                 \
   X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                                                             \
   X(PFNGLTEXSTORAGE2DPROC, TexStorage2D)                                                                               \
+  X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                                                                             \
   X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                                                             \
   X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                                               \
   X(PFNGLUNIFORM3IPROC, Uniform3i)                                                                                     \
