@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
-#include <cstring>
 
 namespace terrain::rtin {
 
@@ -168,24 +168,6 @@ Mesh extract(const std::vector<float>& errors, int size, double tolerance) {
 
 double bandTolerance(int band) { return band <= 0 ? 0.0 : std::ldexp(1.0, band - 8); }
 
-int bandFor(double tolerance) {
-  if (!(tolerance >= bandTolerance(1))) {
-    return 0;
-  }
-  if (!(tolerance < bandTolerance(kBands - 1))) {
-    return kBands - 1; // infinity included: no cast of a non-finite logarithm
-  }
-  int b = std::clamp(1 + static_cast<int>(std::floor(std::log2(tolerance / bandTolerance(1)))), 1, kBands - 1);
-  // log2 may round across a power of two: the band's tolerance decides.
-  while (b > 1 && bandTolerance(b) > tolerance) {
-    --b;
-  }
-  while (b + 1 < kBands && bandTolerance(b + 1) <= tolerance) {
-    ++b;
-  }
-  return b;
-}
-
 BandTriangles trianglesPerBand(const std::vector<float>& errors, int size) {
   const int n = size - 1;
   // Vertices (interior, border) first active in each band's complement:
@@ -202,16 +184,8 @@ BandTriangles trianglesPerBand(const std::vector<float>& errors, int size) {
         if (!(e > 0.0f)) {
           continue;
         }
-        // The largest band with tolerance below e: 2^(b - 8) < e, from the
-        // float's exponent and mantissa bits (no logarithm per vertex): e
-        // exactly a power of two is that band's tolerance, which merges it.
-        // Subnormals (exponent field 0) are below every band but 0; infinity
-        // above all.
-        std::uint32_t bits = 0;
-        std::memcpy(&bits, &e, sizeof bits);
-        const int field = int((bits >> 23) & 0xFFu);
-        const bool powerOfTwo = (bits & 0x7FFFFFu) == 0;
-        last = field == 0 ? 0 : std::clamp(field - 127 + 8 - (powerOfTwo ? 1 : 0), 0, kBands - 1);
+        // e exactly a band's tolerance merges it in that band.
+        last = bandBelow(double(e));
       }
       (onBorder ? border : interior)[std::size_t(last)] += 1;
     }

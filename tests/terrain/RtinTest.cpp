@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 #include <unistd.h>
@@ -151,7 +152,16 @@ TEST(Rtin, BandsAreTheLargestToleranceAtMostTheGivenOne) {
     EXPECT_EQ(rtin::bandFor(t), b);
     EXPECT_EQ(rtin::bandFor(std::nextafter(t, 0.0)), b - 1);
     EXPECT_EQ(rtin::bandFor(std::nextafter(t, 1e300)), b);
+    // A split vertex of error exactly t is merged in band b: it is in band b - 1's mesh, not b's.
+    EXPECT_EQ(rtin::bandBelow(t), b - 1);
+    EXPECT_EQ(rtin::bandBelow(std::nextafter(t, 1e300)), b);
+    EXPECT_EQ(rtin::bandBelow(double(std::nextafter(float(t), 1e30f))), b);
   }
+  EXPECT_EQ(rtin::bandBelow(0.0), 0);
+  EXPECT_EQ(rtin::bandBelow(-1.0), 0);
+  EXPECT_EQ(rtin::bandBelow(std::nan("")), 0);
+  EXPECT_EQ(rtin::bandBelow(1e-45), 0); // a float subnormal
+  EXPECT_EQ(rtin::bandBelow(std::numeric_limits<double>::infinity()), rtin::kBands - 1);
 }
 
 TEST(Rtin, BandCountsAreWhatEachBandsMeshDraws) {

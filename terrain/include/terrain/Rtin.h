@@ -20,6 +20,7 @@
 // Pure functions; any thread.
 
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -47,7 +48,25 @@ Mesh extract(const std::vector<float>& errors, int size, double tolerance);
 inline constexpr int kBands = 25;
 double bandTolerance(int band);
 // The largest band whose tolerance is at most `tolerance` (0 for NaN or less than band 1's).
-int bandFor(double tolerance);
+constexpr int bandFor(double tolerance) {
+  if (!(tolerance >= 0x1p-7)) { // NaN, negative, below band 1's tolerance
+    return 0;
+  }
+  // 2^(b - 8) <= tolerance exactly when b - 8 <= the tolerance's binary
+  // exponent: read off its bits, no logarithm to round (infinity's is 1024).
+  const int exponent = int((std::bit_cast<std::uint64_t>(tolerance) >> 52) & 0x7FFu) - 1023;
+  return exponent + 8 < kBands - 1 ? exponent + 8 : kBands - 1;
+}
+// The largest band whose tolerance is below `error` > 0 (0 when only band
+// 0's is): the bands whose meshes hold a split vertex of that error.
+constexpr int bandBelow(double error) {
+  if (!(error > 0)) {
+    return 0;
+  }
+  // Below `error` is at most the double just under it: its bits less one
+  // (a positive double; infinity's is the largest finite one).
+  return bandFor(std::bit_cast<double>(std::bit_cast<std::uint64_t>(error) - 1));
+}
 
 // What each band's mesh of a tile draws: its triangles plus the skirt the
 // renderer hangs on its border edges (4 triangles an edge: two quads' worth,
