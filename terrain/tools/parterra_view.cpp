@@ -187,8 +187,8 @@ ParallelLines parallelLines(const parallel::ParallelFrame& frame, const parallel
   std::ostringstream text;
   text.precision(1);
   text << std::fixed << frame.rankLines.size() << " ranks, " << parallel::modeName(config.mode) << ", "
-       << config.balancer << ": frame " << mine.frameMs << " ms wall, " << frame.virtualFrameMs
-       << " ms virtual (1 Gbit model)\ncompositor " << mine.compositor << ", codec " << mine.codec;
+       << config.balancer << ": frame " << mine.frameMs << " ms wall, " << frame.virtualFrameMs << " ms virtual ("
+       << config.linkBandwidth / 1e6 << " MB/s links)\ncompositor " << mine.compositor << ", codec " << mine.codec;
   if (mine.codecRatio > 0) {
     text << " (ratio " << mine.codecRatio << ")";
   }
@@ -327,10 +327,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                              ->check(CLI::IsMember({"static", "lod-aware", "time-based", "cache-aware"}))
                              ->capture_default_str();
   std::string codecName = "lz4";
-  auto* codecOption = app.add_option("--codec", codecName,
-                                     "Image codec: alone, what the C overlay measures on the frame; under mpirun, the "
-                                     "run's (as parterra-render --codec, auto included)")
-                          ->capture_default_str();
+  auto* codecOption =
+      app.add_option("--codec", codecName,
+                     "Image codec: alone, what the C overlay measures on the frame (lz4); under mpirun, "
+                     "the run's (as parterra-render --codec, auto included; default none)")
+          ->capture_default_str();
   std::string configPath;
   std::vector<std::string> settings;
   app.add_option("--config", configPath,
@@ -378,15 +379,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     }
   }
 
-  // Under mpirun: the run configuration, in three layers (file, flags, --set).
+  // Under mpirun: the run configuration in three layers, each over the one
+  // before: the file (over configs.md's defaults) or, without one, sort-last
+  // and lod-aware; the flags given; --set.
   const bool parallelRun = comm != nullptr;
   parallel::RunConfig config;
-  config.mode = parallel::Mode::SortLast;
-  config.balancer = "lod-aware";
-  config.width = width;
-  config.height = height;
-  config.threshold = threshold;
-  config.primeBudget = *primeBytes;
   std::optional<parallel::CodecId> previewCodec;
   if (parallelRun) {
     if (ranksOption->count() > 0) {
@@ -395,32 +392,43 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     if (options.freezeSelection) {
       return failWith("--toggle freeze: one rank only (under mpirun every rank selects from the camera)");
     }
-    if (!configPath.empty()) {
-      auto loaded = parallel::loadRunConfig(configPath, config);
+    if (configPath.empty()) {
+      config.mode = parallel::Mode::SortLast;
+      config.balancer = "lod-aware";
+    } else {
+      auto loaded = parallel::loadRunConfig(configPath);
       if (!loaded) {
         return failWith(loaded.error());
       }
       config = *loaded;
     }
     struct Flag {
-      CLI::Option* option;
+      bool given;
+      std::string name; // for messages
       const char* key;
       std::string text;
     };
+    char thresholdText[32];
+    std::snprintf(thresholdText, sizeof thresholdText, "%.17g", threshold); // every digit the flag had
     const Flag flags[] = {
-        {widthOption->count() > 0 ? widthOption : heightOption, "render.size",
+        {widthOption->count() + heightOption->count() > 0, widthOption->count() > 0 ? "--width" : "--height",
+         "render.size",
          std::to_string(widthOption->count() > 0 ? width : config.width) + "x" +
              std::to_string(heightOption->count() > 0 ? height : config.height)},
-        {thresholdOption, "render.threshold", std::to_string(threshold)},
-        {primeOption, "render.prime_budget", primeBudget},
-        {modeOption, "mode", modeName},
-        {balancerOption, "balancer", balancerName},
-        {codecOption, "codec", codecName},
+        {thresholdOption->count() > 0, "--threshold", "render.threshold", thresholdText},
+        {primeOption->count() > 0, "--prime-budget", "render.prime_budget", primeBudget},
+        {modeOption->count() > 0, "--mode", "mode", modeName},
+        {balancerOption->count() > 0, "--balancer", "balancer", balancerName},
+        {codecOption->count() > 0, "--codec", "codec", codecName},
+        {complete, "--complete", "render.complete", "true"},
+        {fullMeshes, "--toggle full", "render.meshes", "full"},
+        {rankColours, "--toggle ranks", "render.rank_colours", "true"},
+        {showRoi, "--toggle roi", "roi", "true"},
     };
     for (const Flag& f : flags) {
-      if (f.option->count() > 0) {
+      if (f.given) {
         if (auto set = parallel::setRunConfigField(config, f.key, f.text); !set) {
-          return failWith(f.option->get_name() + ": " + set.error());
+          return failWith(f.name + ": " + set.error());
         }
       }
     }
@@ -433,14 +441,6 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
         return failWith("--set " + s + ": " + set.error());
       }
     }
-    if (complete) {
-      config.complete = true;
-    }
-    if (fullMeshes) {
-      config.meshes = "full";
-    }
-    config.rankColours = config.rankColours || rankColours;
-    config.roi = config.roi || showRoi;
     if (auto checked = parallel::checkRunConfig(config, ranks); !checked) {
       return failWith((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
     }
@@ -474,10 +474,21 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     options.selection.pixelThreshold = threshold;
     options.adaptiveMeshes = !fullMeshes;
   }
+  auto balancer = loadbalance::makeBalancer(balancerName); // rank colours alone
+  if (!balancer) {
+    return failWith("--balancer: " + balancer.error());
+  }
+  // Every step that can fail on some rank ends together on all of them:
+  // once the ranks draw, only rank 0's stop() or an abort ends them.
   auto everyRankOk = [&](const std::string& error) { return parallel::everyRankOk(comm, error, "parterra-view"); };
 
   auto store = terrain::TileStore::open(storePath);
   if (!everyRankOk(store ? "" : store.error())) {
+    return 1;
+  }
+  // Start where the Turn path starts.
+  const auto path = terrain::CameraPath::builtin("turn", store->manifest());
+  if (!everyRankOk(path ? "" : path.error())) {
     return 1;
   }
   // Rank 0 draws into the window's context; the other ranks offscreen.
@@ -528,7 +539,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     return 1;
   }
   // Every rank holds the coarse levels, whatever share it draws.
-  if (const auto primed = (*renderer)->prime(config.primeBudget, options); primed.tiles > 0 && rank == 0) {
+  if (const auto primed = (*renderer)->prime(parallelRun ? config.primeBudget : *primeBytes, options);
+      primed.tiles > 0 && rank == 0) {
     std::fprintf(stderr,
                  "parterra-view: before the first frame: levels 0-%d (%d tiles, %.1f MiB) on the GPU in %.0f ms\n",
                  primed.levels - 1, primed.tiles, double(primed.bytes) / 1048576.0, primed.ms);
@@ -556,10 +568,6 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                  std::string(flight->compositorName()).c_str());
   }
   // Rank colours alone: the shares `previewRanks` ranks would draw this frame.
-  auto balancer = loadbalance::makeBalancer(balancerName);
-  if (!balancer) {
-    return failWith("--balancer: " + balancer.error());
-  }
   std::vector<double> shareTriangles;
   if (!parallelRun) {
     options.tints = [&](const std::vector<terrain::RenderTile>& tiles) {
@@ -582,8 +590,6 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       return tints;
     };
   }
-  // Start where the Turn path starts.
-  const auto path = terrain::CameraPath::builtin("turn", store->manifest());
   terrain::Camera camera = path->at(0.0, width, height);
   const glm::dvec3 look = camera.forward();
   double yaw = std::atan2(look.y, look.x), pitch = std::asin(std::clamp(look.z, -1.0, 1.0));
@@ -720,7 +726,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     text << "\n[1] wireframe " << (options.wireframe ? "on" : "off") << "  [2] LOD colours "
          << (options.lodColours ? "on" : "off") << "  [3] bounds " << (options.tileBounds ? "on" : "off")
          << "  [F] freeze " << (options.freezeSelection ? "on" : "off") << oneRank << "  [R] ROI "
-         << (showRoi ? "on" : "off") << "  [C] codec " << (showCodec ? "on" : "off") << "  [4] ranks "
+         << (showRoi ? "on" : "off") << "  [C] codec " << (showCodec ? "on" : "off") << oneRank << "  [4] ranks "
          << (rankColours ? "on" : "off") << "  [M] meshes " << (options.adaptiveMeshes ? "adaptive" : "full") << oneRank
          << "  [P] screenshot" << preview;
     if (rankColours && !perRank.empty()) {

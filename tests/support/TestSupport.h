@@ -118,11 +118,13 @@ inline std::string quote(const std::string& s) { return "'" + s + "'"; }
 
 // The start of a command line that runs what follows on `ranks` ranks
 // under mpirun (as root too, oversubscribed on this 2-core machine), ended
-// after 300 s so that a hang fails the test instead of stalling the suite.
-// `wrapper` runs mpirun itself, e.g. "xvfb-run -a " for a display.
-inline std::string mpirun(int ranks, const std::string& wrapper = "") {
+// after `seconds` (exit code 124) so that a hang fails the test instead of
+// stalling the suite. `wrapper` runs mpirun itself, e.g. "xvfb-run -a " for
+// a display.
+inline std::string mpirun(int ranks, const std::string& wrapper = "", int seconds = 300) {
   return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 " + wrapper +
-         "timeout 300 mpirun --oversubscribe --bind-to none -n " + std::to_string(ranks) + " ";
+         "timeout " + std::to_string(seconds) + " mpirun --oversubscribe --bind-to none -n " + std::to_string(ranks) +
+         " ";
 }
 
 } // namespace parterra::test

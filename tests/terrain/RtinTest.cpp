@@ -160,7 +160,8 @@ TEST(Rtin, BandsAreTheLargestToleranceAtMostTheGivenOne) {
   EXPECT_EQ(rtin::bandBelow(0.0), 0);
   EXPECT_EQ(rtin::bandBelow(-1.0), 0);
   EXPECT_EQ(rtin::bandBelow(std::nan("")), 0);
-  EXPECT_EQ(rtin::bandBelow(1e-45), 0); // a float subnormal
+  EXPECT_EQ(rtin::bandBelow(double(std::numeric_limits<float>::denorm_min())), 0); // a float subnormal's error
+  EXPECT_EQ(rtin::bandBelow(std::numeric_limits<double>::denorm_min()), 0);        // the double just under it is 0
   EXPECT_EQ(rtin::bandBelow(std::numeric_limits<double>::infinity()), rtin::kBands - 1);
 }
 

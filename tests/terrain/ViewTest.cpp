@@ -8,6 +8,7 @@
 #include "RasterFiles.h"
 #include "TestSupport.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
@@ -153,6 +154,45 @@ TEST_F(ParterraView, UnderMpirunTheRanksDrawTheFrameTheViewerDrawsAlone) {
     }
   }
 
+  // Rank colours: every rank applies the header's toggles, so every strip
+  // of the frame is tinted (a rank that drew untinted would leave its
+  // columns as in the frame without colours).
+  {
+    const std::string shot = dir / "tinted.png";
+    const auto r = runCommand(mpirun(3, xvfb) + view + quote(shot) + " --mode sort-first --toggle ranks");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    auto tinted = terrain::gl::readPng(shot);
+    auto plain = terrain::gl::readPng(dir / "ranks-3-sort-first.png");
+    ASSERT_TRUE(tinted.ok() && plain.ok());
+    ASSERT_EQ(tinted->width, plain->width);
+    int columns = 0;
+    for (int x = 0; x < plain->width; ++x) {
+      bool differs = false;
+      for (int y = 0; y < plain->height && !differs; ++y) {
+        const std::size_t at = (std::size_t(y) * std::size_t(plain->width) + std::size_t(x)) * 4;
+        differs = !std::equal(plain->rgba.begin() + std::ptrdiff_t(at), plain->rgba.begin() + std::ptrdiff_t(at + 3),
+                              tinted->rgba.begin() + std::ptrdiff_t(at));
+      }
+      columns += differs ? 1 : 0;
+    }
+    EXPECT_GE(columns, plain->width * 95 / 100) << "columns with a tinted pixel, of " << plain->width;
+  }
+  // A file starts from configs.md's defaults, as parterra-render reads it
+  // (static here), not from the viewer's own (lod-aware).
+  {
+    const auto r = runCommand(mpirun(1, xvfb) + view + quote(dir / "single.png") + " --config " +
+                              std::string(PARTERRA_SOURCE_DIR) + "/configs/1-rank.single.toml");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("1 ranks, single, static: triangles per rank"), std::string::npos) << r.output;
+  }
+  // --set is the top layer: over the flags.
+  {
+    const auto r =
+        runCommand(mpirun(2, xvfb) + view + quote(dir / "set.png") + " --balancer static --set balancer=time-based");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("2 ranks, sort-last, time-based: triangles per rank"), std::string::npos) << r.output;
+  }
+
   // Run flags that only make sense alone, or only under mpirun, are refused.
   const auto ranksFlag = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --ranks 3");
   EXPECT_NE(ranksFlag.exitCode, 0);
@@ -160,11 +200,20 @@ TEST_F(ParterraView, UnderMpirunTheRanksDrawTheFrameTheViewerDrawsAlone) {
   const auto badKey = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --set sparkles=1");
   EXPECT_NE(badKey.exitCode, 0);
   EXPECT_NE(badKey.output.find("unknown key sparkles"), std::string::npos) << badKey.output;
-  const auto configAlone = runCommand(view + quote(dir / "x.png") + " --set compositor=serial");
-  EXPECT_NE(configAlone.exitCode, 0);
-  EXPECT_NE(configAlone.output.find("under mpirun"), std::string::npos) << configAlone.output;
-  // Rank 0 cannot open its window: every rank ends, with rank 0 saying why.
-  const auto noDisplay = runCommand("env -u DISPLAY " + mpirun(3) + view + quote(dir / "x.png"));
+  const auto freeze = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --toggle freeze");
+  EXPECT_NE(freeze.exitCode, 0);
+  EXPECT_NE(freeze.output.find("--toggle freeze: one rank only"), std::string::npos) << freeze.output;
+  const std::string configs = std::string(PARTERRA_SOURCE_DIR) + "/configs/";
+  for (const std::string& flag :
+       {std::string(" --set compositor=serial"), " --config " + configs + "2-rank.sort-first.toml"}) {
+    const auto refused = runCommand(view + quote(dir / "x.png") + flag);
+    EXPECT_NE(refused.exitCode, 0) << flag;
+    EXPECT_NE(refused.output.find("start parterra-view under mpirun"), std::string::npos)
+        << flag << ": " << refused.output;
+  }
+  // Rank 0 cannot open its window: every rank ends, with rank 0 saying why
+  // (within a minute: the test's own timeout is longer).
+  const auto noDisplay = runCommand("env -u DISPLAY " + mpirun(3, "", 60) + view + quote(dir / "x.png"));
   EXPECT_NE(noDisplay.exitCode, 0);
   EXPECT_NE(noDisplay.exitCode, 124) << "timed out: a rank waited for the window";
   EXPECT_NE(noDisplay.output.find("rank 0: GLFW cannot start"), std::string::npos) << noDisplay.output;
