@@ -401,11 +401,22 @@ void TileCache::serveRequests() {
 
 Settled settle(TileCache& cache, int maxRounds, const std::function<SettleStep()>& step) {
   Settled settled;
+  std::size_t fewest = SettleStep::kUnknown;
+  int sinceFewer = 0;
   for (int i = 0; i < maxRounds; ++i) {
     const CacheStats before = cache.stats();
     const SettleStep s = step();
     if (s.done) {
       break;
+    }
+    if (s.wanting != SettleStep::kUnknown) {
+      if (fewest == SettleStep::kUnknown || s.wanting < fewest) {
+        fewest = s.wanting;
+        sinceFewer = 0;
+      } else if (++sinceFewer >= kSettlePatience) {
+        settled.stalled = true; // round in circles: what is wanted does not fit
+        break;
+      }
     }
     ++settled.rounds;
     const auto t = std::chrono::steady_clock::now();

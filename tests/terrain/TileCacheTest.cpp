@@ -323,4 +323,29 @@ TEST_F(TileCacheTest, SettleRepeatsUntilDoneOrUntilNothingMoreCanArrive) {
   EXPECT_EQ(s.rounds, 5);
   EXPECT_FALSE(s.stalled);
   EXPECT_EQ(calls, 5);
+  // Progress that never wants less (more than fits, going round in
+  // circles) stops after kSettlePatience attempts without a new least.
+  calls = 0;
+  s = settle(cache, 1000, [&] {
+    ++calls;
+    return SettleStep{false, true, 40};
+  });
+  EXPECT_TRUE(s.stalled);
+  EXPECT_EQ(calls, 1 + kSettlePatience);
+  // Wanting less each time keeps it going until done, however long.
+  calls = 0;
+  s = settle(cache, 1000, [&] {
+    ++calls;
+    return SettleStep{calls == 50, true, std::size_t(50 - calls)};
+  });
+  EXPECT_FALSE(s.stalled);
+  EXPECT_EQ(calls, 50);
+  // A pause (a rebuild round that wants as much as before) is not a stall.
+  calls = 0;
+  s = settle(cache, 1000, [&] {
+    ++calls;
+    return SettleStep{calls == 30, true, std::size_t(30 - calls / 3)};
+  });
+  EXPECT_FALSE(s.stalled);
+  EXPECT_EQ(calls, 30);
 }

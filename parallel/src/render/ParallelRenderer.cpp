@@ -609,7 +609,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       terrain::settle(cache_, 1000, [&] {
         const terrain::gl::PrepareStats p = renderer_.prepare(mine, renderer_.fetchFor(mine), options_);
         return terrain::SettleStep{p.fetchPending == 0 && p.neighboursPending == 0 && p.uploads == 0 && p.rebuilds == 0,
-                                   p.uploads > 0 || p.rebuilds > 0};
+                                   p.uploads > 0 || p.rebuilds > 0, p.fetchPending + p.neighboursPending};
       });
     };
     if (config_.complete) {

@@ -158,13 +158,22 @@ private:
   std::vector<std::thread> loaders_;
 };
 
-// One attempt of a settle() loop: whether nothing more is wanted, and
-// whether the attempt itself made progress (put a mesh on the GPU, rebuilt
-// one with a neighbour's samples).
+// One attempt of a settle() loop: whether nothing more is wanted, whether
+// the attempt itself made progress (put a mesh on the GPU, rebuilt one with
+// a neighbour's samples), and, for a fixed set of wanted tiles, how much of
+// it is still wanted (tiles not on the GPU, meshes waiting for a
+// neighbour). kUnknown where what is wanted grows as tiles arrive (a
+// render's selection refines as its parents land).
 struct SettleStep {
+  static constexpr std::size_t kUnknown = std::size_t(-1);
   bool done = false;
   bool progressed = false;
+  std::size_t wanting = kUnknown;
 };
+// Rounds a settle() loop goes on while what it wants never falls below the
+// least it has wanted: more than fits goes round in circles (each upload
+// evicts another wanted mesh, each read another wanted tile).
+inline constexpr int kSettlePatience = 8;
 struct Settled {
   int rounds = 0;       // attempts that were not done (each followed by a wait for the pool)
   bool stalled = false; // stopped because nothing more could arrive
@@ -173,7 +182,9 @@ struct Settled {
 // Repeats `step` until it is done, or until nothing more can arrive: an
 // attempt that made no progress while the pool read and failed nothing new
 // in the wait after it (a failed read, a tile that does not fit the GPU
-// budget). At most `maxRounds` waits. The one loop behind every "until
+// budget), or kSettlePatience attempts in a row that counted what they
+// want and never wanted less than the least so far (a set larger than the
+// GPU or RAM budget). At most `maxRounds` waits. The one loop behind every "until
 // everything wanted is on the GPU" of the renderers (priming, complete
 // renders, a flight's last view, a rank's share).
 Settled settle(TileCache& cache, int maxRounds, const std::function<SettleStep()>& step);

@@ -1167,8 +1167,8 @@ PrimeStats TerrainRenderer::prime(std::uint64_t budgetBytes, const RenderOptions
         }
       }
       const PrepareStats p = prepare(tiles, missing, o);
-      return SettleStep{missing.empty() && p.rebuilds == 0 && p.neighboursPending == 0,
-                        p.uploads > 0 || p.rebuilds > 0};
+      return SettleStep{missing.empty() && p.rebuilds == 0 && p.neighboursPending == 0, p.uploads > 0 || p.rebuilds > 0,
+                        missing.size() + p.neighboursPending};
     });
   }
   for (const RenderTile& rt : tiles) {
@@ -1183,7 +1183,7 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
   const Settled settled = settle(cache_, maxFrames, [&] {
     const FrameStats s = render(camera, options, nullptr);
     return SettleStep{s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0 && lastNeighboursPending_ == 0,
-                      s.uploads > 0 || s.rebuilds > 0};
+                      s.uploads > 0 || s.rebuilds > 0}; // not `wanting`: the selection refines as tiles arrive
   });
   FrameStats last = render(camera, options, out);
   last.fetchWaitMs = settled.waitedMs;
