@@ -158,6 +158,27 @@ private:
   GLuint program_ = 0, vao_ = 0, vbo_ = 0;
 };
 
+// The overlay's line of what one renderer drew and holds.
+std::string frameLine(const terrain::FrameStats& s) {
+  std::ostringstream text;
+  text.precision(1);
+  text << std::fixed << s.triangles << " triangles, max error " << s.maxScreenError << " px, " << s.fetchPending
+       << " pending, RAM " << double(s.ramBytes) / 1048576.0 << " MiB, GPU " << double(s.gpuBytes) / 1048576.0
+       << " MiB";
+  return text.str();
+}
+
+// The overlay's line of the triangles each rank draws (or would draw).
+template <typename Counts>
+std::string trianglesPerRank(int rankCount, std::string_view mode, std::string_view balancer, const Counts& counts) {
+  std::ostringstream text;
+  text << rankCount << " ranks, " << mode << ", " << balancer << ": triangles per rank";
+  for (const auto n : counts) {
+    text << " " << std::int64_t(n);
+  }
+  return text.str();
+}
+
 // The overlay's lines for a frame the ranks of a parallel run drew together
 // (rank 0's statistics and every rank's line), and, for scripted runs, the
 // triangles each rank drew.
@@ -687,17 +708,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       }
       presenter->present(drawn->image, fbw, fbh);
       const ParallelLines lines = parallelLines(*drawn, config);
-      const terrain::FrameStats& s = drawn->ranks.front();
-      text << "  " << lines.text << "\nrank 0: " << s.triangles << " triangles, max error " << s.maxScreenError
-           << " px, " << s.fetchPending << " pending, RAM " << double(s.ramBytes) / 1048576.0 << " MiB, GPU "
-           << double(s.gpuBytes) / 1048576.0 << " MiB";
-      std::ostringstream counts;
-      counts << ranks << " ranks, " << parallel::modeName(config.mode) << ", " << config.balancer
-             << ": triangles per rank";
-      for (const std::int64_t n : lines.triangles) {
-        counts << " " << n;
-      }
-      perRank = counts.str();
+      text << "  " << lines.text << "\nrank 0: " << frameLine(drawn->ranks.front());
+      perRank = trianglesPerRank(ranks, parallel::modeName(config.mode), config.balancer, lines.triangles);
       if (shot || last_frame) {
         image = std::move(drawn->image);
       }
@@ -706,20 +718,12 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                               : (*renderer)->render(camera, options, shot || last_frame ? &image : nullptr);
       preview = previewLine(**renderer, width, height, showRoi, showCodec, *previewCodec);
       (*renderer)->blitTo(0, fbw, fbh);
-      text << "  draw " << s.drawMs << " ms\n"
-           << s.triangles << " triangles, max error " << s.maxScreenError << " px, " << s.fetchPending
-           << " pending, RAM " << double(s.ramBytes) / 1048576.0 << " MiB, GPU " << double(s.gpuBytes) / 1048576.0
-           << " MiB\ntiles per level:";
+      text << "  draw " << s.drawMs << " ms\n" << frameLine(s) << "\ntiles per level:";
       for (const int n : s.tilesPerLevel) {
         text << " " << n;
       }
       if (rankColours) {
-        std::ostringstream counts;
-        counts << previewRanks << " ranks, " << modeName << ", " << balancerName << ": triangles per rank";
-        for (const double t : shareTriangles) {
-          counts << " " << std::int64_t(t);
-        }
-        perRank = counts.str();
+        perRank = trianglesPerRank(previewRanks, modeName, balancerName, shareTriangles);
       }
     }
     const char* oneRank = parallelRun ? " (one rank only)" : "";

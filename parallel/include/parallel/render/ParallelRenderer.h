@@ -135,7 +135,6 @@ public:
   // configuration and the render options say (rank colours, ROI; wireframe,
   // LOD colours, tile bounds).
   void setToggles(const DrawToggles& toggles) { toggles_ = toggles; }
-  const DrawToggles& toggles() const { return toggles_; }
 
   // The share of `set` rank `rank` draws under `header` (tests: shares
   // cover the rendering set exactly once).
