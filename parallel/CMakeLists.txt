@@ -1,6 +1,7 @@
 # parallel: the pure core (no mpi.h, no GL) and parallel_mpi, its MPI adapter.
 add_library(parallel
   src/BinarySwapCompositor.cpp
+  src/CodecChooser.cpp
   src/Compositing.cpp
   src/Compositor.cpp
   src/Decomposition.cpp

@@ -4,13 +4,16 @@
 # ranks (every codec and auto), on N49 and Puget Sound, Turn and Zoom,
 # 1280x1024, 1 px, tiles resident, virtual-cluster timing on the 1 Gbit model.
 #   usage: scenarios/bench-compositing.sh [WORK] [PART...]
-#   PART: roi, codecs, cheap (default: all); env PARTERRA_DATA, FRAMES=12,
-#   RANKS="2 3 4 5 6", STORES="n49 puget", PATHS="turn zoom", N=6
+#   PART: roi, codecs, cheap, auto (default: roi codecs cheap); env
+#   PARTERRA_DATA, FRAMES=12, RANKS="2 3 4 5 6", STORES="n49 puget",
+#   PATHS="turn zoom", N=6; auto only: REPS=4, AGAINST=BINARY (another
+#   parterra-render whose auto codec runs beside this one's)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-out/bench-compositing}
 shift || true
 parts=${*:-roi codecs cheap}
+reps=${REPS:-4}
 data=${PARTERRA_DATA:-../shared/data}
 frames=${FRAMES:-12}
 ranks=${RANKS:-2 3 4 5 6}
@@ -109,8 +112,67 @@ for part in $parts; do
       echo "| $codec | $(row "$d/stats.jsonl") |"
     done
     ;;
+  auto)
+    # auto against every fixed lossless codec, REPS runs each, interleaved
+    # so that the machine's drift falls on all alike: medians over the runs
+    # of each run's median frame and compositing time (the frame beyond the
+    # slowest rank's own stages: what a codec changes).
+    codecs="auto rle64 rle-component rle-swizzle lz4 zstd"
+    [ -n "${AGAINST:-}" ] && codecs="against $codecs"
+    for rep in $(seq "$reps"); do
+      for store in $stores; do
+        for path in $paths; do
+          for mode in sort-first sort-last; do
+            for codec in $codecs; do
+              d="$work/auto-$store-$path-$mode-$codec-$rep"
+              if [ "$codec" = against ]; then
+                render="$AGAINST" run "$d" "$n" "$work/$store.store" --path "$path" --mode "$mode" --roi --codec auto
+              else
+                run "$d" "$n" "$work/$store.store" --path "$path" --mode "$mode" --roi --codec "$codec"
+              fi
+            done
+          done
+        done
+      done
+    done
+    /usr/bin/python3 - "$work" $codecs <<'EOF'
+import collections, glob, json, os, statistics, sys
+work, codecs = sys.argv[1], sys.argv[2:]
+autos = [c for c in codecs if c in ("auto", "against")]
+fixed = [c for c in codecs if c not in autos]
+own = ("select", "fetch", "balance", "upload", "clear", "draw", "roi", "readback")
+runs = collections.defaultdict(lambda: collections.defaultdict(list))
+for d in sorted(glob.glob(f"{work}/auto-*")):
+    if not os.path.isdir(d):
+        continue
+    store, path, m1, m2, *rest = os.path.basename(d)[len("auto-"):].split("-")
+    codec = "-".join(rest[:-1])
+    rows = [json.loads(l) for l in open(f"{d}/stats.jsonl") if l.strip()]
+    by = collections.defaultdict(list)
+    for r in rows:
+        by[r["frame"]].append(r)
+    head = [r for r in rows if r["rank"] == 0]
+    frame = statistics.median(r["virtual_frame_ms"] for r in head)
+    comp = statistics.median(r["virtual_frame_ms"] - max(sum(x.get("traced_ms", {}).get(s, 0) for s in own)
+                                                         for x in by[r["frame"]]) for r in head)
+    runs[(store, path, f"{m1}-{m2}")][codec].append((frame, comp))
+for k, name in ((0, "frame"), (1, "compositing")):
+    count = max(len(v) for c in runs.values() for v in c.values())
+    print(f"\n## Median {name} ms (the median of {count} runs' medians; best fixed codec in bold)\n")
+    print("| case | " + " | ".join(codecs) + " | " + " | ".join(f"best / {a}" for a in autos) + " |")
+    print("|---" * (len(codecs) + 1 + len(autos)) + "|")
+    total = collections.Counter()
+    for case in sorted(runs):
+        med = {c: statistics.median(v[k] for v in runs[case][c]) for c in codecs}
+        best = min(med[c] for c in fixed)
+        total.update(med)
+        cells = " | ".join(f"**{med[c]:.1f}**" if med[c] == best else f"{med[c]:.1f}" for c in codecs)
+        print(f"| {' '.join(case)} | {cells} | " + " | ".join(f"{best / med[a]:.3f}" for a in autos) + " |")
+    print("| total | " + " | ".join(f"{total[c]:.0f}" for c in codecs) + " |" + " |" * len(autos))
+EOF
+    ;;
   *)
-    echo "unknown part $part (roi, codecs, cheap)" >&2
+    echo "unknown part $part (roi, codecs, cheap, auto)" >&2
     exit 2
     ;;
   esac

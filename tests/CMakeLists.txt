@@ -50,6 +50,7 @@ add_dependencies(view_tests parterra-view)
 
 # parallel/: the in-process suite, and the MPI program run under mpirun.
 add_executable(parallel_tests
+  parallel/CodecChooserTest.cpp
   parallel/CodecTest.cpp
   parallel/CommunicatorTest.cpp
   parallel/CompositorTest.cpp

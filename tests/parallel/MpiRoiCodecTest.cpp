@@ -1,8 +1,9 @@
 // Region of interest and image codecs under mpirun on a real DEM (N49, the
-// Turn path): for every compositor and every lossless codec, with ROI on and
-// off, rank 0's frames equal the plain run's (ROI off, no codec) bit for
-// bit, in sort-first and sort-last. The lossy codecs stay within a stated
-// PSNR and keep the sky exact; ROI really reads back less in sort-last.
+// Turn path): for every compositor and every lossless codec (and auto among
+// them), with ROI on and off, rank 0's frames equal the plain run's (ROI off,
+// no codec) bit for bit, in sort-first and sort-last. The lossy codecs stay
+// within a stated PSNR and keep the sky exact; ROI really reads back less in
+// sort-last.
 // One mpirun runs every combination with one store, context and cache per
 // rank. Exits 0 when every check passed on every rank.
 
@@ -153,7 +154,9 @@ int main(int argc, char** argv) {
           mode == parallel::Mode::SortLast ? std::vector<std::string>{"serial", "direct-send", "binary-swap"}
                                            : std::vector<std::string>{"auto"};
       for (const std::string& compositor : compositors) {
-        for (const std::string& codec : lossless) {
+        std::vector<std::string> codecs = lossless;
+        codecs.emplace_back("auto"); // rank 0 picks a lossless codec per frame
+        for (const std::string& codec : codecs) {
           for (const bool roi : {false, true}) {
             parallel::RunConfig c = plain;
             c.compositor = compositor;
@@ -162,7 +165,10 @@ int main(int argc, char** argv) {
             const Run run = fly(comm, **renderer, cache, *path, c);
             for (int f = 0; f < kFrames; ++f) {
               const auto& mine = run.stats[std::size_t(f)].front();
-              check(mine.codec == codec, me, describe(c) + ": the frame names codec " + mine.codec);
+              const bool named = codec == "auto"
+                                     ? std::find(lossless.begin(), lossless.end(), mine.codec) != lossless.end()
+                                     : mine.codec == codec;
+              check(named, me, describe(c) + ": the frame names codec " + mine.codec);
               if (me == 0) {
                 const auto e = terrain::imageError(run.frames[std::size_t(f)], reference.frames[std::size_t(f)]);
                 check(e.differing == 0, me,

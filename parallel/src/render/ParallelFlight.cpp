@@ -200,16 +200,24 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     }
     out += "\n";
   }
-  if (config.codec == "auto") {
-    out += "auto codec: measured ratio and predicted cost per uncoded MB on the link (ms):";
+  if (const CodecChooser* chooser = renderer.codecChooser()) {
+    out += "auto codec, per codec: probed ratio, as sent over probed (ratio, code ms, decode ms), and the last "
+           "frame's modelled ms re-coded with it:";
     const auto names = codecNames();
     for (std::size_t c = 0; c < names.size(); ++c) {
-      const auto& e = renderer.codecEstimates()[c];
-      if (e.samples > 0) {
-        std::snprintf(row, sizeof row, " %s %.2f %.2f,", std::string(names[c]).c_str(), e.ratio,
-                      renderer.codecCost(CodecId(c)));
+      const CodecChooser::Figures& p = chooser->probed(CodecId(c));
+      if (p.samples == 0) {
+        continue;
+      }
+      const CodecChooser::Figures& k = chooser->asSentOverProbed(CodecId(c));
+      std::snprintf(row, sizeof row, " %s %.2f", std::string(names[c]).c_str(), p.ratio);
+      out += row;
+      if (k.samples > 0) {
+        std::snprintf(row, sizeof row, " (%.2f %.2f %.2f)", k.ratio, k.encodeMsPerMB, k.decodeMsPerMB);
         out += row;
       }
+      std::snprintf(row, sizeof row, " %.1f,", chooser->predictedMs(CodecId(c)));
+      out += row;
     }
     out += "\n";
   }

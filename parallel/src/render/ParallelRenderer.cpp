@@ -264,6 +264,12 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
       return terrain::fail(id.error());
     }
     p->fixedCodec_ = int(*id);
+  } else {
+    std::array<bool, codecCount> eligible{};
+    for (int c = 0; c < codecCount; ++c) {
+      eligible[std::size_t(c)] = config.lossy || codecFor(CodecId(c)).lossless();
+    }
+    p->codecs_.emplace(eligible, p->link_);
   }
   // The sky as the renderer clears it, read back once: the background every
   // compositor fills in where no rank drew.
@@ -272,23 +278,6 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   const terrain::Image sky = renderer.readBack(pixel, false);
   std::copy_n(sky.rgba.begin(), 4, p->background_.begin());
   return p;
-}
-
-bool ParallelRenderer::measuringCompositor(std::uint8_t compositor) const {
-  return fixed_ < 0 && estimates_[compositor].samples == 0;
-}
-
-bool ParallelRenderer::eligible(CodecId codec) const { return config_.lossy || codecFor(codec).lossless(); }
-
-double ParallelRenderer::codecCost(CodecId codec) const {
-  const CodecEstimate& e = codecEstimates_[std::size_t(codec)];
-  if (e.samples == 0 || e.ratio <= 0) {
-    return std::numeric_limits<double>::infinity();
-  }
-  // Per uncoded MB of the frame: the ranks code their parts side by side,
-  // but the bytes meet on one link and one CPU decodes them (serial's root;
-  // the last step of direct-send and binary-swap).
-  return e.encodeMsPerMB / comm_.size() + e.decodeMsPerMB + 1e3 * 1e6 / (e.ratio * link_.bandwidth);
 }
 
 int ParallelRenderer::chooseMeasured(const std::vector<int>& order, std::vector<Estimate>& estimates, int frame) {
@@ -311,53 +300,31 @@ int ParallelRenderer::chooseMeasured(const std::vector<int>& order, std::vector<
   return pick;
 }
 
-CodecId ParallelRenderer::autoCodec(int frame, bool compositorExploring) {
-  // The shortlist: the eligible codecs the probes rank cheapest, drawn up
-  // once all are probed and again every 16 frames.
-  constexpr int kReshortlist = 16;
-  if (shortlist_.empty() || frame - shortlistFrame_ >= kReshortlist) {
-    std::vector<int> order;
-    for (int c = 0; c < codecCount; ++c) {
-      if (eligible(CodecId(c)) && std::isfinite(codecCost(CodecId(c)))) {
-        order.push_back(c);
-      }
-    }
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return codecCost(CodecId(a)) < codecCost(CodecId(b)); });
-    order.resize(std::min(order.size(), std::size_t(kCodecShortlist)));
-    shortlist_ = std::move(order);
-    shortlistFrame_ = frame;
-  }
-  if (shortlist_.empty()) {
-    // Before any probe: lz4, never far from the best in any measured case
-    // (doc/compositing.md); an uncoded first frame would make the
-    // compositor measured in it look worse than it is.
-    return CodecId::lz4;
-  }
-  if (compositorExploring) {
-    return CodecId(shortlist_.front());
-  }
-  return CodecId(chooseMeasured(shortlist_, codecMeasured_, frame));
-}
-
-ParallelRenderer::ProbeReport ParallelRenderer::probeCodec(std::uint8_t codec, const PartialImage& partial) const {
-  ProbeReport report;
-  report.codec = codec;
+CodingSample ParallelRenderer::probeCodec(CodecId codec, const PartialImage& partial) const {
+  CodingSample report;
   if (partial.width <= 0) {
     return report;
   }
-  // A quarter of each region's rows, from its middle: rows keep their runs,
-  // and the probe costs the next frame little (caches, allocations).
+  // A quarter of each region's rows, in four bands of a sixteenth centred at
+  // 1/8, 3/8, 5/8 and 7/8 of its height: rows keep their runs and their
+  // neighbours above, the bands see the region's top and bottom as well as
+  // its middle (one middle band coded 2-10x better than the messages on
+  // sort-first strips), and the probe costs the next frame little (caches,
+  // allocations). A region under 16 rows is probed whole.
   PartialImage sample{partial.width, partial.height, {}};
   for (const PixelRegion& r : partial.regions) {
     const int h = r.rect.y1 - r.rect.y0;
-    const int y0 = r.rect.y0 + h * 3 / 8;
-    PixelRegion band = detail::clip(r, {r.rect.x0, y0, r.rect.x1, std::max(y0 + 1, r.rect.y0 + h * 5 / 8)});
-    report.rawBytes += double(rawBytes(band));
-    sample.regions.push_back(std::move(band));
+    const int bands = h < 16 ? 1 : 4;
+    const int rows = h < 16 ? h : h / 16;
+    for (int b = 0; b < bands; ++b) {
+      const int y0 = h < 16 ? r.rect.y0 : r.rect.y0 + h * (2 * b + 1) / 8 - rows / 2;
+      PixelRegion band = detail::clip(r, {r.rect.x0, y0, r.rect.x1, y0 + rows});
+      report.rawBytes += double(rawBytes(band));
+      sample.regions.push_back(std::move(band));
+    }
   }
   const double start = detail::threadCpuMs();
-  const std::vector<std::byte> coded = toBytes(sample, RegionEncoding{CodecId(codec), background_});
+  const std::vector<std::byte> coded = toBytes(sample, RegionEncoding{codec, background_});
   const double encoded = detail::threadCpuMs();
   const auto decoded = parsePartialImage(coded);
   report.encodeMs = encoded - start;
@@ -395,22 +362,11 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
     pick = chooseMeasured(order, estimates_, frame);
   }
   h.compositor = std::uint8_t(pick);
-  // While the compositor is being measured the codec stays the model's pick.
-  h.codec = fixedCodec_ >= 0 ? CodecId(fixedCodec_) : autoCodec(frame, measuringCompositor(h.compositor));
-  if (fixedCodec_ < 0) {
-    // First every codec not yet measured, at once; then the next one in turn.
-    for (int c = 0; c < codecCount; ++c) {
-      if (eligible(CodecId(c)) && codecEstimates_[std::size_t(c)].samples == 0) {
-        h.probes = std::uint16_t(h.probes | (1U << c));
-      }
-    }
-    for (int k = 0; k < codecCount && h.probes == 0; ++k) {
-      const int c = (nextProbe_ + k) % codecCount;
-      if (eligible(CodecId(c))) {
-        h.probes = std::uint16_t(1U << c);
-        nextProbe_ = c + 1;
-      }
-    }
+  if (codecs_) {
+    h.codec = codecs_->pick();
+    h.probes = codecs_->probes();
+  } else {
+    h.codec = CodecId(fixedCodec_);
   }
   h.camera = camera;
   h.mode = config_.mode;
@@ -772,18 +728,21 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   stats.renderMs = balance.renderMs;
   stats.slowdown = slowdown_;
   const std::string line = stats.json();
-  std::vector<ProbeReport> probes;
+  std::vector<std::pair<std::uint8_t, CodingSample>> probes;
   for (int c = 0; c < codecCount; ++c) {
     if ((h.probes & (1U << c)) != 0) {
-      probes.push_back(probeCodec(std::uint8_t(c), partial));
+      probes.emplace_back(std::uint8_t(c), probeCodec(CodecId(c), partial));
     }
   }
   std::vector<std::byte> message;
   detail::ByteWriter w(message);
   w.putString(line);
+  // The frame's messages as this rank sent them (auto codec: their ratio), then its probes.
+  w.put(double(trace.messageBytesRaw));
+  w.put(double(trace.messageBytesCoded));
   w.put(std::uint8_t(probes.size()));
-  for (const ProbeReport& p : probes) {
-    w.put(p.codec);
+  for (const auto& [codec, p] : probes) {
+    w.put(codec);
     w.put(p.rawBytes);
     w.put(p.codedBytes);
     w.put(p.encodeMs);
@@ -822,7 +781,8 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   }
   std::vector<Trace> traces;
   std::vector<std::string> lines;
-  std::array<ProbeReport, codecCount> probed{}; // every rank's probes of this frame, summed per codec
+  std::array<CodingSample, codecCount> probed{}; // every rank's probes of this frame, summed per codec
+  CodingSample sent;                             // every rank's messages as sent
   std::vector<loadbalance::RankReport> reports(static_cast<std::size_t>(n));
   std::vector<std::vector<terrain::MeshCounts::Record>> meshReports;  // recorded once every message is checked
   std::unordered_map<std::uint64_t, std::pair<double, double>> fills; // per tile: fragments, pixels over the ranks
@@ -830,30 +790,29 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     detail::ByteReader r(all[std::size_t(k)]);
     std::string statsLine;
     std::uint8_t count = 0;
-    if (!r.getString(statsLine, kMaxStatsLine) || !r.get(count)) {
+    CodingSample mine;
+    if (!r.getString(statsLine, kMaxStatsLine) || !r.get(mine.rawBytes) || !r.get(mine.codedBytes) || !r.get(count)) {
       return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated, or a line over " +
                            std::to_string(kMaxStatsLine) + " bytes");
     }
+    if (!mine.valid()) {
+      return terrain::fail("statistics of rank " + std::to_string(k) +
+                           ": its messages' sizes are negative or non-finite, or coded into nothing");
+    }
+    sent += mine;
     for (std::uint8_t i = 0; i < count; ++i) {
-      ProbeReport p;
-      if (!r.get(p.codec) || !r.get(p.rawBytes) || !r.get(p.codedBytes) || !r.get(p.encodeMs) || !r.get(p.decodeMs)) {
+      std::uint8_t codec = 0;
+      CodingSample p;
+      if (!r.get(codec) || !r.get(p.rawBytes) || !r.get(p.codedBytes) || !r.get(p.encodeMs) || !r.get(p.decodeMs)) {
         return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated in codec probe " +
                              std::to_string(i));
       }
-      const bool valid = std::isfinite(p.rawBytes) && std::isfinite(p.codedBytes) && std::isfinite(p.encodeMs) &&
-                         std::isfinite(p.decodeMs) && p.rawBytes >= 0 && p.codedBytes >= 0 && p.encodeMs >= 0 &&
-                         p.decodeMs >= 0;
-      if (!valid || p.codec >= codecCount || (h.probes & (1U << p.codec)) == 0) {
-        return terrain::fail("statistics of rank " + std::to_string(k) + ": a probe of codec " +
-                             std::to_string(p.codec) +
+      if (!p.valid() || codec >= codecCount || (h.probes & (1U << codec)) == 0) {
+        return terrain::fail("statistics of rank " + std::to_string(k) + ": a probe of codec " + std::to_string(codec) +
                              " that the frame did not ask for, or with negative or "
                              "non-finite figures");
       }
-      ProbeReport& sum = probed[p.codec];
-      sum.rawBytes += p.rawBytes;
-      sum.codedBytes += p.codedBytes;
-      sum.encodeMs += p.encodeMs;
-      sum.decodeMs += p.decodeMs;
+      probed[codec] += p;
     }
     loadbalance::RankReport& b = reports[std::size_t(k)];
     bool valid = true;
@@ -951,29 +910,16 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     }
     drawn = std::max(drawn, mine);
   }
-  for (std::size_t c = 0; c < probed.size(); ++c) {
-    const ProbeReport& p = probed[c];
-    if (p.rawBytes <= 0 || p.codedBytes <= 0) {
-      continue;
+  if (codecs_) {
+    if (auto learned = codecs_->learn(h.codec, probed, sent, traces); !learned) {
+      return terrain::fail(learned.error());
     }
-    CodecEstimate& e = codecEstimates_[c];
-    const double ratio = p.rawBytes / p.codedBytes;
-    const double encodeMsPerMB = p.encodeMs / (p.rawBytes / 1e6);
-    const double decodeMsPerMB = p.decodeMs / (p.rawBytes / 1e6);
-    e.ratio = e.samples == 0 ? ratio : 0.5 * e.ratio + 0.5 * ratio;
-    e.encodeMsPerMB = e.samples == 0 ? encodeMsPerMB : 0.5 * e.encodeMsPerMB + 0.5 * encodeMsPerMB;
-    e.decodeMsPerMB = e.samples == 0 ? decodeMsPerMB : 0.5 * e.decodeMsPerMB + 0.5 * decodeMsPerMB;
-    ++e.samples;
   }
   const double cost = std::max(0.0, replayed->frameMs - drawn);
   auto measured = [&](Estimate& e) {
     e.ms = e.samples == 0 ? cost : 0.5 * e.ms + 0.5 * cost;
     ++e.samples;
   };
-  // A frame that measured a compositor for the first time says nothing about its codec.
-  if (!measuringCompositor(h.compositor)) {
-    measured(codecMeasured_[std::size_t(h.codec)]);
-  }
   measured(estimates_[h.compositor]);
   stats.virtualFrameMs = out.virtualFrameMs;
   std::vector<double> renderMs;

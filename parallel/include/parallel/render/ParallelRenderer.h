@@ -29,6 +29,7 @@
 // One object per rank, used from the thread that owns the GL context.
 
 #include <parallel/Codec.h>
+#include <parallel/CodecChooser.h>
 #include <parallel/Communicator.h>
 #include <parallel/Compositor.h>
 #include <parallel/LinkModel.h>
@@ -49,6 +50,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -105,19 +107,14 @@ public:
   // change. Compositing time is the modelled frame time beyond the slowest
   // rank's drawing (select .. readback): what the algorithm adds.
   //
-  // With `codec = "auto"`, rank 0 also picks the codec, in two steps. The
-  // model: after every frame (outside the timed part) each rank codes and
-  // decodes a quarter of the rows of each of its regions once more with the
-  // header's probes (after the first frame every codec, then one a frame in
-  // turn) and reports ratio and CPU time; rank 0 keeps a running mean per
-  // codec of the cost of one uncoded MB of the frame: code / N (the ranks
-  // code side by side) + decode (one CPU decodes what meets on one link) +
-  // transmit on the modelled link. The measurement: of the 3 codecs the
-  // model ranks cheapest (drawn up again every 16 frames), each is used
-  // once, then the one with the lowest measured compositing time (as for
-  // the compositor), re-measuring the stalest every 16 frames; while the
-  // compositor itself is being measured, the model's cheapest. The lossy
-  // codecs compete only with `lossy = true`; the first frame uses lz4.
+  // With `codec = "auto"`, rank 0 also picks the codec (CodecChooser.h):
+  // after every frame (outside the timed part) each rank codes and decodes a
+  // quarter of the rows of each of its regions once more with the header's
+  // probes (after the first frame every codec, then one a frame in turn) and
+  // reports them with its messages' bytes as sent; rank 0 replays the frame
+  // once per codec with its messages re-coded and the next frame uses the
+  // fastest. The lossy codecs compete only with `lossy = true`; the first
+  // frame uses lz4.
   //
   // The decomposition comes from the configured balancer (loadbalance/):
   // rank 0 selects the frame's rendering set here (the same set every rank
@@ -144,15 +141,8 @@ public:
   std::string_view compositorName() const;
   // Compositing time per candidate as rank 0 measured it (ms; 0: not yet).
   std::vector<std::pair<std::string, double>> compositingEstimates() const;
-  // Per codec as rank 0 measured it: ratio and CPU ms per uncoded MB to code and to decode; 0: not yet.
-  struct CodecEstimate {
-    double ratio = 0;
-    double encodeMsPerMB = 0, decodeMsPerMB = 0;
-    int samples = 0;
-  };
-  const std::array<CodecEstimate, codecCount>& codecEstimates() const { return codecEstimates_; }
-  // The predicted cost of sending one uncoded MB with `codec` on the modelled link (ms).
-  double codecCost(CodecId codec) const;
+  // codec = "auto": rank 0's choice and what it learned (null for a fixed codec).
+  const CodecChooser* codecChooser() const { return codecs_ ? &*codecs_ : nullptr; }
   std::array<std::uint8_t, 4> background() const { return background_; }
 
 private:
@@ -172,27 +162,14 @@ private:
     int lastUsed = -1000;
   };
   std::vector<Estimate> estimates_;
-  int planned_ = 0;                   // the link model's first choice
-  bool eligible(CodecId codec) const; // auto may pick it
-  // auto compositing measures this compositor for the first time (its frame says nothing about the codec).
-  bool measuringCompositor(std::uint8_t compositor) const;
+  int planned_ = 0; // the link model's first choice
   // Of `order`: the first never measured, else the lowest measured time,
   // or every 16 frames the one measured longest ago; marks it used in `frame`.
   static int chooseMeasured(const std::vector<int>& order, std::vector<Estimate>& estimates, int frame);
-  static constexpr int kCodecShortlist = 3;
-  CodecId autoCodec(int frame, bool compositorExploring);
-  std::vector<int> shortlist_; // the codecs auto measures
-  int shortlistFrame_ = 0;
-  // After the frame: one codec (a bit of header.probes) on this rank's own image.
-  struct ProbeReport {
-    std::uint8_t codec = 0;
-    double rawBytes = 0, codedBytes = 0, encodeMs = 0, decodeMs = 0;
-  };
-  ProbeReport probeCodec(std::uint8_t codec, const PartialImage& partial) const;
-  int fixedCodec_ = -1; // the configured codec; -1: auto
-  std::array<CodecEstimate, codecCount> codecEstimates_{};
-  std::vector<Estimate> codecMeasured_ = std::vector<Estimate>(codecCount); // compositing time per codec
-  int nextProbe_ = 0;
+  // After the frame: one codec (a bit of header.probes) on a sample of this rank's own image.
+  CodingSample probeCodec(CodecId codec, const PartialImage& partial) const;
+  int fixedCodec_ = -1;                // the configured codec; -1: auto
+  std::optional<CodecChooser> codecs_; // rank 0, codec = "auto"
   // Load balancing (rank 0): the strategy, every rank's last report, the
   // last header's bounds, and what header() did for the frame it set up.
   std::unique_ptr<loadbalance::Balancer> balancer_;

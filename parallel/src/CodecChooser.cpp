@@ -1,0 +1,194 @@
+#include <parallel/CodecChooser.h>
+
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace parallel {
+
+namespace {
+
+double quotientOr(double num, double den, double otherwise) { return den > 0 ? num / den : otherwise; }
+
+// A sample's figures: ratio and ms per uncoded MB (the sample has raw bytes).
+CodecChooser::Figures figuresOf(const CodingSample& s) {
+  const double mb = s.rawBytes / 1e6;
+  return {s.rawBytes / s.codedBytes, s.encodeMs / mb, s.decodeMs / mb, 1};
+}
+
+// Running means, half the weight on the newest (as the compositors' times).
+void blend(CodecChooser::Figures& into, const CodecChooser::Figures& now) {
+  if (into.samples == 0) {
+    into = now;
+    return;
+  }
+  into.ratio = 0.5 * into.ratio + 0.5 * now.ratio;
+  into.encodeMsPerMB = 0.5 * into.encodeMsPerMB + 0.5 * now.encodeMsPerMB;
+  into.decodeMsPerMB = 0.5 * into.decodeMsPerMB + 0.5 * now.decodeMsPerMB;
+  ++into.samples;
+}
+
+// How `sent` came out against `probed`, figure by figure (1 where a probe
+// figure is 0: its time under the clock's resolution).
+CodecChooser::Figures over(const CodecChooser::Figures& sent, const CodecChooser::Figures& probed) {
+  return {quotientOr(sent.ratio, probed.ratio, 1.0), quotientOr(sent.encodeMsPerMB, probed.encodeMsPerMB, 1.0),
+          quotientOr(sent.decodeMsPerMB, probed.decodeMsPerMB, 1.0), 1};
+}
+
+// The frame's traces with their messages re-coded: every message's bytes
+// scaled by the frame's ratio over the codec's, its compress and decompress
+// events by the codec's ms per uncoded MB over the frame's.
+std::vector<Trace> recoded(const std::vector<Trace>& traces, const CodecChooser::Figures& codec,
+                           const CodecChooser::Figures& frame) {
+  const double bytes = frame.ratio / codec.ratio;
+  const double encode = quotientOr(codec.encodeMsPerMB, frame.encodeMsPerMB, 1.0);
+  const double decode = quotientOr(codec.decodeMsPerMB, frame.decodeMsPerMB, 1.0);
+  std::vector<Trace> out = traces;
+  for (Trace& t : out) {
+    for (TraceEvent& e : t.events) {
+      if (e.kind == EventKind::send || e.kind == EventKind::receive) {
+        e.bytes = std::int64_t(std::llround(double(e.bytes) * bytes));
+      } else if (e.kind == EventKind::compute && e.stage == stage::compress) {
+        e.ms *= encode;
+      } else if (e.kind == EventKind::compute && e.stage == stage::decompress) {
+        e.ms *= decode;
+      }
+    }
+  }
+  return out;
+}
+
+} // namespace
+
+bool CodingSample::valid() const {
+  for (const double v : {rawBytes, codedBytes, encodeMs, decodeMs}) {
+    if (!std::isfinite(v) || v < 0) {
+      return false;
+    }
+  }
+  return rawBytes == 0 || codedBytes > 0;
+}
+
+CodingSample& CodingSample::operator+=(const CodingSample& other) {
+  rawBytes += other.rawBytes;
+  codedBytes += other.codedBytes;
+  encodeMs += other.encodeMs;
+  decodeMs += other.decodeMs;
+  return *this;
+}
+
+CodecChooser::CodecChooser(const std::array<bool, codecCount>& eligible, const LinkModel& link)
+    : eligible_(eligible), link_(link) {
+  assert(eligible_[std::size_t(CodecId::lz4)]);
+  predicted_.fill(std::numeric_limits<double>::quiet_NaN());
+}
+
+std::uint16_t CodecChooser::probes() {
+  std::uint16_t bits = 0;
+  for (int c = 0; c < codecCount; ++c) {
+    if (eligible_[std::size_t(c)] && probed_[std::size_t(c)].samples == 0) {
+      bits = std::uint16_t(bits | (1U << c));
+    }
+  }
+  for (int k = 0; k < codecCount && bits == 0; ++k) {
+    const int c = (nextProbe_ + k) % codecCount;
+    if (eligible_[std::size_t(c)]) {
+      bits = std::uint16_t(1U << c);
+      nextProbe_ = c + 1;
+    }
+  }
+  return bits;
+}
+
+terrain::Result<void> CodecChooser::learn(CodecId used, const std::array<CodingSample, codecCount>& probed,
+                                          const CodingSample& sent, const std::vector<Trace>& traces) {
+  if (std::size_t(used) >= std::size_t(codecCount) || !eligible_[std::size_t(used)]) {
+    return terrain::fail("auto codec: the frame was sent with codec " + std::to_string(int(used)) +
+                         ", which auto may not pick");
+  }
+  if (!sent.valid()) {
+    return terrain::fail("auto codec: the frame's messages as sent have negative or non-finite sizes, or coded "
+                         "bytes of none");
+  }
+  std::array<Figures, codecCount> probes = probed_;
+  for (std::size_t c = 0; c < probed.size(); ++c) {
+    const CodingSample& s = probed[c];
+    if (!s.valid() || (s.rawBytes > 0 && !eligible_[c])) {
+      return terrain::fail("auto codec: the probe of codec " + std::to_string(c) +
+                           " has negative or non-finite figures, or auto may not pick that codec");
+    }
+    if (s.rawBytes > 0) {
+      blend(probes[c], figuresOf(s));
+    }
+  }
+  std::array<Figures, codecCount> correction = correction_;
+  std::array<double, codecCount> predicted = predicted_;
+  if (sent.rawBytes > 0) {
+    // The frame as sent: its ratio, and its compress and decompress stages per uncoded MB.
+    CodingSample asSent = sent;
+    asSent.encodeMs = asSent.decodeMs = 0;
+    for (const Trace& t : traces) {
+      asSent.encodeMs += t.stageMs(stage::compress);
+      asSent.decodeMs += t.stageMs(stage::decompress);
+    }
+    const Figures frame = figuresOf(asSent);
+    const Figures& usedProbed = probes[std::size_t(used)];
+    // A codec never sent takes the frame's codec's correction of this frame.
+    const Figures now = usedProbed.samples > 0 ? over(frame, usedProbed) : Figures{1, 1, 1, 1};
+    for (int c = 0; c < codecCount; ++c) {
+      predicted[std::size_t(c)] = std::numeric_limits<double>::quiet_NaN();
+      const Figures& p = probes[std::size_t(c)];
+      if (!eligible_[std::size_t(c)] || (CodecId(c) != used && p.samples == 0)) {
+        continue;
+      }
+      Figures codec = frame; // the frame's own codec: replayed as it was
+      if (CodecId(c) != used) {
+        const Figures& k = correction_[std::size_t(c)].samples > 0 ? correction_[std::size_t(c)] : now;
+        codec = {p.ratio * k.ratio, p.encodeMsPerMB * k.encodeMsPerMB, p.decodeMsPerMB * k.decodeMsPerMB, 1};
+      }
+      auto replayed = replay(recoded(traces, codec, frame), link_);
+      if (!replayed) {
+        return terrain::fail("auto codec: link model: " + replayed.error());
+      }
+      predicted[std::size_t(c)] = replayed->frameMs;
+    }
+    if (usedProbed.samples > 0) {
+      blend(correction[std::size_t(used)], now);
+    }
+  }
+  probed_ = probes;
+  correction_ = correction;
+  predicted_ = predicted;
+  ++frames_;
+  lastSent_[std::size_t(used)] = frames_;
+  int best = -1;
+  for (int c = 0; c < codecCount; ++c) {
+    const double ms = predicted_[std::size_t(c)];
+    if (std::isfinite(ms) && (best < 0 || ms < predicted_[std::size_t(best)])) {
+      best = c;
+    }
+  }
+  if (best < 0) {
+    return {};
+  }
+  pick_ = CodecId(best);
+  // A trial: a codec predicted close to the best whose correction is
+  // borrowed (never sent) or stale is sent once, to learn its own.
+  int trial = -1;
+  for (int c = 0; c < codecCount && frames_ - lastTrial_ >= kTrialEvery; ++c) {
+    const double ms = predicted_[std::size_t(c)];
+    const bool unknown = correction_[std::size_t(c)].samples == 0 || frames_ - lastSent_[std::size_t(c)] >= kStale;
+    if (c != best && unknown && ms <= kTrialMargin * predicted_[std::size_t(best)] &&
+        (trial < 0 || ms < predicted_[std::size_t(trial)])) {
+      trial = c;
+    }
+  }
+  if (trial >= 0) {
+    pick_ = CodecId(trial);
+    lastTrial_ = frames_;
+  }
+  return {};
+}
+
+} // namespace parallel
