@@ -1,5 +1,6 @@
 #include <parallel/CodecChooser.h>
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
@@ -10,6 +11,15 @@ namespace parallel {
 namespace {
 
 double quotientOr(double num, double den, double otherwise) { return den > 0 ? num / den : otherwise; }
+
+// What a sample may hold (figures come from other ranks): bytes a double
+// counts exactly, CPU time under an hour, and a coded size between a
+// thousandth and a billion times smaller than the uncoded one (a whole
+// 1280x1024 frame of one colour codes 10^5 times smaller; headers alone on a
+// few pixels, some ten times larger).
+constexpr double kMaxBytes = 9007199254740992.0; // 2^53
+constexpr double kMaxMs = 3.6e6;
+constexpr double kMinRatio = 1e-3, kMaxRatio = 1e9;
 
 // A sample's figures: ratio and ms per uncoded MB (the sample has raw bytes).
 CodecChooser::Figures figuresOf(const CodingSample& s) {
@@ -48,7 +58,9 @@ std::vector<Trace> recoded(const std::vector<Trace>& traces, const CodecChooser:
   for (Trace& t : out) {
     for (TraceEvent& e : t.events) {
       if (e.kind == EventKind::send || e.kind == EventKind::receive) {
-        e.bytes = std::int64_t(std::llround(double(e.bytes) * bytes));
+        // Corrections compound, so a scale can be huge: the bytes stay
+        // countable (and the codec, predicted at hours, unpicked).
+        e.bytes = std::int64_t(std::llround(std::min(double(e.bytes) * bytes, kMaxBytes)));
       } else if (e.kind == EventKind::compute && e.stage == stage::compress) {
         e.ms *= encode;
       } else if (e.kind == EventKind::compute && e.stage == stage::decompress) {
@@ -62,12 +74,13 @@ std::vector<Trace> recoded(const std::vector<Trace>& traces, const CodecChooser:
 } // namespace
 
 bool CodingSample::valid() const {
-  for (const double v : {rawBytes, codedBytes, encodeMs, decodeMs}) {
-    if (!std::isfinite(v) || v < 0) {
-      return false;
-    }
+  const auto within = [](double v, double most) { return v >= 0 && v <= most; }; // false for NaN
+  if (!within(rawBytes, kMaxBytes) || !within(codedBytes, kMaxBytes) || !within(encodeMs, kMaxMs) ||
+      !within(decodeMs, kMaxMs)) {
+    return false;
   }
-  return rawBytes == 0 || codedBytes > 0;
+  // No raw bytes: a probe of no pixels (its headers coded) or no messages.
+  return rawBytes == 0 || (codedBytes > 0 && rawBytes >= kMinRatio * codedBytes && rawBytes <= kMaxRatio * codedBytes);
 }
 
 CodingSample& CodingSample::operator+=(const CodingSample& other) {
@@ -161,7 +174,9 @@ terrain::Result<void> CodecChooser::learn(CodecId used, const std::array<CodingS
   correction_ = correction;
   predicted_ = predicted;
   ++frames_;
-  lastSent_[std::size_t(used)] = frames_;
+  if (sent.rawBytes > 0) { // a frame without messages taught nothing of its codec
+    lastSent_[std::size_t(used)] = frames_;
+  }
   int best = -1;
   for (int c = 0; c < codecCount; ++c) {
     const double ms = predicted_[std::size_t(c)];

@@ -178,6 +178,20 @@ TEST(CodecChooser, BadFiguresAreRefusedAndChangeNothing) {
   expectRefused(CodecId::yuv420Rle, good, sent, frame, "a frame sent with a codec auto may not pick");
   expectRefused(CodecId::lz4, good, {4e6, 0, 0, 0}, frame, "messages coded into none");
   expectRefused(CodecId::lz4, good, {std::nan(""), 1, 0, 0}, frame, "a NaN message size");
+  // Finite but out of bounds: what another rank could send.
+  auto huge = good;
+  huge[at(CodecId::zstd)] = {1e300, 1, 0, 0};
+  expectRefused(CodecId::lz4, huge, sent, frame, "more bytes than a double counts");
+  auto tiny = good;
+  tiny[at(CodecId::zstd)].codedBytes = 1e-300;
+  expectRefused(CodecId::lz4, tiny, sent, frame, "a ratio of 10^306");
+  auto expanded = good;
+  expanded[at(CodecId::zstd)].codedBytes = 1e10;
+  expectRefused(CodecId::lz4, expanded, sent, frame, "coded 10^4 times larger");
+  auto slow = good;
+  slow[at(CodecId::zstd)].encodeMs = 1e300;
+  expectRefused(CodecId::lz4, slow, sent, frame, "a probe of 10^300 ms");
+  expectRefused(CodecId::lz4, good, {4e6, 4e-10, 0, 0}, frame, "messages as sent at 10^16");
   auto unmatched = frame;
   unmatched[0].receive(3, 9, 10, 0);
   expectRefused(CodecId::lz4, good, sent, unmatched, "a receive no send matches");
@@ -195,4 +209,35 @@ TEST(CodecChooser, ACodecPredictedCloseToTheBestIsTriedOnceAndKeptWhenItsMessage
   EXPECT_EQ(chooser.pick(), CodecId::zstd) << "never sent, zstd borrows rle-swizzle's 1.2: 4.8";
   ASSERT_TRUE(chooser.learn(CodecId::zstd, {}, {4e6, 1e6, 0, 0}, serialFrame(5, 250000, 2, 2)).ok());
   EXPECT_EQ(chooser.pick(), CodecId::rleSwizzle) << "as sent, 4.56 against zstd's 4";
+}
+
+TEST(CodecChooser, ACodecNotSentFor32FramesIsTriedAgainAndAFrameWithoutMessagesDoesNotCountAsSent) {
+  CodecChooser chooser(eligible(false), link(10e6));
+  // As above: rle-swizzle tried and kept at 4.56 as sent; zstd's messages
+  // come out at 4.4, close behind.
+  ASSERT_TRUE(
+      chooser.learn(CodecId::none, probes(1.5, 2, 3.8, 2.5, 4), {4e6, 4e6, 0, 0}, serialFrame(5, 1000000, 2, 2)).ok());
+  const auto swizzleFrame = serialFrame(5, 219298, 2, 2);
+  const CodingSample swizzleSent{4e6, 4e6 / 4.56, 0, 0};
+  ASSERT_TRUE(chooser.learn(CodecId::rleSwizzle, {}, swizzleSent, swizzleFrame).ok());
+  ASSERT_EQ(chooser.pick(), CodecId::zstd);
+  ASSERT_TRUE(chooser.learn(CodecId::zstd, {}, {4e6, 4e6 / 4.4, 0, 0}, serialFrame(5, 227273, 2, 2)).ok());
+  ASSERT_EQ(chooser.pick(), CodecId::rleSwizzle); // zstd last sent in the 3rd frame
+  ASSERT_LE(chooser.predictedMs(CodecId::zstd), 1.10 * chooser.predictedMs(CodecId::rleSwizzle));
+  for (int frame = 4; frame < 35; ++frame) {
+    ASSERT_TRUE(chooser.learn(CodecId::rleSwizzle, {}, swizzleSent, swizzleFrame).ok());
+    ASSERT_EQ(chooser.pick(), CodecId::rleSwizzle) << "frame " << frame << ": zstd's own correction still counts";
+  }
+  ASSERT_TRUE(chooser.learn(CodecId::rleSwizzle, {}, swizzleSent, swizzleFrame).ok());
+  EXPECT_EQ(chooser.pick(), CodecId::zstd) << "32 frames unsent: stale, tried again";
+  // The trial falls on a frame without messages: zstd stays stale, and is
+  // tried again once the 4 frames between trials are over.
+  ASSERT_TRUE(chooser.learn(CodecId::zstd, {}, {}, serialFrame(1, 0, 0, 0)).ok());
+  EXPECT_EQ(chooser.pick(), CodecId::rleSwizzle);
+  for (int frame = 37; frame < 39; ++frame) {
+    ASSERT_TRUE(chooser.learn(CodecId::rleSwizzle, {}, swizzleSent, swizzleFrame).ok());
+    ASSERT_EQ(chooser.pick(), CodecId::rleSwizzle) << "frame " << frame << ": one trial each 4 frames";
+  }
+  ASSERT_TRUE(chooser.learn(CodecId::rleSwizzle, {}, swizzleSent, swizzleFrame).ok());
+  EXPECT_EQ(chooser.pick(), CodecId::zstd) << "still stale: the frame without messages did not count";
 }

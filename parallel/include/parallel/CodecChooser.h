@@ -47,7 +47,9 @@ namespace parallel {
 struct CodingSample {
   double rawBytes = 0, codedBytes = 0;
   double encodeMs = 0, decodeMs = 0;
-  bool valid() const; // every figure finite and >= 0, and coded bytes if any raw
+  // Every figure >= 0 and bounded (bytes under 2^53, ms under an hour), and
+  // with raw bytes a coded size between 10^-9 and 10^3 times theirs.
+  bool valid() const;
   CodingSample& operator+=(const CodingSample& other);
 };
 

@@ -795,11 +795,14 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated, or a line over " +
                            std::to_string(kMaxStatsLine) + " bytes");
     }
-    if (!mine.valid()) {
+    // Every message counts its headers both uncoded and coded: no bytes of one, none of the other.
+    if (!mine.valid() || (mine.rawBytes == 0) != (mine.codedBytes == 0)) {
       return terrain::fail("statistics of rank " + std::to_string(k) +
-                           ": its messages' sizes are negative or non-finite, or coded into nothing");
+                           ": its messages' sizes are negative, non-finite or out of bounds, or coded into "
+                           "nothing, or from nothing");
     }
     sent += mine;
+    std::uint16_t probedCodecs = 0;
     for (std::uint8_t i = 0; i < count; ++i) {
       std::uint8_t codec = 0;
       CodingSample p;
@@ -807,11 +810,12 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
         return terrain::fail("statistics of rank " + std::to_string(k) + ": truncated in codec probe " +
                              std::to_string(i));
       }
-      if (!p.valid() || codec >= codecCount || (h.probes & (1U << codec)) == 0) {
+      if (!p.valid() || codec >= codecCount || (h.probes & (1U << codec)) == 0 || (probedCodecs & (1U << codec)) != 0) {
         return terrain::fail("statistics of rank " + std::to_string(k) + ": a probe of codec " + std::to_string(codec) +
-                             " that the frame did not ask for, or with negative or "
-                             "non-finite figures");
+                             " that the frame did not ask for, or twice, or with negative, non-finite or "
+                             "out-of-bounds figures");
       }
+      probedCodecs = std::uint16_t(probedCodecs | (1U << codec));
       probed[codec] += p;
     }
     loadbalance::RankReport& b = reports[std::size_t(k)];
