@@ -4,6 +4,8 @@
 
 #include <mpi.h>
 
+#include <terrain/Process.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -175,6 +177,7 @@ void MpiCommunicator::abort(int code) {
 int mainUnderMpi(int argc, char** argv, std::string_view tool,
                  const std::function<int(int argc, char** argv, Communicator* comm)>& run) {
   const std::string name(tool);
+  (void)terrain::keepFreedMemoryForReuse(); // a frame's buffers, reused (without it frames page-fault them)
   std::optional<MpiSession> mpi;
   std::unique_ptr<MpiCommunicator> comm;
   int rank = 0;

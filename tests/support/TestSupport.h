@@ -49,6 +49,13 @@ inline constexpr bool kUnderAddressSanitizer = true;
 #else
 inline constexpr bool kUnderAddressSanitizer = false;
 #endif
+// Whether malloc is a sanitizer's own (AddressSanitizer or ThreadSanitizer),
+// which glibc's malloc options do not reach.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr bool kSanitizerAllocator = true;
+#else
+inline constexpr bool kSanitizerAllocator = false;
+#endif
 #define PARTERRA_SKIP_MEMORY_BUDGET_UNDER_ASAN()                                                                       \
   if (parterra::test::kUnderAddressSanitizer) {                                                                        \
     GTEST_SKIP() << "memory budgets count resident memory, which AddressSanitizer's shadow and quarantine inflate";    \

@@ -80,5 +80,16 @@ MemoryBudget defaultMemoryBudget(std::uint64_t cap);
 // thread's own arena reserves 64 MiB of address space, which would exhaust
 // such a limit long before the memory is used. Call first in main.
 void fitAllocatorToAddressSpaceLimit();
+// A renderer's frames allocate and free the same large buffers every frame
+// (read-backs, coded and decoded images, the assembled frame). glibc's
+// malloc gives blocks over its mmap threshold (128 KiB at first, raised
+// only as such blocks are freed) back to the kernel, and trims the heap's
+// top over 128 KiB, so each frame page-faults them in afresh: measured at
+// 6 ranks on Puget Sound Zoom sort-first, 1280x1024, read-back 10.3 ms, decode
+// 9.8 and assemble 11.4 of CPU a frame, against 0.2, 1.4 and 0.8 with the
+// memory kept. Keeps blocks under 32 MiB on the heap and up to 256 MiB free
+// at its top, for reuse. Call first in main, before threads start; false
+// when the allocator is not glibc's (a sanitizer's, say).
+bool keepFreedMemoryForReuse();
 
 } // namespace terrain
