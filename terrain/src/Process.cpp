@@ -193,7 +193,7 @@ void fitAllocatorToAddressSpaceLimit() {
 
 bool keepFreedMemoryForReuse() {
   // 32 MiB: glibc's largest mmap threshold on 64 bits (a frame's colour and
-  // depth at 2560x1600 is 32 MiB); setting it also stops its moving.
+  // depth at 2560x1600 is 31.25 MiB); setting it also stops its moving.
   constexpr int kMmapThreshold = 32 << 20;
   constexpr int kTrimThreshold = 256 << 20;
   return ::mallopt(M_MMAP_THRESHOLD, kMmapThreshold) == 1 && ::mallopt(M_TRIM_THRESHOLD, kTrimThreshold) == 1;

@@ -109,6 +109,7 @@ TEST(ProcessTest, AFreedFrameBufferIsReusedWithoutFaultingItsPagesInAgain) {
     frame();
   }
   // Without the options glibc gives some back and faults them in again:
-  // 45832 faults over the 8 frames, measured.
+  // 45832 faults over the 8 frames, measured with this pattern in a program
+  // that did not call it.
   EXPECT_LT(minorFaults() - before, 8 * long(kBytes / 4096) / 16);
 }
