@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace loadbalance {
 
@@ -10,62 +11,76 @@ FillFit::FillFit(double fallback, double forgetting)
       forgetting_(std::isfinite(forgetting) ? std::clamp(forgetting, 1e-3, 1.0) : 1.0), weight_(fallback_) {}
 
 void FillFit::add(const std::vector<RankReport>& reports) {
+  std::vector<const RankReport*> valid;
+  double mt = 0, mp = 0, my = 0;
   for (const RankReport& r : reports) {
-    const bool valid = std::isfinite(r.drawMs) && std::isfinite(r.triangles) && std::isfinite(r.pixels) &&
-                       r.drawMs >= 0 && r.triangles > 0 && r.pixels >= 0;
-    if (!valid) {
-      continue;
+    if (std::isfinite(r.drawMs) && std::isfinite(r.triangles) && std::isfinite(r.pixels) && r.drawMs >= 0 &&
+        r.triangles > 0 && r.pixels >= 0) {
+      valid.push_back(&r);
+      mt += r.triangles;
+      mp += r.pixels;
+      my += r.drawMs;
     }
-    const std::array<double, 3> x{r.triangles, r.pixels, 1.0};
-    for (std::size_t i = 0; i < 3; ++i) {
-      for (std::size_t j = 0; j < 3; ++j) {
-        xx_[i][j] = forgetting_ * xx_[i][j] + x[i] * x[j];
-      }
-      xy_[i] = forgetting_ * xy_[i] + x[i] * r.drawMs;
-    }
-    yy_ = forgetting_ * yy_ + r.drawMs * r.drawMs;
-    samples_ = forgetting_ * samples_ + 1;
-    ++seen_;
   }
+  if (valid.size() < 2) {
+    return; // one rank's figures say nothing of how ranks differ
+  }
+  const double m = double(valid.size());
+  mt /= m;
+  mp /= m;
+  my /= m;
+  const double keep = std::pow(forgetting_, m);
+  tt_ *= keep;
+  pp_ *= keep;
+  tp_ *= keep;
+  ty_ *= keep;
+  py_ *= keep;
+  yy_ *= keep;
+  for (const RankReport* r : valid) {
+    const double t = r->triangles - mt, p = r->pixels - mp, y = r->drawMs - my;
+    tt_ += t * t;
+    pp_ += p * p;
+    tp_ += t * p;
+    ty_ += t * y;
+    py_ += p * y;
+    yy_ += y * y;
+  }
+  samples_ = keep * samples_ + m;
+  frames_ = keep * frames_ + 1;
+  seen_ += int(valid.size());
   refit();
 }
 
 void FillFit::refit() {
   fitted_ = false;
   weight_ = fallback_;
-  if (seen_ < kMinSamples) {
-    return;
-  }
-  // Centred and scaled: the spread of triangles and of pixels, and their
-  // covariance, from the sums (the constant absorbs the means).
-  const double n = xx_[2][2];
-  const double mt = xx_[0][2] / n, mp = xx_[1][2] / n, my = xy_[2] / n;
-  const double tt = xx_[0][0] / n - mt * mt, pp = xx_[1][1] / n - mp * mp, tp = xx_[0][1] / n - mt * mp;
-  const double ty = xy_[0] / n - mt * my, py = xy_[1] / n - mp * my;
-  if (!(tt > 0) || !(pp > 0)) {
-    return; // one of them never varied: nothing to tell them apart
+  if (seen_ < kMinSamples || !(tt_ > 0) || !(pp_ > 0)) {
+    return; // too few, or one of them never varied within a frame: nothing to tell them apart
   }
   // The samples must spread in both: the correlation of triangles and
-  // pixels well away from +-1, or the split between a and b is noise.
-  const double corr = tp / std::sqrt(tt * pp);
-  if (!(std::abs(corr) < 0.95)) {
+  // pixels away from +-1, or the split between a and b is noise. (A good
+  // split makes them anti-correlated within a frame: the ranks that fill
+  // more draw fewer triangles. The standard error below is the real test.)
+  const double corr = tp_ / std::sqrt(tt_ * pp_);
+  if (!(std::abs(corr) < 0.995)) {
     return;
   }
-  const double det = tt * pp - tp * tp;
-  const double a = (ty * pp - py * tp) / det;
-  const double b = (py * tt - ty * tp) / det;
+  const double det = tt_ * pp_ - tp_ * tp_;
+  const double a = (ty_ * pp_ - py_ * tp_) / det;
+  const double b = (py_ * tt_ - ty_ * tp_) / det;
   if (!(a > 0) || !std::isfinite(b)) {
     return;
   }
-  // b's standard error from the residuals (3 parameters fitted): a pixel
-  // term the noise could have made is no measurement (sort-first's equal
-  // strips hold nearly equal pixels, so there it often is not).
-  const double residual = std::max(0.0, xx_[2][2] * (yy_ / n - my * my - a * ty - b * py));
-  const double dof = samples_ - 3;
+  // b's standard error from the residuals (each frame spends one sample on
+  // its mean, and a and b two more): a pixel term the noise could have made
+  // is no measurement (sort-first's equal strips hold nearly equal pixels,
+  // so there it often is not).
+  const double residual = std::max(0.0, yy_ - a * ty_ - b * py_);
+  const double dof = samples_ - frames_ - 2;
   if (!(dof > 0)) {
     return;
   }
-  const double seB = std::sqrt(residual / dof * tt / (det * n));
+  const double seB = std::sqrt(residual / dof * tt_ / det);
   if (!(std::abs(b) >= 2 * seB)) {
     return;
   }

@@ -31,7 +31,7 @@ double FillShares::estimate(std::uint64_t code, double pixels) const {
     return pixels * meanShare();
   }
   const Measured& m = it->second;
-  // Never more than its rectangle now could hold (at its own overdraw).
+  // Never more than its footprint now could hold (at its own overdraw).
   return std::min(m.share * std::clamp(pixels, m.pixels / kMaxChange, m.pixels * kMaxChange),
                   pixels * std::max(1.0, m.share));
 }

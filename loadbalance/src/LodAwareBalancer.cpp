@@ -6,7 +6,7 @@
 namespace loadbalance {
 
 // Equal cost per rank from this frame's rendering set alone: each tile's
-// triangles plus the fill weight a pixel of its screen rectangle. No
+// triangles plus the fill weight a pixel of its footprint. No
 // history in the split, so no lag (a measured fill weight is a property of
 // the machine, fitted over the run), and blind to rank speed and residency. Sort-first strips
 // count every tile they meet (DrawCost): the split that makes the most any

@@ -26,7 +26,7 @@ private:
 // strips, each paying its vertices and set-up whole (`wholeShare` of a
 // triangle's cost) and the fill of its own columns only (the rest, spread
 // over the tile's columns). Fill: `fillWeight` triangles per pixel of the
-// tile's screen rectangle, spread over its columns. In sort-last a tile is
+// tile's footprint, spread over its columns. In sort-last a tile is
 // one unit: the part pays all of it.
 class DrawCost {
 public:

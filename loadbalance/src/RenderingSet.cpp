@@ -4,10 +4,6 @@
 
 namespace loadbalance {
 
-long long viewportArea(const terrain::ScreenRect& rect, int width, int height) {
-  return terrain::intersect(rect, {0, 0, width, height}).area();
-}
-
 Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, int height,
               const terrain::TileStore* store) {
   Frame f;
@@ -22,7 +18,7 @@ Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int wi
     tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1;
     const terrain::TileEntry* entry = store != nullptr ? store->find(t.key) : nullptr;
     tile.bytes = entry != nullptr ? double(entry->storedBytes) : 0.0;
-    tile.pixels = double(viewportArea(t.rect, width, height));
+    tile.pixels = terrain::footprintWithin(t, {0, 0, width, height});
     f.tiles.push_back(tile);
   }
   return f;

@@ -50,7 +50,7 @@ constexpr std::array<std::string_view, 3> kStorages = {"none", "hdd", "network"}
 constexpr std::array<std::string_view, 2> kMeshes = {"adaptive", "full"};
 // As loadbalance::balancerNames() (a test checks that they agree).
 constexpr std::array<std::string_view, 4> kBalancers = {"static", "time-based", "lod-aware", "cache-aware"};
-constexpr std::array<std::string_view, 2> kFills = {"rectangle", "fragments"};
+constexpr std::array<std::string_view, 2> kFills = {"footprint", "fragments"};
 constexpr double kMaxSlowdown = 100;
 constexpr double kMaxFillWeight = 1000; // triangles a pixel
 // As terrain::gl::contextApiName (a test checks that they agree).
@@ -476,7 +476,7 @@ constexpr std::array<Field, 30> kFields = {
     nameField<&RunConfig::balancer, kBalancers>(
         {"balancer", "balancer", "NAME", "Load balancing: static, time-based, lod-aware or cache-aware"}),
     Field{{"fill_weight", "fill-weight", "auto|TRIANGLES",
-           "lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle costs to fill, or auto "
+           "lod-aware, cache-aware: triangles one pixel of a tile's footprint costs to fill, or auto "
            "(fitted on the run)"},
           Kind::Number,
           [](const RunConfig& c) -> Input { return c.fillWeight < 0 ? Input(std::string("auto")) : c.fillWeight; },
@@ -496,8 +496,8 @@ constexpr std::array<Field, 30> kFields = {
           }},
     nameField<&RunConfig::fill, kFills>(
         {"fill", "fill", "NAME",
-         "lod-aware, cache-aware: a tile's fill is the pixels of its screen rectangle (rectangle), or those times "
-         "the share of them it filled when last drawn (fragments: an occlusion query per tile)"}),
+         "lod-aware, cache-aware: a tile's fill is the pixels its bounding box covers on screen (footprint), or "
+         "those times the share of them it filled when last drawn (fragments: an occlusion query per tile)"}),
     Field{{"slowdown", "slowdown", "RANK:FACTOR,...",
            "Emulated slower ranks: rank RANK uploads and draws FACTOR times as long, e.g. \"1:2\""},
           Kind::Text,
@@ -950,7 +950,7 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
       problems.push_back("fill_weight weighs fill in the lod-aware and cache-aware balancers' costs; balancer = " +
                          quotedText(config.balancer) + " does not cost tiles");
     }
-    if (config.fill != "rectangle" && !costsTiles) {
+    if (config.fill != RunConfig{}.fill && !costsTiles) {
       problems.push_back("fill = " + quotedText(config.fill) +
                          " measures fill for the lod-aware and cache-aware balancers' costs; balancer = " +
                          quotedText(config.balancer) + " does not cost tiles");

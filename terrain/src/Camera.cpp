@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace terrain {
 
@@ -104,26 +105,132 @@ bool Frustum::intersects(const Box& box) const {
   return true;
 }
 
-ScreenRect Frustum::screenRect(const Box& box) const {
-  const ScreenRect full{0, 0, camera_.width, camera_.height};
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+namespace {
+
+using Point = glm::dvec2;
+
+double cross(const Point& o, const Point& a, const Point& b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
+
+// The convex hull of `p`, counter-clockwise (Andrew's monotone chain).
+std::vector<Point> convexHull(std::vector<Point> p) {
+  std::sort(p.begin(), p.end(), [](const Point& a, const Point& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  if (p.size() < 3) {
+    return p;
+  }
+  std::vector<Point> hull(2 * p.size());
+  std::size_t k = 0;
+  for (const Point& q : p) { // lower
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], q) <= 0) {
+      --k;
+    }
+    hull[k++] = q;
+  }
+  for (std::size_t i = p.size() - 1, lower = k + 1; i-- > 0;) { // upper
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) {
+      --k;
+    }
+    hull[k++] = p[i];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+// `polygon` (convex) cut to the half-plane where `inside` holds, `at`
+// giving the crossing of an edge (Sutherland-Hodgman, one edge).
+template <typename Inside, typename At>
+std::vector<Point> clipped(const std::vector<Point>& polygon, Inside inside, At at) {
+  std::vector<Point> out;
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    const Point& a = polygon[i];
+    const Point& b = polygon[(i + 1) % polygon.size()];
+    if (inside(a)) {
+      out.push_back(a);
+    }
+    if (inside(a) != inside(b)) {
+      out.push_back(at(a, b));
+    }
+  }
+  return out;
+}
+
+double area(const std::vector<Point>& polygon) {
+  double twice = 0;
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    const Point& a = polygon[i];
+    const Point& b = polygon[(i + 1) % polygon.size()];
+    twice += a.x * b.y - b.x * a.y;
+  }
+  return 0.5 * std::abs(twice);
+}
+
+} // namespace
+
+Frustum::Footprint Frustum::footprint(const Box& box) const {
+  // The box clipped to the near plane (w >= near, as GL clips it) is a
+  // convex solid whose corners are the box's corners in front of the plane
+  // and its edges' crossings of it; its projection is the convex hull of
+  // those corners' projections.
+  std::array<glm::dvec4, 8> clip;
   for (int c = 0; c < 8; ++c) {
     const glm::dvec3 p((c & 1) != 0 ? box.hi.x : box.lo.x, (c & 2) != 0 ? box.hi.y : box.lo.y,
                        (c & 4) != 0 ? box.hi.z : box.lo.z);
-    const glm::dvec4 clip = viewProjection_ * glm::dvec4(p, 1.0);
-    if (clip.w < camera_.nearPlane) {
-      return full; // behind or at the near plane: no finite projection
+    clip[std::size_t(c)] = viewProjection_ * glm::dvec4(p, 1.0);
+  }
+  const double near = camera_.nearPlane;
+  const double W = camera_.width, H = camera_.height;
+  auto project = [&](const glm::dvec4& q) { return Point((q.x / q.w * 0.5 + 0.5) * W, (0.5 - q.y / q.w * 0.5) * H); };
+  std::vector<Point> points;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec4& a = clip[std::size_t(c)];
+    if (a.w >= near) {
+      points.push_back(project(a));
     }
-    const double sx = (clip.x / clip.w * 0.5 + 0.5) * camera_.width;
-    const double sy = (0.5 - clip.y / clip.w * 0.5) * camera_.height;
-    x0 = std::min(x0, sx);
-    x1 = std::max(x1, sx);
-    y0 = std::min(y0, sy);
-    y1 = std::max(y1, sy);
+    for (const int axis : {1, 2, 4}) { // the edges from c to its neighbours above it
+      if ((c & axis) != 0) {
+        continue;
+      }
+      const glm::dvec4& b = clip[std::size_t(c | axis)];
+      if ((a.w >= near) != (b.w >= near)) {
+        const double t = (near - a.w) / (b.w - a.w);
+        glm::dvec4 q = a + t * (b - a);
+        q.w = near;
+        points.push_back(project(q));
+      }
+    }
+  }
+  Footprint f;
+  if (points.empty()) {
+    return f;
+  }
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const Point& p : points) {
+    x0 = std::min(x0, p.x);
+    x1 = std::max(x1, p.x);
+    y0 = std::min(y0, p.y);
+    y1 = std::max(y1, p.y);
   }
   auto clampTo = [](double v, int hi) { return static_cast<int>(std::clamp(v, 0.0, double(hi))); };
-  return ScreenRect{clampTo(std::floor(x0), camera_.width), clampTo(std::floor(y0), camera_.height),
-                    clampTo(std::ceil(x1), camera_.width), clampTo(std::ceil(y1), camera_.height)};
+  f.rect = ScreenRect{clampTo(std::floor(x0), camera_.width), clampTo(std::floor(y0), camera_.height),
+                      clampTo(std::ceil(x1), camera_.width), clampTo(std::ceil(y1), camera_.height)};
+  std::vector<Point> hull = convexHull(std::move(points));
+  auto cut = [&](int axis, double edge, bool below) {
+    hull = clipped(
+        hull, [&](const Point& p) { return below ? p[axis] <= edge : p[axis] >= edge; },
+        [&](const Point& a, const Point& b) {
+          const double t = (edge - a[axis]) / (b[axis] - a[axis]);
+          return a + t * (b - a);
+        });
+  };
+  cut(0, 0.0, false);
+  cut(0, W, true);
+  cut(1, 0.0, false);
+  cut(1, H, true);
+  f.area = hull.size() >= 3 ? std::min(area(hull), W * H) : 0.0; // rounding may not take it past the viewport
+  return f;
 }
+
+ScreenRect Frustum::screenRect(const Box& box) const { return footprint(box).rect; }
 
 } // namespace terrain

@@ -234,7 +234,9 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
     RenderTile t;
     t.key = c.key;
     t.triangles = info.triangles;
-    t.rect = frustum.screenRect(info.bounds);
+    const Frustum::Footprint footprint = frustum.footprint(info.bounds);
+    t.rect = footprint.rect;
+    t.area = footprint.area;
     t.screenError = c.error;
     t.distance = info.bounds.distance(camera.position);
     t.tolerance = c.error <= options.pixelThreshold ? tolerance(camera, frustum, c.key, options.pixelThreshold) : 0.0;
@@ -250,6 +252,12 @@ RenderingSet LodSelector::select(const Camera& camera, const SelectionOptions& o
   std::stable_sort(set.fetch.begin(), set.fetch.end(),
                    [](const FetchRequest& a, const FetchRequest& b) { return a.priority > b.priority; });
   return set;
+}
+
+double footprintWithin(const RenderTile& t, const ScreenRect& window) {
+  const long long all = t.rect.area();
+  const long long inside = intersect(t.rect, window).area();
+  return all > 0 ? std::min(t.area * double(inside) / double(all), double(inside)) : 0.0;
 }
 
 } // namespace terrain

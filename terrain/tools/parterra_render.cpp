@@ -171,11 +171,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--balancer", "balancer",
         "Load balancing of the strips or ranges: static, time-based, lod-aware or cache-aware (static)");
   keyed("--fill-weight", "fill_weight",
-        "lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle costs to fill, or auto (fitted on "
+        "lod-aware, cache-aware: triangles one pixel of a tile's footprint costs to fill, or auto (fitted on "
         "the run) (auto)");
   keyed("--fill", "fill",
-        "lod-aware, cache-aware: a tile's fill is its screen rectangle's pixels (rectangle) or those times the "
-        "share it filled when last drawn (fragments) (rectangle)");
+        "lod-aware, cache-aware: a tile's fill is the pixels its bounding box covers on screen (footprint) or "
+        "those times the share it filled when last drawn (fragments) (footprint)");
   keyed("--slowdown", "slowdown",
         "Emulated slower ranks, RANK:FACTOR,...: e.g. 1:2 makes rank 1 upload and draw twice as long");
   keyed("--gl", "gl",

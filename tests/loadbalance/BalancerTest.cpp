@@ -545,6 +545,28 @@ TEST(FillFit, FindsTheWeightOfPixelsInTrianglesFromTheReports) {
   EXPECT_NEAR(fit.weight(), 1.0, 0.1);
 }
 
+TEST(FillFit, WhatAWholeFrameSharesDoesNotBendTheWeight) {
+  // Frames differ in what every rank spends (the view, the frame's set):
+  // here the frames with more triangles have a smaller shared cost, as a
+  // turning camera's can. Only the ranks' differences inside a frame tell
+  // a from b; a fit across frames would see triangles cost nothing.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> scale(0.5, 2.0);
+  loadbalance::FillFit fit(0.1);
+  for (int f = 0; f < 40; ++f) {
+    const double g = scale(rng);
+    auto reports = drawnAs(1e-4, 2e-5, 0.0, rng, 6);
+    for (loadbalance::RankReport& r : reports) {
+      r.drawMs += 1e-4 * (g - 1) * r.triangles; // the set's triangles grow with g ...
+      r.triangles *= g;
+      r.drawMs += 60 - 25 * g; // ... and the frame's shared cost falls
+    }
+    fit.add(reports);
+  }
+  ASSERT_TRUE(fit.fitted());
+  EXPECT_NEAR(fit.weight(), 0.2, 0.03);
+}
+
 TEST(FillFit, KeepsTheFallbackWhenTheReportsCannotTellTrianglesFromPixels) {
   std::mt19937 rng(3);
   loadbalance::FillFit same(0.1), bad(0.1);

@@ -465,7 +465,7 @@ TEST_F(ParallelBalancingTest, MeasuredFillReportsEachRanksFragmentsAndDrawsTheSa
     }
   }
   // Without it nothing is measured.
-  const std::string out = (scratch() / "n49" / "fill-rectangle").string();
+  const std::string out = (scratch() / "n49" / "fill-footprint").string();
   const RunResult r = runParallel(s, 3, "--mode sort-last --balancer lod-aware", out, s.reference);
   ASSERT_EQ(r.exitCode, 0) << r.output;
   EXPECT_FALSE(r.lines.front().contains("fragments"));

@@ -775,12 +775,12 @@ TEST(RunConfig, FillWeightIsTheBalancersDefaultAndOnlyForTheBalancersThatCostTil
 }
 
 TEST(RunConfig, FillIsMeasuredOnlyForTheBalancersThatCostTiles) {
-  EXPECT_EQ(RunConfig{}.fill, "rectangle");
+  EXPECT_EQ(RunConfig{}.fill, "footprint");
   RunConfig c;
   c.mode = Mode::SortFirst;
   c.fill = "fragments";
   expectOnlyForTheBalancersThatCostTiles(c, 2, "fill = \"fragments\"");
-  expectErrorNames(parseError("fill = \"pixels\"\n", "bad.toml"), {"bad.toml:1:8: fill", "rectangle", "fragments"});
+  expectErrorNames(parseError("fill = \"pixels\"\n", "bad.toml"), {"bad.toml:1:8: fill", "footprint", "fragments"});
 }
 
 TEST(RunConfig, BalancerNamesAreTheLoadBalancersOwn) {

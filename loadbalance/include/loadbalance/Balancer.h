@@ -40,7 +40,7 @@ struct Tile {
   double triangles = 0;   // what drawing it costs
   int begin = 0, end = 0; // the units it covers: [begin, end) (sort-last: i, i + 1)
   double bytes = 0;       // stored bytes: what fetching it reads
-  double pixels = 0;      // its screen rectangle's area within the viewport: what filling it may cost
+  double pixels = 0;      // its footprint within the viewport (terrain::footprintWithin): what filling it may cost
 };
 
 // What one rank measured in the last frame.
@@ -49,7 +49,7 @@ struct RankReport {
   double fetchMs = 0;       // of which waiting for tiles to arrive
   double drawMs = 0;        // of which uploading and drawing: what its triangles cost
   double triangles = 0;     // drawn
-  double pixels = 0;        // of its tiles' screen rectangles within its window (Tile::pixels), summed
+  double pixels = 0;        // of its tiles' footprints within its window (Tile::pixels), summed
   double bytesLoaded = 0;   // read from the store
   double tilesLoaded = 0;   // read from the store (with fetchMs: what a fetch cost this rank)
   double capacityTiles = 0; // tiles its RAM pool holds (0: unlimited); a part of more is fetched again each frame
@@ -85,7 +85,7 @@ struct BalancerOptions {
                          // (doc/balancing.md); a GPU whose fill dominates may want less.
   double wholeShare = 1.0;
   // lod-aware, cache-aware: what filling a tile costs, in triangles per
-  // pixel of its screen rectangle (Tile::pixels); 0: triangles alone, the
+  // pixel of its footprint (Tile::pixels); 0: triangles alone, the
   // thesis's LOD-aware cost; kAutoFill: measured on the run from the ranks'
   // reports (FillFit.h), `fillFallback` until the reports determine it.
   // RunConfig's fill_weight defaults to it (doc/balancing.md).

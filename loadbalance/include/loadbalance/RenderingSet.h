@@ -13,14 +13,12 @@ namespace loadbalance {
 
 // `tiles` (in the set's Z order) as a Frame's length and tiles: sort-first
 // (`strips`) over the columns 0 .. width, each tile on its screen
-// rectangle's columns; sort-last one unit per tile. Pixels: the rectangle
-// within the width x height viewport. Stored bytes from `store`'s index
+// rectangle's columns; sort-last one unit per tile. Pixels: its footprint
+// within the width x height viewport (terrain::footprintWithin). Stored bytes from `store`'s index
 // when given (0 otherwise). Bounds, reports and the fetch model are the
 // caller's.
 Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, int height,
               const terrain::TileStore* store = nullptr);
-// The pixels of `rect` within a width x height viewport.
-long long viewportArea(const terrain::ScreenRect& rect, int width, int height);
 // The triangles each part of `bounds` draws: those of every tile it meets.
 std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& bounds);
 

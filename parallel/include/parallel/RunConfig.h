@@ -43,15 +43,16 @@ struct RunConfig {
   std::string codec = "none";      // image codec of the pixels sent (Codec.h), or "auto" (per frame, by measurement)
   bool lossy = false;              // codec = "auto" may pick the lossy codecs (yuv420, yuv420-rle)
   std::string balancer = "static"; // how splits follow the load: "static", "time-based", "lod-aware", "cache-aware"
-  // lod-aware, cache-aware: triangles one pixel of a tile's screen rectangle
+  // lod-aware, cache-aware: triangles one pixel of a tile's footprint
   // costs to fill (loadbalance::BalancerOptions::fillWeight); -1: "auto",
   // fitted on the run from the ranks' reports.
   double fillWeight = kDefaultFillWeight;
-  // lod-aware, cache-aware: what a tile's fill is measured by. "rectangle":
-  // the pixels of its screen rectangle; "fragments": those pixels times the
-  // share of them its last drawing filled (an occlusion query per tile on
-  // the rank that drew it, reported to rank 0).
-  std::string fill = "rectangle";
+  // lod-aware, cache-aware: what a tile's fill is measured by. "footprint":
+  // the pixels its bounding box covers on screen (terrain::Frustum::footprint);
+  // "fragments": those pixels times the share of them its last drawing
+  // filled (an occlusion query per tile on the rank that drew it, reported
+  // to rank 0).
+  std::string fill = "footprint";
   // Emulated unequal ranks: factor per rank (missing ranks: 1); rank k's
   // upload and draw count factor times in the virtual cluster's timing.
   // In the file and on the command line "RANK:FACTOR,...", e.g. "1:2".

@@ -537,9 +537,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   partial.width = camera.width;
   partial.height = camera.height;
   const bool depth = h.mode == Mode::SortLast;
-  double sharePixels = 0; // of the share's screen rectangles within the window: what the balancers' fill costs
+  double sharePixels = 0; // of the share's footprints within the window: what the balancers' fill costs
   // fill = "fragments": per tile drawn, its code, the fragments that passed
-  // and its rectangle's pixels within the window.
+  // and its footprint's pixels within the window (rounded up).
   struct FillRecord {
     std::uint64_t code = 0;
     std::uint32_t fragments = 0, pixels = 0;
@@ -630,12 +630,12 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
     stats.drawMs = draw.end();
     for (const terrain::RenderTile& t : mine) {
-      sharePixels += double(terrain::intersect(t.rect, window).area());
+      sharePixels += terrain::footprintWithin(t, window);
     }
     fragments = d.fragments;
     for (const auto& [index, passed] : d.tileFragments) {
       const terrain::RenderTile& t = mine[index];
-      const long long pixels = terrain::intersect(t.rect, window).area();
+      const auto pixels = static_cast<long long>(std::ceil(terrain::footprintWithin(t, window)));
       // Only what rank 0 accepts: a record it would refuse would fail the run.
       if (loadbalance::FillShares::plausible(passed, double(pixels)) && filled.size() < kMaxReportedTiles) {
         filled.push_back({t.key.code(), passed, std::uint32_t(std::min<long long>(pixels, 0xffffffffLL))});

@@ -76,8 +76,14 @@ public:
   Frustum(const Camera& camera, const ScreenRect& window);
   // False only when the box lies wholly outside one plane (conservative).
   bool intersects(const Box& box) const;
-  // The box's screen rectangle, clamped to the viewport; the whole viewport
-  // when part of the box lies behind the near plane.
+  // What a box covers on screen: the projection of its part in front of the
+  // near plane (where GL clips), within the viewport.
+  struct Footprint {
+    ScreenRect rect; // its bounding rectangle, whole pixels (empty when none of it is in front)
+    double area = 0; // pixels of the viewport inside the projection (a convex polygon)
+  };
+  Footprint footprint(const Box& box) const;
+  // footprint(box).rect.
   ScreenRect screenRect(const Box& box) const;
 
 private:

@@ -80,7 +80,8 @@ struct SelectionOptions {
 struct RenderTile {
   TileKey key;
   std::int64_t triangles = 0; // what it draws: its full grid, or its adaptive mesh at `tolerance`
-  ScreenRect rect;            // screen-space bounding rectangle
+  ScreenRect rect;            // the bounding rectangle of its footprint (Frustum::footprint)
+  double area = 0;            // pixels of the viewport its bounding box covers (Frustum::footprint)
   double screenError = 0;     // pixels
   double distance = 0;        // metres from the camera to the box
   // Metres of vertical simplification its mesh may add (Rtin.h) with every
@@ -89,6 +90,11 @@ struct RenderTile {
   // the threshold (a stand-in, or a budget's stop).
   double tolerance = 0;
 };
+
+// The pixels of `t`'s footprint within `window`: its area times the share
+// of its rectangle the window holds (as the balancers spread a tile's fill
+// over its columns).
+double footprintWithin(const RenderTile& t, const ScreenRect& window);
 
 struct FetchRequest {
   TileKey key;

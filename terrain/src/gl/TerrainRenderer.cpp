@@ -1097,7 +1097,7 @@ FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& op
   stats.maxScreenError = set.maxScreenError;
   stats.setTriangles = set.triangles;
   for (const RenderTile& rt : set.tiles) {
-    stats.sharePixels += intersect(rt.rect, {0, 0, width_, height_}).area();
+    stats.sharePixels += static_cast<std::int64_t>(footprintWithin(rt, {0, 0, width_, height_}));
   }
   cacheCountsInto(stats);
   return stats;
