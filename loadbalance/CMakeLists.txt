@@ -2,6 +2,7 @@
 add_library(loadbalance
   src/Balancers.cpp
   src/CacheAwareBalancer.cpp
+  src/CostCorrection.cpp
   src/FillFit.cpp
   src/FillShares.cpp
   src/LodAwareBalancer.cpp

@@ -18,6 +18,13 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const double fill = fill_.of(frame, ranks);
   msPerTriangle_.resize(std::size_t(ranks), 0.0);
   msPerFetch_.resize(std::size_t(ranks), 0.0);
+  // What the last parts cost in the units their rates priced them at (the
+  // corrected costs), before the corrections learn from them.
+  const bool predicted = options_.measuredCosts && reported && lastPredicted_.size() == std::size_t(ranks);
+  const std::vector<double> lastPredicted = predicted ? lastPredicted_ : std::vector<double>{};
+  if (options_.measuredCosts && reported && lastRates_.size() == std::size_t(ranks)) {
+    correction_.learn(frame.ranks, lastRates_);
+  }
   if (reported) {
     const double damping = std::clamp(options_.damping, 0.0, 1.0);
     auto update = [&](double& rate, double ms, double count) {
@@ -28,7 +35,8 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     };
     for (int k = 0; k < ranks; ++k) {
       const RankReport& r = frame.ranks[std::size_t(k)];
-      update(msPerTriangle_[std::size_t(k)], r.drawMs, r.triangles + fill * r.pixels);
+      update(msPerTriangle_[std::size_t(k)], r.drawMs,
+             predicted ? lastPredicted[std::size_t(k)] : r.triangles + fill * r.pixels);
       update(msPerFetch_[std::size_t(k)], r.fetchMs, r.tilesLoaded);
     }
   }
@@ -40,7 +48,8 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   }
   const double fallback = measured > 0 ? known / measured : 1e-4; // ~10M triangles/s until measured
 
-  const DrawCost triangles(frame, options_.wholeShare, fill);
+  const Frame costed = options_.measuredCosts ? correction_.corrected(frame) : frame;
+  const DrawCost triangles(costed, options_.wholeShare, fill);
   const Overlap count(frame, [](const Tile&) { return 1.0; });
   struct RankCost {
     double rate, capacity;
@@ -91,6 +100,16 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
         slowest(kept) <= (1 + std::max(options_.hysteresis, 0.0)) * slowest(bounds)) {
       bounds = kept;
     }
+  }
+  if (options_.measuredCosts) {
+    std::vector<CostCorrection::Part> parts = partsOf(costed, bounds, options_.wholeShare, fill);
+    lastRates_.clear();
+    lastPredicted_.clear();
+    for (int k = 0; k < ranks; ++k) {
+      lastRates_.push_back(costs[std::size_t(k)].rate);
+      lastPredicted_.push_back(parts[std::size_t(k)].predicted);
+    }
+    correction_.remember(costed, bounds, std::move(parts));
   }
   return bounds;
 }

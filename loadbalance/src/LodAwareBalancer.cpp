@@ -12,10 +12,25 @@ namespace loadbalance {
 // count every tile they meet (DrawCost): the split that makes the most any
 // strip costs least.
 std::vector<int> LodAwareBalancer::split(const Frame& frame, int ranks) {
-  const DrawCost triangles(frame, options_.wholeShare, fill_.of(frame, ranks));
+  const double fill = fill_.of(frame, ranks);
+  if (!options_.measuredCosts) {
+    const DrawCost triangles(frame, options_.wholeShare, fill);
+    auto cost = [&](int, int a, int b) { return triangles.of(a, b); };
+    return withMinimumShare(
+        minMaxBounds(frame.length, ranks, minimumUnits(frame.length, ranks, options_.minShare), cost), frame.length,
+        options_.minShare);
+  }
+  if (frame.ranks.size() == std::size_t(ranks)) {
+    correction_.learn(frame.ranks);
+  }
+  const Frame costed = correction_.corrected(frame);
+  const DrawCost triangles(costed, options_.wholeShare, fill);
   auto cost = [&](int, int a, int b) { return triangles.of(a, b); };
-  return withMinimumShare(minMaxBounds(frame.length, ranks, minimumUnits(frame.length, ranks, options_.minShare), cost),
-                          frame.length, options_.minShare);
+  std::vector<int> bounds =
+      withMinimumShare(minMaxBounds(costed.length, ranks, minimumUnits(costed.length, ranks, options_.minShare), cost),
+                       costed.length, options_.minShare);
+  correction_.remember(costed, bounds, partsOf(costed, bounds, options_.wholeShare, fill));
+  return bounds;
 }
 
 double FillWeight::of(const Frame& frame, int ranks) {

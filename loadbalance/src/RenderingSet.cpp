@@ -8,6 +8,7 @@ Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int wi
               const terrain::TileStore* store) {
   Frame f;
   f.length = strips ? width : int(tiles.size());
+  f.columns = strips;
   f.tiles.reserve(tiles.size());
   for (std::size_t i = 0; i < tiles.size(); ++i) {
     const terrain::RenderTile& t = tiles[i];

@@ -18,6 +18,8 @@ SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int l
   Frame frame;
   frame.length = length;
   frame.tiles = std::move(tiles);
+  frame.columns = length != int(frame.tiles.size()) || std::any_of(frame.tiles.begin(), frame.tiles.end(),
+                                                                   [](const Tile& t) { return t.end - t.begin != 1; });
   frame.fetch = cluster_.fetch;
   if (!bounds_.empty() && length_ > 0) {
     for (const int b : bounds_) {
@@ -43,12 +45,14 @@ SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int l
     const int a = out.bounds[std::size_t(k)], b = out.bounds[std::size_t(k) + 1];
     RankReport& r = reports_[std::size_t(k)];
     Cache& cache = caches_[std::size_t(k)];
+    double cost = 0; // in triangles
     for (const Tile& t : frame.tiles) {
       const int lo = std::max(t.begin, a), hi = std::min(t.end, b);
       if (hi <= lo) {
         continue;
       }
       r.triangles += t.triangles; // a rank draws every tile its part meets, whole (clipped to its strip)
+      cost += t.triangles * (cluster_.costFactor ? cluster_.costFactor(t) : 1.0);
       auto it = cache.where.find(t.key);
       if (it == cache.where.end()) {
         r.fetchMs += cluster_.fetch.ms(t.bytes);
@@ -64,7 +68,7 @@ SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int l
         cache.order.splice(cache.order.begin(), cache.order, it->second);
       }
     }
-    r.drawMs = r.triangles * cluster_.msPerTriangle * cluster_.slowdown[std::size_t(k)];
+    r.drawMs = cost * cluster_.msPerTriangle * cluster_.slowdown[std::size_t(k)];
     r.renderMs = cluster_.fixedMs + r.drawMs + r.fetchMs;
     r.slowdown = cluster_.slowdown[std::size_t(k)];
     r.capacityTiles = double(cluster_.cacheTiles);

@@ -2,6 +2,7 @@
 // The strategies behind Balancer.h, one class per file.
 
 #include <loadbalance/Balancer.h>
+#include <loadbalance/CostCorrection.h>
 #include <loadbalance/FillFit.h>
 
 namespace loadbalance {
@@ -43,7 +44,8 @@ private:
 
 class LodAwareBalancer final : public Balancer {
 public:
-  explicit LodAwareBalancer(BalancerOptions options) : options_(options), fill_(options) {}
+  explicit LodAwareBalancer(BalancerOptions options)
+      : options_(options), fill_(options), correction_(options.damping) {}
   std::string_view name() const override { return "lod-aware"; }
   std::vector<int> split(const Frame& frame, int ranks) override;
   double fillWeight() const override { return fill_.last(); }
@@ -51,11 +53,13 @@ public:
 private:
   BalancerOptions options_;
   FillWeight fill_;
+  CostCorrection correction_;
 };
 
 class CacheAwareBalancer final : public Balancer {
 public:
-  explicit CacheAwareBalancer(BalancerOptions options) : options_(options), fill_(options) {}
+  explicit CacheAwareBalancer(BalancerOptions options)
+      : options_(options), fill_(options), correction_(options.damping) {}
   std::string_view name() const override { return "cache-aware"; }
   std::vector<int> split(const Frame& frame, int ranks) override;
   double fillWeight() const override { return fill_.last(); }
@@ -63,7 +67,10 @@ public:
 private:
   BalancerOptions options_;
   FillWeight fill_;
+  CostCorrection correction_;
   std::vector<double> msPerTriangle_; // per rank, damped; 0: not measured yet
+  std::vector<double> lastRates_;     // per rank: the ms per unit of cost the last split priced it at
+  std::vector<double> lastPredicted_; // per rank: its last part's cost (measuredCosts), in the units of lastRates_
   std::vector<double> msPerFetch_;    // per rank: fetch wait per tile loaded, damped; 0: not measured yet
 };
 

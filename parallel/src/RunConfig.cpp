@@ -447,7 +447,7 @@ template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetF
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 30> kFields = {
+constexpr std::array<Field, 31> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -498,6 +498,10 @@ constexpr std::array<Field, 30> kFields = {
         {"fill", "fill", "NAME",
          "lod-aware, cache-aware: a tile's fill is the pixels its bounding box covers on screen (footprint), or "
          "those times the share of them it filled when last drawn (fragments: an occlusion query per tile)"}),
+    boolField<&RunConfig::measuredCosts>(
+        {"measured_costs", "measured-costs", "true|false",
+         "lod-aware, cache-aware: correct each tile's modelled cost by the ranks' measured draw times (false: the "
+         "model alone)"}),
     Field{{"slowdown", "slowdown", "RANK:FACTOR,...",
            "Emulated slower ranks: rank RANK uploads and draws FACTOR times as long, e.g. \"1:2\""},
           Kind::Text,
@@ -953,6 +957,11 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
     if (config.fill != RunConfig{}.fill && !costsTiles) {
       problems.push_back("fill = " + quotedText(config.fill) +
                          " measures fill for the lod-aware and cache-aware balancers' costs; balancer = " +
+                         quotedText(config.balancer) + " does not cost tiles");
+    }
+    if (config.measuredCosts != RunConfig{}.measuredCosts && !costsTiles) {
+      problems.push_back("measured_costs = false leaves the lod-aware and cache-aware balancers' costs to the model; "
+                         "balancer = " +
                          quotedText(config.balancer) + " does not cost tiles");
     }
     if (config.rankColours && !parallel) {

@@ -176,6 +176,9 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--fill", "fill",
         "lod-aware, cache-aware: a tile's fill is the pixels its bounding box covers on screen (footprint) or "
         "those times the share it filled when last drawn (fragments) (footprint)");
+  keyed("--measured-costs", "measured_costs",
+        "lod-aware, cache-aware: correct each tile's modelled cost by the ranks' measured draw times, true|false "
+        "(true)");
   keyed("--slowdown", "slowdown",
         "Emulated slower ranks, RANK:FACTOR,...: e.g. 1:2 makes rank 1 upload and draw twice as long");
   keyed("--gl", "gl",

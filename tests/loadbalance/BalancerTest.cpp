@@ -19,6 +19,7 @@
 namespace {
 
 using loadbalance::Balancer;
+using loadbalance::BalancerOptions;
 using loadbalance::Frame;
 using loadbalance::makeBalancer;
 using loadbalance::SimulatedCluster;
@@ -54,10 +55,11 @@ Frame nearField() {
       100, [](int) { return 1000.0; }, [](int i) { return i < 10 ? 50000.0 : 1000.0; });
 }
 
-// lod-aware with a fill weight.
-std::unique_ptr<Balancer> lodAware(double fillWeight) {
+// lod-aware with a fill weight, and its costs corrected by measurement or not.
+std::unique_ptr<Balancer> lodAware(double fillWeight, bool measuredCosts = true) {
   loadbalance::BalancerOptions options;
   options.fillWeight = fillWeight;
+  options.measuredCosts = measuredCosts;
   auto b = makeBalancer("lod-aware", options);
   EXPECT_TRUE(b.ok());
   return std::move(*b);
@@ -469,7 +471,7 @@ TEST(CacheAwareBalancer, DoesNotChaseNoiseInTheMeasuredRates) {
 
 TEST(CacheAwareBalancer, BalancesAnUnequalClusterThatLodAwareDoesNot) {
   auto cache = make("cache-aware");
-  auto lod = make("lod-aware");
+  auto lod = lodAware(BalancerOptions::kAutoFill, false); // the model alone: blind to speed
   Simulator simCache(cluster({1, 2, 1, 1}));
   Simulator simLod(cluster({1, 2, 1, 1}));
   std::vector<double> withCache, withLod;
@@ -480,6 +482,75 @@ TEST(CacheAwareBalancer, BalancesAnUnequalClusterThatLodAwareDoesNot) {
   }
   EXPECT_LT(median(withCache), 1.05);
   EXPECT_GT(median(withLod), 1.3); // 2 / mean(1, 2, 1, 1) = 1.6 when the parts are equal
+}
+
+// A set whose tiles cost what their triangles say except a band of them
+// (overdraw the model cannot see), 3x as much.
+double hiddenCost(const Tile& t) { return (t.key % 1000 >= 300 && t.key % 1000 < 420) ? 3.0 : 1.0; }
+
+TEST(LodAwareBalancer, MeasuredCostsFindWhatTheModelMissesAndHoldStill) {
+  SimulatedCluster equal = cluster({1, 1, 1, 1, 1, 1});
+  equal.costFactor = hiddenCost;
+  // Sort-last, the camera moving: the set slides by 5 tiles a frame.
+  auto ranges = [&](bool measured) {
+    auto b = lodAware(0, measured);
+    Simulator sim(equal);
+    std::vector<double> imbalance;
+    for (int f = 0; f < 40; ++f) {
+      const SimulatedStep s = sim.step(*b, loadbalance::syntheticSet(std::uint64_t(f) * 5, 1000, 6), 1000);
+      if (f >= 10) {
+        imbalance.push_back(s.imbalance);
+      }
+    }
+    return median(imbalance);
+  };
+  EXPECT_GT(ranges(false), 1.25) << "the model alone cannot see the band";
+  EXPECT_LT(ranges(true), 1.06);
+  // Sort-first on a still camera: strips learn the band's columns, then keep still.
+  auto strips = [&](bool measured, int* reversals) {
+    auto b = lodAware(0, measured);
+    SimulatedCluster c = cluster({1, 1, 1, 1});
+    c.costFactor = [](const Tile& t) { return t.begin >= 300 && t.end <= 500 ? 3.0 : 1.0; };
+    Simulator sim(c);
+    const std::vector<Tile> set = loadbalance::syntheticStrips(0, 400, 1000, 9);
+    std::vector<double> imbalance;
+    std::vector<int> last;
+    int lastMove = 0;
+    *reversals = 0;
+    for (int f = 0; f < 40; ++f) {
+      const SimulatedStep s = sim.step(*b, set, 1000);
+      if (f >= 12) {
+        imbalance.push_back(s.imbalance);
+      }
+      if (!last.empty()) { // the middle bound's direction of travel
+        const int move = s.bounds[2] - last[2];
+        if (move != 0 && lastMove != 0 && (move > 0) != (lastMove > 0)) {
+          ++*reversals;
+        }
+        lastMove = move != 0 ? move : lastMove;
+      }
+      last = s.bounds;
+    }
+    return median(imbalance);
+  };
+  int reversalsModel = 0, reversals = 0;
+  EXPECT_GT(strips(false, &reversalsModel), 1.2);
+  EXPECT_LT(strips(true, &reversals), 1.06);
+  EXPECT_LE(reversals, 3) << "no oscillation";
+}
+
+TEST(LodAwareBalancer, MeasuredCostsAlsoSeeASlowRank) {
+  // What a rank measures is its tiles' cost at its speed: on a still set
+  // the tiles a slow rank draws look dear, and the split gives it fewer.
+  // This is the model's correction, not a speed estimate: a tile that
+  // moves to a nominal rank is measured cheap again.
+  auto measured = lodAware(BalancerOptions::kAutoFill, true);
+  Simulator sim(cluster({1, 2, 1, 1}));
+  std::vector<double> imbalance;
+  for (int f = 0; f < 30; ++f) {
+    imbalance.push_back(sim.step(*measured, loadbalance::syntheticSet(0, 1600, 4), 1600).imbalance);
+  }
+  EXPECT_LT(median(imbalance), 1.1);
 }
 
 TEST(CacheAwareBalancer, KeepsPartsWhereTheDataIsAndLoadsLessThanTheOthers) {
@@ -588,13 +659,13 @@ TEST(FillFit, KeepsTheFallbackWhenTheReportsCannotTellTrianglesFromPixels) {
 TEST(LodAwareBalancer, AutoFillSplitsAsTheFittedWeightWould) {
   std::mt19937 rng(11);
   Frame frame = nearField();
-  auto automatic = make("lod-aware"); // fill_weight auto is the default
+  auto automatic = lodAware(BalancerOptions::kAutoFill, false); // these reports are not of its splits
   for (int f = 0; f < 40; ++f) {
     frame.ranks = drawnAs(1e-4, 5e-5, 2.0, rng, 4); // weight 0.5
     (void)automatic->split(frame, 4);
   }
   EXPECT_NEAR(automatic->fillWeight(), 0.5, 0.08);
   const std::vector<int> b = automatic->split(frame, 4);
-  EXPECT_EQ(b, lodAware(automatic->fillWeight())->split(frame, 4));
+  EXPECT_EQ(b, lodAware(automatic->fillWeight(), false)->split(frame, 4));
   EXPECT_LT(b[1], 5) << "at 0.5 a near tile weighs 26 far ones";
 }

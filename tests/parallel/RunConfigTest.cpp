@@ -49,6 +49,7 @@ lossy = true
 balancer = "cache-aware"
 fill_weight = 0.25
 fill = "fragments"
+measured_costs = false
 slowdown = "1:2,3:1.5"
 gl = "egl"
 gpu = 3
@@ -86,6 +87,7 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"balancer", "cache-aware"},
     {"fill_weight", "0.25"},
     {"fill", "fragments"},
+    {"measured_costs", "false"},
     {"slowdown", "1:2,3:1.5"},
     {"gl", "egl"},
     {"gpu", "3"},
@@ -313,8 +315,9 @@ INSTANTIATE_TEST_SUITE_P(
                  {"bad.toml:2:1: unknown key render.frams", "valid keys in [render]: path, frames, size"}},
         BadValue{"UnknownTopLevelKey",
                  "\nrank = 3\n",
-                 {"bad.toml:2:1: unknown key rank", "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, "
-                                                    "fill_weight, fill, slowdown, gl, gpu; tables: [render], [link]"}},
+                 {"bad.toml:2:1: unknown key rank",
+                  "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, "
+                  "fill_weight, fill, measured_costs, slowdown, gl, gpu; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
                  {"bad.toml:1:2: unknown table [linkk] (valid tables: [render], [link])"}},
@@ -781,6 +784,14 @@ TEST(RunConfig, FillIsMeasuredOnlyForTheBalancersThatCostTiles) {
   c.fill = "fragments";
   expectOnlyForTheBalancersThatCostTiles(c, 2, "fill = \"fragments\"");
   expectErrorNames(parseError("fill = \"pixels\"\n", "bad.toml"), {"bad.toml:1:8: fill", "footprint", "fragments"});
+}
+
+TEST(RunConfig, MeasuredCostsAreTheBalancersDefaultAndOnlyForTheBalancersThatCostTiles) {
+  EXPECT_EQ(RunConfig{}.measuredCosts, loadbalance::BalancerOptions{}.measuredCosts);
+  RunConfig c;
+  c.mode = Mode::SortLast;
+  c.measuredCosts = false;
+  expectOnlyForTheBalancersThatCostTiles(c, 3, "measured_costs = false");
 }
 
 TEST(RunConfig, BalancerNamesAreTheLoadBalancersOwn) {

@@ -18,7 +18,9 @@
 //   static       equal parts: what the run did before balancing
 //   time-based   Equalizer's load equalizer: last frame's per-rank times, damped
 //   lod-aware    equal cost in the current frame's rendering set: each tile's
-//                triangles (what its mesh draws) plus its fill (fillWeight)
+//                triangles (what its mesh draws) plus its fill (fillWeight),
+//                corrected by what the tile measured when last drawn
+//                (measuredCosts)
 //   cache-aware  per rank: draw cost at its measured speed, plus the fetch
 //                cost of each tile it does not hold
 
@@ -45,13 +47,13 @@ struct Tile {
 
 // What one rank measured in the last frame.
 struct RankReport {
-  double renderMs = 0;      // every stage its share drives: select .. read-back, fetch waits included
-  double fetchMs = 0;       // of which waiting for tiles to arrive
-  double drawMs = 0;        // of which uploading and drawing: what its triangles cost
-  double triangles = 0;     // drawn
-  double pixels = 0;        // of its tiles' footprints within its window (Tile::pixels), summed
-  double bytesLoaded = 0;   // read from the store
-  double tilesLoaded = 0;   // read from the store (with fetchMs: what a fetch cost this rank)
+  double renderMs = 0;    // every stage its share drives: select .. read-back, fetch waits included
+  double fetchMs = 0;     // of which waiting for tiles to arrive
+  double drawMs = 0;      // of which the GL's: upload .. read-back (a software GL rasterises as late as the read-back)
+  double triangles = 0;   // drawn
+  double pixels = 0;      // of its tiles' footprints within its window (Tile::pixels), summed
+  double bytesLoaded = 0; // read from the store
+  double tilesLoaded = 0; // read from the store (with fetchMs: what a fetch cost this rank)
   double capacityTiles = 0; // tiles its RAM pool holds (0: unlimited); a part of more is fetched again each frame
   double slowdown = 1;      // the emulated factor the run gave this rank (1: none); not read by balancers
   std::vector<std::uint64_t> resident; // keys of the tiles it holds (GPU or RAM), sorted; only cache-aware reads them
@@ -70,6 +72,7 @@ struct FetchModel {
 
 struct Frame {
   int length = 0;                // axis units: columns (sort-first) or tiles (sort-last)
+  bool columns = false;          // the units are screen columns (sort-first), not the set's tiles
   std::vector<Tile> tiles;       // the rendering set
   std::vector<int> bounds;       // the last frame's N + 1 bounds in this frame's units (empty: none yet)
   std::vector<RankReport> ranks; // the last frame's reports, one per rank (empty: none yet)
@@ -92,6 +95,11 @@ struct BalancerOptions {
   static constexpr double kAutoFill = -1;
   double fillWeight = kAutoFill;
   double fillFallback = 0.1;
+  // lod-aware, cache-aware: each tile's cost corrected by what drawing it
+  // measured (CostCorrection.h): the ranks' draw times against their parts'
+  // predictions, carried by the tiles from frame to frame. false: the model
+  // alone (the thesis's frame-only LOD-aware cost).
+  bool measuredCosts = true;
   // cache-aware: where moving would fetch more, last frame's bounds stay
   // while its model puts their slowest rank within this fraction of the best
   // split's (the rates it measures are that noisy: doc/balancing.md).

@@ -10,6 +10,7 @@
 #include <loadbalance/Balancer.h>
 
 #include <cstdint>
+#include <functional>
 #include <list>
 #include <unordered_map>
 #include <vector>
@@ -22,6 +23,10 @@ struct SimulatedCluster {
   double fixedMs = 1;           // per frame whatever the part (clear, read-back)
   FetchModel fetch;             // what a tile its cache lacks costs
   std::size_t cacheTiles = 0;   // tiles a rank's cache holds (LRU); 0: every tile it ever drew
+  // What drawing a tile really costs over what its triangles say (the
+  // overdraw or GL costs no model sees); empty: 1. Reports still give the
+  // triangles the set says.
+  std::function<double(const Tile&)> costFactor;
 };
 
 // One frame's outcome.

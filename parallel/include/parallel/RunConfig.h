@@ -53,6 +53,9 @@ struct RunConfig {
   // filled (an occlusion query per tile on the rank that drew it, reported
   // to rank 0).
   std::string fill = "footprint";
+  // lod-aware, cache-aware: each tile's modelled cost corrected by the
+  // ranks' measured draw times (loadbalance::BalancerOptions::measuredCosts).
+  bool measuredCosts = true;
   // Emulated unequal ranks: factor per rank (missing ranks: 1); rank k's
   // upload and draw count factor times in the virtual cluster's timing.
   // In the file and on the command line "RANK:FACTOR,...", e.g. "1:2".

@@ -250,6 +250,7 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
   p->planned_ = std::max(0, indexOf(autoChoice(comm.size(), 0, co)));
   loadbalance::BalancerOptions balancing;
   balancing.fillWeight = config.fillWeight;
+  balancing.measuredCosts = config.measuredCosts;
   auto balancer = loadbalance::makeBalancer(config.balancer, balancing);
   if (!balancer) {
     return terrain::fail(balancer.error());
@@ -443,7 +444,13 @@ loadbalance::RankReport ParallelRenderer::report(const Trace& trace, const terra
     r.renderMs += trace.stageMs(s);
   }
   r.fetchMs = trace.stageMs("fetch");
-  r.drawMs = trace.stageMs("upload") + trace.stageMs("draw");
+  // Upload to read-back: llvmpipe queues draws and rasterises when its scene
+  // fills or the pixels are read (ROI detection or read-back), so the draw
+  // stage alone holds a varying part of the drawing.
+  r.drawMs = 0;
+  for (const char* s : {"upload", "clear", "draw", "roi", "readback"}) {
+    r.drawMs += trace.stageMs(s);
+  }
   r.triangles = double(stats.triangles);
   r.bytesLoaded = double(stats.bytesRead);
   r.tilesLoaded = double(tilesLoaded_);
