@@ -546,9 +546,9 @@ TEST(LodAwareBalancer, MeasuredCostsAlsoSeeASlowRank) {
   // moves to a nominal rank is measured cheap again.
   auto measured = lodAware(BalancerOptions::kAutoFill, true);
   Simulator sim(cluster({1, 2, 1, 1}));
-  std::vector<double> imbalance;
-  for (int f = 0; f < 30; ++f) {
-    imbalance.push_back(sim.step(*measured, loadbalance::syntheticSet(0, 1600, 4), 1600).imbalance);
+  std::vector<double> imbalance(30);
+  for (double& i : imbalance) {
+    i = sim.step(*measured, loadbalance::syntheticSet(0, 1600, 4), 1600).imbalance;
   }
   EXPECT_LT(median(imbalance), 1.1);
 }
