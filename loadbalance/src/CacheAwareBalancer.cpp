@@ -6,12 +6,14 @@
 
 namespace loadbalance {
 
-// Each rank's cost is what it would spend: the triangles at its own measured
-// speed, plus, for each tile it does not hold, the storage model's fetch
-// cost. The contiguous parts (in rank order) that make the slowest rank
-// fastest are found exactly: for a time T, giving each rank in turn as many
-// units as fit in T is the best any split can do for the ranks after it,
-// so the least feasible T is found by bisection.
+// Each rank's cost is what it would spend: lod-aware's cost of its part
+// (measured costs included) at its own measured speed (ms per unit of that
+// cost), plus, for each tile it does not hold, its measured fetch cost (the
+// storage model's until it has fetched). With measured costs a rank's
+// speed and its tiles' corrections learn from the same time: the speed
+// from its ratio to its prediction, the tiles from what the speed it was
+// priced at leaves. The contiguous parts (in rank order) that make the
+// slowest rank fastest are found exactly (minMaxBounds).
 std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const int length = std::max(frame.length, 0);
   const bool reported = frame.ranks.size() == std::size_t(ranks);
