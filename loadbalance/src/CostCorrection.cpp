@@ -11,11 +11,7 @@ CostCorrection::CostCorrection(double damping)
     : damping_(std::isfinite(damping) ? std::clamp(damping, 0.0, 1.0) : 0.5) {}
 
 double CostCorrection::tileLog(std::uint64_t key) const {
-  terrain::TileKey k = terrain::TileKey::fromCode(key);
-  if (k.code() != key) { // not a tile key (the simulator's): no ancestors
-    const auto it = tiles_.find(key);
-    return it != tiles_.end() ? it->second : 0.0;
-  }
+  terrain::TileKey k = terrain::TileKey::fromCode(key); // every code is a key's (the simulator's are level 0)
   for (int up = 0; up <= 4; ++up) {
     if (const auto it = tiles_.find(k.code()); it != tiles_.end()) {
       return it->second;
@@ -35,7 +31,12 @@ double CostCorrection::columnFactor(int column) const {
 }
 
 Frame CostCorrection::corrected(const Frame& frame) const {
-  Frame out = frame;
+  Frame out; // the axis and the tiles: the reports (and their residency lists) are not copied
+  out.length = frame.length;
+  out.columns = frame.columns;
+  out.tiles = frame.tiles;
+  out.bounds = frame.bounds;
+  out.fetch = frame.fetch;
   if (frame.columns) {
     if (columns_.size() != std::size_t(std::max(frame.length, 0))) {
       return out; // another viewport: nothing measured for it
@@ -76,29 +77,36 @@ void CostCorrection::learn(const std::vector<RankReport>& reports, const std::ve
       (!rates.empty() && rates.size() != parts.size())) {
     return;
   }
-  // Each rank's measured over predicted time, and the frame's.
-  std::vector<double> ratio(parts.size(), 0.0);
-  double measured = 0, predicted = 0;
-  int usable = 0;
+  // Each rank's measured over predicted time, in logs (so that no finite
+  // figure a rank can send overflows), and the frame's: their mean weighted
+  // by the parts' predicted costs, so that what the tiles learn, weighted by
+  // their costs, sums to nothing over the frame (before the clamps) and the
+  // factors do not drift as a whole.
+  std::vector<double> logRatio(parts.size(), 0.0);
+  std::vector<char> usable(parts.size(), 0);
+  double weighted = 0, weight = 0;
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const double ms = reports[k].drawMs;
     const double rate = rates.empty() ? 1.0 : rates[k];
-    const double expected = parts[k].predicted * rate;
-    if (std::isfinite(ms) && ms > 0 && std::isfinite(expected) && expected > 0) {
-      ratio[k] = ms / expected;
-      measured += ms;
-      predicted += expected;
-      ++usable;
+    const double expected = parts[k].predicted;
+    if (std::isfinite(ms) && ms > 0 && std::isfinite(rate) && rate > 0 && std::isfinite(expected) && expected > 0) {
+      logRatio[k] = std::log(ms) - std::log(rate) - std::log(expected);
+      if (std::isfinite(logRatio[k])) {
+        usable[k] = 1;
+        weighted += expected * logRatio[k];
+        weight += expected;
+      }
     }
   }
-  if (usable < 2) {
+  if (std::count(usable.begin(), usable.end(), char{1}) < 2 || !(weight > 0) || !std::isfinite(weighted / weight)) {
     return;
   }
-  const double frame = measured / predicted;
+  const double frame = weighted / weight;
+  const double most = std::log(kMaxRatio);
   std::vector<double> learnt(parts.size(), 0.0); // per rank: the log its part moves by
   for (std::size_t k = 0; k < parts.size(); ++k) {
-    if (ratio[k] > 0) {
-      learnt[k] = (1 - damping_) * std::log(std::clamp(ratio[k] / frame, 1 / kMaxRatio, kMaxRatio));
+    if (usable[k] != 0) {
+      learnt[k] = (1 - damping_) * std::clamp(logRatio[k] - frame, -most, most);
     }
   }
   const double limit = std::log(kMaxFactor);
@@ -123,7 +131,7 @@ void CostCorrection::learn(const std::vector<RankReport>& reports, const std::ve
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const Part& p = parts[k];
     for (std::size_t i = 0; i < p.keys.size() && i < p.costs.size(); ++i) {
-      if (ratio[k] > 0 && std::isfinite(p.costs[i]) && p.costs[i] > 0) {
+      if (usable[k] != 0 && std::isfinite(p.costs[i]) && p.costs[i] > 0) {
         Sum& s = sums[p.keys[i]];
         s.weighted += p.costs[i] * learnt[k];
         s.weight += p.costs[i];
@@ -132,7 +140,10 @@ void CostCorrection::learn(const std::vector<RankReport>& reports, const std::ve
   }
   std::unordered_map<std::uint64_t, double> now; // from the factors before this frame's
   for (const auto& [key, s] : sums) {
-    now[key] = std::clamp(tileLog(key) + s.weighted / s.weight, -limit, limit);
+    const double moved = s.weighted / s.weight;
+    if (std::isfinite(moved)) {
+      now[key] = std::clamp(tileLog(key) + moved, -limit, limit);
+    }
   }
   if (tiles_.size() + now.size() > kMaxTiles) {
     tiles_.clear();

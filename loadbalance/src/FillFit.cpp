@@ -29,22 +29,30 @@ void FillFit::add(const std::vector<RankReport>& reports) {
   mt /= m;
   mp /= m;
   my /= m;
-  const double keep = std::pow(forgetting_, m);
-  tt_ *= keep;
-  pp_ *= keep;
-  tp_ *= keep;
-  ty_ *= keep;
-  py_ *= keep;
-  yy_ *= keep;
+  // This frame's sums, added only when finite: figures that are finite
+  // but absurd (a rank's report) must not overflow the run's fit for good.
+  double tt = 0, pp = 0, tp = 0, ty = 0, py = 0, yy = 0;
   for (const RankReport* r : valid) {
     const double t = r->triangles - mt, p = r->pixels - mp, y = r->drawMs - my;
-    tt_ += t * t;
-    pp_ += p * p;
-    tp_ += t * p;
-    ty_ += t * y;
-    py_ += p * y;
-    yy_ += y * y;
+    tt += t * t;
+    pp += p * p;
+    tp += t * p;
+    ty += t * y;
+    py += p * y;
+    yy += y * y;
   }
+  for (const double v : {tt, pp, tp, ty, py, yy}) {
+    if (!std::isfinite(v)) {
+      return;
+    }
+  }
+  const double keep = std::pow(forgetting_, m);
+  tt_ = keep * tt_ + tt;
+  pp_ = keep * pp_ + pp;
+  tp_ = keep * tp_ + tp;
+  ty_ = keep * ty_ + ty;
+  py_ = keep * py_ + py;
+  yy_ = keep * yy_ + yy;
   samples_ = keep * samples_ + m;
   frames_ = keep * frames_ + 1;
   seen_ += int(valid.size());

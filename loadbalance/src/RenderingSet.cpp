@@ -17,6 +17,9 @@ Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int wi
     tile.triangles = double(t.triangles);
     tile.begin = strips ? std::clamp(t.rect.x0, 0, width) : int(i);
     tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1;
+    if (strips && !(t.rect.y0 < height && t.rect.y1 > 0)) {
+      tile.end = tile.begin; // no row of the viewport: no strip draws it (ParallelRenderer::share), none pays
+    }
     const terrain::TileEntry* entry = store != nullptr ? store->find(t.key) : nullptr;
     tile.bytes = entry != nullptr ? double(entry->storedBytes) : 0.0;
     tile.pixels = terrain::footprintWithin(t, {0, 0, width, height});

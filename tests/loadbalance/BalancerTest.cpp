@@ -609,6 +609,14 @@ TEST(FillFit, FindsTheWeightOfPixelsInTrianglesFromTheReports) {
   }
   ASSERT_TRUE(fit.fitted());
   EXPECT_NEAR(fit.weight(), 0.2, 0.03);
+  // A frame of finite but absurd figures (another rank's) is left out, not
+  // allowed to overflow the fit for the rest of the run.
+  auto absurd = drawnAs(1e-4, 2e-5, 4.0, rng, 4);
+  absurd[0].triangles = 1e300;
+  absurd[1].drawMs = 1e300;
+  const double before = fit.weight();
+  fit.add(absurd);
+  EXPECT_EQ(fit.weight(), before);
   // The machine changes (fill 5x dearer): old samples are forgotten.
   for (int f = 0; f < 200; ++f) {
     fit.add(drawnAs(1e-4, 1e-4, 4.0, rng, 4));

@@ -51,20 +51,39 @@ TEST(CostCorrection, ARangeSlowerThanPredictedMakesItsTilesDearerAndTheOthersChe
   CostCorrection c(0.5);
   const Frame f = ranges({1, 2, 3, 4});
   // Equal predictions; rank 0 took 3x rank 1: against the frame's ratio
-  // (2), rank 0's tiles are 1.5x dear, rank 1's 0.5x; half way (damping 0.5).
+  // (their geometric mean), rank 0's tiles are sqrt(3)x dear, rank 1's
+  // 1 / sqrt(3)x; half way (damping 0.5).
   frame(c, f, {0, 2, 4}, {30, 10});
-  EXPECT_NEAR(c.tileFactor(1), std::sqrt(1.5), 1e-12);
-  EXPECT_NEAR(c.tileFactor(2), std::sqrt(1.5), 1e-12);
-  EXPECT_NEAR(c.tileFactor(3), std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(c.tileFactor(1), std::pow(3.0, 0.25), 1e-12);
+  EXPECT_NEAR(c.tileFactor(2), std::pow(3.0, 0.25), 1e-12);
+  EXPECT_NEAR(c.tileFactor(3), std::pow(3.0, -0.25), 1e-12);
   EXPECT_DOUBLE_EQ(c.tileFactor(9), 1.0) << "never drawn";
   const Frame corrected = c.corrected(f);
-  EXPECT_NEAR(corrected.tiles[0].triangles, 1000 * std::sqrt(1.5), 1e-9);
+  EXPECT_NEAR(corrected.tiles[0].triangles, 1000 * std::pow(3.0, 0.25), 1e-9);
+  EXPECT_TRUE(corrected.ranks.empty()) << "the reports are not copied";
   // The same times again, now against the corrected prediction: the
   // factors keep moving towards what the times say (3:1), never past it.
   for (int i = 0; i < 30; ++i) {
     frame(c, f, {0, 2, 4}, {30, 10});
   }
   EXPECT_NEAR(c.tileFactor(1) / c.tileFactor(3), 3.0, 1e-3);
+  // Nor do the factors drift as a whole: what a frame's tiles learn,
+  // weighted by their (corrected) costs, sums to nothing, whatever the times.
+  for (int i = 0; i < 20; ++i) {
+    const std::vector<int> bounds{0, 1 + i % 3, 4};
+    const Frame costed = c.corrected(f);
+    std::vector<double> before;
+    for (const std::uint64_t k : {1, 2, 3, 4}) {
+      before.push_back(std::log(c.tileFactor(k)));
+    }
+    frame(c, f, bounds, {10.0 + i % 7, 20.0 - i % 5});
+    double moved = 0, total = 0;
+    for (std::size_t t = 0; t < 4; ++t) {
+      moved += costed.tiles[t].triangles * (std::log(c.tileFactor(t + 1)) - before[t]);
+      total += costed.tiles[t].triangles;
+    }
+    EXPECT_NEAR(moved / total, 0.0, 1e-12) << "frame " << i;
+  }
 }
 
 TEST(CostCorrection, ATileAcrossStripsTakesTheirMeanAndColumnsLearnTheirStrip) {
@@ -85,13 +104,13 @@ TEST(CostCorrection, ATileAcrossStripsTakesTheirMeanAndColumnsLearnTheirStrip) {
   CostCorrection c(0.0); // follow the last frame alone
   // Both strips predicted 2000 (each meets both tiles, whole); strip 0 took 3x strip 1.
   frame(c, f, {0, 50, 100}, {30, 10});
-  EXPECT_NEAR(c.columnFactor(10), 1.5, 1e-12);
-  EXPECT_NEAR(c.columnFactor(49), 1.5, 1e-12);
-  EXPECT_NEAR(c.columnFactor(50), 0.5, 1e-12);
+  EXPECT_NEAR(c.columnFactor(10), std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(c.columnFactor(49), std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(c.columnFactor(50), 1 / std::sqrt(3.0), 1e-12);
   EXPECT_DOUBLE_EQ(c.columnFactor(100), 1.0) << "beyond the viewport";
   const Frame corrected = c.corrected(f);
-  // Tile 1: 50 columns at 1.5, 10 at 0.5: the geometric mean over its columns.
-  EXPECT_NEAR(corrected.tiles[0].triangles, 1000 * std::exp((50 * std::log(1.5) + 10 * std::log(0.5)) / 60), 1e-9);
+  // Tile 1: 50 columns at sqrt(3), 10 at 1 / sqrt(3): the geometric mean over its columns.
+  EXPECT_NEAR(corrected.tiles[0].triangles, 1000 * std::pow(3.0, (50 * 0.5 - 10 * 0.5) / 60), 1e-9);
   // Another viewport: nothing measured for it.
   Frame wider = f;
   wider.length = 200;
@@ -103,10 +122,10 @@ TEST(CostCorrection, ARefinedTileStartsFromItsParentsFactor) {
   const terrain::TileKey child{4, 5, 10}, grandchild{5, 10, 21}, other{4, 0, 0};
   CostCorrection c(0.0);
   frame(c, ranges({parent.code(), other.code()}), {0, 1, 2}, {30, 10});
-  EXPECT_NEAR(c.tileFactor(parent.code()), 1.5, 1e-12);
-  EXPECT_NEAR(c.tileFactor(child.code()), 1.5, 1e-12);
-  EXPECT_NEAR(c.tileFactor(grandchild.code()), 1.5, 1e-12);
-  EXPECT_NEAR(c.tileFactor(other.code()), 0.5, 1e-12);
+  EXPECT_NEAR(c.tileFactor(parent.code()), std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(c.tileFactor(child.code()), std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(c.tileFactor(grandchild.code()), std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(c.tileFactor(other.code()), 1 / std::sqrt(3.0), 1e-12);
   EXPECT_DOUBLE_EQ(c.tileFactor(terrain::TileKey{4, 6, 10}.code()), 1.0) << "its parent was never drawn";
 }
 
@@ -137,4 +156,11 @@ TEST(CostCorrection, ReportsThatCannotBeATimeTeachNothing) {
   EXPECT_LE(wild.tileFactor(1), CostCorrection::kMaxFactor);
   EXPECT_GE(wild.tileFactor(3), 1 / CostCorrection::kMaxFactor);
   EXPECT_TRUE(std::isfinite(wild.corrected(f).tiles[0].triangles));
+  // Finite figures too large to add up (another rank's report) teach nothing absurd.
+  CostCorrection huge(0.5);
+  frame(huge, f, {0, 2, 4}, {1.7e308, 1.7e308});
+  EXPECT_DOUBLE_EQ(huge.tileFactor(1), 1.0) << "equal, however large";
+  frame(huge, f, {0, 2, 4}, {1.7e308, 1e-300});
+  EXPECT_TRUE(std::isfinite(huge.tileFactor(1)));
+  EXPECT_LE(huge.tileFactor(1), CostCorrection::kMaxFactor);
 }

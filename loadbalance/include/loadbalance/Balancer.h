@@ -19,8 +19,8 @@
 //   time-based   Equalizer's load equalizer: last frame's per-rank times, damped
 //   lod-aware    equal cost in the current frame's rendering set: each tile's
 //                triangles (what its mesh draws) plus its fill (fillWeight),
-//                corrected by what the tile measured when last drawn
-//                (measuredCosts)
+//                corrected by what its tiles (sort-last) or columns
+//                (sort-first) measured when last drawn (measuredCosts)
 //   cache-aware  per rank: draw cost at its measured speed, plus the fetch
 //                cost of each tile it does not hold
 
@@ -80,7 +80,8 @@ struct Frame {
 };
 
 struct BalancerOptions {
-  double damping = 0.5;  // time-based, and cache-aware's speed estimates: 0 follows the last frame, 1 never moves
+  double damping =
+      0.5; // time-based, cache-aware's speed estimates, measured costs: 0 follows the last frame, 1 never moves
   double minShare = 0.1; // every part at least this fraction of an equal share
                          // lod-aware, cache-aware in sort-first: the share of a triangle's cost a
                          // strip pays whole for every tile it meets (vertices, set-up), the rest

@@ -2,8 +2,9 @@
 // CostCorrection: what drawing really costs against what the cost model
 // (triangles plus fill) says, measured from the ranks' draw times. A rank
 // reports only its total, so its ratio of measured to predicted time
-// (relative to the frame's, so a frame slower as a whole teaches nothing)
-// is what its whole part learns:
+// (relative to the frame's: the ranks' mean in logs weighted by their
+// predicted costs, so a frame slower as a whole teaches nothing and the
+// factors do not drift as a whole) is what its whole part learns:
 //  - sort-last: every tile of the range. As ranges move, a tile is measured
 //    among other neighbours, and what belongs to the tile separates from
 //    what belonged to its range. A tile not measured yet takes its nearest
@@ -58,7 +59,8 @@ public:
   // its part's prediction times `rates[k]` (its speed in ms per unit, as the
   // balancer priced it; empty: 1 for every rank). A rank with non-finite,
   // negative or no figures teaches nothing, nor do fewer than two usable
-  // ranks or reports of another rank count. What was remembered is used once.
+  // ranks or reports of another rank count; ratios are taken in logs, so no
+  // finite figure overflows. What was remembered is used once.
   void learn(const std::vector<RankReport>& reports, const std::vector<double>& rates = {});
   // A sort-last tile's factor: its own, else its nearest measured
   // ancestor's, else 1.
