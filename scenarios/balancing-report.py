@@ -15,7 +15,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-BALANCERS = ["static", "time-based", "lod-aware", "cache-aware"]
+# lod-aware-model: lod-aware with measured_costs = false (the model alone, blind to rank speed).
+BALANCERS = ["static", "time-based", "lod-aware", "lod-aware-model", "cache-aware"]
 CASES = ["in-core", "out-of-core", "unequal", "noise"]
 
 
@@ -133,10 +134,14 @@ def main():
     for g in groups:
         case = g[0]
         lod, tb, st, ca = (cell(g, b) for b in ("lod-aware", "time-based", "static", "cache-aware"))
+        model = cell(g, "lod-aware-model")
         label = f"{g[1]}, {g[2]} ranks, {g[3]}"
         if case == "in-core" and lod:
             checks.append(("in core: lod-aware imbalance <= 1.10", label, f"{lod['imbalance']:.2f}",
                            lod["imbalance"] <= 1.10))
+        if case == "in-core" and model:
+            checks.append(("in core: lod-aware, model alone, imbalance <= 1.10", label,
+                           f"{model['imbalance']:.2f}", model["imbalance"] <= 1.10))
         if case == "in-core" and lod and ca:
             r = ca["median_ms"] / lod["median_ms"]
             checks.append(("in core: cache-aware within 10 % of lod-aware", label, f"{r:.2f}x", r <= 1.10))
@@ -149,6 +154,11 @@ def main():
                 if c:
                     r = c["median_ms"] / lod["median_ms"]
                     checks.append((f"unequal: {b} beats lod-aware", label, f"{r:.2f}x", r < 1.0))
+        if case == "unequal" and model:
+            for b, c in (("time-based", tb), ("cache-aware", ca)):
+                if c:
+                    r = c["median_ms"] / model["median_ms"]
+                    checks.append((f"unequal: {b} beats lod-aware, model alone", label, f"{r:.2f}x", r < 1.0))
         if case == "out-of-core" and ca:
             others = [cell(g, b) for b in BALANCERS if b != "cache-aware" and cell(g, b)]
             if others:

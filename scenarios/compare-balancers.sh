@@ -15,7 +15,8 @@
 #   env: PARTERRA_DATA, FRAMES=36, SIZE=1280x1024, RANKS="2 4 6",
 #        PATHS="turn zoom flyover", MODES="sort-first sort-last",
 #        CASES="in-core out-of-core unequal noise",
-#        BALANCERS="static time-based lod-aware cache-aware", RENDER (the parterra-render binary)
+#        BALANCERS="static time-based lod-aware lod-aware-model cache-aware" (lod-aware-model:
+#        lod-aware with --measured-costs false, the model alone), RENDER (the parterra-render binary)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-out/compare-balancers}
@@ -26,7 +27,7 @@ ranks=${RANKS:-2 4 6}
 paths=${PATHS:-turn zoom flyover}
 modes=${MODES:-sort-first sort-last}
 cases=${CASES:-in-core out-of-core unequal noise}
-balancers=${BALANCERS:-static time-based lod-aware cache-aware}
+balancers=${BALANCERS:-static time-based lod-aware lod-aware-model cache-aware}
 . scenarios/bench-stores.sh "$work" "$data"
 render=${RENDER:-$render} # a copy of the binary, so that a rebuild cannot land in the middle of the matrix
 synth="$work/synth-16385.store"
@@ -55,7 +56,9 @@ for c in $cases; do
     dir=$work/runs/$c.$m.$n.$p.$b
     echo "[$i/$total] $c $m $n ranks $p $b" >&2
     [ -f "$dir/stats.jsonl" ] && continue # a finished run is kept: rerun after removing it
-    mpirun --oversubscribe --bind-to none -n "$n" "$render" "$store" --mode "$m" --balancer "$b" --path "$p" \
+    balance=(--balancer "$b")
+    [ "$b" = lod-aware-model ] && balance=(--balancer lod-aware --measured-costs false)
+    mpirun --oversubscribe --bind-to none -n "$n" "$render" "$store" --mode "$m" "${balance[@]}" --path "$p" \
       --frames "$frames" --size "$size" --threshold 1 --every 0 "${args[@]}" -o "$dir.partial" >"$dir.log" 2>&1 ||
       { echo "failed: $c $m $n $p $b (log: $dir.log)" >&2; tail -5 "$dir.log" >&2; exit 1; }
     rm -rf "$dir" && mv "$dir.partial" "$dir"
