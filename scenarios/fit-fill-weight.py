@@ -3,9 +3,13 @@
 
 Each rank-frame of the given parterra-render statistics is one sample of
   draw CPU ms = a * triangles + b * share_pixels + c
-(least squares; the first frame of each run is left out: it uploads). The
-fill weight is b / a: the triangles one pixel of a tile's screen rectangle
-costs to fill on the machine and GL that drew them.
+where the draw is what the balancers see (upload, clear, draw, ROI and
+read-back: llvmpipe rasterises as late as the read-back), fitted by least
+squares twice: across all rank-frames with one constant, and within frames
+(each frame's samples against its own means, as FillFit does on a run).
+The first frame of each run is left out: it uploads. The fill weight is
+b / a: the triangles one pixel of a tile's footprint costs to fill on the
+machine and GL that drew them.
 
 usage: scenarios/fit-fill-weight.py STATS.jsonl [STATS.jsonl ...]
 """
@@ -44,8 +48,25 @@ def fit(xs, ys, columns):
     return coef, (1 - resid / total) if total > 0 else 0.0
 
 
+def centred(xs, ys, frames):
+    """The samples less their frame's means (frames: one key per sample)."""
+    groups = {}
+    for i, k in enumerate(frames):
+        groups.setdefault(k, []).append(i)
+    cx, cy = [], []
+    for members in groups.values():
+        if len(members) < 2:
+            continue
+        mx = [sum(xs[i][c] for i in members) / len(members) for c in range(2)]
+        my = sum(ys[i] for i in members) / len(members)
+        for i in members:
+            cx.append([xs[i][0] - mx[0], xs[i][1] - mx[1]])
+            cy.append(ys[i] - my)
+    return cx, cy
+
+
 def main(paths):
-    xs, ys = [], []
+    xs, ys, frames = [], [], []
     for path in paths:
         try:
             with open(path) as f:
@@ -54,9 +75,12 @@ def main(paths):
                         r = json.loads(line)
                         if r["frame"] < 1:
                             continue
-                        draw = r.get("traced_ms", {}).get("draw", r["draw_ms"])
+                        traced = r.get("traced_ms", {})
+                        draw = sum(float(traced.get(s, 0.0)) for s in ("upload", "clear", "draw", "roi",
+                                                                      "readback")) if traced else r["draw_ms"]
                         xs.append([float(r["triangles"]), float(r["share_pixels"])])
                         ys.append(float(draw))
+                        frames.append((path, r["frame"]))
                     except (ValueError, KeyError, TypeError) as e:
                         sys.exit(f"fit-fill-weight: {path}:{n}: not a parterra-render statistics line ({e})")
         except OSError as e:
@@ -76,6 +100,25 @@ def main(paths):
         print(f"fill_weight = {b / a:.3f}   (triangles a pixel)")
     else:
         print("no fill weight: the fit gives triangles no positive cost, or pixels a negative one")
+    cx, cy = centred(xs, ys, frames)
+    tt = sum(x[0] * x[0] for x in cx)
+    pp = sum(x[1] * x[1] for x in cx)
+    tp = sum(x[0] * x[1] for x in cx)
+    ty = sum(x[0] * y for x, y in zip(cx, cy))
+    py = sum(x[1] * y for x, y in zip(cx, cy))
+    det = tt * pp - tp * tp
+    if len(cy) < 4 or det <= 1e-12 * max(tt * pp, 1e-300):
+        print("within frames: the samples do not determine the fit (too few, or triangles and pixels alike)")
+        return
+    aw, bw = (ty * pp - py * tp) / det, (py * tt - ty * tp) / det
+    yy = sum(y * y for y in cy)
+    r2w = 1 - (yy - aw * ty - bw * py) / yy if yy > 0 else 0.0
+    print(f"within frames:        draw ms = {aw * 1e6:.1f} ns x triangles + {bw * 1e6:.2f} ns x pixels + c_frame"
+          f"   R^2 {r2w:.3f} (of the differences between ranks)")
+    if aw > 0 and bw >= 0:
+        print(f"fill_weight = {bw / aw:.3f} within frames   (what fill_weight = auto fits)")
+    else:
+        print("no fill weight within frames: triangles no positive cost, or pixels a negative one")
 
 
 if __name__ == "__main__":
