@@ -428,7 +428,9 @@ TEST_F(ParallelBalancingTest, RankZeroCostsTheSetByWhatEveryRanksMeshesDraw) {
   };
   const auto single = run(1, "", "single");
   ASSERT_EQ(single.size(), 4u);
-  const auto lines = run(3, "--mode sort-last --balancer lod-aware --fill-weight 0", "sort-last");
+  // The model alone: with measured costs the split follows the ranks' times, not the triangles.
+  const auto lines =
+      run(3, "--mode sort-last --balancer lod-aware --fill-weight 0 --measured-costs false", "sort-last");
   ASSERT_EQ(lines.size(), 12u);
   for (int f = 1; f < 4; ++f) {
     std::int64_t drawn = 0, most = 0;
