@@ -65,6 +65,14 @@ def centred(xs, ys, frames):
     return cx, cy
 
 
+def print_weight(a, b, where, how):
+    """The fill weight b / a, or why there is none."""
+    if a > 0 and b >= 0:
+        print(f"fill_weight = {b / a:.3f}{where}{how}")
+    else:
+        print(f"no fill weight{where}: the fit gives triangles no positive cost, or pixels a negative one")
+
+
 def main(paths):
     xs, ys, frames = [], [], []
     for path in paths:
@@ -96,10 +104,7 @@ def main(paths):
     print(f"triangles alone:      draw ms = {a1 * 1e6:.1f} ns x triangles + {c1:.2f}   R^2 {r2t:.3f}")
     print(f"triangles and pixels: draw ms = {a * 1e6:.1f} ns x triangles + {b * 1e6:.2f} ns x pixels + {c:.2f}"
           f"   R^2 {r2:.3f}")
-    if a > 0 and b >= 0:
-        print(f"fill_weight = {b / a:.3f}   (triangles a pixel)")
-    else:
-        print("no fill weight: the fit gives triangles no positive cost, or pixels a negative one")
+    print_weight(a, b, "", "   (triangles a pixel)")
     cx, cy = centred(xs, ys, frames)
     tt = sum(x[0] * x[0] for x in cx)
     pp = sum(x[1] * x[1] for x in cx)
@@ -115,10 +120,7 @@ def main(paths):
     r2w = 1 - (yy - aw * ty - bw * py) / yy if yy > 0 else 0.0
     print(f"within frames:        draw ms = {aw * 1e6:.1f} ns x triangles + {bw * 1e6:.2f} ns x pixels + c_frame"
           f"   R^2 {r2w:.3f} (of the differences between ranks)")
-    if aw > 0 and bw >= 0:
-        print(f"fill_weight = {bw / aw:.3f} within frames   (what fill_weight = auto fits)")
-    else:
-        print("no fill weight within frames: triangles no positive cost, or pixels a negative one")
+    print_weight(aw, bw, " within frames", "   (what fill_weight = auto fits)")
 
 
 if __name__ == "__main__":

@@ -22,10 +22,11 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   msPerFetch_.resize(std::size_t(ranks), 0.0);
   // What the last parts cost in the units their rates priced them at (the
   // corrected costs), before the corrections learn from them.
-  const bool predicted = options_.measuredCosts && reported && lastPredicted_.size() == std::size_t(ranks);
-  const std::vector<double> lastPredicted = predicted ? lastPredicted_ : std::vector<double>{};
-  if (options_.measuredCosts && reported && lastRates_.size() == std::size_t(ranks)) {
-    correction_.learn(frame.ranks, lastRates_);
+  const std::vector<double> lastPredicted =
+      options_.measuredCosts && reported ? correction_.predicted() : std::vector<double>{};
+  const bool predicted = lastPredicted.size() == std::size_t(ranks);
+  if (options_.measuredCosts && reported) {
+    correction_.learn(frame.ranks);
   }
   if (reported) {
     const double damping = std::clamp(options_.damping, 0.0, 1.0);
@@ -104,14 +105,12 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     }
   }
   if (options_.measuredCosts) {
-    std::vector<CostCorrection::Part> parts = partsOf(costed, bounds, options_.wholeShare, fill);
-    lastRates_.clear();
-    lastPredicted_.clear();
-    for (int k = 0; k < ranks; ++k) {
-      lastRates_.push_back(costs[std::size_t(k)].rate);
-      lastPredicted_.push_back(parts[std::size_t(k)].predicted);
+    std::vector<double> rates;
+    rates.reserve(costs.size());
+    for (const RankCost& c : costs) {
+      rates.push_back(c.rate);
     }
-    correction_.remember(costed, bounds, std::move(parts));
+    correction_.remember(costed, bounds, partsOf(costed, bounds, options_.wholeShare, fill), std::move(rates));
   }
   return bounds;
 }

@@ -65,14 +65,25 @@ Frame CostCorrection::corrected(const Frame& frame) const {
   return out;
 }
 
-void CostCorrection::remember(const Frame& frame, const std::vector<int>& bounds, std::vector<Part> parts) {
-  pending_ = Pending{frame.columns, std::max(frame.length, 0), bounds, std::move(parts)};
+void CostCorrection::remember(const Frame& frame, const std::vector<int>& bounds, std::vector<Part> parts,
+                              std::vector<double> rates) {
+  pending_ = Pending{frame.columns, std::max(frame.length, 0), bounds, std::move(parts), std::move(rates)};
 }
 
-void CostCorrection::learn(const std::vector<RankReport>& reports, const std::vector<double>& rates) {
+std::vector<double> CostCorrection::predicted() const {
+  std::vector<double> out;
+  out.reserve(pending_.parts.size());
+  for (const Part& p : pending_.parts) {
+    out.push_back(p.predicted);
+  }
+  return out;
+}
+
+void CostCorrection::learn(const std::vector<RankReport>& reports) {
   Pending last = std::move(pending_);
   pending_ = Pending{};
   const std::vector<Part>& parts = last.parts;
+  const std::vector<double>& rates = last.rates;
   if (parts.empty() || parts.size() != reports.size() || last.bounds.size() != parts.size() + 1 ||
       (!rates.empty() && rates.size() != parts.size())) {
     return;

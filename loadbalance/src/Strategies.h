@@ -69,8 +69,6 @@ private:
   FillWeight fill_;
   CostCorrection correction_;
   std::vector<double> msPerTriangle_; // per rank, damped; 0: not measured yet
-  std::vector<double> lastRates_;     // per rank: the ms per unit of cost the last split priced it at
-  std::vector<double> lastPredicted_; // per rank: its last part's cost (measuredCosts), in the units of lastRates_
   std::vector<double> msPerFetch_;    // per rank: fetch wait per tile loaded, damped; 0: not measured yet
 };
 

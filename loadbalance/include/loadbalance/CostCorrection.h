@@ -53,15 +53,19 @@ public:
     double predicted = 0;
   };
   // The split of `frame` (its corrected costs) into `bounds` and its parts
-  // (partsOf), kept until the reports of that frame arrive.
-  void remember(const Frame& frame, const std::vector<int>& bounds, std::vector<Part> parts);
+  // (partsOf), kept until the reports of that frame arrive; `rates`: each
+  // rank's speed in ms per unit of cost, as the balancer priced it (empty:
+  // 1 for every rank).
+  void remember(const Frame& frame, const std::vector<int>& bounds, std::vector<Part> parts,
+                std::vector<double> rates = {});
+  // Each remembered part's predicted cost, per rank (empty: none remembered).
+  std::vector<double> predicted() const;
   // The reports of the frame last remembered: each rank's draw time against
-  // its part's prediction times `rates[k]` (its speed in ms per unit, as the
-  // balancer priced it; empty: 1 for every rank). A rank with non-finite,
-  // negative or no figures teaches nothing, nor do fewer than two usable
-  // ranks or reports of another rank count; ratios are taken in logs, so no
-  // finite figure overflows. What was remembered is used once.
-  void learn(const std::vector<RankReport>& reports, const std::vector<double>& rates = {});
+  // its part's prediction times its rate. A rank with non-finite, negative
+  // or no figures teaches nothing, nor do fewer than two usable ranks or
+  // reports of another rank count; ratios are taken in logs, so no finite
+  // figure overflows. What was remembered is used once.
+  void learn(const std::vector<RankReport>& reports);
   // A sort-last tile's factor: its own, else its nearest measured
   // ancestor's, else 1.
   double tileFactor(std::uint64_t key) const;
@@ -79,6 +83,7 @@ private:
     int length = 0;
     std::vector<int> bounds;
     std::vector<Part> parts;
+    std::vector<double> rates;
   } pending_;
 };
 
