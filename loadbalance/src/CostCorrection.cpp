@@ -167,7 +167,8 @@ void CostCorrection::learn(const std::vector<RankReport>& reports) {
 std::vector<CostCorrection::Part> partsOf(const Frame& frame, const std::vector<int>& bounds, double wholeShare,
                                           double fillWeight) {
   std::vector<CostCorrection::Part> parts(bounds.empty() ? 0 : bounds.size() - 1);
-  const double whole = std::isfinite(wholeShare) ? std::clamp(wholeShare, 0.0, 1.0) : 1.0;
+  // DrawCost's rule: a range pays its share of each tile, a strip `wholeShare` of it whole.
+  const double whole = !frame.columns ? 0.0 : std::isfinite(wholeShare) ? std::clamp(wholeShare, 0.0, 1.0) : 1.0;
   const double fill = std::isfinite(fillWeight) ? std::max(fillWeight, 0.0) : 0.0;
   for (const Tile& t : frame.tiles) {
     const int b = std::clamp(t.begin, 0, std::max(frame.length, 0)),

@@ -33,7 +33,7 @@ double Overlap::of(int a, int b) const {
 }
 
 DrawCost::DrawCost(const Frame& frame, double wholeShare, double fillWeight)
-    : wholeShare_(std::clamp(wholeShare, 0.0, 1.0)),
+    : wholeShare_(frame.columns && std::isfinite(wholeShare) ? std::clamp(wholeShare, 0.0, 1.0) : 0.0),
       spread_(cumulativeCost(frame,
                              [&](const Tile& t) {
                                const double fill = std::isfinite(fillWeight) ? std::max(fillWeight, 0.0) : 0.0;

@@ -26,8 +26,9 @@ private:
 // strips, each paying its vertices and set-up whole (`wholeShare` of a
 // triangle's cost) and the fill of its own columns only (the rest, spread
 // over the tile's columns). Fill: `fillWeight` triangles per pixel of the
-// tile's footprint, spread over its columns. In sort-last a tile is
-// one unit: the part pays all of it.
+// tile's footprint, spread over its columns. In sort-last a range pays
+// its share of each tile's units (a rank draws only its part of a tile's
+// triangles, and fills about that share of it): the whole share is 0.
 class DrawCost {
 public:
   DrawCost(const Frame& frame, double wholeShare, double fillWeight);

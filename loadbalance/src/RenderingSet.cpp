@@ -5,9 +5,10 @@
 namespace loadbalance {
 
 Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, int height,
-              const terrain::TileStore* store) {
+              const terrain::TileStore* store, int parts) {
   Frame f;
-  f.length = strips ? width : int(tiles.size());
+  parts = std::clamp(parts, 1, kMaxTileParts);
+  f.length = strips ? width : int(tiles.size()) * parts;
   f.columns = strips;
   f.tiles.reserve(tiles.size());
   for (std::size_t i = 0; i < tiles.size(); ++i) {
@@ -15,8 +16,8 @@ Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int wi
     Tile tile;
     tile.key = t.key.code();
     tile.triangles = double(t.triangles);
-    tile.begin = strips ? std::clamp(t.rect.x0, 0, width) : int(i);
-    tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i) + 1;
+    tile.begin = strips ? std::clamp(t.rect.x0, 0, width) : int(i) * parts;
+    tile.end = strips ? std::clamp(t.rect.x1, 0, width) : int(i + 1) * parts;
     if (strips && !(t.rect.y0 < height && t.rect.y1 > 0)) {
       tile.end = tile.begin; // no row of the viewport: no strip draws it (ParallelRenderer::share), none pays
     }
@@ -32,7 +33,11 @@ std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& b
   std::vector<double> drawn(bounds.empty() ? 0 : bounds.size() - 1, 0.0);
   for (const Tile& t : frame.tiles) {
     for (std::size_t k = 0; k < drawn.size(); ++k) {
-      drawn[k] += std::max(t.begin, bounds[k]) < std::min(t.end, bounds[k + 1]) ? t.triangles : 0.0;
+      const int overlap = std::min(t.end, bounds[k + 1]) - std::max(t.begin, bounds[k]);
+      if (overlap > 0) {
+        // A strip draws every tile it meets whole; a range its part of each.
+        drawn[k] += frame.columns ? t.triangles : t.triangles * overlap / (t.end - t.begin);
+      }
     }
   }
   return drawn;

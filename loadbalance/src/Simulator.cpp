@@ -13,13 +13,12 @@ Simulator::Simulator(SimulatedCluster cluster)
   }
 }
 
-SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int length) {
+SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int length, bool columns) {
   const int n = ranks();
   Frame frame;
   frame.length = length;
   frame.tiles = std::move(tiles);
-  frame.columns = length != int(frame.tiles.size()) || std::any_of(frame.tiles.begin(), frame.tiles.end(),
-                                                                   [](const Tile& t) { return t.end - t.begin != 1; });
+  frame.columns = columns;
   frame.fetch = cluster_.fetch;
   if (!bounds_.empty() && length_ > 0) {
     for (const int b : bounds_) {
@@ -51,8 +50,10 @@ SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int l
       if (hi <= lo) {
         continue;
       }
-      r.triangles += t.triangles; // a rank draws every tile its part meets, whole (clipped to its strip)
-      cost += t.triangles * (cluster_.costFactor ? cluster_.costFactor(t) : 1.0);
+      // A strip draws every tile it meets whole (clipped to the strip), a range its part of each.
+      const double drawn = columns ? t.triangles : t.triangles * (hi - lo) / (t.end - t.begin);
+      r.triangles += drawn;
+      cost += drawn * (cluster_.costFactor ? cluster_.costFactor(t) : 1.0);
       auto it = cache.where.find(t.key);
       if (it == cache.where.end()) {
         r.fetchMs += cluster_.fetch.ms(t.bytes);

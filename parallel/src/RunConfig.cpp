@@ -30,6 +30,7 @@ using terrain::Result;
 // The ranges, in one place; doc/configs.md lists them.
 constexpr std::int64_t kMaxRanks = 4096;
 constexpr std::int64_t kMaxFrames = 1'000'000;
+constexpr std::int64_t kMaxTileParts = 64; // loadbalance::kMaxTileParts, which frameOf clamps to
 constexpr std::int64_t kMaxViewport = 16384;
 constexpr double kMaxThreshold = 1e6;                  // pixels
 constexpr std::int64_t kMaxTriangles = 10'000'000'000; // per frame
@@ -447,7 +448,7 @@ template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetF
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 31> kFields = {
+constexpr std::array<Field, 32> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
@@ -502,8 +503,12 @@ constexpr std::array<Field, 31> kFields = {
         {"measured_costs", "measured-costs", "true|false",
          "lod-aware, cache-aware: correct each tile's modelled cost by the ranks' measured draw times (false: the "
          "model alone)"}),
+    integerField<&RunConfig::tileParts, 1, kMaxTileParts>(
+        {"tile_parts", "tile-parts", "N",
+         "Sort-last: units each tile of the set takes on the ranges' axis, so a range may end inside a tile and "
+         "its rank draw that part of the tile's triangles (1: whole tiles, as the thesis's ranges)"}),
     Field{{"slowdown", "slowdown", "RANK:FACTOR,...",
-           "Emulated slower ranks: rank RANK uploads and draws FACTOR times as long, e.g. \"1:2\""},
+           "Emulated slower ranks: rank RANK uploads, draws and reads back FACTOR times as long, e.g. \"1:2\""},
           Kind::Text,
           [](const RunConfig& c) -> Input { return formatSlowdown(c.slowdown); },
           [](RunConfig& c, const Input& in) -> Result<void> {
@@ -932,6 +937,10 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
     if (config.compositor != "auto" && config.mode != Mode::SortLast) {
       problems.push_back("compositor = " + quotedText(config.compositor) + " applies to sort-last only, not " + mode +
                          " (leave it \"auto\")");
+    }
+    if (config.tileParts != RunConfig{}.tileParts && config.mode != Mode::SortLast) {
+      problems.push_back("tile_parts = " + std::to_string(config.tileParts) +
+                         " cuts the tiles of sort-last's ranges; " + mode + " has none");
     }
     if (config.roi && config.mode == Mode::Single) {
       problems.push_back("roi = true applies to sort-first and sort-last, which send pixels; " + mode + " does not");

@@ -179,8 +179,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   keyed("--measured-costs", "measured_costs",
         "lod-aware, cache-aware: correct each tile's modelled cost by the ranks' measured draw times, true|false "
         "(true)");
+  keyed("--tile-parts", "tile_parts",
+        "Sort-last: units per tile on the ranges' axis, so a range may end inside a tile and its rank draw that "
+        "part of its triangles (1: whole tiles) (16)");
   keyed("--slowdown", "slowdown",
-        "Emulated slower ranks, RANK:FACTOR,...: e.g. 1:2 makes rank 1 upload and draw twice as long");
+        "Emulated slower ranks, RANK:FACTOR,...: e.g. 1:2 makes rank 1 upload, draw and read back twice as long");
   keyed("--gl", "gl",
         "OpenGL context: osmesa (CPU), egl (headless: a GPU's EGL device, else Mesa surfaceless) or auto (an EGL "
         "GPU if there is one, else osmesa) (auto)");

@@ -3,6 +3,7 @@
 
 #include <loadbalance/Balancer.h>
 #include <loadbalance/FillFit.h>
+#include <loadbalance/RenderingSet.h>
 #include <loadbalance/Simulator.h>
 
 #include <gtest/gtest.h>
@@ -100,7 +101,7 @@ TEST_P(EveryBalancer, SplitsAreValidWithNoEmptyShareAtEveryRankCount) {
       const int length = strips ? 1280 : 400 + 37 * f;
       const auto tiles = strips ? loadbalance::syntheticStrips(std::uint64_t(f) * 50, 600, 1280, std::uint32_t(f))
                                 : loadbalance::syntheticSet(std::uint64_t(f) * 50, length, std::uint32_t(f));
-      const SimulatedStep s = sim.step(*balancer, tiles, length);
+      const SimulatedStep s = sim.step(*balancer, tiles, length, strips);
       ASSERT_EQ(s.bounds.size(), std::size_t(n) + 1);
       EXPECT_EQ(s.bounds.front(), 0);
       EXPECT_EQ(s.bounds.back(), length);
@@ -194,6 +195,7 @@ TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
   const auto tiles = loadbalance::syntheticStrips(0, 800, 1280, 5);
   Frame frame;
   frame.length = 1280;
+  frame.columns = true;
   frame.tiles = tiles;
   const std::vector<int> b = balancer->split(frame, 4);
   // Each strip draws every tile it meets: tiles across a bound count twice.
@@ -265,6 +267,46 @@ TEST(LodAwareBalancer, ATileThatSetsTheSlowestCostLeavesTheOthersEven) {
   }
 }
 
+// Sort-last tiles in parts (frameOf's `parts`): a range may end inside a
+// tile, so the tile that set the slowest part above is shared, and every
+// rank comes within a part of that tile of an even share, in the split and
+// in the simulated frames (where each rank draws its part of a cut tile).
+TEST(LodAwareBalancer, TilesInPartsShareTheTileThatSetTheSlowestCost) {
+  // Tile 60 of 121: a quarter of the set, one and a half even shares at 6 ranks.
+  auto frameIn = [](int parts) {
+    Frame frame;
+    frame.length = 121 * parts;
+    for (int i = 0; i < 121; ++i) {
+      frame.tiles.push_back(Tile{std::uint64_t(i), i == 60 ? 25000.0 : 625.0, i * parts, (i + 1) * parts, 0, 0});
+    }
+    return frame;
+  };
+  constexpr int kParts = 16;
+  const double total = 100000, part = 25000.0 / kParts;
+  const Frame whole = frameIn(1), cut = frameIn(kParts);
+  for (const int n : {2, 4, 6}) {
+    const std::vector<double> drawn = loadbalance::drawnTriangles(cut, lodAware(0, false)->split(cut, n));
+    double sum = 0;
+    for (const double d : drawn) {
+      sum += d;
+      EXPECT_NEAR(d, total / n, part) << n << " ranks";
+    }
+    EXPECT_NEAR(sum, total, 1e-6) << n << " ranks: each triangle once";
+  }
+  const std::vector<double> wholeTiles = loadbalance::drawnTriangles(whole, lodAware(0, false)->split(whole, 6));
+  EXPECT_GE(*std::max_element(wholeTiles.begin(), wholeTiles.end()), 25000) << "whole, the tile is a part alone";
+  for (const bool measured : {false, true}) {
+    auto balancer = lodAware(0, measured);
+    Simulator sim(cluster({1, 1, 1, 1, 1, 1}));
+    for (int f = 0; f < 8; ++f) {
+      const SimulatedStep step = sim.step(*balancer, cut.tiles, cut.length);
+      if (f > 0) { // frame 0 also fetches every tile
+        EXPECT_LT(step.imbalance, 1 + 1.5 * part / (total / 6)) << (measured ? "measured" : "model") << ", frame " << f;
+      }
+    }
+  }
+}
+
 // Evening the parts never gives up the least largest one: against every
 // split of small random sets (parts at least `least` tiles wide, which
 // forces ranks to take tiles and makes feasibility jump as a bound moves).
@@ -325,6 +367,7 @@ TEST(LodAwareBalancer, SpreadsAStripsFillOverTheTilesColumns) {
   // Ten tiles side by side, 100 columns each: the left five 100 pixels high, the right five 900.
   Frame frame;
   frame.length = 1000;
+  frame.columns = true;
   for (int i = 0; i < 10; ++i) {
     Tile t;
     t.key = std::uint64_t(i);
@@ -518,7 +561,7 @@ TEST(LodAwareBalancer, MeasuredCostsFindWhatTheModelMissesAndHoldStill) {
     int lastMove = 0;
     *reversals = 0;
     for (int f = 0; f < 40; ++f) {
-      const SimulatedStep s = sim.step(*b, set, 1000);
+      const SimulatedStep s = sim.step(*b, set, 1000, true);
       if (f >= 12) {
         imbalance.push_back(s.imbalance);
       }

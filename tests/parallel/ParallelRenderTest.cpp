@@ -5,6 +5,8 @@
 
 #include "TestSupport.h"
 
+#include <parallel/render/ParallelRenderer.h>
+
 #include <terrain/Image.h>
 #include <terrain/gl/ImageFile.h>
 
@@ -319,6 +321,60 @@ TEST_F(ParallelRenderTest, SigtermRemovesThePartialOutputsOfARun) {
   }
 }
 
+// Sort-last's ranges over tiles cut into parts: each tile's parts over the
+// ranks cover it exactly once, in order, whatever the ranges; with one part
+// a tile every tile goes whole to one rank. A part's triangles (and a
+// substitute's rows) are its run of the count, so the ranks' runs add up.
+TEST(ParallelRendererShare, SortLastRangesCutTilesIntoPartsThatCoverEachTileOnce) {
+  terrain::RenderingSet set;
+  for (int i = 0; i < 7; ++i) {
+    terrain::RenderTile t;
+    t.key = terrain::TileKey{3, i, 0};
+    t.triangles = 100 + i;
+    set.tiles.push_back(t);
+  }
+  parallel::FrameHeader h;
+  h.mode = parallel::Mode::SortLast;
+  h.ranges = {0.0, 0.3, 0.5, 0.52, 1.0}; // the third range is narrower than a tile
+  for (const int parts : {1, 16, 64}) {
+    std::map<int, std::vector<terrain::RenderTile::Part>> perTile; // x: the tile's parts, in rank order
+    for (int rank = 0; rank < 4; ++rank) {
+      const std::vector<terrain::RenderTile> mine = parallel::ParallelRenderer::share(set, h, rank, parts);
+      if (parts > 1) { // whole tiles round the narrow range away
+        EXPECT_FALSE(mine.empty()) << parts << " parts: rank " << rank;
+      }
+      for (const terrain::RenderTile& t : mine) {
+        EXPECT_EQ(t.part.of, parts);
+        EXPECT_LT(t.part.begin, t.part.end) << "no empty part";
+        perTile[t.key.x].push_back(t.part);
+      }
+    }
+    ASSERT_EQ(perTile.size(), set.tiles.size()) << parts << " parts";
+    int cut = 0;
+    for (const auto& [x, ps] : perTile) {
+      EXPECT_EQ(ps.front().begin, 0) << "tile " << x;
+      EXPECT_EQ(ps.back().end, parts) << "tile " << x;
+      for (std::size_t k = 1; k < ps.size(); ++k) {
+        EXPECT_EQ(ps[k].begin, ps[k - 1].end) << "tile " << x << ": parts meet";
+      }
+      for (const std::int64_t count : {std::int64_t{37}, std::int64_t{2}, std::int64_t{0}}) {
+        std::int64_t drawn = 0;
+        for (const terrain::RenderTile::Part& p : ps) {
+          EXPECT_LE(p.first(count), p.last(count));
+          drawn += p.last(count) - p.first(count);
+        }
+        EXPECT_EQ(drawn, count) << "tile " << x << ": each triangle once";
+      }
+      cut += ps.size() > 1 ? 1 : 0;
+    }
+    if (parts == 1) {
+      EXPECT_EQ(cut, 0) << "whole tiles";
+    } else {
+      EXPECT_GE(cut, 2) << parts << " parts: the bounds at 0.3 and 0.52 fall inside tiles";
+    }
+  }
+}
+
 // Every balancer moves the splits, never the image: sort-first equals the
 // single rank bit for bit, sort-last up to depth ties, and the bounds each
 // frame records partition the axis with no empty share.
@@ -443,6 +499,24 @@ TEST_F(ParallelBalancingTest, RankZeroCostsTheSetByWhatEveryRanksMeshesDraw) {
     EXPECT_EQ(rank0["set_triangles"].get<std::int64_t>(), drawn) << "frame " << f;
     EXPECT_EQ(drawn, single[std::size_t(f)]["triangles"].get<std::int64_t>()) << "frame " << f;
     EXPECT_LT(double(most), 1.15 * double(drawn) / 3) << "frame " << f << ": lod-aware splits the triangles evenly";
+  }
+  // Tiles in parts (the default, 16 a tile): a range may end inside a tile,
+  // so the split is even to a part of a tile, the tiles cut between two ranks
+  // count on both, and every triangle is still drawn once.
+  const auto whole = run(
+      3, "--mode sort-last --balancer lod-aware --fill-weight 0 --measured-costs false --tile-parts 1", "whole-tiles");
+  ASSERT_EQ(whole.size(), 12u);
+  for (int f = 1; f < 4; ++f) {
+    std::int64_t drawn = 0, most = 0, tilesInParts = 0, wholeTiles = 0;
+    for (int k = 0; k < 3; ++k) {
+      const auto& line = lines[std::size_t(3) * std::size_t(f) + std::size_t(k)];
+      drawn += line["triangles"].get<std::int64_t>();
+      most = std::max(most, line["triangles"].get<std::int64_t>());
+      tilesInParts += line["tiles"].get<std::int64_t>();
+      wholeTiles += whole[std::size_t(3) * std::size_t(f) + std::size_t(k)]["tiles"].get<std::int64_t>();
+    }
+    EXPECT_LT(double(most), 1.02 * double(drawn) / 3) << "frame " << f;
+    EXPECT_GT(tilesInParts, wholeTiles) << "frame " << f << ": some tile is drawn by two ranks";
   }
 }
 

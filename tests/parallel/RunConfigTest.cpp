@@ -50,6 +50,7 @@ balancer = "cache-aware"
 fill_weight = 0.25
 fill = "fragments"
 measured_costs = false
+tile_parts = 4
 slowdown = "1:2,3:1.5"
 gl = "egl"
 gpu = 3
@@ -88,6 +89,7 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"fill_weight", "0.25"},
     {"fill", "fragments"},
     {"measured_costs", "false"},
+    {"tile_parts", "4"},
     {"slowdown", "1:2,3:1.5"},
     {"gl", "egl"},
     {"gpu", "3"},
@@ -186,6 +188,7 @@ TEST(RunConfig, EveryKeySetsItsField) {
   EXPECT_EQ(c.linkLatency, 120e-6);
   EXPECT_EQ(c.balancer, "cache-aware");
   EXPECT_EQ(c.slowdown, (std::vector<double>{1, 2, 1, 1.5}));
+  EXPECT_EQ(c.tileParts, 4);
   EXPECT_TRUE(c.waitForTiles);
   EXPECT_TRUE(c.rankColours);
   EXPECT_EQ(c.gl, "egl");
@@ -317,7 +320,7 @@ INSTANTIATE_TEST_SUITE_P(
                  "\nrank = 3\n",
                  {"bad.toml:2:1: unknown key rank",
                   "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, "
-                  "fill_weight, fill, measured_costs, slowdown, gl, gpu; tables: [render], [link]"}},
+                  "fill_weight, fill, measured_costs, tile_parts, slowdown, gl, gpu; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
                  {"bad.toml:1:2: unknown table [linkk] (valid tables: [render], [link])"}},
@@ -573,6 +576,22 @@ TEST(RunConfig, SingleModeRunsOnOneRankAndSortModesOnAny) {
       EXPECT_TRUE(check.ok()) << modeName(m) << " on " << n << ": " << check.error();
     }
   }
+}
+
+TEST(RunConfig, TileIsCutOnlyInSortLastAndIntoAtMost64Parts) {
+  RunConfig sortFirst;
+  sortFirst.mode = Mode::SortFirst;
+  sortFirst.tileParts = 4;
+  auto cut = checkRunConfig(sortFirst, 2);
+  ASSERT_FALSE(cut.ok());
+  expectErrorNames(cut.error(), {"tile_parts = 4", "sort-first"});
+  RunConfig sortLast = sortFirst;
+  sortLast.mode = Mode::SortLast;
+  EXPECT_TRUE(checkRunConfig(sortLast, 2).ok());
+  sortLast.tileParts = 1; // whole tiles
+  EXPECT_TRUE(checkRunConfig(sortLast, 2).ok());
+  expectErrorNames(parseError("tile_parts = 0\n", "bad.toml"), {"bad.toml:1:14: tile_parts", "1..64"});
+  expectErrorNames(parseError("tile_parts = 65\n", "bad.toml"), {"bad.toml:1:14: tile_parts", "1..64"});
 }
 
 TEST(RunConfig, CompositorAndBenchmarkNeedAModeThatUsesThem) {

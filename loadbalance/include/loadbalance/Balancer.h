@@ -8,8 +8,10 @@
 //    covers the columns of its screen rectangle, and every rank whose strip
 //    meets them draws it (its triangles spread evenly over them, so each
 //    strip pays its part; a fetch is paid whole by every rank that needs it);
-//  - sort-last: the axis is the rendering set in its Z order, one unit per
-//    tile (0 .. tiles); a rank's range holds whole tiles.
+//  - sort-last: the axis is the rendering set in its Z order, a run of
+//    units per tile (frameOf's `parts`: 1, whole tiles, as the thesis's
+//    ranges); a range that ends inside a tile draws its part of the tile's
+//    triangles, and pays that share of the tile's cost (its fetch whole).
 // A balancer returns N + 1 bounds rising from 0 to the axis length, every
 // part at least `minShare` of an equal share wide (when the axis has room
 // for it), so no rank is ever left without work.
@@ -40,7 +42,7 @@ namespace loadbalance {
 struct Tile {
   std::uint64_t key = 0;  // the tile's key (terrain::TileKey::code())
   double triangles = 0;   // what drawing it costs
-  int begin = 0, end = 0; // the units it covers: [begin, end) (sort-last: i, i + 1)
+  int begin = 0, end = 0; // the units it covers: [begin, end) (sort-last: i * parts, (i + 1) * parts)
   double bytes = 0;       // stored bytes: what fetching it reads
   double pixels = 0;      // its footprint within the viewport (terrain::footprintWithin): what filling it may cost
 };
@@ -71,7 +73,7 @@ struct FetchModel {
 };
 
 struct Frame {
-  int length = 0;                // axis units: columns (sort-first) or tiles (sort-last)
+  int length = 0;                // axis units: columns (sort-first) or tiles' parts (sort-last)
   bool columns = false;          // the units are screen columns (sort-first), not the set's tiles
   std::vector<Tile> tiles;       // the rendering set
   std::vector<int> bounds;       // the last frame's N + 1 bounds in this frame's units (empty: none yet)

@@ -88,7 +88,8 @@ private:
 };
 
 // The cost of each tile in each part of `bounds` under DrawCost's rule
-// (sort-last: the tile's triangles plus its fill; sort-first: every strip a
+// (sort-last: the range's share of the tile's units of its triangles plus
+// its fill, all of them for a whole tile; sort-first: every strip a
 // tile meets pays `wholeShare` of its triangles whole and its columns' part
 // of the rest and of its fill): per part, the tiles it meets and their costs.
 std::vector<CostCorrection::Part> partsOf(const Frame& frame, const std::vector<int>& bounds, double wholeShare,

@@ -11,15 +11,21 @@
 
 namespace loadbalance {
 
+// Most units a sort-last tile can be cut into.
+constexpr int kMaxTileParts = 64;
+
 // `tiles` (in the set's Z order) as a Frame's length and tiles: sort-first
 // (`strips`) over the columns 0 .. width, each tile on its screen
-// rectangle's columns; sort-last one unit per tile. Pixels: its footprint
-// within the width x height viewport (terrain::footprintWithin). Stored bytes from `store`'s index
-// when given (0 otherwise). Bounds, reports and the fetch model are the
-// caller's.
+// rectangle's columns; sort-last `parts` units per tile (1 .. kMaxTileParts:
+// a range may end inside a tile, each rank then drawing its part of the
+// tile's triangles, terrain::RenderTile::Part). Pixels: its footprint
+// within the width x height viewport (terrain::footprintWithin). Stored
+// bytes from `store`'s index when given (0 otherwise). Bounds, reports and
+// the fetch model are the caller's.
 Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, int height,
-              const terrain::TileStore* store = nullptr);
-// The triangles each part of `bounds` draws: those of every tile it meets.
+              const terrain::TileStore* store = nullptr, int parts = 1);
+// The triangles each part of `bounds` draws: a strip those of every tile
+// it meets, a range its part of each.
 std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& bounds);
 
 } // namespace loadbalance

@@ -1,8 +1,8 @@
 #pragma once
 // Simulator: a cluster of ranks on synthetic frames, to test the balancers
-// without MPI or GL. Each rank draws every tile its part meets at its own
-// speed (as the renderer does: a tile across a strip bound is drawn by both
-// strips) and fetches
+// without MPI or GL. Each rank draws its part at its own speed (as the
+// renderer does: a tile across a strip bound is drawn by both strips, a
+// tile across a range bound in parts) and fetches
 // the tiles its cache (LRU, a tile budget) lacks under the storage model;
 // its report feeds the balancer's next split, as ParallelRenderer's do.
 // Not thread-safe; deterministic.
@@ -42,9 +42,11 @@ class Simulator {
 public:
   explicit Simulator(SimulatedCluster cluster);
   int ranks() const { return int(cluster_.slowdown.size()); }
-  // Splits `tiles` (units [0, length)) with `balancer`, given the last
-  // step's bounds (rescaled to this length) and reports, and runs the frame.
-  SimulatedStep step(Balancer& balancer, std::vector<Tile> tiles, int length);
+  // Splits `tiles` (units [0, length): screen columns if `columns`, else
+  // the set's tiles, each over its run of parts) with `balancer`, given the
+  // last step's bounds (rescaled to this length) and reports, and runs the
+  // frame: a strip draws every tile it meets whole, a range its part of each.
+  SimulatedStep step(Balancer& balancer, std::vector<Tile> tiles, int length, bool columns = false);
 
 private:
   SimulatedCluster cluster_;

@@ -56,8 +56,13 @@ struct RunConfig {
   // lod-aware, cache-aware: each tile's modelled cost corrected by the
   // ranks' measured draw times (loadbalance::BalancerOptions::measuredCosts).
   bool measuredCosts = true;
+  // Sort-last: units per tile on the ranges' axis (loadbalance::frameOf's
+  // `parts`): a range may end inside a tile, its rank then drawing that
+  // part of the tile's triangles; 1: whole tiles.
+  int tileParts = 16;
   // Emulated unequal ranks: factor per rank (missing ranks: 1); rank k's
-  // upload and draw count factor times in the virtual cluster's timing.
+  // upload .. read-back (the GL's stages) count factor times in the virtual
+  // cluster's timing.
   // In the file and on the command line "RANK:FACTOR,...", e.g. "1:2".
   std::vector<double> slowdown;
   std::string gl = "auto"; // OpenGL context: "osmesa" (CPU), "egl" (headless GPU, else Mesa surfaceless), "auto"

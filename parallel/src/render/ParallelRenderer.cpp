@@ -410,7 +410,8 @@ terrain::RenderingSet ParallelRenderer::selectSet(const terrain::Camera& camera)
 loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
   const bool strips = h.mode == Mode::SortFirst;
   const int width = h.camera.width;
-  loadbalance::Frame f = loadbalance::frameOf(set_.tiles, strips, width, h.camera.height, &cache_.store());
+  loadbalance::Frame f =
+      loadbalance::frameOf(set_.tiles, strips, width, h.camera.height, &cache_.store(), strips ? 1 : config_.tileParts);
   if (config_.fill == "fragments") {
     for (loadbalance::Tile& t : f.tiles) {
       t.pixels = fillShares_.estimate(t.key, t.pixels);
@@ -471,7 +472,7 @@ loadbalance::RankReport ParallelRenderer::report(const Trace& trace, const terra
 }
 
 std::vector<terrain::RenderTile> ParallelRenderer::share(const terrain::RenderingSet& set, const FrameHeader& h,
-                                                         int rank) {
+                                                         int rank, int tileParts) {
   std::vector<terrain::RenderTile> mine;
   if (h.mode == Mode::SortFirst) {
     const terrain::ScreenRect strip{h.splits[std::size_t(rank)], 0, h.splits[std::size_t(rank) + 1], h.camera.height};
@@ -481,20 +482,21 @@ std::vector<terrain::RenderTile> ParallelRenderer::share(const terrain::Renderin
       }
     }
   } else if (h.mode == Mode::SortLast) {
-    // Ranges are over the set's tiles by count (the balancer weighs them).
-    const std::vector<std::int64_t> costs(set.tiles.size(), 1);
-    std::vector<DataRange> ranges;
-    for (std::size_t k = 0; k + 1 < h.ranges.size(); ++k) {
-      ranges.push_back({h.ranges[k], h.ranges[k + 1]});
-    }
-    const auto assigned = assignToRanges(costs, ranges);
-    if (!assigned) {
-      return mine; // a parsed header's ranges are valid: not reached
-    }
-    const std::vector<int>& owner = *assigned;
-    for (std::size_t i = 0; i < set.tiles.size(); ++i) {
-      if (owner[i] == rank) {
-        mine.push_back(set.tiles[i]);
+    // Ranges are over the set's tiles by count (the balancer weighs them),
+    // `parts` units a tile: a range that ends inside a tile leaves its rank
+    // that part of the tile's triangles.
+    const int parts = std::clamp(tileParts, 1, loadbalance::kMaxTileParts);
+    const auto length = std::int64_t(set.tiles.size()) * parts;
+    auto unit = [&](std::size_t k) {
+      return std::clamp(std::int64_t(std::llround(h.ranges[k] * double(length))), std::int64_t{0}, length);
+    };
+    const std::int64_t from = unit(std::size_t(rank)), to = unit(std::size_t(rank) + 1);
+    for (std::int64_t i = from / parts; i * parts < to; ++i) {
+      terrain::RenderTile t = set.tiles[std::size_t(i)];
+      t.part = {int(std::max(from - i * parts, std::int64_t{0})), int(std::min(to - i * parts, std::int64_t{parts})),
+                parts};
+      if (t.part.end > t.part.begin) {
+        mine.push_back(t);
       }
     }
   } else {
@@ -580,7 +582,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
       // the timed frame together.
       const double t = wallMs();
       set_ = selectSet(camera);
-      mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
+      mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank, config_.tileParts);
       settle();
       comm_.barrier();
       waited = wallMs() - t;
@@ -593,7 +595,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     if (!preselected) {
       set_ = selectSet(camera);
     }
-    mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank);
+    mine = noRender ? std::vector<terrain::RenderTile>{} : share(set_, h, rank, config_.tileParts);
     stats.selectMs = select.end();
     if (preselected) {
       trace.compute("select", headerSelectMs_);
@@ -624,7 +626,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     stats.fetchPending = p.fetchPending;
     frameStart = timedStart;
 
-    StageTimer clear(trace, "clear");
+    StageTimer clear(trace, "clear", slowdown_);
     renderer_.clear(window);
     stats.clearMs = clear.end();
     StageTimer draw(trace, "draw", slowdown_);
@@ -637,11 +639,14 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     const terrain::gl::DrawStats d = renderer_.draw(camera, mine, window, drawOptions);
     stats.drawMs = draw.end();
     for (const terrain::RenderTile& t : mine) {
-      sharePixels += terrain::footprintWithin(t, window);
+      sharePixels += terrain::footprintWithin(t, window) * t.part.share();
     }
     fragments = d.fragments;
     for (const auto& [index, passed] : d.tileFragments) {
       const terrain::RenderTile& t = mine[index];
+      if (!t.part.whole()) {
+        continue; // a part's fragments are not the tile's
+      }
       const auto pixels = static_cast<long long>(std::ceil(terrain::footprintWithin(t, window)));
       // Only what rank 0 accepts: a record it would refuse would fail the run.
       if (loadbalance::FillShares::plausible(passed, double(pixels)) && filled.size() < kMaxReportedTiles) {
@@ -671,7 +676,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
     if (h.toggles.roi && !window.empty()) {
       RoiBackoff& backoff = roiTracker_.backoffFor(window);
       if (backoff.detect()) {
-        StageTimer roi(trace, "roi");
+        StageTimer roi(trace, "roi", slowdown_);
         RegionsOfInterest found =
             regionsOfInterest(renderer_.occupancy(window, roiBlock), window, camera.width, camera.height, roiOptions_);
         const bool failed = double(found.pixels) >= roiOptions_.failShare * double(window.area());
@@ -683,7 +688,7 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
         stats.roiMs = roi.end();
       }
     }
-    StageTimer readback(trace, "readback");
+    StageTimer readback(trace, "readback", slowdown_);
     for (const terrain::ScreenRect& r : rects) {
       terrain::Image im = renderer_.readBack(r, depth);
       PixelRegion region;

@@ -89,6 +89,18 @@ struct RenderTile {
   // over the tile's own error, quadrant by quadrant. 0 for a tile drawn over
   // the threshold (a stand-in, or a budget's stop).
   double tolerance = 0;
+  // The run of its triangles drawn, [begin, end) of `of` equal parts of
+  // their order: all of them, or a sort-last rank's share of a tile split
+  // between ranks (the ranks' parts are disjoint and cover the tile, and
+  // depth compositing joins them).
+  struct Part {
+    int begin = 0, end = 1, of = 1;
+    bool whole() const { return begin <= 0 && end >= of; }
+    double share() const { return of > 0 ? double(end - begin) / of : 1.0; }
+    // The first of `count` items (triangles, rows) in the part, and the one after its last.
+    std::int64_t first(std::int64_t count) const { return of > 0 ? count * begin / of : 0; }
+    std::int64_t last(std::int64_t count) const { return of > 0 ? count * end / of : count; }
+  } part;
 };
 
 // The pixels of `t`'s footprint within `window`: its area times the share

@@ -919,16 +919,31 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
       stats.tileFragments.emplace_back(index, 0);
     }
     ++stats.tiles;
+    // A run of an index buffer's triangles: the part of them `rt` draws.
+    auto drawPart = [&](GLsizei count, GLenum type) {
+      const std::int64_t triangles = count / 3, first = rt.part.first(triangles), last = rt.part.last(triangles);
+      const std::size_t indexSize = type == GL_UNSIGNED_SHORT ? 2 : 4;
+      if (last > first) {
+        // GL takes an offset into the bound index buffer as a pointer.
+        g.DrawElements(
+            GL_TRIANGLES, GLsizei(3 * (last - first)), type,
+            reinterpret_cast<const void*>(std::size_t(3 * first) * indexSize)); // NOLINT(performance-no-int-to-ptr)
+      }
+      stats.triangles += last - first;
+    };
     if (key == rt.key) {
       if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {
         g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, band->ibo);
-        g.DrawElements(GL_TRIANGLES, band->count, band->type, nullptr);
-        stats.triangles += band->count / 3;
+        drawPart(band->count, band->type);
         continue;
       }
       g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo);
-      g.DrawElements(GL_TRIANGLES, tile->indices->count, tile->indices->type, nullptr);
-      stats.triangles += selector_.table().at(key).triangles;
+      if (rt.part.whole()) {
+        g.DrawElements(GL_TRIANGLES, tile->indices->count, tile->indices->type, nullptr);
+        stats.triangles += selector_.table().at(key).triangles;
+      } else {
+        drawPart(tile->indices->count, tile->indices->type);
+      }
       continue;
     }
     g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo); // the ancestor's full grid
@@ -938,9 +953,12 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     // In leaf samples: the tile's span over the ancestor's cells, rounded out.
     const std::int64_t stepA = grid.step(key.level), span = std::int64_t{grid.tileSize} * grid.step(rt.key.level);
     const std::int64_t dx = grid.leafX(rt.key) - grid.leafX(key), dy = grid.leafY(rt.key) - grid.leafY(key);
-    const int i0 = int(dx / stepA), j0 = int(dy / stepA);
+    const int i0 = int(dx / stepA), rowsFrom = int(dy / stepA);
     const int i1 = std::min(int(TileGrid::ceilDiv(dx + span, stepA)), tile->validX - 1);
-    const int j1 = std::min(int(TileGrid::ceilDiv(dy + span, stepA)), tile->validY - 1);
+    const int rowsTo = std::min(int(TileGrid::ceilDiv(dy + span, stepA)), tile->validY - 1);
+    // A part of the tile: its part of these rows.
+    const int rows = std::max(rowsTo - rowsFrom, 0);
+    const int j0 = rowsFrom + int(rt.part.first(rows)), j1 = rowsFrom + int(rt.part.last(rows));
     const std::size_t indexSize = tile->indices->type == GL_UNSIGNED_SHORT ? 2 : 4;
     for (int j = j0; j < j1 && i0 < i1; ++j) {
       const std::size_t first = 6 * (std::size_t(j) * std::size_t(tile->validX - 1) + std::size_t(i0));
@@ -1137,7 +1155,10 @@ PrimeStats TerrainRenderer::prime(std::uint64_t budgetBytes, const RenderOptions
       for (int x = 0; x < store_.grid().tilesX(level); ++x) {
         const TileKey k{level, x, y};
         if (table.contains(k)) {
-          more.push_back(RenderTile{k, table.at(k).triangles, {}, 0, 0});
+          RenderTile tile;
+          tile.key = k;
+          tile.triangles = table.at(k).triangles;
+          more.push_back(tile);
           bytes += table.at(k).bytes;
         }
       }

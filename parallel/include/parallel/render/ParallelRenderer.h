@@ -133,9 +133,11 @@ public:
   // LOD colours, tile bounds).
   void setToggles(const DrawToggles& toggles) { toggles_ = toggles; }
 
-  // The share of `set` rank `rank` draws under `header` (tests: shares
-  // cover the rendering set exactly once).
-  static std::vector<terrain::RenderTile> share(const terrain::RenderingSet& set, const FrameHeader& header, int rank);
+  // The share of `set` rank `rank` draws under `header`, sort-last's tiles
+  // cut into `tileParts` units (tests: shares cover the rendering set, each
+  // tile's parts exactly once).
+  static std::vector<terrain::RenderTile> share(const terrain::RenderingSet& set, const FrameHeader& header, int rank,
+                                                int tileParts);
   const terrain::RenderingSet& lastSet() const { return set_; }
   // The configured compositor ("auto" when rank 0 picks per frame).
   std::string_view compositorName() const;
@@ -179,7 +181,7 @@ private:
   double headerSelectMs_ = 0, balanceMs_ = 0;
   double fillWeight_ = 0;                          // the fill weight the balancer used for the frame header() set up
   loadbalance::FillShares fillShares_;             // fill = "fragments": every rank's measured tiles
-  double slowdown_ = 1;                            // this rank's emulated factor on upload and draw
+  double slowdown_ = 1;                            // this rank's emulated factor on upload .. read-back
   std::int64_t loadsBefore_ = 0, tilesLoaded_ = 0; // the pool's loads: before this frame, in it
   loadbalance::Frame balanceFrame(const FrameHeader& h) const;
   // The frame's rendering set, costed with this rank's mesh counts (the same tiles on every rank).
