@@ -56,11 +56,14 @@ Frame nearField() {
       100, [](int) { return 1000.0; }, [](int i) { return i < 10 ? 50000.0 : 1000.0; });
 }
 
-// lod-aware with a fill weight, and its costs corrected by measurement or not.
+// lod-aware with a fill weight, and its costs corrected by measurement or
+// not; its strips pay every tile they meet whole, as the simulator's strips
+// draw them (the default whole share, 0.25, is llvmpipe's: Balancer.h).
 std::unique_ptr<Balancer> lodAware(double fillWeight, bool measuredCosts = true) {
   loadbalance::BalancerOptions options;
   options.fillWeight = fillWeight;
   options.measuredCosts = measuredCosts;
+  options.wholeShare = 1;
   auto b = makeBalancer("lod-aware", options);
   EXPECT_TRUE(b.ok());
   return std::move(*b);
@@ -191,7 +194,7 @@ TEST(LodAwareBalancer, GivesEqualTrianglesWithinOneTileAndNoLag) {
 }
 
 TEST(LodAwareBalancer, SplitsStripsWhereTheScreenHoldsEqualTriangles) {
-  auto balancer = make("lod-aware");
+  auto balancer = lodAware(BalancerOptions::kAutoFill, false); // strips that pay each tile they meet whole
   const auto tiles = loadbalance::syntheticStrips(0, 800, 1280, 5);
   Frame frame;
   frame.length = 1280;

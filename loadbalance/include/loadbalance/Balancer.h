@@ -87,9 +87,9 @@ struct BalancerOptions {
   double minShare = 0.1; // every part at least this fraction of an equal share
                          // lod-aware, cache-aware in sort-first: the share of a triangle's cost a
                          // strip pays whole for every tile it meets (vertices, set-up), the rest
-                         // spread over the tile's columns (fill). On llvmpipe 1 balances best
-                         // (doc/balancing.md); a GPU whose fill dominates may want less.
-  double wholeShare = 1.0;
+                         // spread over the tile's columns (fill). On llvmpipe at 1280x1024 with
+                         // measured costs 0-0.25 balance best, 1 worst (doc/balancing.md).
+  double wholeShare = 0.25;
   // lod-aware, cache-aware: what filling a tile costs, in triangles per
   // pixel of its footprint (Tile::pixels); 0: triangles alone, the
   // thesis's LOD-aware cost; kAutoFill: measured on the run from the ranks'
