@@ -1,5 +1,7 @@
 #include <loadbalance/CostCorrection.h>
 
+#include "MinMaxSplit.h"
+
 #include <terrain/TileGrid.h>
 
 #include <algorithm>
@@ -167,8 +169,7 @@ void CostCorrection::learn(const std::vector<RankReport>& reports) {
 std::vector<CostCorrection::Part> partsOf(const Frame& frame, const std::vector<int>& bounds, double wholeShare,
                                           double fillWeight) {
   std::vector<CostCorrection::Part> parts(bounds.empty() ? 0 : bounds.size() - 1);
-  // DrawCost's rule: a range pays its share of each tile, a strip `wholeShare` of it whole.
-  const double whole = !frame.columns ? 0.0 : std::isfinite(wholeShare) ? std::clamp(wholeShare, 0.0, 1.0) : 1.0;
+  const double whole = wholeShareOf(frame, wholeShare); // DrawCost's rule
   const double fill = std::isfinite(fillWeight) ? std::max(fillWeight, 0.0) : 0.0;
   for (const Tile& t : frame.tiles) {
     const int b = std::clamp(t.begin, 0, std::max(frame.length, 0)),

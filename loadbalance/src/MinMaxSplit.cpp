@@ -32,8 +32,12 @@ double Overlap::of(int a, int b) const {
   return b <= a ? 0.0 : covering_[std::size_t(a)] + beginsHere_[std::size_t(b)] - beginsHere_[std::size_t(a) + 1];
 }
 
+double wholeShareOf(const Frame& frame, double wholeShare) {
+  return !frame.columns ? 0.0 : std::isfinite(wholeShare) ? std::clamp(wholeShare, 0.0, 1.0) : 1.0;
+}
+
 DrawCost::DrawCost(const Frame& frame, double wholeShare, double fillWeight)
-    : wholeShare_(frame.columns && std::isfinite(wholeShare) ? std::clamp(wholeShare, 0.0, 1.0) : 0.0),
+    : wholeShare_(wholeShareOf(frame, wholeShare)),
       spread_(cumulativeCost(frame,
                              [&](const Tile& t) {
                                const double fill = std::isfinite(fillWeight) ? std::max(fillWeight, 0.0) : 0.0;

@@ -29,6 +29,11 @@ private:
 // tile's footprint, spread over its columns. In sort-last a range pays
 // its share of each tile's units (a rank draws only its part of a tile's
 // triangles, and fills about that share of it): the whole share is 0.
+// The share of a tile's triangles a part that meets it pays whole under
+// that rule: sort-first `wholeShare` within [0, 1] (1 if not finite),
+// sort-last 0.
+double wholeShareOf(const Frame& frame, double wholeShare);
+
 class DrawCost {
 public:
   DrawCost(const Frame& frame, double wholeShare, double fillWeight);

@@ -54,42 +54,4 @@ std::vector<DataRange> equalRanges(int n) {
   return ranges;
 }
 
-terrain::Result<std::vector<int>> assignToRanges(const std::vector<std::int64_t>& costs,
-                                                 const std::vector<DataRange>& ranges) {
-  if (ranges.empty() || ranges.front().begin != 0.0 || ranges.back().end != 1.0) {
-    return fail("data ranges must partition [0, 1]: the first must begin at 0 and the last end at 1");
-  }
-  for (std::size_t i = 0; i < ranges.size(); ++i) {
-    if (!(ranges[i].begin <= ranges[i].end) || (i + 1 < ranges.size() && ranges[i].end != ranges[i + 1].begin)) {
-      return fail("data range " + std::to_string(i) + " [" + std::to_string(ranges[i].begin) + ", " +
-                  std::to_string(ranges[i].end) + ") does not end where the next begins");
-    }
-  }
-  double total = 0;
-  for (std::size_t i = 0; i < costs.size(); ++i) {
-    if (costs[i] < 0) {
-      return fail("item " + std::to_string(i) + " has a negative cost " + std::to_string(costs[i]));
-    }
-    total += double(costs[i]);
-  }
-  // The last non-empty range also holds 1 (trailing items of zero cost).
-  std::size_t last = ranges.size() - 1;
-  while (ranges[last].begin == ranges[last].end) {
-    --last; // stops: the ranges span [0, 1]
-  }
-  std::vector<int> owner(costs.size());
-  std::size_t range = 0;
-  double before = 0;
-  for (std::size_t i = 0; i < costs.size(); ++i) {
-    // Midpoints grow with i, so one pass over the ranges suffices.
-    const double mid = total > 0 ? (before + 0.5 * double(costs[i])) / total : (double(i) + 0.5) / double(costs.size());
-    before += double(costs[i]);
-    while (range < last && mid >= ranges[range].end) {
-      ++range;
-    }
-    owner[i] = int(range);
-  }
-  return owner;
-}
-
 } // namespace parallel

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <numeric>
-#include <random>
 
 using parallel::DataRange;
 
@@ -54,63 +53,4 @@ TEST(DataRanges, EqualRangesPartitionTheUnitInterval) {
       EXPECT_EQ(ranges[i].end, ranges[i + 1].begin);
     }
   }
-}
-
-TEST(DataRanges, AnItemBelongsToTheRangeHoldingTheMidpointOfItsCost) {
-  const auto owners = parallel::assignToRanges({1, 10, 1}, parallel::equalRanges(2));
-  ASSERT_TRUE(owners.ok()) << owners.error();
-  EXPECT_EQ(*owners, (std::vector<int>{0, 1, 1})) << "the middle item's midpoint is 0.5: the second range";
-  const auto even = parallel::assignToRanges({3, 3, 3, 3}, parallel::equalRanges(2));
-  EXPECT_EQ(*even, (std::vector<int>{0, 0, 1, 1}));
-  const auto skewed = parallel::assignToRanges({6, 1, 1}, {{0, 0.4}, {0.4, 1}});
-  EXPECT_EQ(*skewed, (std::vector<int>{0, 1, 1})) << "item 0 covers [0, 0.75]: its midpoint 0.375 is in the first";
-}
-
-TEST(DataRanges, EveryItemHasExactlyOneOwnerInOrder) {
-  std::mt19937_64 rng(9);
-  for (int trial = 0; trial < 200; ++trial) {
-    std::vector<std::int64_t> costs(rng() % 50);
-    for (auto& c : costs) {
-      c = std::int64_t(rng() % 4 == 0 ? 0 : rng() % 100000);
-    }
-    const int n = 1 + int(rng() % 8);
-    const auto owners = parallel::assignToRanges(costs, parallel::equalRanges(n));
-    ASSERT_TRUE(owners.ok()) << owners.error();
-    ASSERT_EQ(owners->size(), costs.size());
-    for (std::size_t i = 0; i < owners->size(); ++i) {
-      EXPECT_GE((*owners)[i], 0);
-      EXPECT_LT((*owners)[i], n);
-      if (i > 0) {
-        EXPECT_GE((*owners)[i], (*owners)[i - 1]) << "ranges follow the items' order";
-      }
-    }
-  }
-}
-
-TEST(DataRanges, ZeroTotalCostSpreadsItemsByCount) {
-  const auto owners = parallel::assignToRanges({0, 0, 0, 0, 0, 0}, parallel::equalRanges(3));
-  ASSERT_TRUE(owners.ok()) << owners.error();
-  EXPECT_EQ(*owners, (std::vector<int>{0, 0, 1, 1, 2, 2}));
-  EXPECT_TRUE(parallel::assignToRanges({}, parallel::equalRanges(3))->empty());
-}
-
-TEST(DataRanges, TrailingZeroCostItemsGoToTheLastNonEmptyRange) {
-  const auto owners = parallel::assignToRanges({5, 5, 0, 0}, {{0, 0.5}, {0.5, 1}, {1, 1}});
-  ASSERT_TRUE(owners.ok()) << owners.error();
-  EXPECT_EQ(*owners, (std::vector<int>{0, 1, 1, 1}));
-}
-
-TEST(DataRanges, MoreRangesThanItemsLeavesSomeEmpty) {
-  const auto owners = parallel::assignToRanges({7, 7}, parallel::equalRanges(7));
-  ASSERT_TRUE(owners.ok()) << owners.error();
-  EXPECT_EQ(*owners, (std::vector<int>{1, 5}));
-}
-
-TEST(DataRanges, RefusesNegativeCostsAndRangesThatDoNotPartition) {
-  EXPECT_FALSE(parallel::assignToRanges({1, -1}, parallel::equalRanges(2)).ok());
-  EXPECT_FALSE(parallel::assignToRanges({1}, {}).ok());
-  EXPECT_FALSE(parallel::assignToRanges({1}, {{0, 0.4}, {0.5, 1}}).ok());
-  EXPECT_FALSE(parallel::assignToRanges({1}, {{0, 0.6}, {0.6, 0.9}}).ok());
-  EXPECT_FALSE(parallel::assignToRanges({1}, {{0.1, 1}}).ok());
-  EXPECT_FALSE(parallel::assignToRanges({1}, {{0, 0.7}, {0.7, 0.5}, {0.5, 1}}).ok());
 }

@@ -2,6 +2,7 @@
 #include <parallel/RunConfig.h>
 
 #include <loadbalance/Balancer.h>
+#include <loadbalance/RenderingSet.h>
 #include <terrain/gl/OffscreenContext.h>
 
 #include "TestSupport.h"
@@ -592,6 +593,10 @@ TEST(RunConfig, TileIsCutOnlyInSortLastAndIntoAtMost64Parts) {
   EXPECT_TRUE(checkRunConfig(sortLast, 2).ok());
   expectErrorNames(parseError("tile_parts = 0\n", "bad.toml"), {"bad.toml:1:14: tile_parts", "1..64"});
   expectErrorNames(parseError("tile_parts = 65\n", "bad.toml"), {"bad.toml:1:14: tile_parts", "1..64"});
+  // The bound is the one frameOf clamps to.
+  EXPECT_TRUE(parseRunConfig("tile_parts = " + std::to_string(loadbalance::kMaxTileParts) + "\n", "max.toml").ok());
+  EXPECT_FALSE(
+      parseRunConfig("tile_parts = " + std::to_string(loadbalance::kMaxTileParts + 1) + "\n", "max.toml").ok());
 }
 
 TEST(RunConfig, CompositorAndBenchmarkNeedAModeThatUsesThem) {

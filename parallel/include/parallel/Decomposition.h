@@ -33,14 +33,4 @@ struct DataRange {
 // n equal ranges [i/n, (i+1)/n) partitioning [0, 1] (n <= 0: none).
 std::vector<DataRange> equalRanges(int n);
 
-// The owner (range index) of each item: item i covers [C_i, C_i + c_i] / C on
-// [0, 1], where C_i is the cost of the items before it and C the total, and
-// belongs to the range that contains the midpoint of that interval, so every
-// item is in exactly one range. With zero total cost the items are laid out
-// by count instead. Errors: a negative cost, or ranges that do not partition
-// [0, 1] in order (begin of the first 0, end of each the begin of the next,
-// end of the last 1, begin <= end).
-terrain::Result<std::vector<int>> assignToRanges(const std::vector<std::int64_t>& costs,
-                                                 const std::vector<DataRange>& ranges);
-
 } // namespace parallel

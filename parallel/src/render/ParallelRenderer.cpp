@@ -50,6 +50,11 @@ bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.
 
 constexpr std::uint8_t kToggleBits = 5;
 
+// A sort-last range bound (a position in [0, 1]) in units of an axis `length` long.
+std::int64_t rangeUnit(double position, std::int64_t length) {
+  return std::clamp(std::int64_t(std::llround(position * double(length))), std::int64_t{0}, length);
+}
+
 } // namespace
 
 std::uint8_t DrawToggles::bits() const {
@@ -423,7 +428,7 @@ loadbalance::Frame ParallelRenderer::balanceFrame(const FrameHeader& h) const {
     f.bounds.assign(last_.splits.begin(), last_.splits.end());
   } else if (!strips && last_.ranges.size() == std::size_t(n) + 1) {
     for (const double r : last_.ranges) {
-      f.bounds.push_back(int(std::lround(r * f.length)));
+      f.bounds.push_back(int(rangeUnit(r, f.length)));
     }
   }
   f.ranks = reports_;
@@ -487,10 +492,8 @@ std::vector<terrain::RenderTile> ParallelRenderer::share(const terrain::Renderin
     // that part of the tile's triangles.
     const int parts = std::clamp(tileParts, 1, loadbalance::kMaxTileParts);
     const auto length = std::int64_t(set.tiles.size()) * parts;
-    auto unit = [&](std::size_t k) {
-      return std::clamp(std::int64_t(std::llround(h.ranges[k] * double(length))), std::int64_t{0}, length);
-    };
-    const std::int64_t from = unit(std::size_t(rank)), to = unit(std::size_t(rank) + 1);
+    const std::int64_t from = rangeUnit(h.ranges[std::size_t(rank)], length),
+                       to = rangeUnit(h.ranges[std::size_t(rank) + 1], length);
     for (std::int64_t i = from / parts; i * parts < to; ++i) {
       terrain::RenderTile t = set.tiles[std::size_t(i)];
       t.part = {int(std::max(from - i * parts, std::int64_t{0})), int(std::min(to - i * parts, std::int64_t{parts})),
