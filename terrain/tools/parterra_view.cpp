@@ -598,14 +598,28 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
         return tints;
       }
       const bool strips = modeName == "sort-first";
-      const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width, height);
+      // Sort-last cuts tiles into parts as a parallel run would (tile_parts).
+      const int parts = strips ? 1 : config.tileParts;
+      const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width, height, nullptr, parts);
       const std::vector<int> bounds = (*balancer)->split(f, previewRanks);
       shareTriangles = loadbalance::drawnTriangles(f, bounds);
       if (strips) {
         tints.strips = bounds;
-      } else {
-        for (int k = 0; k < previewRanks; ++k) {
-          tints.perTile.resize(std::size_t(bounds[std::size_t(k) + 1]), k);
+        return tints;
+      }
+      // Each tile's runs, rank by rank: a tile within one range is that rank's.
+      tints.parts = parts;
+      tints.perTile.assign(tiles.size(), -1);
+      tints.cuts.assign(tiles.size(), {});
+      for (int k = 0; k < previewRanks; ++k) {
+        const int a = bounds[std::size_t(k)], b = bounds[std::size_t(k) + 1];
+        for (int i = a / parts; i < int(tiles.size()) && i * parts < b; ++i) {
+          const int begin = std::max(a - i * parts, 0), end = std::min(b - i * parts, parts);
+          if (begin == 0 && end == parts) {
+            tints.perTile[std::size_t(i)] = k;
+          } else if (end > begin) {
+            tints.cuts[std::size_t(i)].push_back({end, k});
+          }
         }
       }
       return tints;

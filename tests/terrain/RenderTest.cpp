@@ -76,6 +76,20 @@ protected:
     }
     return path;
   }
+  // A low oblique view over N49 with every tile of it on the GPU, and its rendering set.
+  struct Resident {
+    Scene scene;
+    Camera view;
+    gl::RenderOptions options;
+    RenderingSet set;
+  };
+  static Resident residentView() {
+    Resident r{makeScene(n49()), camera({0, -40000, 9000}, {0, 20000, 500}), {}, {}};
+    r.options.readDepth = true;
+    r.scene.renderer->renderComplete(r.view, r.options);
+    r.set = r.scene.renderer->selector().select(r.view, r.options.selection, {}, &r.scene.renderer->meshCounts());
+    return r;
+  }
   static void TearDownTestSuite() {
     std::error_code ec;
     std::filesystem::remove_all(
@@ -531,12 +545,7 @@ TEST_F(RenderTest, AdaptiveMeshesDrawFewerTrianglesAndLookLikeTheFullGrids) {
 // nearest-first drawing keeps a pixel from passing many times.
 TEST_F(RenderTest, EachTilesFragmentsCountWhatItsDrawingFilled) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
-  Scene s = makeScene(n49());
-  const Camera view = camera({0, -40000, 9000}, {0, 20000, 500});
-  gl::RenderOptions o;
-  o.readDepth = true;
-  s.renderer->renderComplete(view, o); // every tile of the view on the GPU
-  const RenderingSet set = s.renderer->selector().select(view, o.selection, {}, &s.renderer->meshCounts());
+  auto [s, view, o, set] = residentView();
   const ScreenRect full{0, 0, kWidth, kHeight};
   s.renderer->clear(full);
   const gl::DrawStats plain = s.renderer->draw(view, set.tiles, full, o);
@@ -567,4 +576,45 @@ TEST_F(RenderTest, EachTilesFragmentsCountWhatItsDrawingFilled) {
   const ScreenRect strip{0, 0, kWidth / 4, kHeight};
   s.renderer->clear(strip);
   EXPECT_LT(s.renderer->draw(view, set.tiles, strip, o).fragments, measured.fragments / 2);
+}
+
+TEST_F(RenderTest, TilesCutBetweenTintsDrawEachRunInItsOwnAndEveryTriangleOnce) {
+  // The viewer's preview of sort-last with tiles in parts (tile_parts):
+  // a tile cut between ranks is drawn run by run, each in its rank's tint.
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  auto [s, view, o, set] = residentView();
+  ASSERT_GT(set.tiles.size(), 10u);
+  const ScreenRect full{0, 0, kWidth, kHeight};
+  auto drawWith = [&](const gl::RenderOptions::Tints& tints, gl::DrawStats* stats = nullptr) {
+    gl::RenderOptions tinted = o;
+    tinted.tints = [&](const std::vector<RenderTile>&) { return tints; };
+    s.renderer->clear(full);
+    const gl::DrawStats drawn = s.renderer->draw(view, set.tiles, full, tinted);
+    if (stats != nullptr) {
+      *stats = drawn;
+    }
+    return s.renderer->readBack(full, true);
+  };
+  const std::size_t n = set.tiles.size();
+  auto whole = [&](int tint) {
+    gl::RenderOptions::Tints t;
+    t.perTile.assign(n, tint);
+    return t;
+  };
+  auto cutInTwo = [&](int first, int second) {
+    gl::RenderOptions::Tints t;
+    t.parts = 16;
+    t.cuts.assign(n, {{5, first}, {16, second}});
+    return t;
+  };
+  gl::DrawStats asWhole, asCut;
+  const gl::Image red = drawWith(whole(0), &asWhole), blue = drawWith(whole(1));
+  const gl::Image redInParts = drawWith(cutInTwo(0, 0), &asCut), mixed = drawWith(cutInTwo(0, 1));
+  EXPECT_EQ(asCut.triangles, asWhole.triangles) << "the runs cover each tile once";
+  EXPECT_EQ(asCut.tiles, asWhole.tiles) << "a tile drawn in runs is one tile";
+  EXPECT_EQ(redInParts.rgba, red.rgba) << "runs in one tint draw the whole tile's pixels";
+  EXPECT_EQ(redInParts.depth, red.depth);
+  EXPECT_EQ(mixed.depth, red.depth);
+  EXPECT_NE(mixed.rgba, red.rgba) << "the second runs are not in the first tint";
+  EXPECT_NE(mixed.rgba, blue.rgba) << "the first runs are not in the second";
 }

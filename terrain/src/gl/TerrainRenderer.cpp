@@ -919,53 +919,69 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
       stats.tileFragments.emplace_back(index, 0);
     }
     ++stats.tiles;
-    // A run of an index buffer's triangles: the part of them `rt` draws.
-    auto drawPart = [&](GLsizei count, GLenum type) {
-      const std::int64_t triangles = count / 3, first = rt.part.first(triangles), last = rt.part.last(triangles);
-      const std::size_t indexSize = type == GL_UNSIGNED_SHORT ? 2 : 4;
-      if (last > first) {
+    // The part `part` of the tile: a run of an index buffer's triangles,
+    // or of the ancestor's rows that a substitute draws.
+    auto drawRun = [&](const RenderTile::Part& part) {
+      auto drawTriangles = [&](GLsizei count, GLenum type) {
+        const std::int64_t triangles = count / 3, first = part.first(triangles), last = part.last(triangles);
+        const std::size_t indexSize = type == GL_UNSIGNED_SHORT ? 2 : 4;
+        if (last > first) {
+          // GL takes an offset into the bound index buffer as a pointer.
+          g.DrawElements(
+              GL_TRIANGLES, GLsizei(3 * (last - first)), type,
+              reinterpret_cast<const void*>(std::size_t(3 * first) * indexSize)); // NOLINT(performance-no-int-to-ptr)
+        }
+        stats.triangles += last - first;
+      };
+      if (key == rt.key) {
+        if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {
+          g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, band->ibo);
+          drawTriangles(band->count, band->type);
+          return;
+        }
+        g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo);
+        if (part.whole()) {
+          g.DrawElements(GL_TRIANGLES, tile->indices->count, tile->indices->type, nullptr);
+          stats.triangles += selector_.table().at(key).triangles;
+        } else {
+          drawTriangles(tile->indices->count, tile->indices->type);
+        }
+        return;
+      }
+      g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo); // the ancestor's full grid
+      // The ancestor's cells over the tile's area: a run of cells per row of
+      // its grid (cells come row by row, two triangles each, before the skirt).
+      // In leaf samples: the tile's span over the ancestor's cells, rounded out.
+      const std::int64_t stepA = grid.step(key.level), span = std::int64_t{grid.tileSize} * grid.step(rt.key.level);
+      const std::int64_t dx = grid.leafX(rt.key) - grid.leafX(key), dy = grid.leafY(rt.key) - grid.leafY(key);
+      const int i0 = int(dx / stepA), rowsFrom = int(dy / stepA);
+      const int i1 = std::min(int(TileGrid::ceilDiv(dx + span, stepA)), tile->validX - 1);
+      const int rowsTo = std::min(int(TileGrid::ceilDiv(dy + span, stepA)), tile->validY - 1);
+      // A part of the tile: its part of these rows.
+      const int rows = std::max(rowsTo - rowsFrom, 0);
+      const int j0 = rowsFrom + int(part.first(rows)), j1 = rowsFrom + int(part.last(rows));
+      const std::size_t indexSize = tile->indices->type == GL_UNSIGNED_SHORT ? 2 : 4;
+      for (int j = j0; j < j1 && i0 < i1; ++j) {
+        const std::size_t first = 6 * (std::size_t(j) * std::size_t(tile->validX - 1) + std::size_t(i0));
         // GL takes an offset into the bound index buffer as a pointer.
-        g.DrawElements(
-            GL_TRIANGLES, GLsizei(3 * (last - first)), type,
-            reinterpret_cast<const void*>(std::size_t(3 * first) * indexSize)); // NOLINT(performance-no-int-to-ptr)
+        g.DrawElements(GL_TRIANGLES, 6 * (i1 - i0), tile->indices->type,
+                       reinterpret_cast<const void*>(first * indexSize)); // NOLINT(performance-no-int-to-ptr)
+        stats.triangles += 2 * (i1 - i0);
       }
-      stats.triangles += last - first;
     };
-    if (key == rt.key) {
-      if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {
-        g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, band->ibo);
-        drawPart(band->count, band->type);
-        continue;
-      }
-      g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo);
-      if (rt.part.whole()) {
-        g.DrawElements(GL_TRIANGLES, tile->indices->count, tile->indices->type, nullptr);
-        stats.triangles += selector_.table().at(key).triangles;
-      } else {
-        drawPart(tile->indices->count, tile->indices->type);
-      }
+    stats.substitutions += key == rt.key ? 0 : 1;
+    // A whole tile cut between tints: each run in its own.
+    const bool cut = index < tints.cuts.size() && !tints.cuts[index].empty() && rt.part.whole() && tints.parts > 0;
+    if (!cut) {
+      drawRun(rt.part);
       continue;
     }
-    g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo); // the ancestor's full grid
-    // The ancestor's cells over the tile's area: a run of cells per row of
-    // its grid (cells come row by row, two triangles each, before the skirt).
-    ++stats.substitutions;
-    // In leaf samples: the tile's span over the ancestor's cells, rounded out.
-    const std::int64_t stepA = grid.step(key.level), span = std::int64_t{grid.tileSize} * grid.step(rt.key.level);
-    const std::int64_t dx = grid.leafX(rt.key) - grid.leafX(key), dy = grid.leafY(rt.key) - grid.leafY(key);
-    const int i0 = int(dx / stepA), rowsFrom = int(dy / stepA);
-    const int i1 = std::min(int(TileGrid::ceilDiv(dx + span, stepA)), tile->validX - 1);
-    const int rowsTo = std::min(int(TileGrid::ceilDiv(dy + span, stepA)), tile->validY - 1);
-    // A part of the tile: its part of these rows.
-    const int rows = std::max(rowsTo - rowsFrom, 0);
-    const int j0 = rowsFrom + int(rt.part.first(rows)), j1 = rowsFrom + int(rt.part.last(rows));
-    const std::size_t indexSize = tile->indices->type == GL_UNSIGNED_SHORT ? 2 : 4;
-    for (int j = j0; j < j1 && i0 < i1; ++j) {
-      const std::size_t first = 6 * (std::size_t(j) * std::size_t(tile->validX - 1) + std::size_t(i0));
-      // GL takes an offset into the bound index buffer as a pointer.
-      g.DrawElements(GL_TRIANGLES, 6 * (i1 - i0), tile->indices->type,
-                     reinterpret_cast<const void*>(first * indexSize)); // NOLINT(performance-no-int-to-ptr)
-      stats.triangles += 2 * (i1 - i0);
+    int begin = 0;
+    for (const RenderOptions::Tints::Cut& c : tints.cuts[index]) {
+      const int end = std::clamp(c.end, begin, tints.parts);
+      g.Uniform1i(uTint_, c.tint);
+      drawRun(RenderTile::Part{begin, end, tints.parts});
+      begin = end;
     }
   }
   measure.end();

@@ -48,11 +48,19 @@ struct RenderOptions {
   bool lodColours = false; // colour tiles by level instead of height
   // Rank colours (thesis fig. 5.12), from an 8-colour palette: `tint` >= 0
   // tints every tile drawn; `tints`, when set, is asked once per draw for
-  // the drawn tiles' colours (perTile, -1: none) or for sort-first strip
-  // bounds (strips: N + 1 columns, N <= 8; each pixel takes its strip's).
+  // the drawn tiles' colours (perTile, -1: none), for the colours of the
+  // parts of whole tiles cut between ranks (cuts, per tile as perTile: its
+  // runs in order, each to `end` of `parts` units of its triangles, as
+  // RenderTile::Part; empty: perTile's) or for sort-first strip bounds
+  // (strips: N + 1 columns, N <= 8; each pixel takes its strip's).
   int tint = -1;
   struct Tints {
+    struct Cut {
+      int end = 0, tint = -1;
+    };
     std::vector<int> perTile;
+    std::vector<std::vector<Cut>> cuts;
+    int parts = 1;
     std::vector<int> strips;
   };
   std::function<Tints(const std::vector<RenderTile>&)> tints;
