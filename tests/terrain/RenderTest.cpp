@@ -582,20 +582,20 @@ TEST_F(RenderTest, TilesCutBetweenTintsDrawEachRunInItsOwnAndEveryTriangleOnce) 
   // The viewer's preview of sort-last with tiles in parts (tile_parts):
   // a tile cut between ranks is drawn run by run, each in its rank's tint.
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
-  auto [s, view, o, set] = residentView();
-  ASSERT_GT(set.tiles.size(), 10u);
+  const Resident r = residentView();
+  ASSERT_GT(r.set.tiles.size(), 10u);
   const ScreenRect full{0, 0, kWidth, kHeight};
   auto drawWith = [&](const gl::RenderOptions::Tints& tints, gl::DrawStats* stats = nullptr) {
-    gl::RenderOptions tinted = o;
+    gl::RenderOptions tinted = r.options;
     tinted.tints = [&](const std::vector<RenderTile>&) { return tints; };
-    s.renderer->clear(full);
-    const gl::DrawStats drawn = s.renderer->draw(view, set.tiles, full, tinted);
+    r.scene.renderer->clear(full);
+    const gl::DrawStats drawn = r.scene.renderer->draw(r.view, r.set.tiles, full, tinted);
     if (stats != nullptr) {
       *stats = drawn;
     }
-    return s.renderer->readBack(full, true);
+    return r.scene.renderer->readBack(full, true);
   };
-  const std::size_t n = set.tiles.size();
+  const std::size_t n = r.set.tiles.size();
   auto whole = [&](int tint) {
     gl::RenderOptions::Tints t;
     t.perTile.assign(n, tint);
