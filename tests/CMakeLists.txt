@@ -122,7 +122,9 @@ foreach(ranks 2 3 5)
 endforeach()
 
 # loadbalance/: the balancers on the simulator.
-add_executable(loadbalance_tests loadbalance/BalancerTest.cpp loadbalance/CostCorrectionTest.cpp loadbalance/FillSharesTest.cpp)
+add_executable(loadbalance_tests loadbalance/BalancerTest.cpp loadbalance/CostCorrectionTest.cpp loadbalance/FillSharesTest.cpp
+                                 loadbalance/MinMaxSplitTest.cpp)
 parterra_target(loadbalance_tests)
+target_include_directories(loadbalance_tests PRIVATE ${PROJECT_SOURCE_DIR}/loadbalance/src) # the splits' internals
 target_link_libraries(loadbalance_tests PRIVATE loadbalance GTest::gtest_main)
 gtest_discover_tests(loadbalance_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -56,52 +56,105 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const Overlap count(frame, [](const Tile&) { return 1.0; });
   struct RankCost {
     double rate, capacity;
-    Overlap missing, all;
+    Overlap missing, all; // the fetch ms of the tiles it does not hold, of all
   };
   std::vector<RankCost> costs;
+  std::vector<Overlap> unheld; // per rank: the bytes of the tiles it does not hold
   for (int k = 0; k < ranks; ++k) {
     const double fetchRate = msPerFetch_[std::size_t(k)];
     auto fetch = [&](const Tile& t) { return frame.fetch.ms(std::max(t.bytes, 0.0), fetchRate); };
     static const std::vector<std::uint64_t> none;
     const std::vector<std::uint64_t>& held = reported ? frame.ranks[std::size_t(k)].resident : none;
     const double capacity = reported ? frame.ranks[std::size_t(k)].capacityTiles : 0.0;
-    auto missing = [&](const Tile& t) {
-      return reported && !std::binary_search(held.begin(), held.end(), t.key) ? fetch(t) : 0.0;
-    };
+    auto lacks = [&](const Tile& t) { return reported && !std::binary_search(held.begin(), held.end(), t.key); };
     costs.push_back(RankCost{msPerTriangle_[std::size_t(k)] > 0 ? msPerTriangle_[std::size_t(k)] : fallback,
-                             std::isfinite(capacity) ? std::max(capacity, 0.0) : 0.0, Overlap(frame, missing),
+                             std::isfinite(capacity) ? std::max(capacity, 0.0) : 0.0,
+                             Overlap(frame, [&](const Tile& t) { return lacks(t) ? fetch(t) : 0.0; }),
                              Overlap(frame, fetch)});
+    unheld.emplace_back(frame, [&](const Tile& t) { return lacks(t) ? std::max(t.bytes, 0.0) : 0.0; });
   }
-  auto cost = [&](int k, int a, int b) {
+  // What a part costs this frame, and what it costs once settled: its
+  // rank then holds what its cache can (a part larger than the cache is
+  // fetched again each frame).
+  auto costOf = [&](int k, int a, int b, bool settled) {
     const RankCost& c = costs[std::size_t(k)];
-    const double fetch = c.capacity > 0 && count.of(a, b) > c.capacity ? c.all.of(a, b) : c.missing.of(a, b);
+    const bool overflows = c.capacity > 0 && count.of(a, b) > c.capacity;
+    const double fetch = overflows ? c.all.of(a, b) : settled ? 0.0 : c.missing.of(a, b);
     return c.rate * triangles.of(a, b) + fetch;
   };
+  auto cost = [&](int k, int a, int b) { return costOf(k, a, b, false); };
   const int least = minimumUnits(length, ranks, options_.minShare);
   std::vector<int> bounds = withMinimumShare(minMaxBounds(length, ranks, least, cost), length, options_.minShare);
-  // Hysteresis: where moving costs fetches, last frame's bounds stay while
-  // the model puts them within `hysteresis` of the best, so noise in the
-  // measured rates does not move tiles (each move is a fetch on the rank
-  // that gains the tile). Where everything is resident, nothing is saved.
-  if (frame.bounds.size() == std::size_t(ranks) + 1) {
-    const std::vector<int> kept = withMinimumShare(frame.bounds, length, options_.minShare);
-    auto slowest = [&](const std::vector<int>& b) {
+  // Moving costs reads: each tile moved to a rank that lacks it is a read
+  // there (and an eviction), while the model's rates are noisy
+  // (doc/balancing.md), so a split near the fastest that reads less wins.
+  // Where everything is resident, the fastest stays.
+  if (reported) {
+    auto slowest = [&](const std::vector<int>& b, bool settled) {
       double worst = 0;
       for (int k = 0; k < ranks; ++k) {
-        worst = std::max(worst, cost(k, b[std::size_t(k)], b[std::size_t(k) + 1]));
+        worst = std::max(worst, costOf(k, b[std::size_t(k)], b[std::size_t(k) + 1], settled));
       }
       return worst;
     };
-    auto fetches = [&](const std::vector<int>& b) {
+    // The sum over the ranks of what their parts of b would fetch: bytes, or ms.
+    auto fetched = [&](const std::vector<int>& b, bool ms) {
       double sum = 0;
       for (int k = 0; k < ranks; ++k) {
-        sum += costs[std::size_t(k)].missing.of(b[std::size_t(k)], b[std::size_t(k) + 1]);
+        const Overlap& o = ms ? costs[std::size_t(k)].missing : unheld[std::size_t(k)];
+        sum += o.of(b[std::size_t(k)], b[std::size_t(k) + 1]);
       }
       return sum;
     };
-    if (fetches(bounds) > fetches(kept) &&
-        slowest(kept) <= (1 + std::max(options_.hysteresis, 0.0)) * slowest(bounds)) {
-      bounds = kept;
+    auto fewer = [](double a, double b) { return a < b - 1e-9 * (1 + std::abs(b)); };
+    const double margin = 1 + std::max(options_.hysteresis, 0.0);
+    const std::vector<int> kept = frame.bounds.size() == std::size_t(ranks) + 1
+                                      ? withMinimumShare(frame.bounds, length, options_.minShare)
+                                      : std::vector<int>{};
+    if (frame.columns) {
+      // Strips: last frame's bounds stay while they fetch less and their
+      // slowest rank is within `hysteresis` of the fastest split's. (The
+      // least-read split, as ranges take it, made sort-first slower out of
+      // core for few fewer bytes: doc/balancing.md, 2026-12-23.)
+      if (!kept.empty() && fewer(fetched(kept, true), fetched(bounds, true)) &&
+          slowest(kept, false) <= margin * slowest(bounds, false)) {
+        bounds = kept;
+      }
+    } else if (const double fastestReads = fetched(bounds, false); fastestReads > 0) {
+      // Ranges: the split that reads the fewest bytes among those near the
+      // fastest, near being two bounds on every part. This frame, within
+      // `hysteresis` of the fastest split's slowest rank; once settled (its
+      // rank holding what its cache can), within `hysteresis` of the best
+      // settled split's (or no slower than the fastest split is then). The
+      // second keeps a split that saves reads from staying forever: a
+      // move's read is paid once, a slower split's excess every frame.
+      // Last frame's bounds stay where they read no more.
+      const std::vector<int> settledBounds =
+          minMaxBounds(length, ranks, least, [&](int k, int a, int b) { return costOf(k, a, b, true); });
+      const double now = margin * slowest(bounds, false);
+      const double settled = std::max(margin * slowest(settledBounds, true), slowest(bounds, true));
+      // A part's cost against both bounds: at most 1 where it meets them.
+      auto near = [&](int k, int a, int b) {
+        return std::max(costOf(k, a, b, false) / now, costOf(k, a, b, true) / settled);
+      };
+      auto within = [&](const std::vector<int>& b) {
+        for (int k = 0; k < ranks; ++k) {
+          if (near(k, b[std::size_t(k)], b[std::size_t(k) + 1]) > 1) {
+            return false;
+          }
+        }
+        return true;
+      };
+      if (now > 0 && settled > 0) {
+        if (const std::vector<int> thrifty = leastFetchBounds(length, ranks, least, 1.0, near, unheld);
+            thrifty.size() == bounds.size() && fewer(fetched(thrifty, false), fastestReads)) {
+          bounds = thrifty;
+        }
+        if (!kept.empty() && fewer(fetched(kept, false), fastestReads) &&
+            !fewer(fetched(bounds, false), fetched(kept, false)) && within(kept)) {
+          bounds = kept;
+        }
+      }
     }
   }
   if (options_.measuredCosts) {

@@ -1,8 +1,9 @@
 #include "MinMaxSplit.h"
 
-#include <cmath>
-
 #include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
 
 namespace loadbalance {
 
@@ -51,6 +52,53 @@ double DrawCost::of(int a, int b) const {
   }
   return wholeShare_ * whole_.of(a, b) + (spread_[std::size_t(b)] - spread_[std::size_t(a)]);
 }
+
+namespace {
+
+// Each bound in turn moves to where its two parts cost most evenly, pass
+// after pass, which never raises the larger of the two; accept(k, from,
+// to) may refuse bound k's move.
+void evenOut(std::vector<int>& bounds, int least, const std::function<double(int, int, int)>& cost,
+             const std::function<bool(int, int, int)>& accept) {
+  const int ranks = int(bounds.size()) - 1;
+  for (int pass = 0; pass < 4 * ranks; ++pass) {
+    bool moved = false;
+    for (int k = 1; k < ranks; ++k) {
+      const int a = bounds[std::size_t(k) - 1], c = bounds[std::size_t(k) + 1];
+      // The first b (each part at least `least` wide) where the left part costs at least the right.
+      const int lowest = a + least, highest = c - least;
+      if (lowest > highest) {
+        continue;
+      }
+      int b = lowest, top = highest;
+      while (b < top) {
+        const int mid = b + (top - b) / 2;
+        if (cost(k - 1, a, mid) >= cost(k, mid, c)) {
+          top = mid;
+        } else {
+          b = mid + 1;
+        }
+      }
+      // It or the bound before it: whichever leaves the larger part less, then the parts nearer even.
+      auto larger = [&](int x) { return std::max(cost(k - 1, a, x), cost(k, x, c)); };
+      auto gap = [&](int x) { return std::abs(cost(k - 1, a, x) - cost(k, x, c)); };
+      if (b > lowest && (larger(b - 1) < larger(b) || (larger(b - 1) == larger(b) && gap(b - 1) < gap(b)))) {
+        --b;
+      }
+      const int now = bounds[std::size_t(k)];
+      if (b != now && (larger(b) < larger(now) || (larger(b) == larger(now) && gap(b) < gap(now))) &&
+          accept(k, now, b)) {
+        bounds[std::size_t(k)] = b;
+        moved = true;
+      }
+    }
+    if (!moved) {
+      break;
+    }
+  }
+}
+
+} // namespace
 
 std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost) {
   least = std::max(least, 0);
@@ -126,9 +174,8 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
   // when one part must cost hi anyway (a tile that cannot be split). So
   // each rank in turn takes, among the bounds from which the others can
   // still finish within hi, the one nearest an even share of what is
-  // left; then each bound moves to where its two parts cost most evenly,
-  // pass after pass, which never raises the larger of the two. The
-  // largest cost stays hi, and the other parts even out around it.
+  // left; then the bounds even out (evenOut). The largest cost stays hi,
+  // and the other parts even out around it.
   const double limit = hi * (1 + 1e-9);
   feasible(limit);
   std::vector<int> bounds{0};
@@ -145,40 +192,75 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
     bounds.push_back(from);
   }
   bounds.push_back(length);
-  for (int pass = 0; pass < 4 * ranks; ++pass) {
-    bool moved = false;
-    for (int k = 1; k < ranks; ++k) {
-      const int a = bounds[std::size_t(k) - 1], c = bounds[std::size_t(k) + 1];
-      // The first b (each part at least `least` wide) where the left part costs at least the right.
-      const int lowest = a + least, highest = c - least;
-      if (lowest > highest) {
-        continue;
-      }
-      int b = lowest, top = highest;
-      while (b < top) {
-        const int mid = b + (top - b) / 2;
-        if (cost(k - 1, a, mid) >= cost(k, mid, c)) {
-          top = mid;
-        } else {
-          b = mid + 1;
-        }
-      }
-      // It or the bound before it: whichever leaves the larger part less, then the parts nearer even.
-      auto larger = [&](int x) { return std::max(cost(k - 1, a, x), cost(k, x, c)); };
-      auto gap = [&](int x) { return std::abs(cost(k - 1, a, x) - cost(k, x, c)); };
-      if (b > lowest && (larger(b - 1) < larger(b) || (larger(b - 1) == larger(b) && gap(b - 1) < gap(b)))) {
-        --b;
-      }
-      const int now = bounds[std::size_t(k)];
-      if (b != now && (larger(b) < larger(now) || (larger(b) == larger(now) && gap(b) < gap(now)))) {
-        bounds[std::size_t(k)] = b;
-        moved = true;
-      }
-    }
-    if (!moved) {
-      break;
-    }
+  evenOut(bounds, least, cost, [](int, int, int) { return true; });
+  return bounds;
+}
+
+std::vector<int> leastFetchBounds(int length, int ranks, int least, double limit,
+                                  const std::function<double(int, int, int)>& cost, const std::vector<Overlap>& fetch) {
+  length = std::max(length, 0);
+  least = std::max(least, 0);
+  if (ranks < 1 || fetch.size() != std::size_t(ranks)) {
+    return {};
   }
+  // best[a]: the least fetch sum of ranks 0 .. k - 1 over units [0, a).
+  // Rank k's part [a, b) fetches head(a) + tail(b), so the best start for
+  // an end b is the least best[a] + head(a) over the starts within limit
+  // (a >= lo(b), which never falls as b grows) and at least `least` before
+  // b: a window sliding right, whose least a deque of rising values keeps.
+  constexpr double none = std::numeric_limits<double>::infinity();
+  const int narrowest = std::max(least, 1); // an empty part (least 0) fetches nothing: taken apart
+  std::vector<double> best(std::size_t(length) + 1, none), next(best.size());
+  best[0] = 0;
+  std::vector<std::vector<int>> start(std::size_t(ranks), std::vector<int>(best.size(), -1));
+  std::deque<int> window;
+  for (int k = 0; k < ranks; ++k) {
+    const Overlap& f = fetch[std::size_t(k)];
+    auto value = [&](int a) { return best[std::size_t(a)] + f.head(a); };
+    std::fill(next.begin(), next.end(), none);
+    window.clear();
+    std::vector<int>& from = start[std::size_t(k)];
+    for (int b = 0, lo = 0; b <= length; ++b) {
+      if (least == 0 && best[std::size_t(b)] < none) {
+        next[std::size_t(b)] = best[std::size_t(b)];
+        from[std::size_t(b)] = b;
+      }
+      const int a = b - narrowest;
+      if (a >= 0 && best[std::size_t(a)] < none) {
+        while (!window.empty() && value(window.back()) >= value(a)) {
+          window.pop_back();
+        }
+        window.push_back(a);
+      }
+      while (lo <= b - narrowest && cost(k, lo, b) > limit) {
+        ++lo;
+      }
+      while (!window.empty() && window.front() < lo) {
+        window.pop_front();
+      }
+      if (!window.empty() && value(window.front()) + f.tail(b) < next[std::size_t(b)]) {
+        next[std::size_t(b)] = value(window.front()) + f.tail(b);
+        from[std::size_t(b)] = window.front();
+      }
+    }
+    best.swap(next);
+  }
+  if (!(best[std::size_t(length)] < none)) {
+    return {};
+  }
+  std::vector<int> bounds(std::size_t(ranks) + 1, length);
+  for (int k = ranks - 1; k >= 0; --k) {
+    bounds[std::size_t(k)] = start[std::size_t(k)][std::size_t(bounds[std::size_t(k) + 1])];
+  }
+  // Ties: a bound moves toward even costs where its two parts fetch no more.
+  auto pair = [&](int k, int b) {
+    return fetch[std::size_t(k) - 1].of(bounds[std::size_t(k) - 1], b) +
+           fetch[std::size_t(k)].of(b, bounds[std::size_t(k) + 1]);
+  };
+  evenOut(bounds, least, cost, [&](int k, int now, int to) {
+    const double before = pair(k, now);
+    return pair(k, to) <= before + 1e-9 * (1 + std::abs(before));
+  });
   return bounds;
 }
 

@@ -15,6 +15,10 @@ class Overlap {
 public:
   Overlap(const Frame& frame, const std::function<double(const Tile&)>& value);
   double of(int a, int b) const;
+  // of(a, b) = head(a) + tail(b) for b > a: a part's sum as a term of its
+  // start and one of its end.
+  double head(int a) const { return covering_[std::size_t(a)] - beginsHere_[std::size_t(a) + 1]; }
+  double tail(int b) const { return beginsHere_[std::size_t(b)]; }
 
 private:
   std::vector<double> covering_;   // per unit: the sum over the tiles covering it
@@ -52,5 +56,14 @@ private:
 // so the least T is found by bisection; the parts are then evened out
 // under it (the other parts as even as the largest allows).
 std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost);
+
+// Among the contiguous parts, in rank order, each at least `least` units
+// wide and each costing at most `limit` (cost as for minMaxBounds), those
+// whose sum of fetch[k].of(a, b) over the ranks is least (exact: a dynamic
+// programme over the bounds, each rank's starts a sliding window); ties go
+// to the parts whose largest cost is least, a bound at a time. Empty when
+// no split meets `limit`. fetch holds one Overlap per rank.
+std::vector<int> leastFetchBounds(int length, int ranks, int least, double limit,
+                                  const std::function<double(int, int, int)>& cost, const std::vector<Overlap>& fetch);
 
 } // namespace loadbalance

@@ -33,11 +33,7 @@ std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& b
   std::vector<double> drawn(bounds.empty() ? 0 : bounds.size() - 1, 0.0);
   for (const Tile& t : frame.tiles) {
     for (std::size_t k = 0; k < drawn.size(); ++k) {
-      const int overlap = std::min(t.end, bounds[k + 1]) - std::max(t.begin, bounds[k]);
-      if (overlap > 0) {
-        // A strip draws every tile it meets whole; a range its part of each.
-        drawn[k] += frame.columns ? t.triangles : t.triangles * overlap / (t.end - t.begin);
-      }
+      drawn[k] += drawnOf(t, bounds[k], bounds[k + 1], frame.columns);
     }
   }
   return drawn;

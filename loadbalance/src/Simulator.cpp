@@ -46,12 +46,10 @@ SimulatedStep Simulator::step(Balancer& balancer, std::vector<Tile> tiles, int l
     Cache& cache = caches_[std::size_t(k)];
     double cost = 0; // in triangles
     for (const Tile& t : frame.tiles) {
-      const int lo = std::max(t.begin, a), hi = std::min(t.end, b);
-      if (hi <= lo) {
+      if (std::min(t.end, b) <= std::max(t.begin, a)) {
         continue;
       }
-      // A strip draws every tile it meets whole (clipped to the strip), a range its part of each.
-      const double drawn = columns ? t.triangles : t.triangles * (hi - lo) / (t.end - t.begin);
+      const double drawn = drawnOf(t, a, b, columns); // a strip draws it whole (clipped to the strip)
       r.triangles += drawn;
       cost += drawn * (cluster_.costFactor ? cluster_.costFactor(t) : 1.0);
       auto it = cache.where.find(t.key);

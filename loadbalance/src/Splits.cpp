@@ -86,6 +86,14 @@ std::vector<int> withMinimumShare(std::vector<int> bounds, int length, double mi
   return bounds;
 }
 
+double drawnOf(const Tile& t, int a, int b, bool columns) {
+  const int overlap = std::min(t.end, b) - std::max(t.begin, a);
+  if (overlap <= 0) {
+    return 0;
+  }
+  return columns ? t.triangles : t.triangles * overlap / (t.end - t.begin);
+}
+
 double imbalance(const std::vector<double>& values) {
   double sum = 0, most = 0;
   for (const double v : values) {

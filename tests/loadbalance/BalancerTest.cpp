@@ -515,6 +515,41 @@ TEST(CacheAwareBalancer, DoesNotChaseNoiseInTheMeasuredRates) {
   EXPECT_GT(moves(0.0), 10) << "without hysteresis the noise moves the bounds";
 }
 
+TEST(CacheAwareBalancer, ReadsNothingWhereTheSettledSplitWouldGainLessThanTheHysteresis) {
+  // Two equal ranks, 100 equal tiles; rank 0 holds tiles [0, held), rank 1
+  // the rest, and last frame's bounds are not known. The fastest split
+  // this frame is near the middle, and reads the tiles between it and
+  // `held` on the rank that lacks them.
+  auto split = [](int held) {
+    auto balancer = make("cache-aware");
+    Frame frame;
+    frame.length = 100;
+    frame.tiles = loadbalance::syntheticSet(0, 100, 1);
+    frame.ranks.resize(2);
+    for (Tile& t : frame.tiles) {
+      t.triangles = 1000;
+      t.bytes = 50e3; // 0.1 ms a tile by the default model: a tenth of drawing it
+    }
+    for (int k = 0; k < 2; ++k) {
+      frame.ranks[std::size_t(k)].triangles = 5e4;
+      frame.ranks[std::size_t(k)].drawMs = 50; // 1 ms a tile
+      for (int u = k == 0 ? 0 : held; u < (k == 0 ? held : 100); ++u) {
+        frame.ranks[std::size_t(k)].resident.push_back(frame.tiles[std::size_t(u)].key);
+      }
+      std::sort(frame.ranks[std::size_t(k)].resident.begin(), frame.ranks[std::size_t(k)].resident.end());
+    }
+    return balancer->split(frame, 2);
+  };
+  // 52 / 48 is 4 % slower than 50 / 50 once settled, within 5 %: it stays.
+  EXPECT_EQ(split(52)[1], 52);
+  EXPECT_EQ(split(48)[1], 48);
+  // 60 / 40 is 20 % slower: the bound moves, to where this frame's reads
+  // leave the slowest rank least (rank 1 reads what it gains).
+  const int moved = split(60)[1];
+  EXPECT_GE(moved, 50);
+  EXPECT_LE(moved, 52);
+}
+
 TEST(CacheAwareBalancer, BalancesAnUnequalClusterThatLodAwareDoesNot) {
   auto cache = make("cache-aware");
   auto lod = lodAware(BalancerOptions::kAutoFill, false); // the model alone: blind to speed

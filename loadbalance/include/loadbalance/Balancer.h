@@ -141,6 +141,9 @@ int minimumUnits(int length, int ranks, double minShare);
 // `bounds` made valid: 0 first, length last, non-decreasing, every part at
 // least minimumUnits wide.
 std::vector<int> withMinimumShare(std::vector<int> bounds, int length, double minShare);
+// The triangles part [a, b) draws of `t`: a strip (`columns`) every tile it
+// meets whole, a range its share of each tile's units.
+double drawnOf(const Tile& t, int a, int b, bool columns);
 // Largest over the mean of `values` (1 when all are 0): the imbalance of per-rank times.
 double imbalance(const std::vector<double>& values);
 
