@@ -29,6 +29,17 @@ Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int wi
   return f;
 }
 
+void forEachPartIn(std::int64_t from, std::int64_t to, int parts,
+                   const std::function<void(std::size_t, const terrain::RenderTile::Part&)>& visit) {
+  for (std::int64_t i = std::max(from, std::int64_t{0}) / parts; i * parts < to; ++i) {
+    const terrain::RenderTile::Part part{int(std::max(from - i * parts, std::int64_t{0})),
+                                         int(std::min(to - i * parts, std::int64_t{parts})), parts};
+    if (part.end > part.begin) {
+      visit(std::size_t(i), part);
+    }
+  }
+}
+
 std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& bounds) {
   std::vector<double> drawn(bounds.empty() ? 0 : bounds.size() - 1, 0.0);
   for (const Tile& t : frame.tiles) {

@@ -612,15 +612,14 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       tints.perTile.assign(tiles.size(), -1);
       tints.cuts.assign(tiles.size(), {});
       for (int k = 0; k < previewRanks; ++k) {
-        const int a = bounds[std::size_t(k)], b = bounds[std::size_t(k) + 1];
-        for (int i = a / parts; i < int(tiles.size()) && i * parts < b; ++i) {
-          const int begin = std::max(a - i * parts, 0), end = std::min(b - i * parts, parts);
-          if (begin == 0 && end == parts) {
-            tints.perTile[std::size_t(i)] = k;
-          } else if (end > begin) {
-            tints.cuts[std::size_t(i)].push_back({end, k});
-          }
-        }
+        loadbalance::forEachPartIn(bounds[std::size_t(k)], bounds[std::size_t(k) + 1], parts,
+                                   [&](std::size_t i, const terrain::RenderTile::Part& part) {
+                                     if (part.whole()) {
+                                       tints.perTile[i] = k;
+                                     } else {
+                                       tints.cuts[i].push_back({part.end, k});
+                                     }
+                                   });
       }
       return tints;
     };

@@ -7,6 +7,8 @@
 #include <terrain/LodSelector.h>
 #include <terrain/TileStore.h>
 
+#include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace loadbalance {
@@ -24,6 +26,11 @@ constexpr int kMaxTileParts = 64;
 // the fetch model are the caller's.
 Frame frameOf(const std::vector<terrain::RenderTile>& tiles, bool strips, int width, int height,
               const terrain::TileStore* store = nullptr, int parts = 1);
+// The parts of the set's tiles that units [from, to) of sort-last's axis
+// hold, `parts` units a tile, in order: visit(tile's index, its part);
+// empty parts are skipped.
+void forEachPartIn(std::int64_t from, std::int64_t to, int parts,
+                   const std::function<void(std::size_t, const terrain::RenderTile::Part&)>& visit);
 // The triangles each part of `bounds` draws: a strip those of every tile
 // it meets, a range its part of each.
 std::vector<double> drawnTriangles(const Frame& frame, const std::vector<int>& bounds);

@@ -494,14 +494,10 @@ std::vector<terrain::RenderTile> ParallelRenderer::share(const terrain::Renderin
     const auto length = std::int64_t(set.tiles.size()) * parts;
     const std::int64_t from = rangeUnit(h.ranges[std::size_t(rank)], length),
                        to = rangeUnit(h.ranges[std::size_t(rank) + 1], length);
-    for (std::int64_t i = from / parts; i * parts < to; ++i) {
-      terrain::RenderTile t = set.tiles[std::size_t(i)];
-      t.part = {int(std::max(from - i * parts, std::int64_t{0})), int(std::min(to - i * parts, std::int64_t{parts})),
-                parts};
-      if (t.part.end > t.part.begin) {
-        mine.push_back(t);
-      }
-    }
+    loadbalance::forEachPartIn(from, to, parts, [&](std::size_t i, const terrain::RenderTile::Part& part) {
+      mine.push_back(set.tiles[i]);
+      mine.back().part = part;
+    });
   } else {
     mine = set.tiles;
   }
