@@ -1,5 +1,6 @@
-# bench: the codec benchmark and fuzzers (run by hand, not in ctest; ctest
-# runs a short seeded fuzz and the corpus replay, see tests/CMakeLists.txt).
+# bench: the codec and balancer benchmarks and the fuzzers (run by hand, not
+# in ctest; ctest runs a short seeded fuzz and the corpus replay, see
+# tests/CMakeLists.txt).
 
 # What the seeded fuzzers share, and the harnesses the seeded and the
 # libFuzzer entry points share.
@@ -25,6 +26,9 @@ find_package(benchmark REQUIRED)
 add_executable(parterra-codec-bench codec_bench.cpp)
 parterra_target(parterra-codec-bench)
 target_link_libraries(parterra-codec-bench PRIVATE parallel terrain_gl benchmark::benchmark)
+add_executable(parterra-balancer-bench balancer_bench.cpp)
+parterra_target(parterra-balancer-bench)
+target_link_libraries(parterra-balancer-bench PRIVATE loadbalance benchmark::benchmark)
 
 # libFuzzer entry points (PARTERRA_LIBFUZZER, top-level CMakeLists.txt).
 if(PARTERRA_LIBFUZZER)

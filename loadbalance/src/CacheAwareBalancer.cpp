@@ -53,13 +53,15 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
 
   const Frame costed = options_.measuredCosts ? correction_.corrected(frame) : frame;
   const DrawCost triangles(costed, options_.wholeShare, fill);
-  const Overlap count(frame, [](const Tile&) { return 1.0; });
+  count_.assign(frame, [](const Tile&) { return 1.0; });
+  const Overlap& count = count_;
   struct RankCost {
     double rate, capacity;
-    Overlap missing, all; // the fetch ms of the tiles it does not hold, of all
   };
   std::vector<RankCost> costs;
-  std::vector<Overlap> unheld; // per rank: the bytes of the tiles it does not hold
+  missing_.resize(std::size_t(ranks));
+  all_.resize(std::size_t(ranks));
+  unheld_.resize(std::size_t(ranks));
   for (int k = 0; k < ranks; ++k) {
     const double fetchRate = msPerFetch_[std::size_t(k)];
     auto fetch = [&](const Tile& t) { return frame.fetch.ms(std::max(t.bytes, 0.0), fetchRate); };
@@ -68,18 +70,19 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     const double capacity = reported ? frame.ranks[std::size_t(k)].capacityTiles : 0.0;
     auto lacks = [&](const Tile& t) { return reported && !std::binary_search(held.begin(), held.end(), t.key); };
     costs.push_back(RankCost{msPerTriangle_[std::size_t(k)] > 0 ? msPerTriangle_[std::size_t(k)] : fallback,
-                             std::isfinite(capacity) ? std::max(capacity, 0.0) : 0.0,
-                             Overlap(frame, [&](const Tile& t) { return lacks(t) ? fetch(t) : 0.0; }),
-                             Overlap(frame, fetch)});
-    unheld.emplace_back(frame, [&](const Tile& t) { return lacks(t) ? std::max(t.bytes, 0.0) : 0.0; });
+                             std::isfinite(capacity) ? std::max(capacity, 0.0) : 0.0});
+    missing_[std::size_t(k)].assign(frame, [&](const Tile& t) { return lacks(t) ? fetch(t) : 0.0; });
+    all_[std::size_t(k)].assign(frame, fetch);
+    unheld_[std::size_t(k)].assign(frame, [&](const Tile& t) { return lacks(t) ? std::max(t.bytes, 0.0) : 0.0; });
   }
+  const std::vector<Overlap>& unheld = unheld_;
   // What a part costs this frame, and what it costs once settled: its
   // rank then holds what its cache can (a part larger than the cache is
   // fetched again each frame).
   auto costOf = [&](int k, int a, int b, bool settled) {
     const RankCost& c = costs[std::size_t(k)];
     const bool overflows = c.capacity > 0 && count.of(a, b) > c.capacity;
-    const double fetch = overflows ? c.all.of(a, b) : settled ? 0.0 : c.missing.of(a, b);
+    const double fetch = overflows ? all_[std::size_t(k)].of(a, b) : settled ? 0.0 : missing_[std::size_t(k)].of(a, b);
     return c.rate * triangles.of(a, b) + fetch;
   };
   auto cost = [&](int k, int a, int b) { return costOf(k, a, b, false); };
@@ -101,7 +104,7 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     auto fetched = [&](const std::vector<int>& b, bool ms) {
       double sum = 0;
       for (int k = 0; k < ranks; ++k) {
-        const Overlap& o = ms ? costs[std::size_t(k)].missing : unheld[std::size_t(k)];
+        const Overlap& o = ms ? missing_[std::size_t(k)] : unheld[std::size_t(k)];
         sum += o.of(b[std::size_t(k)], b[std::size_t(k) + 1]);
       }
       return sum;

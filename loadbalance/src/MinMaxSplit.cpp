@@ -7,25 +7,26 @@
 
 namespace loadbalance {
 
-Overlap::Overlap(const Frame& frame, const std::function<double(const Tile&)>& value) {
+void Overlap::assign(const Frame& frame, const std::function<double(const Tile&)>& value) {
   const int length = std::max(frame.length, 0);
+  // Each tile's value where it begins, less where it ends, then summed:
+  // covering_ as a running sum of those steps, beginsHere_ of the begins.
   covering_.assign(std::size_t(length) + 1, 0.0);
   beginsHere_.assign(std::size_t(length) + 2, 0.0);
-  std::vector<double> step(std::size_t(length) + 1, 0.0), begins(std::size_t(length) + 1, 0.0);
   for (const Tile& t : frame.tiles) {
     const int b = std::clamp(t.begin, 0, length), e = std::clamp(t.end, 0, length);
     const double v = e > b ? value(t) : 0.0;
     if (v > 0) {
-      step[std::size_t(b)] += v;
-      step[std::size_t(e)] -= v;
-      begins[std::size_t(b)] += v;
+      covering_[std::size_t(b)] += v;
+      covering_[std::size_t(e)] -= v;
+      beginsHere_[std::size_t(b) + 1] += v;
     }
   }
   double cover = 0;
   for (int u = 0; u <= length; ++u) {
-    cover += step[std::size_t(u)];
+    cover += covering_[std::size_t(u)];
     covering_[std::size_t(u)] = std::max(0.0, cover);
-    beginsHere_[std::size_t(u) + 1] = beginsHere_[std::size_t(u)] + begins[std::size_t(u)];
+    beginsHere_[std::size_t(u) + 1] += beginsHere_[std::size_t(u)];
   }
 }
 
@@ -102,48 +103,103 @@ void evenOut(std::vector<int>& bounds, int least, const std::function<double(int
 
 std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost) {
   least = std::max(least, 0);
-  // finish[k][a]: ranks k .. ranks - 1 can take units [a, length) in
-  // parts at least `least` wide, each costing at most `limit`. From the
-  // last rank back: rank k from a can end anywhere in [a + least, f(a)],
-  // f(a) the furthest within the limit, which never falls as a grows (a
-  // part's cost does not rise as it starts later), so one sweep of a with
-  // a pointer finds every f(a). Exact also where a rank must take `least`
-  // units, which "each rank in turn as much as fits" is not.
-  std::vector<std::vector<char>> finish;
-  auto feasible = [&](double limit) {
-    finish.assign(std::size_t(ranks) + 1, std::vector<char>(std::size_t(length) + 1, 0));
-    finish[std::size_t(ranks)][std::size_t(length)] = 1;
-    std::vector<int> count(std::size_t(length) + 2);
-    for (int k = ranks - 1; k >= 0; --k) {
-      const std::vector<char>& next = finish[std::size_t(k) + 1];
-      for (int u = 0; u <= length; ++u) {
-        count[std::size_t(u) + 1] = count[std::size_t(u)] + next[std::size_t(u)];
-      }
-      for (int from = 0, e = 0; from + least <= length; ++from) {
-        const int first = from + least;
-        e = std::max(e, first);
-        if (cost(k, from, first) > limit) {
-          continue;
-        }
-        while (e < length && cost(k, from, e + 1) <= limit) {
-          ++e;
-        }
-        finish[std::size_t(k)][std::size_t(from)] = count[std::size_t(e) + 1] - count[std::size_t(first)] > 0;
+  if (least * ranks > length) { // parts `least` wide do not fit in `length`: equal parts
+    return equalBounds(length, ranks);
+  }
+  // The furthest end in [lowest, highest] of rank k's part from `from`
+  // within `limit` (cost does not fall as the end grows), or lowest; the
+  // earliest start in [lowest, highest] of its part to `to` within it
+  // (cost does not rise as the start grows), or highest.
+  auto furthest = [&](int k, int from, int lowest, int highest, double limit) {
+    while (lowest < highest) {
+      const int mid = lowest + (highest - lowest + 1) / 2;
+      if (cost(k, from, mid) <= limit) {
+        lowest = mid;
+      } else {
+        highest = mid - 1;
       }
     }
-    return finish[0][0] != 0;
+    return lowest;
   };
-  // The greedy split (each rank in turn all that fits) is a witness: a T
-  // it meets can be met. It is cheap and, unless a rank is forced to take
-  // `least` units, exact, so its least T is found first and the exact test
-  // only checks it, bisecting below it when a better split exists.
-  auto greedyMeets = [&](double limit) {
-    for (int k = 0, from = 0; k < ranks; ++k) {
-      const int most = k + 1 == ranks ? length : length - least * (ranks - 1 - k);
-      int e = std::min(from + least, most);
-      while (e < most && cost(k, from, e + 1) <= limit) {
-        ++e;
+  auto earliest = [&](int k, int to, int lowest, int highest, double limit) {
+    while (lowest < highest) {
+      const int mid = lowest + (highest - lowest) / 2;
+      if (cost(k, mid, to) <= limit) {
+        highest = mid;
+      } else {
+        lowest = mid + 1;
       }
+    }
+    return highest;
+  };
+  // finish[k * (length + 1) + a]: ranks k .. ranks - 1 can take units
+  // [a, length) in parts at least `least` wide, each costing at most
+  // `limit`. From the last rank back: rank k from a can end anywhere in
+  // [a + least, f(a)], f(a) the furthest within the limit, which never
+  // falls as a grows (a part's cost does not rise as it starts later), so
+  // one sweep of a with a pointer finds every f(a). Exact also where a
+  // rank must take `least` units, which "each rank in turn as much as
+  // fits" is not. Only the starts a split within the limit can have are
+  // swept: rank k's start lies in [first[k], last[k]], last from "each
+  // rank in turn as much as fits, at least `least`" (no split's bound k
+  // lies beyond it) and first from the same from the last rank back (none
+  // lies before it); near the least limit these windows are narrow.
+  const std::size_t row = std::size_t(length) + 1;
+  std::vector<char> finish((std::size_t(ranks) + 1) * row);
+  std::vector<int> count(row + 1), first(std::size_t(ranks) + 1), last(std::size_t(ranks) + 1);
+  auto finishes = [&](int k, int a) { return finish[std::size_t(k) * row + std::size_t(a)] != 0; };
+  auto feasible = [&](double limit) {
+    std::fill(finish.begin(), finish.end(), 0);
+    last[0] = 0;
+    for (int k = 0; k < ranks; ++k) {
+      const int most = length - least * (ranks - 1 - k), from = last[std::size_t(k)];
+      last[std::size_t(k) + 1] = furthest(k, from, std::min(from + least, most), most, limit);
+    }
+    first[std::size_t(ranks)] = length;
+    for (int k = ranks - 1; k >= 0; --k) {
+      const int to = first[std::size_t(k) + 1], fewest = least * k;
+      first[std::size_t(k)] = std::max(fewest, earliest(k, to, fewest, std::max(to - least, fewest), limit));
+    }
+    for (int k = 0; k <= ranks; ++k) {
+      if (first[std::size_t(k)] > last[std::size_t(k)]) {
+        return false;
+      }
+    }
+    finish[std::size_t(ranks) * row + std::size_t(length)] = 1;
+    for (int k = ranks - 1; k >= 0; --k) {
+      // count[u + 1 - lo]: the starts of rank k + 1 in [lo, u] it can finish from.
+      const int lo = first[std::size_t(k) + 1], hi = last[std::size_t(k) + 1];
+      for (int u = lo; u <= hi; ++u) {
+        count[std::size_t(u - lo) + 1] = count[std::size_t(u - lo)] + (finishes(k + 1, u) ? 1 : 0);
+      }
+      for (int from = first[std::size_t(k)], e = 0; from <= last[std::size_t(k)] && from + least <= length; ++from) {
+        const int nearest = from + least;
+        e = std::max(e, nearest);
+        if (cost(k, from, nearest) > limit) {
+          continue;
+        }
+        while (e < hi && cost(k, from, e + 1) <= limit) {
+          ++e;
+        }
+        const int a = std::max(nearest, lo), b = std::min(e, hi);
+        finish[std::size_t(k) * row + std::size_t(from)] =
+            b >= a && count[std::size_t(b - lo) + 1] - count[std::size_t(a - lo)] > 0;
+      }
+    }
+    return finishes(0, 0);
+  };
+  // "Each rank in turn all that fits" (a rank taking at least `least`
+  // units and leaving the others theirs when `narrow`): a T it meets can
+  // be met. Without the widths (narrow false) it is exact for the parts
+  // without them, so its least T is a lower bound; with them, unless a
+  // rank is forced to take `least` units, exact. Both are cheap, so the
+  // exact test only checks the narrow greedy's T, bisecting down to the
+  // lower bound when a better split exists.
+  auto greedyMeets = [&](double limit, bool narrow) {
+    const int width = narrow ? least : 0;
+    for (int k = 0, from = 0; k < ranks; ++k) {
+      const int most = k + 1 == ranks ? length : length - width * (ranks - 1 - k);
+      const int e = furthest(k, from, std::min(from + width, most), most, limit);
       if (k + 1 == ranks ? cost(k, from, length) > limit : cost(k, from, e) > limit) {
         return false;
       }
@@ -151,23 +207,25 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
     }
     return true;
   };
-  double lo = 0, hi = 0;
+  double hi = 0;
   for (int k = 0; k < ranks; ++k) {
     hi = std::max(hi, cost(k, 0, length));
   }
-  if (!feasible(hi)) { // parts `least` wide do not fit in `length`: equal parts
-    return equalBounds(length, ranks);
-  }
-  for (int i = 0; i < 48 && hi - lo > 1e-6 * hi; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (greedyMeets(mid) ? hi : lo) = mid;
-  }
-  if (feasible(hi * (1 - 1e-6))) {
-    lo = 0;
-    for (int i = 0; i < 48 && hi - lo > 1e-6 * hi; ++i) {
-      const double mid = 0.5 * (lo + hi);
-      (feasible(mid) ? hi : lo) = mid;
+  auto bisect = [&](double lo, double top, const std::function<bool(double)>& meets) {
+    for (int i = 0; i < 48 && top - lo > 1e-6 * top; ++i) {
+      const double mid = 0.5 * (lo + top);
+      (meets(mid) ? top : lo) = mid;
     }
+    return top;
+  };
+  const double bound = bisect(0, hi, [&](double t) { return greedyMeets(t, false); });
+  if (!greedyMeets(bound, true)) {
+    hi = bisect(bound, hi, [&](double t) { return greedyMeets(t, true); });
+    if (feasible(hi * (1 - 1e-6))) {
+      hi = bisect(bound, hi, feasible);
+    }
+  } else {
+    hi = bound;
   }
   // hi is the least largest cost. Any split within it would do; one that
   // gave each rank in turn all that fits would leave the last ranks little
@@ -183,7 +241,7 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
     const double even = cost(k, from, length) / double(ranks - k);
     int best = -1;
     for (int e = from + least; e <= length && cost(k, from, e) <= limit; ++e) {
-      if (finish[std::size_t(k) + 1][std::size_t(e)] != 0 &&
+      if (finishes(k + 1, e) &&
           (best < 0 || std::abs(cost(k, from, e) - even) < std::abs(cost(k, from, best) - even))) {
         best = e;
       }

@@ -13,7 +13,12 @@ namespace loadbalance {
 // covering unit a, plus those beginning in (a, b).
 class Overlap {
 public:
-  Overlap(const Frame& frame, const std::function<double(const Tile&)>& value);
+  Overlap() = default;
+  Overlap(const Frame& frame, const std::function<double(const Tile&)>& value) { assign(frame, value); }
+  // The sums of `value` over `frame`'s tiles, in this Overlap's storage
+  // (a balancer keeps its Overlaps from frame to frame, so a split does
+  // not allocate and fault in new pages for each).
+  void assign(const Frame& frame, const std::function<double(const Tile&)>& value);
   double of(int a, int b) const;
   // of(a, b) = head(a) + tail(b) for b > a: a part's sum as a term of its
   // start and one of its end.

@@ -5,6 +5,8 @@
 #include <loadbalance/CostCorrection.h>
 #include <loadbalance/FillFit.h>
 
+#include "MinMaxSplit.h"
+
 namespace loadbalance {
 
 class StaticBalancer final : public Balancer {
@@ -70,6 +72,11 @@ private:
   CostCorrection correction_;
   std::vector<double> msPerTriangle_; // per rank, damped; 0: not measured yet
   std::vector<double> msPerFetch_;    // per rank: fetch wait per tile loaded, damped; 0: not measured yet
+  // Per rank, this frame's sums over its parts' tiles (kept for their
+  // storage): the fetch ms of the tiles it does not hold, of all, and the
+  // bytes of those it does not hold; and the tile count.
+  std::vector<Overlap> missing_, all_, unheld_;
+  Overlap count_;
 };
 
 } // namespace loadbalance

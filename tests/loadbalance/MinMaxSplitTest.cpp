@@ -130,4 +130,46 @@ TEST(LeastFetchBounds, IsEmptyWhenNoSplitMeetsTheLimit) {
   EXPECT_EQ(loadbalance::leastFetchBounds(4, 2, 1, 2.0, cost, fetch), (std::vector<int>{0, 2, 4}));
 }
 
+TEST(MinMaxBounds, IsExactWhereDenseUnitsForceAPartToItsNarrowestWidth) {
+  // A few units far dearer than the rest and parts at least 3-5 units
+  // wide: "each rank in turn as much as fits" puts a bound just before a
+  // dense unit and leaves the next part no width to take it in, so the
+  // exact search (its windows of starts) decides. Per-rank rates make the
+  // ranks unequal.
+  std::mt19937 rng(29);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int length = 12 + trial % 11, ranks = 2 + trial % 3, least = std::min(3 + trial % 3, length / ranks);
+    Frame f;
+    f.length = length;
+    std::bernoulli_distribution dense(0.15);
+    std::uniform_real_distribution<double> value(1, 2);
+    for (int u = 0; u < length; ++u) {
+      f.tiles.push_back(loadbalance::Tile{std::uint64_t(u), dense(rng) ? 40 * value(rng) : value(rng), u, u + 1});
+    }
+    const Overlap draw(f, [](const loadbalance::Tile& t) { return t.triangles; });
+    std::vector<double> rate(static_cast<std::size_t>(ranks));
+    for (double& r : rate) {
+      r = std::uniform_real_distribution<double>(0.5, 2)(rng);
+    }
+    auto cost = [&](int k, int a, int b) { return rate[std::size_t(k)] * draw.of(a, b); };
+    auto largest = [&](const std::vector<int>& b) {
+      double worst = 0;
+      for (int k = 0; k < ranks; ++k) {
+        worst = std::max(worst, cost(k, b[std::size_t(k)], b[std::size_t(k) + 1]));
+      }
+      return worst;
+    };
+    double best = std::numeric_limits<double>::infinity();
+    eachSplit(length, ranks, least, [&](const std::vector<int>& b) { best = std::min(best, largest(b)); });
+    const std::vector<int> bounds = loadbalance::minMaxBounds(length, ranks, least, cost);
+    ASSERT_EQ(bounds.size(), std::size_t(ranks) + 1) << "trial " << trial;
+    EXPECT_EQ(bounds.front(), 0);
+    EXPECT_EQ(bounds.back(), length);
+    for (int k = 0; k < ranks; ++k) {
+      EXPECT_GE(bounds[std::size_t(k) + 1] - bounds[std::size_t(k)], least) << "trial " << trial << " rank " << k;
+    }
+    EXPECT_NEAR(largest(bounds), best, 1e-6 * best) << "trial " << trial;
+  }
+}
+
 } // namespace
