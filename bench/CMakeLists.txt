@@ -42,4 +42,14 @@ if(PARTERRA_LIBFUZZER)
   target_compile_options(parterra-store-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(parterra-store-libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(parterra-store-libfuzzer PRIVATE store_fuzz_harness)
+else()
+  # Compiled, not linked, in every other build, so that compile_commands.json
+  # holds them with their own include paths: clang-tidy (test.sh) then checks
+  # them as they are, not with flags guessed from a neighbouring file's.
+  add_library(codec_libfuzzer_entry OBJECT codec_libfuzzer.cpp)
+  parterra_target(codec_libfuzzer_entry)
+  target_link_libraries(codec_libfuzzer_entry PRIVATE codec_fuzz_harness)
+  add_library(store_libfuzzer_entry OBJECT store_libfuzzer.cpp)
+  parterra_target(store_libfuzzer_entry)
+  target_link_libraries(store_libfuzzer_entry PRIVATE store_fuzz_harness)
 endif()
