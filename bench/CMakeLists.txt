@@ -46,10 +46,9 @@ else()
   # Compiled, not linked, in every other build, so that compile_commands.json
   # holds them with their own include paths: clang-tidy (test.sh) then checks
   # them as they are, not with flags guessed from a neighbouring file's.
-  add_library(codec_libfuzzer_entry OBJECT codec_libfuzzer.cpp)
-  parterra_target(codec_libfuzzer_entry)
-  target_link_libraries(codec_libfuzzer_entry PRIVATE codec_fuzz_harness)
-  add_library(store_libfuzzer_entry OBJECT store_libfuzzer.cpp)
-  parterra_target(store_libfuzzer_entry)
-  target_link_libraries(store_libfuzzer_entry PRIVATE store_fuzz_harness)
+  foreach(target codec store)
+    add_library(${target}_libfuzzer_entry OBJECT ${target}_libfuzzer.cpp)
+    parterra_target(${target}_libfuzzer_entry)
+    target_link_libraries(${target}_libfuzzer_entry PRIVATE ${target}_fuzz_harness)
+  endforeach()
 endif()
