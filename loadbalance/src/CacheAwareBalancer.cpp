@@ -54,7 +54,6 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const Frame costed = options_.measuredCosts ? correction_.corrected(frame) : frame;
   const DrawCost triangles(costed, options_.wholeShare, fill);
   count_.assign(frame, [](const Tile&) { return 1.0; });
-  const Overlap& count = count_;
   struct RankCost {
     double rate, capacity;
   };
@@ -75,13 +74,12 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     all_[std::size_t(k)].assign(frame, fetch);
     unheld_[std::size_t(k)].assign(frame, [&](const Tile& t) { return lacks(t) ? std::max(t.bytes, 0.0) : 0.0; });
   }
-  const std::vector<Overlap>& unheld = unheld_;
   // What a part costs this frame, and what it costs once settled: its
   // rank then holds what its cache can (a part larger than the cache is
   // fetched again each frame).
   auto costOf = [&](int k, int a, int b, bool settled) {
     const RankCost& c = costs[std::size_t(k)];
-    const bool overflows = c.capacity > 0 && count.of(a, b) > c.capacity;
+    const bool overflows = c.capacity > 0 && count_.of(a, b) > c.capacity;
     const double fetch = overflows ? all_[std::size_t(k)].of(a, b) : settled ? 0.0 : missing_[std::size_t(k)].of(a, b);
     return c.rate * triangles.of(a, b) + fetch;
   };
@@ -104,7 +102,7 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
     auto fetched = [&](const std::vector<int>& b, bool ms) {
       double sum = 0;
       for (int k = 0; k < ranks; ++k) {
-        const Overlap& o = ms ? missing_[std::size_t(k)] : unheld[std::size_t(k)];
+        const Overlap& o = ms ? missing_[std::size_t(k)] : unheld_[std::size_t(k)];
         sum += o.of(b[std::size_t(k)], b[std::size_t(k) + 1]);
       }
       return sum;
@@ -149,7 +147,7 @@ std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
         return true;
       };
       if (now > 0 && settled > 0) {
-        if (const std::vector<int> thrifty = leastFetchBounds(length, ranks, least, 1.0, near, unheld);
+        if (const std::vector<int> thrifty = leastFetchBounds(length, ranks, least, 1.0, near, unheld_);
             thrifty.size() == bounds.size() && fewer(fetched(thrifty, false), fastestReads)) {
           bounds = thrifty;
         }

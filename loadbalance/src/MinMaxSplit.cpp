@@ -132,6 +132,17 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
     }
     return highest;
   };
+  // "Each rank in turn as much as fits", each taking at least `width`
+  // units and leaving the others theirs: rank k's end in ends[k + 1]
+  // (ends[0] = 0). No split within `limit` and `width` ends a rank's part
+  // beyond it.
+  auto greedy = [&](double limit, int width, std::vector<int>& ends) {
+    ends[0] = 0;
+    for (int k = 0; k < ranks; ++k) {
+      const int most = length - width * (ranks - 1 - k), from = ends[std::size_t(k)];
+      ends[std::size_t(k) + 1] = furthest(k, from, std::min(from + width, most), most, limit);
+    }
+  };
   // finish[k * (length + 1) + a]: ranks k .. ranks - 1 can take units
   // [a, length) in parts at least `least` wide, each costing at most
   // `limit`. From the last rank back: rank k from a can end anywhere in
@@ -150,11 +161,7 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
   auto finishes = [&](int k, int a) { return finish[std::size_t(k) * row + std::size_t(a)] != 0; };
   auto feasible = [&](double limit) {
     std::fill(finish.begin(), finish.end(), 0);
-    last[0] = 0;
-    for (int k = 0; k < ranks; ++k) {
-      const int most = length - least * (ranks - 1 - k), from = last[std::size_t(k)];
-      last[std::size_t(k) + 1] = furthest(k, from, std::min(from + least, most), most, limit);
-    }
+    greedy(limit, least, last);
     first[std::size_t(ranks)] = length;
     for (int k = ranks - 1; k >= 0; --k) {
       const int to = first[std::size_t(k) + 1], fewest = least * k;
@@ -195,15 +202,14 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
   // rank is forced to take `least` units, exact. Both are cheap, so the
   // exact test only checks the narrow greedy's T, bisecting down to the
   // lower bound when a better split exists.
+  std::vector<int> ends(std::size_t(ranks) + 1);
   auto greedyMeets = [&](double limit, bool narrow) {
-    const int width = narrow ? least : 0;
-    for (int k = 0, from = 0; k < ranks; ++k) {
-      const int most = k + 1 == ranks ? length : length - width * (ranks - 1 - k);
-      const int e = furthest(k, from, std::min(from + width, most), most, limit);
-      if (k + 1 == ranks ? cost(k, from, length) > limit : cost(k, from, e) > limit) {
+    greedy(limit, narrow ? least : 0, ends);
+    for (int k = 0; k < ranks; ++k) {
+      const int from = ends[std::size_t(k)], to = k + 1 == ranks ? length : ends[std::size_t(k) + 1];
+      if (cost(k, from, to) > limit) {
         return false;
       }
-      from = e;
     }
     return true;
   };
