@@ -47,7 +47,15 @@ target_compile_definitions(parallel PRIVATE TOML_EXCEPTIONS=1)
 
 # parallel_render: the distributed frame loop over the GL renderer (GL
 # through terrain_gl's entry-point table; no mpi.h: it holds a Communicator).
-add_library(parallel_render src/render/ParallelRenderer.cpp src/render/ParallelFlight.cpp)
+add_library(parallel_render
+  src/render/FrameCoordinator.cpp
+  src/render/FrameHeader.cpp
+  src/render/GlRankRenderer.cpp
+  src/render/ParallelFlight.cpp
+  src/render/ParallelRenderer.cpp
+  src/render/RankFrame.cpp
+  src/render/RankReport.cpp
+  src/render/RankStats.cpp)
 add_library(parterra::parallel_render ALIAS parallel_render)
 parterra_target(parallel_render)
 target_link_libraries(parallel_render PUBLIC parallel terrain_gl loadbalance PRIVATE nlohmann_json::nlohmann_json)

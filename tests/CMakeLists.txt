@@ -22,6 +22,7 @@ parterra_test(terrain_tests
   terrain/GeoFrameTest.cpp
   terrain/GpuCachePolicyTest.cpp
   terrain/LodSelectorTest.cpp
+  terrain/MeshBuilderTest.cpp
   terrain/ProcessTest.cpp
   terrain/RtinTest.cpp
   terrain/MeshCountsTest.cpp
@@ -99,6 +100,11 @@ endforeach()
 # parterra-render under mpirun on the real DEMs, and the run configurations.
 parterra_test(parallel_render_tests parallel/RunConfigTest.cpp parallel/ParallelRenderTest.cpp
   parallel/FrameHeaderTest.cpp)
+
+# The parallel frame in-process: RankFrame and FrameCoordinator on
+# InProcessCluster threads over a CPU rank renderer, and the rank report.
+parterra_test(parallel_frame_tests parallel/RankFrameTest.cpp parallel/RankReportTest.cpp)
+target_link_libraries(parallel_frame_tests PRIVATE parallel_render)
 target_link_libraries(parallel_render_tests
   PRIVATE parallel parallel_render loadbalance terrain_offscreen nlohmann_json::nlohmann_json)
 target_compile_definitions(parallel_render_tests PRIVATE

@@ -63,6 +63,7 @@ public:
   explicit CacheAwareBalancer(BalancerOptions options)
       : options_(options), fill_(options), correction_(options.damping) {}
   std::string_view name() const override { return "cache-aware"; }
+  bool needsResidency() const override { return true; }
   std::vector<int> split(const Frame& frame, int ranks) override;
   double fillWeight() const override { return fill_.last(); }
 

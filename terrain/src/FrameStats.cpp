@@ -7,8 +7,7 @@
 
 namespace terrain {
 
-std::string FrameStats::json() const {
-  nlohmann::ordered_json j;
+void FrameStats::writeStages(nlohmann::ordered_json& j) const {
   j["frame"] = frame;
   j["rank"] = rank;
   j["select_ms"] = selectMs;
@@ -17,44 +16,9 @@ std::string FrameStats::json() const {
   j["clear_ms"] = clearMs;
   j["draw_ms"] = drawMs;
   j["readback_ms"] = readbackMs;
-  j["compress_ms"] = compressMs;
-  j["transmit_ms"] = transmitMs;
-  j["wait_ms"] = waitMs;
-  j["decompress_ms"] = decompressMs;
-  j["composite_ms"] = compositeMs;
-  j["assemble_ms"] = assembleMs;
-  if (!compositor.empty()) {
-    j["compositor"] = compositor;
-  }
-  if (!codec.empty()) {
-    j["codec"] = codec;
-    j["codec_ratio"] = codecRatio;
-    j["roi_ms"] = roiMs;
-    j["roi_regions"] = roiRegions;
-    j["roi_pixels"] = roiPixels;
-  }
-  if (!balancer.empty()) {
-    j["balancer"] = balancer;
-    j["render_ms"] = renderMs;
-    j["slowdown"] = slowdown;
-    if (!bounds.empty()) {
-      j["bounds"] = bounds;
-      j["imbalance"] = imbalance;
-      j["balance_ms"] = balanceMs;
-      j["fill_weight"] = fillWeight;
-    }
-  }
-  j["frame_ms"] = frameMs;
-  j["virtual_frame_ms"] = virtualFrameMs;
-  if (!tracedMs.empty()) {
-    nlohmann::ordered_json cpu = nlohmann::ordered_json::object();
-    for (const auto& [stage, ms] : tracedMs) {
-      cpu[stage] = ms;
-    }
-    j["traced_ms"] = cpu;
-  }
-  j["bytes_sent"] = bytesSent;
-  j["bytes_received"] = bytesReceived;
+}
+
+void FrameStats::writeCounts(nlohmann::ordered_json& j) const {
   j["triangles"] = triangles;
   j["set_triangles"] = setTriangles;
   j["share_pixels"] = sharePixels;
@@ -75,6 +39,19 @@ std::string FrameStats::json() const {
   j["fetch_pending"] = fetchPending;
   j["gpu_bytes"] = gpuBytes;
   j["ram_bytes"] = ramBytes;
+}
+
+std::string FrameStats::json() const {
+  nlohmann::ordered_json j;
+  writeStages(j);
+  for (const char* stage : {"compress_ms", "transmit_ms", "wait_ms", "decompress_ms", "composite_ms", "assemble_ms"}) {
+    j[stage] = 0.0;
+  }
+  j["frame_ms"] = frameMs;
+  j["virtual_frame_ms"] = 0.0;
+  j["bytes_sent"] = std::uint64_t{0};
+  j["bytes_received"] = std::uint64_t{0};
+  writeCounts(j);
   return j.dump();
 }
 

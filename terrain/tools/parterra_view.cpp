@@ -191,27 +191,24 @@ ParallelLines parallelLines(const parallel::ParallelFrame& frame, const parallel
   ParallelLines out;
   double sent = 0, roiPixels = 0;
   std::int64_t substitutions = 0;
-  for (const std::string& line : frame.rankLines) {
-    const auto j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_discarded()) {
-      out.triangles.push_back(0);
-      continue;
-    }
-    out.triangles.push_back(j.value("triangles", std::int64_t{0}));
-    sent += j.value("bytes_sent", 0.0);
-    roiPixels += j.value("roi_pixels", 0.0);
-    substitutions += j.value("substitutions", std::int64_t{0});
+  for (const parallel::RankStats& r : frame.ranks) {
+    out.triangles.push_back(r.frame.triangles);
+    sent += double(r.composite.bytesSent);
+    roiPixels += double(r.composite.roiPixels);
+    substitutions += r.frame.substitutions;
   }
-  const terrain::FrameStats& mine = frame.ranks.front();
+  const terrain::FrameStats& mine = frame.ranks.front().frame;
+  const parallel::CompositeStats& composited = frame.ranks.front().composite;
   const double windows = double(config.width) * double(config.height) *
-                         (config.mode == parallel::Mode::SortLast ? double(frame.rankLines.size()) : 1.0);
+                         (config.mode == parallel::Mode::SortLast ? double(frame.ranks.size()) : 1.0);
   std::ostringstream text;
   text.precision(1);
-  text << std::fixed << frame.rankLines.size() << " ranks, " << parallel::modeName(config.mode) << ", "
-       << config.balancer << ": frame " << mine.frameMs << " ms wall, " << frame.virtualFrameMs << " ms virtual ("
-       << config.linkBandwidth / 1e6 << " MB/s links)\ncompositor " << mine.compositor << ", codec " << mine.codec;
-  if (mine.codecRatio > 0) {
-    text << " (ratio " << mine.codecRatio << ")";
+  text << std::fixed << frame.ranks.size() << " ranks, " << parallel::modeName(config.mode) << ", " << config.balancer
+       << ": frame " << mine.frameMs << " ms wall, " << frame.virtualFrameMs << " ms virtual ("
+       << config.linkBandwidth / 1e6 << " MB/s links)\ncompositor " << composited.compositor << ", codec "
+       << composited.codec;
+  if (composited.codecRatio > 0) {
+    text << " (ratio " << composited.codecRatio << ")";
   }
   text << ", read back " << 100.0 * roiPixels / windows << " % of the windows, " << sent / 1e6 << " MB sent, "
        << substitutions << " substitutions\ntriangles per rank:";
@@ -721,7 +718,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       }
       presenter->present(drawn->image, fbw, fbh);
       const ParallelLines lines = parallelLines(*drawn, config);
-      text << "  " << lines.text << "\nrank 0: " << frameLine(drawn->ranks.front());
+      text << "  " << lines.text << "\nrank 0: " << frameLine(drawn->ranks.front().frame);
       perRank = trianglesPerRank(ranks, parallel::modeName(config.mode), config.balancer, lines.triangles);
       if (shot || last_frame) {
         image = std::move(drawn->image);

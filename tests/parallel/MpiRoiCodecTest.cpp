@@ -44,7 +44,7 @@ void check(bool ok, int rank, const std::string& what) {
 struct Run {
   std::array<std::uint8_t, 4> background{};
   std::vector<terrain::Image> frames;                  // rank 0
-  std::vector<std::vector<terrain::FrameStats>> stats; // this rank's, per frame
+  std::vector<std::vector<parallel::RankStats>> stats; // per frame: front() is this rank's
 };
 
 Run fly(parallel::Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
             c.roi = roi;
             const Run run = fly(comm, **renderer, cache, *path, c);
             for (int f = 0; f < kFrames; ++f) {
-              const auto& mine = run.stats[std::size_t(f)].front();
+              const auto& mine = run.stats[std::size_t(f)].front().composite;
               const bool named = codec == "auto"
                                      ? std::find(lossless.begin(), lossless.end(), mine.codec) != lossless.end()
                                      : mine.codec == codec;

@@ -339,7 +339,7 @@ TEST(ParallelRendererShare, SortLastRangesCutTilesIntoPartsThatCoverEachTileOnce
   for (const int parts : {1, 16, 64}) {
     std::map<int, std::vector<terrain::RenderTile::Part>> perTile; // x: the tile's parts, in rank order
     for (int rank = 0; rank < 4; ++rank) {
-      const std::vector<terrain::RenderTile> mine = parallel::ParallelRenderer::share(set, h, rank, parts);
+      const std::vector<terrain::RenderTile> mine = parallel::shareOf(set, h, rank, parts);
       if (parts > 1) { // whole tiles round the narrow range away
         EXPECT_FALSE(mine.empty()) << parts << " parts: rank " << rank;
       }

@@ -3,6 +3,7 @@
 #include <datatools/Synth.h>
 #include <datatools/Tiler.h>
 #include <terrain/CameraPath.h>
+#include <terrain/MeshBuilder.h>
 #include <terrain/TileCache.h>
 #include <terrain/gl/OffscreenContext.h>
 #include <terrain/gl/TerrainRenderer.h>
@@ -225,7 +226,7 @@ TEST_F(RenderTest, TwoMetresAboveAGeographicMosaicVerticesKeepMillimetrePrecisio
   const TileKey key{leaf, store.grid().tilesX(leaf) - 1, 0};
   auto tile = store.read(key);
   ASSERT_TRUE(tile.ok()) << tile.error();
-  const auto mesh = s.renderer->buildMesh(*tile);
+  const auto mesh = s.renderer->meshBuilder().build(*tile);
   const double step = double(store.grid().step(leaf));
   const glm::dvec3 ground(mesh.origin);
   double worst = 0;
@@ -271,7 +272,7 @@ TEST_F(RenderTest, CompactMeshKeepsNormalsAndSharesItsIndices) {
   const TileKey key{leaf, 3, 2};
   auto tile = store.read(key);
   ASSERT_TRUE(tile.ok()) << tile.error();
-  const auto mesh = s.renderer->buildMesh(*tile);
+  const auto mesh = s.renderer->meshBuilder().build(*tile);
   const int vx = tile->validX, vy = tile->validY;
   ASSERT_EQ(mesh.vertices.size(), std::size_t(vx) * vy + 2 * std::size_t(vx + vy - 2)) << "grid and skirt ring";
   const double step = double(store.grid().step(leaf));
@@ -284,8 +285,7 @@ TEST_F(RenderTest, CompactMeshKeepsNormalsAndSharesItsIndices) {
   for (int j = 1; j + 1 < vy; ++j) {
     for (int i = 1; i + 1 < vx; ++i) {
       const glm::dvec3 ref = glm::normalize(glm::cross(at(i + 1, j) - at(i - 1, j), at(i, j - 1) - at(i, j + 1)));
-      const glm::dvec3 packed(
-          terrain::gl::TerrainRenderer::unpackNormal(mesh.vertices[std::size_t(j) * vx + i].normal));
+      const glm::dvec3 packed(MeshBuilder::unpackNormal(mesh.vertices[std::size_t(j) * vx + i].normal));
       const double cosine = glm::dot(ref, packed) / glm::length(packed);
       worstDegrees = std::max(worstDegrees, std::acos(std::min(cosine, 1.0)) * 180.0 / M_PI);
       EXPECT_EQ(mesh.vertices[std::size_t(j) * vx + i].height, float(store.toMetres(tile->rawAt(i, j))));
@@ -293,18 +293,16 @@ TEST_F(RenderTest, CompactMeshKeepsNormalsAndSharesItsIndices) {
   }
   EXPECT_LT(worstDegrees, 0.25) << "10-bit normals against double precision";
   // The shared triangles: every cell twice, every skirt quad twice, all inside the vertex array.
-  const auto indices = terrain::gl::TerrainRenderer::meshIndices(vx, vy);
+  const auto indices = MeshBuilder::indices(vx, vy);
   EXPECT_EQ(std::int64_t(indices.size() / 3), s.renderer->selector().table().at(key).triangles);
   EXPECT_LT(*std::max_element(indices.begin(), indices.end()), mesh.vertices.size());
-  EXPECT_EQ(s.renderer->selector().table().at(key).bytes,
-            mesh.vertices.size() * sizeof(terrain::gl::TerrainRenderer::Vertex));
+  EXPECT_EQ(s.renderer->selector().table().at(key).bytes, mesh.vertices.size() * sizeof(MeshBuilder::Vertex));
 }
 
 TEST_F(RenderTest, NeighboursShadeTheirSharedEdgeAlike) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
   Scene s = makeScene(n49());
   const TileStore& store = *s.store;
-  using Renderer = terrain::gl::TerrainRenderer;
   const int leaf = store.grid().leafLevel();
   auto read = [&](const TileKey& k) {
     auto t = store.read(k);
@@ -312,15 +310,16 @@ TEST_F(RenderTest, NeighboursShadeTheirSharedEdgeAlike) {
     return std::make_shared<const Tile>(std::move(*t));
   };
   auto around = [&](const TileKey& k) {
-    return Renderer::Neighbours{read(Renderer::neighbourKey(k, 0)), read(Renderer::neighbourKey(k, 1)),
-                                read(Renderer::neighbourKey(k, 2)), read(Renderer::neighbourKey(k, 3))};
+    return MeshBuilder::Neighbours{read(MeshBuilder::neighbourKey(k, 0)), read(MeshBuilder::neighbourKey(k, 1)),
+                                   read(MeshBuilder::neighbourKey(k, 2)), read(MeshBuilder::neighbourKey(k, 3))};
   };
   const TileKey a{leaf, 3, 2}, b{leaf, 4, 2}; // b is a's east neighbour, both inside the mosaic
   const auto ta = read(a), tb = read(b);
   const int vx = ta->validX, vy = ta->validY;
   ASSERT_EQ(vx, store.grid().tileSize + 1);
   ASSERT_EQ(tb->validY, vy);
-  const auto ma = s.renderer->buildMesh(*ta, around(a)), mb = s.renderer->buildMesh(*tb, around(b));
+  const MeshBuilder& meshes = s.renderer->meshBuilder();
+  const auto ma = meshes.build(*ta, around(a)), mb = meshes.build(*tb, around(b));
   EXPECT_EQ(ma.missing, 0u);
   EXPECT_EQ(mb.missing, 0u);
   int differ = 0;
@@ -332,7 +331,7 @@ TEST_F(RenderTest, NeighboursShadeTheirSharedEdgeAlike) {
   }
   // Alone, each tile falls back to one-sided differences on its edges, and
   // says which neighbours it lacked.
-  const auto alone = s.renderer->buildMesh(*ta);
+  const auto alone = meshes.build(*ta);
   EXPECT_EQ(alone.missing, 15u);
   for (int j = 0; j < vy; ++j) {
     differ += alone.vertices[std::size_t(j) * vx + std::size_t(vx - 1)].normal !=

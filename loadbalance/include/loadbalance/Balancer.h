@@ -117,6 +117,9 @@ public:
   virtual std::vector<int> split(const Frame& frame, int ranks) = 0;
   // The fill weight the last split used (0 for the strategies that do not cost tiles).
   virtual double fillWeight() const { return 0.0; }
+  // Whether split() reads the tiles each rank holds (RankReport::resident):
+  // only then do the ranks gather and send them.
+  virtual bool needsResidency() const { return false; }
 };
 
 // Every strategy's name, in the order above.

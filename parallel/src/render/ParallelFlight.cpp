@@ -4,10 +4,9 @@
 #include <terrain/gl/Flight.h>
 #include <terrain/gl/ImageFile.h>
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -84,7 +83,7 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     }
     // Written frames first, and compared with the reference, so that rank
     // 0's statistics line carries the difference.
-    nlohmann::ordered_json extra;
+    std::vector<std::pair<std::string, double>> extra;
     if (config.every > 0 && f % config.every == 0 && config.benchmark != "transmit-only") {
       const std::string file = outDir + "/" + terrain::gl::frameFileName(f);
       if (auto w = terrain::gl::writePng(frame->image, file); !w) {
@@ -100,38 +99,41 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
         const terrain::ImageError e = terrain::imageError(frame->image, *reference);
         summary.maxDifferingShare = std::max(summary.maxDifferingShare, e.differingShare());
         summary.minPsnr = std::min(summary.minPsnr, e.psnr);
-        extra["differing_share"] = e.differingShare();
-        extra["psnr"] = e.psnr;
+        extra = {{"differing_share", e.differingShare()}, {"psnr", e.psnr}};
       }
     }
     double bytes = 0, tris = 0, subs = 0, raw = 0, coded = 0, readPixels = 0;
     std::map<std::string, double> worst;
-    for (std::size_t k = 0; k < frame->rankLines.size(); ++k) {
-      const std::string& line = frame->rankLines[k];
-      auto j = nlohmann::ordered_json::parse(line, nullptr, false);
-      if (j.is_discarded()) {
-        stats << line << "\n";
-        continue;
+    for (std::size_t k = 0; k < frame->ranks.size(); ++k) {
+      const RankStats& r = frame->ranks[k];
+      stats << statsLine(r, k == 0 ? extra : std::vector<std::pair<std::string, double>>{}) << "\n";
+      const CompositeStats& c = r.composite;
+      const terrain::FrameStats& s = r.frame;
+      for (const auto& [name, ms] : {std::pair{"select_ms", s.selectMs},
+                                     {"upload_ms", s.uploadMs},
+                                     {"clear_ms", s.clearMs},
+                                     {"draw_ms", s.drawMs},
+                                     {"roi_ms", c.roiMs},
+                                     {"readback_ms", s.readbackMs},
+                                     {"compress_ms", c.compressMs},
+                                     {"transmit_ms", c.transmitMs},
+                                     {"wait_ms", c.waitMs},
+                                     {"decompress_ms", c.decompressMs},
+                                     {"composite_ms", c.compositeMs},
+                                     {"assemble_ms", c.assembleMs}}) {
+        worst[name] = std::max(worst[name], ms);
       }
-      if (k == 0 && !extra.empty()) {
-        j.update(extra);
+      bytes += double(c.bytesSent);
+      if (c.codecRatio > 0) {
+        raw += c.codecRatio * double(c.bytesSent);
+        coded += double(c.bytesSent);
       }
-      stats << j.dump() << "\n";
-      for (const char* s : stages) {
-        worst[s] = std::max(worst[s], j.value(s, 0.0));
-      }
-      bytes += j.value("bytes_sent", 0.0);
-      const double ratio = j.value("codec_ratio", 0.0);
-      if (ratio > 0) {
-        raw += ratio * j.value("bytes_sent", 0.0);
-        coded += j.value("bytes_sent", 0.0);
-      }
-      readPixels += j.value("roi_pixels", 0.0);
+      readPixels += double(c.roiPixels);
       if (k == 0) {
-        codecsUsed[j.value("codec", std::string("none"))] += 1;
+        codecsUsed[c.codec.empty() ? std::string("none") : c.codec] += 1;
       }
-      tris += j.value("triangles", 0.0);
-      subs += j.value("substitutions", 0.0);
+      tris += double(s.triangles);
+      subs += double(s.substitutions);
     }
     for (const char* s : stages) {
       stageMax[s].push_back(worst[s]);
@@ -143,7 +145,7 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     roiShares.push_back(readPixels / windowPixels);
     triangles.push_back(tris);
     substitutions.push_back(subs);
-    wall.push_back(frame->ranks.front().frameMs);
+    wall.push_back(frame->ranks.front().frame.frameMs);
     virt.push_back(frame->virtualFrameMs);
     if (f % std::max(1, config.frames / 10) == 0) {
       std::fprintf(stderr, "  frame %d/%d: %.1f ms wall, %.1f ms virtual, %.0f triangles\n", f + 1, config.frames,

@@ -1,12 +1,16 @@
 #pragma once
-// One frame's statistics on one rank: one JSON line each (stats.jsonl).
+// One frame's statistics on one rank, of the single-rank stages: one JSON
+// line each (stats.jsonl). A parallel run's line adds the compositing and
+// balancing figures (parallel::RankStats, loadbalance::BalanceStats) and is
+// written by parallel::statsLine, around this struct's two groups of fields.
 //
-// Stage names are the thesis's (ch. 4-5): clear, draw, readback, compress,
-// transmit, wait, decompress, composite, assemble; before them select,
-// upload (GPU uploads and the fetch hand-off) and fetch_wait (only when a
-// frame waits for its tiles). On one rank the compositing stages are 0.
-// Times are milliseconds; `virtual_frame_ms` is the frame time N one-core
-// nodes on the modelled network would see (parallel runs only).
+// Stage names are the thesis's (ch. 4-5): select, upload (GPU uploads and
+// the fetch hand-off), fetch_wait (only when a frame waits for its tiles),
+// clear, draw, readback; after them a parallel run's compress, transmit,
+// wait, decompress, composite and assemble (0 in a single-rank line).
+// Times are milliseconds.
+
+#include <nlohmann/json_fwd.hpp>
 
 #include <cstdint>
 #include <string>
@@ -24,38 +28,7 @@ struct FrameStats {
   double clearMs = 0;
   double drawMs = 0;
   double readbackMs = 0;
-  double compressMs = 0;
-  double transmitMs = 0;
-  double waitMs = 0;
-  double decompressMs = 0;
-  double compositeMs = 0;
-  double assembleMs = 0;
-  std::string compositor;     // the algorithm that composited this frame (parallel runs)
-  std::string codec;          // the image codec of this frame's messages (parallel runs)
-  double codecRatio = 0;      // this rank's messages: bytes uncoded / bytes sent (0: it sent none)
-  double roiMs = 0;           // region of interest: the occupancy mask and the split (0: not run)
-  int roiRegions = -1;        // rectangles read back after detection; -1: no detection this frame
-  std::int64_t roiPixels = 0; // pixels read back (the whole window without ROI)
-  // Load balancing (parallel runs): the balancer, this rank's time of the
-  // stages its share drives (select .. read-back, fetch waits: what the
-  // virtual cluster replays), its emulated slowdown; rank 0 also has the
-  // frame's split bounds (sort-first columns, sort-last range bounds), the
-  // imbalance (slowest rank's render_ms over the mean) and its own cost.
-  std::string balancer;
-  double renderMs = 0;
-  double slowdown = 1;
-  std::vector<double> bounds;
-  double imbalance = 0;
-  double balanceMs = 0;
-  double fillWeight = 0;     // rank 0: the fill weight the balancer used (lod-aware, cache-aware; fitted with auto)
-  double frameMs = 0;        // wall time of the whole frame on this rank
-  double virtualFrameMs = 0; // modelled cluster frame time (rank 0 of a parallel run)
-  // Per stage as the trace holds it, in the order the stages ran: process
-  // CPU time of compute stages (on a one-core node, the stage's time), wall
-  // time blocked or posting for transmit and wait. What the model replays.
-  std::vector<std::pair<std::string, double>> tracedMs;
-  std::uint64_t bytesSent = 0;
-  std::uint64_t bytesReceived = 0;
+  double frameMs = 0;         // wall time of the whole frame on this rank
   std::int64_t triangles = 0; // drawn by this rank
   // What the whole rendering set costs as this rank prices it: each tile's
   // adaptive mesh at its tolerance, from the mesh counts it holds (rank 0
@@ -81,7 +54,14 @@ struct FrameStats {
   std::size_t fetchPending = 0; // tiles wanted but not yet on the GPU
   std::uint64_t gpuBytes = 0;
   std::uint64_t ramBytes = 0;
+  // The single-rank line: the stages, the compositing stages and
+  // transfers as 0, the frame time and the counts.
   std::string json() const;
+  // The line's two groups, for a writer that puts other layers' fields
+  // between them: frame, rank and the stages select_ms .. readback_ms; and
+  // the counts, triangles .. ram_bytes.
+  void writeStages(nlohmann::ordered_json& line) const;
+  void writeCounts(nlohmann::ordered_json& line) const;
 };
 
 // Summaries of per-frame figures (0 for none): the median, and the value at

@@ -1,6 +1,7 @@
 #include <terrain/gl/TerrainRenderer.h>
 
 #include <terrain/Rtin.h>
+#include <terrain/gl/Shaders.h> // generated: the GLSL of src/gl/shaders/
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -16,71 +17,6 @@ namespace terrain::gl {
 
 namespace {
 
-const char* kVertexShader = R"(#version 450 core
-layout(location = 0) in vec3 aPos;
-uniform mat4 uMvp;
-uniform vec3 uGrid; // samples across, samples down, cells per tile side
-out vec2 vGrid;     // the vertex's grid coordinates (a skirt vertex: its top's)
-out float vSkirt;
-void main() {
-  gl_Position = uMvp * vec4(aPos, 1.0);
-  // Grid vertices come row by row, then the lowered border ring, clockwise
-  // from the north-west corner: the vertex index gives the grid coordinates.
-  int across = int(uGrid.x), rows = int(uGrid.y);
-  int k = gl_VertexID - across * rows;
-  vSkirt = k < 0 ? 0.0 : 1.0;
-  if (k < 0) {
-    vGrid = vec2(gl_VertexID % across, gl_VertexID / across);
-  } else if (k < across) {
-    vGrid = vec2(k, 0);
-  } else if (k < across + rows - 1) {
-    vGrid = vec2(across - 1, k - across + 1);
-  } else if (k < 2 * across + rows - 2) {
-    vGrid = vec2(2 * across + rows - 3 - k, rows - 1);
-  } else {
-    vGrid = vec2(0, 2 * across + 2 * rows - 4 - k);
-  }
-}
-)";
-
-std::uint32_t packNormal(const glm::dvec3& n) {
-  auto component = [](double v, int shift) {
-    const auto q = static_cast<std::int32_t>(std::lround(std::clamp(v, -1.0, 1.0) * 511.0));
-    return (static_cast<std::uint32_t>(q) & 0x3FFu) << shift;
-  };
-  return component(n.x, 0) | component(n.y, 10) | component(n.z, 20);
-}
-
-// Indices of a tile's border vertices, once round (clockwise from the north-west corner).
-std::vector<std::uint32_t> borderRing(int vx, int vy) {
-  std::vector<std::uint32_t> ring;
-  ring.reserve(2 * std::size_t(vx + vy));
-  for (int i = 0; i < vx; ++i) {
-    ring.push_back(std::uint32_t(i));
-  }
-  for (int j = 1; j < vy; ++j) {
-    ring.push_back(std::uint32_t(j * vx + vx - 1));
-  }
-  for (int i = vx - 2; i >= 0; --i) {
-    ring.push_back(std::uint32_t((vy - 1) * vx + i));
-  }
-  for (int j = vy - 2; j >= 1; --j) {
-    ring.push_back(std::uint32_t(j * vx));
-  }
-  return ring;
-}
-
-// The skirt under one border edge (top0, top1) to its lowered copy (low0,
-// low1): two triangles, both faces, since a crack can be seen from either
-// side of the edge.
-template <typename Index>
-void appendSkirt(std::vector<Index>& indices, std::uint32_t top0, std::uint32_t top1, std::uint32_t low0,
-                 std::uint32_t low1) {
-  for (const std::uint32_t i : {top0, low0, top1, top1, low0, low1, top0, top1, low0, top1, low1, low0}) {
-    indices.push_back(static_cast<Index>(i));
-  }
-}
-
 std::uint64_t shapeKey(int vx, int vy) { return std::uint64_t(std::uint32_t(vx)) << 32 | std::uint32_t(vy); }
 
 // Bytes of the shared index buffer of a vx x vy tile (16-bit indices when its vertices allow).
@@ -90,150 +26,28 @@ std::uint64_t indexBytes(int vx, int vy) {
   return indices * (vertices <= 0xFFFFu ? 2 : 4);
 }
 
-// Shading comes from the tile's own vertices (its vertex buffer, read as a
-// shader storage buffer), interpolated on the full grid's NW-SE triangles
-// at the fragment's grid coordinates: an adaptive mesh's large triangles
-// shade exactly as the full grid's cells would, so simplifying moves only
-// the geometry, within its error bound.
-const char* kFragmentShader = R"(#version 450 core
-layout(std430, binding = 0) readonly buffer Vertices { uint data[]; }; // 5 words a vertex (Vertex)
-in vec2 vGrid;
-in float vSkirt;
-uniform vec3 uGrid;
-uniform float uMinH;
-uniform float uMaxH;
-uniform int uLevel;
-uniform int uFlags; // 1: colour by level, 2: tile bounds
-uniform int uTint;  // >= 0: the palette colour mixed in (the drawing rank)
-uniform int uStrips[9]; // sort-first rank colours: strip k covers columns uStrips[k] .. uStrips[k + 1]
-uniform int uStripCount;
-uniform vec3 uSun;
-out vec4 fragColor;
-vec3 ramp(float t) {
-  const vec3 c0 = vec3(0.18, 0.42, 0.20), c1 = vec3(0.47, 0.60, 0.30), c2 = vec3(0.62, 0.50, 0.32);
-  const vec3 c3 = vec3(0.52, 0.45, 0.42), c4 = vec3(0.96, 0.96, 0.98);
-  if (t < 0.25) return mix(c0, c1, t / 0.25);
-  if (t < 0.5) return mix(c1, c2, (t - 0.25) / 0.25);
-  if (t < 0.8) return mix(c2, c3, (t - 0.5) / 0.3);
-  return mix(c3, c4, (t - 0.8) / 0.2);
-}
-const vec3 kLevels[8] = vec3[](vec3(0.90, 0.30, 0.30), vec3(0.95, 0.60, 0.20), vec3(0.90, 0.90, 0.30),
-                               vec3(0.40, 0.80, 0.35), vec3(0.30, 0.75, 0.85), vec3(0.35, 0.45, 0.90),
-                               vec3(0.65, 0.40, 0.85), vec3(0.85, 0.85, 0.85));
-const vec3 kRanks[8] = vec3[](vec3(0.95, 0.25, 0.25), vec3(0.25, 0.55, 0.95), vec3(0.30, 0.85, 0.30),
-                              vec3(0.95, 0.80, 0.20), vec3(0.75, 0.35, 0.90), vec3(0.20, 0.85, 0.85),
-                              vec3(0.95, 0.55, 0.15), vec3(0.90, 0.90, 0.90));
-vec3 normalAt(int v) {
-  int p = int(data[v * 5 + 3]);
-  return max(vec3(bitfieldExtract(p, 0, 10), bitfieldExtract(p, 10, 10), bitfieldExtract(p, 20, 10)) / 511.0, -1.0);
-}
-float heightAt(int v) { return uintBitsToFloat(data[v * 5 + 4]); }
-void main() {
-  int across = int(uGrid.x), rows = int(uGrid.y);
-  vec2 cell = clamp(floor(vGrid), vec2(0.0), vec2(max(across - 2, 0), max(rows - 2, 0)));
-  vec2 f = clamp(vGrid - cell, 0.0, 1.0);
-  int a = int(cell.y) * across + int(cell.x), d = a + across + 1;
-  int b = f.x >= f.y ? a + 1 : a + across; // the upper-right triangle (a, a + 1, d) or the lower-left (a, a + across, d)
-  float u = f.x >= f.y ? f.x - f.y : f.y - f.x, w = min(f.x, f.y); // weights of b and d
-  vec3 n = normalize((1.0 - u - w) * normalAt(a) + u * normalAt(b) + w * normalAt(d));
-  float vHeight = (1.0 - u - w) * heightAt(a) + u * heightAt(b) + w * heightAt(d);
-  vec2 vUv = vGrid / uGrid.z;
-  float light = 0.3 + 0.7 * max(dot(n, normalize(uSun)), 0.0);
-  vec3 base;
-  if ((uFlags & 1) != 0) {
-    base = kLevels[uLevel % 8];
-  } else if (vHeight <= 0.0) {
-    base = vec3(0.16, 0.32, 0.56);
-  } else {
-    float lo = max(uMinH, 0.0);
-    base = ramp(clamp((vHeight - lo) / max(uMaxH - lo, 1.0), 0.0, 1.0));
-  }
-  vec3 c = base * light;
-  int tint = uTint;
-  for (int k = 0; k < uStripCount; ++k) {
-    if (gl_FragCoord.x >= float(uStrips[k]) && gl_FragCoord.x < float(uStrips[k + 1])) tint = k;
-  }
-  if (tint >= 0) {
-    c = mix(c, kRanks[tint % 8] * light, 0.6);
-  }
-  if ((uFlags & 2) != 0 && vSkirt == 0.0) {
-    vec2 d = min(vUv, 1.0 - vUv);
-    vec2 w = fwidth(vUv) * 1.5;
-    if (d.x < w.x || d.y < w.y) c = vec3(1.0, 0.15, 0.1);
-  }
-  fragColor = vec4(c, 1.0);
-}
-)";
-
 constexpr float kSky[3] = {0.62f, 0.76f, 0.92f};
 
-// A triangle over the whole viewport, from the vertex index alone.
-const char* kFullScreenVertexShader = R"(#version 450 core
-void main() {
-  vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
-  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
-}
-)";
-
-// The occupancy mask in two passes, so that no fragment loops long (an
-// empty block would test all of its 256 pixels; llvmpipe runs fragments in
-// SIMD groups, so the slowest sets the pace). Both count cells and blocks
-// from the window's top-left corner, rows downwards.
+// The shaders are files of src/gl/shaders/, embedded as string literals of
+// their exact text (shaders::kTerrainVert ...: NUL-terminated, as
+// buildProgram takes them).
+// terrain.vert, terrain.frag: the terrain. Shading comes from the tile's own
+// vertices (its vertex buffer, read as a shader storage buffer), interpolated
+// on the full grid's NW-SE triangles at the fragment's grid coordinates: an
+// adaptive mesh's large triangles shade exactly as the full grid's cells
+// would, so simplifying moves only the geometry, within its error bound.
+// full_screen.vert: a triangle over the whole viewport, from the vertex index alone.
+// occupancy_cells.frag, occupancy_blocks.frag: the occupancy mask in two
+// passes, so that no fragment loops long (an empty block would test all of
+// its 256 pixels; llvmpipe runs fragments in SIMD groups, so the slowest sets
+// the pace). Both count cells and blocks from the window's top-left corner,
+// rows downwards.
 // Pass 1: one fragment per 8x8 cell of the window: 1 when some pixel of the
 // cell has depth > 0 (drawn; the clear leaves 0). A whole cell takes 16
 // gathers of 2x2 depths (llvmpipe at 1280x1024: 1-2 ms for both passes,
 // against 4-5 ms with a fetch per pixel and 4x4 cells).
-const char* kCellShader = R"(#version 450 core
-#define CELL 8
-uniform sampler2D uDepth;
-uniform ivec4 uWindow; // x0, y0, x1, y1 in GL pixels (y up)
-out vec4 fragColor;
-void main() {
-  ivec2 c = ivec2(gl_FragCoord.xy); // cell column, and row from the top
-  int x0 = uWindow.x + CELL * c.x, x1 = min(x0 + CELL, uWindow.z);
-  int yTop = uWindow.w - CELL * c.y, y0 = max(yTop - CELL, uWindow.y);
-  float drawn = 0.0;
-  if (x1 - x0 == CELL && yTop - y0 == CELL) {
-    // A whole cell: a gather of 2x2 texels at each corner they share.
-    vec2 size = vec2(textureSize(uDepth, 0));
-    vec4 m = vec4(0.0);
-    for (int j = 1; j < CELL; j += 2) {
-      for (int i = 1; i < CELL; i += 2) {
-        m = max(m, textureGather(uDepth, vec2(x0 + i, y0 + j) / size));
-      }
-    }
-    drawn = max(max(m.x, m.y), max(m.z, m.w)) > 0.0 ? 1.0 : 0.0;
-  } else {
-    for (int y = y0; y < yTop; ++y) {
-      for (int x = x0; x < x1; ++x) {
-        drawn = max(drawn, texelFetch(uDepth, ivec2(x, y), 0).r > 0.0 ? 1.0 : 0.0);
-      }
-    }
-  }
-  fragColor = vec4(drawn, 0.0, 0.0, 1.0);
-}
-)";
-
 // Pass 2: one fragment per block of uBlock / CELL cells a side. The mask's rows
 // run bottom-up as GL's do: block (c, r) from the top is texel (c, rows - 1 - r).
-const char* kBlockShader = R"(#version 450 core
-uniform sampler2D uCellMask;
-uniform ivec3 uCells; // cell columns, cell rows, cells per block side
-uniform int uRows;    // block rows
-out vec4 fragColor;
-void main() {
-  ivec2 b = ivec2(gl_FragCoord.xy);
-  int cx0 = b.x * uCells.z, cy0 = (uRows - 1 - b.y) * uCells.z;
-  int cx1 = min(cx0 + uCells.z, uCells.x), cy1 = min(cy0 + uCells.z, uCells.y);
-  float drawn = 0.0;
-  for (int y = cy0; y < cy1; ++y) {
-    for (int x = cx0; x < cx1; ++x) {
-      drawn = max(drawn, texelFetch(uCellMask, ivec2(x, y), 0).r);
-    }
-  }
-  fragColor = vec4(drawn, 0.0, 0.0, 1.0);
-}
-)";
 
 double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
@@ -243,8 +57,8 @@ double msSince(std::chrono::steady_clock::time_point t) {
 
 TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
     : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()),
-      selector_(TileTable::fromStore(store, sizeof(Vertex))), meshCounts_(store.grid()), width_(width),
-      height_(height) {}
+      selector_(TileTable::fromStore(store, sizeof(MeshBuilder::Vertex))),
+      meshBuilder_(store.manifest(), selector_.table()), meshCounts_(store.grid()), width_(width), height_(height) {}
 
 Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions& gl, const TileStore& store,
                                                                  TileCache& cache, int width, int height) {
@@ -304,17 +118,17 @@ Result<void> TerrainRenderer::init() {
   }
   g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
   g.GenVertexArrays(1, &emptyVao_);
-  auto program = buildProgram(g, kVertexShader, kFragmentShader);
+  auto program = buildProgram(g, shaders::kTerrainVert.data(), shaders::kTerrainFrag.data());
   if (!program) {
     return fail(program.error());
   }
   program_ = *program;
-  auto cellProgram = buildProgram(g, kFullScreenVertexShader, kCellShader);
+  auto cellProgram = buildProgram(g, shaders::kFullScreenVert.data(), shaders::kOccupancyCellsFrag.data());
   if (!cellProgram) {
     return fail(cellProgram.error());
   }
   cellProgram_ = *cellProgram;
-  auto blockProgram = buildProgram(g, kFullScreenVertexShader, kBlockShader);
+  auto blockProgram = buildProgram(g, shaders::kFullScreenVert.data(), shaders::kOccupancyBlocksFrag.data());
   if (!blockProgram) {
     return fail(blockProgram.error());
   }
@@ -369,16 +183,11 @@ TerrainRenderer::~TerrainRenderer() {
   gl_.DeleteFramebuffers(1, &maskFbo_);
 }
 
-TileKey TerrainRenderer::neighbourKey(const TileKey& k, int side) {
-  static constexpr int kDx[4] = {-1, 1, 0, 0}, kDy[4] = {0, 0, -1, 1};
-  return {k.level, k.x + kDx[side], k.y + kDy[side]};
-}
-
-TerrainRenderer::Neighbours TerrainRenderer::residentNeighbours(const TileKey& key) const {
-  Neighbours n;
+MeshBuilder::Neighbours TerrainRenderer::residentNeighbours(const TileKey& key) const {
+  MeshBuilder::Neighbours n;
   std::shared_ptr<const Tile>* sides[4] = {&n.west, &n.east, &n.north, &n.south};
   for (int side = 0; side < 4; ++side) {
-    const TileKey k = neighbourKey(key, side);
+    const TileKey k = MeshBuilder::neighbourKey(key, side);
     if (selector_.table().contains(k)) {
       *sides[side] = cache_.peek(k);
     }
@@ -386,139 +195,12 @@ TerrainRenderer::Neighbours TerrainRenderer::residentNeighbours(const TileKey& k
   return n;
 }
 
-TerrainRenderer::Mesh TerrainRenderer::buildMesh(const Tile& tile, const Neighbours& neighbours) const {
-  const TileGrid& g = store_.grid();
-  const int vx = tile.validX, vy = tile.validY;
-  const double step = double(g.step(tile.key.level));
-  const double x0 = double(g.leafX(tile.key)), y0 = double(g.leafY(tile.key));
-  // Leaf position of vertex (i, j), clipped at the data edge.
-  auto col = [&](int i) { return std::min(x0 + i * step, double(g.width - 1)); };
-  auto row = [&](int j) { return std::min(y0 + j * step, double(g.height - 1)); };
-  Mesh m;
-  const auto c = frame_.toMetric(0.5 * (col(0) + col(vx - 1)), 0.5 * (row(0) + row(vy - 1)), 0.0);
-  m.origin = glm::dvec3(c[0], c[1], c[2]);
-  std::vector<glm::dvec3> p(std::size_t(vx) * vy);
-  for (int j = 0; j < vy; ++j) {
-    for (int i = 0; i < vx; ++i) {
-      const auto q = frame_.toMetric(col(i), row(j), store_.toMetres(tile.rawAt(i, j)));
-      p[std::size_t(j) * vx + i] = glm::dvec3(q[0], q[1], q[2]);
-    }
-  }
-  const TileInfo& info = selector_.table().at(tile.key);
-  // Skirts hide cracks towards coarser neighbours: as deep as a coarse
-  // neighbour's edge can deviate, and a little more.
-  const TileKey parent{tile.key.level - 1, tile.key.x / 2, tile.key.y / 2};
-  const double parentError = tile.key.level > 0 ? selector_.table().at(parent).error : info.error;
-  const double skirt = 2.0 * std::max<double>(parentError, info.error) + 0.01 * step * frame_.sampleSpacing(x0, y0)[0];
-  auto vertex = [&](const glm::dvec3& pos, const glm::dvec3& n, double h) {
-    const glm::dvec3 rel = pos - m.origin;
-    m.vertices.push_back({float(rel.x), float(rel.y), float(rel.z), packNormal(n), float(h)});
-  };
-  // The samples just beyond each edge, from the neighbour that shares it
-  // (its second column or row from that edge), where it is at hand.
-  const Tile* side[4] = {neighbours.west.get(), neighbours.east.get(), neighbours.north.get(), neighbours.south.get()};
-  for (int k = 0; k < 4; ++k) {
-    const Tile* n = side[k];
-    // A west or east neighbour shares the rows, a north or south one the
-    // columns; only a tile that ends at a full edge has a neighbour past it.
-    const bool rows = k < 2;
-    const bool fits = n != nullptr && n->validX >= 2 && n->validY >= 2 && (rows ? n->validY == vy : n->validX == vx) &&
-                      (k != 1 || vx == g.tileSize + 1) && (k != 3 || vy == g.tileSize + 1);
-    if (n == nullptr && selector_.table().contains(neighbourKey(tile.key, k))) {
-      m.missing |= 1u << k; // not at hand yet (one that is but does not fit never will)
-    }
-    if (!fits) {
-      side[k] = nullptr;
-    }
-  }
-  std::vector<glm::dvec3> beyond[4]; // west/east: one per row; north/south: one per column
-  for (int k = 0; k < 4; ++k) {
-    const Tile* n = side[k];
-    if (n == nullptr) {
-      continue;
-    }
-    const int count = k < 2 ? vy : vx;
-    beyond[k].resize(std::size_t(count));
-    for (int t = 0; t < count; ++t) {
-      const int ni = k == 0 ? n->validX - 2 : k == 1 ? 1 : t;
-      const int nj = k == 2 ? n->validY - 2 : k == 3 ? 1 : t;
-      // Clipped at the data edge as the neighbour's own mesh clips it.
-      const double lx = k == 0 ? x0 - step : k == 1 ? std::min(x0 + vx * step, double(g.width - 1)) : col(t);
-      const double ly = k == 2 ? y0 - step : k == 3 ? std::min(y0 + vy * step, double(g.height - 1)) : row(t);
-      const auto q = frame_.toMetric(lx, ly, store_.toMetres(n->rawAt(ni, nj)));
-      beyond[k][std::size_t(t)] = glm::dvec3(q[0], q[1], q[2]);
-    }
-  }
-  auto at = [&](int i, int j) -> const glm::dvec3& {
-    if (i < 0 && !beyond[0].empty()) {
-      return beyond[0][std::size_t(j)];
-    }
-    if (i >= vx && !beyond[1].empty()) {
-      return beyond[1][std::size_t(j)];
-    }
-    if (j < 0 && !beyond[2].empty()) {
-      return beyond[2][std::size_t(i)];
-    }
-    if (j >= vy && !beyond[3].empty()) {
-      return beyond[3][std::size_t(i)];
-    }
-    return p[std::size_t(std::clamp(j, 0, vy - 1)) * vx + std::size_t(std::clamp(i, 0, vx - 1))];
-  };
-  std::vector<glm::dvec3> normals(p.size());
-  for (int j = 0; j < vy; ++j) {
-    for (int i = 0; i < vx; ++i) {
-      const glm::dvec3 dx = at(i + 1, j) - at(i - 1, j);
-      const glm::dvec3 dy = at(i, j - 1) - at(i, j + 1);
-      normals[std::size_t(j) * vx + i] = glm::normalize(glm::cross(dx, dy));
-    }
-  }
-  m.vertices.reserve(p.size() + 2 * std::size_t(vx + vy));
-  for (int j = 0; j < vy; ++j) {
-    for (int i = 0; i < vx; ++i) {
-      vertex(p[std::size_t(j) * vx + i], normals[std::size_t(j) * vx + i], store_.toMetres(tile.rawAt(i, j)));
-    }
-  }
-  // Skirts: the border ring once more, lowered (meshIndices joins them).
-  for (const std::uint32_t r : borderRing(vx, vy)) {
-    const int i = int(r) % vx, j = int(r) / vx;
-    vertex(p[r] - glm::dvec3(0, 0, skirt), normals[r], store_.toMetres(tile.rawAt(i, j)));
-  }
-  return m;
-}
-
-std::vector<std::uint32_t> TerrainRenderer::meshIndices(int vx, int vy) {
-  std::vector<std::uint32_t> indices;
-  const std::vector<std::uint32_t> ring = borderRing(vx, vy);
-  indices.reserve(6 * std::size_t(vx - 1) * std::size_t(vy - 1) + 12 * ring.size());
-  for (int j = 0; j + 1 < vy; ++j) {
-    for (int i = 0; i + 1 < vx; ++i) {
-      const auto a = std::uint32_t(j * vx + i), b = a + 1, c = a + std::uint32_t(vx), d = c + 1;
-      indices.insert(indices.end(), {a, b, d, a, d, c}); // NW-SE diagonal, as the store's error assumes
-    }
-  }
-  const auto base = std::uint32_t(vx) * std::uint32_t(vy);
-  for (std::size_t k = 0; k < ring.size(); ++k) {
-    const std::size_t n = (k + 1) % ring.size();
-    appendSkirt(indices, ring[k], ring[n], base + std::uint32_t(k), base + std::uint32_t(n));
-  }
-  return indices;
-}
-
-glm::vec3 TerrainRenderer::unpackNormal(std::uint32_t packed) {
-  auto component = [&](int shift) {
-    const std::uint32_t bits = (packed >> shift) & 0x3FFu;
-    const int v = bits >= 512 ? int(bits) - 1024 : int(bits);
-    return std::max(float(v) / 511.0f, -1.0f); // the GL rule for signed normalised integers
-  };
-  return {component(0), component(10), component(20)};
-}
-
 const TerrainRenderer::SharedIndices& TerrainRenderer::indicesFor(int vx, int vy) {
   const std::uint64_t key = shapeKey(vx, vy);
   if (auto it = shapes_.find(key); it != shapes_.end()) {
     return it->second;
   }
-  const std::vector<std::uint32_t> indices = meshIndices(vx, vy);
+  const std::vector<std::uint32_t> indices = MeshBuilder::indices(vx, vy);
   const std::uint64_t vertices = std::uint64_t(vx) * vy + 2ull * (vx + vy - 2);
   SharedIndices shape;
   shape.count = static_cast<std::int32_t>(indices.size());
@@ -566,7 +248,8 @@ bool TerrainRenderer::makeRoom(std::uint64_t need) {
 }
 
 void TerrainRenderer::upload(const Tile& tile) {
-  const Mesh m = buildMesh(tile, residentNeighbours(tile.key));
+  using Vertex = MeshBuilder::Vertex;
+  const MeshBuilder::Mesh m = meshBuilder_.build(tile, residentNeighbours(tile.key));
   const Functions& g = gl_;
   release(tile.key); // a rebuild replaces the old mesh
   GpuTile t;
@@ -634,7 +317,7 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
   const rtin::Mesh mesh = rtin::extract(*tile.splitErrors, size, rtin::bandTolerance(band));
   // The triangles, then the skirt along the mesh's border edges, hanging to
   // the lowered ring after the grid, as the full grid's.
-  const std::vector<std::uint32_t> ring = borderRing(size, size);
+  const std::vector<std::uint32_t> ring = MeshBuilder::borderRing(size, size);
   std::vector<std::uint32_t> lowered(std::size_t(size) * std::size_t(size), 0);
   const auto base = std::uint32_t(size) * std::uint32_t(size);
   for (std::size_t k = 0; k < ring.size(); ++k) {
@@ -643,7 +326,8 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
   std::vector<std::uint32_t> indices(mesh.triangles.begin(), mesh.triangles.end());
   indices.reserve(indices.size() + 6 * mesh.border.size());
   for (std::size_t k = 0; k < mesh.border.size(); k += 2) {
-    appendSkirt(indices, mesh.border[k], mesh.border[k + 1], lowered[mesh.border[k]], lowered[mesh.border[k + 1]]);
+    MeshBuilder::appendSkirt(indices, mesh.border[k], mesh.border[k + 1], lowered[mesh.border[k]],
+                             lowered[mesh.border[k + 1]]);
   }
   // 16-bit indices where the tile's vertices allow (64-cell tiles), else 32-bit (256-cell tiles: 67,073 vertices).
   const bool narrow = base + ring.size() <= 0xFFFFu;
@@ -761,7 +445,7 @@ PrepareStats TerrainRenderer::prepare(const std::vector<RenderTile>& draw, const
       if ((it->second.missing >> side & 1u) == 0) {
         continue;
       }
-      const TileKey n = neighbourKey(rt.key, side);
+      const TileKey n = MeshBuilder::neighbourKey(rt.key, side);
       if (cache_.resident(n)) {
         arrived = true;
       } else if (asked.emplace(n.code(), true).second) {

@@ -13,11 +13,11 @@
 // Depth is reversed-Z into a float buffer (see Camera.h).
 //
 // The GPU cache holds one mesh per tile within a byte budget, least recently
-// drawn evicted first. A mesh is compact so that the budget buys detail: 20
-// bytes a vertex (float position, normal packed in 10-bit components, float
-// height) and no indices of its own: every tile of the same shape (samples
-// across and down) draws with one shared index buffer, 16-bit where the
-// vertices allow. One thread (the context's) uses a renderer.
+// drawn evicted first. A mesh (MeshBuilder.h) is compact so that the budget
+// buys detail: 20 bytes a vertex (float position, normal packed in 10-bit
+// components, float height) and no indices of its own: every tile of the
+// same shape (samples across and down) draws with one shared index buffer,
+// 16-bit where the vertices allow. One thread (the context's) uses a renderer.
 
 #include <terrain/Camera.h>
 #include <terrain/FrameStats.h>
@@ -25,6 +25,7 @@
 #include <terrain/GpuCachePolicy.h>
 #include <terrain/Image.h>
 #include <terrain/LodSelector.h>
+#include <terrain/MeshBuilder.h>
 #include <terrain/MeshCounts.h>
 #include <terrain/Result.h>
 #include <terrain/TileCache.h>
@@ -187,36 +188,8 @@ public:
   // Copies the last frame into `framebuffer` (0: a window's), scaled to w x h.
   void blitTo(std::uint32_t framebuffer, int w, int h) const;
   std::uint64_t gpuBytes() const { return policy_.bytes(); }
-  // Tile-relative vertex positions of a tile as the renderer uploads them
-  // (origin in double, offsets in float); for precision tests.
-  struct Vertex {
-    float x, y, z;        // position relative to the mesh origin, metres
-    std::uint32_t normal; // GL_INT_2_10_10_10_REV, x in the low bits
-    float height;         // metres above the datum, for the colour ramp
-  };
-  static_assert(sizeof(Vertex) == 20);
-  struct Mesh {
-    glm::dvec3 origin{0.0};
-    std::vector<Vertex> vertices; // validX * validY grid vertices, row by row, then the skirt ring
-    // Same-level neighbours that exist but whose samples were not at hand,
-    // so normals on that edge are one-sided (bits: 1 west, 2 east, 4 north, 8 south).
-    unsigned missing = 0;
-  };
-  // The tiles around one, at its level (any may be null).
-  struct Neighbours {
-    std::shared_ptr<const Tile> west, east, north, south;
-  };
-  static TileKey neighbourKey(const TileKey& k, int side); // side 0..3: west, east, north, south
-  // Normals are central differences of the heights everywhere the samples
-  // exist: across a border they use the neighbour's, so that both tiles of
-  // a shared edge shade it alike.
-  Mesh buildMesh(const Tile& tile, const Neighbours& neighbours = {}) const;
-  // The triangles of every tile of vx x vy samples: cells split along NW-SE,
-  // then the skirt joining the border ring to its lowered copy, both faces
-  // (back faces are culled).
-  static std::vector<std::uint32_t> meshIndices(int vx, int vy);
-  // Decodes a packed normal (for tests).
-  static glm::vec3 unpackNormal(std::uint32_t packed);
+  // Tile meshes as this renderer builds them for upload (its store's frame and tile table).
+  const MeshBuilder& meshBuilder() const { return meshBuilder_; }
 
 private:
   TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height);
@@ -252,7 +225,7 @@ private:
   // The coarsest mesh at hand within `tolerance` (nullptr: the full grid).
   static const Band* bestBand(const GpuTile& tile, double tolerance);
   std::uint64_t tileBytes(const GpuTile& tile) const;
-  Neighbours residentNeighbours(const TileKey& key) const;
+  MeshBuilder::Neighbours residentNeighbours(const TileKey& key) const;
   void upload(const Tile& tile);
   void release(const TileKey& key);
   // Makes room for `need` more bytes without evicting this frame's tiles; false if it cannot.
@@ -265,6 +238,7 @@ private:
   TileCache& cache_;
   GeoFrame frame_;
   LodSelector selector_;
+  MeshBuilder meshBuilder_; // holds selector_'s table
   MeshCounts meshCounts_;
   int width_, height_;
   int consumer_ = 0;

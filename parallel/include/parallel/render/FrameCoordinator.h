@@ -1,0 +1,101 @@
+#pragma once
+// FrameCoordinator: rank 0's part of a parallel frame, apart from its own
+// rank's stages (RankFrame). Before a frame it writes the header: the
+// compositor (fixed, or under auto the link model's choice first, then each
+// other once, then the fastest measured, probing the others every 16
+// frames), the codec (fixed, or CodecChooser's pick and probes), and the
+// decomposition, from the configured balancer's split of the frame's
+// rendering set with every rank's last report. After the frame it takes
+// every rank's RankReport, checks each (RankReport::parse), merges their
+// mesh counts and fill records into rank 0's tables, replays the traces on
+// the link model (the frame time N one-core nodes on the modelled network
+// would see), lets the codec chooser and the compositor estimates learn from
+// it, and completes rank 0's statistics (virtual time, imbalance, bounds).
+//
+// Only rank 0 has one; used from its frame-loop thread.
+
+#include <parallel/CodecChooser.h>
+#include <parallel/Compositor.h>
+#include <parallel/LinkModel.h>
+#include <parallel/RunConfig.h>
+#include <parallel/render/FrameHeader.h>
+#include <parallel/render/RankFrame.h>
+#include <parallel/render/RankRenderer.h>
+#include <parallel/render/RankReport.h>
+
+#include <loadbalance/Balancer.h>
+#include <loadbalance/FillShares.h>
+
+#include <terrain/Result.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace parallel {
+
+// Every rank's figures of one frame, as rank 0 collected them.
+struct CollectedFrame {
+  std::vector<RankStats> ranks; // in rank order; rank 0's completed with the frame's figures
+  double virtualFrameMs = 0;    // the link model's frame time
+};
+
+class FrameCoordinator {
+public:
+  // `renderer`: rank 0's (it selects the frame's set and holds the mesh
+  // counts the other ranks report into). Errors: an unknown compositor,
+  // codec or balancer.
+  static terrain::Result<std::unique_ptr<FrameCoordinator>> create(RankRenderer& renderer, const RunConfig& config,
+                                                                   int ranks);
+
+  // The header of frame `frame` (see above), drawn as `toggles` say; what
+  // the split did goes to `pre`, which rank 0's RankFrame uses.
+  FrameHeader header(int frame, const terrain::Camera& camera, const DrawToggles& toggles, Preselection& pre);
+  // After every rank ran `header`'s frame: their reports (rank order).
+  terrain::Result<CollectedFrame> collect(const FrameHeader& header,
+                                          const std::vector<std::vector<std::byte>>& reports);
+
+  // The configured compositor ("auto" when one is picked per frame).
+  std::string_view compositorName() const;
+  // Compositing time per candidate as measured (ms; 0: not yet).
+  std::vector<std::pair<std::string, double>> compositingEstimates() const;
+  // codec = "auto": the chooser and what it learned (null for a fixed codec).
+  const CodecChooser* codecChooser() const { return codecs_ ? &*codecs_ : nullptr; }
+  // Whether the balancer reads the tiles each rank holds (every rank must report them).
+  bool needsHeldTiles() const { return balancer_->needsResidency(); }
+  std::string_view balancerName() const { return balancer_->name(); }
+
+private:
+  FrameCoordinator(RankRenderer& renderer, const RunConfig& config, int ranks);
+  // The compositor of the next frame (an index into compositorCandidates).
+  int pickCompositor(int frame);
+  loadbalance::Frame balanceFrame(const FrameHeader& h, const terrain::RenderingSet& set) const;
+  // Records what every checked report brought: mesh counts, fills, the balancing reports.
+  void adopt(std::vector<RankReport>& reports);
+
+  RankRenderer& renderer_;
+  RunConfig config_;
+  int ranks_;
+  LinkModel link_;
+  std::vector<std::unique_ptr<Compositor>> candidates_; // serial, direct-send, binary-swap
+  int fixed_ = -1;                                      // the configured one; -1: auto
+  struct Estimate {
+    double ms = 0;
+    int samples = 0;
+    int lastUsed = -1000;
+  };
+  std::vector<Estimate> estimates_;
+  int planned_ = 0;                    // the link model's first choice
+  int fixedCodec_ = -1;                // the configured codec; -1: auto
+  std::optional<CodecChooser> codecs_; // codec = "auto"
+  std::unique_ptr<loadbalance::Balancer> balancer_;
+  std::vector<loadbalance::RankReport> reports_; // every rank's last
+  FrameHeader last_;                             // the last header's bounds
+  loadbalance::FillShares fillShares_;           // fill = "fragments": every rank's measured tiles
+  bool fragments_ = false;                       // fill = "fragments"
+};
+
+} // namespace parallel

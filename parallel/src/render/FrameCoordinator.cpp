@@ -1,0 +1,289 @@
+#include <parallel/render/FrameCoordinator.h>
+
+#include <parallel/Decomposition.h>
+
+#include <loadbalance/RenderingSet.h>
+
+#include "../Clock.h"
+
+#include <algorithm>
+#include <array>
+#include <unordered_map>
+
+namespace parallel {
+
+namespace {
+
+using detail::processCpuMs;
+
+// Of `order`: the first never measured, else the lowest measured time, or
+// every 16 frames the one measured longest ago; marks it used in `frame`.
+template <typename Estimates> int chooseMeasured(const std::vector<int>& order, Estimates& estimates, int frame) {
+  constexpr int kReprobe = 16;
+  int pick = -1;
+  for (const int i : order) {
+    if (pick < 0 && estimates[std::size_t(i)].samples == 0) {
+      pick = i; // each once, in order
+    }
+  }
+  if (pick < 0) {
+    int best = order.front(), stalest = order.front();
+    for (const int i : order) {
+      best = estimates[std::size_t(i)].ms < estimates[std::size_t(best)].ms ? i : best;
+      stalest = estimates[std::size_t(i)].lastUsed < estimates[std::size_t(stalest)].lastUsed ? i : stalest;
+    }
+    pick = frame - estimates[std::size_t(stalest)].lastUsed >= kReprobe ? stalest : best;
+  }
+  estimates[std::size_t(pick)].lastUsed = frame;
+  return pick;
+}
+
+} // namespace
+
+FrameCoordinator::FrameCoordinator(RankRenderer& renderer, const RunConfig& config, int ranks)
+    : renderer_(renderer), config_(config), ranks_(ranks), fragments_(config.fill == "fragments") {
+  link_.bandwidth = config.linkBandwidth;
+  link_.latency = config.linkLatency;
+}
+
+terrain::Result<std::unique_ptr<FrameCoordinator>> FrameCoordinator::create(RankRenderer& renderer,
+                                                                            const RunConfig& config, int ranks) {
+  std::unique_ptr<FrameCoordinator> c(new FrameCoordinator(renderer, config, ranks));
+  const CompositorOptions co = compositorOptions(config, ranks);
+  c->candidates_ = compositorCandidates(co);
+  c->estimates_.resize(c->candidates_.size());
+  auto indexOf = [&](std::string_view name) {
+    for (std::size_t i = 0; i < c->candidates_.size(); ++i) {
+      if (c->candidates_[i]->name() == name) {
+        return int(i);
+      }
+    }
+    return -1;
+  };
+  // Sort-first strips carry colour only: the destination assembles them.
+  if (config.mode != Mode::SortLast) {
+    c->fixed_ = indexOf("serial");
+  } else if (config.compositor != "auto") {
+    c->fixed_ = indexOf(config.compositor);
+    if (c->fixed_ < 0) {
+      return terrain::fail("unknown compositor '" + config.compositor + "'");
+    }
+  }
+  c->planned_ = std::max(0, indexOf(autoChoice(ranks, 0, co)));
+  loadbalance::BalancerOptions balancing;
+  balancing.fillWeight = config.fillWeight;
+  balancing.measuredCosts = config.measuredCosts;
+  auto balancer = loadbalance::makeBalancer(config.balancer, balancing);
+  if (!balancer) {
+    return terrain::fail(balancer.error());
+  }
+  c->balancer_ = std::move(*balancer);
+  if (config.codec != "auto") {
+    auto id = codecByName(config.codec);
+    if (!id) {
+      return terrain::fail(id.error());
+    }
+    c->fixedCodec_ = int(*id);
+  } else {
+    std::array<bool, codecCount> eligible{};
+    for (int k = 0; k < codecCount; ++k) {
+      eligible[std::size_t(k)] = config.lossy || codecFor(CodecId(k)).lossless();
+    }
+    c->codecs_.emplace(eligible, c->link_);
+  }
+  return c;
+}
+
+std::string_view FrameCoordinator::compositorName() const {
+  return fixed_ >= 0 ? candidates_[std::size_t(fixed_)]->name() : std::string_view("auto");
+}
+
+std::vector<std::pair<std::string, double>> FrameCoordinator::compositingEstimates() const {
+  std::vector<std::pair<std::string, double>> out;
+  for (std::size_t i = 0; i < candidates_.size(); ++i) {
+    out.emplace_back(std::string(candidates_[i]->name()), estimates_[i].ms);
+  }
+  return out;
+}
+
+int FrameCoordinator::pickCompositor(int frame) {
+  if (fixed_ >= 0) {
+    return fixed_;
+  }
+  std::vector<int> order{planned_}; // the link model's choice first, then the others
+  for (int i = 0; i < int(candidates_.size()); ++i) {
+    if (i != planned_) {
+      order.push_back(i);
+    }
+  }
+  return chooseMeasured(order, estimates_, frame);
+}
+
+FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, const DrawToggles& toggles,
+                                     Preselection& pre) {
+  FrameHeader h;
+  h.frame = frame;
+  h.compositor = std::uint8_t(pickCompositor(frame));
+  if (codecs_) {
+    h.codec = codecs_->pick();
+    h.probes = codecs_->probes();
+  } else {
+    h.codec = CodecId(fixedCodec_);
+  }
+  h.camera = camera;
+  h.mode = config_.mode;
+  h.toggles = toggles;
+  if (h.mode == Mode::SortFirst || h.mode == Mode::SortLast) {
+    // The set every rank will select, and the balancer's split of it.
+    const double selectStart = processCpuMs();
+    pre.set = renderer_.select(camera);
+    pre.frame = frame;
+    const double balanceStart = processCpuMs();
+    pre.selectMs = balanceStart - selectStart;
+    const loadbalance::Frame input = balanceFrame(h, pre.set);
+    const std::vector<int> bounds = balancer_->split(input, ranks_);
+    pre.balanceMs = processCpuMs() - balanceStart;
+    pre.fillWeight = balancer_->fillWeight();
+    if (h.mode == Mode::SortFirst) {
+      h.splits.assign(bounds.begin(), bounds.end());
+    } else if (input.length == 0) {
+      for (const DataRange& r : equalRanges(ranks_)) {
+        h.ranges.push_back(r.begin);
+      }
+      h.ranges.push_back(1.0);
+    } else {
+      for (const int b : bounds) {
+        h.ranges.push_back(double(b) / input.length);
+      }
+      h.ranges.back() = 1.0;
+    }
+  }
+  last_ = h;
+  return h;
+}
+
+loadbalance::Frame FrameCoordinator::balanceFrame(const FrameHeader& h, const terrain::RenderingSet& set) const {
+  const bool strips = h.mode == Mode::SortFirst;
+  const int width = h.camera.width;
+  loadbalance::Frame f = loadbalance::frameOf(set.tiles, strips, width, h.camera.height, renderer_.store(),
+                                              strips ? 1 : config_.tileParts);
+  if (fragments_) {
+    for (loadbalance::Tile& t : f.tiles) {
+      t.pixels = fillShares_.estimate(t.key, t.pixels);
+    }
+  }
+  // The last frame's bounds in this frame's units.
+  const std::size_t n = std::size_t(ranks_);
+  if (strips && last_.splits.size() == n + 1 && last_.splits.back() == width) {
+    f.bounds.assign(last_.splits.begin(), last_.splits.end());
+  } else if (!strips && last_.ranges.size() == n + 1) {
+    for (const double r : last_.ranges) {
+      f.bounds.push_back(int(rangeUnit(r, f.length)));
+    }
+  }
+  f.ranks = reports_;
+  // The storage model the ranks fetch through, with the run lengths rank 0's reads measured.
+  if (const terrain::StorageModel m = terrain::StorageModel::named(config_.storage); m.bandwidth > 0) {
+    f.fetch.latencyMs = m.latency * 1e3;
+    f.fetch.bytesPerMs = m.bandwidth / 1e3;
+  }
+  const Holdings held = renderer_.holdings();
+  if (held.reads > 0 && held.loads >= held.reads) {
+    f.fetch.tilesPerRead = double(held.loads) / double(held.reads);
+  }
+  return f;
+}
+
+void FrameCoordinator::adopt(std::vector<RankReport>& reports) {
+  for (const RankReport& r : reports) {
+    for (const terrain::MeshCounts::Record& c : r.meshCounts) {
+      renderer_.meshCounts().record(c.key, c.full, c.triangles, false);
+    }
+  }
+  // Per tile: fragments and pixels over the ranks (in sort-first a tile's parts over the strips, together).
+  std::unordered_map<std::uint64_t, std::pair<double, double>> fills;
+  for (const RankReport& r : reports) {
+    for (const FillRecord& f : r.fills) {
+      auto& [sumPassed, sumPixels] = fills[f.code];
+      sumPassed += f.fragments;
+      sumPixels += f.pixels;
+    }
+  }
+  for (const auto& [code, sums] : fills) {
+    fillShares_.record(code, sums.first, sums.second);
+  }
+  reports_.clear();
+  for (RankReport& r : reports) {
+    reports_.push_back(std::move(r.balance));
+  }
+}
+
+terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
+                                                          const std::vector<std::vector<std::byte>>& messages) {
+  RankReport::Expected expected;
+  expected.probes = h.probes;
+  expected.table = &renderer_.table();
+  expected.counts = &renderer_.meshCounts();
+  expected.viewportPixels = double(h.camera.width) * double(h.camera.height);
+  std::vector<RankReport> reports;
+  std::array<CodingSample, codecCount> probed{}; // every rank's probes of this frame, summed per codec
+  CodingSample sent;                             // every rank's messages as sent
+  for (std::size_t k = 0; k < messages.size(); ++k) {
+    expected.rank = int(k);
+    auto parsed = RankReport::parse(messages[k], expected);
+    if (!parsed) {
+      return terrain::fail(parsed.error());
+    }
+    sent += parsed->sent;
+    for (const CodecProbe& p : parsed->probes) {
+      probed[std::size_t(p.codec)] += p.sample;
+    }
+    reports.push_back(std::move(*parsed));
+  }
+  // Recorded once every report is checked: a bad one changes nothing.
+  std::vector<Trace> traces;
+  CollectedFrame out;
+  for (RankReport& r : reports) {
+    traces.push_back(std::move(r.trace));
+    out.ranks.push_back(std::move(r.stats));
+  }
+  adopt(reports);
+  auto replayed = replay(traces, link_);
+  if (!replayed) {
+    return terrain::fail("link model: " + replayed.error());
+  }
+  out.virtualFrameMs = replayed->frameMs;
+  // What the compositor added: the modelled frame beyond the slowest rank's drawing.
+  double drawn = 0;
+  for (const Trace& t : traces) {
+    double mine = 0;
+    for (const char* s : kRenderStages) {
+      mine += t.stageMs(s);
+    }
+    drawn = std::max(drawn, mine);
+  }
+  if (codecs_) {
+    if (auto learned = codecs_->learn(h.codec, probed, sent, traces); !learned) {
+      return terrain::fail(learned.error());
+    }
+  }
+  const double cost = std::max(0.0, replayed->frameMs - drawn);
+  Estimate& e = estimates_[h.compositor];
+  e.ms = e.samples == 0 ? cost : 0.5 * e.ms + 0.5 * cost;
+  ++e.samples;
+  RankStats& mine = out.ranks.front();
+  mine.composite.virtualFrameMs = out.virtualFrameMs;
+  std::vector<double> renderMs;
+  for (const loadbalance::RankReport& b : reports_) {
+    renderMs.push_back(b.renderMs);
+  }
+  mine.balance.imbalance = loadbalance::imbalance(renderMs);
+  if (h.mode == Mode::SortFirst) {
+    mine.balance.bounds.assign(h.splits.begin(), h.splits.end());
+  } else {
+    mine.balance.bounds = h.ranges;
+  }
+  return out;
+}
+
+} // namespace parallel

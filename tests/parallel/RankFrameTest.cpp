@@ -1,0 +1,331 @@
+// The parallel frame in-process: every rank's stages (RankFrame) and rank
+// 0's coordination (FrameCoordinator) on InProcessCluster threads, over a
+// CPU rank renderer (CpuRankRenderer.h) that selects from the Puget Sound
+// store's real tile table. Composited frames equal the one-rank frame pixel
+// for pixel in every mode, at odd and even rank counts, with every
+// compositor, ROI and codec; every rank's statistics reach rank 0; the
+// balancers split from the reports; a rank's failure ends the frame with
+// its message.
+
+#include "CpuRankRenderer.h"
+#include "TestSupport.h"
+
+#include <parallel/InProcessCluster.h>
+#include <parallel/render/ParallelRenderer.h>
+
+#include <datatools/Tiler.h>
+
+#include <terrain/CameraPath.h>
+#include <terrain/TileStore.h>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+namespace {
+
+using parterra::test::CpuRankRenderer;
+
+constexpr int kWidth = 320, kHeight = 256, kFrames = 4;
+
+// The Puget Sound store, tiled once per test process.
+struct Fixture {
+  std::unique_ptr<terrain::TileStore> store;
+  std::optional<terrain::TileTable> table;
+  std::optional<terrain::CameraPath> path;
+};
+
+const Fixture* fixture() {
+  static std::once_flag once;
+  static Fixture f;
+  std::call_once(once, [] {
+    const auto input = parterra::test::dataDir() / "puget_sound/ps_height_1k.png";
+    if (!std::filesystem::exists(input)) {
+      return;
+    }
+    const auto dir = std::filesystem::temp_directory_path() / ("parterra-rankframe-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    datatools::TilerOptions options;
+    options.source.spacing = 160;
+    options.source.heightScale = 0.1;
+    auto built = datatools::buildStore({input.string()}, (dir / "store").string(), options, {});
+    if (!built) {
+      ADD_FAILURE() << built.error();
+      return;
+    }
+    auto store = terrain::TileStore::open((dir / "store").string());
+    if (!store) {
+      ADD_FAILURE() << store.error();
+      return;
+    }
+    f.store = std::make_unique<terrain::TileStore>(std::move(*store));
+    f.table.emplace(terrain::TileTable::fromStore(*f.store));
+    auto path = terrain::CameraPath::load("turn", f.store->manifest(),
+                                          [&](double c, double r) { return f.store->heightAt(c, r); });
+    if (!path) {
+      ADD_FAILURE() << path.error();
+      return;
+    }
+    f.path.emplace(std::move(*path));
+  });
+  return f.path ? &f : nullptr;
+}
+
+// The fixture, or the test skipped (failed in CI) without the real data.
+// NOLINTBEGIN(bugprone-macro-parentheses): `f` names a declaration
+#define REQUIRE_FIXTURE(f)                                                                                             \
+  PARTERRA_REQUIRE_DATA(puget, "puget_sound/ps_height_1k.png");                                                        \
+  const Fixture* f = fixture();                                                                                        \
+  ASSERT_NE(f, nullptr) << "the Puget Sound fixture could not be built from " << puget
+// NOLINTEND(bugprone-macro-parentheses)
+
+terrain::Camera cameraAt(const Fixture& f, int frame) {
+  return f.path->at(double(frame) / (kFrames - 1), kWidth, kHeight);
+}
+
+// The frame one rank draws alone: the whole set into the whole viewport.
+terrain::Image oneRankFrame(const Fixture& f, int frame) {
+  CpuRankRenderer r(*f.table, kWidth, kHeight);
+  const terrain::Camera camera = cameraAt(f, frame);
+  const terrain::RenderingSet set = r.select(camera);
+  const terrain::ScreenRect full{0, 0, kWidth, kHeight};
+  r.clear(full);
+  r.draw(camera, set.tiles, full, {});
+  return r.readBack(full, false);
+}
+
+parallel::RunConfig configFor(parallel::Mode mode) {
+  parallel::RunConfig c;
+  c.mode = mode;
+  c.width = kWidth;
+  c.height = kHeight;
+  return c;
+}
+
+struct Flown {
+  std::vector<terrain::Image> frames;                  // rank 0's
+  std::vector<std::vector<parallel::RankStats>> stats; // rank 0's collection, per frame
+  std::vector<std::string> errors;                     // per rank: the first error
+  bool aborted = false;                                // a rank failed and ended the run (as the tools do)
+};
+
+// Flies kFrames frames of the Turn on `ranks` in-process ranks.
+Flown fly(const Fixture& f, int ranks, const parallel::RunConfig& config,
+          const std::function<void(int rank, CpuRankRenderer&)>& setUp = {}) {
+  Flown out;
+  out.errors.resize(std::size_t(ranks));
+  std::mutex m;
+  auto failed = [&](parallel::Communicator& comm, const std::string& error) {
+    {
+      std::lock_guard lock(m);
+      out.errors[std::size_t(comm.rank())] = error;
+    }
+    comm.abort(1);
+  };
+  try {
+    parallel::InProcessCluster::run(ranks, [&](parallel::Communicator& comm) {
+      CpuRankRenderer renderer(*f.table, kWidth, kHeight);
+      if (setUp) {
+        setUp(comm.rank(), renderer);
+      }
+      auto flight = parallel::ParallelRenderer::create(comm, renderer, config);
+      if (!flight) {
+        failed(comm, flight.error());
+      }
+      for (int frame = 0; frame < kFrames; ++frame) {
+        bool stop = false;
+        auto drawn = (*flight)->renderFrame((*flight)->header(frame, cameraAt(f, frame)), stop);
+        if (!drawn) {
+          failed(comm, drawn.error());
+        }
+        if (comm.rank() == 0) {
+          out.frames.push_back(std::move(drawn->image));
+          out.stats.push_back(std::move(drawn->ranks));
+        }
+      }
+      if (comm.rank() == 0) {
+        (*flight)->stop();
+      } else {
+        bool stop = false;
+        const auto last = (*flight)->renderFrame({}, stop);
+        if (!last || !stop) {
+          failed(comm, "no stop after the last frame");
+        }
+      }
+    });
+  } catch (const parallel::ClusterAborted&) {
+    out.aborted = true;
+  }
+  return out;
+}
+
+void expectOneRanksFrames(const Fixture& f, const Flown& flown, const std::string& what) {
+  for (const std::string& e : flown.errors) {
+    ASSERT_TRUE(e.empty()) << what << ": " << e;
+  }
+  ASSERT_FALSE(flown.aborted) << what;
+  ASSERT_EQ(flown.frames.size(), std::size_t(kFrames)) << what;
+  for (int frame = 0; frame < kFrames; ++frame) {
+    const terrain::Image reference = oneRankFrame(f, frame);
+    const terrain::Image& got = flown.frames[std::size_t(frame)];
+    ASSERT_EQ(got.width, kWidth) << what;
+    ASSERT_EQ(got.height, kHeight) << what;
+    const terrain::ImageError e = terrain::imageError(got, reference);
+    EXPECT_EQ(e.differing, 0u) << what << ", frame " << frame << ": " << e.differing << " pixels differ";
+  }
+}
+
+class RankFrameAtRanks : public ::testing::TestWithParam<int> {};
+
+TEST_P(RankFrameAtRanks, SortFirstStripsJoinIntoTheOneRankFrame) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  expectOneRanksFrames(*f, fly(*f, ranks, configFor(parallel::Mode::SortFirst)),
+                       "sort-first on " + std::to_string(ranks));
+}
+
+TEST_P(RankFrameAtRanks, SortLastRangesCompositeIntoTheOneRankFrameWithEveryCompositor) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  for (const char* compositor : {"serial", "direct-send", "binary-swap", "auto"}) {
+    parallel::RunConfig c = configFor(parallel::Mode::SortLast);
+    c.compositor = compositor;
+    expectOneRanksFrames(*f, fly(*f, ranks, c), std::string(compositor) + " on " + std::to_string(ranks));
+  }
+}
+
+TEST_P(RankFrameAtRanks, RoiAndEveryLosslessCodecKeepTheFrame) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  for (const char* codec : {"rle64", "lz4", "zstd", "auto"}) {
+    for (const parallel::Mode mode : {parallel::Mode::SortFirst, parallel::Mode::SortLast}) {
+      parallel::RunConfig c = configFor(mode);
+      c.roi = true;
+      c.codec = codec;
+      const Flown flown = fly(*f, ranks, c);
+      expectOneRanksFrames(*f, flown, std::string(codec) + " with ROI, " + std::string(parallel::modeName(mode)));
+      if (mode == parallel::Mode::SortLast && ranks > 1 && !flown.stats.empty()) {
+        // Detection ran: some rank read back less than its window.
+        std::int64_t least = std::int64_t(kWidth) * kHeight;
+        for (const parallel::RankStats& s : flown.stats.back()) {
+          least = std::min(least, s.composite.roiPixels);
+          EXPECT_GE(s.composite.roiRegions, 0);
+        }
+        EXPECT_LT(least, std::int64_t(kWidth) * kHeight) << codec;
+      }
+    }
+  }
+}
+
+TEST_P(RankFrameAtRanks, EveryRanksStatisticsReachRankZeroInRankOrder) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  const Flown flown = fly(*f, ranks, configFor(parallel::Mode::SortLast));
+  ASSERT_EQ(flown.stats.size(), std::size_t(kFrames));
+  for (int frame = 0; frame < kFrames; ++frame) {
+    const auto& all = flown.stats[std::size_t(frame)];
+    ASSERT_EQ(all.size(), std::size_t(ranks));
+    std::int64_t drawn = 0;
+    for (int k = 0; k < ranks; ++k) {
+      const parallel::RankStats& s = all[std::size_t(k)];
+      EXPECT_EQ(s.frame.rank, k);
+      EXPECT_EQ(s.frame.frame, frame);
+      EXPECT_EQ(s.frame.setHash, all.front().frame.setHash) << "every rank selects the same set";
+      EXPECT_EQ(s.balance.balancer, "static");
+      EXPECT_FALSE(s.composite.tracedMs.empty());
+      drawn += s.frame.triangles;
+    }
+    // The ranges cover the set: the ranks' triangles add up to the set's.
+    EXPECT_EQ(drawn, all.front().frame.setTriangles) << "frame " << frame;
+    const parallel::RankStats& head = all.front();
+    EXPECT_EQ(head.balance.bounds.size(), std::size_t(ranks) + 1);
+    EXPECT_GT(head.composite.virtualFrameMs, 0.0);
+    EXPECT_GE(head.balance.imbalance, 1.0);
+    // One statistics line per rank, with the layers' fields.
+    const std::string line = parallel::statsLine(head, {{"psnr", 99.0}});
+    for (const char* key : {"\"select_ms\"", "\"composite_ms\"", "\"compositor\"", "\"balancer\"", "\"bounds\"",
+                            "\"virtual_frame_ms\"", "\"traced_ms\"", "\"set_hash\"", "\"psnr\""}) {
+      EXPECT_NE(line.find(key), std::string::npos) << key << " in " << line;
+    }
+  }
+}
+
+TEST_P(RankFrameAtRanks, BalancersSplitFromTheRanksReports) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  for (const char* balancer : {"time-based", "lod-aware", "cache-aware"}) {
+    for (const parallel::Mode mode : {parallel::Mode::SortFirst, parallel::Mode::SortLast}) {
+      parallel::RunConfig c = configFor(mode);
+      c.balancer = balancer;
+      c.fill = "fragments";
+      const Flown flown = fly(*f, ranks, c);
+      expectOneRanksFrames(*f, flown, std::string(balancer) + ", " + std::string(parallel::modeName(mode)));
+      for (const auto& all : flown.stats) {
+        EXPECT_EQ(all.front().balance.balancer, balancer);
+        EXPECT_GE(all.front().frame.fragments, 0) << "fill = fragments measures the fill";
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(OddAndEvenRankCounts, RankFrameAtRanks, ::testing::Values(1, 2, 3, 5));
+
+TEST(RankFrame, CompleteFramesSettleEveryRanksShareBeforeTheTimedFrame) {
+  REQUIRE_FIXTURE(f);
+  parallel::RunConfig c = configFor(parallel::Mode::SortLast);
+  c.complete = true;
+  std::atomic<int> settles{0};
+  const Flown flown = fly(*f, 3, c, [&](int, CpuRankRenderer& r) { r.onSettle = [&] { ++settles; }; });
+  expectOneRanksFrames(*f, flown, "complete");
+  EXPECT_EQ(settles.load(), 3 * kFrames);
+  // Without it, and without waiting for tiles, no frame waits.
+  settles = 0;
+  expectOneRanksFrames(*f,
+                       fly(*f, 3, configFor(parallel::Mode::SortLast),
+                           [&](int, CpuRankRenderer& r) { r.onSettle = [&] { ++settles; }; }),
+                       "not complete");
+  EXPECT_EQ(settles.load(), 0);
+}
+
+TEST(RankFrame, ARanksFailedStoreEndsTheRunWithItsMessage) {
+  REQUIRE_FIXTURE(f);
+  const Flown flown = fly(*f, 3, configFor(parallel::Mode::SortFirst), [](int rank, CpuRankRenderer& r) {
+    if (rank == 1) {
+      r.fatal = "store.pack: read failed at tile (2, 1, 1)";
+    }
+  });
+  EXPECT_TRUE(flown.aborted);
+  EXPECT_EQ(flown.errors[1], "store.pack: read failed at tile (2, 1, 1)");
+  EXPECT_TRUE(flown.frames.empty());
+}
+
+TEST(RankFrame, TransmitOnlyDrawsNothingAndStillComposites) {
+  REQUIRE_FIXTURE(f);
+  parallel::RunConfig c = configFor(parallel::Mode::SortLast);
+  c.benchmark = "transmit-only";
+  std::atomic<int> selects{0};
+  const Flown flown = fly(*f, 2, c, [&](int, CpuRankRenderer& r) { r.onSelect = [&] { ++selects; }; });
+  for (const std::string& e : flown.errors) {
+    ASSERT_TRUE(e.empty()) << e;
+  }
+  ASSERT_EQ(flown.stats.size(), std::size_t(kFrames));
+  for (const auto& all : flown.stats) {
+    for (const parallel::RankStats& s : all) {
+      EXPECT_EQ(s.frame.triangles, 0);
+      EXPECT_GT(s.composite.bytesSent + s.composite.bytesReceived, 0u);
+    }
+  }
+  // Only rank 0's coordinator selects (for the split); no rank selects to draw.
+  EXPECT_EQ(selects.load(), kFrames);
+}
+
+} // namespace
