@@ -52,6 +52,8 @@ add_subdirectory(data-tools)
 find_package(MPI COMPONENTS CXX REQUIRED)
 add_subdirectory(loadbalance)
 add_subdirectory(parallel)
+add_subdirectory(app)
+add_subdirectory(tools)
 add_subdirectory(bench)
 
 if(PARTERRA_BUILD_TESTS)

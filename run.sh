@@ -17,8 +17,8 @@ out=${PARTERRA_OUT:-out/run}
 size=${PARTERRA_SIZE:-4097}
 frames=${PARTERRA_FRAMES:-48}
 mkdir -p "$out"
-tile=build/data-tools/parterra-tile
-render=build/terrain/parterra-render
+tile=build/tools/parterra-tile
+render=build/tools/parterra-render
 
 dem="$out/default-dem-$size.tif"
 [ -f "$dem" ] || "$tile" synth --size "$size" --seed 1 "$dem"

@@ -10,7 +10,3 @@ add_library(parterra::datatools ALIAS datatools)
 parterra_target(datatools)
 target_include_directories(datatools PUBLIC include PRIVATE /usr/include/stb)
 target_link_libraries(datatools PUBLIC terrain GDAL::GDAL PRIVATE Threads::Threads)
-
-add_executable(parterra-tile tools/parterra_tile.cpp)
-parterra_target(parterra-tile)
-target_link_libraries(parterra-tile PRIVATE datatools CLI11::CLI11)

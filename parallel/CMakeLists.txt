@@ -8,6 +8,7 @@ add_library(parallel
   src/DirectSendCompositor.cpp
   src/InProcessCluster.cpp
   src/LinkModel.cpp
+  src/Mode.cpp
   src/PixelRegion.cpp
   src/RankChecks.cpp
   src/Roi.cpp
@@ -41,21 +42,18 @@ add_library(parterra::parallel_mpi ALIAS parallel_mpi)
 parterra_target(parallel_mpi)
 target_link_libraries(parallel_mpi PUBLIC parallel PRIVATE MPI::MPI_CXX)
 
-# The run configuration (TOML) every tool and the frame loop share.
-target_sources(parallel PRIVATE src/RunConfig.cpp)
-target_compile_definitions(parallel PRIVATE TOML_EXCEPTIONS=1)
 
 # parallel_render: the distributed frame loop over the GL renderer (GL
 # through terrain_gl's entry-point table; no mpi.h: it holds a Communicator).
 add_library(parallel_render
   src/render/FrameCoordinator.cpp
   src/render/FrameHeader.cpp
+  src/render/FrameOptions.cpp
   src/render/GlRankRenderer.cpp
-  src/render/ParallelFlight.cpp
   src/render/ParallelRenderer.cpp
   src/render/RankFrame.cpp
   src/render/RankReport.cpp
   src/render/RankStats.cpp)
 add_library(parterra::parallel_render ALIAS parallel_render)
 parterra_target(parallel_render)
-target_link_libraries(parallel_render PUBLIC parallel terrain_gl loadbalance PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(parallel_render PUBLIC parallel terrain_gl loadbalance)

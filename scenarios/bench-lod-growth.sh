@@ -17,8 +17,8 @@
 #     WORK=/tmp/parterra-bench scenarios/bench-lod-growth.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tile=${PARTERRA_TILE:-build/data-tools/parterra-tile}
-render=${PARTERRA_RENDER:-build/terrain/parterra-render}
+tile=${PARTERRA_TILE:-build/tools/parterra-tile}
+render=${PARTERRA_RENDER:-build/tools/parterra-render}
 work=${WORK:-/tmp/parterra-bench}
 frames=${FRAMES:-48}
 threshold=${THRESHOLD:-1}

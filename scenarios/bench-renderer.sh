@@ -17,8 +17,8 @@
 #   FRAMES=48 OOC_FRAMES=96 WORK=/tmp/parterra-bench PARTERRA_DATA=../shared/data scenarios/bench-renderer.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tile=${PARTERRA_TILE:-build/data-tools/parterra-tile}
-render=${PARTERRA_RENDER:-build/terrain/parterra-render}
+tile=${PARTERRA_TILE:-build/tools/parterra-tile}
+render=${PARTERRA_RENDER:-build/tools/parterra-render}
 work=${WORK:-/tmp/parterra-bench}
 data=${PARTERRA_DATA:-../shared/data}
 frames=${FRAMES:-48}

@@ -8,7 +8,7 @@
 #   REPS=3 MEMORY=512M WORK=/tmp/parterra-bench scenarios/bench-tiler.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tile=${PARTERRA_TILE:-build/data-tools/parterra-tile}
+tile=${PARTERRA_TILE:-build/tools/parterra-tile}
 work=${WORK:-/tmp/parterra-bench}
 reps=${REPS:-3}
 memory=${MEMORY:-512M}

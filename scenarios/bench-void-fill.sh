@@ -8,7 +8,7 @@
 #   PARTERRA_TILE=/tmp/bin/parterra-tile WORK=/tmp/parterra-voids scenarios/bench-void-fill.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tile=${PARTERRA_TILE:-build/data-tools/parterra-tile}
+tile=${PARTERRA_TILE:-build/tools/parterra-tile}
 work=${WORK:-/tmp/parterra-voids}
 size=${SIZE:-4097}
 hole=${VOID:-2000}

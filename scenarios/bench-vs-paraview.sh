@@ -24,8 +24,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
-tile=${PARTERRA_TILE:-build/data-tools/parterra-tile}
-render=${PARTERRA_RENDER:-build/terrain/parterra-render}
+tile=${PARTERRA_TILE:-build/tools/parterra-tile}
+render=${PARTERRA_RENDER:-build/tools/parterra-render}
 data=$(realpath "${PARTERRA_DATA:-../shared/data}")
 peer=$(realpath "${PEER:-../shared/peers/paraview}")
 work=${WORK:-/tmp/parterra-vs-paraview}

@@ -78,7 +78,7 @@ failure, on Ctrl-C and on SIGTERM. The exit status is the command's
 (mpirun's), 128+signal after a signal, 2 for a usage error, 1 otherwise.
 
 Examples:
-  scenarios/$PROG 4 -- build/terrain/parterra-render n49.store \\
+  scenarios/$PROG 4 -- build/tools/parterra-render n49.store \\
       --mode sort-first --complete --frames 48 -o out
   scenarios/$PROG -v -x OMP_NUM_THREADS --mpirun-args "--tag-output" 2 -- ./a.out
   scenarios/$PROG --cleanup      # after a run killed with SIGKILL

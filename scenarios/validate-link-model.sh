@@ -12,7 +12,7 @@ store=${1:?usage: validate-link-model.sh STORE [WORK]}
 work=${2:-out/validate-link-model}
 frames=${FRAMES:-12}
 ranks=${RANKS-2 3 4 5 6}
-render=$(pwd)/build/terrain/parterra-render
+render=$(pwd)/build/tools/parterra-render
 store=$(cd "$store" && pwd)
 mkdir -p "$work"
 work=$(cd "$work" && pwd)

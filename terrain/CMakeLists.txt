@@ -55,17 +55,3 @@ add_library(terrain_offscreen src/gl/OffscreenContext.cpp src/gl/OsMesaContext.c
 parterra_target(terrain_offscreen)
 target_link_libraries(terrain_offscreen
   PUBLIC terrain_gl PRIVATE PkgConfig::OSMESA nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
-
-add_executable(parterra-render tools/parterra_render.cpp)
-parterra_target(parterra-render)
-target_link_libraries(parterra-render
-  PRIVATE terrain_offscreen parallel_render parallel_mpi CLI11::CLI11 nlohmann_json::nlohmann_json)
-
-find_package(glfw3 REQUIRED)
-add_executable(parterra-view tools/parterra_view.cpp)
-parterra_target(parterra-view)
-target_include_directories(parterra-view SYSTEM PRIVATE /usr/include/stb)
-# Under mpirun the ranks other than 0 draw offscreen (terrain_offscreen); the
-# window's GL still comes through glfwGetProcAddress, never a linked libGL.
-target_link_libraries(parterra-view
-  PRIVATE terrain_offscreen parallel_render parallel_mpi loadbalance glfw CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -98,7 +98,7 @@ foreach(ranks 1 2 3 5)
 endforeach()
 
 # parterra-render under mpirun on the real DEMs, and the run configurations.
-parterra_test(parallel_render_tests parallel/RunConfigTest.cpp parallel/ParallelRenderTest.cpp
+parterra_test(parallel_render_tests parallel/ParallelRenderTest.cpp
   parallel/FrameHeaderTest.cpp)
 
 # The parallel frame in-process: RankFrame and FrameCoordinator on
@@ -116,7 +116,7 @@ add_dependencies(parallel_render_tests parterra-render)
 # lossless codec, ROI on and off, equal to the plain run bit for bit.
 add_executable(parallel_roi_codec_tests parallel/MpiRoiCodecTest.cpp)
 parterra_target(parallel_roi_codec_tests)
-target_link_libraries(parallel_roi_codec_tests PRIVATE parallel_render parallel_mpi terrain_offscreen datatools)
+target_link_libraries(parallel_roi_codec_tests PRIVATE app parallel_mpi terrain_offscreen datatools)
 target_compile_definitions(parallel_roi_codec_tests PRIVATE PARTERRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 foreach(ranks 2 3 5)
   add_test(NAME parallel_roi_codec_tests.${ranks}-ranks
@@ -126,6 +126,10 @@ foreach(ranks 2 3 5)
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
     TIMEOUT 300 PROCESSORS 2 SKIP_RETURN_CODE 77)
 endforeach()
+
+# app/: the run configuration, its file and its flags.
+parterra_test(app_tests app/RunConfigTest.cpp)
+target_link_libraries(app_tests PRIVATE app terrain_offscreen)
 
 # loadbalance/: the balancers on the simulator.
 add_executable(loadbalance_tests loadbalance/BalancerTest.cpp loadbalance/CostCorrectionTest.cpp loadbalance/FillSharesTest.cpp

@@ -60,24 +60,46 @@ std::string_view autoChoice(int ranks, int root, const CompositorOptions& option
   return best;
 }
 
-terrain::Result<std::unique_ptr<Compositor>> makeCompositor(std::string_view name, const CompositorOptions& options) {
-  if (name == "serial") {
-    return makeSerialCompositor(options);
+std::unique_ptr<Compositor> makeCompositor(CompositorId id, const CompositorOptions& options) {
+  switch (id) {
+  case CompositorId::serial: return makeSerialCompositor(options);
+  case CompositorId::directSend: return makeDirectSendCompositor(options);
+  case CompositorId::binarySwap: return makeBinarySwapCompositor(options);
   }
-  if (name == "direct-send") {
-    return makeDirectSendCompositor(options);
-  }
-  if (name == "binary-swap") {
-    return makeBinarySwapCompositor(options);
-  }
-  if (name == "auto") {
-    return std::unique_ptr<Compositor>(std::make_unique<AutoCompositor>(options));
-  }
+  return nullptr; // not reached: every id is above
+}
+
+namespace {
+
+std::string unknownCompositor(std::string_view name) {
   std::string valid;
   for (const std::string_view n : compositorNames()) {
     valid += (valid.empty() ? "" : ", ") + std::string(n);
   }
-  return terrain::fail("unknown compositor '" + std::string(name) + "' (valid: " + valid + ")");
+  return "unknown compositor '" + std::string(name) + "' (valid: " + valid + ")";
+}
+
+} // namespace
+
+terrain::Result<CompositorId> parseCompositor(std::string_view name) {
+  const std::vector<std::string_view> names = compositorNames();
+  for (int i = 0; i < compositorCount; ++i) {
+    if (names[std::size_t(i)] == name) {
+      return CompositorId(i);
+    }
+  }
+  return terrain::fail(unknownCompositor(name));
+}
+
+terrain::Result<std::unique_ptr<Compositor>> makeCompositor(std::string_view name, const CompositorOptions& options) {
+  if (name == "auto") {
+    return std::unique_ptr<Compositor>(std::make_unique<AutoCompositor>(options));
+  }
+  auto id = parseCompositor(name);
+  if (!id) {
+    return terrain::fail(id.error());
+  }
+  return makeCompositor(*id, options);
 }
 
 } // namespace parallel

@@ -19,7 +19,7 @@ parallel::FrameHeader sortLastHeader() {
   h.camera.height = 256;
   h.mode = parallel::Mode::SortLast;
   h.ranges = {0, 0.25, 0.7, 1};
-  h.compositor = 2;
+  h.compositor = parallel::CompositorId::binarySwap;
   h.codec = parallel::CodecId::lz4;
   h.probes = 3;
   return h;
@@ -37,7 +37,7 @@ TEST(FrameHeader, EveryToggleTravelsWithTheFrame) {
     EXPECT_EQ(parsed->toggles, h.toggles) << bits;
     EXPECT_EQ(parsed->frame, 7);
     EXPECT_EQ(parsed->ranges, h.ranges);
-    EXPECT_EQ(parsed->compositor, 2);
+    EXPECT_EQ(parsed->compositor, parallel::CompositorId::binarySwap);
     EXPECT_EQ(parsed->codec, parallel::CodecId::lz4);
     EXPECT_EQ(parsed->probes, 3);
     EXPECT_EQ(parsed->camera.position, h.camera.position);

@@ -7,6 +7,7 @@
 // One mpirun runs every combination with one store, context and cache per
 // rank. Exits 0 when every check passed on every rank.
 
+#include <app/FrameLoop.h>
 #include <datatools/Tiler.h>
 #include <parallel/Codec.h>
 #include <parallel/MpiCommunicator.h>
@@ -48,14 +49,14 @@ struct Run {
 };
 
 Run fly(parallel::Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
-        const terrain::CameraPath& path, parallel::RunConfig config) {
+        const terrain::CameraPath& path, app::RunConfig config) {
   Run run;
   config.complete = true;
   config.width = kWidth;
   config.height = kHeight;
   terrain::gl::RenderOptions options;
   options.selection.pixelThreshold = 1.0;
-  auto flight = parallel::ParallelRenderer::create(comm, renderer, cache, config, options);
+  auto flight = app::parallelRenderer(comm, renderer, cache, config, options);
   if (!flight) {
     check(false, comm.rank(), flight.error());
     comm.abort(1);
@@ -82,7 +83,7 @@ Run fly(parallel::Communicator& comm, terrain::gl::TerrainRenderer& renderer, te
   return run;
 }
 
-std::string describe(const parallel::RunConfig& c) {
+std::string describe(const app::RunConfig& c) {
   return std::string(parallel::modeName(c.mode)) + " " + c.compositor + " codec " + c.codec +
          (c.roi ? " roi on" : " roi off");
 }
@@ -146,7 +147,7 @@ int main(int argc, char** argv) {
       (codec.lossless() ? lossless : lossy).emplace_back(name);
     }
     for (const parallel::Mode mode : {parallel::Mode::SortFirst, parallel::Mode::SortLast}) {
-      parallel::RunConfig plain;
+      app::RunConfig plain;
       plain.mode = mode;
       plain.compositor = mode == parallel::Mode::SortLast ? "direct-send" : "auto";
       const Run reference = fly(comm, **renderer, cache, *path, plain);
@@ -158,7 +159,7 @@ int main(int argc, char** argv) {
         codecs.emplace_back("auto"); // rank 0 picks a lossless codec per frame
         for (const std::string& codec : codecs) {
           for (const bool roi : {false, true}) {
-            parallel::RunConfig c = plain;
+            app::RunConfig c = plain;
             c.compositor = compositor;
             c.codec = codec;
             c.roi = roi;
@@ -186,7 +187,7 @@ int main(int argc, char** argv) {
         }
       }
       for (const std::string& codec : lossy) {
-        parallel::RunConfig c = plain;
+        app::RunConfig c = plain;
         c.codec = codec;
         c.roi = true;
         const Run run = fly(comm, **renderer, cache, *path, c);

@@ -10,6 +10,7 @@
 #include "CpuRankRenderer.h"
 #include "TestSupport.h"
 
+#include <parallel/Codec.h>
 #include <parallel/InProcessCluster.h>
 #include <parallel/render/ParallelRenderer.h>
 
@@ -103,8 +104,8 @@ terrain::Image oneRankFrame(const Fixture& f, int frame) {
   return r.readBack(full, false);
 }
 
-parallel::RunConfig configFor(parallel::Mode mode) {
-  parallel::RunConfig c;
+parallel::FrameOptions configFor(parallel::Mode mode) {
+  parallel::FrameOptions c;
   c.mode = mode;
   c.width = kWidth;
   c.height = kHeight;
@@ -119,7 +120,7 @@ struct Flown {
 };
 
 // Flies kFrames frames of the Turn on `ranks` in-process ranks.
-Flown fly(const Fixture& f, int ranks, const parallel::RunConfig& config,
+Flown fly(const Fixture& f, int ranks, const parallel::FrameOptions& config,
           const std::function<void(int rank, CpuRankRenderer&)>& setUp = {}) {
   Flown out;
   out.errors.resize(std::size_t(ranks));
@@ -197,8 +198,10 @@ TEST_P(RankFrameAtRanks, SortLastRangesCompositeIntoTheOneRankFrameWithEveryComp
   REQUIRE_FIXTURE(f);
   const int ranks = GetParam();
   for (const char* compositor : {"serial", "direct-send", "binary-swap", "auto"}) {
-    parallel::RunConfig c = configFor(parallel::Mode::SortLast);
-    c.compositor = compositor;
+    parallel::FrameOptions c = configFor(parallel::Mode::SortLast);
+    if (std::string_view(compositor) != "auto") {
+      c.compositor = parallel::parseCompositor(compositor).value();
+    }
     expectOneRanksFrames(*f, fly(*f, ranks, c), std::string(compositor) + " on " + std::to_string(ranks));
   }
 }
@@ -208,9 +211,13 @@ TEST_P(RankFrameAtRanks, RoiAndEveryLosslessCodecKeepTheFrame) {
   const int ranks = GetParam();
   for (const char* codec : {"rle64", "lz4", "zstd", "auto"}) {
     for (const parallel::Mode mode : {parallel::Mode::SortFirst, parallel::Mode::SortLast}) {
-      parallel::RunConfig c = configFor(mode);
+      parallel::FrameOptions c = configFor(mode);
       c.roi = true;
-      c.codec = codec;
+      if (std::string_view(codec) == "auto") {
+        c.codec.reset();
+      } else {
+        c.codec = parallel::codecByName(codec).value();
+      }
       const Flown flown = fly(*f, ranks, c);
       expectOneRanksFrames(*f, flown, std::string(codec) + " with ROI, " + std::string(parallel::modeName(mode)));
       if (mode == parallel::Mode::SortLast && ranks > 1 && !flown.stats.empty()) {
@@ -264,9 +271,9 @@ TEST_P(RankFrameAtRanks, BalancersSplitFromTheRanksReports) {
   const int ranks = GetParam();
   for (const char* balancer : {"time-based", "lod-aware", "cache-aware"}) {
     for (const parallel::Mode mode : {parallel::Mode::SortFirst, parallel::Mode::SortLast}) {
-      parallel::RunConfig c = configFor(mode);
-      c.balancer = balancer;
-      c.fill = "fragments";
+      parallel::FrameOptions c = configFor(mode);
+      c.balancer = loadbalance::parseBalancer(balancer).value();
+      c.fill = loadbalance::FillMeasure::fragments;
       const Flown flown = fly(*f, ranks, c);
       expectOneRanksFrames(*f, flown, std::string(balancer) + ", " + std::string(parallel::modeName(mode)));
       for (const auto& all : flown.stats) {
@@ -281,7 +288,7 @@ INSTANTIATE_TEST_SUITE_P(OddAndEvenRankCounts, RankFrameAtRanks, ::testing::Valu
 
 TEST(RankFrame, CompleteFramesSettleEveryRanksShareBeforeTheTimedFrame) {
   REQUIRE_FIXTURE(f);
-  parallel::RunConfig c = configFor(parallel::Mode::SortLast);
+  parallel::FrameOptions c = configFor(parallel::Mode::SortLast);
   c.complete = true;
   std::atomic<int> settles{0};
   const Flown flown = fly(*f, 3, c, [&](int, CpuRankRenderer& r) { r.onSettle = [&] { ++settles; }; });
@@ -310,8 +317,8 @@ TEST(RankFrame, ARanksFailedStoreEndsTheRunWithItsMessage) {
 
 TEST(RankFrame, TransmitOnlyDrawsNothingAndStillComposites) {
   REQUIRE_FIXTURE(f);
-  parallel::RunConfig c = configFor(parallel::Mode::SortLast);
-  c.benchmark = "transmit-only";
+  parallel::FrameOptions c = configFor(parallel::Mode::SortLast);
+  c.benchmark = parallel::Benchmark::transmitOnly;
   std::atomic<int> selects{0};
   const Flown flown = fly(*f, 2, c, [&](int, CpuRankRenderer& r) { r.onSelect = [&] { ++selects; }; });
   for (const std::string& e : flown.errors) {

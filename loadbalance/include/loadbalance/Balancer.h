@@ -122,10 +122,28 @@ public:
   virtual bool needsResidency() const { return false; }
 };
 
+// The strategies, as the run configuration names them once (parseBalancer)
+// and the frame loop holds them from then on.
+enum class BalancerId : std::uint8_t { staticSplit, timeBased, lodAware, cacheAware };
 // Every strategy's name, in the order above.
 std::span<const std::string_view> balancerNames();
+std::string_view balancerName(BalancerId id);
+// An unknown name is an error listing the valid ones.
+terrain::Result<BalancerId> parseBalancer(std::string_view name);
+// Whether the strategy prices tiles (lod-aware, cache-aware): only those
+// read fill_weight, fill and measured_costs.
+bool costsTiles(BalancerId id);
+std::unique_ptr<Balancer> makeBalancer(BalancerId id, BalancerOptions options = {});
 // The strategy called `name`; an unknown name is an error listing the valid ones.
 terrain::Result<std::unique_ptr<Balancer>> makeBalancer(std::string_view name, BalancerOptions options = {});
+
+// What a tile's fill is measured by (RunConfig's fill).
+enum class FillMeasure : std::uint8_t {
+  footprint, // the pixels its bounding box covers on screen
+  fragments, // those times the share its last drawing filled (an occlusion query per tile)
+};
+std::span<const std::string_view> fillNames();
+terrain::Result<FillMeasure> parseFill(std::string_view name);
 
 // Helpers the strategies share (Splits.cpp).
 // Equal parts of [0, length].

@@ -124,6 +124,13 @@ std::unique_ptr<Compositor> makeBinarySwapCompositor(const CompositorOptions& op
 // options picks the same one whatever its image.
 std::string_view autoChoice(int ranks, int root, const CompositorOptions& options);
 
+// The three algorithms as a frame header names them (its wire value: never
+// reuse one), and as the frame loop holds them once the name is parsed.
+enum class CompositorId : std::uint8_t { serial = 0, directSend = 1, binarySwap = 2 };
+inline constexpr int compositorCount = 3;
+std::unique_ptr<Compositor> makeCompositor(CompositorId id, const CompositorOptions& options = {});
+// The algorithm called `name` (not "auto"); an unknown name is an error listing the valid ones.
+terrain::Result<CompositorId> parseCompositor(std::string_view name);
 // The names makeCompositor knows, in order: serial, direct-send, binary-swap, auto.
 std::vector<std::string_view> compositorNames();
 

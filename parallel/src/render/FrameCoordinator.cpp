@@ -40,62 +40,33 @@ template <typename Estimates> int chooseMeasured(const std::vector<int>& order, 
 
 } // namespace
 
-FrameCoordinator::FrameCoordinator(RankRenderer& renderer, const RunConfig& config, int ranks)
-    : renderer_(renderer), config_(config), ranks_(ranks), fragments_(config.fill == "fragments") {
-  link_.bandwidth = config.linkBandwidth;
-  link_.latency = config.linkLatency;
-}
-
-terrain::Result<std::unique_ptr<FrameCoordinator>> FrameCoordinator::create(RankRenderer& renderer,
-                                                                            const RunConfig& config, int ranks) {
-  std::unique_ptr<FrameCoordinator> c(new FrameCoordinator(renderer, config, ranks));
-  const CompositorOptions co = compositorOptions(config, ranks);
-  c->candidates_ = compositorCandidates(co);
-  c->estimates_.resize(c->candidates_.size());
-  auto indexOf = [&](std::string_view name) {
-    for (std::size_t i = 0; i < c->candidates_.size(); ++i) {
-      if (c->candidates_[i]->name() == name) {
-        return int(i);
-      }
-    }
-    return -1;
-  };
+FrameCoordinator::FrameCoordinator(RankRenderer& renderer, const FrameOptions& options, int ranks)
+    : renderer_(renderer), options_(options), ranks_(ranks) {
+  const CompositorOptions co = compositorOptions(options, ranks);
+  candidates_ = compositorCandidates(co);
+  estimates_.resize(candidates_.size());
   // Sort-first strips carry colour only: the destination assembles them.
-  if (config.mode != Mode::SortLast) {
-    c->fixed_ = indexOf("serial");
-  } else if (config.compositor != "auto") {
-    c->fixed_ = indexOf(config.compositor);
-    if (c->fixed_ < 0) {
-      return terrain::fail("unknown compositor '" + config.compositor + "'");
-    }
+  if (options.mode != Mode::SortLast) {
+    options_.compositor = CompositorId::serial;
   }
-  c->planned_ = std::max(0, indexOf(autoChoice(ranks, 0, co)));
+  if (!options_.compositor) {
+    planned_ = int(parseCompositor(autoChoice(ranks, 0, co)).value());
+  }
   loadbalance::BalancerOptions balancing;
-  balancing.fillWeight = config.fillWeight;
-  balancing.measuredCosts = config.measuredCosts;
-  auto balancer = loadbalance::makeBalancer(config.balancer, balancing);
-  if (!balancer) {
-    return terrain::fail(balancer.error());
-  }
-  c->balancer_ = std::move(*balancer);
-  if (config.codec != "auto") {
-    auto id = codecByName(config.codec);
-    if (!id) {
-      return terrain::fail(id.error());
-    }
-    c->fixedCodec_ = int(*id);
-  } else {
+  balancing.fillWeight = options.fillWeight;
+  balancing.measuredCosts = options.measuredCosts;
+  balancer_ = loadbalance::makeBalancer(options.balancer, balancing);
+  if (!options.codec) {
     std::array<bool, codecCount> eligible{};
     for (int k = 0; k < codecCount; ++k) {
-      eligible[std::size_t(k)] = config.lossy || codecFor(CodecId(k)).lossless();
+      eligible[std::size_t(k)] = options.lossy || codecFor(CodecId(k)).lossless();
     }
-    c->codecs_.emplace(eligible, c->link_);
+    codecs_.emplace(eligible, options.link);
   }
-  return c;
 }
 
 std::string_view FrameCoordinator::compositorName() const {
-  return fixed_ >= 0 ? candidates_[std::size_t(fixed_)]->name() : std::string_view("auto");
+  return options_.compositor ? candidates_[std::size_t(*options_.compositor)]->name() : std::string_view("auto");
 }
 
 std::vector<std::pair<std::string, double>> FrameCoordinator::compositingEstimates() const {
@@ -106,9 +77,9 @@ std::vector<std::pair<std::string, double>> FrameCoordinator::compositingEstimat
   return out;
 }
 
-int FrameCoordinator::pickCompositor(int frame) {
-  if (fixed_ >= 0) {
-    return fixed_;
+CompositorId FrameCoordinator::pickCompositor(int frame) {
+  if (options_.compositor) {
+    return *options_.compositor;
   }
   std::vector<int> order{planned_}; // the link model's choice first, then the others
   for (int i = 0; i < int(candidates_.size()); ++i) {
@@ -116,22 +87,22 @@ int FrameCoordinator::pickCompositor(int frame) {
       order.push_back(i);
     }
   }
-  return chooseMeasured(order, estimates_, frame);
+  return CompositorId(chooseMeasured(order, estimates_, frame));
 }
 
 FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, const DrawToggles& toggles,
                                      Preselection& pre) {
   FrameHeader h;
   h.frame = frame;
-  h.compositor = std::uint8_t(pickCompositor(frame));
+  h.compositor = pickCompositor(frame);
   if (codecs_) {
     h.codec = codecs_->pick();
     h.probes = codecs_->probes();
   } else {
-    h.codec = CodecId(fixedCodec_);
+    h.codec = *options_.codec;
   }
   h.camera = camera;
-  h.mode = config_.mode;
+  h.mode = options_.mode;
   h.toggles = toggles;
   if (h.mode == Mode::SortFirst || h.mode == Mode::SortLast) {
     // The set every rank will select, and the balancer's split of it.
@@ -166,8 +137,8 @@ loadbalance::Frame FrameCoordinator::balanceFrame(const FrameHeader& h, const te
   const bool strips = h.mode == Mode::SortFirst;
   const int width = h.camera.width;
   loadbalance::Frame f = loadbalance::frameOf(set.tiles, strips, width, h.camera.height, renderer_.store(),
-                                              strips ? 1 : config_.tileParts);
-  if (fragments_) {
+                                              strips ? 1 : options_.tileParts);
+  if (options_.fill == loadbalance::FillMeasure::fragments) {
     for (loadbalance::Tile& t : f.tiles) {
       t.pixels = fillShares_.estimate(t.key, t.pixels);
     }
@@ -183,7 +154,7 @@ loadbalance::Frame FrameCoordinator::balanceFrame(const FrameHeader& h, const te
   }
   f.ranks = reports_;
   // The storage model the ranks fetch through, with the run lengths rank 0's reads measured.
-  if (const terrain::StorageModel m = terrain::StorageModel::named(config_.storage); m.bandwidth > 0) {
+  if (const terrain::StorageModel& m = options_.storage; m.bandwidth > 0) {
     f.fetch.latencyMs = m.latency * 1e3;
     f.fetch.bytesPerMs = m.bandwidth / 1e3;
   }
@@ -248,7 +219,7 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
     out.ranks.push_back(std::move(r.stats));
   }
   adopt(reports);
-  auto replayed = replay(traces, link_);
+  auto replayed = replay(traces, options_.link);
   if (!replayed) {
     return terrain::fail("link model: " + replayed.error());
   }
@@ -268,7 +239,7 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
     }
   }
   const double cost = std::max(0.0, replayed->frameMs - drawn);
-  Estimate& e = estimates_[h.compositor];
+  Estimate& e = estimates_[std::size_t(h.compositor)];
   e.ms = e.samples == 0 ? cost : 0.5 * e.ms + 0.5 * cost;
   ++e.samples;
   RankStats& mine = out.ranks.front();

@@ -13,7 +13,6 @@ namespace parallel {
 namespace {
 
 constexpr std::uint32_t kHeaderMagic = 0x50544648; // "PTFH"
-constexpr std::uint8_t kCompositors = 3;           // serial, direct-send, binary-swap
 constexpr std::uint8_t kToggleBits = 5;
 
 bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
@@ -63,7 +62,7 @@ std::vector<std::byte> FrameHeader::serialise() const {
   for (const double r : ranges) {
     w.put(r);
   }
-  w.put(compositor);
+  w.put(std::uint8_t(compositor));
   w.put(std::uint8_t(codec));
   w.put(probes);
   w.put(toggles.bits());
@@ -123,13 +122,15 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
       return bad("truncated ranges");
     }
   }
-  if (!r.get(h.compositor)) {
+  std::uint8_t compositor = 0;
+  if (!r.get(compositor)) {
     return bad("truncated compositor");
   }
-  if (h.compositor >= kCompositors) {
-    return bad("compositor " + std::to_string(h.compositor) + " (expected 0.." + std::to_string(kCompositors - 1) +
+  if (compositor >= compositorCount) {
+    return bad("compositor " + std::to_string(compositor) + " (expected 0.." + std::to_string(compositorCount - 1) +
                ")");
   }
+  h.compositor = CompositorId(compositor);
   std::uint8_t codec = 0;
   if (!r.get(codec) || !r.get(h.probes)) {
     return bad("truncated codec");

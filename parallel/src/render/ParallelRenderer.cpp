@@ -6,13 +6,13 @@ namespace parallel {
 
 terrain::Result<std::unique_ptr<ParallelRenderer>>
 ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
-                         const RunConfig& config, const terrain::gl::RenderOptions& options) {
+                         const FrameOptions& frameOptions, const terrain::gl::RenderOptions& options) {
   auto gl = std::make_unique<GlRankRenderer>(renderer, cache, options);
   DrawToggles toggles;
   toggles.wireframe = options.wireframe;
   toggles.lodColours = options.lodColours;
   toggles.tileBounds = options.tileBounds;
-  auto made = create(comm, *gl, config, toggles);
+  auto made = create(comm, *gl, frameOptions, toggles);
   if (made) {
     (*made)->gl_ = std::move(gl);
   }
@@ -20,41 +20,16 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
 }
 
 terrain::Result<std::unique_ptr<ParallelRenderer>> ParallelRenderer::create(Communicator& comm, RankRenderer& renderer,
-                                                                            const RunConfig& config,
+                                                                            const FrameOptions& options,
                                                                             const DrawToggles& toggles) {
-  std::unique_ptr<ParallelRenderer> p(new ParallelRenderer(comm, config));
+  std::unique_ptr<ParallelRenderer> p(new ParallelRenderer(comm, options));
   p->rank_ = &renderer;
   p->toggles_ = toggles;
-  p->toggles_.rankColours = config.rankColours;
-  p->toggles_.roi = config.roi;
+  p->toggles_.rankColours = options.rankColours;
+  p->toggles_.roi = options.roi;
   renderer.meshCounts().setQueueing(comm.rank() != 0); // the other ranks report theirs to rank 0
-  RankFrame::Settings settings;
-  auto benchmark = parseBenchmark(config.benchmark);
-  if (!benchmark) {
-    return terrain::fail(benchmark.error());
-  }
-  settings.benchmark = *benchmark;
-  settings.complete = config.complete;
-  settings.waitForTiles = config.waitForTiles;
-  settings.measureFill = config.fill == "fragments";
-  settings.tileParts = config.tileParts;
-  if (std::size_t(comm.rank()) < config.slowdown.size()) {
-    settings.slowdown = config.slowdown[std::size_t(comm.rank())];
-  }
-  settings.ramBudget = config.ramBudget;
-  // Every rank knows the strategy: whether to report the tiles it holds, its name for the statistics.
-  auto balancer = loadbalance::makeBalancer(config.balancer);
-  if (!balancer) {
-    return terrain::fail(balancer.error());
-  }
-  settings.reportHeld = (*balancer)->needsResidency();
-  settings.balancer = std::string((*balancer)->name());
   if (comm.rank() == 0) {
-    auto coordinator = FrameCoordinator::create(renderer, config, comm.size());
-    if (!coordinator) {
-      return terrain::fail(coordinator.error());
-    }
-    p->coordinator_ = std::move(*coordinator);
+    p->coordinator_ = std::make_unique<FrameCoordinator>(renderer, options, comm.size());
   }
   // The sky as the renderer clears it, read back once: the background every
   // compositor fills in where no rank drew.
@@ -62,8 +37,7 @@ terrain::Result<std::unique_ptr<ParallelRenderer>> ParallelRenderer::create(Comm
   renderer.clear(pixel);
   const terrain::Image sky = renderer.readBack(pixel, false);
   std::copy_n(sky.rgba.begin(), 4, p->background_.begin());
-  p->frame_ = std::make_unique<RankFrame>(comm, renderer, std::move(settings), compositorOptions(config, comm.size()),
-                                          p->background_);
+  p->frame_ = std::make_unique<RankFrame>(comm, renderer, options, p->background_);
   return p;
 }
 
@@ -73,7 +47,7 @@ FrameHeader ParallelRenderer::header(int frame, const terrain::Camera& camera) {
 }
 
 std::string_view ParallelRenderer::compositorName() const {
-  return coordinator_ ? coordinator_->compositorName() : std::string_view(config_.compositor);
+  return coordinator_ ? coordinator_->compositorName() : std::string_view();
 }
 
 std::vector<std::pair<std::string, double>> ParallelRenderer::compositingEstimates() const {
@@ -87,7 +61,7 @@ const CodecChooser* ParallelRenderer::codecChooser() const {
 void ParallelRenderer::stop() {
   FrameHeader h;
   h.stop = true;
-  h.mode = config_.mode;
+  h.mode = options_.mode;
   std::vector<std::byte> bytes = h.serialise();
   comm_.broadcast(bytes, 0);
 }

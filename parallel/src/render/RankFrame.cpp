@@ -37,31 +37,18 @@ private:
 
 } // namespace
 
-terrain::Result<Benchmark> parseBenchmark(std::string_view name) {
-  if (name == "none") {
-    return Benchmark::none;
-  }
-  if (name == "no-render") {
-    return Benchmark::noRender;
-  }
-  if (name == "transmit-only") {
-    return Benchmark::transmitOnly;
-  }
-  return terrain::fail("unknown benchmark '" + std::string(name) + "' (expected none, no-render or transmit-only)");
-}
-
 std::vector<std::unique_ptr<Compositor>> compositorCandidates(const CompositorOptions& options) {
   std::vector<std::unique_ptr<Compositor>> out;
-  out.push_back(makeSerialCompositor(options));
-  out.push_back(makeDirectSendCompositor(options));
-  out.push_back(makeBinarySwapCompositor(options));
+  out.reserve(compositorCount);
+  for (int id = 0; id < compositorCount; ++id) {
+    out.push_back(makeCompositor(CompositorId(id), options));
+  }
   return out;
 }
 
-CompositorOptions compositorOptions(const RunConfig& config, int ranks) {
+CompositorOptions compositorOptions(const FrameOptions& config, int ranks) {
   CompositorOptions co;
-  co.link.bandwidth = config.linkBandwidth;
-  co.link.latency = config.linkLatency;
+  co.link = config.link;
   co.model.width = config.width;
   co.model.height = config.height;
   co.model.depth = config.mode == Mode::SortLast;
@@ -83,10 +70,15 @@ struct RankFrame::Work {
   std::vector<FillRecord> filled;
 };
 
-RankFrame::RankFrame(Communicator& comm, RankRenderer& renderer, Settings settings,
-                     const CompositorOptions& compositors, std::array<std::uint8_t, 4> background)
-    : comm_(comm), renderer_(renderer), settings_(std::move(settings)), compositors_(compositorCandidates(compositors)),
-      background_(background) {}
+RankFrame::RankFrame(Communicator& comm, RankRenderer& renderer, const FrameOptions& options,
+                     std::array<std::uint8_t, 4> background)
+    : comm_(comm), renderer_(renderer), options_(options),
+      compositors_(compositorCandidates(compositorOptions(options, comm.size()))), background_(background),
+      reportHeld_(loadbalance::makeBalancer(options.balancer)->needsResidency()) {
+  if (std::size_t(comm.rank()) < options.slowdown.size()) {
+    slowdown_ = options.slowdown[std::size_t(comm.rank())];
+  }
+}
 
 terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* pre, double startedMs) {
   Work w;
@@ -100,7 +92,7 @@ terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* 
                  : terrain::ScreenRect{0, 0, camera.width, camera.height};
   w.partial.width = camera.width;
   w.partial.height = camera.height;
-  if (settings_.benchmark == Benchmark::transmitOnly) {
+  if (options_.benchmark == Benchmark::transmitOnly) {
     // Only the transfer: a region of the size this rank would send, no GL.
     PixelRegion region;
     region.rect = w.window;
@@ -128,15 +120,15 @@ terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* 
 }
 
 void RankFrame::share(const FrameHeader& h, Preselection* pre, Work& w) {
-  const bool noRender = settings_.benchmark == Benchmark::noRender;
+  const bool noRender = options_.benchmark == Benchmark::noRender;
   const bool preselected = pre != nullptr && pre->frame == h.frame;
   if (preselected) {
     set_ = std::move(pre->set);
   }
   auto take = [&] {
-    w.mine = noRender ? std::vector<terrain::RenderTile>{} : shareOf(set_, h, comm_.rank(), settings_.tileParts);
+    w.mine = noRender ? std::vector<terrain::RenderTile>{} : shareOf(set_, h, comm_.rank(), options_.tileParts);
   };
-  if (settings_.complete) {
+  if (options_.complete) {
     // Reference renders: the share settled first, then every rank starts
     // the timed frame together.
     const double t = wallMs();
@@ -163,7 +155,7 @@ void RankFrame::share(const FrameHeader& h, Preselection* pre, Work& w) {
     w.stats.balance.fillWeight = pre->fillWeight;
     pre->frame = -1;
   }
-  if (settings_.waitForTiles && !noRender) {
+  if (options_.waitForTiles && !noRender) {
     // Out of core as a frame that waits for its data: the wait is this
     // rank's time (a node blocked on its disk), in wall time.
     const double t = wallMs();
@@ -175,7 +167,7 @@ void RankFrame::share(const FrameHeader& h, Preselection* pre, Work& w) {
 }
 
 terrain::Result<void> RankFrame::upload(Work& w) {
-  StageTimer upload(w.trace, "upload", settings_.slowdown);
+  StageTimer upload(w.trace, "upload", slowdown_);
   const terrain::gl::PrepareStats p = renderer_.prepare(w.mine);
   terrain::FrameStats& s = w.stats.frame;
   s.uploadMs = upload.end();
@@ -191,16 +183,16 @@ terrain::Result<void> RankFrame::upload(Work& w) {
 
 void RankFrame::draw(const FrameHeader& h, Work& w) {
   terrain::FrameStats& s = w.stats.frame;
-  StageTimer clear(w.trace, "clear", settings_.slowdown);
+  StageTimer clear(w.trace, "clear", slowdown_);
   renderer_.clear(w.window);
   s.clearMs = clear.end();
-  StageTimer draw(w.trace, "draw", settings_.slowdown);
+  StageTimer draw(w.trace, "draw", slowdown_);
   DrawRequest request;
   request.wireframe = h.toggles.wireframe;
   request.lodColours = h.toggles.lodColours;
   request.tileBounds = h.toggles.tileBounds;
   request.tint = h.toggles.rankColours ? comm_.rank() : -1;
-  request.measureFill = settings_.measureFill;
+  request.measureFill = options_.fill == loadbalance::FillMeasure::fragments;
   const terrain::gl::DrawStats d = renderer_.draw(h.camera, w.mine, w.window, request);
   s.drawMs = draw.end();
   for (const terrain::RenderTile& t : w.mine) {
@@ -244,7 +236,7 @@ void RankFrame::readBack(const FrameHeader& h, Work& w) {
   if (h.toggles.roi && !w.window.empty()) {
     RoiBackoff& backoff = roiTracker_.backoffFor(w.window);
     if (backoff.detect()) {
-      StageTimer roi(w.trace, "roi", settings_.slowdown);
+      StageTimer roi(w.trace, "roi", slowdown_);
       RegionsOfInterest found = regionsOfInterest(renderer_.occupancy(w.window, roiBlock), w.window, h.camera.width,
                                                   h.camera.height, roiOptions_);
       const bool failed = double(found.pixels) >= roiOptions_.failShare * double(w.window.area());
@@ -256,7 +248,7 @@ void RankFrame::readBack(const FrameHeader& h, Work& w) {
       c.roiMs = roi.end();
     }
   }
-  StageTimer readback(w.trace, "readback", settings_.slowdown);
+  StageTimer readback(w.trace, "readback", slowdown_);
   for (const terrain::ScreenRect& r : rects) {
     terrain::Image im = renderer_.readBack(r, h.mode == Mode::SortLast);
     PixelRegion region;
@@ -270,7 +262,7 @@ void RankFrame::readBack(const FrameHeader& h, Work& w) {
 }
 
 terrain::Result<terrain::Image> RankFrame::composite(const FrameHeader& h, Work& w) {
-  Compositor& compositor = *compositors_[h.compositor];
+  Compositor& compositor = *compositors_[std::size_t(h.compositor)];
   CompositeStats& c = w.stats.composite;
   c.compositor = std::string(compositor.name());
   c.codec = std::string(codecFor(h.codec).name());
@@ -315,21 +307,21 @@ RankReport RankFrame::report(const FrameHeader& h, Work& w) {
   b.triangles = double(w.stats.frame.triangles);
   b.bytesLoaded = double(w.stats.frame.bytesRead);
   b.tilesLoaded = double(tilesLoaded_);
-  b.slowdown = settings_.slowdown;
+  b.slowdown = slowdown_;
   const Holdings held = renderer_.holdings();
   if (held.residentTiles > 0) {
-    b.capacityTiles = double(settings_.ramBudget) / (double(held.residentBytes) / double(held.residentTiles));
+    b.capacityTiles = double(options_.ramBudget) / (double(held.residentBytes) / double(held.residentTiles));
   }
-  if (settings_.reportHeld) {
+  if (reportHeld_) {
     b.resident = renderer_.heldTiles();
   }
   // The fill the balancers price: what was shaded, where it is measured.
   b.pixels = w.fragments >= 0 ? double(w.fragments) : w.sharePixels;
   w.stats.frame.sharePixels = static_cast<std::int64_t>(w.sharePixels);
   w.stats.frame.fragments = w.fragments;
-  w.stats.balance.balancer = settings_.balancer;
+  w.stats.balance.balancer = std::string(loadbalance::balancerName(options_.balancer));
   w.stats.balance.renderMs = b.renderMs;
-  w.stats.balance.slowdown = settings_.slowdown;
+  w.stats.balance.slowdown = slowdown_;
   for (int c = 0; c < codecCount; ++c) {
     if ((h.probes & (1U << c)) != 0) {
       out.probes.push_back({CodecId(c), probeCodec(CodecId(c), w.partial)});

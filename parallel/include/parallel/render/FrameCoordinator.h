@@ -17,7 +17,6 @@
 #include <parallel/CodecChooser.h>
 #include <parallel/Compositor.h>
 #include <parallel/LinkModel.h>
-#include <parallel/RunConfig.h>
 #include <parallel/render/FrameHeader.h>
 #include <parallel/render/RankFrame.h>
 #include <parallel/render/RankRenderer.h>
@@ -46,10 +45,8 @@ struct CollectedFrame {
 class FrameCoordinator {
 public:
   // `renderer`: rank 0's (it selects the frame's set and holds the mesh
-  // counts the other ranks report into). Errors: an unknown compositor,
-  // codec or balancer.
-  static terrain::Result<std::unique_ptr<FrameCoordinator>> create(RankRenderer& renderer, const RunConfig& config,
-                                                                   int ranks);
+  // counts the other ranks report into).
+  FrameCoordinator(RankRenderer& renderer, const FrameOptions& options, int ranks);
 
   // The header of frame `frame` (see above), drawn as `toggles` say; what
   // the split did goes to `pre`, which rank 0's RankFrame uses.
@@ -69,33 +66,28 @@ public:
   std::string_view balancerName() const { return balancer_->name(); }
 
 private:
-  FrameCoordinator(RankRenderer& renderer, const RunConfig& config, int ranks);
-  // The compositor of the next frame (an index into compositorCandidates).
-  int pickCompositor(int frame);
+  // The compositor of the next frame.
+  CompositorId pickCompositor(int frame);
   loadbalance::Frame balanceFrame(const FrameHeader& h, const terrain::RenderingSet& set) const;
   // Records what every checked report brought: mesh counts, fills, the balancing reports.
   void adopt(std::vector<RankReport>& reports);
 
   RankRenderer& renderer_;
-  RunConfig config_;
+  FrameOptions options_;
   int ranks_;
-  LinkModel link_;
   std::vector<std::unique_ptr<Compositor>> candidates_; // serial, direct-send, binary-swap
-  int fixed_ = -1;                                      // the configured one; -1: auto
   struct Estimate {
     double ms = 0;
     int samples = 0;
     int lastUsed = -1000;
   };
   std::vector<Estimate> estimates_;
-  int planned_ = 0;                    // the link model's first choice
-  int fixedCodec_ = -1;                // the configured codec; -1: auto
+  int planned_ = 0;                    // the link model's first choice (compositor auto)
   std::optional<CodecChooser> codecs_; // codec = "auto"
   std::unique_ptr<loadbalance::Balancer> balancer_;
   std::vector<loadbalance::RankReport> reports_; // every rank's last
   FrameHeader last_;                             // the last header's bounds
   loadbalance::FillShares fillShares_;           // fill = "fragments": every rank's measured tiles
-  bool fragments_ = false;                       // fill = "fragments"
 };
 
 } // namespace parallel

@@ -6,7 +6,8 @@
 // how the frame is drawn. Plain data; serialise and parse are pure.
 
 #include <parallel/CodecId.h>
-#include <parallel/RunConfig.h>
+#include <parallel/Compositor.h>
+#include <parallel/Mode.h>
 
 #include <terrain/Camera.h>
 #include <terrain/LodSelector.h>
@@ -37,12 +38,12 @@ struct FrameHeader {
   bool stop = false; // no frame: the run ends
   terrain::Camera camera;
   Mode mode = Mode::Single;
-  std::vector<std::int32_t> splits; // sort-first: N + 1 column bounds, 0 .. width
-  std::vector<double> ranges;       // sort-last: N + 1 range bounds, 0 .. 1
-  std::uint8_t compositor = 0;      // index into compositorCandidates() (rank 0 picks it)
-  CodecId codec = CodecId::none;    // the codec of every compositing message (rank 0 picks it under auto)
-  std::uint16_t probes = 0;         // codec = auto: bit c: after the frame every rank tries codec c on its image
-  DrawToggles toggles;              // how the frame is drawn and read back
+  std::vector<std::int32_t> splits;               // sort-first: N + 1 column bounds, 0 .. width
+  std::vector<double> ranges;                     // sort-last: N + 1 range bounds, 0 .. 1
+  CompositorId compositor = CompositorId::serial; // rank 0 picks it
+  CodecId codec = CodecId::none;                  // the codec of every compositing message (rank 0 picks it under auto)
+  std::uint16_t probes = 0; // codec = auto: bit c: after the frame every rank tries codec c on its image
+  DrawToggles toggles;      // how the frame is drawn and read back
   std::vector<std::byte> serialise() const;
   // Checks every field (sizes, finite numbers, bounds in order) against the run.
   static terrain::Result<FrameHeader> parse(const std::vector<std::byte>& bytes, int ranks);

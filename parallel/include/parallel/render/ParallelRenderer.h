@@ -17,9 +17,9 @@
 
 #include <parallel/CodecChooser.h>
 #include <parallel/Communicator.h>
-#include <parallel/RunConfig.h>
 #include <parallel/render/FrameCoordinator.h>
 #include <parallel/render/FrameHeader.h>
+#include <parallel/render/FrameOptions.h>
 #include <parallel/render/RankFrame.h>
 #include <parallel/render/RankRenderer.h>
 #include <parallel/render/RankStats.h>
@@ -47,14 +47,13 @@ struct ParallelFrame {
 class ParallelRenderer {
 public:
   // Over the GL renderer and its RAM pool (the tools).
-  static terrain::Result<std::unique_ptr<ParallelRenderer>> create(Communicator& comm,
-                                                                   terrain::gl::TerrainRenderer& renderer,
-                                                                   terrain::TileCache& cache, const RunConfig& config,
-                                                                   const terrain::gl::RenderOptions& options);
+  static terrain::Result<std::unique_ptr<ParallelRenderer>>
+  create(Communicator& comm, terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,
+         const FrameOptions& frameOptions, const terrain::gl::RenderOptions& options);
   // Over any rank renderer (tests run the frame in-process on a CPU one).
   // `renderer` must outlive the ParallelRenderer.
   static terrain::Result<std::unique_ptr<ParallelRenderer>>
-  create(Communicator& comm, RankRenderer& renderer, const RunConfig& config, const DrawToggles& toggles = {});
+  create(Communicator& comm, RankRenderer& renderer, const FrameOptions& options, const DrawToggles& toggles = {});
   // Rank 0: the header of the next frame (FrameCoordinator::header); elsewhere an empty one.
   FrameHeader header(int frame, const terrain::Camera& camera);
   // Collective. Rank 0 passes the header (others pass anything: they
@@ -76,9 +75,9 @@ public:
   std::array<std::uint8_t, 4> background() const { return background_; }
 
 private:
-  ParallelRenderer(Communicator& comm, const RunConfig& config) : comm_(comm), config_(config) {}
+  ParallelRenderer(Communicator& comm, const FrameOptions& options) : comm_(comm), options_(options) {}
   Communicator& comm_;
-  RunConfig config_;
+  FrameOptions options_;
   std::unique_ptr<GlRankRenderer> gl_; // create() over GL: the adapter rank_ points to
   RankRenderer* rank_ = nullptr;
   DrawToggles toggles_;

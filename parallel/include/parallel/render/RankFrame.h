@@ -26,8 +26,8 @@
 #include <parallel/Communicator.h>
 #include <parallel/Compositor.h>
 #include <parallel/Roi.h>
-#include <parallel/RunConfig.h>
 #include <parallel/render/FrameHeader.h>
+#include <parallel/render/FrameOptions.h>
 #include <parallel/render/RankRenderer.h>
 #include <parallel/render/RankReport.h>
 
@@ -52,19 +52,11 @@ struct Preselection {
   double fillWeight = 0; // the fill weight the split used
 };
 
-// What benchmark a run is (RunConfig::benchmark, parsed once).
-enum class Benchmark : std::uint8_t {
-  none,         // the whole frame
-  noRender,     // no drawing: read back, send, composite
-  transmitOnly, // only the transfers of frame-sized regions
-};
-terrain::Result<Benchmark> parseBenchmark(std::string_view name);
-
 // The three compositors a header's `compositor` index picks from, in order:
 // serial, direct-send, binary-swap (the same list on every rank).
 std::vector<std::unique_ptr<Compositor>> compositorCandidates(const CompositorOptions& options);
 // The options every rank's compositors are made with for a run on `ranks` ranks.
-CompositorOptions compositorOptions(const RunConfig& config, int ranks);
+CompositorOptions compositorOptions(const FrameOptions& options, int ranks);
 
 struct RankOutcome {
   terrain::Image image; // rank 0: the composited frame; elsewhere empty
@@ -73,20 +65,8 @@ struct RankOutcome {
 
 class RankFrame {
 public:
-  // What of the run a rank's frame needs, fixed for the run.
-  struct Settings {
-    Benchmark benchmark = Benchmark::none;
-    bool complete = false;     // settle the share before the timed frame (reference renders)
-    bool waitForTiles = false; // settle the share inside the timed frame; the wait is the rank's time
-    bool measureFill = false;  // fill = "fragments"
-    int tileParts = 16;        // sort-last units per tile
-    double slowdown = 1;       // this rank's emulated factor on upload .. read-back
-    std::uint64_t ramBudget = 0;
-    bool reportHeld = false; // the balancer reads the tiles each rank holds (Balancer::needsResidency)
-    std::string balancer;    // its name, for the statistics
-  };
   // `background`: the sky as the renderer clears it (every compositor fills it in where no rank drew).
-  RankFrame(Communicator& comm, RankRenderer& renderer, Settings settings, const CompositorOptions& compositors,
+  RankFrame(Communicator& comm, RankRenderer& renderer, const FrameOptions& options,
             std::array<std::uint8_t, 4> background);
 
   // This rank's stages of frame `header` (parsed and checked), collective
@@ -109,9 +89,11 @@ private:
 
   Communicator& comm_;
   RankRenderer& renderer_;
-  Settings settings_;
+  FrameOptions options_;
   std::vector<std::unique_ptr<Compositor>> compositors_;
   std::array<std::uint8_t, 4> background_;
+  bool reportHeld_ = false; // the balancer reads the tiles each rank holds (Balancer::needsResidency)
+  double slowdown_ = 1;     // this rank's emulated factor on upload .. read-back
   RoiTracker roiTracker_;
   RoiOptions roiOptions_;
   terrain::RenderingSet set_;

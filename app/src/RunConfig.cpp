@@ -1,4 +1,4 @@
-#include <parallel/RunConfig.h>
+#include <app/RunConfig.h>
 
 #include <terrain/Process.h>
 #include <terrain/TomlText.h>
@@ -20,7 +20,7 @@
 #include <variant>
 #include <vector>
 
-namespace parallel {
+namespace app {
 
 namespace {
 
@@ -822,24 +822,6 @@ Result<std::string> readConfigFile(const std::string& path) {
 
 } // namespace
 
-std::string_view modeName(Mode mode) {
-  switch (mode) {
-  case Mode::Single: return kModes[0];
-  case Mode::SortFirst: return kModes[1];
-  case Mode::SortLast: return kModes[2];
-  }
-  return "invalid";
-}
-
-Result<Mode> parseMode(std::string_view name) {
-  for (const Mode m : {Mode::Single, Mode::SortFirst, Mode::SortLast}) {
-    if (modeName(m) == name) {
-      return m;
-    }
-  }
-  return fail("unknown mode " + quotedText(name) + " (expected one of " + joined(kModes) + ")");
-}
-
 std::span<const RunConfigKey> runConfigKeys() { return kKeys; }
 
 Result<RunConfig> parseRunConfig(std::string_view tomlText, const std::string& sourceName, RunConfig base) {
@@ -1035,4 +1017,4 @@ std::string formatRunConfig(const RunConfig& config) {
   return out;
 }
 
-} // namespace parallel
+} // namespace app

@@ -1,5 +1,5 @@
+#include <app/RunConfig.h>
 #include <parallel/Codec.h>
-#include <parallel/RunConfig.h>
 
 #include <loadbalance/Balancer.h>
 #include <loadbalance/RenderingSet.h>
@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 #include <vector>
 
+using namespace app;
 using namespace parallel;
 using parterra::test::ScratchDir;
 

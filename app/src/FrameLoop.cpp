@@ -1,4 +1,6 @@
-#include <parallel/render/ParallelFlight.h>
+#include <app/FrameLoop.h>
+
+#include <parallel/Codec.h>
 
 #include <terrain/Process.h>
 #include <terrain/gl/Flight.h>
@@ -12,7 +14,9 @@
 #include <map>
 #include <unistd.h>
 
-namespace parallel {
+namespace app {
+
+using namespace parallel;
 
 namespace {
 
@@ -30,6 +34,65 @@ RunOptions runOptions(const RunConfig& config) {
   o.render.selection.triangleBudget = config.triangleBudget;
   o.render.adaptiveMeshes = config.meshes == "adaptive";
   return o;
+}
+
+terrain::Result<parallel::FrameOptions> frameOptions(const RunConfig& config) {
+  parallel::FrameOptions o;
+  o.mode = config.mode;
+  o.width = config.width;
+  o.height = config.height;
+  if (config.compositor != "auto") {
+    auto id = parseCompositor(config.compositor);
+    if (!id) {
+      return terrain::fail("compositor: " + id.error());
+    }
+    o.compositor = *id;
+  }
+  if (config.codec == "auto") {
+    o.codec.reset();
+  } else {
+    auto id = codecByName(config.codec);
+    if (!id) {
+      return terrain::fail("codec: " + id.error());
+    }
+    o.codec = *id;
+  }
+  o.lossy = config.lossy;
+  o.roi = config.roi;
+  o.rankColours = config.rankColours;
+  auto balancer = loadbalance::parseBalancer(config.balancer);
+  auto fill = loadbalance::parseFill(config.fill);
+  auto benchmark = parseBenchmark(config.benchmark);
+  if (!balancer || !fill || !benchmark) {
+    return terrain::fail(!balancer ? "balancer: " + balancer.error()
+                         : !fill   ? "fill: " + fill.error()
+                                   : "benchmark: " + benchmark.error());
+  }
+  o.balancer = *balancer;
+  o.fill = *fill;
+  o.benchmark = *benchmark;
+  o.fillWeight = config.fillWeight;
+  o.measuredCosts = config.measuredCosts;
+  o.tileParts = config.tileParts;
+  o.slowdown = config.slowdown;
+  o.complete = config.complete;
+  o.waitForTiles = config.waitForTiles;
+  o.ramBudget = config.ramBudget;
+  o.storage = terrain::StorageModel::named(config.storage);
+  o.link.bandwidth = config.linkBandwidth;
+  o.link.latency = config.linkLatency;
+  return o;
+}
+
+terrain::Result<std::unique_ptr<ParallelRenderer>> parallelRenderer(Communicator& comm,
+                                                                    terrain::gl::TerrainRenderer& renderer,
+                                                                    terrain::TileCache& cache, const RunConfig& config,
+                                                                    const terrain::gl::RenderOptions& options) {
+  auto o = frameOptions(config);
+  if (!o) {
+    return terrain::fail(o.error());
+  }
+  return ParallelRenderer::create(comm, renderer, cache, *o, options);
 }
 
 terrain::Result<void> followFrames(ParallelRenderer& renderer) {
@@ -233,4 +296,4 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
   return summary;
 }
 
-} // namespace parallel
+} // namespace app

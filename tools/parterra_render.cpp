@@ -11,10 +11,10 @@
 #include <terrain/gl/OffscreenContext.h>
 #include <terrain/gl/TerrainRenderer.h>
 
+#include <app/FrameLoop.h>
+#include <app/RunConfig.h>
 #include <parallel/MpiCommunicator.h>
 #include <parallel/RankChecks.h>
-#include <parallel/RunConfig.h>
-#include <parallel/render/ParallelFlight.h>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -53,7 +53,7 @@ bool everyRankOk(parallel::Communicator* comm, const std::string& error) {
 // Collective: prints every rank's OpenGL context (and why it is the one it
 // is) and writes them, with the effective configuration, to OUT/run.json.
 bool recordContexts(parallel::Communicator* comm, const terrain::gl::OffscreenContext& context,
-                    const parallel::RunConfig& config, const std::string& outDir) {
+                    const app::RunConfig& config, const std::string& outDir) {
   auto described = nlohmann::ordered_json::parse(context.info().json());
   described["local_rank"] = localRank;
   const std::vector<std::string> all = parallel::gatherText(comm, described.dump());
@@ -71,7 +71,7 @@ bool recordContexts(parallel::Communicator* comm, const terrain::gl::OffscreenCo
       }
       run["contexts"].push_back(info);
     }
-    run["config"] = parallel::formatRunConfig(config);
+    run["config"] = app::formatRunConfig(config);
     std::error_code ec;
     std::filesystem::create_directories(outDir, ec);
     auto written = ec ? terrain::Result<void>(terrain::fail(outDir + ": cannot create (" + ec.message() + ")"))
@@ -212,16 +212,16 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   } catch (const CLI::ParseError& e) {
     return rank == 0 ? app.exit(e) : e.get_exit_code();
   }
-  parallel::RunConfig config;
+  app::RunConfig config;
   if (!configPath.empty()) {
-    auto loaded = parallel::loadRunConfig(configPath);
+    auto loaded = app::loadRunConfig(configPath);
     if (!loaded) {
       return failWith(loaded.error());
     }
     config = *loaded;
   }
   if (app.count("--path") > 0) {
-    if (auto set = parallel::setRunConfigField(config, "render.path", pathName); !set) {
+    if (auto set = app::setRunConfigField(config, "render.path", pathName); !set) {
       return failWith("--path: " + set.error());
     }
   }
@@ -230,7 +230,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       continue;
     }
     const std::string text = f.boolean ? "true" : f.option->results().back();
-    if (auto set = parallel::setRunConfigField(config, f.key, text); !set) {
+    if (auto set = app::setRunConfigField(config, f.key, text); !set) {
       return failWith(f.option->get_name() + ": " + set.error());
     }
   }
@@ -240,7 +240,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       return failWith("--compare-to " + compareTo + " is the output folder: its frames would be replaced");
     }
   }
-  if (auto checked = parallel::checkRunConfig(config, ranks); !checked) {
+  if (auto checked = app::checkRunConfig(config, ranks); !checked) {
     return failWith((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
   }
   pathName = config.path;
@@ -249,7 +249,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   threshold = config.threshold;
   every = config.every;
   complete = config.complete;
-  parallel::RunOptions setup = parallel::runOptions(config);
+  app::RunOptions setup = app::runOptions(config);
   terrain::CacheOptions& cacheOptions = setup.cache;
   terrain::gl::RenderOptions& options = setup.render;
   cacheOptions.dropPageCache = dropCache;
@@ -337,7 +337,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     }
   }
   if (comm != nullptr && config.mode != parallel::Mode::Single) {
-    auto flight = parallel::ParallelRenderer::create(*comm, **renderer, cache, config, options);
+    auto flight = app::parallelRenderer(*comm, **renderer, cache, config, options);
     if (!everyRankOk(comm, flight ? "" : flight.error())) {
       return 1;
     }
@@ -347,7 +347,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                    std::string(parallel::modeName(config.mode)).c_str(), ranks,
                    std::string((*flight)->compositorName()).c_str(), (*context)->renderer().c_str());
     }
-    auto summary = parallel::flyParallel(*comm, **flight, *path, config, outDir, compareTo);
+    auto summary = app::flyParallel(*comm, **flight, *path, config, outDir, compareTo);
     if (!summary) {
       std::fprintf(stderr, "parterra-render: error: rank %d: %s\n", rank, summary.error().c_str());
       comm->abort(1);

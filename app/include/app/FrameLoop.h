@@ -6,8 +6,10 @@
 // run is complete), and returns a summary table. Collective: every rank
 // calls it with the same configuration.
 
+#include <app/RunConfig.h>
+
 #include <parallel/Communicator.h>
-#include <parallel/RunConfig.h>
+#include <parallel/render/FrameOptions.h>
 #include <parallel/render/ParallelRenderer.h>
 
 #include <terrain/CameraPath.h>
@@ -17,7 +19,10 @@
 
 #include <string>
 
-namespace parallel {
+namespace app {
+
+using parallel::Communicator;
+using parallel::ParallelRenderer;
 
 struct FlightSummary {
   std::string table;            // rank 0: markdown summary (wall and virtual-cluster frame times, stages, bytes)
@@ -35,6 +40,15 @@ struct RunOptions {
   terrain::gl::RenderOptions render;
 };
 RunOptions runOptions(const RunConfig& config);
+// The parallel frame's options: the configuration's names parsed into the
+// strategies' ids, once (a configuration checkRunConfig passed has no
+// unknown name; others are an error naming the key).
+terrain::Result<parallel::FrameOptions> frameOptions(const RunConfig& config);
+// This rank's part of the run's parallel frames over its GL renderer.
+terrain::Result<std::unique_ptr<ParallelRenderer>> parallelRenderer(Communicator& comm,
+                                                                    terrain::gl::TerrainRenderer& renderer,
+                                                                    terrain::TileCache& cache, const RunConfig& config,
+                                                                    const terrain::gl::RenderOptions& options);
 
 // Every rank but 0: draws its share of the frames rank 0 sets up until rank
 // 0 ends the run (ParallelRenderer::stop). How a rank other than 0 takes
@@ -47,4 +61,4 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
                                            const terrain::CameraPath& path, const RunConfig& config,
                                            const std::string& outDir, const std::string& compareTo);
 
-} // namespace parallel
+} // namespace app

@@ -10,13 +10,13 @@
 // C what the image codec (--codec) would do with this frame on a rank of a
 // parallel run, P screenshot, Esc quit.
 
+#include <app/FrameLoop.h>
+#include <app/RunConfig.h>
 #include <parallel/Codec.h>
 #include <parallel/MpiCommunicator.h>
 #include <parallel/PixelRegion.h>
 #include <parallel/RankChecks.h>
 #include <parallel/Roi.h>
-#include <parallel/RunConfig.h>
-#include <parallel/render/ParallelFlight.h>
 #include <parallel/render/ParallelRenderer.h>
 
 #include <loadbalance/Balancer.h>
@@ -187,7 +187,7 @@ struct ParallelLines {
   std::vector<std::int64_t> triangles; // per rank
 };
 
-ParallelLines parallelLines(const parallel::ParallelFrame& frame, const parallel::RunConfig& config) {
+ParallelLines parallelLines(const parallel::ParallelFrame& frame, const app::RunConfig& config) {
   ParallelLines out;
   double sent = 0, roiPixels = 0;
   std::int64_t substitutions = 0;
@@ -401,7 +401,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   // before: the file (over configs.md's defaults) or, without one, sort-last
   // and lod-aware; the flags given; --set.
   const bool parallelRun = comm != nullptr;
-  parallel::RunConfig config;
+  app::RunConfig config;
   std::optional<parallel::CodecId> previewCodec;
   if (parallelRun) {
     if (ranksOption->count() > 0) {
@@ -414,7 +414,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       config.mode = parallel::Mode::SortLast;
       config.balancer = "lod-aware";
     } else {
-      auto loaded = parallel::loadRunConfig(configPath);
+      auto loaded = app::loadRunConfig(configPath);
       if (!loaded) {
         return failWith(loaded.error());
       }
@@ -445,7 +445,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     };
     for (const Flag& f : flags) {
       if (f.given) {
-        if (auto set = parallel::setRunConfigField(config, f.key, f.text); !set) {
+        if (auto set = app::setRunConfigField(config, f.key, f.text); !set) {
           return failWith(f.name + ": " + set.error());
         }
       }
@@ -455,11 +455,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       if (eq == std::string::npos || eq == 0) {
         return failWith("--set " + s + ": expected KEY=VALUE, e.g. compositor=binary-swap");
       }
-      if (auto set = parallel::setRunConfigField(config, s.substr(0, eq), s.substr(eq + 1)); !set) {
+      if (auto set = app::setRunConfigField(config, s.substr(0, eq), s.substr(eq + 1)); !set) {
         return failWith("--set " + s + ": " + set.error());
       }
     }
-    if (auto checked = parallel::checkRunConfig(config, ranks); !checked) {
+    if (auto checked = app::checkRunConfig(config, ranks); !checked) {
       return failWith((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
     }
     width = config.width;
@@ -481,7 +481,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     }
     previewCodec = *codec;
   }
-  const parallel::RunOptions setup = parallel::runOptions(config);
+  const app::RunOptions setup = app::runOptions(config);
   if (parallelRun) {
     const bool wireframe = options.wireframe, lod = options.lodColours, bounds = options.tileBounds;
     options = setup.render;
@@ -565,14 +565,14 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   }
   std::unique_ptr<parallel::ParallelRenderer> flight;
   if (parallelRun) {
-    auto made = parallel::ParallelRenderer::create(*comm, **renderer, cache, config, options);
+    auto made = app::parallelRenderer(*comm, **renderer, cache, config, options);
     if (!everyRankOk(made ? "" : made.error())) {
       return 1;
     }
     flight = std::move(*made);
     if (rank != 0) {
       // The other ranks draw their shares until rank 0's window closes.
-      if (auto followed = parallel::followFrames(*flight); !followed) {
+      if (auto followed = app::followFrames(*flight); !followed) {
         std::fprintf(stderr, "parterra-view: error: rank %d: %s\n", rank, followed.error().c_str());
         comm->abort(1);
       }

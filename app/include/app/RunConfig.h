@@ -13,6 +13,8 @@
 // any thread, and never throw: errors are values whose message names the
 // file, the line and column, the key and what was expected.
 
+#include <parallel/Mode.h>
+
 #include <terrain/Result.h>
 
 #include <cstddef>
@@ -22,14 +24,11 @@
 #include <string_view>
 #include <vector>
 
-namespace parallel {
+namespace app {
 
-// How a frame is split over the ranks.
-enum class Mode {
-  Single,    // one rank draws the whole frame
-  SortFirst, // each rank draws a vertical strip of the screen; the destination assembles the strips
-  SortLast,  // each rank draws a range of the rendering set into a full frame; a compositor merges them by depth
-};
+using parallel::Mode;
+using parallel::modeName;
+using parallel::parseMode;
 
 // loadbalance::BalancerOptions::fillWeight (a test checks that they agree): -1 is "auto".
 inline constexpr double kDefaultFillWeight = -1;
@@ -133,7 +132,4 @@ struct RunConfigKey {
 // Every key, in file order.
 std::span<const RunConfigKey> runConfigKeys();
 
-std::string_view modeName(Mode mode);                   // "single", "sort-first", "sort-last"
-terrain::Result<Mode> parseMode(std::string_view name); // refuses other names, listing the valid ones
-
-} // namespace parallel
+} // namespace app
