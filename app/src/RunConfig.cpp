@@ -468,12 +468,12 @@ constexpr std::array<Field, 32> kFields = {
         {"benchmark", "benchmark", "NAME",
          "none, no-render (read back, send, composite without drawing) or transmit-only (send frame-sized data)"}),
     boolField<&RunConfig::roi>(
-        {"roi", "roi", "true|false", "Region of interest: read back, send and composite only the drawn blocks"}),
+        {"roi", "roi", "true|false", "Region of interest: read back, send and composite only the drawn blocks", true}),
     nameField<&RunConfig::codec, kCodecs>(
         {"codec", "codec", "NAME",
          "Image codec: none, rle64, rle-component, rle-swizzle, yuv420, yuv420-rle, lz4, zstd or auto"}),
     boolField<&RunConfig::lossy>(
-        {"lossy", "lossy", "true|false", "codec = auto may pick the lossy codecs (yuv420, yuv420-rle)"}),
+        {"lossy", "lossy", "true|false", "codec = auto may pick the lossy codecs (yuv420, yuv420-rle)", true}),
     nameField<&RunConfig::balancer, kBalancers>(
         {"balancer", "balancer", "NAME", "Load balancing: static, time-based, lod-aware or cache-aware"}),
     Field{{"fill_weight", "fill-weight", "auto|TRIANGLES",
@@ -605,12 +605,12 @@ constexpr std::array<Field, 32> kFields = {
     nameField<&RunConfig::storage, kStorages>(
         {"render.storage", "storage", "NAME", "Storage model: none, hdd (140 MB/s, 8 ms) or network (110 MB/s, 2 ms)"}),
     boolField<&RunConfig::complete>(
-        {"render.complete", "complete", "true|false", "Wait for every wanted tile before each frame"}),
+        {"render.complete", "complete", "true|false", "Wait for every wanted tile before each frame", true}),
     boolField<&RunConfig::waitForTiles>(
         {"render.wait_for_tiles", "wait-for-tiles", "true|false",
-         "Each rank's frame waits for its share's tiles, and the wait counts in its time (out-of-core runs)"}),
+         "Each rank's frame waits for its share's tiles, and the wait counts in its time (out-of-core runs)", true}),
     boolField<&RunConfig::rankColours>(
-        {"render.rank_colours", "rank-colours", "true|false", "Tint tiles by the rank that draws them"}),
+        {"render.rank_colours", "rank-colours", "true|false", "Tint tiles by the rank that draws them", true}),
     integerField<&RunConfig::every, 0, kMaxFrames>(
         {"render.every", "every", "N", "Write every Nth frame as PNG (0: none)"}),
     Field{{"link.bandwidth", "link-bandwidth", "RATE", "Virtual-cluster link bandwidth, e.g. 115MB/s or 1Gbit/s"},
@@ -990,6 +990,43 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
   }
 }
 
+namespace {
+
+// A field's value as the file writes it (`quoted`: strings as TOML basic
+// strings) or as a flag gives it.
+std::string valueText(const Input& v, bool quoted) {
+  if (const auto* i = std::get_if<std::int64_t>(&v)) {
+    return std::to_string(*i);
+  }
+  if (const auto* d = std::get_if<double>(&v)) {
+    return tomlFloat(*d);
+  }
+  if (const auto* b = std::get_if<bool>(&v)) {
+    return *b ? "true" : "false";
+  }
+  std::string out;
+  if (const auto* str = std::get_if<std::string>(&v)) {
+    if (!quoted) {
+      return *str;
+    }
+    out += '"';
+    appendEscaped(out, *str, "\\u%04x"); // TOML's basic-string escape
+    out += '"';
+  }
+  return out;
+}
+
+} // namespace
+
+std::string runConfigValue(const RunConfig& config, std::string_view key) {
+  for (const Field& f : kFields) {
+    if (f.info.key == key) {
+      return valueText(f.get(config), false);
+    }
+  }
+  return "";
+}
+
 std::string formatRunConfig(const RunConfig& config) {
   std::string out = "# parterra run configuration (doc/configs.md)\n";
   std::string_view section;
@@ -999,20 +1036,8 @@ std::string formatRunConfig(const RunConfig& config) {
       out += "\n[" + std::string(s) + "]\n";
       section = s;
     }
-    out += std::string(s.empty() ? f.info.key : f.info.key.substr(s.size() + 1)) + " = ";
-    const Input v = f.get(config);
-    if (const auto* i = std::get_if<std::int64_t>(&v)) {
-      out += std::to_string(*i);
-    } else if (const auto* d = std::get_if<double>(&v)) {
-      out += tomlFloat(*d);
-    } else if (const auto* b = std::get_if<bool>(&v)) {
-      out += *b ? "true" : "false";
-    } else if (const auto* str = std::get_if<std::string>(&v)) {
-      out += '"';
-      appendEscaped(out, *str, "\\u%04x"); // TOML's basic-string escape
-      out += '"';
-    }
-    out += "\n";
+    out += std::string(s.empty() ? f.info.key : f.info.key.substr(s.size() + 1)) + " = " +
+           valueText(f.get(config), true) + "\n";
   }
   return out;
 }

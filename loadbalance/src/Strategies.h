@@ -44,33 +44,36 @@ private:
   double last_ = 0;
 };
 
-class LodAwareBalancer final : public Balancer {
+// What the strategies that price tiles share (lod-aware, cache-aware):
+// their options, the fill weight (fixed, or fitted on the run) and the
+// correction of each tile's modelled cost by measured draw times.
+class TileCostBalancer : public Balancer {
 public:
-  explicit LodAwareBalancer(BalancerOptions options)
-      : options_(options), fill_(options), correction_(options.damping) {}
-  std::string_view name() const override { return "lod-aware"; }
-  std::vector<int> split(const Frame& frame, int ranks) override;
   double fillWeight() const override { return fill_.last(); }
 
-private:
+protected:
+  explicit TileCostBalancer(BalancerOptions options)
+      : options_(options), fill_(options), correction_(options.damping) {}
   BalancerOptions options_;
   FillWeight fill_;
   CostCorrection correction_;
 };
 
-class CacheAwareBalancer final : public Balancer {
+class LodAwareBalancer final : public TileCostBalancer {
 public:
-  explicit CacheAwareBalancer(BalancerOptions options)
-      : options_(options), fill_(options), correction_(options.damping) {}
+  explicit LodAwareBalancer(BalancerOptions options) : TileCostBalancer(options) {}
+  std::string_view name() const override { return "lod-aware"; }
+  std::vector<int> split(const Frame& frame, int ranks) override;
+};
+
+class CacheAwareBalancer final : public TileCostBalancer {
+public:
+  explicit CacheAwareBalancer(BalancerOptions options) : TileCostBalancer(options) {}
   std::string_view name() const override { return "cache-aware"; }
   bool needsResidency() const override { return true; }
   std::vector<int> split(const Frame& frame, int ranks) override;
-  double fillWeight() const override { return fill_.last(); }
 
 private:
-  BalancerOptions options_;
-  FillWeight fill_;
-  CostCorrection correction_;
   std::vector<double> msPerTriangle_; // per rank, damped; 0: not measured yet
   std::vector<double> msPerFetch_;    // per rank: fetch wait per tile loaded, damped; 0: not measured yet
   // Per rank, this frame's sums over its parts' tiles (kept for their

@@ -79,4 +79,22 @@ private:
   std::size_t at_ = 0;
 };
 
+// The header parterra's versioned wire formats open with (traces, partial
+// images, rank reports): a magic, a version and 16 reserved bits, zero.
+struct WireHeader {
+  std::uint32_t magic = 0;
+  std::uint16_t version = 0;
+  std::uint16_t reserved = 0;
+  static void put(ByteWriter& out, std::uint32_t magic, std::uint16_t version) {
+    out.put(magic);
+    out.put(version);
+    out.put(std::uint16_t{0});
+  }
+  // false: the bytes end before the header does.
+  bool get(ByteReader& in) { return in.get(magic) && in.get(version) && in.get(reserved); }
+  bool is(std::uint32_t expectedMagic, std::uint16_t expectedVersion) const {
+    return magic == expectedMagic && version == expectedVersion && reserved == 0;
+  }
+};
+
 } // namespace parallel::detail

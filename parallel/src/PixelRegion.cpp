@@ -105,9 +105,7 @@ void detail::appendBytes(const PartialImage& image, std::vector<std::byte>& byte
   bytes.reserve(total); // exact for `none`, and an upper bound of the others but on noise
   const Codec& codec = codecFor(encoding.codec);
   ByteWriter out(bytes);
-  out.put(detail::imageMagic);
-  out.put(version);
-  out.put(std::uint16_t{0});
+  detail::WireHeader::put(out, detail::imageMagic, version);
   out.put(std::int32_t{image.width});
   out.put(std::int32_t{image.height});
   out.put(static_cast<std::uint32_t>(image.regions.size()));
@@ -131,18 +129,16 @@ void detail::appendBytes(const PartialImage& image, std::vector<std::byte>& byte
 
 terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes) {
   ByteReader in(bytes);
-  std::uint32_t magic = 0;
-  std::uint16_t ver = 0;
-  std::uint16_t reserved = 0;
+  detail::WireHeader header;
   std::int32_t width = 0;
   std::int32_t height = 0;
   std::uint32_t count = 0;
-  if (!in.get(magic) || !in.get(ver) || !in.get(reserved) || !in.get(width) || !in.get(height) || !in.get(count)) {
+  if (!header.get(in) || !in.get(width) || !in.get(height) || !in.get(count)) {
     return fail("partial image: " + std::to_string(bytes.size()) + " bytes, shorter than its header");
   }
-  if (magic != detail::imageMagic || ver != version || reserved != 0) {
+  if (!header.is(detail::imageMagic, version)) {
     return fail("partial image: not a version " + std::to_string(version) + " partial image (magic " +
-                std::to_string(magic) + ", version " + std::to_string(ver) + ")");
+                std::to_string(header.magic) + ", version " + std::to_string(header.version) + ")");
   }
   if (width == 0 && height == 0 && count == 0 && in.remaining() == 0) {
     return PartialImage{}; // a rank without a valid viewport of its own (see toBytes)
@@ -162,6 +158,7 @@ terrain::Result<PartialImage> parsePartialImage(std::span<const std::byte> bytes
     PixelRegion region;
     std::uint8_t flags = 0;
     std::uint8_t codec = 0;
+    std::uint16_t reserved = 0;
     std::uint64_t payloadBytes = 0;
     std::span<const std::byte> payload;
     if (!in.get(region.rect.x0) || !in.get(region.rect.y0) || !in.get(region.rect.x1) || !in.get(region.rect.y1) ||

@@ -84,9 +84,7 @@ std::int64_t Trace::bytesReceived() const {
 std::vector<std::byte> toBytes(const Trace& trace) {
   std::vector<std::byte> bytes;
   ByteWriter out(bytes);
-  out.put(detail::traceMagic);
-  out.put(version);
-  out.put(std::uint16_t{0});
+  detail::WireHeader::put(out, detail::traceMagic, version);
   out.put(std::int32_t{trace.rank});
   out.put(trace.frame);
   out.put(static_cast<std::uint32_t>(trace.events.size()));
@@ -103,16 +101,13 @@ std::vector<std::byte> toBytes(const Trace& trace) {
 
 terrain::Result<Trace> parseTrace(std::span<const std::byte> bytes) {
   ByteReader in(bytes);
-  std::uint32_t magic = 0;
-  std::uint16_t ver = 0;
-  std::uint16_t reserved = 0;
+  detail::WireHeader header;
   std::uint32_t count = 0;
   Trace trace;
-  if (!in.get(magic) || !in.get(ver) || !in.get(reserved) || !in.get(trace.rank) || !in.get(trace.frame) ||
-      !in.get(count)) {
+  if (!header.get(in) || !in.get(trace.rank) || !in.get(trace.frame) || !in.get(count)) {
     return fail("trace: " + std::to_string(bytes.size()) + " bytes, shorter than its header");
   }
-  if (magic != detail::traceMagic || ver != version || reserved != 0) {
+  if (!header.is(detail::traceMagic, version)) {
     return fail("trace: not a version " + std::to_string(version) + " trace");
   }
   if (trace.rank < 0) {

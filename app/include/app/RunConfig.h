@@ -128,8 +128,12 @@ struct RunConfigKey {
   std::string_view flag;  // suggested long flag without "--": "ram-budget"
   std::string_view value; // what a value looks like: "N", "SIZE", "WxH", "RATE", "true|false"
   std::string_view help;  // one line
+  bool bare = false;      // its flag takes no value: given, it sets true (--roi, --complete)
 };
 // Every key, in file order.
 std::span<const RunConfigKey> runConfigKeys();
+// The value of `key` in `config` as a flag would give it ("512M",
+// "1280x1024", "sort-last", "true"); empty for an unknown key.
+std::string runConfigValue(const RunConfig& config, std::string_view key);
 
 } // namespace app

@@ -100,8 +100,7 @@ template <typename B, typename F> void balanceFigures(B& b, F&& f) {
 std::vector<std::byte> RankReport::serialise() const {
   std::vector<std::byte> bytes;
   ByteWriter w(bytes);
-  w.put(kMagic);
-  w.put(kVersion);
+  detail::WireHeader::put(w, kMagic, kVersion);
   putStats(w, stats);
   w.put(sent.rawBytes);
   w.put(sent.codedBytes);
@@ -142,13 +141,12 @@ terrain::Result<RankReport> RankReport::parse(std::span<const std::byte> bytes, 
   const std::string overTiles = std::to_string(kMaxTiles);
   ByteReader r(bytes);
   RankReport out;
-  std::uint32_t magic = 0;
-  std::uint16_t version = 0;
-  if (!r.get(magic) || magic != kMagic) {
+  detail::WireHeader header;
+  if (!header.get(r) || header.magic != kMagic) {
     return terrain::fail("report of rank " + rank + " (" + std::to_string(bytes.size()) + " bytes): not a rank report");
   }
-  if (!r.get(version) || version != kVersion) {
-    return terrain::fail("report of rank " + rank + ": version " + std::to_string(version) + " (expected " +
+  if (!header.is(kMagic, kVersion)) {
+    return terrain::fail("report of rank " + rank + ": version " + std::to_string(header.version) + " (expected " +
                          std::to_string(kVersion) + ": every rank must run the same build)");
   }
   std::uint8_t count = 0;

@@ -1,0 +1,59 @@
+#pragma once
+// Opening a run on every rank, one step at a time, each step checked on
+// every rank (Tool::everyRankOk), so a step that fails anywhere ends the run
+// everywhere with rank 0 naming who failed and why:
+//
+//   openStore     the tile store and the camera path (config.path);
+//   openRenderer  the offscreen GL context (recorded with the configuration
+//                 in OUT/run.json, rank 0 printing every rank's), the RAM
+//                 pool and the renderer, and with `prime` the coarse levels.
+//
+// Then one rank flies alone (flyOneRank) or all ranks fly together
+// (FrameLoop.h: parallelRenderer, flyParallel).
+
+#include <app/RunConfig.h>
+#include <app/Tool.h>
+
+#include <terrain/CameraPath.h>
+#include <terrain/Result.h>
+#include <terrain/TileCache.h>
+#include <terrain/TileStore.h>
+#include <terrain/gl/OffscreenContext.h>
+#include <terrain/gl/TerrainRenderer.h>
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace app {
+
+struct Run {
+  std::string storePath;
+  std::unique_ptr<terrain::TileStore> store;
+  std::optional<terrain::CameraPath> path;
+  std::unique_ptr<terrain::gl::OffscreenContext> context;
+  std::unique_ptr<terrain::TileCache> cache;
+  std::unique_ptr<terrain::gl::TerrainRenderer> renderer;
+};
+
+// false: a rank failed (rank 0 said why).
+bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& config, Run& run);
+bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::CacheOptions& cache,
+                  const terrain::gl::RenderOptions& options, const std::string& outDir, bool prime, Run& run);
+
+// One rank flies the path (terrain::gl::flyPath: frames, stats.jsonl) and
+// prints the summary (settling, memory, median and 99th percentile) to
+// `out`, and with `compareTo` the difference against its frames. An error:
+// the flight failed, or tiles could not be read (the frames are written).
+terrain::Result<void> flyOneRank(Run& run, const RunConfig& config, const terrain::CacheOptions& cacheOptions,
+                                 const terrain::gl::RenderOptions& options, const std::string& outDir,
+                                 const std::string& compareTo, std::FILE* out);
+
+// Every rank flies the path together (parallelRenderer, flyParallel);
+// rank 0 prints the summary table. Returns the exit status; a failed frame
+// aborts every rank.
+int flyRanks(const Tool& tool, Run& run, const RunConfig& config, const terrain::gl::RenderOptions& options,
+             const std::string& outDir, const std::string& compareTo);
+
+} // namespace app

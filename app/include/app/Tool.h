@@ -1,0 +1,29 @@
+#pragma once
+// Tool: what a tool's main knows of its process, and the two ways it ends a
+// step: an error every rank meets alike (bad flags, a bad configuration),
+// said once by rank 0; and a collective check that every rank succeeded at
+// a step, rank 0 naming each rank that did not (parallel/RankChecks.h).
+// One per process, on its main thread.
+
+#include <parallel/Communicator.h>
+
+#include <string>
+
+namespace app {
+
+struct Tool {
+  // `comm`: null without mpirun.
+  Tool(std::string name, parallel::Communicator* comm);
+  std::string name;
+  parallel::Communicator* comm = nullptr;
+  int rank = 0;      // this process's rank (0 without mpirun)
+  int ranks = 1;     // ranks launched
+  int localRank = 0; // this rank's index among the ranks on its node
+
+  // Prints "NAME: error: MESSAGE" on rank 0; returns 1, the exit status.
+  int fail(const std::string& message) const;
+  // Collective: whether every rank succeeded (`error` empty: this rank did).
+  bool everyRankOk(const std::string& error) const;
+};
+
+} // namespace app
