@@ -4,6 +4,7 @@
 add_library(app
   src/Experiments.cpp
   src/FrameLoop.cpp
+  src/RankColours.cpp
   src/Run.cpp
   src/RunConfig.cpp
   src/RunFlags.cpp

@@ -128,7 +128,7 @@ foreach(ranks 2 3 5)
 endforeach()
 
 # app/: the run configuration, its file and its flags.
-parterra_test(app_tests app/RunConfigTest.cpp)
+parterra_test(app_tests app/RankColoursTest.cpp app/RunConfigTest.cpp)
 target_link_libraries(app_tests PRIVATE app terrain_offscreen)
 
 # loadbalance/: the balancers on the simulator.

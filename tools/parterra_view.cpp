@@ -11,11 +11,12 @@
 // parallel run, P screenshot, Esc quit.
 
 #include <app/FrameLoop.h>
+#include <app/RankColours.h>
 #include <app/RunConfig.h>
+#include <app/Tool.h>
 #include <parallel/Codec.h>
 #include <parallel/MpiCommunicator.h>
 #include <parallel/PixelRegion.h>
-#include <parallel/RankChecks.h>
 #include <parallel/Roi.h>
 #include <parallel/render/ParallelRenderer.h>
 
@@ -45,18 +46,6 @@
 #include <sstream>
 
 namespace {
-
-int rank = 0;      // this process's MPI rank (0 without mpirun)
-int ranks = 1;     // ranks launched
-int localRank = 0; // this rank's index among the ranks on its node
-
-// An error every rank meets alike (bad flags, a bad configuration): said once, by rank 0.
-int failWith(const std::string& message) {
-  if (rank == 0) {
-    std::fprintf(stderr, "parterra-view: error: %s\n", message.c_str());
-  }
-  return 1;
-}
 
 void* lookup(const char* name) { return reinterpret_cast<void*>(glfwGetProcAddress(name)); }
 
@@ -291,11 +280,8 @@ struct Window {
 };
 
 int run(int argc, char** argv, parallel::Communicator* comm) {
-  if (comm != nullptr) {
-    rank = comm->rank();
-    ranks = comm->size();
-    localRank = comm->localRank();
-  }
+  const app::Tool tool("parterra-view", comm);
+  const int rank = tool.rank, ranks = tool.ranks, localRank = tool.localRank;
   CLI::App app{"parterra-view: fly over a tile store in a window; under mpirun the ranks draw each frame together "
                "(rank 0 shows it). Keys: W/S A/D Q/E move, arrows or mouse drag look, Shift faster, 1 wireframe, 2 "
                "LOD colours, 3 tile bounds, 4 rank colours, M full grids (not adaptive meshes), F freeze selection, "
@@ -364,12 +350,12 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     return rank == 0 ? app.exit(e) : e.get_exit_code();
   }
   if (!std::isfinite(threshold)) { // CLI::Range lets NaN through
-    return failWith("--threshold: expected a number of pixels in 0..1000, got " + std::to_string(threshold));
+    return tool.fail("--threshold: expected a number of pixels in 0..1000, got " + std::to_string(threshold));
   }
   const auto primeBytes = terrain::parseBytes(primeBudget);
   if (!primeBytes) {
-    return failWith("--prime-budget: expected a byte size such as 8M (K, M, G, T: powers of 1024; 0: none), got '" +
-                    primeBudget + "'");
+    return tool.fail("--prime-budget: expected a byte size such as 8M (K, M, G, T: powers of 1024; 0: none), got '" +
+                     primeBudget + "'");
   }
   terrain::gl::RenderOptions options;
   bool showRoi = false, showCodec = false, rankColours = false, fullMeshes = false;
@@ -392,8 +378,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     } else if (name == "codec") {
       showCodec = true;
     } else if (!name.empty()) {
-      return failWith("--toggle: unknown '" + name +
-                      "' (expected wireframe, lod, bounds, ranks, full, freeze, roi, codec)");
+      return tool.fail("--toggle: unknown '" + name +
+                       "' (expected wireframe, lod, bounds, ranks, full, freeze, roi, codec)");
     }
   }
 
@@ -405,10 +391,10 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   std::optional<parallel::CodecId> previewCodec;
   if (parallelRun) {
     if (ranksOption->count() > 0) {
-      return failWith("--ranks: under mpirun the ranks are mpirun's -n (" + std::to_string(ranks) + ")");
+      return tool.fail("--ranks: under mpirun the ranks are mpirun's -n (" + std::to_string(ranks) + ")");
     }
     if (options.freezeSelection) {
-      return failWith("--toggle freeze: one rank only (under mpirun every rank selects from the camera)");
+      return tool.fail("--toggle freeze: one rank only (under mpirun every rank selects from the camera)");
     }
     if (configPath.empty()) {
       config.mode = parallel::Mode::SortLast;
@@ -416,7 +402,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     } else {
       auto loaded = app::loadRunConfig(configPath);
       if (!loaded) {
-        return failWith(loaded.error());
+        return tool.fail(loaded.error());
       }
       config = *loaded;
     }
@@ -446,38 +432,38 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     for (const Flag& f : flags) {
       if (f.given) {
         if (auto set = app::setRunConfigField(config, f.key, f.text); !set) {
-          return failWith(f.name + ": " + set.error());
+          return tool.fail(f.name + ": " + set.error());
         }
       }
     }
     for (const std::string& s : settings) {
       const auto eq = s.find('=');
       if (eq == std::string::npos || eq == 0) {
-        return failWith("--set " + s + ": expected KEY=VALUE, e.g. compositor=binary-swap");
+        return tool.fail("--set " + s + ": expected KEY=VALUE, e.g. compositor=binary-swap");
       }
       if (auto set = app::setRunConfigField(config, s.substr(0, eq), s.substr(eq + 1)); !set) {
-        return failWith("--set " + s + ": " + set.error());
+        return tool.fail("--set " + s + ": " + set.error());
       }
     }
     if (auto checked = app::checkRunConfig(config, ranks); !checked) {
-      return failWith((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
+      return tool.fail((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
     }
     width = config.width;
     height = config.height;
   } else {
     if (!configPath.empty() || !settings.empty()) {
-      return failWith(std::string(configPath.empty() ? "--set" : "--config") +
-                      ": configures a parallel run; start parterra-view under mpirun (mpirun -n N parterra-view ...)");
+      return tool.fail(std::string(configPath.empty() ? "--set" : "--config") +
+                       ": configures a parallel run; start parterra-view under mpirun (mpirun -n N parterra-view ...)");
     }
     if (balancerName != "static" && balancerName != "lod-aware") {
-      return failWith("--balancer " + balancerName +
-                      ": alone, rank colours show static or lod-aware (time-based and cache-aware need a parallel "
-                      "run's times: mpirun -n N parterra-view, or parterra-render --rank-colours)");
+      return tool.fail("--balancer " + balancerName +
+                       ": alone, rank colours show static or lod-aware (time-based and cache-aware need a parallel "
+                       "run's times: mpirun -n N parterra-view, or parterra-render --rank-colours)");
     }
     const auto codec = parallel::codecByName(codecName);
     if (!codec || codecName == "auto") {
-      return failWith("--codec: " +
-                      (codec ? std::string("auto picks per frame in parallel runs; name one codec") : codec.error()));
+      return tool.fail("--codec: " +
+                       (codec ? std::string("auto picks per frame in parallel runs; name one codec") : codec.error()));
     }
     previewCodec = *codec;
   }
@@ -494,11 +480,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   }
   auto balancer = loadbalance::makeBalancer(balancerName); // rank colours alone
   if (!balancer) {
-    return failWith("--balancer: " + balancer.error());
+    return tool.fail("--balancer: " + balancer.error());
   }
   // Every step that can fail on some rank ends together on all of them:
   // once the ranks draw, only rank 0's stop() or an abort ends them.
-  auto everyRankOk = [&](const std::string& error) { return parallel::everyRankOk(comm, error, "parterra-view"); };
+  auto everyRankOk = [&](const std::string& error) { return tool.everyRankOk(error); };
 
   auto store = terrain::TileStore::open(storePath);
   if (!everyRankOk(store ? "" : store.error())) {
@@ -594,31 +580,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       if (!rankColours) {
         return tints;
       }
-      const bool strips = modeName == "sort-first";
-      // Sort-last cuts tiles into parts as a parallel run would (tile_parts).
-      const int parts = strips ? 1 : config.tileParts;
-      const loadbalance::Frame f = loadbalance::frameOf(tiles, strips, width, height, nullptr, parts);
-      const std::vector<int> bounds = (*balancer)->split(f, previewRanks);
-      shareTriangles = loadbalance::drawnTriangles(f, bounds);
-      if (strips) {
-        tints.strips = bounds;
-        return tints;
-      }
-      // Each tile's runs, rank by rank: a tile within one range is that rank's.
-      tints.parts = parts;
-      tints.perTile.assign(tiles.size(), -1);
-      tints.cuts.assign(tiles.size(), {});
-      for (int k = 0; k < previewRanks; ++k) {
-        loadbalance::forEachPartIn(bounds[std::size_t(k)], bounds[std::size_t(k) + 1], parts,
-                                   [&](std::size_t i, const terrain::RenderTile::Part& part) {
-                                     if (part.whole()) {
-                                       tints.perTile[i] = k;
-                                     } else {
-                                       tints.cuts[i].push_back({part.end, k});
-                                     }
-                                   });
-      }
-      return tints;
+      app::RankColourPreview preview = app::previewRankColours(
+          tiles, modeName == "sort-first" ? parallel::Mode::SortFirst : parallel::Mode::SortLast, **balancer,
+          previewRanks, config.tileParts, width, height);
+      shareTriangles = std::move(preview.triangles);
+      return std::move(preview.tints);
     };
   }
   terrain::Camera camera = path->at(0.0, width, height);

@@ -104,74 +104,24 @@ terrain::Result<void> followFrames(ParallelRenderer& renderer) {
   return {};
 }
 
-terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer& renderer,
-                                           const terrain::CameraPath& path, const RunConfig& config,
-                                           const std::string& outDir, const std::string& compareTo) {
-  FlightSummary summary;
-  bool stop = false;
-  if (comm.rank() != 0) {
-    if (auto followed = followFrames(renderer); !followed) {
-      return terrain::fail(followed.error());
-    }
-    return summary;
-  }
-  std::error_code ec;
-  std::filesystem::create_directories(outDir, ec);
-  if (ec) {
-    renderer.stop();
-    return terrain::fail(outDir + ": cannot create (" + ec.message() + ")");
-  }
-  const std::string statsPath = outDir + "/stats.jsonl";
-  // Removed on an error, an exception or a signal; kept once renamed.
-  terrain::PartialFile statsPartial(statsPath + ".partial-" + std::to_string(::getpid()));
-  const std::string& statsTemp = statsPartial.path();
-  std::ofstream stats(statsTemp);
-  if (!stats) {
-    renderer.stop();
-    return terrain::fail(statsPath + ": cannot create");
-  }
-  // Per frame: the wall and virtual time, and per stage the slowest rank's time.
-  std::vector<double> wall, virt;
-  const char* stages[] = {"select_ms",   "upload_ms",   "clear_ms", "draw_ms",       "roi_ms",       "readback_ms",
-                          "compress_ms", "transmit_ms", "wait_ms",  "decompress_ms", "composite_ms", "assemble_ms"};
-  std::map<std::string, std::vector<double>> stageMax;
-  std::vector<double> sent, triangles, substitutions, ratios, roiShares;
+namespace {
+
+// What a parallel flight's summary reports, frame by frame (rank 0).
+struct FlightTally {
+  static constexpr const char* kStages[] = {"select_ms", "upload_ms",     "clear_ms",     "draw_ms",
+                                            "roi_ms",    "readback_ms",   "compress_ms",  "transmit_ms",
+                                            "wait_ms",   "decompress_ms", "composite_ms", "assemble_ms"};
+  std::vector<double> wall, virt, sent, triangles, substitutions, ratios, roiShares;
+  std::map<std::string, std::vector<double>> stageMax; // per stage, the slowest rank's time
   std::map<std::string, int> codecsUsed;
-  for (int f = 0; f < config.frames; ++f) {
-    const double t = config.frames > 1 ? double(f) / (config.frames - 1) : 0.0;
-    const terrain::Camera camera = path.at(t, config.width, config.height);
-    auto frame = renderer.renderFrame(renderer.header(f, camera), stop);
-    if (!frame) {
-      return terrain::fail(frame.error());
-    }
-    // Written frames first, and compared with the reference, so that rank
-    // 0's statistics line carries the difference.
-    std::vector<std::pair<std::string, double>> extra;
-    if (config.every > 0 && f % config.every == 0 && config.benchmark != "transmit-only") {
-      const std::string file = outDir + "/" + terrain::gl::frameFileName(f);
-      if (auto w = terrain::gl::writePng(frame->image, file); !w) {
-        renderer.stop();
-        return terrain::fail(w.error());
-      }
-      if (!compareTo.empty()) {
-        auto reference = terrain::gl::readPng(compareTo + "/" + terrain::gl::frameFileName(f));
-        if (!reference) {
-          renderer.stop();
-          return terrain::fail(reference.error());
-        }
-        const terrain::ImageError e = terrain::imageError(frame->image, *reference);
-        summary.maxDifferingShare = std::max(summary.maxDifferingShare, e.differingShare());
-        summary.minPsnr = std::min(summary.minPsnr, e.psnr);
-        extra = {{"differing_share", e.differingShare()}, {"psnr", e.psnr}};
-      }
-    }
+
+  // One frame of every rank; `windowPixels`: the pixels the ranks' windows hold together.
+  void add(const ParallelFrame& frame, double windowPixels) {
     double bytes = 0, tris = 0, subs = 0, raw = 0, coded = 0, readPixels = 0;
     std::map<std::string, double> worst;
-    for (std::size_t k = 0; k < frame->ranks.size(); ++k) {
-      const RankStats& r = frame->ranks[k];
-      stats << statsLine(r, k == 0 ? extra : std::vector<std::pair<std::string, double>>{}) << "\n";
-      const CompositeStats& c = r.composite;
-      const terrain::FrameStats& s = r.frame;
+    for (std::size_t k = 0; k < frame.ranks.size(); ++k) {
+      const CompositeStats& c = frame.ranks[k].composite;
+      const terrain::FrameStats& s = frame.ranks[k].frame;
       for (const auto& [name, ms] : {std::pair{"select_ms", s.selectMs},
                                      {"upload_ms", s.uploadMs},
                                      {"clear_ms", s.clearMs},
@@ -198,62 +148,50 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
       tris += double(s.triangles);
       subs += double(s.substitutions);
     }
-    for (const char* s : stages) {
+    for (const char* s : kStages) {
       stageMax[s].push_back(worst[s]);
     }
     sent.push_back(bytes);
     ratios.push_back(coded > 0 ? raw / coded : 1.0);
-    const double windowPixels =
-        double(config.width) * double(config.height) * (config.mode == Mode::SortLast ? double(comm.size()) : 1.0);
     roiShares.push_back(readPixels / windowPixels);
     triangles.push_back(tris);
     substitutions.push_back(subs);
-    wall.push_back(frame->ranks.front().frame.frameMs);
-    virt.push_back(frame->virtualFrameMs);
-    if (f % std::max(1, config.frames / 10) == 0) {
-      std::fprintf(stderr, "  frame %d/%d: %.1f ms wall, %.1f ms virtual, %.0f triangles\n", f + 1, config.frames,
-                   wall.back(), virt.back(), tris);
-    }
+    wall.push_back(frame.ranks.front().frame.frameMs);
+    virt.push_back(frame.virtualFrameMs);
   }
-  renderer.stop();
-  stats.close();
-  if (!stats) {
-    return terrain::fail(statsTemp + ": write failed");
-  }
-  std::filesystem::rename(statsTemp, statsPath, ec);
-  if (ec) {
-    return terrain::fail(statsPath + ": cannot rename into place (" + ec.message() + ")");
-  }
-  statsPartial.keep();
-  summary.medianWallMs = median(wall);
-  summary.medianVirtualMs = median(virt);
+};
+
+// The summary's markdown: the table row, the codec and ROI line, the stages
+// and, under auto, what the compositor and codec choices measured.
+std::string summaryTable(FlightTally t, const FlightSummary& summary, const ParallelRenderer& renderer,
+                         const RunConfig& config, int ranks, const std::string& compareTo,
+                         const std::string& statsPath) {
   char row[1024];
-  std::string& out = summary.table;
-  out +=
+  std::string out =
       "| mode | ranks | compositor | median frame, wall (ms) | fps, wall | median frame, virtual (ms) | fps, virtual "
       "| MB sent per frame | triangles | substitutions |\n|---|---|---|---|---|---|---|---|---|---|\n";
   std::snprintf(row, sizeof row, "| %s | %d | %s | %.1f | %.2f | %.1f | %.2f | %.2f | %.0f | %.0f |\n",
-                std::string(modeName(config.mode)).c_str(), comm.size(), std::string(renderer.compositorName()).c_str(),
+                std::string(modeName(config.mode)).c_str(), ranks, std::string(renderer.compositorName()).c_str(),
                 summary.medianWallMs, summary.medianWallMs > 0 ? 1000.0 / summary.medianWallMs : 0.0,
                 summary.medianVirtualMs, summary.medianVirtualMs > 0 ? 1000.0 / summary.medianVirtualMs : 0.0,
-                median(sent) / 1e6, median(triangles), median(substitutions));
+                median(t.sent) / 1e6, median(t.triangles), median(t.substitutions));
   out += row;
   std::snprintf(row, sizeof row,
                 "codec %s, ratio %.2f (median; bytes uncoded / sent); roi %s, read back %.1f %% of "
                 "the windows (median)",
-                config.codec.c_str(), median(ratios), config.roi ? "on" : "off", 100.0 * median(roiShares));
+                config.codec.c_str(), median(t.ratios), config.roi ? "on" : "off", 100.0 * median(t.roiShares));
   out += row;
   if (config.codec == "auto") {
     out += "; frames per codec:";
-    for (const auto& [name, count] : codecsUsed) {
+    for (const auto& [name, count] : t.codecsUsed) {
       std::snprintf(row, sizeof row, " %s %d", name.c_str(), count);
       out += row;
     }
   }
   out += "\n";
   out += "median per stage, slowest rank (ms):";
-  for (const char* s : stages) {
-    std::snprintf(row, sizeof row, " %.*s %.2f", int(std::strlen(s) - 3), s, median(stageMax[s]));
+  for (const char* s : FlightTally::kStages) {
+    std::snprintf(row, sizeof row, " %.*s %.2f", int(std::strlen(s) - 3), s, median(t.stageMax[s]));
     out += row;
   }
   out += "\n";
@@ -293,6 +231,90 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
   }
   std::snprintf(row, sizeof row, "statistics in %s\n", statsPath.c_str());
   out += row;
+  return out;
+}
+
+} // namespace
+
+terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer& renderer,
+                                           const terrain::CameraPath& path, const RunConfig& config,
+                                           const std::string& outDir, const std::string& compareTo) {
+  FlightSummary summary;
+  bool stop = false;
+  if (comm.rank() != 0) {
+    if (auto followed = followFrames(renderer); !followed) {
+      return terrain::fail(followed.error());
+    }
+    return summary;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (ec) {
+    renderer.stop();
+    return terrain::fail(outDir + ": cannot create (" + ec.message() + ")");
+  }
+  const std::string statsPath = outDir + "/stats.jsonl";
+  // Removed on an error, an exception or a signal; kept once renamed.
+  terrain::PartialFile statsPartial(statsPath + ".partial-" + std::to_string(::getpid()));
+  const std::string& statsTemp = statsPartial.path();
+  std::ofstream stats(statsTemp);
+  if (!stats) {
+    renderer.stop();
+    return terrain::fail(statsPath + ": cannot create");
+  }
+  FlightTally tally;
+  const double windowPixels =
+      double(config.width) * double(config.height) * (config.mode == Mode::SortLast ? double(comm.size()) : 1.0);
+  for (int f = 0; f < config.frames; ++f) {
+    const double t = config.frames > 1 ? double(f) / (config.frames - 1) : 0.0;
+    const terrain::Camera camera = path.at(t, config.width, config.height);
+    auto frame = renderer.renderFrame(renderer.header(f, camera), stop);
+    if (!frame) {
+      return terrain::fail(frame.error());
+    }
+    // Written frames first, and compared with the reference, so that rank
+    // 0's statistics line carries the difference.
+    std::vector<std::pair<std::string, double>> extra;
+    if (config.every > 0 && f % config.every == 0 && config.benchmark != "transmit-only") {
+      const std::string file = outDir + "/" + terrain::gl::frameFileName(f);
+      if (auto w = terrain::gl::writePng(frame->image, file); !w) {
+        renderer.stop();
+        return terrain::fail(w.error());
+      }
+      if (!compareTo.empty()) {
+        auto reference = terrain::gl::readPng(compareTo + "/" + terrain::gl::frameFileName(f));
+        if (!reference) {
+          renderer.stop();
+          return terrain::fail(reference.error());
+        }
+        const terrain::ImageError e = terrain::imageError(frame->image, *reference);
+        summary.maxDifferingShare = std::max(summary.maxDifferingShare, e.differingShare());
+        summary.minPsnr = std::min(summary.minPsnr, e.psnr);
+        extra = {{"differing_share", e.differingShare()}, {"psnr", e.psnr}};
+      }
+    }
+    for (std::size_t k = 0; k < frame->ranks.size(); ++k) {
+      stats << statsLine(frame->ranks[k], k == 0 ? extra : std::vector<std::pair<std::string, double>>{}) << "\n";
+    }
+    tally.add(*frame, windowPixels);
+    if (f % std::max(1, config.frames / 10) == 0) {
+      std::fprintf(stderr, "  frame %d/%d: %.1f ms wall, %.1f ms virtual, %.0f triangles\n", f + 1, config.frames,
+                   tally.wall.back(), tally.virt.back(), tally.triangles.back());
+    }
+  }
+  renderer.stop();
+  stats.close();
+  if (!stats) {
+    return terrain::fail(statsTemp + ": write failed");
+  }
+  std::filesystem::rename(statsTemp, statsPath, ec);
+  if (ec) {
+    return terrain::fail(statsPath + ": cannot rename into place (" + ec.message() + ")");
+  }
+  statsPartial.keep();
+  summary.medianWallMs = median(tally.wall);
+  summary.medianVirtualMs = median(tally.virt);
+  summary.table = summaryTable(tally, summary, renderer, config, comm.size(), compareTo, statsPath);
   return summary;
 }
 
