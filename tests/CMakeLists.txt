@@ -58,6 +58,7 @@ add_executable(parallel_tests
   parallel/DecompositionTest.cpp
   parallel/LinkModelTest.cpp
   parallel/PixelRegionTest.cpp
+  parallel/RankChecksTest.cpp
   parallel/RoiTest.cpp
   parallel/TraceTest.cpp)
 parterra_target(parallel_tests)

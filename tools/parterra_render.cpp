@@ -19,6 +19,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <optional>
+#include <utility>
 
 int run(int argc, char** argv, parallel::Communicator* comm) {
   const app::Tool tool("parterra-render", comm);
@@ -56,28 +58,51 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                  "A folder of frames (frame-NNNN.png) to compare the written frames with: prints the share of pixels "
                  "that differ and the PSNR");
   const app::RunFlags flags(cli, app::RunConfig{}, {"ranks"});
+  // Every rank reaches each start-up check with its own outcome, so an error
+  // on one rank (a flag, a file missing on its node) ends every rank.
+  std::optional<CLI::ParseError> parseError;
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return tool.rank == 0 ? cli.exit(e) : e.get_exit_code();
+    parseError = e;
+  }
+  if (const int status = tool.endParse(cli, parseError ? &*parseError : nullptr); status >= 0) {
+    return status;
   }
   app::RunConfig config;
+  std::string error;
   if (!configPath.empty()) {
     auto loaded = app::loadRunConfig(configPath);
-    if (!loaded) {
-      return tool.fail(loaded.error());
-    }
-    config = *loaded;
+    error = loaded ? "" : loaded.error();
+    config = loaded ? *loaded : config;
   }
-  if (auto set = flags.applyTo(config); !set) {
-    return tool.fail(set.error());
+  if (auto set = error.empty() ? flags.applyTo(config) : terrain::Result<void>{}; !set) {
+    error = set.error();
   }
   std::error_code same;
-  if (!compareTo.empty() && std::filesystem::equivalent(compareTo, outDir, same)) {
-    return tool.fail("--compare-to " + compareTo + " is the output folder: its frames would be replaced");
+  if (error.empty() && !compareTo.empty() && std::filesystem::equivalent(compareTo, outDir, same)) {
+    error = "--compare-to " + compareTo + " is the output folder: its frames would be replaced";
   }
-  if (auto checked = app::checkRunConfig(config, tool.ranks); !checked) {
-    return tool.fail((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
+  if (auto checked = error.empty() ? app::checkRunConfig(config, tool.ranks) : terrain::Result<void>{}; !checked) {
+    error = (configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error();
+  }
+  if (!tool.everyRankOk(error)) {
+    return 1;
+  }
+  // Every rank draws what rank 0 does: the same configuration and drawing options.
+  std::string drawing = app::formatRunConfig(config) + "\n[parterra-render]\n";
+  for (const auto& [flag, on] : {std::pair{"lod_colours", lodColours},
+                                 {"bounds", bounds},
+                                 {"wireframe", wireframe},
+                                 {"select_only", selectOnly}}) {
+    drawing += std::string(flag) + " = " + (on ? "true" : "false") + "\n";
+  }
+  drawing += "thresholds = " + std::to_string(thresholds.size()) + "\n";
+  for (const double t : thresholds) {
+    drawing += std::to_string(t) + "\n";
+  }
+  if (!tool.agree("run configuration", drawing)) {
+    return 1;
   }
   app::RunOptions setup = app::runOptions(config);
   setup.cache.dropPageCache = dropCache;

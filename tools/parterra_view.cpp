@@ -12,6 +12,7 @@
 
 #include <app/FrameLoop.h>
 #include <app/RankColours.h>
+#include <app/Run.h>
 #include <app/RunConfig.h>
 #include <app/Tool.h>
 #include <parallel/Codec.h>
@@ -344,10 +345,16 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                  "Under mpirun: KEY=VALUE of the run configuration (doc/configs.md), e.g. compositor=binary-swap; "
                  "overrides the file and the flags")
       ->take_all();
+  // Every rank reaches the parse's end with its own outcome: an error on one
+  // rank ends every rank.
+  std::optional<CLI::ParseError> parseError;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return rank == 0 ? app.exit(e) : e.get_exit_code();
+    parseError = e;
+  }
+  if (const int status = tool.endParse(app, parseError ? &*parseError : nullptr); status >= 0) {
+    return status;
   }
   if (!std::isfinite(threshold)) { // CLI::Range lets NaN through
     return tool.fail("--threshold: expected a number of pixels in 0..1000, got " + std::to_string(threshold));
@@ -396,15 +403,18 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
     if (options.freezeSelection) {
       return tool.fail("--toggle freeze: one rank only (under mpirun every rank selects from the camera)");
     }
+    // A file on each rank's node: every rank says how its load went.
+    std::string loadError;
     if (configPath.empty()) {
       config.mode = parallel::Mode::SortLast;
       config.balancer = "lod-aware";
-    } else {
-      auto loaded = app::loadRunConfig(configPath);
-      if (!loaded) {
-        return tool.fail(loaded.error());
-      }
+    } else if (auto loaded = app::loadRunConfig(configPath); loaded) {
       config = *loaded;
+    } else {
+      loadError = loaded.error();
+    }
+    if (!tool.everyRankOk(loadError)) {
+      return 1;
     }
     struct Flag {
       bool given;
@@ -445,8 +455,11 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
         return tool.fail("--set " + s + ": " + set.error());
       }
     }
-    if (auto checked = app::checkRunConfig(config, ranks); !checked) {
-      return tool.fail((configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error());
+    auto checked = app::checkRunConfig(config, ranks);
+    if (!tool.everyRankOk(
+            checked ? "" : (configPath.empty() ? "" : configPath + " with the flags given: ") + checked.error()) ||
+        !tool.agree("run configuration", app::formatRunConfig(config))) {
+      return 1;
     }
     width = config.width;
     height = config.height;
@@ -487,7 +500,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   auto everyRankOk = [&](const std::string& error) { return tool.everyRankOk(error); };
 
   auto store = terrain::TileStore::open(storePath);
-  if (!everyRankOk(store ? "" : store.error())) {
+  if (!everyRankOk(store ? "" : store.error()) || !tool.agree("store", app::storeIdentity(*store))) {
     return 1;
   }
   // Start where the Turn path starts.

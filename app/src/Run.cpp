@@ -61,6 +61,36 @@ bool recordContexts(const Tool& tool, const terrain::gl::OffscreenContext& conte
 
 } // namespace
 
+std::string storeIdentity(const terrain::TileStore& store) {
+  auto fnv = [](std::uint64_t h, const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h = (h ^ b[i]) * 1099511628211ull;
+    }
+    return h;
+  };
+  terrain::Manifest m = store.manifest();
+  m.generator.clear(); // copies and re-tilings of the same data differ only here
+  m.created.clear();
+  const std::string manifest = terrain::manifestToJson(m);
+  std::uint64_t index = 1469598103934665603ull;
+  for (const terrain::TileEntry& e : store.entries()) {
+    const std::uint64_t code = e.key.code();
+    index = fnv(index, &code, sizeof code);
+    index = fnv(index, &e.offset, sizeof e.offset);
+    index = fnv(index, &e.storedBytes, sizeof e.storedBytes);
+    index = fnv(index, &e.checksum, sizeof e.checksum);
+  }
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "grid = %dx%d samples, %d-cell tiles, %d levels\nheights = %.17g m a unit + %.17g m\n"
+                "manifest = %016llx\nindex = %zu tiles, %016llx\n",
+                m.width, m.height, m.tileSize, m.levels, m.heightScale, m.heightOffset,
+                static_cast<unsigned long long>(fnv(1469598103934665603ull, manifest.data(), manifest.size())),
+                store.entries().size(), static_cast<unsigned long long>(index));
+  return text;
+}
+
 bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& config, Run& run) {
   run.storePath = storePath;
   auto store = terrain::TileStore::open(storePath);
@@ -69,6 +99,9 @@ bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& 
   }
   run.store = std::make_unique<terrain::TileStore>(std::move(*store));
   const terrain::TileStore& s = *run.store;
+  if (!tool.agree("store", storeIdentity(s))) {
+    return false;
+  }
   auto path = terrain::CameraPath::load(config.path, s.manifest(),
                                         [&](double col, double row) { return s.heightAt(col, row); });
   if (!tool.everyRankOk(path ? "" : path.error())) {

@@ -25,15 +25,15 @@ class CpuRankRenderer final : public parallel::RankRenderer {
 public:
   static constexpr std::uint8_t kSky[4] = {120, 170, 230, 255};
 
-  CpuRankRenderer(const terrain::TileTable& table, int width, int height, terrain::SelectionOptions selection = {})
-      : selector_(table), width_(width), height_(height), selection_(selection),
-        rgba_(std::size_t(width) * height * 4, 0), depth_(std::size_t(width) * height, 0.0f), counts_(table.grid()) {}
+  CpuRankRenderer(const terrain::TileTable& table, int width, int height, terrain::SelectionOptions options = {})
+      : selection(options), selector_(table), width_(width), height_(height), rgba_(std::size_t(width) * height * 4, 0),
+        depth_(std::size_t(width) * height, 0.0f), counts_(table.grid()) {}
 
   terrain::RenderingSet select(const terrain::Camera& camera) override {
     if (onSelect) {
       onSelect();
     }
-    return selector_.select(camera, selection_);
+    return selector_.select(camera, selection);
   }
   terrain::gl::PrepareStats prepare(const std::vector<terrain::RenderTile>& share) override {
     terrain::gl::PrepareStats p;
@@ -136,13 +136,13 @@ public:
   const terrain::TileTable& table() const override { return selector_.table(); }
   const terrain::TileStore* store() const override { return nullptr; }
 
+  terrain::SelectionOptions selection;      // what select() selects with
   std::function<void()> onSelect, onSettle; // called on every select() and settle()
   std::string fatal;                        // set: every frame's upload fails with it
 
 private:
   terrain::LodSelector selector_;
   int width_, height_;
-  terrain::SelectionOptions selection_;
   std::vector<std::uint8_t> rgba_;
   std::vector<float> depth_;
   std::set<std::uint64_t> held_;

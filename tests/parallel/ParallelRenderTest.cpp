@@ -20,6 +20,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <tuple>
 
 namespace {
 
@@ -602,6 +603,65 @@ TEST_F(ParallelFailureTest, ARankThatCannotOpenTheStoreEndsTheRunNamingIt) {
   EXPECT_NE(r.exitCode, 0) << r.output;
   EXPECT_NE(r.output.find("rank 1: "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("/nonexistent/store"), std::string::npos) << r.output;
+}
+
+// Runs parterra-render on `ranks` ranks, rank 1 with `rankOne` in place of
+// `others` in its command line (a node with a stale file, another store or a
+// mistyped flag); returns the output, the exit code and the seconds it took.
+struct Disagreement {
+  parterra::test::CommandResult result;
+  double seconds = 0;
+};
+Disagreement withRankOne(int ranks, const std::string& others, const std::string& rankOne, const std::string& out) {
+  const std::string cmd = mpirun(ranks, "", 120) + "sh -c 'if [ \"$OMPI_COMM_WORLD_RANK\" = 1 ]; then a=\"" + rankOne +
+                          "\"; else a=\"" + others + "\"; fi; exec " + kRender +
+                          " $a --mode sort-last --frames 2 --size 320x256 -o " + out + "'";
+  const auto start = std::chrono::steady_clock::now();
+  Disagreement d;
+  d.result = runCommand(cmd);
+  d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return d;
+}
+
+TEST_F(ParallelFailureTest, RanksWithAnotherSettingEndTheRunNamingTheRankAndTheKey) {
+  const Store& s = store("n49");
+  const std::string out = (scratch() / "disagree-setting").string();
+  // A setting on one node only: another threshold, another GPU budget, another size.
+  for (const auto& [others, rankOne, shown] :
+       {std::tuple{"--threshold 1", "--threshold 2", "threshold = 2.0"},
+        std::tuple{"--gpu-budget 1G", "--gpu-budget 256M", "gpu_budget = \"256M\""},
+        std::tuple{"--codec lz4", "--codec zstd", "codec = \"zstd\""}}) {
+    const auto d = withRankOne(3, s.path + " " + others, s.path + " " + rankOne, out);
+    EXPECT_NE(d.result.exitCode, 0) << d.result.output;
+    EXPECT_NE(d.result.output.find("the ranks disagree: rank 1's run configuration has '" + std::string(shown)),
+              std::string::npos)
+        << d.result.output;
+    EXPECT_FALSE(std::filesystem::exists(out + "/stats.jsonl")) << "no frame from ranks that disagree";
+    EXPECT_LT(d.seconds, 60.0) << d.result.output; // no hang (a liveness bound, not a timing)
+  }
+}
+
+TEST_F(ParallelFailureTest, ARankWithAnotherStoreEndsTheRunNamingIt) {
+  const std::string out = (scratch() / "disagree-store").string();
+  const auto d = withRankOne(2, store("n49").path, store("puget").path, out);
+  EXPECT_NE(d.result.exitCode, 0) << d.result.output;
+  EXPECT_NE(d.result.output.find("the ranks disagree: rank 1's store has 'grid = 1025x1025"), std::string::npos)
+      << d.result.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "/stats.jsonl"));
+}
+
+TEST_F(ParallelFailureTest, AnErrorInOneRanksArgumentsEndsEveryRankNamingIt) {
+  const Store& s = store("n49");
+  const std::string out = (scratch() / "rank-local-error").string();
+  // A mistyped flag, a bad value, a configuration file missing on that node.
+  for (const auto& [rankOne, shown] :
+       {std::pair{"--bogus-flag", "rank 1: "}, std::pair{"--threshold nan", "rank 1: --threshold"},
+        std::pair{"--config /nonexistent/run.toml", "rank 1: /nonexistent/run.toml"}}) {
+    const auto d = withRankOne(3, s.path, s.path + " " + rankOne, out);
+    EXPECT_NE(d.result.exitCode, 0) << rankOne << "\n" << d.result.output;
+    EXPECT_NE(d.result.output.find(shown), std::string::npos) << rankOne << "\n" << d.result.output;
+    EXPECT_LT(d.seconds, 60.0) << rankOne << "\n" << d.result.output; // ended, not hung
+  }
 }
 
 TEST_F(ParallelFailureTest, ARankOutOfMemoryEndsTheRunNamingIt) {

@@ -315,6 +315,22 @@ TEST(RankFrame, ARanksFailedStoreEndsTheRunWithItsMessage) {
   EXPECT_TRUE(flown.frames.empty());
 }
 
+TEST(RankFrame, ARankThatSelectsAnotherSetEndsTheRunNamingIt) {
+  REQUIRE_FIXTURE(f);
+  for (const parallel::Mode mode : {parallel::Mode::SortFirst, parallel::Mode::SortLast}) {
+    // Rank 2 runs with another threshold (a stale configuration on its node).
+    const Flown flown = fly(*f, 3, configFor(mode), [](int rank, CpuRankRenderer& r) {
+      if (rank == 2) {
+        r.selection.pixelThreshold = 4;
+      }
+    });
+    EXPECT_TRUE(flown.aborted);
+    EXPECT_NE(flown.errors[0].find("the ranks disagree: rank 2 selected another rendering set"), std::string::npos)
+        << flown.errors[0];
+    EXPECT_TRUE(flown.frames.empty()) << "no frame of a run whose ranks disagree";
+  }
+}
+
 TEST(RankFrame, TransmitOnlyDrawsNothingAndStillComposites) {
   REQUIRE_FIXTURE(f);
   parallel::FrameOptions c = configFor(parallel::Mode::SortLast);

@@ -211,6 +211,18 @@ TEST_F(ParterraView, UnderMpirunTheRanksDrawTheFrameTheViewerDrawsAlone) {
     EXPECT_NE(refused.output.find("start parterra-view under mpirun"), std::string::npos)
         << flag << ": " << refused.output;
   }
+  // An error on one rank only (a file missing on its node, a mistyped flag)
+  // ends every rank, naming the rank, within a minute.
+  for (const auto& [rankOne, shown] :
+       {std::pair{std::string("--config /nonexistent/run.toml"), std::string("rank 1: /nonexistent/run.toml")},
+        std::pair{std::string("--bogus-flag"), std::string("rank 1: ")}}) {
+    // Double quotes for sh -c: the viewer's command line holds single-quoted paths.
+    const auto r = runCommand(mpirun(2, "", 60) + R"(sh -c "if [ \"\$OMPI_COMM_WORLD_RANK\" = 1 ]; then a=')" +
+                              rankOne + R"('; else a=''; fi; exec )" + view + quote(dir / "one.png") + R"( \$a")");
+    EXPECT_NE(r.exitCode, 0) << rankOne << ": " << r.output;
+    EXPECT_NE(r.exitCode, 124) << rankOne << ": timed out: the other ranks waited";
+    EXPECT_NE(r.output.find(shown), std::string::npos) << rankOne << ": " << r.output;
+  }
   // Rank 0 cannot open its window: every rank ends, with rank 0 saying why
   // (within a minute: the test's own timeout is longer).
   const auto noDisplay = runCommand("env -u DISPLAY " + mpirun(3, "", 60) + view + quote(dir / "x.png"));

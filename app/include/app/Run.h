@@ -37,7 +37,13 @@ struct Run {
   std::unique_ptr<terrain::gl::TerrainRenderer> renderer;
 };
 
-// false: a rank failed (rank 0 said why).
+// What makes two copies of a store the same store, as lines of text (for
+// Tool::agree): the grid, the heights' scale, the frame, and fingerprints of
+// the manifest (without its generator and date) and of the index.
+std::string storeIdentity(const terrain::TileStore& store);
+
+// false: a rank failed (rank 0 said why). openStore also checks that every
+// rank opened the same store (storeIdentity).
 bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& config, Run& run);
 bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::CacheOptions& cache,
                   const terrain::gl::RenderOptions& options, const std::string& outDir, bool prime, Run& run);

@@ -8,6 +8,8 @@
 
 #include <parallel/Communicator.h>
 
+#include <terrain/Result.h>
+
 #include <string>
 #include <string_view>
 #include <vector>
@@ -20,7 +22,15 @@ std::vector<std::string> gatherText(Communicator* comm, const std::string& mine)
 
 // Collective: whether every rank succeeded at a step (`error` empty: this
 // rank did). Rank 0 prints "TOOL: error: rank K: ERROR" for each rank that
-// did not; without a communicator, "TOOL: error: ERROR".
+// did not, or "TOOL: error: ERROR (every rank)" once when every rank failed
+// alike; without a communicator, "TOOL: error: ERROR".
 bool everyRankOk(Communicator* comm, const std::string& error, std::string_view tool);
+
+// Collective: whether every rank's `mine` (a text of lines: its effective
+// configuration, its store's identity) equals rank 0's. When one differs,
+// every rank returns the same error, naming the first such rank, `what`,
+// and the first line that differs, its and rank 0's. Without a
+// communicator, always agreed.
+terrain::Result<void> ranksAgree(Communicator* comm, std::string_view what, const std::string& mine);
 
 } // namespace parallel

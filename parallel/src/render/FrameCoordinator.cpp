@@ -211,6 +211,15 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
     }
     reports.push_back(std::move(*parsed));
   }
+  // Every rank selects the same set from the same camera: one that did not
+  // has another store or configuration, and its share would be wrong.
+  for (const RankReport& r : reports) {
+    if (r.stats.frame.setHash != reports.front().stats.frame.setHash) {
+      return terrain::fail("the ranks disagree: rank " + std::to_string(r.stats.frame.rank) +
+                           " selected another rendering set than rank 0 in frame " + std::to_string(h.frame) +
+                           " (its store, its threshold or its budgets differ from rank 0's)");
+    }
+  }
   // Recorded once every report is checked: a bad one changes nothing.
   std::vector<Trace> traces;
   CollectedFrame out;
