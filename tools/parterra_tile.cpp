@@ -126,6 +126,7 @@ int failWith(const std::string& message) {
 
 } // namespace
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 int run(int argc, char** argv) {
   CLI::App app{"parterra-tile: turn DEM rasters (SRTM .hgt, GeoTIFF, 16-bit PNG, anything GDAL reads) into a "
                "quadtree LOD tile store, and inspect, verify and export stores."};

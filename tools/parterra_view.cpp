@@ -280,6 +280,7 @@ struct Window {
   }
 };
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 int run(int argc, char** argv, parallel::Communicator* comm) {
   const app::Tool tool("parterra-view", comm);
   const int rank = tool.rank, ranks = tool.ranks, localRank = tool.localRank;

@@ -214,6 +214,7 @@ Result<void> DemSource::read(int x0, int y0, int w, int h, float* raw, std::uint
   return {};
 }
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const SourceOptions& options) {
   GDALAllRegister();
   if (paths.empty()) {

@@ -94,6 +94,7 @@ std::string describeStore(const TileStore& store) {
   return o.str();
 }
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 VerifyReport verifyStore(const TileStore& store, int threads, const Progress& progress) {
   VerifyReport report;
   std::mutex mutex;

@@ -374,6 +374,7 @@ std::string utcNow() {
 
 } // namespace
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
                                const TilerOptions& options, const Progress& progress) {
   const int T = options.tileSize;

@@ -14,6 +14,7 @@ namespace loadbalance {
 // from its ratio to its prediction, the tiles from what the speed it was
 // priced at leaves. The contiguous parts (in rank order) that make the
 // slowest rank fastest are found exactly (minMaxBounds).
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 std::vector<int> CacheAwareBalancer::split(const Frame& frame, int ranks) {
   const int length = std::max(frame.length, 0);
   const bool reported = frame.ranks.size() == std::size_t(ranks);

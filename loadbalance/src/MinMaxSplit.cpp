@@ -101,6 +101,7 @@ void evenOut(std::vector<int>& bounds, int least, const std::function<double(int
 
 } // namespace
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost) {
   least = std::max(least, 0);
   if (least * ranks > length) { // parts `least` wide do not fit in `length`: equal parts

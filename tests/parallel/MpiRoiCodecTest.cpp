@@ -90,6 +90,7 @@ std::string describe(const app::RunConfig& c) {
 
 } // namespace
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 int main(int argc, char** argv) {
   try {
     parallel::MpiSession session(argc, argv);

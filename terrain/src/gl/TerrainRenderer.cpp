@@ -508,6 +508,7 @@ void TerrainRenderer::clear(const ScreenRect& window) {
   g.Disable(GL_SCISSOR_TEST);
 }
 
+// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTile>& tiles, const ScreenRect& window,
                                 const RenderOptions& options) {
   DrawStats stats;
