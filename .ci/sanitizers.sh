@@ -8,7 +8,8 @@
 #     LeakSanitizer looks, so their one-time allocations have no library
 #     name to suppress them by (they show as "<unknown module>").
 #  2. TSan (the tsan preset) over the tile cache and its loaders, the GPU
-#     cache policy and the in-process cluster's threads.
+#     cache policy, the in-process cluster's threads and the whole parallel
+#     frame run in-process on them (parallel_frame_tests).
 # Tests that check the tools' own memory budgets skip themselves under ASan
 # (its shadow memory and quarantine are resident memory too).
 set -euo pipefail
@@ -28,8 +29,9 @@ ctest --test-dir build-asan -j2 --output-on-failure -E "$unnamed" "$@"
 ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-asan -j2 --output-on-failure -R "$unnamed" "$@"
 
 echo "== TSan: build"
-parterra_setup tsan terrain_tests parallel_tests
+parterra_setup tsan terrain_tests parallel_tests parallel_frame_tests
 echo "== TSan: tests"
 export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/.ci/tsan.supp
 build-tsan/tests/terrain_tests --gtest_filter='TileCacheTest.*:GpuCachePolicyTest.*'
 build-tsan/tests/parallel_tests --gtest_filter='OddProcessCounts/Ranks.*:InProcessCluster.*:*EveryCompositor*'
+build-tsan/tests/parallel_frame_tests
