@@ -253,14 +253,10 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     renderer.stop();
     return terrain::fail(outDir + ": cannot create (" + ec.message() + ")");
   }
-  const std::string statsPath = outDir + "/stats.jsonl";
-  // Removed on an error, an exception or a signal; kept once renamed.
-  terrain::PartialFile statsPartial(statsPath + ".partial-" + std::to_string(::getpid()));
-  const std::string& statsTemp = statsPartial.path();
-  std::ofstream stats(statsTemp);
-  if (!stats) {
+  terrain::gl::FlightOutput out(outDir);
+  if (!out.error().empty()) {
     renderer.stop();
-    return terrain::fail(statsPath + ": cannot create");
+    return terrain::fail(out.error());
   }
   FlightTally tally;
   const double windowPixels =
@@ -276,8 +272,7 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     // 0's statistics line carries the difference.
     std::vector<std::pair<std::string, double>> extra;
     if (config.every > 0 && f % config.every == 0 && config.benchmark != "transmit-only") {
-      const std::string file = outDir + "/" + terrain::gl::frameFileName(f);
-      if (auto w = terrain::gl::writePng(frame->image, file); !w) {
+      if (auto w = out.frame(frame->image, f); !w) {
         renderer.stop();
         return terrain::fail(w.error());
       }
@@ -294,7 +289,7 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
       }
     }
     for (std::size_t k = 0; k < frame->ranks.size(); ++k) {
-      stats << statsLine(frame->ranks[k], k == 0 ? extra : std::vector<std::pair<std::string, double>>{}) << "\n";
+      out.line(statsLine(frame->ranks[k], k == 0 ? extra : std::vector<std::pair<std::string, double>>{}));
     }
     tally.add(*frame, windowPixels);
     if (f % std::max(1, config.frames / 10) == 0) {
@@ -303,18 +298,12 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     }
   }
   renderer.stop();
-  stats.close();
-  if (!stats) {
-    return terrain::fail(statsTemp + ": write failed");
+  if (auto closed = out.close(); !closed) {
+    return terrain::fail(closed.error());
   }
-  std::filesystem::rename(statsTemp, statsPath, ec);
-  if (ec) {
-    return terrain::fail(statsPath + ": cannot rename into place (" + ec.message() + ")");
-  }
-  statsPartial.keep();
   summary.medianWallMs = median(tally.wall);
   summary.medianVirtualMs = median(tally.virt);
-  summary.table = summaryTable(tally, summary, renderer, config, comm.size(), compareTo, statsPath);
+  summary.table = summaryTable(tally, summary, renderer, config, comm.size(), compareTo, out.statsPath());
   return summary;
 }
 

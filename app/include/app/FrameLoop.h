@@ -24,6 +24,8 @@ namespace app {
 using parallel::Communicator;
 using parallel::ParallelRenderer;
 
+// What flyParallel returns: rank 0's figures of the flight (the other ranks'
+// summaries keep the defaults).
 struct FlightSummary {
   std::string table;            // rank 0: markdown summary (wall and virtual-cluster frame times, stages, bytes)
   double medianWallMs = 0;      // rank 0

@@ -17,6 +17,7 @@
 
 namespace app {
 
+// What previewRankColours gives: the renderer's tints and each rank's triangles.
 struct RankColourPreview {
   terrain::gl::RenderOptions::Tints tints;
   std::vector<double> triangles; // per rank

@@ -28,6 +28,9 @@
 
 namespace app {
 
+// What openStore and then openRenderer open on one rank, used on the thread that opened
+// it (its GL context is current there). It owns everything it holds; the members are
+// destroyed in reverse order, the renderer first and the store last.
 struct Run {
   std::string storePath;
   std::unique_ptr<terrain::TileStore> store;

@@ -21,6 +21,8 @@
 
 namespace app {
 
+// Holds pointers to the options it adds to `cli`, which must outlive it; not
+// synchronised: one thread adds, parses and applies.
 class RunFlags {
 public:
   // Adds a flag for every key but those in `skip`, to `cli`; each flag's

@@ -14,7 +14,7 @@
 namespace app {
 
 struct Tool {
-  // `comm`: null without mpirun.
+  // `comm`: null without mpirun; borrowed, it must outlive the Tool.
   Tool(std::string name, parallel::Communicator* comm);
   std::string name;
   parallel::Communicator* comm = nullptr;

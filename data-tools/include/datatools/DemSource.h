@@ -23,6 +23,7 @@ namespace datatools {
 // sample that far out and not declared no-data is refused as bad input.
 constexpr double kMaxPlausibleHeight = 20000.0;
 
+// What the user says of the inputs, over what they declare: spacing, height scale and offset, one more no-data value.
 struct SourceOptions {
   double spacing = 0;                 // metres between samples, for unreferenced rasters only (0: not given)
   std::optional<double> heightScale;  // metres per raw unit (finite, non-zero); default: the band's scale and unit

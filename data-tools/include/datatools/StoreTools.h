@@ -16,6 +16,7 @@ namespace datatools {
 // stored bytes, heights and the largest geometric error.
 std::string describeStore(const terrain::TileStore& store);
 
+// What verifyStore found.
 struct VerifyReport {
   std::int64_t tilesChecked = 0;
   std::int64_t failures = 0;

@@ -27,6 +27,8 @@ namespace datatools {
 constexpr int kMaxVoidRadius = 65536; // samples; keeps window arithmetic far from overflow
 constexpr int kMaxThreads = 256;
 
+// What buildStore is asked for: tile size, codec, memory and threads, void filling,
+// replacing a store, the inputs' options.
 struct TilerOptions {
   int tileSize = 64;                           // cells per tile side, a power of two in [16, 4096]
   terrain::Codec codec = terrain::Codec::Zstd; // tile compression
@@ -37,6 +39,7 @@ struct TilerOptions {
   SourceOptions source;                        // spacing and height scale for unreferenced rasters
 };
 
+// What buildStore wrote: the store's manifest, its block layout and the pack's size.
 struct TilerReport {
   terrain::Manifest manifest;
   int blockLevel = 0; // level of the block roots

@@ -24,6 +24,7 @@
 
 namespace datatools {
 
+// What fillVoids did.
 struct VoidFillResult {
   std::uint64_t filled = 0;            // samples filled
   bool complete = true;                // every void was filled

@@ -72,6 +72,8 @@ struct FetchModel {
   double ms(double bytes, double msPerTile) const { return msPerTile > 0 ? msPerTile : ms(bytes); }
 };
 
+// What a balancer splits: the frame's axis, its rendering set on it, and the last
+// frame's bounds and reports.
 struct Frame {
   int length = 0;                // axis units: columns (sort-first) or tiles' parts (sort-last)
   bool columns = false;          // the units are screen columns (sort-first), not the set's tiles
@@ -81,6 +83,7 @@ struct Frame {
   FetchModel fetch;
 };
 
+// The strategies' settings, copied into a balancer when it is made (makeBalancer).
 struct BalancerOptions {
   double damping =
       0.5; // time-based, cache-aware's speed estimates, measured costs: 0 follows the last frame, 1 never moves

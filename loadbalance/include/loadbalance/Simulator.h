@@ -17,6 +17,8 @@
 
 namespace loadbalance {
 
+// The cluster a Simulator models: each rank's speed, what drawing and fetching cost,
+// and each rank's cache.
 struct SimulatedCluster {
   std::vector<double> slowdown; // per rank: 1 nominal, 2 draws twice as slowly; its size is the rank count
   double msPerTriangle = 1e-4;  // a nominal rank's drawing

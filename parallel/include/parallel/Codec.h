@@ -37,6 +37,8 @@
 
 namespace parallel {
 
+// One codec. codecFor gives each as an immutable singleton: encode and decode may run on
+// several threads at once (their scratch buffers are per thread).
 class Codec {
 public:
   virtual ~Codec() = default;

@@ -88,6 +88,7 @@ public:
   virtual std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const = 0;
 };
 
+// What every algorithm is made with: the network and frame auto plans for, and root's depth.
 struct CompositorOptions {
   LinkModel link;        // the network auto plans for
   ScheduleModel model;   // the frame auto plans for

@@ -34,6 +34,7 @@ struct LinkModel {
   double transferMs(double bytes) const { return 1e3 * (latency + bytes / bandwidth); }
 };
 
+// What replay() gives.
 struct ReplayResult {
   std::vector<double> finishMs; // per rank
   double frameMs = 0;           // the latest finish

@@ -38,6 +38,7 @@
 
 namespace parallel {
 
+// One rectangle of a PartialImage's pixels: colour and, optionally, depth.
 struct PixelRegion {
   terrain::ScreenRect rect;       // inside the viewport; may be empty
   std::vector<std::uint8_t> rgba; // rect width * height * 4, top row first

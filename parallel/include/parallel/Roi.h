@@ -42,6 +42,8 @@ struct BlockRect {
   bool operator==(const BlockRect&) const = default;
 };
 
+// How far splitRegions cuts a mask, and when a detection counts as failed (the caller's
+// test, for RoiBackoff).
 struct RoiOptions {
   int minHoleBlocks = 200;     // a hole is cut out only when it has at least this many blocks
   double minHoleShare = 0.002; // ... and at least this share of the viewport's blocks
@@ -51,7 +53,8 @@ struct RoiOptions {
 
 // Summed-area table of empty blocks: empties(r) counts the empty blocks in r
 // (the part of r inside the mask). A mask whose flags do not number
-// cols * rows gives a table of no blocks.
+// cols * rows gives a table of no blocks. Immutable once built, so any
+// thread may query it.
 class EmptySat {
 public:
   explicit EmptySat(const BlockMask& mask);
@@ -112,6 +115,7 @@ RegionsOfInterest regionsOfInterest(std::vector<std::uint8_t> occupied, const te
 // (its ROIs cover >= failShare of the window); then the next 1 frame reads
 // the whole window; after a second consecutive failure 3 frames, then 7,
 // 15, 31, 63, and 64 from then on. A success resets the schedule.
+// Not thread-safe: one owner's thread.
 class RoiBackoff {
 public:
   // Whether this frame runs detection (advances the schedule).

@@ -65,7 +65,7 @@ struct Camera {
 };
 
 // The view frustum as five inward planes (left, right, bottom, top, near);
-// the far plane is at infinity.
+// the far plane is at infinity. Immutable after construction.
 class Frustum {
 public:
   explicit Frustum(const Camera& camera);

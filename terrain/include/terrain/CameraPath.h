@@ -27,6 +27,7 @@ namespace terrain {
 // Far above any real path (200k keyframes take about 25 MB).
 inline constexpr std::uint64_t kMaxKeyframeFileBytes = std::uint64_t{256} << 20;
 
+// A point in the relative keyframe coordinates above.
 struct RelativePoint {
   double u = 0.5;
   double v = 0.5;
@@ -34,6 +35,7 @@ struct RelativePoint {
   double metres = 0; // added after
 };
 
+// One keyframe: the eye and the point looked at.
 struct RelativeKeyframe {
   RelativePoint eye;
   RelativePoint target;
@@ -43,6 +45,8 @@ struct RelativeKeyframe {
 // placed above the ground (TileStore::heightAt).
 using GroundHeight = std::function<Result<double>(double col, double row)>;
 
+// A path's keyframes in the metric frame, interpolated by at(). Immutable once made:
+// at() may be called from any thread.
 class CameraPath {
 public:
   // "turn", "zoom" or "flyover".

@@ -52,7 +52,7 @@ struct TileInfo {
 // the local vertical (1 when the eye is within the tile's height range).
 double verticalErrorFactor(const TileInfo& info, const glm::dvec3& eye);
 
-// Bounding boxes and costs of every tile of a store.
+// Bounding boxes and costs of every tile of a store. Immutable after construction.
 class TileTable {
 public:
   // `bytesPerVertex`: GPU bytes of one vertex (for the memory budget; a
@@ -71,12 +71,15 @@ private:
   std::vector<std::vector<TileInfo>> levels_;
 };
 
+// What select() refines to: the pixel threshold, and the budgets that stop refining.
 struct SelectionOptions {
   double pixelThreshold = 1.0;     // largest screen-space error allowed, pixels
   std::int64_t triangleBudget = 0; // 0: no limit
   std::uint64_t memoryBudget = 0;  // bytes of the selected tiles, 0: no limit
 };
 
+// One tile of a rendering set: what it draws, where it falls on screen, and how far
+// its mesh may be simplified.
 struct RenderTile {
   TileKey key;
   std::int64_t triangles = 0; // what it draws: its full grid, or its adaptive mesh at `tolerance`
@@ -108,11 +111,13 @@ struct RenderTile {
 // over its columns).
 double footprintWithin(const RenderTile& t, const ScreenRect& window);
 
+// A tile the selection wants but cannot draw yet, for the pool's loaders.
 struct FetchRequest {
   TileKey key;
   double priority = 0; // larger first: the screen-space error it would remove
 };
 
+// What select() gives for one view: the tiles to draw, those to fetch, and totals.
 struct RenderingSet {
   std::vector<RenderTile> tiles;   // spatially coherent (Z) order; disjoint, covering the visible terrain
   std::vector<FetchRequest> fetch; // wanted but not resident, by priority

@@ -35,6 +35,7 @@ bool fits(int size, int validX, int validY);
 // per raw unit (its magnitude is used).
 std::vector<float> splitErrors(const float* heights, int size, double scale);
 
+// What extract() gives.
 struct Mesh {
   std::vector<std::uint32_t> triangles; // grid indices, 3 per triangle, wound as the full grid's cells
   std::vector<std::uint32_t> border;    // grid indices, 2 per edge: the mesh's edges on the tile's border

@@ -54,6 +54,7 @@ enum class FrameKind : std::uint8_t {
 std::string toString(FrameKind k);
 Result<FrameKind> parseFrameKind(const std::string& s);
 
+// One input file the store was made from (manifest.json's `sources`).
 struct SourceFile {
   std::string path;
   std::uint64_t bytes = 0;
@@ -61,6 +62,7 @@ struct SourceFile {
   int height = 0;
 };
 
+// One level's figures (manifest.json's `level_stats`).
 struct LevelStats {
   int level = 0;
   std::int64_t step = 1;     // leaf samples per sample of this level
@@ -76,6 +78,7 @@ struct LevelStats {
   double spacing = 0; // approximate metres between samples at the centre
 };
 
+// What manifest.json holds (doc/tile-store.md describes every field).
 struct Manifest {
   int version = kFormatVersion;
   std::string generator; // tool and version that wrote the store

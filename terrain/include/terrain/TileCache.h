@@ -14,7 +14,8 @@
 //  - A storage model (bandwidth, per-read latency, one device) can make the
 //    store behave like an HDD or a slow network share, and reads can drop
 //    their bytes from the OS page cache so cold reads stay cold.
-// All methods are thread-safe.
+// All methods are thread-safe. Holds a reference to the store, which must
+// outlive it; owns the loader threads, joined when it is destroyed.
 
 #include <terrain/LodSelector.h>
 #include <terrain/TileStore.h>
@@ -34,6 +35,8 @@
 
 namespace terrain {
 
+// A modelled device behind the store: each loader read also waits latency +
+// bytes / bandwidth, one read at a time (all 0: no model).
 struct StorageModel {
   double bandwidth = 0; // bytes per second, 0: as fast as the real disk
   double latency = 0;   // seconds per read (seek + rotation)
@@ -48,6 +51,7 @@ struct StorageModel {
   }
 };
 
+// The pool's budget, loaders and storage model, fixed when the pool is made.
 struct CacheOptions {
   std::uint64_t budgetBytes = 512ull << 20; // decoded tiles held by the pool
   int loaderThreads = 2;                    // asynchronous readers
@@ -61,6 +65,7 @@ struct CacheOptions {
   bool splitErrors = true;
 };
 
+// The pool's figures since it was made (stats()).
 struct CacheStats {
   std::vector<std::int64_t> hits;   // get() found the tile, per level
   std::vector<std::int64_t> misses; // get() did not, per level
@@ -174,6 +179,7 @@ struct SettleStep {
 // least it has wanted: more than fits goes round in circles (each upload
 // evicts another wanted mesh, each read another wanted tile).
 inline constexpr int kSettlePatience = 8;
+// What settle() did.
 struct Settled {
   int rounds = 0;       // attempts that were not done (each followed by a wait for the pool)
   bool stalled = false; // stopped because nothing more could arrive

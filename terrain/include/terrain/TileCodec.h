@@ -18,6 +18,7 @@
 
 namespace terrain {
 
+// What encodeTile gives: the payload and the checksum its index entry records.
 struct EncodedTile {
   std::vector<std::uint8_t> bytes;
   std::uint32_t checksum = 0; // CRC-32 of the raw little-endian samples

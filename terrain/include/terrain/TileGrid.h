@@ -17,6 +17,7 @@
 
 namespace terrain {
 
+// A tile's place in the quadtree: its level, and its column and row of tiles at that level.
 struct TileKey {
   int level = 0;
   int x = 0; // column of tiles, west to east

@@ -17,6 +17,7 @@
 
 namespace terrain {
 
+// One decoded tile: its raw samples, and the split errors the pool's loaders may add.
 struct Tile {
   TileKey key;
   int size = 0;   // samples per side, T+1

@@ -18,24 +18,43 @@ std::string frameFileName(int frame) {
   return name;
 }
 
+FlightOutput::FlightOutput(std::string outDir)
+    : outDir_(std::move(outDir)), statsPath_(outDir_ + "/stats.jsonl"),
+      partial_(statsPath_ + ".partial-" + std::to_string(::getpid())), stats_(partial_.path()) {
+  if (!stats_) {
+    error_ = statsPath_ + ": cannot create";
+  }
+}
+
+Result<void> FlightOutput::frame(const Image& image, int frame) const {
+  return writePng(image, outDir_ + "/" + frameFileName(frame));
+}
+
+Result<void> FlightOutput::close() {
+  stats_.close();
+  if (!stats_) {
+    return fail(statsPath_ + ": write failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial_.path(), statsPath_, ec);
+  if (ec) {
+    return fail(statsPath_ + ": cannot rename into place (" + ec.message() + ")");
+  }
+  partial_.keep();
+  return {};
+}
+
 Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
                              const RenderOptions& options, const FlightOptions& flight) {
   if (flight.frames < 1) {
     return fail("a flight needs at least 1 frame");
   }
   FlightResult result;
-  result.statsPath = flight.outDir + "/stats.jsonl";
-  // Removed on an error, an exception or a signal; kept once renamed.
-  PartialFile partial(result.statsPath + ".partial-" + std::to_string(::getpid()));
-  const std::string& temp = partial.path();
-  std::ofstream stats(temp);
-  if (!stats) {
-    return fail(result.statsPath + ": cannot create");
+  FlightOutput out(flight.outDir);
+  result.statsPath = out.statsPath();
+  if (!out.error().empty()) {
+    return fail(out.error());
   }
-  auto abandon = [&](const std::string& message) {
-    stats.close(); // `partial` removes it
-    return fail(message);
-  };
   Image image;
   for (int f = 0; f < flight.frames; ++f) {
     const double t = flight.frames > 1 ? double(f) / (flight.frames - 1) : 0.0;
@@ -50,14 +69,14 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
         flight.complete ? s.selectMs + s.uploadMs + s.clearMs + s.drawMs + s.readbackMs
                         : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
     if (const std::string fatal = cache.fatalError(); !fatal.empty()) {
-      return abandon(fatal);
+      return fail(fatal); // `out` removes the partial statistics
     }
     s.frame = f;
     s.frameMs = result.frameMs.back();
-    stats << s.json() << "\n";
+    out.line(s.json());
     if (write) {
-      if (auto r = writePng(image, flight.outDir + "/" + frameFileName(f)); !r) {
-        return abandon(r.error());
+      if (auto r = out.frame(image, f); !r) {
+        return fail(r.error());
       }
     }
     if (flight.progress && f % std::max(1, flight.frames / 10) == 0) {
@@ -78,16 +97,9 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
     result.settleFrames = settled.rounds;
     result.unreachable = settled.stalled ? pending : 0;
   }
-  stats.close();
-  if (!stats) {
-    return abandon(result.statsPath + ": write failed");
+  if (auto closed = out.close(); !closed) {
+    return fail(closed.error());
   }
-  std::error_code ec;
-  std::filesystem::rename(temp, result.statsPath, ec);
-  if (ec) {
-    return abandon(result.statsPath + ": cannot rename into place (" + ec.message() + ")");
-  }
-  partial.keep();
   return result;
 }
 

@@ -42,6 +42,8 @@ struct CollectedFrame {
   double virtualFrameMs = 0;    // the link model's frame time
 };
 
+// Holds a reference to rank 0's RankRenderer, which must outlive it; owns the
+// compositors, the balancer and the codec chooser.
 class FrameCoordinator {
 public:
   // `renderer`: rank 0's (it selects the frame's set and holds the mesh

@@ -13,7 +13,9 @@
 // See doc/architecture.md for one frame's path, and doc/parallel.md,
 // doc/compositing.md and doc/balancing.md for the algorithms.
 // One object per rank, used from the thread that owns the rank's renderer
-// (the GL context's).
+// (the GL context's). It holds references to `comm` and the renderer (over
+// GL: the TerrainRenderer and its TileCache), which must outlive it, and owns
+// the rank's RankFrame and, on rank 0, the FrameCoordinator.
 
 #include <parallel/CodecChooser.h>
 #include <parallel/Communicator.h>
@@ -38,6 +40,7 @@
 
 namespace parallel {
 
+// What renderFrame gives for one frame.
 struct ParallelFrame {
   terrain::Image image;         // rank 0: the composited frame; elsewhere empty
   std::vector<RankStats> ranks; // rank 0: every rank's statistics, in rank order; elsewhere this rank's

@@ -58,11 +58,14 @@ std::vector<std::unique_ptr<Compositor>> compositorCandidates(const CompositorOp
 // The options every rank's compositors are made with for a run on `ranks` ranks.
 CompositorOptions compositorOptions(const FrameOptions& options, int ranks);
 
+// What run() gives for one frame.
 struct RankOutcome {
   terrain::Image image; // rank 0: the composited frame; elsewhere empty
   RankReport report;    // this rank's, for rank 0
 };
 
+// Holds references to `comm` and `renderer`, which must outlive it; owns this
+// rank's compositors and its ROI history.
 class RankFrame {
 public:
   // `background`: the sky as the renderer clears it (every compositor fills it in where no rank drew).

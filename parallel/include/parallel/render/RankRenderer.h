@@ -74,6 +74,7 @@ public:
 
 // RankRenderer over the GL renderer and its RAM pool, with the run's render
 // options (selection, budgets, meshes; the draw toggles come per frame).
+// Holds references to `renderer` and `cache`, which must outlive it.
 class GlRankRenderer final : public RankRenderer {
 public:
   GlRankRenderer(terrain::gl::TerrainRenderer& renderer, terrain::TileCache& cache,

@@ -43,6 +43,7 @@ struct FillRecord {
   std::uint32_t fragments = 0, pixels = 0;
 };
 
+// One codec's figures coding a sample of this rank's image (the header's probes).
 struct CodecProbe {
   CodecId codec = CodecId::none;
   CodingSample sample;

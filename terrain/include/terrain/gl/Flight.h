@@ -2,20 +2,24 @@
 // flyPath: the single-rank frame loop shared by the tools. It flies a camera
 // path over a store, writes every `every`th frame as PNG and one JSON line of
 // statistics per frame (stats.jsonl, written under a temporary name and
-// renamed when the flight is complete), then holds the last view until every
-// fetched tile has arrived or cannot arrive. The distributed loop is
-// parallel::flyParallel, over the same renderer stages.
+// renamed when the flight is complete: FlightOutput), then holds the last
+// view until every fetched tile has arrived or cannot arrive. The
+// distributed loop is app::flyParallel, over the same renderer stages and
+// the same FlightOutput.
 
 #include <terrain/CameraPath.h>
+#include <terrain/Process.h>
 #include <terrain/Result.h>
 #include <terrain/TileCache.h>
 #include <terrain/gl/TerrainRenderer.h>
 
+#include <fstream>
 #include <string>
 #include <vector>
 
 namespace terrain::gl {
 
+// How flyPath flies: frames along the path, viewport, what it writes and waits for.
 struct FlightOptions {
   int frames = 60;  // along the path, >= 1
   int width = 1280; // viewport, pixels
@@ -26,6 +30,7 @@ struct FlightOptions {
   bool progress = true;  // a line on stderr every tenth of the path
 };
 
+// What a flight did: each frame's time, the settling at its end, its statistics file.
 struct FlightResult {
   std::vector<double> frameMs;
   int settleFrames = 0;        // frames the last view was held until every fetched tile arrived
@@ -38,6 +43,31 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
 
 // A written frame's file name: "frame-0042.png" (four digits or more).
 std::string frameFileName(int frame);
+
+// What a flight writes into its folder, one rank's loop and N ranks' alike:
+// frames as PNG, and stats.jsonl, a line at a time under a temporary name
+// (removed on an error, an exception or a signal) renamed into place by
+// close(), so an abandoned flight never leaves statistics that look whole.
+// One per flight, on the thread that flies it.
+class FlightOutput {
+public:
+  explicit FlightOutput(std::string outDir);
+  FlightOutput(const FlightOutput&) = delete;
+  FlightOutput& operator=(const FlightOutput&) = delete;
+  // Empty when the statistics file was created; else why not.
+  const std::string& error() const { return error_; }
+  const std::string& statsPath() const { return statsPath_; }
+  void line(const std::string& json) { stats_ << json << "\n"; }
+  // Frame `frame` as outDir/frameFileName(frame).
+  Result<void> frame(const Image& image, int frame) const;
+  // The statistics checked, flushed and renamed into place.
+  Result<void> close();
+
+private:
+  std::string outDir_, statsPath_, error_;
+  PartialFile partial_;
+  std::ofstream stats_;
+};
 
 // Removes the frames an earlier flight left in `dir` (frame-NNNN.png, four or
 // more digits, and nothing else), so a folder rendered into twice never

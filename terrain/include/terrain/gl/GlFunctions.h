@@ -92,6 +92,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLUNIFORM3IPROC, Uniform3i)                                                                                     \
   X(PFNGLUNIFORM4IPROC, Uniform4i)
 
+// One context's entry points (null until load()).
 struct Functions {
 #define PARTERRA_GL_MEMBER(type, name) type name = nullptr;
   PARTERRA_GL_FUNCTIONS(PARTERRA_GL_MEMBER)

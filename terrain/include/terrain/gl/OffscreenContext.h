@@ -30,6 +30,7 @@ enum class ContextApi { OsMesa, Egl, Auto };
 std::string_view contextApiName(ContextApi api);           // "osmesa", "egl", "auto"
 Result<ContextApi> parseContextApi(std::string_view name); // refuses other names, listing the valid ones
 
+// Which backend and GPU create() asks for.
 struct ContextOptions {
   ContextApi api = ContextApi::OsMesa; // which backend (above); the tools default to auto
   int gpu = 0;                         // egl: index among the hardware EGL devices, modulo their count (>= 0)

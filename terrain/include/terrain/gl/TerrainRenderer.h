@@ -18,6 +18,9 @@
 // components, float height) and no indices of its own: every tile of the
 // same shape (samples across and down) draws with one shared index buffer,
 // 16-bit where the vertices allow. One thread (the context's) uses a renderer.
+// It holds references to the context's `gl`, the store and the cache, which must
+// outlive it; it deletes its GL objects when destroyed, so the context must still be
+// current then.
 
 #include <terrain/Camera.h>
 #include <terrain/FrameStats.h>
@@ -40,6 +43,8 @@
 
 namespace terrain::gl {
 
+// How a renderer selects and draws: threshold and budgets, colours, meshes, read-back.
+// Given with each call, so each frame may change them.
 struct RenderOptions {
   SelectionOptions selection;                // pixel threshold and budgets
   std::uint64_t gpuBudgetBytes = 1ull << 30; // meshes held on the GPU
