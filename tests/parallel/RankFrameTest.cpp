@@ -37,8 +37,18 @@ using parterra::test::CpuRankRenderer;
 
 constexpr int kWidth = 320, kHeight = 256, kFrames = 4;
 
-// The Puget Sound store, tiled once per test process.
+// The Puget Sound store, tiled once per test process and removed at its exit.
 struct Fixture {
+  Fixture() = default;
+  Fixture(const Fixture&) = delete;
+  Fixture& operator=(const Fixture&) = delete;
+  ~Fixture() {
+    std::error_code ec;
+    if (!dir.empty()) {
+      std::filesystem::remove_all(dir, ec);
+    }
+  }
+  std::filesystem::path dir;
   std::unique_ptr<terrain::TileStore> store;
   std::optional<terrain::TileTable> table;
   std::optional<terrain::CameraPath> path;
@@ -55,6 +65,7 @@ const Fixture* fixture() {
     const auto dir = std::filesystem::temp_directory_path() / ("parterra-rankframe-" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
+    f.dir = dir;
     datatools::TilerOptions options;
     options.source.spacing = 160;
     options.source.heightScale = 0.1;
