@@ -60,13 +60,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   const app::RunFlags flags(cli, app::RunConfig{}, {"ranks"});
   // Every rank reaches each start-up check with its own outcome, so an error
   // on one rank (a flag, a file missing on its node) ends every rank.
-  std::optional<CLI::ParseError> parseError;
-  try {
-    cli.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    parseError = e;
-  }
-  if (const int status = tool.endParse(cli, parseError ? &*parseError : nullptr); status >= 0) {
+  if (const int status = tool.parse(cli, argc, argv); status >= 0) {
     return status;
   }
   app::RunConfig config;
@@ -132,7 +126,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
         app::speedAgainstError(*opened.renderer, *opened.path, config, setup.render, thresholds, outDir, stdout);
     return compared ? 0 : tool.fail(compared.error());
   }
-  auto flown = app::flyOneRank(opened, config, setup.cache, setup.render, outDir, compareTo, stdout);
+  auto flown = app::flyOneRank(tool, opened, config, setup.cache, setup.render, outDir, compareTo, stdout);
   return flown ? 0 : tool.fail(flown.error());
 }
 

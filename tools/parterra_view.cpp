@@ -348,13 +348,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
       ->take_all();
   // Every rank reaches the parse's end with its own outcome: an error on one
   // rank ends every rank.
-  std::optional<CLI::ParseError> parseError;
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    parseError = e;
-  }
-  if (const int status = tool.endParse(app, parseError ? &*parseError : nullptr); status >= 0) {
+  if (const int status = tool.parse(app, argc, argv); status >= 0) {
     return status;
   }
   if (!std::isfinite(threshold)) { // CLI::Range lets NaN through

@@ -7,6 +7,7 @@
 #include <terrain/gl/ImageFile.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -108,33 +109,45 @@ namespace {
 
 // What a parallel flight's summary reports, frame by frame (rank 0).
 struct FlightTally {
-  static constexpr const char* kStages[] = {"select_ms", "upload_ms",     "clear_ms",     "draw_ms",
-                                            "roi_ms",    "readback_ms",   "compress_ms",  "transmit_ms",
-                                            "wait_ms",   "decompress_ms", "composite_ms", "assemble_ms"};
+  static constexpr std::size_t kStages = 12;
+  // A rank's stages as the summary prints them, in order: name and time.
+  static std::array<std::pair<const char*, double>, kStages> stagesOf(const RankStats& r) {
+    const terrain::FrameStats& s = r.frame;
+    const CompositeStats& c = r.composite;
+    return {{{"select_ms", s.selectMs},
+             {"upload_ms", s.uploadMs},
+             {"clear_ms", s.clearMs},
+             {"draw_ms", s.drawMs},
+             {"roi_ms", c.roiMs},
+             {"readback_ms", s.readbackMs},
+             {"compress_ms", c.compressMs},
+             {"transmit_ms", c.transmitMs},
+             {"wait_ms", c.waitMs},
+             {"decompress_ms", c.decompressMs},
+             {"composite_ms", c.compositeMs},
+             {"assemble_ms", c.assembleMs}}};
+  }
   std::vector<double> wall, virt, sent, triangles, substitutions, ratios, roiShares;
-  std::map<std::string, std::vector<double>> stageMax; // per stage, the slowest rank's time
+  // Per stage, in stagesOf's order: its name and the slowest rank's time of each frame.
+  std::vector<std::pair<const char*, std::vector<double>>> stageMax;
   std::map<std::string, int> codecsUsed;
+
+  FlightTally() {
+    for (const auto& [name, ms] : stagesOf(RankStats{})) {
+      stageMax.emplace_back(name, std::vector<double>{});
+    }
+  }
 
   // One frame of every rank; `windowPixels`: the pixels the ranks' windows hold together.
   void add(const ParallelFrame& frame, double windowPixels) {
     double bytes = 0, tris = 0, subs = 0, raw = 0, coded = 0, readPixels = 0;
-    std::map<std::string, double> worst;
+    std::array<double, kStages> worst{};
     for (std::size_t k = 0; k < frame.ranks.size(); ++k) {
       const CompositeStats& c = frame.ranks[k].composite;
       const terrain::FrameStats& s = frame.ranks[k].frame;
-      for (const auto& [name, ms] : {std::pair{"select_ms", s.selectMs},
-                                     {"upload_ms", s.uploadMs},
-                                     {"clear_ms", s.clearMs},
-                                     {"draw_ms", s.drawMs},
-                                     {"roi_ms", c.roiMs},
-                                     {"readback_ms", s.readbackMs},
-                                     {"compress_ms", c.compressMs},
-                                     {"transmit_ms", c.transmitMs},
-                                     {"wait_ms", c.waitMs},
-                                     {"decompress_ms", c.decompressMs},
-                                     {"composite_ms", c.compositeMs},
-                                     {"assemble_ms", c.assembleMs}}) {
-        worst[name] = std::max(worst[name], ms);
+      const auto stages = stagesOf(frame.ranks[k]);
+      for (std::size_t i = 0; i < kStages; ++i) {
+        worst[i] = std::max(worst[i], stages[i].second);
       }
       bytes += double(c.bytesSent);
       if (c.codecRatio > 0) {
@@ -148,8 +161,8 @@ struct FlightTally {
       tris += double(s.triangles);
       subs += double(s.substitutions);
     }
-    for (const char* s : kStages) {
-      stageMax[s].push_back(worst[s]);
+    for (std::size_t i = 0; i < kStages; ++i) {
+      stageMax[i].second.push_back(worst[i]);
     }
     sent.push_back(bytes);
     ratios.push_back(coded > 0 ? raw / coded : 1.0);
@@ -163,7 +176,7 @@ struct FlightTally {
 
 // The summary's markdown: the table row, the codec and ROI line, the stages
 // and, under auto, what the compositor and codec choices measured.
-std::string summaryTable(FlightTally t, const FlightSummary& summary, const ParallelRenderer& renderer,
+std::string summaryTable(const FlightTally& t, const FlightSummary& summary, const ParallelRenderer& renderer,
                          const RunConfig& config, int ranks, const std::string& compareTo,
                          const std::string& statsPath) {
   char row[1024];
@@ -190,8 +203,8 @@ std::string summaryTable(FlightTally t, const FlightSummary& summary, const Para
   }
   out += "\n";
   out += "median per stage, slowest rank (ms):";
-  for (const char* s : FlightTally::kStages) {
-    std::snprintf(row, sizeof row, " %.*s %.2f", int(std::strlen(s) - 3), s, median(t.stageMax[s]));
+  for (const auto& [s, values] : t.stageMax) {
+    std::snprintf(row, sizeof row, " %.*s %.2f", int(std::strlen(s) - 3), s, median(values));
     out += row;
   }
   out += "\n";

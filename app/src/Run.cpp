@@ -145,9 +145,9 @@ bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::Cach
   return true;
 }
 
-terrain::Result<void> flyOneRank(Run& run, const RunConfig& config, const terrain::CacheOptions& cacheOptions,
-                                 const terrain::gl::RenderOptions& options, const std::string& outDir,
-                                 const std::string& compareTo, std::FILE* out) {
+terrain::Result<void> flyOneRank(const Tool& tool, Run& run, const RunConfig& config,
+                                 const terrain::CacheOptions& cacheOptions, const terrain::gl::RenderOptions& options,
+                                 const std::string& outDir, const std::string& compareTo, std::FILE* out) {
   const int frames = config.frames, width = config.width, height = config.height, every = config.every;
   const bool complete = config.complete;
   terrain::gl::FlightOptions flight;
@@ -181,7 +181,7 @@ terrain::Result<void> flyOneRank(Run& run, const RunConfig& config, const terrai
                static_cast<long long>(cs.reads), double(cs.bytesRead) / 1048576.0, static_cast<long long>(cs.evictions),
                static_cast<long long>(cs.cancelled), cs.modelledSeconds);
   for (const auto& e : run.cache->errors()) {
-    std::fprintf(stderr, "parterra-render: warning: %s\n", e.c_str());
+    std::fprintf(stderr, "%s: warning: %s\n", tool.name.c_str(), e.c_str());
   }
   const double med = median(frameMs);
   std::fprintf(out, "%s: %d frames, median %.1f ms (%.2f fps), 99th percentile %.1f ms, statistics in %s\n",

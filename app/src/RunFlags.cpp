@@ -34,9 +34,4 @@ terrain::Result<void> RunFlags::applyTo(RunConfig& config) const {
   return {};
 }
 
-bool RunFlags::given(std::string_view key) const {
-  return std::any_of(flags_.begin(), flags_.end(),
-                     [&](const Flag& f) { return f.key.key == key && f.option->count() > 0; });
-}
-
 } // namespace app

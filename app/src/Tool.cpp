@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 
 namespace app {
 
@@ -24,7 +25,14 @@ int Tool::fail(const std::string& message) const {
 
 bool Tool::everyRankOk(const std::string& error) const { return parallel::everyRankOk(comm, error, name); }
 
-int Tool::endParse(CLI::App& cli, const CLI::ParseError* failed) const {
+int Tool::parse(CLI::App& cli, int argc, char** argv) const {
+  std::optional<CLI::ParseError> error;
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    error = e;
+  }
+  const CLI::ParseError* failed = error ? &*error : nullptr;
   if (comm == nullptr) {
     return failed != nullptr ? cli.exit(*failed) : -1;
   }

@@ -55,9 +55,9 @@ bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::Cach
 // prints the summary (settling, memory, median and 99th percentile) to
 // `out`, and with `compareTo` the difference against its frames. An error:
 // the flight failed, or tiles could not be read (the frames are written).
-terrain::Result<void> flyOneRank(Run& run, const RunConfig& config, const terrain::CacheOptions& cacheOptions,
-                                 const terrain::gl::RenderOptions& options, const std::string& outDir,
-                                 const std::string& compareTo, std::FILE* out);
+terrain::Result<void> flyOneRank(const Tool& tool, Run& run, const RunConfig& config,
+                                 const terrain::CacheOptions& cacheOptions, const terrain::gl::RenderOptions& options,
+                                 const std::string& outDir, const std::string& compareTo, std::FILE* out);
 
 // Every rank flies the path together (parallelRenderer, flyParallel);
 // rank 0 prints the summary table. Returns the exit status; a failed frame

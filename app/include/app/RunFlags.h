@@ -31,8 +31,6 @@ public:
   // The flags given, over `config`, in the table's order; an error names the
   // flag and leaves the rest unapplied.
   terrain::Result<void> applyTo(RunConfig& config) const;
-  // Whether the flag of `key` was given.
-  bool given(std::string_view key) const;
 
 private:
   struct Flag {

@@ -26,12 +26,11 @@ struct Tool {
   int fail(const std::string& message) const;
   // Collective: whether every rank succeeded (`error` empty: this rank did).
   bool everyRankOk(const std::string& error) const;
-  // Collective: the end of the command line's parse, alike on every rank
-  // (`failed`: this rank's parse error or its --help; null: parsed). Returns
-  // -1 when every rank parsed, else the exit status every rank returns:
-  // rank 0 prints the help or the error once when the ranks met it alike,
-  // else every rank's error naming the rank. Without mpirun, CLI11's own.
-  int endParse(CLI::App& cli, const CLI::ParseError* failed) const;
+  // Collective: parses the command line, and ends the parse alike on every
+  // rank. Returns -1 when every rank parsed, else the exit status every rank
+  // returns: rank 0 prints the help or the error once when the ranks met it
+  // alike, else every rank's error naming the rank. Without mpirun, CLI11's own.
+  int parse(CLI::App& cli, int argc, char** argv) const;
   // Collective: whether every rank's `mine` equals rank 0's (its effective
   // configuration, its store's identity); rank 0 names the rank and the
   // first line that differs (parallel::ranksAgree).

@@ -23,7 +23,6 @@ terrain::Result<std::unique_ptr<ParallelRenderer>> ParallelRenderer::create(Comm
                                                                             const FrameOptions& options,
                                                                             const DrawToggles& toggles) {
   std::unique_ptr<ParallelRenderer> p(new ParallelRenderer(comm, options));
-  p->rank_ = &renderer;
   p->toggles_ = toggles;
   p->toggles_.rankColours = options.rankColours;
   p->toggles_.roi = options.roi;
@@ -89,10 +88,9 @@ terrain::Result<ParallelFrame> ParallelRenderer::renderFrame(const FrameHeader& 
   }
   // Every rank's report to rank 0 (after the frame: not part of what the model times).
   ParallelFrame out;
-  RankStats mine = ran->report.stats;
   std::vector<std::vector<std::byte>> all = comm_.gather(ran->report.serialise(), 0);
   if (rank != 0) {
-    out.ranks.push_back(std::move(mine));
+    out.ranks.push_back(std::move(ran->report.stats));
     return out;
   }
   auto collected = coordinator_->collect(h, all);

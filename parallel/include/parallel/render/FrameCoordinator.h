@@ -63,9 +63,6 @@ public:
   std::vector<std::pair<std::string, double>> compositingEstimates() const;
   // codec = "auto": the chooser and what it learned (null for a fixed codec).
   const CodecChooser* codecChooser() const { return codecs_ ? &*codecs_ : nullptr; }
-  // Whether the balancer reads the tiles each rank holds (every rank must report them).
-  bool needsHeldTiles() const { return balancer_->needsResidency(); }
-  std::string_view balancerName() const { return balancer_->name(); }
 
 private:
   // The compositor of the next frame.

@@ -81,8 +81,7 @@ private:
   ParallelRenderer(Communicator& comm, const FrameOptions& options) : comm_(comm), options_(options) {}
   Communicator& comm_;
   FrameOptions options_;
-  std::unique_ptr<GlRankRenderer> gl_; // create() over GL: the adapter rank_ points to
-  RankRenderer* rank_ = nullptr;
+  std::unique_ptr<GlRankRenderer> gl_; // create() over GL: the adapter the frame draws through
   DrawToggles toggles_;
   std::unique_ptr<RankFrame> frame_;
   std::unique_ptr<FrameCoordinator> coordinator_; // rank 0
