@@ -4,7 +4,7 @@
 
 namespace app {
 
-RunFlags::RunFlags(CLI::App& cli, const RunConfig& defaults, std::initializer_list<std::string_view> skip) {
+RunFlags::RunFlags(CLI::App& cli, const RunConfig& defaults, const std::vector<std::string_view>& skip) {
   for (const RunConfigKey& k : runConfigKeys()) {
     if (k.flag.empty() || std::find(skip.begin(), skip.end(), k.key) != skip.end()) {
       continue;
@@ -32,6 +32,16 @@ terrain::Result<void> RunFlags::applyTo(RunConfig& config) const {
     }
   }
   return {};
+}
+
+std::vector<RunConfigKey> RunFlags::given() const {
+  std::vector<RunConfigKey> keys;
+  for (const Flag& f : flags_) {
+    if (f.option->count() > 0) {
+      keys.push_back(f.key);
+    }
+  }
+  return keys;
 }
 
 } // namespace app

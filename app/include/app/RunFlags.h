@@ -14,7 +14,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,10 +26,12 @@ class RunFlags {
 public:
   // Adds a flag for every key but those in `skip`, to `cli`; each flag's
   // help ends with the value it has in `defaults`.
-  RunFlags(CLI::App& cli, const RunConfig& defaults, std::initializer_list<std::string_view> skip = {});
+  RunFlags(CLI::App& cli, const RunConfig& defaults, const std::vector<std::string_view>& skip = {});
   // The flags given, over `config`, in the table's order; an error names the
   // flag and leaves the rest unapplied.
   terrain::Result<void> applyTo(RunConfig& config) const;
+  // The keys whose flags were given, in the table's order.
+  [[nodiscard]] std::vector<RunConfigKey> given() const;
 
 private:
   struct Flag {

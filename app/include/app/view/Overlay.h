@@ -1,0 +1,76 @@
+#pragma once
+// What parterra-view draws over and into its window: the text overlay (stb
+// easy-font quads), the composited frame of a parallel run, and the overlay's
+// lines of text. Overlay and FramePresenter are made, used and destroyed on
+// the thread whose GL context holds them (the window's); they borrow the
+// GL function table, which must outlive them.
+
+#include <app/RunConfig.h>
+
+#include <parallel/Codec.h>
+#include <parallel/render/ParallelRenderer.h>
+
+#include <terrain/FrameStats.h>
+#include <terrain/Image.h>
+#include <terrain/gl/GlFunctions.h>
+#include <terrain/gl/TerrainRenderer.h>
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace app {
+
+// Text in pixel coordinates, top left, 2x easy-font scale, one line per '\n'.
+class Overlay {
+public:
+  // The overlay's program; an error if the context cannot build it.
+  static terrain::Result<GLuint> buildProgram(const terrain::gl::Functions& gl);
+  Overlay(const terrain::gl::Functions& gl, GLuint program);
+  // Over whatever the framebuffer of `width` x `height` pixels holds.
+  void draw(const std::string& text, int width, int height);
+
+private:
+  const terrain::gl::Functions& gl_;
+  GLuint program_ = 0, vao_ = 0, vbo_ = 0;
+};
+
+// A frame composited by the ranks, shown in the window: uploaded into a
+// texture and blitted upside down (the image's rows run top first, GL's
+// bottom up).
+class FramePresenter {
+public:
+  FramePresenter(const terrain::gl::Functions& gl, int width, int height);
+  ~FramePresenter();
+  FramePresenter(const FramePresenter&) = delete;
+  FramePresenter& operator=(const FramePresenter&) = delete;
+  // Into the window's framebuffer of `fbw` x `fbh` pixels; an image of another size is not shown.
+  void present(const terrain::Image& image, int fbw, int fbh) const;
+
+private:
+  const terrain::gl::Functions& gl_;
+  int width_, height_;
+  GLuint texture_ = 0, framebuffer_ = 0;
+};
+
+// The overlay's ROI and codec lines for the frame just drawn (empty when
+// both are off): what a rank of a parallel run would read back and send.
+std::string previewLine(terrain::gl::TerrainRenderer& renderer, int width, int height, bool roi, bool codec,
+                        parallel::CodecId codecId);
+// The line of what one renderer drew and holds.
+std::string frameLine(const terrain::FrameStats& s);
+// The line of the triangles each rank draws (or would draw).
+std::string trianglesPerRank(int rankCount, std::string_view mode, std::string_view balancer,
+                             const std::vector<double>& counts);
+
+// The lines for a frame the ranks of a parallel run drew together (rank 0's
+// statistics and every rank's line), and, for scripted runs, the triangles
+// each rank drew.
+struct ParallelLines {
+  std::string text;
+  std::vector<double> triangles; // per rank
+};
+ParallelLines parallelLines(const parallel::ParallelFrame& frame, const RunConfig& config);
+
+} // namespace app
