@@ -113,6 +113,263 @@ double metreFactor(std::string unit) {
 
 bool nearlyEqual(double a, double b, double rel) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
 
+// Refuses an empty input list and out-of-range source options.
+Result<void> checkOptions(const std::vector<std::string>& paths, const SourceOptions& options) {
+  if (paths.empty()) {
+    return fail("no input rasters given");
+  }
+  if (options.spacing != 0 && !(options.spacing > 1e-6 && options.spacing <= 1e6)) {
+    return fail("spacing " + std::to_string(options.spacing) + " is not a finite number in (1e-6, 1e6] metres");
+  }
+  if (options.heightScale && !(std::isfinite(*options.heightScale) && *options.heightScale != 0)) {
+    return fail("height scale " + std::to_string(*options.heightScale) + " is not a finite, non-zero number");
+  }
+  if (options.heightOffset && !std::isfinite(*options.heightOffset)) {
+    return fail("height offset " + std::to_string(*options.heightOffset) + " is not a finite number");
+  }
+  if (options.nodata && !std::isfinite(*options.nodata)) {
+    return fail("no-data value " + std::to_string(*options.nodata) + " is not a finite number (NaN is always a void)");
+  }
+  return {};
+}
+
+// Opens one input and checks that it is a north-up raster of real samples.
+Result<Input> openInput(const std::string& path, const SourceOptions& options) {
+  Input in;
+  in.path = path;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return fail(path + ": " + terrain::pathKind(path) + ", expected a raster file (.hgt, GeoTIFF, PNG, ...)");
+  }
+  GdalErrors errors;
+  in.ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  if (!in.ds) {
+    return fail(path + ": not a raster GDAL can read" + GdalErrors::last());
+  }
+  if (in.ds->GetRasterCount() < 1) {
+    return fail(path + ": has no raster band (expected a one-band elevation raster)");
+  }
+  in.band = in.ds->GetRasterBand(1);
+  in.width = in.ds->GetRasterXSize();
+  in.height = in.ds->GetRasterYSize();
+  if (in.width < 2 || in.height < 2) {
+    return fail(path + ": raster of " + std::to_string(in.width) + "x" + std::to_string(in.height) +
+                " samples (expected at least 2x2)");
+  }
+  in.type = in.band->GetRasterDataType();
+  if (GDALDataTypeIsComplex(in.type) != 0) {
+    return fail(path + ": complex samples (expected real elevation values)");
+  }
+  int has = 0;
+  in.nodata = in.band->GetNoDataValue(&has);
+  in.hasNodata = has != 0;
+  in.hasGeoTransform = in.ds->GetGeoTransform(in.gt.data()) == CE_None;
+  if (in.hasGeoTransform && (in.gt[2] != 0 || in.gt[4] != 0)) {
+    return fail(path + ": rotated geotransform (expected a north-up raster)");
+  }
+  if (in.hasGeoTransform && (in.gt[1] <= 0 || in.gt[5] >= 0)) {
+    return fail(path + ": geotransform is not north-up (pixel size " + std::to_string(in.gt[1]) + " x " +
+                std::to_string(in.gt[5]) + ")");
+  }
+  in.hasUserNodata = options.nodata.has_value();
+  in.userNodata = static_cast<float>(options.nodata.value_or(0.0));
+  return in;
+}
+
+// Whether an input has a CRS (`srs`, its own) and a geotransform.
+bool georeferenced(const Input& in, const OGRSpatialReference* srs) {
+  return srs != nullptr && !srs->IsEmpty() && in.hasGeoTransform;
+}
+
+// Checks that the inputs after the first share its CRS, resolution, vertical
+// mapping and sample type (`firstSrs`: the first's CRS, `referenced`: whether
+// it is georeferenced).
+Result<void> checkMosaic(const std::vector<Input>& inputs, const OGRSpatialReference* firstSrs, bool referenced) {
+  const Input& first = inputs.front();
+  for (std::size_t i = 1; i < inputs.size(); ++i) {
+    const Input& in = inputs[i];
+    const OGRSpatialReference* srs = in.ds->GetSpatialRef();
+    const bool ref = georeferenced(in, srs);
+    if (!referenced || !ref) {
+      return fail(in.path + ": cannot mosaic with " + first.path +
+                  ": mosaic inputs must be georeferenced (CRS and geotransform)");
+    }
+    if (!srs->IsSame(firstSrs)) {
+      return fail(in.path + ": CRS differs from " + first.path + "'s (mosaic inputs must share one CRS)");
+    }
+    if (!nearlyEqual(in.gt[1], first.gt[1], 1e-9) || !nearlyEqual(in.gt[5], first.gt[5], 1e-9)) {
+      return fail(in.path + ": sample spacing " + std::to_string(in.gt[1]) + " x " + std::to_string(-in.gt[5]) +
+                  " differs from " + first.path + "'s " + std::to_string(first.gt[1]) + " x " +
+                  std::to_string(-first.gt[5]) + " (mosaic inputs must share one resolution)");
+    }
+    int okA = 0, okB = 0;
+    const double scaleA = first.band->GetScale(&okA), scaleB = in.band->GetScale(&okB);
+    const double offsetA = first.band->GetOffset(&okA), offsetB = in.band->GetOffset(&okB);
+    if (scaleA != scaleB || offsetA != offsetB ||
+        metreFactor(first.band->GetUnitType()) != metreFactor(in.band->GetUnitType())) {
+      return fail(in.path + ": vertical unit, scale or offset (" + in.band->GetUnitType() + ", " +
+                  std::to_string(scaleB) + ", " + std::to_string(offsetB) + ") differ from " + first.path + "'s (" +
+                  first.band->GetUnitType() + ", " + std::to_string(scaleA) + ", " + std::to_string(offsetA) + ")");
+    }
+    if (in.type != first.type) {
+      return fail(in.path + ": sample type " + GDALGetDataTypeName(in.type) + " differs from " + first.path + "'s " +
+                  GDALGetDataTypeName(first.type));
+    }
+  }
+  return {};
+}
+
+// The mosaic grid: its north-west corner (in the inputs' CRS) and its size in samples.
+struct MosaicGrid {
+  double west = 0;
+  double north = 0;
+  int width = 0;
+  int height = 0;
+};
+
+// Places every input on the mosaic grid (sets its ox, oy).
+Result<MosaicGrid> placeInputs(std::vector<Input>& inputs) {
+  const Input& first = inputs.front();
+  MosaicGrid g;
+  g.west = first.gt[0];
+  g.north = first.gt[3];
+  for (const Input& in : inputs) {
+    g.west = std::min(g.west, in.gt[0]);
+    g.north = std::max(g.north, in.gt[3]);
+  }
+  for (Input& in : inputs) {
+    const double fx = (in.gt[0] - g.west) / first.gt[1];
+    const double fy = (in.gt[3] - g.north) / first.gt[5];
+    if (std::abs(fx - std::round(fx)) > 1e-3 || std::abs(fy - std::round(fy)) > 1e-3) {
+      return fail(in.path + ": not aligned with the other inputs' sample grid (offset of " + std::to_string(fx) +
+                  " x " + std::to_string(fy) + " samples)");
+    }
+    in.ox = static_cast<int>(std::lround(fx));
+    in.oy = static_cast<int>(std::lround(fy));
+    g.width = std::max(g.width, in.ox + in.width);
+    g.height = std::max(g.height, in.oy + in.height);
+  }
+  return g;
+}
+
+// No gaps: every cell of the grid of input edges is covered by some input.
+Result<void> checkCoverage(const std::vector<Input>& inputs, int mosaicW, int mosaicH) {
+  std::set<int> xs{0, mosaicW}, ys{0, mosaicH};
+  for (const Input& in : inputs) {
+    xs.insert({in.ox, in.ox + in.width});
+    ys.insert({in.oy, in.oy + in.height});
+  }
+  for (auto x = xs.begin(); std::next(x) != xs.end(); ++x) {
+    for (auto y = ys.begin(); std::next(y) != ys.end(); ++y) {
+      const bool covered = std::any_of(inputs.begin(), inputs.end(), [&](const Input& in) {
+        return in.ox <= *x && *std::next(x) <= in.ox + in.width && in.oy <= *y && *std::next(y) <= in.oy + in.height;
+      });
+      if (!covered) {
+        std::string names;
+        for (const Input& in : inputs) {
+          names += (names.empty() ? "" : ", ") + in.path;
+        }
+        return fail(names + ": the inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." +
+                    std::to_string(*std::next(x) - 1) + " x " + std::to_string(*y) + ".." +
+                    std::to_string(*std::next(y) - 1) + " are in no input (the inputs must cover a full rectangle)");
+      }
+    }
+  }
+  return {};
+}
+
+// Vertical scale, known before any sample is read (for the plausibility
+// check): the user's, else the band's scale/offset and unit. A given
+// --height-scale takes over the vertical mapping (its offset is
+// --height-offset or 0); a given --height-offset replaces the band's alone.
+// Sets d.heightScale and d.heightOffset, and every input's scale and offset.
+Result<void> setVerticalScale(std::vector<Input>& inputs, const SourceOptions& options, terrain::Manifest& d) {
+  const Input& first = inputs.front();
+  if (options.heightScale) {
+    d.heightScale = *options.heightScale;
+    d.heightOffset = options.heightOffset.value_or(0.0);
+  } else {
+    const double factor = metreFactor(first.band->GetUnitType());
+    if (factor == 0.0) {
+      return fail(first.path + ": vertical unit '" + first.band->GetUnitType() +
+                  "' is not metres or feet; give --height-scale");
+    }
+    int ok = 0;
+    const double scale = first.band->GetScale(&ok);
+    d.heightScale = (ok != 0 && scale != 0 ? scale : 1.0) * factor;
+    const double offset = first.band->GetOffset(&ok);
+    d.heightOffset = options.heightOffset.value_or(ok != 0 ? offset * factor : 0.0);
+  }
+  if (!std::isfinite(d.heightScale) || d.heightScale == 0 || !std::isfinite(d.heightOffset)) {
+    return fail(first.path + ": vertical scale " + std::to_string(d.heightScale) + " and offset " +
+                std::to_string(d.heightOffset) + " are not finite (and a non-zero scale); give --height-scale");
+  }
+  for (Input& in : inputs) {
+    in.scale = d.heightScale;
+    in.offset = d.heightOffset;
+  }
+  return {};
+}
+
+// The mosaic's size, its sources and its sample type, into `d`.
+void describeSources(const std::vector<Input>& inputs, const MosaicGrid& grid, terrain::Manifest& d) {
+  d.width = grid.width;
+  d.height = grid.height;
+  for (const Input& in : inputs) {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(in.path, ec);
+    d.sources.push_back({std::filesystem::absolute(in.path).string(), ec ? 0 : bytes, in.width, in.height});
+  }
+  switch (inputs.front().type) {
+  case GDT_Byte:
+  case GDT_Int16: d.sampleType = terrain::SampleType::Int16; break;
+  case GDT_UInt16: d.sampleType = terrain::SampleType::UInt16; break;
+  default: d.sampleType = terrain::SampleType::Float32; break;
+  }
+}
+
+// The mosaic's frame, into `d`: the CRS and geotransform of the first input
+// (`srs`, georeferenced when `referenced`) or the user's spacing, the frame
+// origin and the source bounds.
+Result<void> describeFrame(const Input& first, const OGRSpatialReference* srs, bool referenced, const MosaicGrid& grid,
+                           const SourceOptions& options, terrain::Manifest& d) {
+  if (referenced) {
+    char* wkt = nullptr;
+    srs->exportToWkt(&wkt);
+    d.crsWkt = wkt != nullptr ? wkt : "";
+    CPLFree(wkt);
+    d.geoTransform = {grid.west, first.gt[1], 0.0, grid.north, 0.0, first.gt[5]};
+    if (srs->IsGeographic() != 0) {
+      d.frame = terrain::FrameKind::Geographic;
+    } else if (srs->IsProjected() != 0) {
+      d.frame = terrain::FrameKind::Projected;
+      d.linearUnit = srs->GetLinearUnits();
+    } else {
+      return fail(first.path + ": CRS is neither geographic nor projected (expected lon/lat or a planar CRS)");
+    }
+    if (options.spacing > 0) {
+      return fail(first.path + ": --spacing is for unreferenced rasters; this one is georeferenced");
+    }
+  } else {
+    if (options.spacing <= 0) {
+      return fail(first.path + ": has no georeference; give --spacing (metres between samples), e.g. "
+                               "--spacing 160 --height-scale 0.1 for the Puget Sound 1k heightmap");
+    }
+    d.frame = terrain::FrameKind::Unreferenced;
+    d.spacing = options.spacing;
+    d.geoTransform = {0.0, options.spacing, 0.0, 0.0, 0.0, -options.spacing};
+  }
+  d.frameOrigin = terrain::GeoFrame::centreOrigin(d.frame, d.geoTransform, d.width, d.height);
+  const terrain::GeoFrame frame(d);
+  const auto nw = frame.sourceXY(0, 0);
+  const auto se = frame.sourceXY(d.width - 1, d.height - 1);
+  d.sourceBounds = {nw[0], se[1], se[0], nw[1]};
+  if (d.frame == terrain::FrameKind::Geographic && (d.sourceBounds[1] < -90.0 || d.sourceBounds[3] > 90.0)) {
+    return fail(first.path + ": latitudes beyond +-90 degrees (bad geotransform)");
+  }
+  return {};
+}
+
 } // namespace
 
 struct DemSource::State {
@@ -172,6 +429,63 @@ struct DemSource::State {
     }
     return {};
   }
+
+  // Overlaps must agree wherever both inputs are valid.
+  Result<void> checkOverlaps() const {
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      for (std::size_t j = i + 1; j < inputs.size(); ++j) {
+        if (auto r = checkOverlap(inputs[i], inputs[j]); !r) {
+          return r;
+        }
+      }
+    }
+    return {};
+  }
+
+  // Inputs a and b agree wherever both are valid.
+  Result<void> checkOverlap(const Input& a, const Input& b) const {
+    const int x0 = std::max(a.ox, b.ox), y0 = std::max(a.oy, b.oy);
+    const int x1 = std::min(a.ox + a.width, b.ox + b.width), y1 = std::min(a.oy + a.height, b.oy + b.height);
+    if (x0 >= x1 || y0 >= y1) {
+      return {};
+    }
+    const int w = x1 - x0, h = y1 - y0;
+    // In strips of rows, so that large overlaps need little memory.
+    const int rowsPerStrip = std::max(1, (1 << 22) / w);
+    std::vector<float> ra, rb, scratch;
+    std::vector<std::uint8_t> va, vb;
+    std::size_t compared = 0, differ = 0;
+    std::int64_t firstX = 0, firstY = 0;
+    for (int sy = y0; sy < y1; sy += rowsPerStrip) {
+      const int sh = std::min(rowsPerStrip, y1 - sy);
+      ra.resize(std::size_t(w) * sh);
+      rb.resize(ra.size());
+      va.assign(ra.size(), 1);
+      vb.assign(ra.size(), 1);
+      if (auto r = readInto(a, x0, sy, w, sh, ra.data(), va.data(), scratch); !r) {
+        return fail(r.error());
+      }
+      if (auto r = readInto(b, x0, sy, w, sh, rb.data(), vb.data(), scratch); !r) {
+        return fail(r.error());
+      }
+      for (std::size_t k = 0; k < ra.size(); ++k) {
+        if (va[k] == 0 && vb[k] == 0) {
+          ++compared;
+          if (ra[k] != rb[k] && differ++ == 0) {
+            firstX = x0 + std::int64_t(k % std::size_t(w));
+            firstY = sy + std::int64_t(k / std::size_t(w));
+          }
+        }
+      }
+    }
+    if (differ > 0) {
+      return fail(a.path + " and " + b.path + " overlap in " + std::to_string(w) + "x" + std::to_string(h) +
+                  " samples and disagree at " + std::to_string(differ) + " of " + std::to_string(compared) +
+                  " valid samples (first at mosaic sample " + std::to_string(firstX) + ", " + std::to_string(firstY) +
+                  ")");
+    }
+    return {};
+  }
 };
 
 DemSource::DemSource(std::unique_ptr<State> s) : state_(std::move(s)) {}
@@ -214,272 +528,47 @@ Result<void> DemSource::read(int x0, int y0, int w, int h, float* raw, std::uint
   return {};
 }
 
-// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const SourceOptions& options) {
   GDALAllRegister();
-  if (paths.empty()) {
-    return fail("no input rasters given");
-  }
-  if (options.spacing != 0 && !(options.spacing > 1e-6 && options.spacing <= 1e6)) {
-    return fail("spacing " + std::to_string(options.spacing) + " is not a finite number in (1e-6, 1e6] metres");
-  }
-  if (options.heightScale && !(std::isfinite(*options.heightScale) && *options.heightScale != 0)) {
-    return fail("height scale " + std::to_string(*options.heightScale) + " is not a finite, non-zero number");
-  }
-  if (options.heightOffset && !std::isfinite(*options.heightOffset)) {
-    return fail("height offset " + std::to_string(*options.heightOffset) + " is not a finite number");
-  }
-  if (options.nodata && !std::isfinite(*options.nodata)) {
-    return fail("no-data value " + std::to_string(*options.nodata) + " is not a finite number (NaN is always a void)");
+  if (auto r = checkOptions(paths, options); !r) {
+    return fail(r.error());
   }
   auto s = std::make_unique<State>();
   for (const auto& path : paths) {
-    Input in;
-    in.path = path;
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) {
-      return fail(path + ": " + terrain::pathKind(path) + ", expected a raster file (.hgt, GeoTIFF, PNG, ...)");
+    auto in = openInput(path, options);
+    if (!in) {
+      return fail(in.error());
     }
-    GdalErrors errors;
-    in.ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
-    if (!in.ds) {
-      return fail(path + ": not a raster GDAL can read" + GdalErrors::last());
-    }
-    if (in.ds->GetRasterCount() < 1) {
-      return fail(path + ": has no raster band (expected a one-band elevation raster)");
-    }
-    in.band = in.ds->GetRasterBand(1);
-    in.width = in.ds->GetRasterXSize();
-    in.height = in.ds->GetRasterYSize();
-    if (in.width < 2 || in.height < 2) {
-      return fail(path + ": raster of " + std::to_string(in.width) + "x" + std::to_string(in.height) +
-                  " samples (expected at least 2x2)");
-    }
-    in.type = in.band->GetRasterDataType();
-    if (GDALDataTypeIsComplex(in.type) != 0) {
-      return fail(path + ": complex samples (expected real elevation values)");
-    }
-    int has = 0;
-    in.nodata = in.band->GetNoDataValue(&has);
-    in.hasNodata = has != 0;
-    in.hasGeoTransform = in.ds->GetGeoTransform(in.gt.data()) == CE_None;
-    if (in.hasGeoTransform && (in.gt[2] != 0 || in.gt[4] != 0)) {
-      return fail(path + ": rotated geotransform (expected a north-up raster)");
-    }
-    if (in.hasGeoTransform && (in.gt[1] <= 0 || in.gt[5] >= 0)) {
-      return fail(path + ": geotransform is not north-up (pixel size " + std::to_string(in.gt[1]) + " x " +
-                  std::to_string(in.gt[5]) + ")");
-    }
-    in.hasUserNodata = options.nodata.has_value();
-    in.userNodata = static_cast<float>(options.nodata.value_or(0.0));
-    s->mayHaveVoids = s->mayHaveVoids || in.hasNodata || in.hasUserNodata || in.type == GDT_Int16 ||
-                      in.type == GDT_Float32 || in.type == GDT_Float64;
-    s->inputs.push_back(std::move(in));
+    s->mayHaveVoids = s->mayHaveVoids || in->hasNodata || in->hasUserNodata || in->type == GDT_Int16 ||
+                      in->type == GDT_Float32 || in->type == GDT_Float64;
+    s->inputs.push_back(std::move(*in));
   }
 
   const Input& first = s->inputs.front();
   const OGRSpatialReference* firstSrs = first.ds->GetSpatialRef();
-  const bool referenced = firstSrs != nullptr && !firstSrs->IsEmpty() && first.hasGeoTransform;
-  for (std::size_t i = 1; i < s->inputs.size(); ++i) {
-    const Input& in = s->inputs[i];
-    const OGRSpatialReference* srs = in.ds->GetSpatialRef();
-    const bool ref = srs != nullptr && !srs->IsEmpty() && in.hasGeoTransform;
-    if (!referenced || !ref) {
-      return fail(in.path + ": cannot mosaic with " + first.path +
-                  ": mosaic inputs must be georeferenced (CRS and geotransform)");
-    }
-    if (!srs->IsSame(firstSrs)) {
-      return fail(in.path + ": CRS differs from " + first.path + "'s (mosaic inputs must share one CRS)");
-    }
-    if (!nearlyEqual(in.gt[1], first.gt[1], 1e-9) || !nearlyEqual(in.gt[5], first.gt[5], 1e-9)) {
-      return fail(in.path + ": sample spacing " + std::to_string(in.gt[1]) + " x " + std::to_string(-in.gt[5]) +
-                  " differs from " + first.path + "'s " + std::to_string(first.gt[1]) + " x " +
-                  std::to_string(-first.gt[5]) + " (mosaic inputs must share one resolution)");
-    }
-    int okA = 0, okB = 0;
-    const double scaleA = first.band->GetScale(&okA), scaleB = in.band->GetScale(&okB);
-    const double offsetA = first.band->GetOffset(&okA), offsetB = in.band->GetOffset(&okB);
-    if (scaleA != scaleB || offsetA != offsetB ||
-        metreFactor(first.band->GetUnitType()) != metreFactor(in.band->GetUnitType())) {
-      return fail(in.path + ": vertical unit, scale or offset (" + in.band->GetUnitType() + ", " +
-                  std::to_string(scaleB) + ", " + std::to_string(offsetB) + ") differ from " + first.path + "'s (" +
-                  first.band->GetUnitType() + ", " + std::to_string(scaleA) + ", " + std::to_string(offsetA) + ")");
-    }
-    if (in.type != first.type) {
-      return fail(in.path + ": sample type " + GDALGetDataTypeName(in.type) + " differs from " + first.path + "'s " +
-                  GDALGetDataTypeName(first.type));
-    }
+  const bool referenced = georeferenced(first, firstSrs);
+  if (auto r = checkMosaic(s->inputs, firstSrs, referenced); !r) {
+    return fail(r.error());
   }
-
-  // Place every input on the mosaic grid.
-  double west = first.gt[0], north = first.gt[3];
-  for (const Input& in : s->inputs) {
-    west = std::min(west, in.gt[0]);
-    north = std::max(north, in.gt[3]);
+  const auto grid = placeInputs(s->inputs);
+  if (!grid) {
+    return fail(grid.error());
   }
-  int mosaicW = 0, mosaicH = 0;
-  for (Input& in : s->inputs) {
-    const double fx = (in.gt[0] - west) / first.gt[1];
-    const double fy = (in.gt[3] - north) / first.gt[5];
-    if (std::abs(fx - std::round(fx)) > 1e-3 || std::abs(fy - std::round(fy)) > 1e-3) {
-      return fail(in.path + ": not aligned with the other inputs' sample grid (offset of " + std::to_string(fx) +
-                  " x " + std::to_string(fy) + " samples)");
-    }
-    in.ox = static_cast<int>(std::lround(fx));
-    in.oy = static_cast<int>(std::lround(fy));
-    mosaicW = std::max(mosaicW, in.ox + in.width);
-    mosaicH = std::max(mosaicH, in.oy + in.height);
+  if (auto r = checkCoverage(s->inputs, grid->width, grid->height); !r) {
+    return fail(r.error());
   }
-
-  // No gaps: every cell of the grid of input edges is covered by some input.
-  std::set<int> xs{0, mosaicW}, ys{0, mosaicH};
-  for (const Input& in : s->inputs) {
-    xs.insert({in.ox, in.ox + in.width});
-    ys.insert({in.oy, in.oy + in.height});
-  }
-  for (auto x = xs.begin(); std::next(x) != xs.end(); ++x) {
-    for (auto y = ys.begin(); std::next(y) != ys.end(); ++y) {
-      const bool covered = std::any_of(s->inputs.begin(), s->inputs.end(), [&](const Input& in) {
-        return in.ox <= *x && *std::next(x) <= in.ox + in.width && in.oy <= *y && *std::next(y) <= in.oy + in.height;
-      });
-      if (!covered) {
-        std::string names;
-        for (const Input& in : s->inputs) {
-          names += (names.empty() ? "" : ", ") + in.path;
-        }
-        return fail(names + ": the inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." +
-                    std::to_string(*std::next(x) - 1) + " x " + std::to_string(*y) + ".." +
-                    std::to_string(*std::next(y) - 1) + " are in no input (the inputs must cover a full rectangle)");
-      }
-    }
-  }
-
-  // Vertical scale, known before any sample is read (for the plausibility
-  // check): the user's, else the band's scale/offset and unit. A given --height-scale takes over the vertical mapping
-  // (its offset is
-  // --height-offset or 0); a given --height-offset replaces the band's alone.
   terrain::Manifest& d = s->description;
-  if (options.heightScale) {
-    d.heightScale = *options.heightScale;
-    d.heightOffset = options.heightOffset.value_or(0.0);
-  } else {
-    const double factor = metreFactor(first.band->GetUnitType());
-    if (factor == 0.0) {
-      return fail(first.path + ": vertical unit '" + first.band->GetUnitType() +
-                  "' is not metres or feet; give --height-scale");
-    }
-    int ok = 0;
-    const double scale = first.band->GetScale(&ok);
-    d.heightScale = (ok != 0 && scale != 0 ? scale : 1.0) * factor;
-    const double offset = first.band->GetOffset(&ok);
-    d.heightOffset = options.heightOffset.value_or(ok != 0 ? offset * factor : 0.0);
+  if (auto r = setVerticalScale(s->inputs, options, d); !r) {
+    return fail(r.error());
   }
-  if (!std::isfinite(d.heightScale) || d.heightScale == 0 || !std::isfinite(d.heightOffset)) {
-    return fail(first.path + ": vertical scale " + std::to_string(d.heightScale) + " and offset " +
-                std::to_string(d.heightOffset) + " are not finite (and a non-zero scale); give --height-scale");
+  if (auto r = s->checkOverlaps(); !r) {
+    return fail(r.error());
   }
-  for (Input& in : s->inputs) {
-    in.scale = d.heightScale;
-    in.offset = d.heightOffset;
-  }
-
-  // Overlaps must agree wherever both inputs are valid.
-  for (std::size_t i = 0; i < s->inputs.size(); ++i) {
-    for (std::size_t j = i + 1; j < s->inputs.size(); ++j) {
-      const Input& a = s->inputs[i];
-      const Input& b = s->inputs[j];
-      const int x0 = std::max(a.ox, b.ox), y0 = std::max(a.oy, b.oy);
-      const int x1 = std::min(a.ox + a.width, b.ox + b.width), y1 = std::min(a.oy + a.height, b.oy + b.height);
-      if (x0 >= x1 || y0 >= y1) {
-        continue;
-      }
-      const int w = x1 - x0, h = y1 - y0;
-      // In strips of rows, so that large overlaps need little memory.
-      const int rowsPerStrip = std::max(1, (1 << 22) / w);
-      std::vector<float> ra, rb, scratch;
-      std::vector<std::uint8_t> va, vb;
-      std::size_t compared = 0, differ = 0;
-      std::int64_t firstX = 0, firstY = 0;
-      for (int sy = y0; sy < y1; sy += rowsPerStrip) {
-        const int sh = std::min(rowsPerStrip, y1 - sy);
-        ra.resize(std::size_t(w) * sh);
-        rb.resize(ra.size());
-        va.assign(ra.size(), 1);
-        vb.assign(ra.size(), 1);
-        if (auto r = s->readInto(a, x0, sy, w, sh, ra.data(), va.data(), scratch); !r) {
-          return fail(r.error());
-        }
-        if (auto r = s->readInto(b, x0, sy, w, sh, rb.data(), vb.data(), scratch); !r) {
-          return fail(r.error());
-        }
-        for (std::size_t k = 0; k < ra.size(); ++k) {
-          if (va[k] == 0 && vb[k] == 0) {
-            ++compared;
-            if (ra[k] != rb[k] && differ++ == 0) {
-              firstX = x0 + std::int64_t(k % std::size_t(w));
-              firstY = sy + std::int64_t(k / std::size_t(w));
-            }
-          }
-        }
-      }
-      if (differ > 0) {
-        return fail(a.path + " and " + b.path + " overlap in " + std::to_string(w) + "x" + std::to_string(h) +
-                    " samples and disagree at " + std::to_string(differ) + " of " + std::to_string(compared) +
-                    " valid samples (first at mosaic sample " + std::to_string(firstX) + ", " + std::to_string(firstY) +
-                    ")");
-      }
-    }
-  }
-  s->width = mosaicW;
-  s->height = mosaicH;
-
-  d.width = mosaicW;
-  d.height = mosaicH;
-  for (const Input& in : s->inputs) {
-    std::error_code ec;
-    const auto bytes = std::filesystem::file_size(in.path, ec);
-    d.sources.push_back({std::filesystem::absolute(in.path).string(), ec ? 0 : bytes, in.width, in.height});
-  }
-  switch (first.type) {
-  case GDT_Byte:
-  case GDT_Int16: d.sampleType = terrain::SampleType::Int16; break;
-  case GDT_UInt16: d.sampleType = terrain::SampleType::UInt16; break;
-  default: d.sampleType = terrain::SampleType::Float32; break;
-  }
-
-  if (referenced) {
-    char* wkt = nullptr;
-    firstSrs->exportToWkt(&wkt);
-    d.crsWkt = wkt != nullptr ? wkt : "";
-    CPLFree(wkt);
-    d.geoTransform = {west, first.gt[1], 0.0, north, 0.0, first.gt[5]};
-    if (firstSrs->IsGeographic() != 0) {
-      d.frame = terrain::FrameKind::Geographic;
-    } else if (firstSrs->IsProjected() != 0) {
-      d.frame = terrain::FrameKind::Projected;
-      d.linearUnit = firstSrs->GetLinearUnits();
-    } else {
-      return fail(first.path + ": CRS is neither geographic nor projected (expected lon/lat or a planar CRS)");
-    }
-    if (options.spacing > 0) {
-      return fail(first.path + ": --spacing is for unreferenced rasters; this one is georeferenced");
-    }
-  } else {
-    if (options.spacing <= 0) {
-      return fail(first.path + ": has no georeference; give --spacing (metres between samples), e.g. "
-                               "--spacing 160 --height-scale 0.1 for the Puget Sound 1k heightmap");
-    }
-    d.frame = terrain::FrameKind::Unreferenced;
-    d.spacing = options.spacing;
-    d.geoTransform = {0.0, options.spacing, 0.0, 0.0, 0.0, -options.spacing};
-  }
-  d.frameOrigin = terrain::GeoFrame::centreOrigin(d.frame, d.geoTransform, d.width, d.height);
-  const terrain::GeoFrame frame(d);
-  const auto nw = frame.sourceXY(0, 0);
-  const auto se = frame.sourceXY(d.width - 1, d.height - 1);
-  d.sourceBounds = {nw[0], se[1], se[0], nw[1]};
-  if (d.frame == terrain::FrameKind::Geographic && (d.sourceBounds[1] < -90.0 || d.sourceBounds[3] > 90.0)) {
-    return fail(first.path + ": latitudes beyond +-90 degrees (bad geotransform)");
+  s->width = grid->width;
+  s->height = grid->height;
+  describeSources(s->inputs, *grid, d);
+  if (auto r = describeFrame(first, firstSrs, referenced, *grid, options, d); !r) {
+    return fail(r.error());
   }
   return DemSource(std::move(s));
 }

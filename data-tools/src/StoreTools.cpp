@@ -54,6 +54,148 @@ Result<void> checkLevel(const TileStore& store, int level) {
   return {};
 }
 
+// What verifyStore found, filled from its threads: every problem counted,
+// the first 20 kept.
+struct VerifyLog {
+  VerifyReport report;
+  std::mutex mutex; // guards report; serialises the progress calls too
+
+  void problem(const std::string& what) {
+    std::lock_guard lock(mutex);
+    ++report.failures;
+    if (report.problems.size() < 20) {
+      report.problems.push_back(what);
+    }
+  }
+};
+
+// Index entries inside the pack and not overlapping. `where` names the store
+// for the problems, "store PATH, tile ".
+void checkSpans(const TileStore& store, const std::string& where, VerifyLog& log) {
+  const auto& entries = store.entries();
+  std::vector<std::pair<std::uint64_t, std::size_t>> spans;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    spans.emplace_back(entries[i].offset, i);
+  }
+  std::sort(spans.begin(), spans.end());
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    const auto& e = entries[spans[k].second];
+    if (e.offset + e.storedBytes > store.packBytes()) {
+      log.problem(where + e.key.str() + ": payload ends at byte " + std::to_string(e.offset + e.storedBytes) +
+                  ", past the end of the pack (" + std::to_string(store.packBytes()) + " bytes): truncated pack");
+    }
+    if (k + 1 < spans.size() && e.offset + e.storedBytes > spans[k + 1].first) {
+      log.problem(where + e.key.str() + ": payload overlaps tile " + entries[spans[k + 1].second].key.str());
+    }
+  }
+}
+
+// Samples within [min, max]: false, with the first sample outside reported,
+// where they are not. `name` names the tile for the problems.
+bool checkHeights(const TileStore& store, const terrain::TileEntry& e, const Tile& tile, const std::string& name,
+                  VerifyLog& log) {
+  for (int j = 0; j < tile.validY; ++j) {
+    for (int c = 0; c < tile.validX; ++c) {
+      const auto h = static_cast<float>(store.toMetres(tile.rawAt(c, j)));
+      if (h < e.minHeight || h > e.maxHeight) {
+        log.problem(name + format(": sample (%d,%d) = %.2f m lies outside the tile's [%.2f, %.2f]", c, j, h,
+                                  e.minHeight, e.maxHeight));
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// Neighbours (east and south) share borders.
+void checkNeighbours(const TileStore& store, const terrain::TileEntry& e, const Tile& tile, const std::string& name,
+                     VerifyLog& log) {
+  const auto& grid = store.grid();
+  const int T = grid.tileSize;
+  for (const TileKey& n : {TileKey{e.key.level, e.key.x + 1, e.key.y}, TileKey{e.key.level, e.key.x, e.key.y + 1}}) {
+    if (!grid.contains(n)) {
+      continue;
+    }
+    auto other = store.read(n);
+    if (!other) {
+      continue; // reported when that tile is checked
+    }
+    const bool east = n.x != e.key.x;
+    for (int k = 0; k <= T; ++k) {
+      const float a = east ? tile.rawAt(T, k) : tile.rawAt(k, T);
+      const float b = east ? other->rawAt(0, k) : other->rawAt(k, 0);
+      if (a != b) {
+        log.problem(name + ": border sample " + std::to_string(k) + " differs from neighbour " + n.str());
+        break;
+      }
+    }
+  }
+}
+
+// Children: error, heights and decimated samples.
+void checkChildren(const TileStore& store, const terrain::TileEntry& e, const Tile& tile, const std::string& name,
+                   VerifyLog& log) {
+  const int T = store.grid().tileSize;
+  for (int c = 0; c < 4; ++c) {
+    const TileKey ck = e.key.child(c);
+    const terrain::TileEntry* ce = store.find(ck);
+    if (ce == nullptr) {
+      continue;
+    }
+    if (ce->error > e.error) {
+      log.problem(name + format(": error %.3f m is below child %s's %.3f m", e.error, ck.str().c_str(), ce->error));
+    }
+    if (double(ce->error) > e.quadrantErrorMetres(c)) {
+      log.problem(name + format(": quadrant %d error %.3f m is below child %s's %.3f m", c, e.quadrantErrorMetres(c),
+                                ck.str().c_str(), ce->error));
+    }
+    if (ce->minHeight < e.minHeight || ce->maxHeight > e.maxHeight) {
+      log.problem(name + format(": heights [%.2f, %.2f] do not hold child %s's [%.2f, %.2f]", e.minHeight, e.maxHeight,
+                                ck.str().c_str(), ce->minHeight, ce->maxHeight));
+    }
+    auto child = store.read(ck);
+    if (!child) {
+      continue;
+    }
+    const int ox = (c & 1) * T / 2, oy = (c >> 1) * T / 2;
+    bool same = true;
+    for (int j = 0; j <= T / 2 && same; ++j) {
+      for (int k = 0; k <= T / 2 && same; ++k) {
+        if (2 * j < child->validY && 2 * k < child->validX) {
+          same = tile.rawAt(ox + k, oy + j) == child->rawAt(2 * k, 2 * j);
+        }
+      }
+    }
+    if (!same) {
+      log.problem(name + ": samples are not child " + ck.str() + "'s even samples");
+    }
+  }
+}
+
+// Reads tile `e` and checks it against its entry, its neighbours and its
+// children; false where its checks stopped early (unreadable, or a sample
+// outside its range).
+bool checkTile(const TileStore& store, const terrain::TileEntry& e, const std::string& where, VerifyLog& log) {
+  const auto& grid = store.grid();
+  const std::string name = where + e.key.str();
+  auto tile = store.read(e.key);
+  if (!tile) {
+    log.problem(tile.error());
+    return false;
+  }
+  if (!checkHeights(store, e, *tile, name, log)) {
+    return false;
+  }
+  if (e.key.level == grid.leafLevel() && e.error != 0) {
+    log.problem(name + format(": leaf tile with error %.3f m (expected 0)", e.error));
+  }
+  checkNeighbours(store, e, *tile, name, log);
+  if (e.key.level < grid.leafLevel()) {
+    checkChildren(store, e, *tile, name, log);
+  }
+  return true;
+}
+
 } // namespace
 
 std::string describeStore(const TileStore& store) {
@@ -94,130 +236,27 @@ std::string describeStore(const TileStore& store) {
   return o.str();
 }
 
-// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
 VerifyReport verifyStore(const TileStore& store, int threads, const Progress& progress) {
-  VerifyReport report;
-  std::mutex mutex;
-  auto problem = [&](const std::string& what) {
-    std::lock_guard lock(mutex);
-    ++report.failures;
-    if (report.problems.size() < 20) {
-      report.problems.push_back(what);
-    }
-  };
+  VerifyLog log;
   const auto& entries = store.entries();
-  const auto& grid = store.grid();
-  const int T = grid.tileSize;
   const std::string where = "store " + store.path() + ", tile ";
-
-  // Index entries inside the pack and not overlapping.
-  std::vector<std::pair<std::uint64_t, std::size_t>> spans;
-  for (std::size_t i = 0; i < entries.size(); ++i) {
-    spans.emplace_back(entries[i].offset, i);
-  }
-  std::sort(spans.begin(), spans.end());
-  for (std::size_t k = 0; k < spans.size(); ++k) {
-    const auto& e = entries[spans[k].second];
-    if (e.offset + e.storedBytes > store.packBytes()) {
-      problem(where + e.key.str() + ": payload ends at byte " + std::to_string(e.offset + e.storedBytes) +
-              ", past the end of the pack (" + std::to_string(store.packBytes()) + " bytes): truncated pack");
-    }
-    if (k + 1 < spans.size() && e.offset + e.storedBytes > spans[k + 1].first) {
-      problem(where + e.key.str() + ": payload overlaps tile " + entries[spans[k + 1].second].key.str());
-    }
-  }
-
+  checkSpans(store, where, log);
   std::atomic<std::size_t> done{0};
-  auto check = [&](std::size_t i) {
-    const terrain::TileEntry& e = entries[i];
-    const std::string name = where + e.key.str();
-    auto tile = store.read(e.key);
-    if (!tile) {
-      problem(tile.error());
+  parallelFor(entries.size(), threads, [&](std::size_t i) {
+    if (!checkTile(store, entries[i], where, log)) {
       return;
-    }
-    // Samples within [min, max].
-    for (int j = 0; j < tile->validY; ++j) {
-      for (int c = 0; c < tile->validX; ++c) {
-        const auto h = static_cast<float>(store.toMetres(tile->rawAt(c, j)));
-        if (h < e.minHeight || h > e.maxHeight) {
-          problem(name + format(": sample (%d,%d) = %.2f m lies outside the tile's [%.2f, %.2f]", c, j, h, e.minHeight,
-                                e.maxHeight));
-          return;
-        }
-      }
-    }
-    if (e.key.level == grid.leafLevel() && e.error != 0) {
-      problem(name + format(": leaf tile with error %.3f m (expected 0)", e.error));
-    }
-    // Neighbours share borders.
-    for (const TileKey& n : {TileKey{e.key.level, e.key.x + 1, e.key.y}, TileKey{e.key.level, e.key.x, e.key.y + 1}}) {
-      if (!grid.contains(n)) {
-        continue;
-      }
-      auto other = store.read(n);
-      if (!other) {
-        continue; // reported when that tile is checked
-      }
-      const bool east = n.x != e.key.x;
-      for (int k = 0; k <= T; ++k) {
-        const float a = east ? tile->rawAt(T, k) : tile->rawAt(k, T);
-        const float b = east ? other->rawAt(0, k) : other->rawAt(k, 0);
-        if (a != b) {
-          problem(name + ": border sample " + std::to_string(k) + " differs from neighbour " + n.str());
-          break;
-        }
-      }
-    }
-    // Children: error, heights and decimated samples.
-    if (e.key.level < grid.leafLevel()) {
-      for (int c = 0; c < 4; ++c) {
-        const TileKey ck = e.key.child(c);
-        const terrain::TileEntry* ce = store.find(ck);
-        if (ce == nullptr) {
-          continue;
-        }
-        if (ce->error > e.error) {
-          problem(name + format(": error %.3f m is below child %s's %.3f m", e.error, ck.str().c_str(), ce->error));
-        }
-        if (double(ce->error) > e.quadrantErrorMetres(c)) {
-          problem(name + format(": quadrant %d error %.3f m is below child %s's %.3f m", c, e.quadrantErrorMetres(c),
-                                ck.str().c_str(), ce->error));
-        }
-        if (ce->minHeight < e.minHeight || ce->maxHeight > e.maxHeight) {
-          problem(name + format(": heights [%.2f, %.2f] do not hold child %s's [%.2f, %.2f]", e.minHeight, e.maxHeight,
-                                ck.str().c_str(), ce->minHeight, ce->maxHeight));
-        }
-        auto child = store.read(ck);
-        if (!child) {
-          continue;
-        }
-        const int ox = (c & 1) * T / 2, oy = (c >> 1) * T / 2;
-        bool same = true;
-        for (int j = 0; j <= T / 2 && same; ++j) {
-          for (int k = 0; k <= T / 2 && same; ++k) {
-            if (2 * j < child->validY && 2 * k < child->validX) {
-              same = tile->rawAt(ox + k, oy + j) == child->rawAt(2 * k, 2 * j);
-            }
-          }
-        }
-        if (!same) {
-          problem(name + ": samples are not child " + ck.str() + "'s even samples");
-        }
-      }
     }
     const std::size_t n = ++done;
     if (progress && n % 64 == 0) {
-      std::lock_guard lock(mutex);
+      std::lock_guard lock(log.mutex);
       progress(double(n) / double(entries.size()), "verify");
     }
-  };
-  parallelFor(entries.size(), threads, check);
+  });
   if (progress) {
     progress(1.0, "verify");
   }
-  report.tilesChecked = static_cast<std::int64_t>(entries.size());
-  return report;
+  log.report.tilesChecked = static_cast<std::int64_t>(entries.size());
+  return std::move(log.report);
 }
 
 int overviewLevel(const TileStore& store, int maxSide) {

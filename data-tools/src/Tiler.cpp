@@ -159,6 +159,29 @@ std::array<double, 4> exactError(const std::vector<float>& samples, const TileKe
   return quadrant;
 }
 
+// The largest distance, in raw units, of a tile's vx x vy data samples (of
+// `samples`, (T+1)^2) to its parent's surface, whose vertices are the even
+// samples; each parent cell is split along its NW-SE diagonal.
+double parentDeviation(const std::vector<float>& samples, int T, int vx, int vy) {
+  auto s = [&](int i, int j) { return double(samples[std::size_t(j) * (T + 1) + i]); };
+  double deviation = 0;
+  for (int j = 0; j < vy; ++j) {
+    for (int i = 0; i < vx; ++i) {
+      const bool oddX = (i & 1) != 0, oddY = (j & 1) != 0;
+      double parent = s(i, j);
+      if (oddX && oddY) {
+        parent = 0.5 * (s(i - 1, j - 1) + s(i + 1, j + 1));
+      } else if (oddX) {
+        parent = 0.5 * (s(i - 1, j) + s(i + 1, j));
+      } else if (oddY) {
+        parent = 0.5 * (s(i, j - 1) + s(i, j + 1));
+      }
+      deviation = std::max(deviation, std::abs(s(i, j) - parent));
+    }
+  }
+  return deviation;
+}
+
 // Analyses and encodes tile (r.tx0+tx, r.ty0+ty). `child` gives what is known
 // of a child tile (by its key's x and y at the level below); `leaf`, when
 // given, holds the leaf samples under the tile.
@@ -179,7 +202,6 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
   }
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
   std::uint32_t filled = 0;
-  double deviation = 0;
   for (int j = 0; j < vy; ++j) {
     const float* row = samples.data() + std::size_t(j) * (T + 1);
     for (int i = 0; i < vx; ++i) {
@@ -188,25 +210,7 @@ TileOutput makeTile(const LevelRaster& r, int tx, int ty, const Context& ctx,
       filled += r.filled[std::size_t(oy + j) * r.n + ox + i];
     }
   }
-  if (r.level > 0) {
-    // Distance of every vertex to the parent surface, whose vertices are the
-    // even samples; each parent cell is split along its NW-SE diagonal.
-    auto s = [&](int i, int j) { return double(samples[std::size_t(j) * (T + 1) + i]); };
-    for (int j = 0; j < vy; ++j) {
-      for (int i = 0; i < vx; ++i) {
-        const bool oddX = (i & 1) != 0, oddY = (j & 1) != 0;
-        double parent = s(i, j);
-        if (oddX && oddY) {
-          parent = 0.5 * (s(i - 1, j - 1) + s(i + 1, j + 1));
-        } else if (oddX) {
-          parent = 0.5 * (s(i - 1, j) + s(i + 1, j));
-        } else if (oddY) {
-          parent = 0.5 * (s(i, j - 1) + s(i, j + 1));
-        }
-        deviation = std::max(deviation, std::abs(s(i, j) - parent));
-      }
-    }
-  }
+  const double deviation = r.level > 0 ? parentDeviation(samples, T, vx, vy) : 0;
   const auto toMetres = [&](float raw) {
     return static_cast<float>(raw * ctx.description.heightScale + ctx.description.heightOffset);
   };
@@ -372,11 +376,8 @@ std::string utcNow() {
   return buf;
 }
 
-} // namespace
-
-// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
-Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
-                               const TilerOptions& options, const Progress& progress) {
+// Refuses a tile size, void radius or thread count out of range.
+Result<void> checkOptions(const TilerOptions& options) {
   const int T = options.tileSize;
   if (T < 16 || T > 4096 || (T & (T - 1)) != 0) {
     return fail("tile size " + std::to_string(T) + " is not a power of two in [16, 4096]");
@@ -388,28 +389,35 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   if (options.threads < 1 || options.threads > kMaxThreads) {
     return fail("threads " + std::to_string(options.threads) + " is not in [1, " + std::to_string(kMaxThreads) + "]");
   }
-  // GDAL's block cache counts against the budget too.
-  GDALSetCacheMax64(static_cast<GIntBig>(std::clamp<std::uint64_t>(options.memoryBytes / 16, 4 * kMiB, 64 * kMiB)));
-  auto source = DemSource::open(inputs, options.source);
-  if (!source) {
-    return fail(source.error());
-  }
+  return {};
+}
+
+// The inputs as errors name them: "a + b + c".
+std::string joinInputs(const std::vector<std::string>& inputs) {
   std::string inputList;
   for (const auto& in : inputs) {
     inputList += (inputList.empty() ? "" : " + ") + in;
   }
-  const terrain::Manifest& description = source->description();
-  TileGrid grid{T, TileGrid::levelsFor(source->width(), source->height(), T), source->width(), source->height()};
-  const int margin = source->mayHaveVoids() ? options.voidRadius : 0;
+  return inputList;
+}
 
-  // The largest blocks that fit the budget, counting what the process
-  // already holds (measured, not guessed).
-  const int threads = options.threads;
+// How the raster is cut into blocks.
+struct BlockLayout {
+  int level = 0;             // level of the block roots
+  int side = 0;              // leaf samples per block side (cells)
+  int tiles = 0;             // leaf tiles per block side
+  std::vector<TileKey> keys; // the blocks, in Z-order
+};
+
+// The largest blocks that fit the budget, counting what the process already
+// holds (measured, not guessed).
+Result<BlockLayout> planBlocks(const TileGrid& grid, const TilerOptions& options, const terrain::Manifest& description,
+                               int margin, bool mosaic) {
   PlanInputs plan;
   plan.margin = margin;
-  plan.mosaic = inputs.size() > 1;
+  plan.mosaic = mosaic;
   plan.outputPerSample = terrain::sampleBytes(description.sampleType); // compressed is rarely more
-  plan.threads = threads;
+  plan.threads = options.threads;
   plan.base = terrain::residentBytes() + static_cast<std::uint64_t>(GDALGetCacheMax64());
   int blockLevel = -1;
   std::uint64_t smallest = std::numeric_limits<std::uint64_t>::max();
@@ -426,17 +434,10 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
                 std::to_string(grid.width) + "x" + std::to_string(grid.height) + " samples: it needs at least " +
                 std::to_string(smallest / kMiB + 1) + " MiB (raise --memory, or lower --tile-size or --threads)");
   }
-  const int blockSide = T << (grid.leafLevel() - blockLevel);
-  const int blockTiles = 1 << (grid.leafLevel() - blockLevel);
-
-  auto writer = StoreWriter::create(output, options.force);
-  if (!writer) {
-    return fail(writer.error());
-  }
-  std::vector<terrain::LevelStats> stats(grid.levels);
-  const Context ctx{grid, options, description, *writer, stats, threads};
-
-  // Blocks in Z-order.
+  BlockLayout layout;
+  layout.level = blockLevel;
+  layout.side = grid.tileSize << (grid.leafLevel() - blockLevel);
+  layout.tiles = 1 << (grid.leafLevel() - blockLevel);
   std::vector<std::pair<std::uint64_t, TileKey>> blocks;
   for (int y = 0; y < grid.tilesY(blockLevel); ++y) {
     for (int x = 0; x < grid.tilesX(blockLevel); ++x) {
@@ -444,167 +445,274 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     }
   }
   std::sort(blocks.begin(), blocks.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& b : blocks) {
+    layout.keys.push_back(b.second);
+  }
+  return layout;
+}
 
-  std::map<std::pair<int, int>, BlockRoot> roots;
-  // Buffers reused from block to block: fresh pages cost more than the work.
+// What the blocks read: the source, named for errors, with its void filling.
+struct BlockInput {
+  const DemSource& source;
+  const std::string& names; // the inputs, "a + b"
+  int margin;               // samples read around a block for void filling (0: the source has no voids)
+  bool integer;             // integer samples: filled values are rounded
+};
+
+// Buffers reused from block to block: fresh pages cost more than the work.
+struct BlockBuffers {
   LargeBuffer<float> window;
   LargeBuffer<std::uint8_t> voids;
-  std::vector<LevelRaster> pyramid(grid.levels);
-  std::uint64_t filledTotal = 0;
-  const bool integer = description.sampleType != terrain::SampleType::Float32;
-  for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
-    const TileKey block = blocks[bi].second;
-    if (progress) {
-      progress(double(bi) / double(blocks.size() + 1),
-               "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks.size()));
-    }
-    // Leaf samples of this block, and the window read around them.
-    const std::int64_t x0 = std::int64_t{block.x} * blockSide, y0 = std::int64_t{block.y} * blockSide;
-    const std::int64_t dataX1 = std::min<std::int64_t>(x0 + blockSide, grid.width - 1);
-    const std::int64_t dataY1 = std::min<std::int64_t>(y0 + blockSide, grid.height - 1);
-    const auto wx0 = static_cast<int>(std::max<std::int64_t>(0, x0 - margin));
-    const auto wy0 = static_cast<int>(std::max<std::int64_t>(0, y0 - margin));
-    const auto wx1 = static_cast<int>(std::min<std::int64_t>(grid.width - 1, dataX1 + margin));
-    const auto wy1 = static_cast<int>(std::min<std::int64_t>(grid.height - 1, dataY1 + margin));
-    const int ww = wx1 - wx0 + 1, wh = wy1 - wy0 + 1;
-    LevelRaster& leaf = pyramid[grid.leafLevel()];
-    {
-      window.resize(std::size_t(ww) * wh);
-      voids.resize(window.size());
-      if (auto r = source->read(wx0, wy0, ww, wh, window.data(), voids.data()); !r) {
-        return fail(r.error());
-      }
-      // With several blocks, one pass only: its result at a sample depends on
-      // the samples within the radius, which the margin holds, so blocks
-      // agree on their shared borders. Voids one pass cannot close are refused.
-      const bool oneBlock = blocks.size() == 1;
-      const VoidFillProgress onPass = [&](int pass, std::uint64_t left) {
-        if (progress) {
-          progress(double(bi) / double(blocks.size() + 1),
-                   "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks.size()) + ": filling " +
-                       std::to_string(left) + " voids, pass " + std::to_string(pass));
-        }
-      };
-      const VoidFillResult fill =
-          fillVoids(window.data(), voids.data(), ww, wh, options.voidRadius, integer, oneBlock ? 0 : 1, onPass);
-      if (!fill.complete) {
-        if (oneBlock) {
-          return fail(inputList + ": the input holds no valid sample (all void): nothing to tile");
-        }
-        for (const std::uint32_t i : fill.unfilled) {
-          const std::int64_t x = wx0 + std::int64_t(i % std::uint32_t(ww)),
-                             y = wy0 + std::int64_t(i / std::uint32_t(ww));
-          if (x >= x0 && x <= dataX1 && y >= y0 && y <= dataY1) {
-            return fail(inputList + ": the void at sample " + std::to_string(x) + ", " + std::to_string(y) +
-                        " is more than --void-radius " + std::to_string(options.voidRadius) +
-                        " samples from any valid one; at this --memory the raster is tiled in " +
-                        std::to_string(blocks.size()) +
-                        " blocks, which can only fill such voids consistently within the radius "
-                        "(raise --void-radius, or --memory to tile in one block)");
-          }
-        }
-      }
-      for (std::size_t i = 0; i < window.size(); ++i) {
-        voids[i] = voids[i] != 0 ? 1 : 0; // 1: the value was filled
-      }
-      leaf.level = grid.leafLevel();
-      leaf.tx0 = block.x * blockTiles;
-      leaf.ty0 = block.y * blockTiles;
-      leaf.tiles = blockTiles;
-      leaf.n = blockSide + 1;
-      leaf.raw.resize(std::size_t(leaf.n) * leaf.n); // every sample is written below
-      leaf.filled.resize(leaf.raw.size());
-      for (std::int64_t y = y0; y <= dataY1; ++y) {
-        const std::size_t src = std::size_t(y - wy0) * ww + std::size_t(x0 - wx0);
-        const std::size_t dst = std::size_t(y - y0) * leaf.n;
-        std::copy_n(window.begin() + std::ptrdiff_t(src), dataX1 - x0 + 1, leaf.raw.begin() + std::ptrdiff_t(dst));
-        std::copy_n(voids.begin() + std::ptrdiff_t(src), dataX1 - x0 + 1, leaf.filled.begin() + std::ptrdiff_t(dst));
-        // Count each sample once although blocks share their borders.
-        const bool ownRow = y < y0 + blockSide || y == grid.height - 1;
-        for (std::int64_t x = x0; x <= dataX1 && ownRow; ++x) {
-          const bool ownColumn = x < x0 + blockSide || x == grid.width - 1;
-          filledTotal += ownColumn ? voids[src + std::size_t(x - x0)] : 0;
-        }
-      }
-    }
-    padRaster(leaf, grid, T);
-    auto info = emitLevel(leaf, {}, ctx, nullptr);
-    if (!info) {
-      return fail(info.error());
-    }
-    for (int l = grid.leafLevel() - 1; l >= blockLevel; --l) {
-      reduce(pyramid[l + 1], T, pyramid[l]);
-      auto next = emitLevel(pyramid[l], *info, ctx, &leaf);
-      if (!next) {
-        return fail(next.error());
-      }
-      info = std::move(next);
-    }
-    roots[{block.x, block.y}] = BlockRoot{pyramid[blockLevel], (*info)[0]};
-  }
+  std::vector<LevelRaster> pyramid; // one raster per level
+};
 
-  // Levels above the blocks, from the block roots.
-  std::function<Result<BlockRoot>(TileKey)> combine = [&](TileKey key) -> Result<BlockRoot> {
-    if (key.level == blockLevel) {
-      auto it = roots.find({key.x, key.y});
-      BlockRoot root = std::move(it->second);
-      roots.erase(it);
-      return root;
-    }
-    LevelRaster children;
-    children.level = key.level + 1;
-    children.tx0 = 2 * key.x;
-    children.ty0 = 2 * key.y;
-    children.tiles = 2;
-    children.n = 2 * T + 1;
-    children.raw.assign(std::size_t(children.n) * children.n, 0.0f);
-    children.filled.assign(children.raw.size(), 0);
-    std::vector<ChildInfo> childInfo(4);
-    for (int c = 0; c < 4; ++c) {
-      const TileKey child = key.child(c);
-      if (!grid.contains(child)) {
-        continue;
-      }
-      auto sub = combine(child);
-      if (!sub) {
-        return sub;
-      }
-      childInfo[c] = sub->info;
-      const int ox = (c & 1) * T, oy = (c >> 1) * T;
-      for (int j = 0; j <= T; ++j) {
-        for (int i = 0; i <= T; ++i) {
-          children.raw[std::size_t(oy + j) * children.n + ox + i] = sub->raster.at(i, j);
-          children.filled[std::size_t(oy + j) * children.n + ox + i] =
-              sub->raster.filled[std::size_t(j) * sub->raster.n + i];
-        }
-      }
-    }
-    padRaster(children, grid, T);
-    LevelRaster parent;
-    reduce(children, T, parent);
-    auto info = emitLevel(parent, childInfo, ctx, nullptr);
-    if (!info) {
-      return fail(info.error());
-    }
-    return BlockRoot{std::move(parent), (*info)[0]};
-  };
-  if (progress) {
-    progress(double(blocks.size()) / double(blocks.size() + 1), "upper levels");
+using BlockRoots = std::map<std::pair<int, int>, BlockRoot>; // by block x, y
+
+// Leaf samples [x0, dataX1] x [y0, dataY1] of a block, and the window read
+// around them: ww x wh samples from (wx0, wy0).
+struct BlockWindow {
+  std::int64_t x0 = 0, y0 = 0;
+  std::int64_t dataX1 = 0, dataY1 = 0;
+  int wx0 = 0, wy0 = 0;
+  int ww = 0, wh = 0;
+};
+
+// Where block `block`'s leaf samples and its window lie.
+BlockWindow blockWindow(const TileGrid& grid, TileKey block, int blockSide, int margin) {
+  BlockWindow w;
+  w.x0 = std::int64_t{block.x} * blockSide;
+  w.y0 = std::int64_t{block.y} * blockSide;
+  w.dataX1 = std::min<std::int64_t>(w.x0 + blockSide, grid.width - 1);
+  w.dataY1 = std::min<std::int64_t>(w.y0 + blockSide, grid.height - 1);
+  w.wx0 = static_cast<int>(std::max<std::int64_t>(0, w.x0 - margin));
+  w.wy0 = static_cast<int>(std::max<std::int64_t>(0, w.y0 - margin));
+  const auto wx1 = static_cast<int>(std::min<std::int64_t>(grid.width - 1, w.dataX1 + margin));
+  const auto wy1 = static_cast<int>(std::min<std::int64_t>(grid.height - 1, w.dataY1 + margin));
+  w.ww = wx1 - w.wx0 + 1;
+  w.wh = wy1 - w.wy0 + 1;
+  return w;
+}
+
+// Reads block `bi`'s window into buf.window and fills its voids; then
+// buf.voids[i] is 1 where the value was filled, else 0.
+Result<void> readBlockWindow(const BlockInput& in, const BlockWindow& w, std::size_t bi, std::size_t blocks,
+                             const TilerOptions& options, const Progress& progress, BlockBuffers& buf) {
+  buf.window.resize(std::size_t(w.ww) * w.wh);
+  buf.voids.resize(buf.window.size());
+  if (auto r = in.source.read(w.wx0, w.wy0, w.ww, w.wh, buf.window.data(), buf.voids.data()); !r) {
+    return fail(r.error());
   }
-  if (blockLevel > 0) {
-    auto root = combine(TileKey{0, 0, 0});
+  // With several blocks, one pass only: its result at a sample depends on
+  // the samples within the radius, which the margin holds, so blocks
+  // agree on their shared borders. Voids one pass cannot close are refused.
+  const bool oneBlock = blocks == 1;
+  const VoidFillProgress onPass = [&](int pass, std::uint64_t left) {
+    if (progress) {
+      progress(double(bi) / double(blocks + 1), "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks) +
+                                                    ": filling " + std::to_string(left) + " voids, pass " +
+                                                    std::to_string(pass));
+    }
+  };
+  const VoidFillResult fill = fillVoids(buf.window.data(), buf.voids.data(), w.ww, w.wh, options.voidRadius, in.integer,
+                                        oneBlock ? 0 : 1, onPass);
+  if (!fill.complete) {
+    if (oneBlock) {
+      return fail(in.names + ": the input holds no valid sample (all void): nothing to tile");
+    }
+    for (const std::uint32_t i : fill.unfilled) {
+      const std::int64_t x = w.wx0 + std::int64_t(i % std::uint32_t(w.ww)),
+                         y = w.wy0 + std::int64_t(i / std::uint32_t(w.ww));
+      if (x >= w.x0 && x <= w.dataX1 && y >= w.y0 && y <= w.dataY1) {
+        return fail(in.names + ": the void at sample " + std::to_string(x) + ", " + std::to_string(y) +
+                    " is more than --void-radius " + std::to_string(options.voidRadius) +
+                    " samples from any valid one; at this --memory the raster is tiled in " + std::to_string(blocks) +
+                    " blocks, which can only fill such voids consistently within the radius "
+                    "(raise --void-radius, or --memory to tile in one block)");
+      }
+    }
+  }
+  for (std::size_t i = 0; i < buf.window.size(); ++i) {
+    buf.voids[i] = buf.voids[i] != 0 ? 1 : 0; // 1: the value was filled
+  }
+  return {};
+}
+
+// Copies block `block`'s leaf samples from the window into the leaf raster;
+// returns the filled voids among the samples the block owns.
+std::uint64_t copyLeafSamples(const BlockWindow& w, const TileGrid& grid, const BlockLayout& layout, TileKey block,
+                              BlockBuffers& buf) {
+  LevelRaster& leaf = buf.pyramid[grid.leafLevel()];
+  leaf.level = grid.leafLevel();
+  leaf.tx0 = block.x * layout.tiles;
+  leaf.ty0 = block.y * layout.tiles;
+  leaf.tiles = layout.tiles;
+  leaf.n = layout.side + 1;
+  leaf.raw.resize(std::size_t(leaf.n) * leaf.n); // every sample is written below
+  leaf.filled.resize(leaf.raw.size());
+  std::uint64_t filled = 0;
+  for (std::int64_t y = w.y0; y <= w.dataY1; ++y) {
+    const std::size_t src = std::size_t(y - w.wy0) * w.ww + std::size_t(w.x0 - w.wx0);
+    const std::size_t dst = std::size_t(y - w.y0) * leaf.n;
+    std::copy_n(buf.window.begin() + std::ptrdiff_t(src), w.dataX1 - w.x0 + 1, leaf.raw.begin() + std::ptrdiff_t(dst));
+    std::copy_n(buf.voids.begin() + std::ptrdiff_t(src), w.dataX1 - w.x0 + 1,
+                leaf.filled.begin() + std::ptrdiff_t(dst));
+    // Count each sample once although blocks share their borders.
+    const bool ownRow = y < w.y0 + layout.side || y == grid.height - 1;
+    for (std::int64_t x = w.x0; x <= w.dataX1 && ownRow; ++x) {
+      const bool ownColumn = x < w.x0 + layout.side || x == grid.width - 1;
+      filled += ownColumn ? buf.voids[src + std::size_t(x - w.x0)] : 0;
+    }
+  }
+  return filled;
+}
+
+// Emits a block's levels, from its leaf raster (in `pyramid`) up to its root
+// at `blockLevel`; returns the root.
+Result<BlockRoot> emitBlock(std::vector<LevelRaster>& pyramid, int blockLevel, const Context& ctx) {
+  const TileGrid& grid = ctx.grid;
+  LevelRaster& leaf = pyramid[grid.leafLevel()];
+  padRaster(leaf, grid, grid.tileSize);
+  auto info = emitLevel(leaf, {}, ctx, nullptr);
+  if (!info) {
+    return fail(info.error());
+  }
+  for (int l = grid.leafLevel() - 1; l >= blockLevel; --l) {
+    reduce(pyramid[l + 1], grid.tileSize, pyramid[l]);
+    auto next = emitLevel(pyramid[l], *info, ctx, &leaf);
+    if (!next) {
+      return fail(next.error());
+    }
+    info = std::move(next);
+  }
+  return BlockRoot{pyramid[blockLevel], (*info)[0]};
+}
+
+// Tiles every block in Z-order, keeping each block's root in `roots`;
+// returns the filled voids.
+Result<std::uint64_t> tileBlocks(const BlockInput& in, const BlockLayout& layout, const Context& ctx,
+                                 const Progress& progress, BlockBuffers& buf, BlockRoots& roots) {
+  const std::size_t blocks = layout.keys.size();
+  std::uint64_t filledTotal = 0;
+  for (std::size_t bi = 0; bi < blocks; ++bi) {
+    const TileKey block = layout.keys[bi];
+    if (progress) {
+      progress(double(bi) / double(blocks + 1), "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks));
+    }
+    const BlockWindow w = blockWindow(ctx.grid, block, layout.side, in.margin);
+    if (auto r = readBlockWindow(in, w, bi, blocks, ctx.options, progress, buf); !r) {
+      return fail(r.error());
+    }
+    filledTotal += copyLeafSamples(w, ctx.grid, layout, block, buf);
+    auto root = emitBlock(buf.pyramid, layout.level, ctx);
+    if (!root) {
+      return fail(root.error());
+    }
+    roots[{block.x, block.y}] = std::move(*root);
+  }
+  return filledTotal;
+}
+
+// Tile `key`, at or above the block level, with what its parent needs: a
+// block root (taken from `roots`), or reduced from its children, which are
+// combined first, and emitted.
+Result<BlockRoot> combine(TileKey key, int blockLevel, BlockRoots& roots, const Context& ctx) {
+  if (key.level == blockLevel) {
+    auto it = roots.find({key.x, key.y});
+    BlockRoot root = std::move(it->second);
+    roots.erase(it);
+    return root;
+  }
+  const TileGrid& grid = ctx.grid;
+  const int T = grid.tileSize;
+  LevelRaster children;
+  children.level = key.level + 1;
+  children.tx0 = 2 * key.x;
+  children.ty0 = 2 * key.y;
+  children.tiles = 2;
+  children.n = 2 * T + 1;
+  children.raw.assign(std::size_t(children.n) * children.n, 0.0f);
+  children.filled.assign(children.raw.size(), 0);
+  std::vector<ChildInfo> childInfo(4);
+  for (int c = 0; c < 4; ++c) {
+    const TileKey child = key.child(c);
+    if (!grid.contains(child)) {
+      continue;
+    }
+    auto sub = combine(child, blockLevel, roots, ctx);
+    if (!sub) {
+      return sub;
+    }
+    childInfo[c] = sub->info;
+    const int ox = (c & 1) * T, oy = (c >> 1) * T;
+    for (int j = 0; j <= T; ++j) {
+      for (int i = 0; i <= T; ++i) {
+        children.raw[std::size_t(oy + j) * children.n + ox + i] = sub->raster.at(i, j);
+        children.filled[std::size_t(oy + j) * children.n + ox + i] =
+            sub->raster.filled[std::size_t(j) * sub->raster.n + i];
+      }
+    }
+  }
+  padRaster(children, grid, T);
+  LevelRaster parent;
+  reduce(children, T, parent);
+  auto info = emitLevel(parent, childInfo, ctx, nullptr);
+  if (!info) {
+    return fail(info.error());
+  }
+  return BlockRoot{std::move(parent), (*info)[0]};
+}
+
+// Emits the levels above the blocks, from the block roots.
+Result<void> emitUpperLevels(const BlockLayout& layout, BlockRoots& roots, const Context& ctx,
+                             const Progress& progress) {
+  if (progress) {
+    progress(double(layout.keys.size()) / double(layout.keys.size() + 1), "upper levels");
+  }
+  if (layout.level > 0) {
+    auto root = combine(TileKey{0, 0, 0}, layout.level, roots, ctx);
     if (!root) {
       return fail(root.error());
     }
   }
+  return {};
+}
 
-  terrain::Manifest m = description;
+// Metric bounds from a lattice of sample positions at the lowest and highest
+// heights of the root (the whole data's): the extremes of x/y lie on the
+// edges, of z at the centre or the corners, all on the lattice.
+std::array<double, 6> metricBounds(const terrain::GeoFrame& frame, const TileGrid& grid,
+                                   const terrain::LevelStats& root) {
+  std::array<double, 6> bounds{std::numeric_limits<double>::infinity(),  std::numeric_limits<double>::infinity(),
+                               std::numeric_limits<double>::infinity(),  -std::numeric_limits<double>::infinity(),
+                               -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  constexpr int kLattice = 64;
+  for (int j = 0; j <= kLattice; ++j) {
+    for (int i = 0; i <= kLattice; ++i) {
+      for (const float h : {root.minHeight, root.maxHeight}) {
+        const auto p =
+            frame.toMetric((grid.width - 1) * double(i) / kLattice, (grid.height - 1) * double(j) / kLattice, h);
+        for (int k = 0; k < 3; ++k) {
+          bounds[k] = std::min(bounds[k], p[k]);
+          bounds[k + 3] = std::max(bounds[k + 3], p[k]);
+        }
+      }
+    }
+  }
+  return bounds;
+}
+
+// The store's manifest: the source's description, the tiling's parameters,
+// and the level statistics, whose grid figures it fills in ctx.stats.
+terrain::Manifest storeManifest(const Context& ctx, std::uint64_t filledVoids) {
+  const TileGrid& grid = ctx.grid;
+  std::vector<terrain::LevelStats>& stats = ctx.stats;
+  terrain::Manifest m = ctx.description;
   m.generator = "parterra-tile 0.1.0";
   m.created = utcNow();
-  m.codec = options.codec;
-  m.tileSize = T;
+  m.codec = ctx.options.codec;
+  m.tileSize = ctx.options.tileSize;
   m.levels = grid.levels;
-  m.filledVoids = filledTotal;
+  m.filledVoids = filledVoids;
   const terrain::GeoFrame frame(m);
   for (int l = 0; l < grid.levels; ++l) {
     stats[l].level = l;
@@ -617,26 +725,54 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
     stats[l].spacing = 0.5 * (spacing[0] + spacing[1]) * double(grid.step(l));
   }
   m.levelStats = stats;
-  // Metric bounds from a lattice of sample positions at the lowest and
-  // highest heights (the extremes of x/y lie on the edges, of z at the centre
-  // or the corners, all on the lattice).
-  std::array<double, 6> bounds{std::numeric_limits<double>::infinity(),  std::numeric_limits<double>::infinity(),
-                               std::numeric_limits<double>::infinity(),  -std::numeric_limits<double>::infinity(),
-                               -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-  constexpr int kLattice = 64;
-  for (int j = 0; j <= kLattice; ++j) {
-    for (int i = 0; i <= kLattice; ++i) {
-      for (const float h : {stats[0].minHeight, stats[0].maxHeight}) { // the root's: the whole data's
-        const auto p =
-            frame.toMetric((grid.width - 1) * double(i) / kLattice, (grid.height - 1) * double(j) / kLattice, h);
-        for (int k = 0; k < 3; ++k) {
-          bounds[k] = std::min(bounds[k], p[k]);
-          bounds[k + 3] = std::max(bounds[k + 3], p[k]);
-        }
-      }
-    }
+  m.metricBounds = metricBounds(frame, grid, stats[0]);
+  return m;
+}
+
+} // namespace
+
+Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,
+                               const TilerOptions& options, const Progress& progress) {
+  if (auto r = checkOptions(options); !r) {
+    return fail(r.error());
   }
-  m.metricBounds = bounds;
+  // GDAL's block cache counts against the budget too.
+  GDALSetCacheMax64(static_cast<GIntBig>(std::clamp<std::uint64_t>(options.memoryBytes / 16, 4 * kMiB, 64 * kMiB)));
+  auto source = DemSource::open(inputs, options.source);
+  if (!source) {
+    return fail(source.error());
+  }
+  const std::string inputList = joinInputs(inputs);
+  const terrain::Manifest& description = source->description();
+  const int T = options.tileSize;
+  TileGrid grid{T, TileGrid::levelsFor(source->width(), source->height(), T), source->width(), source->height()};
+  const int margin = source->mayHaveVoids() ? options.voidRadius : 0;
+  const auto layout = planBlocks(grid, options, description, margin, inputs.size() > 1);
+  if (!layout) {
+    return fail(layout.error());
+  }
+
+  auto writer = StoreWriter::create(output, options.force);
+  if (!writer) {
+    return fail(writer.error());
+  }
+  std::vector<terrain::LevelStats> stats(grid.levels);
+  const Context ctx{grid, options, description, *writer, stats, options.threads};
+
+  BlockRoots roots;
+  BlockBuffers buffers;
+  buffers.pyramid.resize(grid.levels);
+  const bool integer = description.sampleType != terrain::SampleType::Float32;
+  const BlockInput in{*source, inputList, margin, integer};
+  const auto filledTotal = tileBlocks(in, *layout, ctx, progress, buffers, roots);
+  if (!filledTotal) {
+    return fail(filledTotal.error());
+  }
+  if (auto r = emitUpperLevels(*layout, roots, ctx, progress); !r) {
+    return fail(r.error());
+  }
+
+  terrain::Manifest m = storeManifest(ctx, *filledTotal);
   const std::uint64_t packBytes = writer->packBytes();
   if (auto r = writer->finish(m); !r) {
     return fail(r.error());
@@ -646,9 +782,9 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   }
   TilerReport report;
   report.manifest = std::move(m);
-  report.blockLevel = blockLevel;
-  report.blockSide = blockSide;
-  report.blocks = static_cast<int>(blocks.size());
+  report.blockLevel = layout->level;
+  report.blockSide = layout->side;
+  report.blocks = static_cast<int>(layout->keys.size());
   report.packBytes = packBytes;
   return report;
 }

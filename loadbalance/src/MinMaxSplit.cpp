@@ -99,51 +99,16 @@ void evenOut(std::vector<int>& bounds, int least, const std::function<double(int
   }
 }
 
-} // namespace
+// The exact test behind minMaxBounds, whether a largest cost `limit` can
+// be met, and the greedy splits that bound it; finishes(k, a) holds the
+// last exact test's answer for rank k starting at unit a.
+class MinMaxSearch {
+public:
+  MinMaxSearch(int length, int ranks, int least, const std::function<double(int, int, int)>& cost)
+      : length_(length), ranks_(ranks), least_(least), cost_(cost), row_(std::size_t(length) + 1),
+        finish_((std::size_t(ranks) + 1) * row_), count_(row_ + 1), first_(std::size_t(ranks) + 1),
+        last_(std::size_t(ranks) + 1), ends_(std::size_t(ranks) + 1) {}
 
-// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
-std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost) {
-  least = std::max(least, 0);
-  if (least * ranks > length) { // parts `least` wide do not fit in `length`: equal parts
-    return equalBounds(length, ranks);
-  }
-  // The furthest end in [lowest, highest] of rank k's part from `from`
-  // within `limit` (cost does not fall as the end grows), or lowest; the
-  // earliest start in [lowest, highest] of its part to `to` within it
-  // (cost does not rise as the start grows), or highest.
-  auto furthest = [&](int k, int from, int lowest, int highest, double limit) {
-    while (lowest < highest) {
-      const int mid = lowest + (highest - lowest + 1) / 2;
-      if (cost(k, from, mid) <= limit) {
-        lowest = mid;
-      } else {
-        highest = mid - 1;
-      }
-    }
-    return lowest;
-  };
-  auto earliest = [&](int k, int to, int lowest, int highest, double limit) {
-    while (lowest < highest) {
-      const int mid = lowest + (highest - lowest) / 2;
-      if (cost(k, mid, to) <= limit) {
-        highest = mid;
-      } else {
-        lowest = mid + 1;
-      }
-    }
-    return highest;
-  };
-  // "Each rank in turn as much as fits", each taking at least `width`
-  // units and leaving the others theirs: rank k's end in ends[k + 1]
-  // (ends[0] = 0). No split within `limit` and `width` ends a rank's part
-  // beyond it.
-  auto greedy = [&](double limit, int width, std::vector<int>& ends) {
-    ends[0] = 0;
-    for (int k = 0; k < ranks; ++k) {
-      const int most = length - width * (ranks - 1 - k), from = ends[std::size_t(k)];
-      ends[std::size_t(k) + 1] = furthest(k, from, std::min(from + width, most), most, limit);
-    }
-  };
   // finish[k * (length + 1) + a]: ranks k .. ranks - 1 can take units
   // [a, length) in parts at least `least` wide, each costing at most
   // `limit`. From the last rank back: rank k from a can end anywhere in
@@ -156,46 +121,26 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
   // rank in turn as much as fits, at least `least`" (no split's bound k
   // lies beyond it) and first from the same from the last rank back (none
   // lies before it); near the least limit these windows are narrow.
-  const std::size_t row = std::size_t(length) + 1;
-  std::vector<char> finish((std::size_t(ranks) + 1) * row);
-  std::vector<int> count(row + 1), first(std::size_t(ranks) + 1), last(std::size_t(ranks) + 1);
-  auto finishes = [&](int k, int a) { return finish[std::size_t(k) * row + std::size_t(a)] != 0; };
-  auto feasible = [&](double limit) {
-    std::fill(finish.begin(), finish.end(), 0);
-    greedy(limit, least, last);
-    first[std::size_t(ranks)] = length;
-    for (int k = ranks - 1; k >= 0; --k) {
-      const int to = first[std::size_t(k) + 1], fewest = least * k;
-      first[std::size_t(k)] = std::max(fewest, earliest(k, to, fewest, std::max(to - least, fewest), limit));
+  bool feasible(double limit) {
+    std::fill(finish_.begin(), finish_.end(), 0);
+    greedy(limit, least_, last_);
+    first_[std::size_t(ranks_)] = length_;
+    for (int k = ranks_ - 1; k >= 0; --k) {
+      const int to = first_[std::size_t(k) + 1], fewest = least_ * k;
+      first_[std::size_t(k)] = std::max(fewest, earliest(k, to, fewest, std::max(to - least_, fewest), limit));
     }
-    for (int k = 0; k <= ranks; ++k) {
-      if (first[std::size_t(k)] > last[std::size_t(k)]) {
+    for (int k = 0; k <= ranks_; ++k) {
+      if (first_[std::size_t(k)] > last_[std::size_t(k)]) {
         return false;
       }
     }
-    finish[std::size_t(ranks) * row + std::size_t(length)] = 1;
-    for (int k = ranks - 1; k >= 0; --k) {
-      // count[u + 1 - lo]: the starts of rank k + 1 in [lo, u] it can finish from.
-      const int lo = first[std::size_t(k) + 1], hi = last[std::size_t(k) + 1];
-      for (int u = lo; u <= hi; ++u) {
-        count[std::size_t(u - lo) + 1] = count[std::size_t(u - lo)] + (finishes(k + 1, u) ? 1 : 0);
-      }
-      for (int from = first[std::size_t(k)], e = 0; from <= last[std::size_t(k)] && from + least <= length; ++from) {
-        const int nearest = from + least;
-        e = std::max(e, nearest);
-        if (cost(k, from, nearest) > limit) {
-          continue;
-        }
-        while (e < hi && cost(k, from, e + 1) <= limit) {
-          ++e;
-        }
-        const int a = std::max(nearest, lo), b = std::min(e, hi);
-        finish[std::size_t(k) * row + std::size_t(from)] =
-            b >= a && count[std::size_t(b - lo) + 1] - count[std::size_t(a - lo)] > 0;
-      }
+    finish_[std::size_t(ranks_) * row_ + std::size_t(length_)] = 1;
+    for (int k = ranks_ - 1; k >= 0; --k) {
+      markFinishes(k, limit);
     }
     return finishes(0, 0);
-  };
+  }
+
   // "Each rank in turn all that fits" (a rank taking at least `least`
   // units and leaving the others theirs when `narrow`): a T it meets can
   // be met. Without the widths (narrow false) it is exact for the parts
@@ -203,52 +148,132 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
   // rank is forced to take `least` units, exact. Both are cheap, so the
   // exact test only checks the narrow greedy's T, bisecting down to the
   // lower bound when a better split exists.
-  std::vector<int> ends(std::size_t(ranks) + 1);
-  auto greedyMeets = [&](double limit, bool narrow) {
-    greedy(limit, narrow ? least : 0, ends);
-    for (int k = 0; k < ranks; ++k) {
-      const int from = ends[std::size_t(k)], to = k + 1 == ranks ? length : ends[std::size_t(k) + 1];
-      if (cost(k, from, to) > limit) {
+  bool greedyMeets(double limit, bool narrow) {
+    greedy(limit, narrow ? least_ : 0, ends_);
+    for (int k = 0; k < ranks_; ++k) {
+      const int from = ends_[std::size_t(k)], to = k + 1 == ranks_ ? length_ : ends_[std::size_t(k) + 1];
+      if (cost_(k, from, to) > limit) {
         return false;
       }
     }
     return true;
-  };
+  }
+
+  // Whether ranks k .. ranks - 1 can finish from unit a (the last feasible test).
+  bool finishes(int k, int a) const { return finish_[std::size_t(k) * row_ + std::size_t(a)] != 0; }
+
+private:
+  // The furthest end in [lowest, highest] of rank k's part from `from`
+  // within `limit` (cost does not fall as the end grows), or lowest.
+  int furthest(int k, int from, int lowest, int highest, double limit) const {
+    while (lowest < highest) {
+      const int mid = lowest + (highest - lowest + 1) / 2;
+      if (cost_(k, from, mid) <= limit) {
+        lowest = mid;
+      } else {
+        highest = mid - 1;
+      }
+    }
+    return lowest;
+  }
+
+  // The earliest start in [lowest, highest] of rank k's part to `to`
+  // within `limit` (cost does not rise as the start grows), or highest.
+  int earliest(int k, int to, int lowest, int highest, double limit) const {
+    while (lowest < highest) {
+      const int mid = lowest + (highest - lowest) / 2;
+      if (cost_(k, mid, to) <= limit) {
+        highest = mid;
+      } else {
+        lowest = mid + 1;
+      }
+    }
+    return highest;
+  }
+
+  // "Each rank in turn as much as fits", each taking at least `width`
+  // units and leaving the others theirs: rank k's end in ends[k + 1]
+  // (ends[0] = 0). No split within `limit` and `width` ends a rank's part
+  // beyond it.
+  void greedy(double limit, int width, std::vector<int>& ends) const {
+    ends[0] = 0;
+    for (int k = 0; k < ranks_; ++k) {
+      const int most = length_ - width * (ranks_ - 1 - k), from = ends[std::size_t(k)];
+      ends[std::size_t(k) + 1] = furthest(k, from, std::min(from + width, most), most, limit);
+    }
+  }
+
+  // finish for rank k's starts in [first[k], last[k]], from rank k + 1's.
+  void markFinishes(int k, double limit) {
+    // count[u + 1 - lo]: the starts of rank k + 1 in [lo, u] it can finish from.
+    const int lo = first_[std::size_t(k) + 1], hi = last_[std::size_t(k) + 1];
+    for (int u = lo; u <= hi; ++u) {
+      count_[std::size_t(u - lo) + 1] = count_[std::size_t(u - lo)] + (finishes(k + 1, u) ? 1 : 0);
+    }
+    for (int from = first_[std::size_t(k)], e = 0; from <= last_[std::size_t(k)] && from + least_ <= length_; ++from) {
+      const int nearest = from + least_;
+      e = std::max(e, nearest);
+      if (cost_(k, from, nearest) > limit) {
+        continue;
+      }
+      while (e < hi && cost_(k, from, e + 1) <= limit) {
+        ++e;
+      }
+      const int a = std::max(nearest, lo), b = std::min(e, hi);
+      finish_[std::size_t(k) * row_ + std::size_t(from)] =
+          b >= a && count_[std::size_t(b - lo) + 1] - count_[std::size_t(a - lo)] > 0;
+    }
+  }
+
+  int length_, ranks_, least_;
+  const std::function<double(int, int, int)>& cost_;
+  std::size_t row_;
+  std::vector<char> finish_;
+  std::vector<int> count_, first_, last_, ends_;
+};
+
+// The least `top` in [lo, top] that `meets`, to within 1e-6 of it (48 halvings at most).
+double bisect(double lo, double top, const std::function<bool(double)>& meets) {
+  for (int i = 0; i < 48 && top - lo > 1e-6 * top; ++i) {
+    const double mid = 0.5 * (lo + top);
+    (meets(mid) ? top : lo) = mid;
+  }
+  return top;
+}
+
+// The least largest cost of a split: the greedy's lower bound, the narrow
+// greedy's T, and the exact test between them.
+double leastLargestCost(MinMaxSearch& search, int length, int ranks, const std::function<double(int, int, int)>& cost) {
   double hi = 0;
   for (int k = 0; k < ranks; ++k) {
     hi = std::max(hi, cost(k, 0, length));
   }
-  auto bisect = [&](double lo, double top, const std::function<bool(double)>& meets) {
-    for (int i = 0; i < 48 && top - lo > 1e-6 * top; ++i) {
-      const double mid = 0.5 * (lo + top);
-      (meets(mid) ? top : lo) = mid;
-    }
-    return top;
-  };
-  const double bound = bisect(0, hi, [&](double t) { return greedyMeets(t, false); });
-  if (!greedyMeets(bound, true)) {
-    hi = bisect(bound, hi, [&](double t) { return greedyMeets(t, true); });
-    if (feasible(hi * (1 - 1e-6))) {
-      hi = bisect(bound, hi, feasible);
+  const double bound = bisect(0, hi, [&](double t) { return search.greedyMeets(t, false); });
+  if (!search.greedyMeets(bound, true)) {
+    hi = bisect(bound, hi, [&](double t) { return search.greedyMeets(t, true); });
+    if (search.feasible(hi * (1 - 1e-6))) {
+      hi = bisect(bound, hi, [&](double t) { return search.feasible(t); });
     }
   } else {
     hi = bound;
   }
-  // hi is the least largest cost. Any split within it would do; one that
-  // gave each rank in turn all that fits would leave the last ranks little
-  // when one part must cost hi anyway (a tile that cannot be split). So
-  // each rank in turn takes, among the bounds from which the others can
-  // still finish within hi, the one nearest an even share of what is
-  // left; then the bounds even out (evenOut). The largest cost stays hi,
-  // and the other parts even out around it.
-  const double limit = hi * (1 + 1e-9);
-  feasible(limit);
+  return hi;
+}
+
+// Any split within the least largest cost would do; one that gave each
+// rank in turn all that fits would leave the last ranks little when one
+// part must cost it anyway (a tile that cannot be split). So each rank in
+// turn takes, among the bounds from which the others can still finish
+// within `limit` (search's last feasible test), the one nearest an even
+// share of what is left.
+std::vector<int> evenShares(const MinMaxSearch& search, int length, int ranks, int least, double limit,
+                            const std::function<double(int, int, int)>& cost) {
   std::vector<int> bounds{0};
   for (int k = 0, from = 0; k + 1 < ranks; ++k) {
     const double even = cost(k, from, length) / double(ranks - k);
     int best = -1;
     for (int e = from + least; e <= length && cost(k, from, e) <= limit; ++e) {
-      if (finishes(k + 1, e) &&
+      if (search.finishes(k + 1, e) &&
           (best < 0 || std::abs(cost(k, from, e) - even) < std::abs(cost(k, from, best) - even))) {
         best = e;
       }
@@ -257,6 +282,25 @@ std::vector<int> minMaxBounds(int length, int ranks, int least, const std::funct
     bounds.push_back(from);
   }
   bounds.push_back(length);
+  return bounds;
+}
+
+} // namespace
+
+std::vector<int> minMaxBounds(int length, int ranks, int least, const std::function<double(int, int, int)>& cost) {
+  least = std::max(least, 0);
+  if (least * ranks > length) { // parts `least` wide do not fit in `length`: equal parts
+    return equalBounds(length, ranks);
+  }
+  MinMaxSearch search(length, ranks, least, cost);
+  const double hi = leastLargestCost(search, length, ranks, cost);
+  // hi is the least largest cost. Each rank in turn takes the bound nearest
+  // an even share of what is left (evenShares); then the bounds even out
+  // (evenOut). The largest cost stays hi, and the other parts even out
+  // around it.
+  const double limit = hi * (1 + 1e-9);
+  search.feasible(limit);
+  std::vector<int> bounds = evenShares(search, length, ranks, least, limit, cost);
   evenOut(bounds, least, cost, [](int, int, int) { return true; });
   return bounds;
 }

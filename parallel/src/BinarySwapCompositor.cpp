@@ -76,23 +76,17 @@ ScreenRect piece(int group, int rounds, int w, int h) {
   return area;
 }
 
-class BinarySwapCompositor final : public Compositor {
+class BinarySwapCompositor final : public ExchangeCompositor {
 public:
   explicit BinarySwapCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "binary-swap"; }
 
-  using Compositor::composite;
-  terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                            const RegionEncoding& encoding, int root, Trace& trace) override {
-    const std::array<std::uint8_t, 4> background = encoding.background;
-    if (auto ok = checkRoot(root, comm.size()); !ok) {
-      return terrain::fail(ok.error());
-    }
-    TimedComm net(comm, trace, encoding);
-    const int me = comm.rank();
-    const Layout layout(comm.size());
+protected:
+  terrain::Result<terrain::Image> exchange(TimedComm& net, const LocalInput& local, int root) override {
+    const std::array<std::uint8_t, 4> background = net.encoding().background;
+    const int me = net.rank();
+    const Layout layout(net.size());
     const int group = layout.group(me);
-    const LocalInput local(mine, me);
     const int w = local.width();
     const int h = local.height();
     const ScreenRect full{0, 0, w, h};
@@ -190,6 +184,7 @@ public:
     return rootResult(status, std::move(image));
   }
 
+public:
   std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const override {
     Planner p(ranks, model);
     const Layout layout(ranks);
@@ -228,21 +223,16 @@ public:
           area = halves.keep;
         }
         if (r != root) {
-          p.composite(r, double(area.area()));
-          p.send(r, root, tagPiece, Planner::messageBytes(double(area.area()), finalDepth));
-          p.flush(r);
+          p.sendPiece(r, root, tagPiece, double(area.area()), finalDepth);
           continue;
         }
       }
-      p.assemble(r, pixels, finalDepth);
+      std::vector<Planner::Piece> pieces;
+      pieces.reserve(std::size_t(layout.groups));
       for (int g = 0; g < layout.groups; ++g) {
-        if (layout.rep(g) != root) {
-          const double rows = double(piece(g, layout.rounds(), w, h).area());
-          p.receive(r, layout.rep(g), tagPiece, Planner::messageBytes(rows, finalDepth));
-          p.assemble(r, rows, finalDepth);
-        }
+        pieces.push_back({layout.rep(g), double(piece(g, layout.rounds(), w, h).area())});
       }
-      p.flush(r);
+      p.assemblePieces(r, pixels, pieces, tagPiece, finalDepth);
     }
     return p.take();
   }

@@ -423,4 +423,21 @@ void Planner::assemble(int at, double pixels, bool withDepth) {
 
 void Planner::flush(int at) { traces_[std::size_t(at)].flush(0.0); }
 
+void Planner::sendPiece(int at, int root, int tag, double pixels, bool withDepth) {
+  composite(at, pixels);
+  send(at, root, tag, messageBytes(pixels, withDepth));
+  flush(at);
+}
+
+void Planner::assemblePieces(int root, double framePixels, const std::vector<Piece>& pieces, int tag, bool withDepth) {
+  assemble(root, framePixels, withDepth);
+  for (const Piece& piece : pieces) {
+    if (piece.from != root) {
+      receive(root, piece.from, tag, messageBytes(piece.pixels, withDepth));
+      assemble(root, piece.pixels, withDepth);
+    }
+  }
+  flush(root);
+}
+
 } // namespace parallel::detail

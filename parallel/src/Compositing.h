@@ -160,6 +160,29 @@ terrain::Result<void> checkRoot(int root, int ranks);
 terrain::Result<terrain::Image> rootResult(const Status& status, terrain::Image image);
 terrain::Result<terrain::Image> nonRootResult(const Status& mine);
 
+// What every compositor's composite() shares: the root checked (the same on
+// every rank, so a bad one fails everywhere before any message), then this
+// rank's part of the exchange (exchange) over a communicator that records
+// itself in the trace, with its input checked (LocalInput).
+class ExchangeCompositor : public Compositor {
+public:
+  using Compositor::composite;
+  terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
+                                            const RegionEncoding& encoding, int root, Trace& trace) final {
+    if (auto ok = checkRoot(root, comm.size()); !ok) {
+      return terrain::fail(ok.error());
+    }
+    TimedComm net(comm, trace, encoding);
+    const LocalInput local(mine, comm.rank());
+    return exchange(net, local, root);
+  }
+
+protected:
+  // This rank's part (net.rank()), root valid; the background of the frame
+  // is net.encoding().background.
+  virtual terrain::Result<terrain::Image> exchange(TimedComm& net, const LocalInput& local, int root) = 0;
+};
+
 // Builds the traces plan() returns, with the same events composite() records.
 class Planner {
 public:
@@ -173,6 +196,16 @@ public:
   void composite(int at, double pixels, double clearedPixels = 0); // depth tests, after clearing an accumulator
   void assemble(int at, double pixels, bool withDepth);
   void flush(int at);
+  // The end of a rank other than the root: its finished piece of `pixels`
+  // (stage composite) sent to the root.
+  void sendPiece(int at, int root, int tag, double pixels, bool withDepth);
+  // The end of the root: the frame of `framePixels` assembled from each
+  // other rank's piece (rank, pixels) as it arrives on `tag`.
+  struct Piece {
+    int from = 0;
+    double pixels = 0;
+  };
+  void assemblePieces(int root, double framePixels, const std::vector<Piece>& pieces, int tag, bool withDepth);
   std::vector<Trace> take() { return std::move(traces_); }
 
 private:

@@ -19,22 +19,16 @@ constexpr int tagBands = tags::compositingBegin + 11;    // 111
 
 double area(const ScreenRect& r) { return double(r.area()); }
 
-class DirectSendCompositor final : public Compositor {
+class DirectSendCompositor final : public ExchangeCompositor {
 public:
   explicit DirectSendCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "direct-send"; }
 
-  using Compositor::composite;
-  terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                            const RegionEncoding& encoding, int root, Trace& trace) override {
-    const std::array<std::uint8_t, 4> background = encoding.background;
-    if (auto ok = checkRoot(root, comm.size()); !ok) {
-      return terrain::fail(ok.error());
-    }
-    TimedComm net(comm, trace, encoding);
-    const int me = comm.rank();
-    const int n = comm.size();
-    const LocalInput local(mine, me);
+protected:
+  terrain::Result<terrain::Image> exchange(TimedComm& net, const LocalInput& local, int root) override {
+    const std::array<std::uint8_t, 4> background = net.encoding().background;
+    const int me = net.rank();
+    const int n = net.size();
     const int w = local.width();
     const int h = local.height();
 
@@ -114,6 +108,7 @@ public:
     return rootResult(status, std::move(image));
   }
 
+public:
   std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const override {
     Planner p(ranks, model);
     const int w = model.width;
@@ -135,20 +130,15 @@ public:
         p.composite(r, band * coverage);
       }
       if (r != root) {
-        p.composite(r, band);
-        p.send(r, root, tagBands, Planner::messageBytes(band, finalDepth));
-        p.flush(r);
+        p.sendPiece(r, root, tagBands, band, finalDepth);
         continue;
       }
-      p.assemble(r, double(w) * double(h), finalDepth);
+      std::vector<Planner::Piece> pieces;
+      pieces.reserve(std::size_t(ranks));
       for (int from = 0; from < ranks; ++from) {
-        if (from != root) {
-          const double piece = area(rowBand(w, h, ranks, from));
-          p.receive(r, from, tagBands, Planner::messageBytes(piece, finalDepth));
-          p.assemble(r, piece, finalDepth);
-        }
+        pieces.push_back({from, area(rowBand(w, h, ranks, from))});
       }
-      p.flush(r);
+      p.assemblePieces(r, double(w) * double(h), pieces, tagBands, finalDepth);
     }
     return p.take();
   }

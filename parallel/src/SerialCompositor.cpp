@@ -27,21 +27,15 @@ bool disjoint(const std::vector<const PixelRegion*>& regions) {
   return true;
 }
 
-class SerialCompositor final : public Compositor {
+class SerialCompositor final : public ExchangeCompositor {
 public:
   explicit SerialCompositor(const CompositorOptions& options) : rootDepth_(options.rootDepth) {}
   std::string_view name() const override { return "serial"; }
 
-  using Compositor::composite;
-  terrain::Result<terrain::Image> composite(Communicator& comm, const PartialImage& mine,
-                                            const RegionEncoding& encoding, int root, Trace& trace) override {
-    const std::array<std::uint8_t, 4> background = encoding.background;
-    if (auto ok = checkRoot(root, comm.size()); !ok) {
-      return terrain::fail(ok.error());
-    }
-    TimedComm net(comm, trace, encoding);
-    const int me = comm.rank();
-    const LocalInput local(mine, me);
+protected:
+  terrain::Result<terrain::Image> exchange(TimedComm& net, const LocalInput& local, int root) override {
+    const std::array<std::uint8_t, 4> background = net.encoding().background;
+    const int me = net.rank();
     if (me != root) {
       postContribution(net, root, tagRegions, local.status(), local.anyDepth(), local.image());
       net.flush();
@@ -52,8 +46,8 @@ public:
     const ScreenRect full{0, 0, w, h};
     Status status = local.status();
     bool anyDepth = local.anyDepth();
-    std::vector<Contribution> got(std::size_t(comm.size()));
-    for (int from = 0; from < comm.size(); ++from) {
+    std::vector<Contribution> got(std::size_t(net.size()));
+    for (int from = 0; from < net.size(); ++from) {
       if (from != root) {
         got[std::size_t(from)] = receiveContribution(net, from, tagRegions, w, h);
         status.keepFirst(got[std::size_t(from)].status);
@@ -62,7 +56,7 @@ public:
     }
     // Every rank's regions, in rank order (root's own where root is).
     std::vector<const PixelRegion*> regions;
-    for (int from = 0; from < comm.size(); ++from) {
+    for (int from = 0; from < net.size(); ++from) {
       const PartialImage& image = from == root ? local.image() : got[std::size_t(from)].image;
       for (const PixelRegion& r : image.regions) {
         regions.push_back(&r);
@@ -101,6 +95,7 @@ public:
     return rootResult(status, std::move(image));
   }
 
+public:
   std::vector<Trace> plan(int ranks, int root, const ScheduleModel& model) const override {
     Planner p(ranks, model);
     const double pixels = double(model.width) * double(model.height);

@@ -508,11 +508,48 @@ void TerrainRenderer::clear(const ScreenRect& window) {
   g.Disable(GL_SCISSOR_TEST);
 }
 
-// NOLINTNEXTLINE(readability-function-size): over 120 lines, to split (doc/architecture.md)
-DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTile>& tiles, const ScreenRect& window,
-                                const RenderOptions& options) {
-  DrawStats stats;
-  const auto t = std::chrono::steady_clock::now();
+namespace {
+
+// The tiles' drawing order, nearest first: the depth test then rejects
+// hidden fragments before they are shaded. (Ties by key, so every subset of
+// a set draws in the same relative order and the ranks' shares match the
+// whole frame.)
+std::vector<std::size_t> nearestFirst(const std::vector<RenderTile>& tiles) {
+  std::vector<std::size_t> order(tiles.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    order[k] = k;
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return tiles[a].distance != tiles[b].distance ? tiles[a].distance < tiles[b].distance
+                                                  : tiles[a].key.code() < tiles[b].key.code();
+  });
+  return order;
+}
+
+// The occlusion query of the tile being drawn: it ends when the next begins
+// (and after the last tile).
+struct FillQuery {
+  const Functions& g;
+  bool on;
+  bool open = false;
+  void begin(std::uint32_t query) {
+    end();
+    if (on) {
+      g.BeginQuery(GL_SAMPLES_PASSED, query);
+      open = true;
+    }
+  }
+  void end() {
+    if (open) {
+      g.EndQuery(GL_SAMPLES_PASSED);
+      open = false;
+    }
+  }
+};
+
+} // namespace
+
+void TerrainRenderer::beginDraw(const ScreenRect& window, const RenderOptions& options) {
   const Functions& g = gl_;
   g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
   g.Viewport(0, 0, width_, height_);
@@ -533,6 +570,84 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
   g.Uniform1f(uMaxH_, m.levelStats.empty() ? 1.0f : m.levelStats.front().maxHeight);
   g.Uniform1i(uFlags_, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
   g.Uniform1i(uTint_, options.tint);
+}
+
+void TerrainRenderer::drawPart(const GpuTile& tile, const TileKey& key, const RenderTile& rt,
+                               const RenderTile::Part& part, bool adaptive, DrawStats& stats) const {
+  const Functions& g = gl_;
+  const TileGrid& grid = store_.grid();
+  auto drawTriangles = [&](GLsizei count, GLenum type) {
+    const std::int64_t triangles = count / 3, first = part.first(triangles), last = part.last(triangles);
+    const std::size_t indexSize = type == GL_UNSIGNED_SHORT ? 2 : 4;
+    if (last > first) {
+      // GL takes an offset into the bound index buffer as a pointer.
+      g.DrawElements(
+          GL_TRIANGLES, GLsizei(3 * (last - first)), type,
+          reinterpret_cast<const void*>(std::size_t(3 * first) * indexSize)); // NOLINT(performance-no-int-to-ptr)
+    }
+    stats.triangles += last - first;
+  };
+  if (key == rt.key) {
+    if (const Band* band = adaptive ? bestBand(tile, rt.tolerance) : nullptr) {
+      g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, band->ibo);
+      drawTriangles(band->count, band->type);
+      return;
+    }
+    g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile.indices->ibo);
+    if (part.whole()) {
+      g.DrawElements(GL_TRIANGLES, tile.indices->count, tile.indices->type, nullptr);
+      stats.triangles += selector_.table().at(key).triangles;
+    } else {
+      drawTriangles(tile.indices->count, tile.indices->type);
+    }
+    return;
+  }
+  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile.indices->ibo); // the ancestor's full grid
+  // The ancestor's cells over the tile's area: a run of cells per row of
+  // its grid (cells come row by row, two triangles each, before the skirt).
+  // In leaf samples: the tile's span over the ancestor's cells, rounded out.
+  const std::int64_t stepA = grid.step(key.level), span = std::int64_t{grid.tileSize} * grid.step(rt.key.level);
+  const std::int64_t dx = grid.leafX(rt.key) - grid.leafX(key), dy = grid.leafY(rt.key) - grid.leafY(key);
+  const int i0 = int(dx / stepA), rowsFrom = int(dy / stepA);
+  const int i1 = std::min(int(TileGrid::ceilDiv(dx + span, stepA)), tile.validX - 1);
+  const int rowsTo = std::min(int(TileGrid::ceilDiv(dy + span, stepA)), tile.validY - 1);
+  // A part of the tile: its part of these rows.
+  const int rows = std::max(rowsTo - rowsFrom, 0);
+  const int j0 = rowsFrom + int(part.first(rows)), j1 = rowsFrom + int(part.last(rows));
+  const std::size_t indexSize = tile.indices->type == GL_UNSIGNED_SHORT ? 2 : 4;
+  for (int j = j0; j < j1 && i0 < i1; ++j) {
+    const std::size_t first = 6 * (std::size_t(j) * std::size_t(tile.validX - 1) + std::size_t(i0));
+    // GL takes an offset into the bound index buffer as a pointer.
+    g.DrawElements(GL_TRIANGLES, 6 * (i1 - i0), tile.indices->type,
+                   reinterpret_cast<const void*>(first * indexSize)); // NOLINT(performance-no-int-to-ptr)
+    stats.triangles += 2 * (i1 - i0);
+  }
+}
+
+void TerrainRenderer::endDraw(bool measureFill, DrawStats& stats) {
+  const Functions& g = gl_;
+  g.BindVertexArray(0);
+  g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  g.Disable(GL_CULL_FACE); // left as found: a window's own drawing follows
+  g.Disable(GL_SCISSOR_TEST);
+  g.Finish();
+  if (measureFill) {
+    stats.fragments = 0;
+    for (std::size_t i = 0; i < stats.tileFragments.size(); ++i) {
+      GLuint64 passed = 0;
+      g.GetQueryObjectui64v(queries_[i], GL_QUERY_RESULT, &passed); // ready: the draw has finished
+      stats.tileFragments[i].second = std::uint32_t(std::min<GLuint64>(passed, 0xffffffffu));
+      stats.fragments += std::int64_t(passed);
+    }
+  }
+}
+
+DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTile>& tiles, const ScreenRect& window,
+                                const RenderOptions& options) {
+  DrawStats stats;
+  const auto t = std::chrono::steady_clock::now();
+  const Functions& g = gl_;
+  beginDraw(window, options);
   RenderOptions::Tints tints;
   if (options.tints) {
     tints = options.tints(tiles);
@@ -545,41 +660,13 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
   g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
   const glm::dmat4 viewProjection = camera.projection() * camera.view();
   const TileGrid& grid = store_.grid();
-  // Nearest first: the depth test then rejects hidden fragments before they
-  // are shaded. (Ties by key, so every subset of a set draws in the same
-  // relative order and the ranks' shares match the whole frame.)
-  std::vector<std::size_t> order(tiles.size());
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    order[k] = k;
-  }
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return tiles[a].distance != tiles[b].distance ? tiles[a].distance < tiles[b].distance
-                                                  : tiles[a].key.code() < tiles[b].key.code();
-  });
+  const std::vector<std::size_t> order = nearestFirst(tiles);
   if (options.measureFill && queries_.size() < tiles.size()) {
     const std::size_t have = queries_.size();
     queries_.resize(tiles.size());
     g.GenQueries(GLsizei(tiles.size() - have), queries_.data() + have);
   }
-  // The query of the tile being drawn ends when the next begins (and after the loop).
-  struct Measure {
-    const Functions& g;
-    bool on;
-    bool open = false;
-    void begin(std::uint32_t query) {
-      end();
-      if (on) {
-        g.BeginQuery(GL_SAMPLES_PASSED, query);
-        open = true;
-      }
-    }
-    void end() {
-      if (open) {
-        g.EndQuery(GL_SAMPLES_PASSED);
-        open = false;
-      }
-    }
-  } measure{g, options.measureFill};
+  FillQuery measure{g, options.measureFill};
   for (const std::size_t index : order) {
     const RenderTile& rt = tiles[index];
     if (index < tints.perTile.size()) {
@@ -604,86 +691,23 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
       stats.tileFragments.emplace_back(index, 0);
     }
     ++stats.tiles;
-    // The part `part` of the tile: a run of an index buffer's triangles,
-    // or of the ancestor's rows that a substitute draws.
-    auto drawRun = [&](const RenderTile::Part& part) {
-      auto drawTriangles = [&](GLsizei count, GLenum type) {
-        const std::int64_t triangles = count / 3, first = part.first(triangles), last = part.last(triangles);
-        const std::size_t indexSize = type == GL_UNSIGNED_SHORT ? 2 : 4;
-        if (last > first) {
-          // GL takes an offset into the bound index buffer as a pointer.
-          g.DrawElements(
-              GL_TRIANGLES, GLsizei(3 * (last - first)), type,
-              reinterpret_cast<const void*>(std::size_t(3 * first) * indexSize)); // NOLINT(performance-no-int-to-ptr)
-        }
-        stats.triangles += last - first;
-      };
-      if (key == rt.key) {
-        if (const Band* band = options.adaptiveMeshes ? bestBand(*tile, rt.tolerance) : nullptr) {
-          g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, band->ibo);
-          drawTriangles(band->count, band->type);
-          return;
-        }
-        g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo);
-        if (part.whole()) {
-          g.DrawElements(GL_TRIANGLES, tile->indices->count, tile->indices->type, nullptr);
-          stats.triangles += selector_.table().at(key).triangles;
-        } else {
-          drawTriangles(tile->indices->count, tile->indices->type);
-        }
-        return;
-      }
-      g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, tile->indices->ibo); // the ancestor's full grid
-      // The ancestor's cells over the tile's area: a run of cells per row of
-      // its grid (cells come row by row, two triangles each, before the skirt).
-      // In leaf samples: the tile's span over the ancestor's cells, rounded out.
-      const std::int64_t stepA = grid.step(key.level), span = std::int64_t{grid.tileSize} * grid.step(rt.key.level);
-      const std::int64_t dx = grid.leafX(rt.key) - grid.leafX(key), dy = grid.leafY(rt.key) - grid.leafY(key);
-      const int i0 = int(dx / stepA), rowsFrom = int(dy / stepA);
-      const int i1 = std::min(int(TileGrid::ceilDiv(dx + span, stepA)), tile->validX - 1);
-      const int rowsTo = std::min(int(TileGrid::ceilDiv(dy + span, stepA)), tile->validY - 1);
-      // A part of the tile: its part of these rows.
-      const int rows = std::max(rowsTo - rowsFrom, 0);
-      const int j0 = rowsFrom + int(part.first(rows)), j1 = rowsFrom + int(part.last(rows));
-      const std::size_t indexSize = tile->indices->type == GL_UNSIGNED_SHORT ? 2 : 4;
-      for (int j = j0; j < j1 && i0 < i1; ++j) {
-        const std::size_t first = 6 * (std::size_t(j) * std::size_t(tile->validX - 1) + std::size_t(i0));
-        // GL takes an offset into the bound index buffer as a pointer.
-        g.DrawElements(GL_TRIANGLES, 6 * (i1 - i0), tile->indices->type,
-                       reinterpret_cast<const void*>(first * indexSize)); // NOLINT(performance-no-int-to-ptr)
-        stats.triangles += 2 * (i1 - i0);
-      }
-    };
     stats.substitutions += key == rt.key ? 0 : 1;
     // A whole tile cut between tints: each run in its own.
     const bool cut = index < tints.cuts.size() && !tints.cuts[index].empty() && rt.part.whole() && tints.parts > 0;
     if (!cut) {
-      drawRun(rt.part);
+      drawPart(*tile, key, rt, rt.part, options.adaptiveMeshes, stats);
       continue;
     }
     int begin = 0;
     for (const RenderOptions::Tints::Cut& c : tints.cuts[index]) {
       const int end = std::clamp(c.end, begin, tints.parts);
       g.Uniform1i(uTint_, c.tint);
-      drawRun(RenderTile::Part{begin, end, tints.parts});
+      drawPart(*tile, key, rt, RenderTile::Part{begin, end, tints.parts}, options.adaptiveMeshes, stats);
       begin = end;
     }
   }
   measure.end();
-  g.BindVertexArray(0);
-  g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
-  g.Disable(GL_CULL_FACE); // left as found: a window's own drawing follows
-  g.Disable(GL_SCISSOR_TEST);
-  g.Finish();
-  if (options.measureFill) {
-    stats.fragments = 0;
-    for (std::size_t i = 0; i < stats.tileFragments.size(); ++i) {
-      GLuint64 passed = 0;
-      g.GetQueryObjectui64v(queries_[i], GL_QUERY_RESULT, &passed); // ready: the draw has finished
-      stats.tileFragments[i].second = std::uint32_t(std::min<GLuint64>(passed, 0xffffffffu));
-      stats.fragments += std::int64_t(passed);
-    }
-  }
+  endDraw(options.measureFill, stats);
   stats.drawMs = msSince(t);
   return stats;
 }

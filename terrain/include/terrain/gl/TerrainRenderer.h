@@ -237,6 +237,13 @@ private:
   bool makeRoom(std::uint64_t need);
   // The tile, or its nearest ancestor, on the GPU (nullptr: none).
   const GpuTile* drawable(const TileKey& key, TileKey& found) const;
+  // draw's stages: the GL state and the frame's uniforms; one part of a
+  // tile (`key`: the tile drawn for rt, itself or an ancestor), its
+  // vertex array bound; the state left as found and the fill queries read.
+  void beginDraw(const ScreenRect& window, const RenderOptions& options);
+  void drawPart(const GpuTile& tile, const TileKey& key, const RenderTile& rt, const RenderTile::Part& part,
+                bool adaptive, DrawStats& stats) const;
+  void endDraw(bool measureFill, DrawStats& stats);
 
   const Functions& gl_;
   const TileStore& store_;
