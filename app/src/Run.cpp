@@ -91,6 +91,24 @@ std::string storeIdentity(const terrain::TileStore& store) {
   return text;
 }
 
+terrain::Result<void> checkComparable(const std::string& compareTo, const RunConfig& config) {
+  if (compareTo.empty()) {
+    return {};
+  }
+  const std::string first = compareTo + "/" + terrain::gl::frameFileName(0);
+  auto reference = terrain::gl::readPng(first);
+  if (!reference) {
+    return terrain::fail("--compare-to " + compareTo + ": " + reference.error() +
+                         " (expected the frames of an earlier run of this path)");
+  }
+  if (reference->width != config.width || reference->height != config.height) {
+    return terrain::fail("--compare-to " + compareTo + ": its frames are " + std::to_string(reference->width) + "x" +
+                         std::to_string(reference->height) + ", this run's " + std::to_string(config.width) + "x" +
+                         std::to_string(config.height) + " (--size)");
+  }
+  return {};
+}
+
 bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& config, Run& run) {
   run.storePath = storePath;
   auto store = terrain::TileStore::open(storePath);
@@ -113,6 +131,23 @@ bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& 
 
 bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::CacheOptions& cache,
                   const terrain::gl::RenderOptions& options, const std::string& outDir, bool prime, Run& run) {
+  // One run writes a folder at a time: its frames and statistics come from one run.
+  std::string locked;
+  if (tool.rank == 0) {
+    std::error_code ec;
+    std::filesystem::create_directories(outDir, ec);
+    auto lock =
+        ec ? terrain::Result<terrain::OutputLock>(terrain::fail(outDir + ": cannot create (" + ec.message() + ")"))
+           : terrain::OutputLock::acquire(outDir + "/.parterra.lock", outDir);
+    if (lock) {
+      run.outputLock.emplace(std::move(*lock));
+    } else {
+      locked = lock.error();
+    }
+  }
+  if (!tool.everyRankOk(locked)) {
+    return false;
+  }
   const terrain::gl::ContextOptions contextOptions{terrain::gl::parseContextApi(config.gl).value(),
                                                    config.gpu >= 0 ? config.gpu : tool.localRank};
   auto context = terrain::gl::OffscreenContext::create(config.width, config.height, contextOptions);
@@ -219,6 +254,7 @@ int flyRanks(const Tool& tool, Run& run, const RunConfig& config, const terrain:
   auto summary = flyParallel(*tool.comm, **flight, *run.path, config, outDir, compareTo);
   if (!summary) {
     std::fprintf(stderr, "%s: error: rank %d: %s\n", tool.name.c_str(), tool.rank, summary.error().c_str());
+    run.outputLock.reset(); // the abort unwinds nothing
     tool.comm->abort(1);
   }
   if (tool.rank == 0) {

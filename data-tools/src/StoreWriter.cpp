@@ -46,12 +46,14 @@ Result<void> writeFileSynced(const std::string& path, const void* data, std::siz
 
 } // namespace
 
-StoreWriter::StoreWriter(std::string storePath, std::string tempPath, bool replace, std::FILE* pack)
-    : storePath_(std::move(storePath)), tempPath_(std::move(tempPath)), replace_(replace), pack_(pack) {}
+StoreWriter::StoreWriter(terrain::OutputLock lock, std::string storePath, std::string tempPath, bool replace,
+                         std::FILE* pack)
+    : lock_(std::move(lock)), storePath_(std::move(storePath)), tempPath_(std::move(tempPath)), replace_(replace),
+      pack_(pack) {}
 
 StoreWriter::StoreWriter(StoreWriter&& o) noexcept
-    : storePath_(std::move(o.storePath_)), tempPath_(std::move(o.tempPath_)), replace_(o.replace_), pack_(o.pack_),
-      packBytes_(o.packBytes_), entries_(std::move(o.entries_)), done_(o.done_) {
+    : lock_(std::move(o.lock_)), storePath_(std::move(o.storePath_)), tempPath_(std::move(o.tempPath_)),
+      replace_(o.replace_), pack_(o.pack_), packBytes_(o.packBytes_), entries_(std::move(o.entries_)), done_(o.done_) {
   o.pack_ = nullptr;
   o.done_ = true;
 }
@@ -97,6 +99,13 @@ Result<StoreWriter> StoreWriter::create(const std::string& storePath, bool repla
   while (!temp.empty() && temp.back() == '/') {
     temp.pop_back();
   }
+  // One build into a store at a time: its lock beside it, before anything is made.
+  const fs::path named(temp);
+  auto lock = terrain::OutputLock::acquire((named.parent_path() / ("." + named.filename().string() + ".lock")).string(),
+                                           storePath);
+  if (!lock) {
+    return fail(lock.error());
+  }
   temp += ".partial-" + std::to_string(::getpid());
   for (const std::string& stale : terrain::removeStalePartials(storePath)) {
     std::fprintf(stderr, "note: removed %s, left by an earlier build whose process is gone\n", stale.c_str());
@@ -108,11 +117,12 @@ Result<StoreWriter> StoreWriter::create(const std::string& storePath, bool repla
   const std::string packPath = temp + "/" + terrain::kPackFile;
   std::FILE* pack = std::fopen(packPath.c_str(), "wb");
   if (pack == nullptr) {
-    fs::remove_all(temp, ec);
-    return fail(packPath + ": cannot create (" + std::strerror(errno) + ")");
+    const std::string why = std::strerror(errno);
+    fs::remove(temp, ec); // empty: rmdir needs no descriptor, where remove_all would open one (ulimit -n)
+    return fail(packPath + ": cannot create (" + why + ")");
   }
   terrain::registerPartial(temp); // removed if the process is interrupted (removePartialsOnSignal)
-  StoreWriter w(storePath, temp, replace, pack);
+  StoreWriter w(std::move(*lock), storePath, temp, replace, pack);
   const auto header = terrain::packHeader();
   if (std::fwrite(header.data(), 1, header.size(), pack) != header.size()) {
     return fail(packPath + ": write failed (" + std::strerror(errno) + ")");

@@ -20,10 +20,13 @@
 #include <utility>
 #include <vector>
 
+#include <fcntl.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace terrain {
@@ -278,6 +281,7 @@ void forgetPartial(const std::string& path) {
 }
 
 void removePartialsOnSignal(const char* tool) {
+  std::signal(SIGXFSZ, SIG_IGN); // a write past ulimit -f then fails (EFBIG) where it is checked
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
@@ -362,6 +366,84 @@ Result<void> writeFileAtomically(const std::string& path, std::string_view bytes
   }
   temp.keep();
   return {};
+}
+
+namespace {
+
+// Who holds the lock file open at `fd`: its text, at most a line.
+std::string lockHolder(int fd) {
+  char text[256] = {};
+  const ssize_t n = ::pread(fd, text, sizeof text - 1, 0);
+  std::string holder(text, n > 0 ? std::size_t(n) : 0);
+  holder = holder.substr(0, holder.find('\n'));
+  return holder.empty() ? "another run" : holder;
+}
+
+bool sameFile(int fd, const std::string& path) {
+  struct stat held {
+  }, named{};
+  return ::fstat(fd, &held) == 0 && ::stat(path.c_str(), &named) == 0 && held.st_dev == named.st_dev &&
+         held.st_ino == named.st_ino;
+}
+
+} // namespace
+
+Result<OutputLock> OutputLock::acquire(const std::string& path, const std::string& what) {
+  // A holder may remove the file between our open and our lock, and a third
+  // run make a new one: the lock counts only on the file the path names.
+  for (int attempt = 0; attempt < 16; ++attempt) {
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      return fail(what + ": cannot create its lock file " + path + " (" + std::strerror(errno) + ")");
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int error = errno;
+      const std::string holder = lockHolder(fd);
+      ::close(fd);
+      if (error == EWOULDBLOCK) {
+        return fail(what + ": in use by " + holder + ", which holds " + path +
+                    " (wait for it to end, or write elsewhere)");
+      }
+      return fail(what + ": cannot lock " + path + " (" + std::strerror(error) + ")");
+    }
+    if (!sameFile(fd, path)) {
+      ::close(fd);
+      continue;
+    }
+    const std::string holder =
+        std::string(program_invocation_short_name) + " (pid " + std::to_string(::getpid()) + ")\n";
+    // Best effort: the holder's name is for messages, the lock is the flock.
+    if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, holder.data(), holder.size(), 0) < 0) {
+      errno = 0;
+    }
+    OutputLock lock;
+    lock.fd_ = fd;
+    lock.path_ = path;
+    return lock;
+  }
+  return fail(what + ": cannot lock " + path + " (it was replaced again and again)");
+}
+
+OutputLock::OutputLock(OutputLock&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)), path_(std::move(other.path_)) {}
+
+OutputLock& OutputLock::operator=(OutputLock&& other) noexcept {
+  if (this != &other) {
+    release();
+    fd_ = std::exchange(other.fd_, -1);
+    path_ = std::move(other.path_);
+  }
+  return *this;
+}
+
+OutputLock::~OutputLock() { release(); }
+
+void OutputLock::release() {
+  if (fd_ >= 0) {
+    ::unlink(path_.c_str()); // while still locked: a waiting run then retries on a new file
+    ::close(fd_);
+    fd_ = -1;
+  }
 }
 
 bool isWithin(const std::string& path, const std::string& directory) {

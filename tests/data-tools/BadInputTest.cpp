@@ -1,6 +1,7 @@
 // Bad input through the CLI: a clear error naming the file, a non-zero exit,
 // and nothing half-written.
 
+#include <terrain/Process.h>
 #include <terrain/TileStore.h>
 
 #include "RasterFiles.h"
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 using namespace parterra::test;
 
@@ -614,6 +616,70 @@ TEST(BadInput, ReliefOnAFullDiskFailsAndLeavesNoPng) {
   const auto ok = runTile("relief " + quote(store) + " " + quote(png));
   EXPECT_EQ(ok.exitCode, 0) << ok.output;
   expectOnly(dir, {"relief.png", "store"});
+}
+
+// Past a file-size limit (ulimit -f) the tiler's writes fail with EFBIG
+// where they are checked (it ignores SIGXFSZ; no "trap" here): the message a
+// full disk gets and nothing left behind, never a death by signal (exit
+// 153), wherever the limit falls: the pack's first tiles, its middle, the
+// index.
+TEST(BadInput, BuildPastAFileSizeLimitFailsWithTheFullDiskMessageAndLeavesNothing) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  for (const int blocks : {1, 64, 256}) { // of 512 bytes (dash): the pack is about 200 KiB
+    const auto r = runCommand("sh -c \"ulimit -f " + std::to_string(blocks) + "; exec " +
+                              std::string(PARTERRA_TILE_EXE) + " " + buildCommand({hgt}, dir / "store") + "\"");
+    EXPECT_EQ(r.exitCode, 1) << "ulimit -f " << blocks << "\n" << r.output;
+    EXPECT_NE(r.output.find("File too large"), std::string::npos) << "ulimit -f " << blocks << "\n" << r.output;
+    EXPECT_NE(r.output.find("write failed"), std::string::npos) << "ulimit -f " << blocks << "\n" << r.output;
+    expectOnly(dir, {});
+  }
+}
+
+// Out of file descriptors (ulimit -n): wherever the tiler runs out (the
+// input, its lock, the pack), it says so and leaves nothing behind; with
+// enough it builds.
+TEST(BadInput, BuildOutOfFileDescriptorsSaysSoAndLeavesNothing) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  int refused = 0; // runs that started and ran out in the tiler
+  for (int descriptors = 4; descriptors <= 12; ++descriptors) {
+    const auto r = runCommand("sh -c \"ulimit -n " + std::to_string(descriptors) + "; exec " +
+                              std::string(PARTERRA_TILE_EXE) + " " + buildCommand({hgt}, dir / "store") + "\"");
+    const std::string what = "ulimit -n " + std::to_string(descriptors) + "\n" + r.output;
+    if (r.exitCode == 127) { // the dynamic loader ran out first (how many the parent leaves open varies)
+      continue;
+    }
+    if (r.exitCode == 0) {
+      EXPECT_EQ(runTile("verify " + quote(dir / "store")).exitCode, 0) << what;
+      std::filesystem::remove_all(dir / "store");
+      continue;
+    }
+    ++refused;
+    EXPECT_EQ(r.exitCode, 1) << what;
+    EXPECT_NE(r.output.find("Too many open files"), std::string::npos) << what;
+    expectOnly(dir, {});
+  }
+  EXPECT_GT(refused, 0) << "no limit fell inside the tiler";
+}
+
+// One build into a store at a time: a second build into a store another
+// holds (its lock ".NAME.lock" beside it) is refused before it makes
+// anything, naming the holder; with the holder gone, the build runs.
+TEST(BadInput, ASecondBuildIntoAStoreInUseIsRefusedNamingTheHolder) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  {
+    auto held = terrain::OutputLock::acquire(dir / ".store.lock", dir / "store");
+    ASSERT_TRUE(held.ok()) << held.error();
+    const auto r = runTile(buildCommand({hgt}, dir / "store") + " --force");
+    expectFailure(r, {"store: in use by ", "(pid " + std::to_string(::getpid()) + ")"});
+    expectOnly(dir, {".store.lock"});
+  }
+  expectOnly(dir, {});
+  const auto ok = runTile(buildCommand({hgt}, dir / "store"));
+  EXPECT_EQ(ok.exitCode, 0) << ok.output;
+  expectOnly(dir, {"store"});
 }
 
 // Outputs never replace a file without --force, and never land in the store

@@ -8,6 +8,7 @@
 #include <parallel/render/ParallelRenderer.h>
 
 #include <terrain/Image.h>
+#include <terrain/Process.h>
 #include <terrain/gl/ImageFile.h>
 
 #include <nlohmann/json.hpp>
@@ -21,6 +22,8 @@
 #include <map>
 #include <set>
 #include <tuple>
+
+#include <unistd.h>
 
 namespace {
 
@@ -683,6 +686,104 @@ TEST_F(ParallelFailureTest, ARankOutOfMemoryEndsTheRunNamingIt) {
   EXPECT_TRUE(named) << r.output;
   EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
   EXPECT_LT(seconds, 60.0) << r.output; // no hang (a liveness bound, not a timing)
+}
+
+// Past a file-size limit (ulimit -f) a write fails with EFBIG where it is
+// checked (the tools ignore SIGXFSZ): the run ends with the message a full
+// disk gets, naming the file, and leaves no partial file; never a death by
+// signal (exit 153). Alone and under mpirun, at limits that stop the
+// statistics, a frame or the run record.
+TEST_F(ParallelFailureTest, PastAFileSizeLimitTheRunFailsSayingSoAndLeavesNoPartial) {
+  const Store& s = store("n49");
+  // Blocks of 512 bytes (dash): 2 stops the run record, 1000 the second
+  // frame (about 600 KiB at 1280x1024). Under mpirun the limit is the ranks'
+  // (mpirun's own shared-memory files need more).
+  for (const auto& [ranks, blocks] : {std::pair{1, 2}, {1, 1000}, {3, 1000}, {2, 2}}) {
+    const auto out = scratch() / ("file-size-" + std::to_string(ranks) + "-" + std::to_string(blocks));
+    const std::string render = "sh -c 'ulimit -f " + std::to_string(blocks) + "; exec " + kRender + " " + s.path +
+                               (ranks > 1 ? " --mode sort-last" : "") + " --frames 3 -o " + out.string() + "'";
+    const auto r = runCommand((ranks > 1 ? mpirun(ranks) : std::string()) + render);
+    const std::string what = std::to_string(ranks) + " ranks, ulimit -f " + std::to_string(blocks) + ": ";
+    EXPECT_NE(r.exitCode, 0) << what << r.output;
+    EXPECT_NE(r.output.find("File too large"), std::string::npos) << what << r.output;
+    EXPECT_NE(r.output.find(out.string() + "/"), std::string::npos) << what << "names the file\n" << r.output;
+    EXPECT_EQ(r.output.find("signal 25"), std::string::npos) << what << r.output;
+    for (const auto& entry : std::filesystem::directory_iterator(out)) {
+      const std::string name = entry.path().filename().string();
+      EXPECT_EQ(name.find(".partial"), std::string::npos) << what << entry.path();
+      EXPECT_NE(name, ".parterra.lock") << what << "the lock goes with the run";
+    }
+  }
+}
+
+// One run writes a folder at a time: a second run into a folder that
+// another holds is refused before it writes, naming the holder; once the
+// holder is gone the folder is free again.
+TEST_F(ParallelFailureTest, ASecondRunIntoAFolderInUseIsRefusedNamingTheHolder) {
+  const Store& s = store("n49");
+  const auto out = scratch() / "in-use";
+  std::filesystem::create_directories(out);
+  {
+    auto held = terrain::OutputLock::acquire((out / ".parterra.lock").string(), out.string());
+    ASSERT_TRUE(held.ok()) << held.error();
+    for (const int ranks : {1, 3}) {
+      const auto r =
+          runCommand((ranks > 1 ? mpirun(ranks) : std::string()) + kRender + " " + s.path +
+                     (ranks > 1 ? " --mode sort-last" : "") + " --frames 2 --size 160x128 -o " + out.string());
+      EXPECT_EQ(r.exitCode, 1) << r.output;
+      EXPECT_NE(r.output.find(out.string() + ": in use by "), std::string::npos) << r.output;
+      EXPECT_NE(r.output.find("(pid " + std::to_string(::getpid()) + ")"), std::string::npos) << r.output;
+      EXPECT_FALSE(std::filesystem::exists(out / "stats.jsonl")) << ranks << " ranks wrote into a folder in use";
+      EXPECT_FALSE(std::filesystem::exists(out / "run.json"));
+    }
+  }
+  const auto r = runCommand(kRender + " " + s.path + " --frames 2 --size 160x128 -o " + out.string());
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(out / "stats.jsonl"));
+  EXPECT_FALSE(std::filesystem::exists(out / ".parterra.lock"));
+}
+
+// Options that do nothing under mpirun are refused or honoured once, never
+// ignored or repeated by every rank: --print-path and --select-only print
+// one copy (rank 0's), --thresholds (one rank's experiment) is refused for
+// a parallel run, and --compare-to frames of another size are refused
+// before anything is drawn.
+TEST_F(ParallelFailureTest, OptionsOfOneRankAreRefusedOrHonouredOnceUnderMpirun) {
+  const Store& s = store("n49");
+  auto count = [](const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) {
+      ++n;
+    }
+    return n;
+  };
+  for (const int ranks : {2, 3}) {
+    const auto printed = runCommand(mpirun(ranks) + kRender + " " + s.path + " --print-path zoom");
+    EXPECT_EQ(printed.exitCode, 0) << printed.output;
+    EXPECT_EQ(count(printed.output, "name = 'zoom'"), 1u) << ranks << " ranks\n" << printed.output;
+    const auto selected =
+        runCommand(mpirun(ranks) + kRender + " " + s.path + " --select-only --frames 3 --mode sort-last");
+    EXPECT_EQ(selected.exitCode, 0) << selected.output;
+    EXPECT_EQ(count(selected.output, "median triangles per level"), 1u) << ranks << " ranks\n" << selected.output;
+  }
+  const auto out = scratch() / "one-rank-options";
+  const auto thresholds =
+      runCommand(mpirun(3) + kRender + " " + s.path + " --mode sort-last --thresholds 1,4 -o " + out.string());
+  EXPECT_EQ(thresholds.exitCode, 1) << thresholds.output;
+  EXPECT_NE(thresholds.output.find("--thresholds: speed against error renders on one rank"), std::string::npos)
+      << thresholds.output;
+  EXPECT_FALSE(std::filesystem::exists(out / "run.json"));
+  // Reference frames of another size, alone and under mpirun.
+  const auto reference = scratch() / "reference-320";
+  ASSERT_EQ(runCommand(kRender + " " + s.path + " --frames 2 --size 320x256 -o " + reference.string()).exitCode, 0);
+  for (const int ranks : {1, 3}) {
+    const auto compared = runCommand((ranks > 1 ? mpirun(ranks) : std::string()) + kRender + " " + s.path +
+                                     (ranks > 1 ? " --mode sort-last" : "") + " --frames 2 --size 160x128 -o " +
+                                     out.string() + " --compare-to " + reference.string());
+    EXPECT_EQ(compared.exitCode, 1) << compared.output;
+    EXPECT_NE(compared.output.find("its frames are 320x256, this run's 160x128"), std::string::npos) << compared.output;
+    EXPECT_FALSE(std::filesystem::exists(out / "run.json")) << ranks << " ranks drew before refusing";
+  }
 }
 
 TEST_F(ParallelFailureTest, AKilledRankEndsTheWholeRunWithoutAHang) {

@@ -113,3 +113,32 @@ TEST(ProcessTest, AFreedFrameBufferIsReusedWithoutFaultingItsPagesInAgain) {
   // that did not call it.
   EXPECT_LT(minorFaults() - before, 8 * long(kBytes / 4096) / 16);
 }
+
+// An output lock: a second holder of the same path is refused, naming the
+// first (this program and its pid); the lock file goes with its holder, and
+// a moved lock still holds (a Result carries it out of acquire).
+TEST(OutputLock, ASecondHolderIsRefusedNamingTheFirstAndTheFileGoesWithIt) {
+  const auto dir = std::filesystem::temp_directory_path() / ("parterra-lock-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / ".out.lock").string();
+  {
+    auto first = terrain::OutputLock::acquire(path, "out");
+    ASSERT_TRUE(first.ok()) << first.error();
+    terrain::OutputLock moved = std::move(*first);
+    const auto second = terrain::OutputLock::acquire(path, "out");
+    ASSERT_FALSE(second.ok());
+    EXPECT_NE(second.error().find("out: in use by "), std::string::npos) << second.error();
+    EXPECT_NE(second.error().find("(pid " + std::to_string(::getpid()) + ")"), std::string::npos) << second.error();
+    EXPECT_NE(second.error().find(path), std::string::npos) << second.error();
+    EXPECT_TRUE(std::filesystem::exists(path));
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+  auto again = terrain::OutputLock::acquire(path, "out");
+  EXPECT_TRUE(again.ok()) << again.error();
+  // A lock in a folder that is not there says what it could not make.
+  const auto nowhere = terrain::OutputLock::acquire((dir / "no-such" / ".lock").string(), "no-such");
+  ASSERT_FALSE(nowhere.ok());
+  EXPECT_NE(nowhere.error().find("cannot create its lock file"), std::string::npos) << nowhere.error();
+  std::filesystem::remove_all(dir);
+}

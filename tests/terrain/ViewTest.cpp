@@ -200,6 +200,9 @@ TEST_F(ParterraView, UnderMpirunTheRanksDrawTheFrameTheViewerDrawsAlone) {
   const auto badKey = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --set sparkles=1");
   EXPECT_NE(badKey.exitCode, 0);
   EXPECT_NE(badKey.output.find("unknown key sparkles"), std::string::npos) << badKey.output;
+  const auto unused = runCommand(mpirun(3) + view + quote(dir / "x.png") + " --set render.frames=5");
+  EXPECT_NE(unused.exitCode, 0);
+  EXPECT_NE(unused.output.find("parterra-view does not use render.frames"), std::string::npos) << unused.output;
   const auto freeze = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --toggle freeze");
   EXPECT_NE(freeze.exitCode, 0);
   EXPECT_NE(freeze.output.find("--toggle freeze: one rank only"), std::string::npos) << freeze.output;

@@ -4,7 +4,8 @@
 // everywhere with rank 0 naming who failed and why:
 //
 //   openStore     the tile store and the camera path (config.path);
-//   openRenderer  the offscreen GL context (recorded with the configuration
+//   openRenderer  a lock on the output folder (rank 0: a second run into it
+//                 is refused, naming this one), the offscreen GL context (recorded with the configuration
 //                 in OUT/run.json, rank 0 printing every rank's), the RAM
 //                 pool and the renderer, and with `prime` the coarse levels.
 //
@@ -15,6 +16,7 @@
 #include <app/Tool.h>
 
 #include <terrain/CameraPath.h>
+#include <terrain/Process.h>
 #include <terrain/Result.h>
 #include <terrain/TileCache.h>
 #include <terrain/TileStore.h>
@@ -32,6 +34,7 @@ namespace app {
 // it (its GL context is current there). It owns everything it holds; the members are
 // destroyed in reverse order, the renderer first and the store last.
 struct Run {
+  std::optional<terrain::OutputLock> outputLock; // rank 0: OUT/.parterra.lock while the run writes OUT
   std::string storePath;
   std::unique_ptr<terrain::TileStore> store;
   std::optional<terrain::CameraPath> path;
@@ -44,6 +47,11 @@ struct Run {
 // Tool::agree): the grid, the heights' scale, the frame, and fingerprints of
 // the manifest (without its generator and date) and of the index.
 std::string storeIdentity(const terrain::TileStore& store);
+
+// Whether the frames in `compareTo` (a folder of frame-NNNN.png, empty:
+// none) can be compared with this run's: its first frame is there and has
+// the run's size. Before rendering, so a mismatch is an error, not a PSNR.
+terrain::Result<void> checkComparable(const std::string& compareTo, const RunConfig& config);
 
 // false: a rank failed (rank 0 said why). openStore also checks that every
 // rank opened the same store (storeIdentity).

@@ -193,6 +193,10 @@ terrain::Result<void> ViewFlags::resolveParallel(ViewOptions& view, int ranks) c
     if (auto set = setRunConfigField(config, s.substr(0, eq), s.substr(eq + 1)); !set) {
       return terrain::fail("--set " + s + ": " + set.error());
     }
+    if (const std::string key = s.substr(0, eq); key == "render.frames" || key == "render.every") {
+      return terrain::fail("--set " + s + ": parterra-view does not use " + key +
+                           " (it writes no frame series; --frames N quits after N frames)");
+    }
   }
   view.previewRanks = ranks;
   if (auto checked = checkRunConfig(config, ranks); !checked) {

@@ -8,12 +8,17 @@
 // killed run leaves at most a "*.partial-*" directory: without a manifest
 // (no reader opens it) unless it was killed in the instant between the
 // manifest and the rename, when it is a complete store under that name.
+// While it lives the writer holds a lock on the store's path (the file
+// ".<store>.lock" beside it, terrain::OutputLock): a second build into the
+// same store is refused, naming the first.
 // Not thread-safe: one thread appends.
 
+#include <terrain/Process.h>
 #include <terrain/Result.h>
 #include <terrain/StoreFormat.h>
 
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,9 +39,10 @@ public:
   terrain::Result<void> finish(const terrain::Manifest& manifest);
 
 private:
-  StoreWriter(std::string storePath, std::string tempPath, bool replace, std::FILE* pack);
+  StoreWriter(terrain::OutputLock lock, std::string storePath, std::string tempPath, bool replace, std::FILE* pack);
   void abandon();
 
+  std::optional<terrain::OutputLock> lock_; // first: released last
   std::string storePath_;
   std::string tempPath_;
   bool replace_ = false;

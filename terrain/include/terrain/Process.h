@@ -32,7 +32,10 @@ std::string pathKind(const std::string& path);
 // any thread starts, blocks SIGINT, SIGTERM and SIGHUP in every thread and
 // waits for them on its own thread, which removes every registered path,
 // says so on stderr and exits with 128 + the signal. Writers register a
-// temporary path while they write it. Thread-safe.
+// temporary path while they write it. Thread-safe. It also ignores SIGXFSZ,
+// so a write past a file-size limit (ulimit -f) fails with EFBIG through
+// the writer's checked path (its message, its clean-up) instead of killing
+// the process.
 void removePartialsOnSignal(const char* tool);
 void registerPartial(const std::string& path);
 void forgetPartial(const std::string& path);
@@ -54,6 +57,29 @@ private:
 // Removes the ".partial-PID" siblings of `path` whose process is gone
 // (a crash or a kill -9 left them); returns the paths removed.
 std::vector<std::string> removeStalePartials(const std::string& path);
+// An exclusive lock on an output that one run writes (a folder of frames, a
+// store being built), held while the object lives, so a second run on the
+// same output is refused, naming the holder. The lock is the file `path`,
+// flock'ed (the kernel releases it with its process, however it ends) and
+// holding its holder's "TOOL (pid PID)"; it is removed on release. Movable;
+// one thread at a time.
+class OutputLock {
+public:
+  // `what` names the output in messages: "render-out: in use by
+  // parterra-render (pid 1234) ...".
+  static Result<OutputLock> acquire(const std::string& path, const std::string& what);
+  OutputLock(OutputLock&& other) noexcept;
+  OutputLock& operator=(OutputLock&& other) noexcept;
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+  ~OutputLock();
+
+private:
+  OutputLock() = default;
+  void release();
+  int fd_ = -1;
+  std::string path_;
+};
 // Whether `path` names `directory` itself or something under it (links and
 // ".." resolved as far as the path exists): an output that would overwrite
 // the store being read.
