@@ -42,7 +42,9 @@ add_custom_command(OUTPUT ${shaders_h}
 add_library(terrain_gl
   src/gl/Flight.cpp
   src/gl/GlFunctions.cpp
+  src/gl/GpuResidency.cpp
   src/gl/ImageFile.cpp
+  src/gl/ReadBack.cpp
   src/gl/TerrainRenderer.cpp
   ${shaders_h})
 add_library(parterra::terrain_gl ALIAS terrain_gl)

@@ -172,9 +172,14 @@ bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::Cach
       std::fprintf(stderr, "%s: before the first frame: levels 0-%d (%d tiles, %.1f MiB) on the GPU in %.0f ms\n",
                    tool.name.c_str(), primed.levels - 1, primed.tiles, double(primed.bytes) / 1048576.0, primed.ms);
     }
-    if (primed.failed > 0) {
+    if (primed.failed > 0 && !run.cache->errors().empty()) {
       std::fprintf(stderr, "%s: warning: rank %d: %zu of the %d coarse tiles could not be read\n", tool.name.c_str(),
                    tool.rank, primed.failed, primed.tiles);
+    } else if (primed.failed > 0) { // read, then evicted before they reached the GPU
+      std::fprintf(stderr,
+                   "%s: warning: rank %d: %zu of the %d coarse tiles were read but not kept: the RAM pool "
+                   "(render.ram_budget, %.1f MiB) holds fewer than the coarse levels (raise --ram-budget)\n",
+                   tool.name.c_str(), tool.rank, primed.failed, primed.tiles, double(config.ramBudget) / 1048576.0);
     }
   }
   return true;

@@ -786,6 +786,33 @@ TEST_F(ParallelFailureTest, OptionsOfOneRankAreRefusedOrHonouredOnceUnderMpirun)
   }
 }
 
+// --complete promises frames with every wanted tile: when the GPU or RAM
+// budget cannot hold a frame's tiles the run fails naming the frame and the
+// budget to raise (it wrote "reference" frames 57 % wrong, exit 0); at the
+// least RAM budget the coarse levels are said to be read but not kept (not
+// "could not be read"); with the budgets that fit, the same flight passes.
+TEST_F(ParallelFailureTest, CompleteFramesThatDoNotFitTheBudgetsFailNamingTheBudget) {
+  const Store& s = store("n49");
+  const auto out = scratch() / "complete-budgets";
+  for (const auto& [budget, named] :
+       {std::pair{std::string("--gpu-budget 512K"), std::string("raise render.gpu_budget (--gpu-budget)")},
+        {"--gpu-budget 768K", "raise render.gpu_budget (--gpu-budget)"},
+        {"--ram-budget 64K", "raise render.ram_budget (--ram-budget)"}}) {
+    const auto r =
+        runCommand(kRender + " " + s.path + " --complete --frames 1 --size 320x256 " + budget + " -o " + out.string());
+    EXPECT_EQ(r.exitCode, 1) << budget << "\n" << r.output;
+    EXPECT_NE(r.output.find("(--complete): "), std::string::npos) << budget << "\n" << r.output;
+    EXPECT_NE(r.output.find(named), std::string::npos) << budget << "\n" << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out / "stats.jsonl")) << budget;
+  }
+  const auto least =
+      runCommand(kRender + " " + s.path + " --frames 1 --size 320x256 --ram-budget 64K -o " + out.string());
+  EXPECT_NE(least.output.find("coarse tiles were read but not kept"), std::string::npos) << least.output;
+  EXPECT_EQ(least.output.find("could not be read"), std::string::npos) << least.output;
+  const auto fits = runCommand(kRender + " " + s.path + " --complete --frames 3 --size 320x256 -o " + out.string());
+  EXPECT_EQ(fits.exitCode, 0) << fits.output;
+}
+
 TEST_F(ParallelFailureTest, AKilledRankEndsTheWholeRunWithoutAHang) {
   const Store& s = store("n49");
   const std::string out = (scratch() / "killed").string();

@@ -111,6 +111,7 @@ public:
   std::uint64_t residentBytes() const;
   std::size_t residentTiles() const;
   const TileStore& store() const { return store_; }
+  const CacheOptions& options() const { return options_; }
   // The codes (TileKey::code()) of the tiles held, unordered.
   std::vector<std::uint64_t> residentKeys() const;
   // Messages of failed reads, each naming the store and the tile.

@@ -71,6 +71,10 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
     if (const std::string fatal = cache.fatalError(); !fatal.empty()) {
       return fail(fatal); // `out` removes the partial statistics
     }
+    // --complete promises every wanted tile: a frame without them is no reference.
+    if (flight.complete && !renderer.incomplete().empty()) {
+      return fail("frame " + std::to_string(f) + " (--complete): " + renderer.incomplete());
+    }
     s.frame = f;
     s.frameMs = result.frameMs.back();
     out.line(s.json());

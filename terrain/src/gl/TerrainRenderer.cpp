@@ -1,7 +1,13 @@
+// TerrainRenderer's stage API and its orchestration: set-up, fetchFor,
+// prepare (uploads within the budget), clear, draw, render. The GPU mesh and
+// band cache is in GpuResidency.cpp, read-back and the ROI mask pass in
+// ReadBack.cpp, the CPU mesh building in MeshBuilder (terrain core).
 #include <terrain/gl/TerrainRenderer.h>
 
 #include <terrain/Rtin.h>
 #include <terrain/gl/Shaders.h> // generated: the GLSL of src/gl/shaders/
+
+#include "RendererParts.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -10,21 +16,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 
 namespace terrain::gl {
 
 namespace {
-
-std::uint64_t shapeKey(int vx, int vy) { return std::uint64_t(std::uint32_t(vx)) << 32 | std::uint32_t(vy); }
-
-// Bytes of the shared index buffer of a vx x vy tile (16-bit indices when its vertices allow).
-std::uint64_t indexBytes(int vx, int vy) {
-  const std::uint64_t vertices = std::uint64_t(vx) * vy + 2ull * (vx + vy - 2);
-  const std::uint64_t indices = 6ull * (vx - 1) * (vy - 1) + 12ull * 2 * (vx + vy - 2);
-  return indices * (vertices <= 0xFFFFu ? 2 : 4);
-}
 
 constexpr float kSky[3] = {0.62f, 0.76f, 0.92f};
 
@@ -181,191 +179,6 @@ TerrainRenderer::~TerrainRenderer() {
   gl_.DeleteFramebuffers(1, &fbo_);
   gl_.DeleteRenderbuffers(1, &mask_);
   gl_.DeleteFramebuffers(1, &maskFbo_);
-}
-
-MeshBuilder::Neighbours TerrainRenderer::residentNeighbours(const TileKey& key) const {
-  MeshBuilder::Neighbours n;
-  std::shared_ptr<const Tile>* sides[4] = {&n.west, &n.east, &n.north, &n.south};
-  for (int side = 0; side < 4; ++side) {
-    const TileKey k = MeshBuilder::neighbourKey(key, side);
-    if (selector_.table().contains(k)) {
-      *sides[side] = cache_.peek(k);
-    }
-  }
-  return n;
-}
-
-const TerrainRenderer::SharedIndices& TerrainRenderer::indicesFor(int vx, int vy) {
-  const std::uint64_t key = shapeKey(vx, vy);
-  if (auto it = shapes_.find(key); it != shapes_.end()) {
-    return it->second;
-  }
-  const std::vector<std::uint32_t> indices = MeshBuilder::indices(vx, vy);
-  const std::uint64_t vertices = std::uint64_t(vx) * vy + 2ull * (vx + vy - 2);
-  SharedIndices shape;
-  shape.count = static_cast<std::int32_t>(indices.size());
-  const Functions& g = gl_;
-  g.GenBuffers(1, &shape.ibo);
-  // Filled through GL_ARRAY_BUFFER: the element binding belongs to a vertex array.
-  g.BindBuffer(GL_ARRAY_BUFFER, shape.ibo);
-  std::uint64_t bytes = 0;
-  if (vertices <= 0xFFFFu) {
-    const std::vector<std::uint16_t> narrow(indices.begin(), indices.end());
-    shape.type = GL_UNSIGNED_SHORT;
-    bytes = narrow.size() * sizeof(std::uint16_t);
-    g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), narrow.data(), GL_STATIC_DRAW);
-  } else {
-    shape.type = GL_UNSIGNED_INT;
-    bytes = indices.size() * sizeof(std::uint32_t);
-    g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), indices.data(), GL_STATIC_DRAW);
-  }
-  g.BindBuffer(GL_ARRAY_BUFFER, 0);
-  policy_.chargeShared(bytes); // shared, kept for the renderer's life
-  return shapes_.emplace(key, shape).first->second;
-}
-
-void TerrainRenderer::release(const TileKey& key) {
-  if (auto it = gpu_.find(key.code()); it != gpu_.end()) {
-    gl_.DeleteVertexArrays(1, &it->second.vao);
-    gl_.DeleteBuffers(1, &it->second.vbo);
-    for (const Band& b : it->second.bands) {
-      gl_.DeleteBuffers(1, &b.ibo);
-    }
-    gpu_.erase(it);
-  }
-  policy_.erase(key);
-}
-
-bool TerrainRenderer::makeRoom(std::uint64_t need) {
-  const auto victims = policy_.roomFor(need, frameNumber_);
-  if (!victims) {
-    return false;
-  }
-  for (const TileKey& k : *victims) {
-    release(k);
-  }
-  return true;
-}
-
-void TerrainRenderer::upload(const Tile& tile) {
-  using Vertex = MeshBuilder::Vertex;
-  const MeshBuilder::Mesh m = meshBuilder_.build(tile, residentNeighbours(tile.key));
-  const Functions& g = gl_;
-  release(tile.key); // a rebuild replaces the old mesh
-  GpuTile t;
-  t.missing = m.missing;
-  t.indices = &indicesFor(tile.validX, tile.validY);
-  t.validX = tile.validX;
-  t.validY = tile.validY;
-  g.GenVertexArrays(1, &t.vao);
-  g.BindVertexArray(t.vao);
-  g.GenBuffers(1, &t.vbo);
-  g.BindBuffer(GL_ARRAY_BUFFER, t.vbo);
-  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.vertices.size() * sizeof(Vertex)), m.vertices.data(), GL_STATIC_DRAW);
-  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, t.indices->ibo); // recorded in the vertex array
-  // Separate attribute formats (GL 4.3): offsets are integers, not pointers.
-  g.BindVertexBuffer(0, t.vbo, 0, sizeof(Vertex));
-  g.VertexAttribFormat(0, 3, GL_FLOAT, GL_FALSE, offsetof(Vertex, x));
-  g.VertexAttribFormat(1, 4, GL_INT_2_10_10_10_REV, GL_TRUE, offsetof(Vertex, normal));
-  g.VertexAttribFormat(2, 1, GL_FLOAT, GL_FALSE, offsetof(Vertex, height));
-  for (GLuint a = 0; a < 3; ++a) {
-    g.VertexAttribBinding(a, 0);
-    g.EnableVertexAttribArray(a);
-  }
-  g.BindVertexArray(0);
-  t.origin = m.origin;
-  t.bytes = m.vertices.size() * sizeof(Vertex);
-  t.splitErrors = tile.splitErrors;
-  if (!meshCounts_.countedHere(tile.key)) {
-    // A tile without split errors (an edge tile, or none computed) draws its full grid in every band.
-    const std::int64_t full = selector_.table().at(tile.key).triangles;
-    rtin::BandTriangles counts{};
-    counts.fill(std::uint32_t(full));
-    meshCounts_.record(tile.key, full,
-                       t.splitErrors ? rtin::trianglesPerBand(*t.splitErrors, store_.grid().tileSize + 1) : counts);
-  }
-  policy_.insert(tile.key, t.bytes, frameNumber_);
-  gpu_[tile.key.code()] = t;
-}
-
-std::uint64_t TerrainRenderer::tileBytes(const GpuTile& tile) const {
-  std::uint64_t bytes = tile.bytes;
-  for (const Band& b : tile.bands) {
-    bytes += b.bytes;
-  }
-  return bytes;
-}
-
-const TerrainRenderer::Band* TerrainRenderer::bestBand(const GpuTile& tile, double tolerance) {
-  const Band* best = nullptr;
-  for (const Band& b : tile.bands) {
-    if (rtin::bandTolerance(b.band) <= tolerance && (best == nullptr || b.band > best->band)) {
-      best = &b;
-    }
-  }
-  return best;
-}
-
-const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const TileKey& key, int band) {
-  for (Band& b : tile.bands) {
-    if (b.band == band) {
-      b.lastUsed = frameNumber_;
-      return &b;
-    }
-  }
-  const int size = store_.grid().tileSize + 1;
-  const rtin::Mesh mesh = rtin::extract(*tile.splitErrors, size, rtin::bandTolerance(band));
-  // The triangles, then the skirt along the mesh's border edges, hanging to
-  // the lowered ring after the grid, as the full grid's.
-  const std::vector<std::uint32_t> ring = MeshBuilder::borderRing(size, size);
-  std::vector<std::uint32_t> lowered(std::size_t(size) * std::size_t(size), 0);
-  const auto base = std::uint32_t(size) * std::uint32_t(size);
-  for (std::size_t k = 0; k < ring.size(); ++k) {
-    lowered[ring[k]] = base + std::uint32_t(k);
-  }
-  std::vector<std::uint32_t> indices(mesh.triangles.begin(), mesh.triangles.end());
-  indices.reserve(indices.size() + 6 * mesh.border.size());
-  for (std::size_t k = 0; k < mesh.border.size(); k += 2) {
-    MeshBuilder::appendSkirt(indices, mesh.border[k], mesh.border[k + 1], lowered[mesh.border[k]],
-                             lowered[mesh.border[k + 1]]);
-  }
-  // 16-bit indices where the tile's vertices allow (64-cell tiles), else 32-bit (256-cell tiles: 67,073 vertices).
-  const bool narrow = base + ring.size() <= 0xFFFFu;
-  const std::vector<std::uint16_t> shorts =
-      narrow ? std::vector<std::uint16_t>(indices.begin(), indices.end()) : std::vector<std::uint16_t>{};
-  Band b;
-  b.band = band;
-  b.count = static_cast<std::int32_t>(indices.size());
-  b.type = narrow ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT;
-  b.bytes = indices.size() * (narrow ? sizeof(std::uint16_t) : sizeof(std::uint32_t));
-  b.lastUsed = frameNumber_;
-  if (!makeRoom(b.bytes)) {
-    return nullptr;
-  }
-  if (tile.bands.size() >= std::size_t(kMeshBands)) { // the least recently drawn band goes
-    auto oldest = std::min_element(tile.bands.begin(), tile.bands.end(),
-                                   [](const Band& x, const Band& y) { return x.lastUsed < y.lastUsed; });
-    gl_.DeleteBuffers(1, &oldest->ibo);
-    tile.bands.erase(oldest);
-  }
-  gl_.GenBuffers(1, &b.ibo);
-  gl_.BindBuffer(GL_ARRAY_BUFFER, b.ibo); // filled through GL_ARRAY_BUFFER, as the shared indices
-  gl_.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(b.bytes),
-                 narrow ? static_cast<const void*>(shorts.data()) : indices.data(), GL_STATIC_DRAW);
-  gl_.BindBuffer(GL_ARRAY_BUFFER, 0);
-  tile.bands.push_back(b);
-  policy_.insert(key, tileBytes(tile), frameNumber_);
-  return &tile.bands.back();
-}
-
-const TerrainRenderer::GpuTile* TerrainRenderer::drawable(const TileKey& key, TileKey& found) const {
-  for (TileKey k = key; k.level >= 0; k = TileKey{k.level - 1, k.x / 2, k.y / 2}) {
-    if (auto it = gpu_.find(k.code()); it != gpu_.end()) {
-      found = k;
-      return &it->second;
-    }
-  }
-  return nullptr;
 }
 
 std::vector<FetchRequest> TerrainRenderer::fetchFor(const std::vector<RenderTile>& tiles) const {
@@ -712,85 +525,6 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
   return stats;
 }
 
-Image TerrainRenderer::readBack(const ScreenRect& rect, bool depth) const {
-  Image out;
-  const ScreenRect r{std::clamp(rect.x0, 0, width_), std::clamp(rect.y0, 0, height_), std::clamp(rect.x1, 0, width_),
-                     std::clamp(rect.y1, 0, height_)};
-  if (r.empty()) {
-    return out;
-  }
-  out.width = r.x1 - r.x0;
-  out.height = r.y1 - r.y0;
-  const Functions& g = gl_;
-  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  g.PixelStorei(GL_PACK_ALIGNMENT, 1);
-  g.ReadBuffer(GL_COLOR_ATTACHMENT0);
-  // GL's rows run bottom-up: read, then flip into top-row-first order.
-  const int glY = height_ - r.y1;
-  std::vector<std::uint8_t> rows(out.pixels() * 4);
-  g.ReadPixels(r.x0, glY, out.width, out.height, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
-  out.rgba.resize(rows.size());
-  const std::size_t stride = std::size_t(out.width) * 4;
-  for (int j = 0; j < out.height; ++j) {
-    std::copy_n(rows.data() + std::size_t(out.height - 1 - j) * stride, stride,
-                out.rgba.data() + std::size_t(j) * stride);
-  }
-  if (depth) {
-    std::vector<float> d(out.pixels());
-    g.ReadPixels(r.x0, glY, out.width, out.height, GL_DEPTH_COMPONENT, GL_FLOAT, d.data());
-    out.depth.resize(d.size());
-    const auto w = std::size_t(out.width);
-    for (int j = 0; j < out.height; ++j) {
-      std::copy_n(d.data() + std::size_t(out.height - 1 - j) * w, w, out.depth.data() + std::size_t(j) * w);
-    }
-  }
-  return out;
-}
-
-std::vector<std::uint8_t> TerrainRenderer::occupancy(const ScreenRect& rect, int block) const {
-  const ScreenRect r{std::clamp(rect.x0, 0, width_), std::clamp(rect.y0, 0, height_), std::clamp(rect.x1, 0, width_),
-                     std::clamp(rect.y1, 0, height_)};
-  block = (std::max(block, kMinBlock) + kCell - 1) / kCell * kCell;
-  if (r.empty()) {
-    return {};
-  }
-  const int cols = (r.x1 - r.x0 + block - 1) / block, rows = (r.y1 - r.y0 + block - 1) / block;
-  const int cellCols = (r.x1 - r.x0 + kCell - 1) / kCell, cellRows = (r.y1 - r.y0 + kCell - 1) / kCell;
-  const Functions& g = gl_;
-  g.Disable(GL_DEPTH_TEST);
-  g.Disable(GL_SCISSOR_TEST);
-  g.BindVertexArray(emptyVao_);
-  g.ActiveTexture(GL_TEXTURE0);
-  g.BindFramebuffer(GL_FRAMEBUFFER, cellFbo_);
-  g.Viewport(0, 0, cellCols, cellRows);
-  g.UseProgram(cellProgram_);
-  g.BindTexture(GL_TEXTURE_2D, depth_);
-  g.Uniform4i(uCellWindow_, r.x0, height_ - r.y1, r.x1, height_ - r.y0);
-  g.DrawArrays(GL_TRIANGLES, 0, 3);
-  g.BindFramebuffer(GL_FRAMEBUFFER, maskFbo_);
-  g.Viewport(0, 0, cols, rows);
-  g.UseProgram(blockProgram_);
-  g.BindTexture(GL_TEXTURE_2D, cells_);
-  g.Uniform3i(uBlockCells_, cellCols, cellRows, block / kCell);
-  g.Uniform1i(uBlockRows_, rows);
-  g.DrawArrays(GL_TRIANGLES, 0, 3);
-  g.BindVertexArray(0);
-  g.BindTexture(GL_TEXTURE_2D, 0);
-  std::vector<std::uint8_t> rowsUp(std::size_t(cols) * std::size_t(rows));
-  g.PixelStorei(GL_PACK_ALIGNMENT, 1);
-  g.ReadBuffer(GL_COLOR_ATTACHMENT0);
-  g.ReadPixels(0, 0, cols, rows, GL_RED, GL_UNSIGNED_BYTE, rowsUp.data());
-  g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  std::vector<std::uint8_t> mask(rowsUp.size());
-  for (int j = 0; j < rows; ++j) {
-    for (int i = 0; i < cols; ++i) {
-      mask[std::size_t(j) * std::size_t(cols) + std::size_t(i)] =
-          rowsUp[std::size_t(rows - 1 - j) * std::size_t(cols) + std::size_t(i)] != 0 ? 1 : 0;
-    }
-  }
-  return mask;
-}
-
 FrameStats TerrainRenderer::render(const Camera& camera, const RenderOptions& options, Image* out) {
   FrameStats stats;
   auto t = std::chrono::steady_clock::now();
@@ -926,6 +660,7 @@ PrimeStats TerrainRenderer::prime(std::uint64_t budgetBytes, const RenderOptions
 
 FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOptions& options, Image* out,
                                            int maxFrames) {
+  const std::int64_t evictionsBefore = cache_.stats().evictions;
   const Settled settled = settle(cache_, maxFrames, [&] {
     const FrameStats s = render(camera, options, nullptr);
     return SettleStep{s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0 && lastNeighboursPending_ == 0,
@@ -933,7 +668,49 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
   });
   FrameStats last = render(camera, options, out);
   last.fetchWaitMs = settled.waitedMs;
+  incomplete_.clear();
+  const bool lacking = last.fetchPending > 0 || last.missing > 0 || last.substitutions > 0;
+  if (lacking && cache_.stats().failures == 0) {
+    incomplete_ = lackingBudget(last, options, cache_.stats().evictions > evictionsBefore);
+  }
   return last;
+}
+
+std::string TerrainRenderer::lackingBudget(const FrameStats& last, const RenderOptions& options, bool evicted) const {
+  // The GPU cache is full when the wanted tiles' meshes (each estimated as
+  // the largest of the finest level's) would not fit beside what it holds;
+  // the RAM pool when it evicted tiles the frame still wanted, or is within
+  // a tenth of its budget.
+  const double mib = 1024.0 * 1024.0;
+  const std::uint64_t gpuBudget = options.gpuBudgetBytes, ramBudget = cache_.options().budgetBytes;
+  const TileGrid& grid = store_.grid();
+  const int leaf = grid.leafLevel();
+  std::uint64_t oneTile = 0;
+  for (int y = 0; y < grid.tilesY(leaf); ++y) {
+    for (int x = 0; x < grid.tilesX(leaf); ++x) {
+      const TileKey k{leaf, x, y};
+      oneTile = selector_.table().contains(k) ? std::max(oneTile, selector_.table().at(k).bytes) : oneTile;
+    }
+  }
+  const bool gpuFull = last.gpuBytes + std::max<std::size_t>(last.fetchPending, 1) * oneTile > gpuBudget ||
+                       double(last.gpuBytes) >= 0.9 * double(gpuBudget);
+  const bool ramFull = evicted || double(last.ramBytes) >= 0.9 * double(ramBudget);
+  std::string text = std::to_string(last.fetchPending) + " wanted tile(s) not on the GPU after waiting";
+  if (last.substitutions > 0 || last.missing > 0) {
+    text += " (" + std::to_string(last.substitutions) + " drawn from coarser tiles, " + std::to_string(last.missing) +
+            " not drawn)";
+  }
+  char budgets[160];
+  std::snprintf(budgets, sizeof budgets,
+                "; GPU cache %.1f of %.1f MiB, RAM pool %.1f of %.1f MiB%s: ", double(last.gpuBytes) / mib,
+                double(gpuBudget) / mib, double(last.ramBytes) / mib, double(ramBudget) / mib,
+                evicted ? " (it evicted wanted tiles)" : "");
+  text += budgets;
+  text += gpuFull && ramFull ? "raise render.gpu_budget and render.ram_budget (--gpu-budget, --ram-budget)"
+          : gpuFull          ? "raise render.gpu_budget (--gpu-budget)"
+          : ramFull          ? "raise render.ram_budget (--ram-budget)"
+                             : "the budgets cannot hold this frame's tiles (raise --gpu-budget, --ram-budget)";
+  return text;
 }
 
 } // namespace terrain::gl

@@ -183,6 +183,11 @@ public:
   // renderings, tests), then once more; the wait is in fetchWaitMs.
   FrameStats renderComplete(const Camera& camera, const RenderOptions& options, Image* out = nullptr,
                             int maxFrames = 1000);
+  // After renderComplete: "" when its frame had every tile it wanted, else
+  // why not when no read failed (the tiles wanted do not fit the GPU or RAM
+  // budget): what was left out and how full each budget was, naming the
+  // keys to raise. A read that failed is the pool's errors(), not this.
+  const std::string& incomplete() const { return incomplete_; }
 
   const LodSelector& selector() const { return selector_; }
   // What the adaptive meshes of the tiles this renderer has uploaded draw
@@ -272,6 +277,10 @@ private:
   RenderingSet lastSet_;
   std::size_t lastNeighboursPending_ = 0;
   bool haveLastSet_ = false;
+  std::string incomplete_; // renderComplete's frame: what it lacked ("" if nothing)
+  // What `last` lacked and which budget to raise (`evicted`: the RAM pool
+  // evicted tiles while the frame settled).
+  std::string lackingBudget(const FrameStats& last, const RenderOptions& options, bool evicted) const;
 };
 
 } // namespace terrain::gl
