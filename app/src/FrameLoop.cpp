@@ -274,41 +274,52 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
   FlightTally tally;
   const double windowPixels =
       double(config.width) * double(config.height) * (config.mode == Mode::SortLast ? double(comm.size()) : 1.0);
-  for (int f = 0; f < config.frames; ++f) {
-    const double t = config.frames > 1 ? double(f) / (config.frames - 1) : 0.0;
-    const terrain::Camera camera = path.at(t, config.width, config.height);
-    auto frame = renderer.renderFrame(renderer.header(f, camera), stop);
-    if (!frame) {
-      return terrain::fail(frame.error());
-    }
-    // Written frames first, and compared with the reference, so that rank
-    // 0's statistics line carries the difference.
-    std::vector<std::pair<std::string, double>> extra;
-    if (config.every > 0 && f % config.every == 0 && config.benchmark != "transmit-only") {
-      if (auto w = out.frame(frame->image, f); !w) {
-        renderer.stop();
-        return terrain::fail(w.error());
-      }
-      if (!compareTo.empty()) {
-        auto reference = terrain::gl::readPng(compareTo + "/" + terrain::gl::frameFileName(f));
-        if (!reference) {
-          renderer.stop();
-          return terrain::fail(reference.error());
+  terrain::gl::FlightOptions flight;
+  flight.frames = config.frames;
+  flight.width = config.width;
+  flight.height = config.height;
+  flight.every = config.benchmark == "transmit-only" ? 0 : config.every; // transmit-only composes no frame
+  ParallelFrame frame;
+  bool drawFailed = false;
+  auto flown = terrain::gl::flyFrames(
+      path, flight, out,
+      [&](int f, const terrain::Camera& camera, bool write) -> terrain::Result<terrain::gl::DrawnFrame> {
+        auto drawn = renderer.renderFrame(renderer.header(f, camera), stop);
+        if (!drawn) {
+          drawFailed = true;
+          return terrain::fail(drawn.error());
         }
-        const terrain::ImageError e = terrain::imageError(frame->image, *reference);
-        summary.maxDifferingShare = std::max(summary.maxDifferingShare, e.differingShare());
-        summary.minPsnr = std::min(summary.minPsnr, e.psnr);
-        extra = {{"differing_share", e.differingShare()}, {"psnr", e.psnr}};
-      }
+        frame = std::move(*drawn);
+        // A written frame compared with the reference, so that rank 0's
+        // statistics line carries the difference.
+        std::vector<std::pair<std::string, double>> extra;
+        if (write && !compareTo.empty()) {
+          auto reference = terrain::gl::readPng(compareTo + "/" + terrain::gl::frameFileName(f));
+          if (!reference) {
+            return terrain::fail(reference.error());
+          }
+          const terrain::ImageError e = terrain::imageError(frame.image, *reference);
+          summary.maxDifferingShare = std::max(summary.maxDifferingShare, e.differingShare());
+          summary.minPsnr = std::min(summary.minPsnr, e.psnr);
+          extra = {{"differing_share", e.differingShare()}, {"psnr", e.psnr}};
+        }
+        terrain::gl::DrawnFrame drawnFrame{&frame.image, {}, {}};
+        for (std::size_t k = 0; k < frame.ranks.size(); ++k) {
+          drawnFrame.lines.push_back(
+              statsLine(frame.ranks[k], k == 0 ? extra : std::vector<std::pair<std::string, double>>{}));
+        }
+        tally.add(frame, windowPixels);
+        char progress[128];
+        std::snprintf(progress, sizeof progress, "%.1f ms wall, %.1f ms virtual, %.0f triangles", tally.wall.back(),
+                      tally.virt.back(), tally.triangles.back());
+        drawnFrame.progress = progress;
+        return drawnFrame;
+      });
+  if (!flown) {
+    if (!drawFailed) {
+      renderer.stop(); // the other ranks' followFrames return
     }
-    for (std::size_t k = 0; k < frame->ranks.size(); ++k) {
-      out.line(statsLine(frame->ranks[k], k == 0 ? extra : std::vector<std::pair<std::string, double>>{}));
-    }
-    tally.add(*frame, windowPixels);
-    if (f % std::max(1, config.frames / 10) == 0) {
-      std::fprintf(stderr, "  frame %d/%d: %.1f ms wall, %.1f ms virtual, %.0f triangles\n", f + 1, config.frames,
-                   tally.wall.back(), tally.virt.back(), tally.triangles.back());
-    }
+    return terrain::fail(flown.error());
   }
   renderer.stop();
   if (auto closed = out.close(); !closed) {

@@ -192,8 +192,13 @@ TEST_F(ParterraView, UnderMpirunTheRanksDrawTheFrameTheViewerDrawsAlone) {
     ASSERT_EQ(r.exitCode, 0) << r.output;
     EXPECT_NE(r.output.find("2 ranks, sort-last, time-based: triangles per rank"), std::string::npos) << r.output;
   }
+}
 
-  // Run flags that only make sense alone, or only under mpirun, are refused.
+// Run flags that only make sense alone, or only under mpirun, are refused;
+// an error on one rank, or rank 0's window that cannot open, ends every rank.
+TEST_F(ParterraView, UnderMpirunFlagsOfOneLaunchAndOneRanksErrorsEndEveryRank) {
+  const std::string view = std::string(PARTERRA_VIEW_EXE) + " " + quote(dir / "store") +
+                           " --width 320 --height 256 --frames 3 --complete --screenshot ";
   const auto ranksFlag = runCommand(mpirun(2) + view + quote(dir / "x.png") + " --ranks 3");
   EXPECT_NE(ranksFlag.exitCode, 0);
   EXPECT_NE(ranksFlag.output.find("--ranks: under mpirun"), std::string::npos) << ranksFlag.output;

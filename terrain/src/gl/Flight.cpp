@@ -44,6 +44,29 @@ Result<void> FlightOutput::close() {
   return {};
 }
 
+Result<void> flyFrames(const CameraPath& path, const FlightOptions& flight, FlightOutput& out, const DrawFrame& draw) {
+  for (int f = 0; f < flight.frames; ++f) {
+    const double t = flight.frames > 1 ? double(f) / (flight.frames - 1) : 0.0;
+    const bool write = flight.every > 0 && f % flight.every == 0;
+    auto drawn = draw(f, path.at(t, flight.width, flight.height), write);
+    if (!drawn) {
+      return fail(drawn.error());
+    }
+    if (write) {
+      if (auto r = out.frame(*drawn->image, f); !r) {
+        return fail(r.error());
+      }
+    }
+    for (const std::string& line : drawn->lines) {
+      out.line(line);
+    }
+    if (flight.progress && f % std::max(1, flight.frames / 10) == 0) {
+      std::fprintf(stderr, "  frame %d/%d: %s\n", f + 1, flight.frames, drawn->progress.c_str());
+    }
+  }
+  return {};
+}
+
 Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const CameraPath& path,
                              const RenderOptions& options, const FlightOptions& flight) {
   if (flight.frames < 1) {
@@ -56,10 +79,7 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
     return fail(out.error());
   }
   Image image;
-  for (int f = 0; f < flight.frames; ++f) {
-    const double t = flight.frames > 1 ? double(f) / (flight.frames - 1) : 0.0;
-    const Camera camera = path.at(t, flight.width, flight.height);
-    const bool write = flight.every > 0 && f % flight.every == 0;
+  auto flown = flyFrames(path, flight, out, [&](int f, const Camera& camera, bool write) -> Result<DrawnFrame> {
     const auto start = std::chrono::steady_clock::now();
     FrameStats s = flight.complete ? renderer.renderComplete(camera, options, write ? &image : nullptr)
                                    : renderer.render(camera, options, write ? &image : nullptr);
@@ -77,16 +97,13 @@ Result<FlightResult> flyPath(TerrainRenderer& renderer, TileCache& cache, const 
     }
     s.frame = f;
     s.frameMs = result.frameMs.back();
-    out.line(s.json());
-    if (write) {
-      if (auto r = out.frame(image, f); !r) {
-        return fail(r.error());
-      }
-    }
-    if (flight.progress && f % std::max(1, flight.frames / 10) == 0) {
-      std::fprintf(stderr, "  frame %d/%d: %.1f ms, %lld triangles, %zu pending\n", f + 1, flight.frames,
-                   result.frameMs.back(), static_cast<long long>(s.triangles), s.fetchPending);
-    }
+    char progress[128];
+    std::snprintf(progress, sizeof progress, "%.1f ms, %lld triangles, %zu pending", result.frameMs.back(),
+                  static_cast<long long>(s.triangles), s.fetchPending);
+    return DrawnFrame{&image, {s.json()}, progress};
+  });
+  if (!flown) {
+    return fail(flown.error());
   }
   // Every fetched tile arrives: hold the last view until nothing is pending,
   // or until what is pending cannot arrive (no progress over a frame).

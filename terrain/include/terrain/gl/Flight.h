@@ -14,6 +14,7 @@
 #include <terrain/gl/TerrainRenderer.h>
 
 #include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,20 @@ private:
   PartialFile partial_;
   std::ofstream stats_;
 };
+
+// One flight's frame loop, for one rank's flight and N ranks' alike: the
+// camera along `path` frame by frame (flight.frames, its size), `draw`
+// making each frame; the frame written as PNG every flight.every-th frame
+// (before its statistics lines), its lines appended to `out`, and with
+// flight.progress a line "  frame F/N: DETAIL" on stderr every tenth of the
+// path. The first error, of `draw` or of a write, ends the loop.
+struct DrawnFrame {
+  const Image* image = nullptr;   // the frame (needed when written), owned by the caller
+  std::vector<std::string> lines; // statistics, one JSON object each
+  std::string progress;           // DETAIL of the progress line
+};
+using DrawFrame = std::function<Result<DrawnFrame>(int frame, const Camera& camera, bool write)>;
+Result<void> flyFrames(const CameraPath& path, const FlightOptions& flight, FlightOutput& out, const DrawFrame& draw);
 
 // Removes the frames an earlier flight left in `dir` (frame-NNNN.png, four or
 // more digits, and nothing else), so a folder rendered into twice never
