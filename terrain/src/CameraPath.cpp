@@ -97,6 +97,11 @@ Result<glm::dvec3> keyPoint(const toml::table& p, const std::string& where, cons
   double col = given[x], row = given[y];
   if (geographic) {
     const auto o = frame.sourceXY(0, 0), e = frame.sourceXY(1, 0), s = frame.sourceXY(0, 1);
+    // Longitudes name the same place modulo 360: the one nearest the store's
+    // centre (a store across the antimeridian spans 179.5 .. 180.5, where
+    // lon -179.7 is 180.3).
+    const double centre = o[0] + (e[0] - o[0]) * 0.5 * double(store.width - 1);
+    given[x] -= 360.0 * std::round((given[x] - centre) / 360.0);
     col = (given[x] - o[0]) / (e[0] - o[0]);
     row = (given[y] - o[1]) / (s[1] - o[1]);
   }

@@ -241,3 +241,35 @@ TEST_F(CameraReplayTest, BadAbsoluteKeyframesAreRefusedNamingTheKey) {
   ASSERT_FALSE(noGround.ok());
   EXPECT_NE(noGround.error().find("agl needs the store's heights"), std::string::npos) << noGround.error();
 }
+
+// On a store across the antimeridian (N49W124 moved to lon 179.5 .. 180.5),
+// a longitude is the same place modulo 360: lon -179.7 and lon 180.3 give
+// the same camera, above the datum and above the ground (it was refused).
+TEST(CameraPathAntimeridian, LongitudesModulo360AreTheSamePlace) {
+  PARTERRA_REQUIRE_DATA(tif, "srtm/N49W124.tif");
+  ScratchDir dir;
+  const std::string moved = dir / "across.tif";
+  ASSERT_EQ(runCommand("gdal_translate -q -a_ullr 179.5 50.0 180.5 49.0 " + quote(tif) + " " + quote(moved)).exitCode,
+            0);
+  ASSERT_TRUE(datatools::buildStore({moved}, dir / "store", {}, {}).ok());
+  auto store = TileStore::open(dir / "store");
+  ASSERT_TRUE(store.ok()) << store.error();
+  const auto ground = [&](double col, double row) { return store->heightAt(col, row); };
+  std::vector<CameraPath> paths;
+  for (const std::string lon : {"-179.7", "180.3", "-539.7"}) {
+    const std::string file = dir / ("lon" + lon + ".toml");
+    std::ofstream(file) << "[[keyframe]]\neye = { lon = " << lon
+                        << ", lat = 49.4, alt = 3000 }\ntarget = { lon = " << lon << ", lat = 49.6, agl = 0 }\n";
+    auto path = CameraPath::load(file, store->manifest(), ground);
+    ASSERT_TRUE(path.ok()) << lon << ": " << path.error();
+    paths.push_back(std::move(*path));
+  }
+  const Camera first = paths.front().at(0.0, 640, 480);
+  for (const CameraPath& p : paths) {
+    const Camera c = p.at(0.0, 640, 480);
+    EXPECT_LT(glm::length(c.position - first.position), 1e-6);
+    EXPECT_LT(glm::length(c.target - first.target), 1e-6);
+  }
+  // Near the store's middle (lon 180), not 360 degrees away.
+  EXPECT_LT(glm::length(glm::dvec2(first.position)), 60000.0);
+}
