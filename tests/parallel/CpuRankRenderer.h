@@ -42,11 +42,12 @@ public:
     }
     return p;
   }
-  void settle(const std::vector<terrain::RenderTile>& share) override {
+  std::string settle(const std::vector<terrain::RenderTile>& share) override {
     if (onSettle) {
       onSettle();
     }
     prepare(share);
+    return ""; // every tile is held at once
   }
   void clear(const terrain::ScreenRect& window) override {
     const terrain::ScreenRect w = terrain::intersect(window, {0, 0, width_, height_});

@@ -787,10 +787,11 @@ TEST_F(ParallelFailureTest, OptionsOfOneRankAreRefusedOrHonouredOnceUnderMpirun)
 }
 
 // --complete promises frames with every wanted tile: when the GPU or RAM
-// budget cannot hold a frame's tiles the run fails naming the frame and the
-// budget to raise (it wrote "reference" frames 57 % wrong, exit 0); at the
-// least RAM budget the coarse levels are said to be read but not kept (not
-// "could not be read"); with the budgets that fit, the same flight passes.
+// budget cannot hold a frame's tiles (or a rank's share of them) the run
+// fails naming the frame, the rank and the budget to raise (it wrote
+// "reference" frames 57 % wrong, exit 0); at the least RAM budget the
+// coarse levels are said to be read but not kept (not "could not be
+// read"); with the budgets that fit, the same flight passes.
 TEST_F(ParallelFailureTest, CompleteFramesThatDoNotFitTheBudgetsFailNamingTheBudget) {
   const Store& s = store("n49");
   const auto out = scratch() / "complete-budgets";
@@ -804,6 +805,16 @@ TEST_F(ParallelFailureTest, CompleteFramesThatDoNotFitTheBudgetsFailNamingTheBud
     EXPECT_NE(r.output.find("(--complete): "), std::string::npos) << budget << "\n" << r.output;
     EXPECT_NE(r.output.find(named), std::string::npos) << budget << "\n" << r.output;
     EXPECT_FALSE(std::filesystem::exists(out / "stats.jsonl")) << budget;
+  }
+  // Under mpirun each rank's share settles alone: a rank whose share does
+  // not fit ends every rank, naming itself (3 ranks, sort-last; 2, sort-first).
+  for (const auto& [ranks, mode] : {std::pair{3, std::string("sort-last")}, {2, "sort-first"}}) {
+    const auto r = runCommand(mpirun(ranks) + kRender + " " + s.path + " --mode " + mode +
+                              " --complete --frames 1 --size 320x256 --gpu-budget 512K -o " + out.string());
+    EXPECT_NE(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("error: rank "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("frame 0 (--complete): "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("raise render.gpu_budget (--gpu-budget)"), std::string::npos) << r.output;
   }
   const auto least =
       runCommand(kRender + " " + s.path + " --frames 1 --size 320x256 --ram-budget 64K -o " + out.string());

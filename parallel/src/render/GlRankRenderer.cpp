@@ -13,12 +13,20 @@ terrain::gl::PrepareStats GlRankRenderer::prepare(const std::vector<terrain::Ren
   return renderer_.prepare(share, renderer_.fetchFor(share), options_);
 }
 
-void GlRankRenderer::settle(const std::vector<terrain::RenderTile>& share) {
+std::string GlRankRenderer::settle(const std::vector<terrain::RenderTile>& share) {
+  const terrain::CacheStats before = cache_.stats();
+  std::size_t pending = 0;
   terrain::settle(cache_, 1000, [&] {
     const terrain::gl::PrepareStats p = prepare(share);
+    pending = p.fetchPending;
     return terrain::SettleStep{p.fetchPending == 0 && p.neighboursPending == 0 && p.uploads == 0 && p.rebuilds == 0,
                                p.uploads > 0 || p.rebuilds > 0, p.fetchPending + p.neighboursPending};
   });
+  const terrain::CacheStats after = cache_.stats();
+  if (pending == 0 || after.failures > 0) {
+    return "";
+  }
+  return renderer_.lackingBudget(pending, 0, 0, options_, after.evictions > before.evictions);
 }
 
 terrain::gl::DrawStats GlRankRenderer::draw(const terrain::Camera& camera,

@@ -102,7 +102,9 @@ terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* 
     }
     w.partial.regions.push_back(std::move(region));
   } else {
-    share(h, pre, w);
+    if (auto shared = share(h, pre, w); !shared) {
+      return terrain::fail(shared.error()); // the caller ends every rank's run
+    }
     if (auto uploaded = upload(w); !uploaded) {
       return terrain::fail(uploaded.error()); // the caller ends every rank's run
     }
@@ -119,7 +121,7 @@ terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* 
   return out;
 }
 
-void RankFrame::share(const FrameHeader& h, Preselection* pre, Work& w) {
+terrain::Result<void> RankFrame::share(const FrameHeader& h, Preselection* pre, Work& w) {
   const bool noRender = options_.benchmark == Benchmark::noRender;
   const bool preselected = pre != nullptr && pre->frame == h.frame;
   if (preselected) {
@@ -134,7 +136,10 @@ void RankFrame::share(const FrameHeader& h, Preselection* pre, Work& w) {
     const double t = wallMs();
     set_ = renderer_.select(h.camera);
     take();
-    renderer_.settle(w.mine);
+    // --complete promises every wanted tile: a share without them is no reference.
+    if (const std::string lacking = renderer_.settle(w.mine); !lacking.empty()) {
+      return terrain::fail("frame " + std::to_string(h.frame) + " (--complete): " + lacking);
+    }
     comm_.barrier();
     w.waited = wallMs() - t;
   }
@@ -159,11 +164,12 @@ void RankFrame::share(const FrameHeader& h, Preselection* pre, Work& w) {
     // Out of core as a frame that waits for its data: the wait is this
     // rank's time (a node blocked on its disk), in wall time.
     const double t = wallMs();
-    renderer_.settle(w.mine);
+    (void)renderer_.settle(w.mine); // what did not arrive is drawn from coarser tiles, as out of core does
     w.waited = wallMs() - t;
     w.trace.compute("fetch", w.waited);
   }
   w.frameStart = timedStart;
+  return {};
 }
 
 terrain::Result<void> RankFrame::upload(Work& w) {

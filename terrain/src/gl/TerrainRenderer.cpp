@@ -671,12 +671,15 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
   incomplete_.clear();
   const bool lacking = last.fetchPending > 0 || last.missing > 0 || last.substitutions > 0;
   if (lacking && cache_.stats().failures == 0) {
-    incomplete_ = lackingBudget(last, options, cache_.stats().evictions > evictionsBefore);
+    incomplete_ = lackingBudget(last.fetchPending, last.substitutions, last.missing, options,
+                                cache_.stats().evictions > evictionsBefore);
   }
   return last;
 }
 
-std::string TerrainRenderer::lackingBudget(const FrameStats& last, const RenderOptions& options, bool evicted) const {
+std::string TerrainRenderer::lackingBudget(std::size_t pending, int substituted, int missing,
+                                           const RenderOptions& options, bool evicted) const {
+  const std::uint64_t gpuBytes = policy_.bytes(), ramBytes = cache_.residentBytes();
   // The GPU cache is full when the wanted tiles' meshes (each estimated as
   // the largest of the finest level's) would not fit beside what it holds;
   // the RAM pool when it evicted tiles the frame still wanted, or is within
@@ -692,18 +695,18 @@ std::string TerrainRenderer::lackingBudget(const FrameStats& last, const RenderO
       oneTile = selector_.table().contains(k) ? std::max(oneTile, selector_.table().at(k).bytes) : oneTile;
     }
   }
-  const bool gpuFull = last.gpuBytes + std::max<std::size_t>(last.fetchPending, 1) * oneTile > gpuBudget ||
-                       double(last.gpuBytes) >= 0.9 * double(gpuBudget);
-  const bool ramFull = evicted || double(last.ramBytes) >= 0.9 * double(ramBudget);
-  std::string text = std::to_string(last.fetchPending) + " wanted tile(s) not on the GPU after waiting";
-  if (last.substitutions > 0 || last.missing > 0) {
-    text += " (" + std::to_string(last.substitutions) + " drawn from coarser tiles, " + std::to_string(last.missing) +
-            " not drawn)";
+  const bool gpuFull =
+      gpuBytes + std::max<std::size_t>(pending, 1) * oneTile > gpuBudget || double(gpuBytes) >= 0.9 * double(gpuBudget);
+  const bool ramFull = evicted || double(ramBytes) >= 0.9 * double(ramBudget);
+  std::string text = std::to_string(pending) + " wanted tile(s) not on the GPU after waiting";
+  if (substituted > 0 || missing > 0) {
+    text +=
+        " (" + std::to_string(substituted) + " drawn from coarser tiles, " + std::to_string(missing) + " not drawn)";
   }
   char budgets[160];
   std::snprintf(budgets, sizeof budgets,
-                "; GPU cache %.1f of %.1f MiB, RAM pool %.1f of %.1f MiB%s: ", double(last.gpuBytes) / mib,
-                double(gpuBudget) / mib, double(last.ramBytes) / mib, double(ramBudget) / mib,
+                "; GPU cache %.1f of %.1f MiB, RAM pool %.1f of %.1f MiB%s: ", double(gpuBytes) / mib,
+                double(gpuBudget) / mib, double(ramBytes) / mib, double(ramBudget) / mib,
                 evicted ? " (it evicted wanted tiles)" : "");
   text += budgets;
   text += gpuFull && ramFull ? "raise render.gpu_budget and render.ram_budget (--gpu-budget, --ram-budget)"

@@ -81,7 +81,7 @@ public:
 
 private:
   struct Work; // one frame's state between the stages
-  void share(const FrameHeader& h, Preselection* pre, Work& w);
+  terrain::Result<void> share(const FrameHeader& h, Preselection* pre, Work& w);
   terrain::Result<void> upload(Work& w);
   void draw(const FrameHeader& h, Work& w);
   void readBack(const FrameHeader& h, Work& w);

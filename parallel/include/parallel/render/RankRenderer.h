@@ -51,8 +51,10 @@ public:
   // for the rest; never waits for the disk.
   virtual terrain::gl::PrepareStats prepare(const std::vector<terrain::RenderTile>& share) = 0;
   // Brings `share` (and the neighbours its normals use) onto the GPU, or
-  // until nothing more can arrive: waits.
-  virtual void settle(const std::vector<terrain::RenderTile>& share) = 0;
+  // until nothing more can arrive: waits. Returns "" when the share is on
+  // the GPU or a read failed (the pool's errors say which), else why not:
+  // the budgets cannot hold it, and which to raise.
+  virtual std::string settle(const std::vector<terrain::RenderTile>& share) = 0;
   virtual void clear(const terrain::ScreenRect& window) = 0;
   virtual terrain::gl::DrawStats draw(const terrain::Camera& camera, const std::vector<terrain::RenderTile>& share,
                                       const terrain::ScreenRect& window, const DrawRequest& request) = 0;
@@ -82,7 +84,7 @@ public:
       : renderer_(renderer), cache_(cache), options_(options) {}
   terrain::RenderingSet select(const terrain::Camera& camera) override;
   terrain::gl::PrepareStats prepare(const std::vector<terrain::RenderTile>& share) override;
-  void settle(const std::vector<terrain::RenderTile>& share) override;
+  std::string settle(const std::vector<terrain::RenderTile>& share) override;
   void clear(const terrain::ScreenRect& window) override { renderer_.clear(window); }
   terrain::gl::DrawStats draw(const terrain::Camera& camera, const std::vector<terrain::RenderTile>& share,
                               const terrain::ScreenRect& window, const DrawRequest& request) override;

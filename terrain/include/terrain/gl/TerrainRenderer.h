@@ -188,6 +188,12 @@ public:
   // budget): what was left out and how full each budget was, naming the
   // keys to raise. A read that failed is the pool's errors(), not this.
   const std::string& incomplete() const { return incomplete_; }
+  // Why `pending` wanted tiles (`substituted` drawn from coarser ones,
+  // `missing` not drawn) are not on the GPU when no read failed, and which
+  // budget to raise (`evicted`: the RAM pool evicted tiles while they were
+  // waited for): renderComplete's message, and a parallel rank's for its share.
+  std::string lackingBudget(std::size_t pending, int substituted, int missing, const RenderOptions& options,
+                            bool evicted) const;
 
   const LodSelector& selector() const { return selector_; }
   // What the adaptive meshes of the tiles this renderer has uploaded draw
@@ -278,9 +284,6 @@ private:
   std::size_t lastNeighboursPending_ = 0;
   bool haveLastSet_ = false;
   std::string incomplete_; // renderComplete's frame: what it lacked ("" if nothing)
-  // What `last` lacked and which budget to raise (`evicted`: the RAM pool
-  // evicted tiles while the frame settled).
-  std::string lackingBudget(const FrameStats& last, const RenderOptions& options, bool evicted) const;
 };
 
 } // namespace terrain::gl
