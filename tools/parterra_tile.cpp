@@ -22,7 +22,7 @@ int failWith(const std::string& message) {
 int run(int argc, char** argv) {
   CLI::App cli{"parterra-tile: turn DEM rasters (SRTM .hgt, GeoTIFF, 16-bit PNG, anything GDAL reads) into a "
                "quadtree LOD tile store, and inspect, verify and export stores."};
-  const app::TileCommands commands(cli);
+  app::TileCommands commands(cli); // not const: the parse writes into it
   if (const int status = commands.checkSubcommand(argc, argv); status >= 0) {
     return status;
   }

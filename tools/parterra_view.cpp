@@ -26,7 +26,7 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                "that needs no history: static or lod-aware), M full grids (not adaptive meshes), F freeze the "
                "selection, R what region-of-interest read-back and C what the image codec (--codec) would do with "
                "this frame on a rank of a parallel run, P screenshot, Esc quit."};
-  const app::ViewFlags flags(cli, comm != nullptr);
+  app::ViewFlags flags(cli, comm != nullptr); // not const: the parse writes into it
   // Every rank reaches each start-up check with its own outcome: an error on
   // one rank ends every rank.
   if (const int status = tool.parse(cli, argc, argv); status >= 0) {

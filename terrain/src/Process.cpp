@@ -416,6 +416,7 @@ Result<OutputLock> OutputLock::acquire(const std::string& path, const std::strin
     if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, holder.data(), holder.size(), 0) < 0) {
       errno = 0;
     }
+    registerPartial(path); // removed if the process is interrupted (removePartialsOnSignal)
     OutputLock lock;
     lock.fd_ = fd;
     lock.path_ = path;
@@ -440,7 +441,13 @@ OutputLock::~OutputLock() { release(); }
 
 void OutputLock::release() {
   if (fd_ >= 0) {
-    ::unlink(path_.c_str()); // while still locked: a waiting run then retries on a new file
+    forgetPartial(path_);
+    // While still locked, and only the file this lock holds (the folder may
+    // have been removed and another run hold a new lock file there): a
+    // waiting run then retries on a new file.
+    if (sameFile(fd_, path_)) {
+      ::unlink(path_.c_str());
+    }
     ::close(fd_);
     fd_ = -1;
   }

@@ -322,6 +322,7 @@ TEST_F(ParallelRenderTest, SigtermRemovesThePartialOutputsOfARun) {
       << r.output;
   for (const auto& entry : std::filesystem::directory_iterator(out)) {
     EXPECT_EQ(entry.path().filename().string().find(".partial"), std::string::npos) << entry.path();
+    EXPECT_NE(entry.path().filename().string(), ".parterra.lock") << "the lock goes with the run";
   }
 }
 

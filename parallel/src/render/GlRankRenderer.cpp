@@ -23,7 +23,7 @@ std::string GlRankRenderer::settle(const std::vector<terrain::RenderTile>& share
                                p.uploads > 0 || p.rebuilds > 0, p.fetchPending + p.neighboursPending};
   });
   const terrain::CacheStats after = cache_.stats();
-  if (pending == 0 || after.failures > 0) {
+  if (pending == 0 || after.failures > 0) { // a failed read is the pool's error (TerrainRenderer::renderComplete)
     return "";
   }
   return renderer_.lackingBudget(pending, 0, 0, options_, after.evictions > before.evictions);

@@ -61,8 +61,9 @@ std::vector<std::string> removeStalePartials(const std::string& path);
 // store being built), held while the object lives, so a second run on the
 // same output is refused, naming the holder. The lock is the file `path`,
 // flock'ed (the kernel releases it with its process, however it ends) and
-// holding its holder's "TOOL (pid PID)"; it is removed on release. Movable;
-// one thread at a time.
+// holding its holder's "TOOL (pid PID)"; it is removed on release, and on
+// SIGINT, SIGTERM or SIGHUP with the partial outputs (registerPartial).
+// Movable; one thread at a time.
 class OutputLock {
 public:
   // `what` names the output in messages: "render-out: in use by

@@ -660,7 +660,7 @@ PrimeStats TerrainRenderer::prime(std::uint64_t budgetBytes, const RenderOptions
 
 FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOptions& options, Image* out,
                                            int maxFrames) {
-  const std::int64_t evictionsBefore = cache_.stats().evictions;
+  const CacheStats before = cache_.stats();
   const Settled settled = settle(cache_, maxFrames, [&] {
     const FrameStats s = render(camera, options, nullptr);
     return SettleStep{s.fetchPending == 0 && s.uploads == 0 && s.rebuilds == 0 && lastNeighboursPending_ == 0,
@@ -670,9 +670,12 @@ FrameStats TerrainRenderer::renderComplete(const Camera& camera, const RenderOpt
   last.fetchWaitMs = settled.waitedMs;
   incomplete_.clear();
   const bool lacking = last.fetchPending > 0 || last.missing > 0 || last.substitutions > 0;
-  if (lacking && cache_.stats().failures == 0) {
-    incomplete_ = lackingBudget(last.fetchPending, last.substitutions, last.missing, options,
-                                cache_.stats().evictions > evictionsBefore);
+  const CacheStats after = cache_.stats();
+  // A failed read is the pool's error, not a budget's; failed tiles are never
+  // read again, so after one the lacking tiles cannot be told apart: no blame.
+  if (lacking && after.failures == 0) {
+    incomplete_ =
+        lackingBudget(last.fetchPending, last.substitutions, last.missing, options, after.evictions > before.evictions);
   }
   return last;
 }
@@ -686,15 +689,18 @@ std::string TerrainRenderer::lackingBudget(std::size_t pending, int substituted,
   // a tenth of its budget.
   const double mib = 1024.0 * 1024.0;
   const std::uint64_t gpuBudget = options.gpuBudgetBytes, ramBudget = cache_.options().budgetBytes;
-  const TileGrid& grid = store_.grid();
-  const int leaf = grid.leafLevel();
-  std::uint64_t oneTile = 0;
-  for (int y = 0; y < grid.tilesY(leaf); ++y) {
-    for (int x = 0; x < grid.tilesX(leaf); ++x) {
-      const TileKey k{leaf, x, y};
-      oneTile = selector_.table().contains(k) ? std::max(oneTile, selector_.table().at(k).bytes) : oneTile;
+  if (largestTileBytes_ == 0) { // once: the table does not change
+    const TileGrid& grid = store_.grid();
+    const int leaf = grid.leafLevel();
+    for (int y = 0; y < grid.tilesY(leaf); ++y) {
+      for (int x = 0; x < grid.tilesX(leaf); ++x) {
+        const TileKey k{leaf, x, y};
+        largestTileBytes_ = selector_.table().contains(k) ? std::max(largestTileBytes_, selector_.table().at(k).bytes)
+                                                          : largestTileBytes_;
+      }
     }
   }
+  const std::uint64_t oneTile = largestTileBytes_;
   const bool gpuFull =
       gpuBytes + std::max<std::size_t>(pending, 1) * oneTile > gpuBudget || double(gpuBytes) >= 0.9 * double(gpuBudget);
   const bool ramFull = evicted || double(ramBytes) >= 0.9 * double(ramBudget);

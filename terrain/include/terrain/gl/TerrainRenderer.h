@@ -283,7 +283,8 @@ private:
   RenderingSet lastSet_;
   std::size_t lastNeighboursPending_ = 0;
   bool haveLastSet_ = false;
-  std::string incomplete_; // renderComplete's frame: what it lacked ("" if nothing)
+  std::string incomplete_;                     // renderComplete's frame: what it lacked ("" if nothing)
+  mutable std::uint64_t largestTileBytes_ = 0; // of the finest level's meshes (lackingBudget's estimate)
 };
 
 } // namespace terrain::gl
