@@ -640,6 +640,11 @@ TEST(BadInput, BuildPastAFileSizeLimitFailsWithTheFullDiskMessageAndLeavesNothin
 // input, its lock, the pack), it says so and leaves nothing behind; with
 // enough it builds.
 TEST(BadInput, BuildOutOfFileDescriptorsSaysSoAndLeavesNothing) {
+  if (parterra::test::kUnderAddressSanitizer) {
+    // Out of descriptors, the sanitizers' own runtime fails first (UBSan's
+    // checks cannot read the process's maps): a finding about the limit, not the tiler.
+    GTEST_SKIP() << "the sanitizers' runtime needs descriptors of its own";
+  }
   PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
   ScratchDir dir;
   int refused = 0; // runs that started and ran out in the tiler
