@@ -10,6 +10,7 @@ add_library(parallel
   src/LinkModel.cpp
   src/Mode.cpp
   src/PixelRegion.cpp
+  src/RadixKCompositor.cpp
   src/RankChecks.cpp
   src/Roi.cpp
   src/SerialCompositor.cpp

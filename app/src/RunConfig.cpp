@@ -42,7 +42,7 @@ constexpr std::size_t kMaxPathBytes = 4096;
 constexpr std::size_t kMaxProblems = 20; // reported from one file; the rest are counted
 
 constexpr std::array<std::string_view, 3> kModes = {"single", "sort-first", "sort-last"};
-constexpr std::array<std::string_view, 4> kCompositors = {"serial", "direct-send", "binary-swap", "auto"};
+constexpr std::array<std::string_view, 5> kCompositors = {"serial", "direct-send", "binary-swap", "radix-k", "auto"};
 // Codec.h's codecNames(), then auto (a test keeps the two lists equal).
 constexpr std::array<std::string_view, 9> kCodecs = {"none",       "rle64", "rle-component", "rle-swizzle", "yuv420",
                                                      "yuv420-rle", "lz4",   "zstd",          "auto"};
@@ -463,7 +463,8 @@ constexpr std::array<Field, 32> kFields = {
             return {};
           }},
     nameField<&RunConfig::compositor, kCompositors>(
-        {"compositor", "compositor", "NAME", "Sort-last compositing: serial, direct-send, binary-swap or auto"}),
+        {"compositor", "compositor", "NAME",
+         "Sort-last compositing: serial, direct-send, binary-swap, radix-k or auto"}),
     nameField<&RunConfig::benchmark, kBenchmarks>(
         {"benchmark", "benchmark", "NAME",
          "none, no-render (read back, send, composite without drawing) or transmit-only (send frame-sized data)"}),

@@ -83,7 +83,6 @@ public:
 
 protected:
   terrain::Result<terrain::Image> exchange(TimedComm& net, const LocalInput& local, int root) override {
-    const std::array<std::uint8_t, 4> background = net.encoding().background;
     const int me = net.rank();
     const Layout layout(net.size());
     const int group = layout.group(me);
@@ -144,44 +143,14 @@ protected:
         });
         area = halves.keep;
       }
-      if (me != root) {
-        auto out = net.cpu(stage::composite, [&] {
-          PartialImage finished{w, h, {}};
-          // Only the bounding box of what was drawn in the area: root has the background.
-          if (const ScreenRect covered = coveredBounds(*acc, area); !covered.empty()) {
-            finished.regions.push_back(finish(*acc, covered, background, anyDepth && rootDepth_));
-          }
-          return finished;
-        });
-        postContribution(net, root, tagPiece, status, anyDepth, out);
-        net.flush();
-        return nonRootResult(local.status());
-      }
     }
-
-    auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = backgroundImage(w, h, anyDepth && rootDepth_, background);
-      if (acc) {
-        finishInto(out, *acc, area, background);
-      }
-      return out;
-    });
+    std::vector<ExpectedPiece> pieces;
+    pieces.reserve(std::size_t(layout.groups));
     for (int g = 0; g < layout.groups; ++g) {
-      const int from = layout.rep(g);
-      if (from == root) {
-        continue;
-      }
-      const Contribution c = receiveContribution(net, from, tagPiece, w, h);
-      status.keepFirst(checkPiece(c.image, piece(g, layout.rounds(), w, h), from));
-      status.keepFirst(c.status);
-      net.cpu(stage::assemble, [&] {
-        for (const PixelRegion& r : c.image.regions) {
-          assembleInto(image, r, c.anyDepth && rootDepth_);
-        }
-      });
+      pieces.push_back({layout.rep(g), piece(g, layout.rounds(), w, h)});
     }
-    net.flush();
-    return rootResult(status, std::move(image));
+    return deliverPieces(net, Held{acc ? &*acc : nullptr, area, status, anyDepth}, local, root, rootDepth_, pieces,
+                         tagPiece);
   }
 
 public:

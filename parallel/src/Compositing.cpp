@@ -386,6 +386,52 @@ terrain::Result<terrain::Image> nonRootResult(const Status& mine) {
   return terrain::Image{};
 }
 
+terrain::Result<terrain::Image> deliverPieces(TimedComm& net, const Held& held, const LocalInput& local, int root,
+                                              bool rootDepth, const std::vector<ExpectedPiece>& pieces, int tag) {
+  const std::array<std::uint8_t, 4> background = net.encoding().background;
+  const int w = local.width();
+  const int h = local.height();
+  const bool withDepth = held.anyDepth && rootDepth;
+  if (net.rank() != root) {
+    auto out = net.cpu(stage::composite, [&] {
+      PartialImage finished{w, h, {}};
+      // Only the bounding box of what was drawn in the area: root has the background.
+      if (held.acc != nullptr) {
+        if (const ScreenRect covered = coveredBounds(*held.acc, held.area); !covered.empty()) {
+          finished.regions.push_back(finish(*held.acc, covered, background, withDepth));
+        }
+      }
+      return finished;
+    });
+    postContribution(net, root, tag, held.status, held.anyDepth, out);
+    net.flush();
+    return nonRootResult(local.status());
+  }
+  Status status = held.status;
+  auto image = net.cpu(stage::assemble, [&] {
+    terrain::Image out = backgroundImage(w, h, withDepth, background);
+    if (held.acc != nullptr) {
+      finishInto(out, *held.acc, held.area, background);
+    }
+    return out;
+  });
+  for (const ExpectedPiece& piece : pieces) {
+    if (piece.from == root) {
+      continue;
+    }
+    const Contribution c = receiveContribution(net, piece.from, tag, w, h);
+    status.keepFirst(checkPiece(c.image, piece.area, piece.from));
+    status.keepFirst(c.status);
+    net.cpu(stage::assemble, [&] {
+      for (const PixelRegion& r : c.image.regions) {
+        assembleInto(image, r, c.anyDepth && rootDepth);
+      }
+    });
+  }
+  net.flush();
+  return rootResult(status, std::move(image));
+}
+
 Planner::Planner(int ranks, const ScheduleModel& model) : model_(model), traces_(std::size_t(std::max(ranks, 0))) {
   for (std::size_t r = 0; r < traces_.size(); ++r) {
     traces_[r].rank = int(r);

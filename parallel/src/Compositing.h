@@ -160,6 +160,29 @@ terrain::Result<void> checkRoot(int root, int ranks);
 terrain::Result<terrain::Image> rootResult(const Status& status, terrain::Image image);
 terrain::Result<terrain::Image> nonRootResult(const Status& mine);
 
+// The end of every compositor that composites pieces of the rows on several
+// ranks (direct-send, binary-swap, radix-k). What this rank holds: its
+// accumulator (none: it holds no piece) with its finished piece `area`, the
+// status and depth flag seen so far.
+struct Held {
+  const Accumulator* acc = nullptr;
+  ScreenRect area;
+  Status status;
+  bool anyDepth = false;
+};
+// The piece a rank sends to root: its rank and the rows it holds.
+struct ExpectedPiece {
+  int from = 0;
+  ScreenRect area;
+};
+// A rank other than root sends the bounding box of what was drawn in its
+// piece (finished; depth when rootDepth) to root on `tag` and returns
+// nonRootResult(local); root starts from the background, copies its own
+// piece and assembles every other one of `pieces` as it arrives, each
+// checked against its area.
+terrain::Result<terrain::Image> deliverPieces(TimedComm& net, const Held& held, const LocalInput& local, int root,
+                                              bool rootDepth, const std::vector<ExpectedPiece>& pieces, int tag);
+
 // What every compositor's composite() shares: the root checked (the same on
 // every rank, so a bad one fails everywhere before any message), then this
 // rank's part of the exchange (exchange) over a communicator that records

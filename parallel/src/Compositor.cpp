@@ -1,4 +1,4 @@
-// Picking a compositor by name, and `auto`, which picks one of the three by
+// Picking a compositor by name, and `auto`, which picks one of the four by
 // replaying each one's plan on the link model.
 
 #include <parallel/Compositor.h>
@@ -41,11 +41,11 @@ private:
 
 } // namespace
 
-std::vector<std::string_view> compositorNames() { return {"serial", "direct-send", "binary-swap", "auto"}; }
+std::vector<std::string_view> compositorNames() { return {"serial", "direct-send", "binary-swap", "radix-k", "auto"}; }
 
 std::string_view autoChoice(int ranks, int root, const CompositorOptions& options) {
   const std::unique_ptr<Compositor> candidates[] = {makeSerialCompositor(options), makeDirectSendCompositor(options),
-                                                    makeBinarySwapCompositor(options)};
+                                                    makeBinarySwapCompositor(options), makeRadixKCompositor(options)};
   std::string_view best = candidates[0]->name();
   double bestMs = 0;
   bool any = false;
@@ -65,6 +65,7 @@ std::unique_ptr<Compositor> makeCompositor(CompositorId id, const CompositorOpti
   case CompositorId::serial: return makeSerialCompositor(options);
   case CompositorId::directSend: return makeDirectSendCompositor(options);
   case CompositorId::binarySwap: return makeBinarySwapCompositor(options);
+  case CompositorId::radixK: return makeRadixKCompositor(options);
   }
   return nullptr; // not reached: every id is above
 }

@@ -26,7 +26,6 @@ public:
 
 protected:
   terrain::Result<terrain::Image> exchange(TimedComm& net, const LocalInput& local, int root) override {
-    const std::array<std::uint8_t, 4> background = net.encoding().background;
     const int me = net.rank();
     const int n = net.size();
     const int w = local.width();
@@ -72,40 +71,12 @@ protected:
       });
     }
 
-    if (me != root) {
-      auto piece = net.cpu(stage::composite, [&] {
-        PartialImage out{w, h, {}};
-        // Only the bounding box of what was drawn in the band: root has the background.
-        if (const ScreenRect covered = coveredBounds(acc, band); !covered.empty()) {
-          out.regions.push_back(finish(acc, covered, background, anyDepth && rootDepth_));
-        }
-        return out;
-      });
-      postContribution(net, root, tagBands, status, anyDepth, piece);
-      net.flush();
-      return nonRootResult(local.status());
-    }
-
-    auto image = net.cpu(stage::assemble, [&] {
-      terrain::Image out = backgroundImage(w, h, anyDepth && rootDepth_, background);
-      finishInto(out, acc, band, background);
-      return out;
-    });
+    std::vector<ExpectedPiece> pieces;
+    pieces.reserve(std::size_t(n));
     for (int from = 0; from < n; ++from) {
-      if (from == root) {
-        continue;
-      }
-      const Contribution c = receiveContribution(net, from, tagBands, w, h);
-      status.keepFirst(checkPiece(c.image, rowBand(w, h, n, from), from));
-      status.keepFirst(c.status);
-      net.cpu(stage::assemble, [&] {
-        for (const PixelRegion& r : c.image.regions) {
-          assembleInto(image, r, c.anyDepth && rootDepth_);
-        }
-      });
+      pieces.push_back({from, rowBand(w, h, n, from)});
     }
-    net.flush();
-    return rootResult(status, std::move(image));
+    return deliverPieces(net, Held{&acc, band, status, anyDepth}, local, root, rootDepth_, pieces, tagBands);
   }
 
 public:

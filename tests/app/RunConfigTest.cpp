@@ -391,8 +391,8 @@ INSTANTIATE_TEST_SUITE_P(
                  "mode = \"sort-middle\"\n",
                  {"bad.toml:1:8: mode: expected one of single, sort-first, sort-last, got \"sort-middle\""}},
         BadValue{"UnknownCompositor",
-                 "compositor = \"radix-k\"\n",
-                 {"compositor: expected one of serial, direct-send, binary-swap, auto, got \"radix-k\""}},
+                 "compositor = \"tree\"\n",
+                 {"compositor: expected one of serial, direct-send, binary-swap, radix-k, auto, got \"tree\""}},
         BadValue{"UnknownBenchmark",
                  "benchmark = \"fast\"\n",
                  {"benchmark: expected one of none, no-render, transmit-only"}},
@@ -660,10 +660,10 @@ TEST(RunConfig, CheckRefusesFieldsSetOutOfRangeInCode) {
 // ---- The shipped configurations and the documentation
 
 // configs/N-rank.MODE[.TAG...].toml: the name says the rank count, the mode
-// and the compositor (ds, bs, serial; none: auto). A new tag goes into
+// and the compositor (ds, bs, rk, serial; none: auto). A new tag goes into
 // doc/configs.md and this table.
 const std::map<std::string, std::string> kCompositorTags = {
-    {"ds", "direct-send"}, {"bs", "binary-swap"}, {"serial", "serial"}};
+    {"ds", "direct-send"}, {"bs", "binary-swap"}, {"rk", "radix-k"}, {"serial", "serial"}};
 // lb-NAME: balancer = NAME (lb-time: time-based, lb-lod: lod-aware, lb-cache: cache-aware).
 const std::map<std::string, std::string> kBalancerTags = {
     {"lb-time", "time-based"}, {"lb-lod", "lod-aware"}, {"lb-cache", "cache-aware"}};

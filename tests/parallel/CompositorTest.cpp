@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <tuple>
@@ -29,9 +30,10 @@ struct Frame {
   int nonEmptyElsewhere = 0; // non-root ranks that returned pixels
 };
 
-// Composites one frame on n in-process ranks, rank r passing images[r].
-Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage>& images, int root,
-                         const parallel::CompositorOptions& options = {}) {
+using MakeCompositor = std::function<std::unique_ptr<parallel::Compositor>()>;
+
+// Composites one frame on n in-process ranks, rank r passing images[r] to the compositor `make` gives.
+Frame compositeOnCluster(const MakeCompositor& make, const std::vector<PartialImage>& images, int root) {
   const int n = int(images.size());
   Frame frame;
   frame.traces.resize(std::size_t(n));
@@ -39,10 +41,10 @@ Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage
   InProcessCluster::run(
       n,
       [&](Communicator& comm) {
-        auto compositor = parallel::makeCompositor(name, options);
+        auto compositor = make();
         Trace trace;
         trace.rank = comm.rank();
-        auto result = (*compositor)->composite(comm, images[std::size_t(comm.rank())], sky, root, trace);
+        auto result = compositor->composite(comm, images[std::size_t(comm.rank())], sky, root, trace);
         const std::lock_guard lock(mutex);
         frame.traces[std::size_t(comm.rank())] = std::move(trace);
         if (!result) {
@@ -55,6 +57,12 @@ Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage
       },
       std::chrono::seconds(20));
   return frame;
+}
+
+// The same with the compositor called `name`.
+Frame compositeOnCluster(const std::string& name, const std::vector<PartialImage>& images, int root,
+                         const parallel::CompositorOptions& options = {}) {
+  return compositeOnCluster([&] { return parallel::makeCompositor(name, options).value(); }, images, root);
 }
 
 std::vector<PartialImage> scene(Scene s, std::uint64_t seed, int n, int w, int h) {
@@ -292,7 +300,8 @@ TEST_P(EveryCompositor, RefusesARootOutsideTheRanksOnEveryRank) {
 }
 
 INSTANTIATE_TEST_SUITE_P(OddProcessCounts, EveryCompositor,
-                         ::testing::Combine(::testing::Values("serial", "direct-send", "binary-swap", "auto"),
+                         ::testing::Combine(::testing::Values("serial", "direct-send", "binary-swap", "radix-k",
+                                                              "auto"),
                                             ::testing::Range(1, 8)),
                          [](const auto& param) {
                            std::string name = std::get<0>(param.param);
@@ -308,7 +317,7 @@ TEST_P(AllCompositors, ProduceBitIdenticalImages) {
     const auto images = scene(s, 11, n, 33, 14);
     const Frame serial = compositeOnCluster("serial", images, n - 1);
     ASSERT_TRUE(serial.error.empty()) << serial.error;
-    for (const char* name : {"direct-send", "binary-swap", "auto"}) {
+    for (const char* name : {"direct-send", "binary-swap", "radix-k", "auto"}) {
       const Frame other = compositeOnCluster(name, images, n - 1);
       ASSERT_TRUE(other.error.empty()) << other.error;
       EXPECT_EQ(parterra::test::imageDifference(other.image, serial.image), "") << name;
@@ -318,11 +327,101 @@ TEST_P(AllCompositors, ProduceBitIdenticalImages) {
 
 INSTANTIATE_TEST_SUITE_P(OddProcessCounts, AllCompositors, ::testing::Range(1, 8));
 
+class RadixK : public ::testing::TestWithParam<int> {};
+
+TEST_P(RadixK, GivesTheReferenceImageOnEveryFactorisation) {
+  const int n = GetParam();
+  const auto factorisations = parallel::radixKFactorisations(n);
+  ASSERT_FALSE(n > 1 && factorisations.empty());
+  for (const auto& radices : factorisations) {
+    int product = 1;
+    for (const int k : radices) {
+      EXPECT_GE(k, 2);
+      product *= k;
+    }
+    EXPECT_EQ(product, n) << parallel::describeRadices(radices);
+    for (const Scene s : {Scene::random, Scene::edges, Scene::equalDepth, Scene::onePixel}) {
+      for (const int root : roots(n)) {
+        // 37x5: fewer rows than some bands have ranks, so some bands are empty.
+        for (const auto& [w, h] : {std::pair{33, 14}, std::pair{37, 5}}) {
+          const auto images = scene(s, 7, n, w, h);
+          const Frame frame =
+              compositeOnCluster([&] { return parallel::makeRadixKCompositor({}, radices); }, images, root);
+          ASSERT_TRUE(frame.error.empty()) << frame.error;
+          EXPECT_EQ(parterra::test::imageDifference(frame.image, parterra::test::referenceComposite(images, sky)), "")
+              << parallel::describeRadices(radices) << " " << parterra::test::sceneName(s) << " root " << root;
+          // The plan has the events composite() recorded, rank by rank.
+          const auto planned = parallel::makeRadixKCompositor({}, radices)->plan(n, root, {w, h});
+          ASSERT_EQ(planned.size(), frame.traces.size());
+          for (std::size_t r = 0; r < planned.size(); ++r) {
+            ASSERT_EQ(planned[r].events.size(), frame.traces[r].events.size()) << "rank " << r;
+            for (std::size_t e = 0; e < planned[r].events.size(); ++e) {
+              EXPECT_EQ(planned[r].events[e].kind, frame.traces[r].events[e].kind) << "rank " << r << " event " << e;
+              EXPECT_EQ(planned[r].events[e].peer, frame.traces[r].events[e].peer) << "rank " << r << " event " << e;
+              EXPECT_EQ(planned[r].events[e].tag, frame.traces[r].events[e].tag) << "rank " << r << " event " << e;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_P(RadixK, RefusesFactorsThatDoNotMultiplyToTheRankCountOnEveryRank) {
+  const int n = GetParam();
+  const auto images = scene(Scene::random, 1, n, 8, 8);
+  for (const std::vector<int>& radices : {std::vector<int>{n + 1}, std::vector<int>{2, n}, std::vector<int>{1, n}}) {
+    std::atomic<int> refused{0};
+    InProcessCluster::run(n, [&](Communicator& comm) {
+      auto compositor = parallel::makeRadixKCompositor({}, radices);
+      Trace trace;
+      const auto result = compositor->composite(comm, images[std::size_t(comm.rank())], sky, 0, trace);
+      if (!result.ok()) {
+        ++refused;
+        EXPECT_NE(result.error().find(std::to_string(n) + " ranks"), std::string::npos) << result.error();
+      }
+      EXPECT_TRUE(trace.events.empty());
+    });
+    EXPECT_EQ(refused, n) << parallel::describeRadices(radices);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(OneToEightRanks, RadixK, ::testing::Range(1, 9));
+
+TEST(RadixK, ListsEveryOrderedFactorisationOfSmallRankCounts) {
+  using V = std::vector<std::vector<int>>;
+  EXPECT_EQ(parallel::radixKFactorisations(1), V{{}});
+  EXPECT_EQ(parallel::radixKFactorisations(7), V{{7}});
+  EXPECT_EQ(parallel::radixKFactorisations(6), (V{{2, 3}, {3, 2}, {6}}));
+  EXPECT_EQ(parallel::radixKFactorisations(8), (V{{2, 2, 2}, {2, 4}, {4, 2}, {8}}));
+  EXPECT_EQ(parallel::describeRadices({4, 2}), "4x2");
+}
+
+// Its candidates include one round of N (direct send) and, at powers of two,
+// rounds of 2 (binary swap's pattern), so the model's choice is never slower
+// than either; from 64 ranks on, per-message latency makes fewer messages than
+// direct send's N - 1 per rank pay (on the default 1 Gbit link model).
+TEST(RadixK, IsNeverSlowerThanBinarySwapOrDirectSendInTheModelAndBeatsBothFromSixtyFourRanks) {
+  const parallel::CompositorOptions options;
+  for (const int n : {2, 3, 4, 6, 8, 16, 32, 64, 128, 256}) {
+    const auto radix = parallel::replay(parallel::makeRadixKCompositor(options)->plan(n, 0, options.model));
+    const auto swap = parallel::replay(parallel::makeBinarySwapCompositor(options)->plan(n, 0, options.model));
+    const auto direct = parallel::replay(parallel::makeDirectSendCompositor(options)->plan(n, 0, options.model));
+    ASSERT_TRUE(radix.ok() && swap.ok() && direct.ok());
+    const std::string what =
+        std::to_string(n) + " ranks, " + parallel::describeRadices(parallel::radixKFactors(n, 0, options));
+    EXPECT_LE(radix->frameMs, swap->frameMs) << what;
+    EXPECT_LE(radix->frameMs, direct->frameMs) << what;
+    if (n >= 64) {
+      EXPECT_LT(radix->frameMs, std::min(swap->frameMs, direct->frameMs)) << what;
+    }
+  }
+}
 TEST(MakeCompositor, RefusesAnUnknownNameListingTheValidOnes) {
   const auto made = parallel::makeCompositor("tree");
   ASSERT_FALSE(made.ok());
   EXPECT_NE(made.error().find("tree"), std::string::npos);
-  EXPECT_NE(made.error().find("serial, direct-send, binary-swap, auto"), std::string::npos) << made.error();
+  EXPECT_NE(made.error().find("serial, direct-send, binary-swap, radix-k, auto"), std::string::npos) << made.error();
   for (const auto name : parallel::compositorNames()) {
     const auto c = parallel::makeCompositor(name);
     ASSERT_TRUE(c.ok()) << name;

@@ -1,7 +1,7 @@
 #pragma once
 // Compositor: assembles the ranks' partial images into one frame on a root
 // rank. One algorithm per file (SerialCompositor.cpp, DirectSendCompositor.cpp,
-// BinarySwapCompositor.cpp), picked by name. See doc/compositing-core.md.
+// BinarySwapCompositor.cpp, RadixKCompositor.cpp), picked by name. See doc/compositing-core.md.
 //
 // The result, identical bit for bit for every algorithm: per pixel, the
 // colour of the lowest rank among those with the largest depth (reversed-Z:
@@ -29,7 +29,7 @@
 // image on root (`assemble`).
 //
 // Tags 100-199 (tags::compositingBegin): serial 100, direct-send 110-111,
-// binary-swap 120-160.
+// binary-swap 120-160, radix-k 165-199.
 //
 // A compositor holds no per-frame state; one rank's compositor is called
 // from that rank's thread.
@@ -46,6 +46,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -119,20 +120,44 @@ std::unique_ptr<Compositor> makeDirectSendCompositor(const CompositorOptions& op
 // the rows, fully composited, and sends it to root.
 std::unique_ptr<Compositor> makeBinarySwapCompositor(const CompositorOptions& options = {});
 
+// radix-k (Peterka et al. 2009), for any N: with N = k_0 k_1 ... k_{r-1},
+// r rounds; in round j each rank exchanges with the k_j - 1 ranks whose
+// mixed-radix digits (digit 0 the least significant, r = d_0 + k_0 d_1 +
+// k_0 k_1 d_2 ...) differ from its own only in digit j. The group cuts its
+// current rows into k_j bands (rowBand within them), member d keeping band d;
+// each sends every other member that member's band (only the bounding box of
+// its covered pixels) and composites the ones it receives, the lower blocks
+// winning ties. Then each rank holds 1/N of the rows and sends it to root.
+// k = 2 everywhere is binary swap, one round of N direct send. `radices`
+// empty: the factorisation radixKFactors chooses for the rank count; given,
+// their product must be the rank count (else an error on every rank, before
+// any message).
+std::unique_ptr<Compositor> makeRadixKCompositor(const CompositorOptions& options = {}, std::vector<int> radices = {});
+// The factorisations radix-k chooses from on `ranks` ranks: of every multiset
+// of factors >= 2 with product `ranks`, the large factors first and the small
+// ones first (all ordered factorisations up to 11 ranks); {} for 1 rank.
+std::vector<std::vector<int>> radixKFactorisations(int ranks);
+// The one whose plan replays fastest on options.link for options.model (ties
+// to fewer rounds, then the lexicographically first). Depends only on its
+// arguments, so every rank picks the same.
+std::vector<int> radixKFactors(int ranks, int root, const CompositorOptions& options);
+// "4x2", "1" for none.
+std::string describeRadices(const std::vector<int>& radices);
+
 // The algorithm `auto` runs on `ranks` ranks: the one whose plan() replays
 // fastest on options.link (ties to the earlier of serial, direct-send,
-// binary-swap). Depends only on its arguments, so every rank with the same
+// binary-swap, radix-k). Depends only on its arguments, so every rank with the same
 // options picks the same one whatever its image.
 std::string_view autoChoice(int ranks, int root, const CompositorOptions& options);
 
 // The three algorithms as a frame header names them (its wire value: never
 // reuse one), and as the frame loop holds them once the name is parsed.
-enum class CompositorId : std::uint8_t { serial = 0, directSend = 1, binarySwap = 2 };
-inline constexpr int compositorCount = 3;
+enum class CompositorId : std::uint8_t { serial = 0, directSend = 1, binarySwap = 2, radixK = 3 };
+inline constexpr int compositorCount = 4;
 std::unique_ptr<Compositor> makeCompositor(CompositorId id, const CompositorOptions& options = {});
 // The algorithm called `name` (not "auto"); an unknown name is an error listing the valid ones.
 terrain::Result<CompositorId> parseCompositor(std::string_view name);
-// The names makeCompositor knows, in order: serial, direct-send, binary-swap, auto.
+// The names makeCompositor knows, in order: serial, direct-send, binary-swap, radix-k, auto.
 std::vector<std::string_view> compositorNames();
 
 // An unknown name is an error listing the valid ones.
