@@ -34,9 +34,10 @@ using parallel::parseMode;
 inline constexpr double kDefaultFillWeight = -1;
 
 struct RunConfig {
-  int ranks = 0;                   // ranks the configuration is written for; 0: any
-  Mode mode = Mode::Single;        // "single", "sort-first" (screen strips), "sort-last" (data ranges)
-  std::string compositor = "auto"; // sort-last: "serial", "direct-send", "binary-swap", "radix-k", "auto" (by rank count)
+  int ranks = 0;            // ranks the configuration is written for; 0: any
+  Mode mode = Mode::Single; // "single", "sort-first" (screen strips), "sort-last" (data ranges)
+  std::string compositor =
+      "auto"; // sort-last: "serial", "direct-send", "binary-swap", "radix-k", "auto" (by rank count)
   std::string benchmark = "none";  // "none", "no-render" (no drawing), "transmit-only" (only frame-sized sends)
   bool roi = false;                // region of interest: read back, send and composite only the drawn parts
   std::string codec = "none";      // image codec of the pixels sent (Codec.h), or "auto" (per frame, by measurement)
