@@ -12,6 +12,7 @@ add_library(parallel
   src/PixelRegion.cpp
   src/RadixKCompositor.cpp
   src/RankChecks.cpp
+  src/RankGroup.cpp
   src/Roi.cpp
   src/SerialCompositor.cpp
   src/Trace.cpp)

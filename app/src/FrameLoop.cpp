@@ -40,6 +40,7 @@ RunOptions runOptions(const RunConfig& config) {
 terrain::Result<parallel::FrameOptions> frameOptions(const RunConfig& config) {
   parallel::FrameOptions o;
   o.mode = config.mode;
+  o.groups = config.mode == Mode::Hybrid ? config.groups : 1; // 0: parallelRenderer's effectiveGroups
   o.width = config.width;
   o.height = config.height;
   if (config.compositor != "auto") {
@@ -93,6 +94,7 @@ terrain::Result<std::unique_ptr<ParallelRenderer>> parallelRenderer(Communicator
   if (!o) {
     return terrain::fail(o.error());
   }
+  o->groups = effectiveGroups(config, comm.size());
   return ParallelRenderer::create(comm, renderer, cache, *o, options);
 }
 
@@ -272,8 +274,8 @@ terrain::Result<FlightSummary> flyParallel(Communicator& comm, ParallelRenderer&
     return terrain::fail(out.error());
   }
   FlightTally tally;
-  const double windowPixels =
-      double(config.width) * double(config.height) * (config.mode == Mode::SortLast ? double(comm.size()) : 1.0);
+  const double windowPixels = double(config.width) * double(config.height) *
+                              parallel::windowsPerFrame(config.mode, comm.size(), effectiveGroups(config, comm.size()));
   terrain::gl::FlightOptions flight;
   flight.frames = config.frames;
   flight.width = config.width;

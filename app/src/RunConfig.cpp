@@ -1,5 +1,7 @@
 #include <app/RunConfig.h>
 
+#include <parallel/Decomposition.h>
+
 #include <terrain/Process.h>
 #include <terrain/TomlText.h>
 
@@ -41,7 +43,7 @@ constexpr double kMaxLatencyUs = 1e6;  // one second
 constexpr std::size_t kMaxPathBytes = 4096;
 constexpr std::size_t kMaxProblems = 20; // reported from one file; the rest are counted
 
-constexpr std::array<std::string_view, 3> kModes = {"single", "sort-first", "sort-last"};
+constexpr std::array<std::string_view, 4> kModes = {"single", "sort-first", "sort-last", "hybrid"};
 constexpr std::array<std::string_view, 5> kCompositors = {"serial", "direct-send", "binary-swap", "radix-k", "auto"};
 // Codec.h's codecNames(), then auto (a test keeps the two lists equal).
 constexpr std::array<std::string_view, 9> kCodecs = {"none",       "rle64", "rle-component", "rle-swizzle", "yuv420",
@@ -448,10 +450,12 @@ template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetF
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 32> kFields = {
+constexpr std::array<Field, 33> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
-    Field{{"mode", "mode", "NAME", "single, sort-first (vertical screen strips) or sort-last (data ranges)"},
+    Field{{"mode", "mode", "NAME",
+           "single, sort-first (vertical screen strips), sort-last (data ranges) or hybrid (strips over groups, "
+           "ranges within a group)"},
           Kind::Text,
           [](const RunConfig& c) -> Input { return std::string(modeName(c.mode)); },
           [](RunConfig& c, const Input& in) -> Result<void> {
@@ -462,6 +466,10 @@ constexpr std::array<Field, 32> kFields = {
             c.mode = parseMode(*name).value();
             return {};
           }},
+    integerField<&RunConfig::groups, 0, kMaxRanks>(
+        {"groups", "groups", "G",
+         "Hybrid: groups of ranks, one screen strip each, the ranks of a group splitting its data; must divide "
+         "the rank count (0: the divisor nearest its square root)"}),
     nameField<&RunConfig::compositor, kCompositors>(
         {"compositor", "compositor", "NAME",
          "Sort-last compositing: serial, direct-send, binary-swap, radix-k or auto"}),
@@ -893,6 +901,24 @@ Result<void> setRunConfigField(RunConfig& config, std::string_view key, std::str
   }
 }
 
+int effectiveGroups(const RunConfig& config, int launchedRanks) {
+  if (config.mode != Mode::Hybrid) {
+    return 1;
+  }
+  if (config.groups != 0) {
+    return config.groups;
+  }
+  // The divisor of the rank count nearest its square root (ties to fewer groups): as many groups as ranks in each.
+  int best = 1;
+  for (int g = 1; g <= launchedRanks; ++g) {
+    if (launchedRanks % g == 0 &&
+        std::abs(g - std::sqrt(double(launchedRanks))) < std::abs(best - std::sqrt(double(launchedRanks))) - 1e-9) {
+      best = g;
+    }
+  }
+  return best;
+}
+
 Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
   try {
     std::vector<std::string> problems;
@@ -916,14 +942,23 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
       if (config.mode == Mode::Single && launchedRanks != 1) {
         problems.push_back(mode + " runs on 1 rank, " + launched + " (use sort-first or sort-last)");
       }
+      if (config.mode == Mode::Hybrid) {
+        if (auto layout = parallel::hybridLayout(launchedRanks, effectiveGroups(config, launchedRanks)); !layout) {
+          problems.push_back("groups = " + std::to_string(config.groups) + ": " + layout.error() + ", " + launched);
+        }
+      }
     }
-    if (config.compositor != "auto" && config.mode != Mode::SortLast) {
-      problems.push_back("compositor = " + quotedText(config.compositor) + " applies to sort-last only, not " + mode +
-                         " (leave it \"auto\")");
+    if (config.groups != 0 && config.mode != Mode::Hybrid) {
+      problems.push_back("groups = " + std::to_string(config.groups) + " groups the ranks of mode = \"hybrid\"; " +
+                         mode + " has none");
     }
-    if (config.tileParts != RunConfig{}.tileParts && config.mode != Mode::SortLast) {
+    if (config.compositor != "auto" && !parallel::composites(config.mode)) {
+      problems.push_back("compositor = " + quotedText(config.compositor) +
+                         " applies to sort-last and hybrid only, not " + mode + " (leave it \"auto\")");
+    }
+    if (config.tileParts != RunConfig{}.tileParts && !parallel::composites(config.mode)) {
       problems.push_back("tile_parts = " + std::to_string(config.tileParts) +
-                         " cuts the tiles of sort-last's ranges; " + mode + " has none");
+                         " cuts the tiles of sort-last's and hybrid's ranges; " + mode + " has none");
     }
     if (config.roi && config.mode == Mode::Single) {
       problems.push_back("roi = true applies to sort-first and sort-last, which send pixels; " + mode + " does not");

@@ -103,4 +103,32 @@ double imbalance(const std::vector<double>& values) {
   return sum > 0 ? most / (sum / double(values.size())) : 1.0;
 }
 
+RankReport combined(std::span<const RankReport> reports) {
+  RankReport out;
+  if (reports.empty()) {
+    return out;
+  }
+  out.slowdown = 0;
+  bool unlimited = false;
+  for (const RankReport& r : reports) {
+    out.renderMs = std::max(out.renderMs, r.renderMs);
+    out.fetchMs = std::max(out.fetchMs, r.fetchMs);
+    out.drawMs = std::max(out.drawMs, r.drawMs);
+    out.triangles += r.triangles;
+    out.pixels += r.pixels;
+    out.bytesLoaded += r.bytesLoaded;
+    out.tilesLoaded += r.tilesLoaded;
+    out.capacityTiles += r.capacityTiles;
+    unlimited = unlimited || r.capacityTiles <= 0;
+    out.slowdown += r.slowdown / double(reports.size());
+    out.resident.insert(out.resident.end(), r.resident.begin(), r.resident.end());
+  }
+  if (unlimited) {
+    out.capacityTiles = 0;
+  }
+  std::sort(out.resident.begin(), out.resident.end());
+  out.resident.erase(std::unique(out.resident.begin(), out.resident.end()), out.resident.end());
+  return out;
+}
+
 } // namespace loadbalance

@@ -54,4 +54,31 @@ std::vector<DataRange> equalRanges(int n) {
   return ranges;
 }
 
+std::vector<int> HybridLayout::members(int g) const {
+  std::vector<int> out;
+  out.reserve(std::size_t(size()));
+  for (int r = leader(g); r < leader(g) + size(); ++r) {
+    out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<int> HybridLayout::leaders() const {
+  std::vector<int> out;
+  out.reserve(std::size_t(groups));
+  for (int g = 0; g < groups; ++g) {
+    out.push_back(leader(g));
+  }
+  return out;
+}
+
+terrain::Result<HybridLayout> hybridLayout(int ranks, int groups) {
+  if (ranks < 1 || groups < 1 || groups > ranks || ranks % groups != 0) {
+    return fail("hybrid: " + std::to_string(groups) + " groups of " + std::to_string(ranks) +
+                " ranks (expected a number of groups from 1 to " + std::to_string(std::max(ranks, 1)) +
+                " that divides the rank count, so that every group has as many ranks)");
+  }
+  return HybridLayout{ranks, groups};
+}
+
 } // namespace parallel

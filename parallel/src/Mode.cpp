@@ -6,7 +6,7 @@
 namespace parallel {
 
 namespace {
-constexpr std::array<std::string_view, 3> kModes = {"single", "sort-first", "sort-last"};
+constexpr std::array<std::string_view, 4> kModes = {"single", "sort-first", "sort-last", "hybrid"};
 } // namespace
 
 std::string_view modeName(Mode mode) {
@@ -14,17 +14,19 @@ std::string_view modeName(Mode mode) {
   case Mode::Single: return kModes[0];
   case Mode::SortFirst: return kModes[1];
   case Mode::SortLast: return kModes[2];
+  case Mode::Hybrid: return kModes[3];
   }
   return "invalid";
 }
 
 terrain::Result<Mode> parseMode(std::string_view name) {
-  for (const Mode m : {Mode::Single, Mode::SortFirst, Mode::SortLast}) {
+  for (const Mode m : {Mode::Single, Mode::SortFirst, Mode::SortLast, Mode::Hybrid}) {
     if (modeName(m) == name) {
       return m;
     }
   }
-  return terrain::fail("unknown mode \"" + std::string(name) + "\" (expected one of single, sort-first, sort-last)");
+  return terrain::fail("unknown mode \"" + std::string(name) +
+                       "\" (expected one of single, sort-first, sort-last, hybrid)");
 }
 
 } // namespace parallel

@@ -42,7 +42,8 @@ std::string parseError(const std::string& toml, const std::string& source = "run
 
 // Every field away from its default, as a file and as flags.
 constexpr const char* kEveryKey = R"(ranks = 4
-mode = "sort-last"
+mode = "hybrid"
+groups = 2
 compositor = "binary-swap"
 benchmark = "no-render"
 roi = true
@@ -81,7 +82,8 @@ latency_us = 120
 
 const std::map<std::string, std::string> kEveryFlag = {
     {"ranks", "4"},
-    {"mode", "sort-last"},
+    {"mode", "hybrid"},
+    {"groups", "2"},
     {"compositor", "binary-swap"},
     {"benchmark", "no-render"},
     {"roi", "true"},
@@ -166,7 +168,8 @@ TEST(RunConfig, EveryKeySetsItsField) {
   ASSERT_TRUE(parsed.ok()) << parsed.error();
   const RunConfig& c = *parsed;
   EXPECT_EQ(c.ranks, 4);
-  EXPECT_EQ(c.mode, Mode::SortLast);
+  EXPECT_EQ(c.mode, Mode::Hybrid);
+  EXPECT_EQ(c.groups, 2);
   EXPECT_EQ(c.compositor, "binary-swap");
   EXPECT_EQ(c.benchmark, "no-render");
   EXPECT_TRUE(c.roi);
@@ -321,7 +324,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"UnknownTopLevelKey",
                  "\nrank = 3\n",
                  {"bad.toml:2:1: unknown key rank",
-                  "ranks, mode, compositor, benchmark, roi, codec, lossy, balancer, "
+                  "ranks, mode, groups, compositor, benchmark, roi, codec, lossy, balancer, "
                   "fill_weight, fill, measured_costs, tile_parts, slowdown, gl, gpu; tables: [render], [link]"}},
         BadValue{"UnknownTable",
                  "[linkk]\nbandwidth = \"1Gbit/s\"\n",
@@ -389,7 +392,7 @@ INSTANTIATE_TEST_SUITE_P(
         // Unknown names, with the valid ones.
         BadValue{"UnknownMode",
                  "mode = \"sort-middle\"\n",
-                 {"bad.toml:1:8: mode: expected one of single, sort-first, sort-last, got \"sort-middle\""}},
+                 {"bad.toml:1:8: mode: expected one of single, sort-first, sort-last, hybrid, got \"sort-middle\""}},
         BadValue{"UnknownCompositor",
                  "compositor = \"tree\"\n",
                  {"compositor: expected one of serial, direct-send, binary-swap, radix-k, auto, got \"tree\""}},
@@ -606,7 +609,7 @@ TEST(RunConfig, CompositorAndBenchmarkNeedAModeThatUsesThem) {
   sortFirst.compositor = "binary-swap";
   auto compositor = checkRunConfig(sortFirst, 2);
   ASSERT_FALSE(compositor.ok());
-  expectErrorNames(compositor.error(), {"compositor = \"binary-swap\" applies to sort-last only"});
+  expectErrorNames(compositor.error(), {"compositor = \"binary-swap\" applies to sort-last and hybrid only"});
 
   RunConfig single;
   single.benchmark = "transmit-only";
@@ -617,6 +620,37 @@ TEST(RunConfig, CompositorAndBenchmarkNeedAModeThatUsesThem) {
   sortFirst.compositor = "auto";
   sortFirst.benchmark = "no-render";
   EXPECT_TRUE(checkRunConfig(sortFirst, 2).ok());
+}
+
+TEST(RunConfig, HybridGroupsMustDivideTheRanksAndNeedHybrid) {
+  RunConfig hybrid;
+  hybrid.mode = Mode::Hybrid;
+  for (const auto& [groups, ranks] : {std::pair{2, 3}, std::pair{4, 2}, std::pair{3, 8}, std::pair{5, 7}}) {
+    hybrid.groups = groups;
+    auto check = checkRunConfig(hybrid, ranks);
+    ASSERT_FALSE(check.ok()) << groups << " groups, " << ranks << " ranks";
+    expectErrorNames(check.error(), {"groups = " + std::to_string(groups), "divides the rank count",
+                                     "launched on " + std::to_string(ranks) + " ranks"});
+  }
+  for (const auto& [groups, ranks] : {std::pair{1, 3}, std::pair{3, 3}, std::pair{2, 4}, std::pair{3, 6}}) {
+    hybrid.groups = groups;
+    EXPECT_TRUE(checkRunConfig(hybrid, ranks).ok()) << groups << " groups, " << ranks << " ranks";
+  }
+  // 0: the divisor nearest the rank count's square root, ties to fewer groups.
+  hybrid.groups = 0;
+  for (const auto& [ranks, groups] :
+       {std::pair{1, 1}, std::pair{2, 1}, std::pair{3, 1}, std::pair{4, 2}, std::pair{6, 2}, std::pair{8, 2},
+        std::pair{9, 3}, std::pair{12, 3}, std::pair{16, 4}, std::pair{7, 1}}) {
+    EXPECT_EQ(app::effectiveGroups(hybrid, ranks), groups) << ranks << " ranks";
+    EXPECT_TRUE(checkRunConfig(hybrid, ranks).ok()) << ranks << " ranks";
+  }
+  RunConfig sortLast;
+  sortLast.mode = Mode::SortLast;
+  sortLast.groups = 2;
+  auto check = checkRunConfig(sortLast, 4);
+  ASSERT_FALSE(check.ok());
+  expectErrorNames(check.error(), {"groups = 2 groups the ranks of mode = \"hybrid\"", "mode = \"sort-last\""});
+  EXPECT_EQ(app::effectiveGroups(sortLast, 4), 1);
 }
 
 TEST(RunConfig, RoiAndCodecsNeedAModeThatSendsPixels) {
@@ -659,8 +693,9 @@ TEST(RunConfig, CheckRefusesFieldsSetOutOfRangeInCode) {
 
 // ---- The shipped configurations and the documentation
 
-// configs/N-rank.MODE[.TAG...].toml: the name says the rank count, the mode
-// and the compositor (ds, bs, rk, serial; none: auto). A new tag goes into
+// configs/N-rank.MODE[.GxS][.TAG...].toml: the name says the rank count, the
+// mode (hybrid: then G groups of S ranks) and the compositor (ds, bs, rk,
+// serial; none: auto). A new tag goes into
 // doc/configs.md and this table.
 const std::map<std::string, std::string> kCompositorTags = {
     {"ds", "direct-send"}, {"bs", "binary-swap"}, {"rk", "radix-k"}, {"serial", "serial"}};
@@ -700,7 +735,14 @@ TEST_P(ShippedConfig, ParsesAndItsNameMatchesItsContent) {
   bool roi = false;
   std::string balancer = "static";
   const auto codecs = parallel::codecNames();
-  for (std::size_t i = 2; i < parts.size(); ++i) {
+  std::size_t first = 2;
+  if (c.mode == Mode::Hybrid) {
+    ASSERT_GE(parts.size(), 3u) << name << ": expected N-rank.hybrid.GxS[...].toml";
+    EXPECT_EQ(parts[2], std::to_string(c.groups) + "x" + std::to_string(c.groups > 0 ? c.ranks / c.groups : 0))
+        << name << ": groups = " << c.groups;
+    first = 3;
+  }
+  for (std::size_t i = first; i < parts.size(); ++i) {
     if (const auto lb = kBalancerTags.find(parts[i]); lb != kBalancerTags.end()) {
       EXPECT_EQ(balancer, "static") << name << ": two balancer tags";
       balancer = lb->second;

@@ -1,4 +1,5 @@
 #include <parallel/InProcessCluster.h>
+#include <parallel/RankGroup.h>
 
 #include <gtest/gtest.h>
 
@@ -177,4 +178,65 @@ TEST(InProcessCluster, RefusesBadPeersTagsAndRankCounts) {
   EXPECT_THROW(InProcessCluster::run(2, [](Communicator& comm) { comm.post(0, -1, {}); }), CommunicatorError);
   EXPECT_THROW(InProcessCluster::run(1, [](Communicator& comm) { (void)comm.receive(0, parallel::tags::maxTag + 1); }),
                CommunicatorError);
+}
+
+// Hybrid's groups: ranks {odd} and {even} of 5 (or 7) as communicators of
+// their own, at the same time: their messages and collectives stay inside
+// them, numbered in the order given, and a trace's peers map back.
+TEST(RankGroup, TwoGroupsAtOnceKeepTheirMessagesAndCollectivesApart) {
+  for (const int n : {5, 7}) {
+    std::atomic<int> checked{0};
+    InProcessCluster::run(n, [&](Communicator& comm) {
+      std::vector<int> members;
+      for (int r = comm.rank() % 2; r < n; r += 2) {
+        members.push_back(r);
+      }
+      std::reverse(members.begin(), members.end()); // numbered from the highest parent rank
+      parallel::RankGroup group(comm, members);
+      EXPECT_EQ(group.size(), int(members.size()));
+      EXPECT_EQ(group.parentRank(group.rank()), comm.rank());
+      // A ring inside the group, by group rank.
+      const int next = (group.rank() + 1) % group.size();
+      const int previous = (group.rank() + group.size() - 1) % group.size();
+      group.post(next, 7, bytes({comm.rank()}));
+      const auto got = group.receive(previous, 7);
+      EXPECT_EQ(got, bytes({group.parentRank(previous)}));
+      std::vector<std::byte> data;
+      if (group.rank() == 0) {
+        data = bytes({comm.rank() % 2, 42});
+      }
+      group.broadcast(data, 0);
+      EXPECT_EQ(data, bytes({comm.rank() % 2, 42})) << "the broadcast of this rank's own group";
+      const auto all = group.gather(bytes({comm.rank()}), group.size() - 1);
+      if (group.rank() == group.size() - 1) {
+        ASSERT_EQ(all.size(), members.size());
+        for (std::size_t k = 0; k < all.size(); ++k) {
+          EXPECT_EQ(all[k], bytes({members[k]}));
+        }
+      }
+      // Odd ranks vote no in the group of odd ranks only.
+      EXPECT_EQ(group.allOk(comm.rank() % 2 == 0), comm.rank() % 2 == 0);
+      group.barrier();
+      parallel::Trace trace;
+      trace.compute("composite", 1);
+      trace.send(next, 7, 1, 0);
+      trace.receive(previous, 7, 1, 0);
+      group.globalPeers(trace, 1);
+      EXPECT_EQ(trace.events[0].peer, -1);
+      EXPECT_EQ(trace.events[1].peer, group.parentRank(next));
+      EXPECT_EQ(trace.events[2].peer, group.parentRank(previous));
+      group.flush();
+      ++checked;
+    });
+    EXPECT_EQ(checked, n);
+  }
+}
+
+TEST(RankGroup, RefusesAGroupWithoutThisRankOrWithRepeatedRanks) {
+  InProcessCluster::run(3, [&](Communicator& comm) {
+    EXPECT_THROW(parallel::RankGroup(comm, {(comm.rank() + 1) % 3}), CommunicatorError);
+    EXPECT_THROW(parallel::RankGroup(comm, {comm.rank(), comm.rank()}), CommunicatorError);
+    EXPECT_THROW(parallel::RankGroup(comm, {comm.rank(), 3}), CommunicatorError);
+    EXPECT_THROW(parallel::RankGroup(comm, {}), CommunicatorError);
+  });
 }

@@ -64,3 +64,86 @@ TEST(FrameHeader, TruncatedOrUnknownBytesAreRefused) {
   EXPECT_FALSE(parallel::FrameHeader::parse(trailing, 3).ok());
   EXPECT_FALSE(parallel::FrameHeader::parse(bytes, 2).ok()) << "4 range bounds are 3 ranks'";
 }
+
+namespace {
+
+// 6 ranks in 3 groups of 2: 4 strip columns, then 3 runs of 3 range bounds.
+parallel::FrameHeader hybridHeader() {
+  parallel::FrameHeader h = sortLastHeader();
+  h.mode = parallel::Mode::Hybrid;
+  h.groups = 3;
+  h.splits = {0, 100, 220, 320};
+  h.ranges = {0, 0.5, 1, 0, 0.25, 1, 0, 0.9, 1};
+  return h;
+}
+
+std::string refusal(const parallel::FrameHeader& h, int ranks) {
+  const auto parsed = parallel::FrameHeader::parse(h.serialise(), ranks);
+  return parsed.ok() ? std::string() : parsed.error();
+}
+
+} // namespace
+
+TEST(FrameHeader, HybridCarriesItsGroupsStripsAndEachGroupsRanges) {
+  const parallel::FrameHeader h = hybridHeader();
+  const auto parsed = parallel::FrameHeader::parse(h.serialise(), 6);
+  ASSERT_TRUE(parsed.ok()) << parsed.error();
+  EXPECT_EQ(parsed->mode, parallel::Mode::Hybrid);
+  EXPECT_EQ(parsed->groups, 3);
+  EXPECT_EQ(parsed->splits, h.splits);
+  EXPECT_EQ(parsed->ranges, h.ranges);
+}
+
+TEST(FrameHeader, HybridBoundsThatDoNotFitItsGroupsAreRefused) {
+  EXPECT_NE(refusal(hybridHeader(), 5).find("divides the rank count"), std::string::npos) << "3 groups of 5 ranks";
+  parallel::FrameHeader h = hybridHeader();
+  h.groups = 4;
+  EXPECT_NE(refusal(h, 6).find("divides the rank count"), std::string::npos);
+  h = hybridHeader();
+  h.groups = 0;
+  EXPECT_NE(refusal(h, 6).find("divides the rank count"), std::string::npos);
+  h = hybridHeader();
+  h.splits = {0, 100, 320};
+  EXPECT_NE(refusal(h, 6).find("strip bounds must be 4 columns"), std::string::npos);
+  h = hybridHeader();
+  h.ranges[5] = 0.9; // the second group's run ends below 1
+  EXPECT_NE(refusal(h, 6).find("3 runs of 3 values rising from 0 to 1"), std::string::npos) << refusal(h, 6);
+  h = hybridHeader();
+  h.ranges[7] = 1.5; // out of order
+  EXPECT_NE(refusal(h, 6).find("3 runs of 3 values"), std::string::npos);
+  h = hybridHeader();
+  h.ranges.pop_back();
+  EXPECT_FALSE(refusal(h, 6).empty());
+  // Groups belong to hybrid only.
+  h = sortLastHeader();
+  h.groups = 3;
+  EXPECT_NE(refusal(h, 3).find("3 groups in sort-last (expected 1)"), std::string::npos) << refusal(h, 3);
+}
+
+TEST(FrameHeader, HybridSharesCoverEachStripsTilesOnceWithinItsGroup) {
+  // Four tiles across a 320-wide viewport; strips [0,100) [100,220) [220,320).
+  terrain::RenderingSet set;
+  for (int i = 0; i < 4; ++i) {
+    terrain::RenderTile t;
+    t.key = terrain::TileKey{0, i, 0};
+    t.rect = {i * 80, 0, i * 80 + 80, 256};
+    set.tiles.push_back(t);
+  }
+  const parallel::FrameHeader h = hybridHeader();
+  for (int g = 0; g < 3; ++g) {
+    const auto tiles = parallel::groupTiles(set, h, g);
+    std::size_t parts = 0;
+    for (int k = 0; k < 2; ++k) {
+      for (const terrain::RenderTile& t : parallel::shareOf(set, h, g * 2 + k, 1)) {
+        ++parts;
+        EXPECT_TRUE(std::any_of(tiles.begin(), tiles.end(), [&](const auto& s) { return s.key == t.key; }));
+      }
+    }
+    EXPECT_EQ(parts, tiles.size()) << "group " << g; // whole tiles (1 part each), each once
+  }
+  EXPECT_EQ(parallel::groupTiles(set, h, 0).size(), 2u); // x 0-80 and 80-160 meet [0, 100)
+  EXPECT_EQ(parallel::groupTiles(set, h, 2).size(), 2u); // 160-240 and 240-320 meet [220, 320)
+  parallel::FrameHeader one = h;
+  one.groups = 1;
+  EXPECT_EQ(parallel::groupTiles(set, one, 0).size(), 4u) << "one group: the whole set, as sort-last";
+}

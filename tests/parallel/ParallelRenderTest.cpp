@@ -113,7 +113,8 @@ RunResult runParallel(const Store& s, int ranks, const std::string& args, const 
 
 bool haveData() { return std::filesystem::exists(dataDir() / "srtm/N49W124.tif"); }
 
-class ParallelRenderTest : public ::testing::TestWithParam<std::tuple<std::string, int>> {
+// The real data, and the scratch folder removed after each suite.
+class RealDataTest : public ::testing::Test {
 protected:
   static void TearDownTestSuite() {
     std::error_code ec;
@@ -128,6 +129,8 @@ protected:
     }
   }
 };
+
+class ParallelRenderTest : public RealDataTest, public ::testing::WithParamInterface<std::tuple<std::string, int>> {};
 
 // Every rank's line of each frame names the same rendering set.
 void expectOneSetPerFrame(const RunResult& r, int ranks, int frames) {
@@ -560,7 +563,7 @@ TEST_P(ParallelCompositorTest, EveryCompositorGivesTheSameImage) {
   const std::string base = (scratch() / name / ("compositor-ds-" + std::to_string(ranks))).string();
   const RunResult ds = runParallel(s, ranks, "--mode sort-last --compositor direct-send", base, s.reference);
   ASSERT_EQ(ds.exitCode, 0) << ds.output;
-  for (const std::string c : {"serial", "binary-swap", "auto"}) {
+  for (const std::string c : {"serial", "binary-swap", "radix-k", "auto"}) {
     const std::string out = (scratch() / name / ("compositor-" + c + "-" + std::to_string(ranks))).string();
     const RunResult r = runParallel(s, ranks, "--mode sort-last --compositor " + c, out, base);
     ASSERT_EQ(r.exitCode, 0) << r.output;
@@ -571,7 +574,7 @@ TEST_P(ParallelCompositorTest, EveryCompositorGivesTheSameImage) {
       }
     }
     // A fixed compositor composites every frame; auto measures each of the
-    // three once in its first three frames before it settles on one.
+    // four once in its first frames before it settles on one (three here).
     EXPECT_EQ(used.size(), c == "auto" ? 3u : 1u) << c;
     for (const auto& line : r.lines) {
       if (line["rank"] == 0) {
@@ -584,6 +587,41 @@ TEST_P(ParallelCompositorTest, EveryCompositorGivesTheSameImage) {
 INSTANTIATE_TEST_SUITE_P(OddAndEvenRanks, ParallelCompositorTest,
                          ::testing::Combine(::testing::Values("n49"), ::testing::Values(3, 4)),
                          [](const auto& p) { return std::to_string(std::get<1>(p.param)) + "ranks"; });
+
+// Hybrid under mpirun: G = N is sort-first (bit for bit), fewer groups
+// composite by depth within each strip (depth ties aside, as sort-last).
+class ParallelHybridTest : public RealDataTest,
+                           public ::testing::WithParamInterface<std::tuple<std::string, int, int>> {};
+
+TEST_P(ParallelHybridTest, GroupsCompositeTheirStripsIntoTheSingleRanksFrame) {
+  const auto& [name, ranks, groups] = GetParam();
+  const Store& s = store(name);
+  const std::string out =
+      (scratch() / name / ("hybrid-" + std::to_string(ranks) + "x" + std::to_string(groups))).string();
+  const RunResult r = runParallel(s, ranks, "--mode hybrid --groups " + std::to_string(groups), out, s.reference);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  expectOneSetPerFrame(r, ranks, 3);
+  for (const auto& line : r.lines) {
+    if (line["rank"] == 0) {
+      const double differing = line["differing_share"].get<double>();
+      if (groups == ranks) {
+        EXPECT_EQ(differing, 0.0) << "frame " << line["frame"] << "\n" << r.output;
+      } else {
+        EXPECT_LE(differing, 0.001) << "frame " << line["frame"] << "\n" << r.output;
+      }
+      EXPECT_EQ(line["bounds"].size(), std::size_t(groups + 1 + ranks + groups)) << line.dump();
+    }
+    EXPECT_EQ(line["missing"], 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(StoresRanksAndGroups, ParallelHybridTest,
+                         ::testing::Values(std::tuple{"n49", 3, 3}, std::tuple{"n49", 4, 2}, std::tuple{"puget", 6, 3},
+                                           std::tuple{"puget", 3, 1}),
+                         [](const auto& p) {
+                           return std::get<0>(p.param) + "_" + std::to_string(std::get<1>(p.param)) + "ranks_" +
+                                  std::to_string(std::get<2>(p.param)) + "groups";
+                         });
 
 class ParallelFailureTest : public ParallelRenderTest {};
 

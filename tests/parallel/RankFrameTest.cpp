@@ -297,6 +297,83 @@ TEST_P(RankFrameAtRanks, BalancersSplitFromTheRanksReports) {
 
 INSTANTIATE_TEST_SUITE_P(OddAndEvenRankCounts, RankFrameAtRanks, ::testing::Values(1, 2, 3, 5));
 
+// Hybrid on (ranks, groups): strips over the groups, ranges within each.
+class Hybrid : public ::testing::TestWithParam<std::pair<int, int>> {
+protected:
+  static parallel::FrameOptions config(int groups) {
+    parallel::FrameOptions c = configFor(parallel::Mode::Hybrid);
+    c.groups = groups;
+    return c;
+  }
+};
+
+TEST_P(Hybrid, CompositesIntoTheOneRankFrameWithEveryCompositorAndBalancer) {
+  REQUIRE_FIXTURE(f);
+  const auto [ranks, groups] = GetParam();
+  const std::string on = " on " + std::to_string(ranks) + " ranks in " + std::to_string(groups) + " groups";
+  for (const char* compositor : {"serial", "direct-send", "binary-swap", "radix-k", "auto"}) {
+    parallel::FrameOptions c = config(groups);
+    if (std::string_view(compositor) != "auto") {
+      c.compositor = parallel::parseCompositor(compositor).value();
+    }
+    expectOneRanksFrames(*f, fly(*f, ranks, c), std::string(compositor) + on);
+  }
+  for (const char* balancer : {"time-based", "lod-aware", "cache-aware"}) {
+    parallel::FrameOptions c = config(groups);
+    c.balancer = loadbalance::parseBalancer(balancer).value();
+    c.roi = true;
+    c.codec = parallel::codecByName("lz4").value();
+    expectOneRanksFrames(*f, fly(*f, ranks, c), std::string(balancer) + ", ROI and lz4" + on);
+  }
+}
+
+TEST_P(Hybrid, SplitsStripsOverTheGroupsAndRangesWithinEach) {
+  REQUIRE_FIXTURE(f);
+  const auto [ranks, groups] = GetParam();
+  const Flown flown = fly(*f, ranks, config(groups));
+  ASSERT_EQ(flown.stats.size(), std::size_t(kFrames));
+  const int size = ranks / groups;
+  for (const auto& all : flown.stats) {
+    ASSERT_EQ(all.size(), std::size_t(ranks));
+    // The bounds: G + 1 strip columns from 0 to the width, then G runs of size + 1 ranges from 0 to 1.
+    const std::vector<double>& b = all.front().balance.bounds;
+    ASSERT_EQ(b.size(), std::size_t(groups + 1 + groups * (size + 1)));
+    EXPECT_EQ(b.front(), 0.0);
+    EXPECT_EQ(b[std::size_t(groups)], double(kWidth));
+    for (int g = 0; g < groups; ++g) {
+      const std::size_t first = std::size_t(groups) + 1 + std::size_t(g) * std::size_t(size + 1);
+      EXPECT_EQ(b[first], 0.0);
+      EXPECT_EQ(b[first + std::size_t(size)], 1.0);
+    }
+    // Each rank reads back its group's strip: the windows add up to size frames.
+    std::int64_t read = 0;
+    for (const parallel::RankStats& s : all) {
+      read += s.composite.roiPixels;
+    }
+    EXPECT_EQ(read, std::int64_t(size) * kWidth * kHeight);
+    EXPECT_GT(all.front().composite.virtualFrameMs, 0.0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(RanksAndGroups, Hybrid,
+                         ::testing::Values(std::pair{1, 1}, std::pair{2, 1}, std::pair{2, 2}, std::pair{3, 1},
+                                           std::pair{3, 3}, std::pair{4, 2}, std::pair{6, 2}, std::pair{6, 3}),
+                         [](const auto& param) {
+                           return std::to_string(param.param.first) + "ranks_" + std::to_string(param.param.second) +
+                                  "groups";
+                         });
+
+TEST(Hybrid, RefusesGroupsThatDoNotDivideTheRanks) {
+  REQUIRE_FIXTURE(f);
+  for (const auto& [ranks, groups] : {std::pair{3, 2}, std::pair{4, 3}, std::pair{2, 3}, std::pair{2, 0}}) {
+    parallel::FrameOptions c = configFor(parallel::Mode::Hybrid);
+    c.groups = groups;
+    const Flown flown = fly(*f, ranks, c);
+    EXPECT_TRUE(flown.aborted) << ranks << " ranks, " << groups << " groups";
+    EXPECT_NE(flown.errors.front().find("divides the rank count"), std::string::npos) << flown.errors.front();
+  }
+}
+
 TEST(RankFrame, CompleteFramesSettleEveryRanksShareBeforeTheTimedFrame) {
   REQUIRE_FIXTURE(f);
   parallel::FrameOptions c = configFor(parallel::Mode::SortLast);

@@ -51,6 +51,10 @@ TEST_F(ParterraView, FliesAScriptedSessionUnderXvfbAndWritesAScreenshot) {
   EXPECT_GT(differing, 50u) << "the bottom half of the centre column should be terrain";
   const auto bad = runCommand(view + " " + quote(dir / "store") + " --toggle sparkles");
   EXPECT_NE(bad.exitCode, 0);
+  // Alone, rank colours preview strips or ranges; hybrid's both run under mpirun.
+  const auto hybridAlone = runCommand(view + " " + quote(dir / "store") + " --mode hybrid");
+  EXPECT_NE(hybridAlone.exitCode, 0);
+  EXPECT_NE(hybridAlone.output.find("hybrid runs under mpirun"), std::string::npos) << hybridAlone.output;
   const auto badCodec = runCommand(view + " " + quote(dir / "store") + " --codec jpeg");
   EXPECT_NE(badCodec.exitCode, 0);
   EXPECT_NE(badCodec.output.find("--codec"), std::string::npos) << badCodec.output;

@@ -35,7 +35,8 @@ inline constexpr double kDefaultFillWeight = -1;
 
 struct RunConfig {
   int ranks = 0;            // ranks the configuration is written for; 0: any
-  Mode mode = Mode::Single; // "single", "sort-first" (screen strips), "sort-last" (data ranges)
+  Mode mode = Mode::Single; // "single", "sort-first" (screen strips), "sort-last" (data ranges), "hybrid"
+  int groups = 0;           // hybrid: groups of ranks (one strip each); 0: effectiveGroups' choice
   std::string compositor =
       "auto"; // sort-last: "serial", "direct-send", "binary-swap", "radix-k", "auto" (by rank count)
   std::string benchmark = "none";  // "none", "no-render" (no drawing), "transmit-only" (only frame-sized sends)
@@ -118,6 +119,10 @@ terrain::Result<void> setRunConfigField(RunConfig& config, std::string_view key,
 // sort-last; a benchmark other than "none" needs sort-first or sort-last.
 // Messages name keys, not the file: a tool adds the file it loaded.
 terrain::Result<void> checkRunConfig(const RunConfig& config, int launchedRanks);
+// The groups a hybrid run on `launchedRanks` ranks has: `groups`, or when 0
+// the divisor of the rank count nearest its square root (4: 2, 6: 2, 9: 3,
+// a prime: 1); 1 for the other modes.
+int effectiveGroups(const RunConfig& config, int launchedRanks);
 
 // `config` as a TOML file that parses back to an equal RunConfig (to record
 // what a run used beside its statistics).

@@ -166,8 +166,9 @@ ParallelLines parallelLines(const parallel::ParallelFrame& frame, const RunConfi
   }
   const terrain::FrameStats& mine = frame.ranks.front().frame;
   const parallel::CompositeStats& composited = frame.ranks.front().composite;
+  const int ranks = int(frame.ranks.size());
   const double windows = double(config.width) * double(config.height) *
-                         (config.mode == parallel::Mode::SortLast ? double(frame.ranks.size()) : 1.0);
+                         parallel::windowsPerFrame(config.mode, ranks, app::effectiveGroups(config, ranks));
   std::ostringstream text;
   text.precision(1);
   text << std::fixed << frame.ranks.size() << " ranks, " << parallel::modeName(config.mode) << ", " << config.balancer

@@ -168,6 +168,11 @@ std::vector<int> withMinimumShare(std::vector<int> bounds, int length, double mi
 // The triangles part [a, b) draws of `t`: a strip (`columns`) every tile it
 // meets whole, a range its share of each tile's units.
 double drawnOf(const Tile& t, int a, int b, bool columns);
+// Several ranks' reports as one part's (hybrid's groups, which share a strip):
+// its times those of its slowest rank (the group finishes with it), its work
+// summed, its residency the union, its capacity the sum (0 when any rank's is
+// unlimited), its slowdown the mean.
+RankReport combined(std::span<const RankReport> reports);
 // Largest over the mean of `values` (1 when all are 0): the imbalance of per-rank times.
 double imbalance(const std::vector<double>& values);
 

@@ -33,6 +33,7 @@ inline constexpr int frameLoopBegin = 0;     // 0-99: the frame loop (camera, sp
 inline constexpr int compositingBegin = 100; // 100-199: compositors (each algorithm's tags in its .cpp)
 inline constexpr int traceBegin = 200;       // 200-299: trace and statistics gathering
 inline constexpr int loadBalanceBegin = 300; // 300-399: load balancers
+inline constexpr int rankGroupBegin = 400;   // 400-499: a RankGroup's collectives
 inline constexpr int maxTag = 32767;
 } // namespace tags
 

@@ -4,7 +4,9 @@
 // Sort-first: the viewport is cut into vertical strips, one per rank, in
 // rank order from the left. Sort-last: the rendering set (its tiles in their
 // spatially coherent order) is laid on [0, 1] by cumulative cost and cut into
-// data ranges, one per rank; a balancer moves the range boundaries.
+// data ranges, one per rank; a balancer moves the range boundaries. Hybrid:
+// the ranks form groups of consecutive ranks; the strips go to the groups,
+// and each group's ranks split its strip's share of the set into ranges.
 
 #include <terrain/Camera.h>
 #include <terrain/Result.h>
@@ -32,5 +34,21 @@ struct DataRange {
 
 // n equal ranges [i/n, (i+1)/n) partitioning [0, 1] (n <= 0: none).
 std::vector<DataRange> equalRanges(int n);
+
+// Hybrid's groups: `groups` groups of ranks / groups consecutive ranks, group
+// g the ranks [g * size, (g + 1) * size), its first rank its leader (rank 0
+// leads group 0). groups = 1 is sort-last, groups = ranks sort-first.
+struct HybridLayout {
+  int ranks = 1;
+  int groups = 1;
+  int size() const { return ranks / groups; } // ranks per group
+  int group(int rank) const { return rank / size(); }
+  int indexInGroup(int rank) const { return rank % size(); }
+  int leader(int group) const { return group * size(); }
+  std::vector<int> members(int group) const; // in rank order
+  std::vector<int> leaders() const;          // in group order
+};
+// `groups` groups of `ranks`: an error unless 1 <= groups <= ranks and groups divides ranks.
+terrain::Result<HybridLayout> hybridLayout(int ranks, int groups);
 
 } // namespace parallel

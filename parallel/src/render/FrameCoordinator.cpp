@@ -41,21 +41,28 @@ template <typename Estimates> int chooseMeasured(const std::vector<int>& order, 
 } // namespace
 
 FrameCoordinator::FrameCoordinator(RankRenderer& renderer, const FrameOptions& options, int ranks)
-    : renderer_(renderer), options_(options), ranks_(ranks) {
+    : renderer_(renderer), options_(options), ranks_(ranks),
+      layout_(options.mode == Mode::Hybrid ? HybridLayout{ranks, options.groups} : HybridLayout{ranks, 1}) {
   const CompositorOptions co = compositorOptions(options, ranks);
   candidates_ = compositorCandidates(co);
   estimates_.resize(candidates_.size());
   // Sort-first strips carry colour only: the destination assembles them.
-  if (options.mode != Mode::SortLast) {
+  if (!composites(options.mode)) {
     options_.compositor = CompositorId::serial;
   }
   if (!options_.compositor) {
-    planned_ = int(parseCompositor(autoChoice(ranks, 0, co)).value());
+    // Hybrid: what compositing runs on is a group.
+    planned_ = int(parseCompositor(autoChoice(layout_.size(), 0, co)).value());
   }
   loadbalance::BalancerOptions balancing;
   balancing.fillWeight = options.fillWeight;
   balancing.measuredCosts = options.measuredCosts;
   balancer_ = loadbalance::makeBalancer(options.balancer, balancing);
+  if (options.mode == Mode::Hybrid) {
+    for (int g = 0; g < layout_.groups; ++g) {
+      groupBalancers_.push_back(loadbalance::makeBalancer(options.balancer, balancing));
+    }
+  }
   if (!options.codec) {
     std::array<bool, codecCount> eligible{};
     for (int k = 0; k < codecCount; ++k) {
@@ -104,55 +111,103 @@ FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, c
   h.camera = camera;
   h.mode = options_.mode;
   h.toggles = toggles;
-  if (h.mode == Mode::SortFirst || h.mode == Mode::SortLast) {
-    // The set every rank will select, and the balancer's split of it.
+  h.groups = h.mode == Mode::Hybrid ? layout_.groups : 1;
+  if (h.mode != Mode::Single) {
+    // The set every rank will select, and the balancers' split of it.
     const double selectStart = processCpuMs();
     pre.set = renderer_.select(camera);
     pre.frame = frame;
     const double balanceStart = processCpuMs();
     pre.selectMs = balanceStart - selectStart;
-    const loadbalance::Frame input = balanceFrame(h, pre.set);
-    const std::vector<int> bounds = balancer_->split(input, ranks_);
+    if (h.mode == Mode::Hybrid) {
+      splitHybrid(h, pre.set);
+    } else {
+      const bool strips = h.mode == Mode::SortFirst;
+      const Split s =
+          split(*balancer_, pre.set.tiles, strips, ranks_, strips ? last_.splits : std::vector<std::int32_t>{},
+                strips ? std::vector<double>{} : last_.ranges, reports_, camera);
+      if (strips) {
+        h.splits.assign(s.bounds.begin(), s.bounds.end());
+      } else {
+        appendRanges(h.ranges, s, ranks_);
+      }
+    }
     pre.balanceMs = processCpuMs() - balanceStart;
     pre.fillWeight = balancer_->fillWeight();
-    if (h.mode == Mode::SortFirst) {
-      h.splits.assign(bounds.begin(), bounds.end());
-    } else if (input.length == 0) {
-      for (const DataRange& r : equalRanges(ranks_)) {
-        h.ranges.push_back(r.begin);
-      }
-      h.ranges.push_back(1.0);
-    } else {
-      for (const int b : bounds) {
-        h.ranges.push_back(double(b) / input.length);
-      }
-      h.ranges.back() = 1.0;
-    }
   }
   last_ = h;
   return h;
 }
 
-loadbalance::Frame FrameCoordinator::balanceFrame(const FrameHeader& h, const terrain::RenderingSet& set) const {
-  const bool strips = h.mode == Mode::SortFirst;
-  const int width = h.camera.width;
-  loadbalance::Frame f = loadbalance::frameOf(set.tiles, strips, width, h.camera.height, renderer_.store(),
-                                              strips ? 1 : options_.tileParts);
+void FrameCoordinator::appendRanges(std::vector<double>& ranges, const Split& split, int parts) {
+  if (split.length == 0) {
+    for (const DataRange& r : equalRanges(parts)) {
+      ranges.push_back(r.begin);
+    }
+    ranges.push_back(1.0);
+    return;
+  }
+  for (const int b : split.bounds) {
+    ranges.push_back(double(b) / split.length);
+  }
+  ranges.back() = 1.0;
+}
+
+void FrameCoordinator::splitHybrid(FrameHeader& h, const terrain::RenderingSet& set) {
+  // Strips across the groups, from each group's report as one part (its
+  // slowest member's time, its members' work summed); then within each group
+  // ranges of its strip's tiles, from its members' reports.
+  const int groups = layout_.groups;
+  const int size = layout_.size();
+  const auto runs = std::size_t(groups);
+  const auto members = std::size_t(size);
+  const bool reported = reports_.size() == runs * members;
+  std::vector<loadbalance::RankReport> perGroup;
+  for (std::size_t g = 0; reported && g < runs; ++g) {
+    perGroup.push_back(loadbalance::combined(std::span(reports_).subspan(g * members, members)));
+  }
+  const bool lastHybrid = last_.mode == Mode::Hybrid && last_.groups == groups;
+  const Split strips = split(*balancer_, set.tiles, true, groups,
+                             lastHybrid ? last_.splits : std::vector<std::int32_t>{}, {}, perGroup, h.camera);
+  h.splits.assign(strips.bounds.begin(), strips.bounds.end());
+  for (std::size_t g = 0; g < runs; ++g) {
+    const std::vector<terrain::RenderTile> tiles = groupTiles(set, h, int(g));
+    std::vector<double> last;
+    if (lastHybrid && last_.ranges.size() == runs * (members + 1)) {
+      const auto first = last_.ranges.begin() + std::ptrdiff_t(g * (members + 1));
+      last.assign(first, first + std::ptrdiff_t(members + 1));
+    }
+    std::vector<loadbalance::RankReport> mine;
+    if (reported) {
+      const auto first = reports_.begin() + std::ptrdiff_t(g * members);
+      mine.assign(first, first + std::ptrdiff_t(members));
+    }
+    appendRanges(h.ranges, split(*groupBalancers_[g], tiles, false, size, {}, last, mine, h.camera), size);
+  }
+}
+
+FrameCoordinator::Split
+FrameCoordinator::split(loadbalance::Balancer& balancer, const std::vector<terrain::RenderTile>& tiles, bool strips,
+                        int parts, const std::vector<std::int32_t>& lastSplits, const std::vector<double>& lastRanges,
+                        const std::vector<loadbalance::RankReport>& reports, const terrain::Camera& camera) const {
+  const int width = camera.width;
+  loadbalance::Frame f =
+      loadbalance::frameOf(tiles, strips, width, camera.height, renderer_.store(), strips ? 1 : options_.tileParts);
   if (options_.fill == loadbalance::FillMeasure::fragments) {
     for (loadbalance::Tile& t : f.tiles) {
       t.pixels = fillShares_.estimate(t.key, t.pixels);
     }
   }
   // The last frame's bounds in this frame's units.
-  const std::size_t n = std::size_t(ranks_);
-  if (strips && last_.splits.size() == n + 1 && last_.splits.back() == width) {
-    f.bounds.assign(last_.splits.begin(), last_.splits.end());
-  } else if (!strips && last_.ranges.size() == n + 1) {
-    for (const double r : last_.ranges) {
+  const std::size_t n = std::size_t(parts);
+  if (strips && lastSplits.size() == n + 1 && lastSplits.back() == width) {
+    f.bounds.assign(lastSplits.begin(), lastSplits.end());
+  } else if (!strips && lastRanges.size() == n + 1) {
+    for (const double r : lastRanges) {
       f.bounds.push_back(int(rangeUnit(r, f.length)));
     }
   }
-  f.ranks = reports_;
+  f.ranks = reports;
   // The storage model the ranks fetch through, with the run lengths rank 0's reads measured.
   if (const terrain::StorageModel& m = options_.storage; m.bandwidth > 0) {
     f.fetch.latencyMs = m.latency * 1e3;
@@ -162,7 +217,7 @@ loadbalance::Frame FrameCoordinator::balanceFrame(const FrameHeader& h, const te
   if (held.reads > 0 && held.loads >= held.reads) {
     f.fetch.tilesPerRead = double(held.loads) / double(held.reads);
   }
-  return f;
+  return Split{balancer.split(f, parts), f.length};
 }
 
 void FrameCoordinator::adopt(std::vector<RankReport>& reports) {
@@ -260,6 +315,10 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
   mine.balance.imbalance = loadbalance::imbalance(renderMs);
   if (h.mode == Mode::SortFirst) {
     mine.balance.bounds.assign(h.splits.begin(), h.splits.end());
+  } else if (h.mode == Mode::Hybrid) {
+    // The strips' columns, then each group's ranges.
+    mine.balance.bounds.assign(h.splits.begin(), h.splits.end());
+    mine.balance.bounds.insert(mine.balance.bounds.end(), h.ranges.begin(), h.ranges.end());
   } else {
     mine.balance.bounds = h.ranges;
   }

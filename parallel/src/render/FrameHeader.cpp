@@ -1,5 +1,7 @@
 #include <parallel/render/FrameHeader.h>
 
+#include <parallel/Decomposition.h>
+
 #include <loadbalance/RenderingSet.h>
 
 #include "../Bytes.h"
@@ -16,6 +18,43 @@ constexpr std::uint32_t kHeaderMagic = 0x50544648; // "PTFH"
 constexpr std::uint8_t kToggleBits = 5;
 
 bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// What is wrong with a header's groups, strips and ranges for `ranks` ranks ("" if nothing).
+std::string decompositionProblem(const FrameHeader& h, int ranks) {
+  const int width = h.camera.width;
+  if (h.mode == Mode::Hybrid) {
+    if (auto layout = hybridLayout(ranks, h.groups); !layout) {
+      return layout.error();
+    }
+  } else if (h.groups != 1) {
+    return std::to_string(h.groups) + " groups in " + std::string(modeName(h.mode)) + " (expected 1)";
+  }
+  const int strips = h.mode == Mode::Hybrid ? h.groups : ranks;
+  if (h.mode == Mode::SortFirst || h.mode == Mode::Hybrid) {
+    if (h.splits.size() != std::size_t(strips) + 1 || h.splits.front() != 0 || h.splits.back() != width ||
+        !std::is_sorted(h.splits.begin(), h.splits.end())) {
+      return "strip bounds must be " + std::to_string(strips + 1) + " columns rising from 0 to " +
+             std::to_string(width);
+    }
+  }
+  if (composites(h.mode)) {
+    // Sort-last: one partition of [0, 1] over the ranks; hybrid: one per group over its ranks.
+    const int partitions = h.mode == Mode::Hybrid ? h.groups : 1;
+    const auto bounds = std::size_t(ranks / partitions) + 1;
+    const bool finiteRanges = std::all_of(h.ranges.begin(), h.ranges.end(), [](double v) { return std::isfinite(v); });
+    bool partitioned = finiteRanges && h.ranges.size() == bounds * std::size_t(partitions);
+    for (std::size_t p = 0; partitioned && p < std::size_t(partitions); ++p) {
+      const auto first = h.ranges.begin() + std::ptrdiff_t(p * bounds);
+      partitioned = *first == 0.0 && *(first + std::ptrdiff_t(bounds) - 1) == 1.0 &&
+                    std::is_sorted(first, first + std::ptrdiff_t(bounds));
+    }
+    if (!partitioned) {
+      return "range bounds must be " + std::string(partitions > 1 ? std::to_string(partitions) + " runs of " : "") +
+             std::to_string(bounds) + " values rising from 0 to 1";
+    }
+  }
+  return {};
+}
 
 } // namespace
 
@@ -54,6 +93,7 @@ std::vector<std::byte> FrameHeader::serialise() const {
   w.put(std::int32_t(camera.height));
   w.put(camera.nearPlane);
   w.put(std::uint8_t(mode));
+  w.put(groups);
   w.put(std::uint32_t(splits.size()));
   for (const std::int32_t s : splits) {
     w.put(s);
@@ -85,14 +125,15 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
     ok = ok && r.get(v->x) && r.get(v->y) && r.get(v->z);
   }
   std::int32_t width = 0, height = 0;
-  ok = ok && r.get(h.camera.fovY) && r.get(width) && r.get(height) && r.get(h.camera.nearPlane) && r.get(mode);
+  ok = ok && r.get(h.camera.fovY) && r.get(width) && r.get(height) && r.get(h.camera.nearPlane) && r.get(mode) &&
+       r.get(h.groups);
   if (!ok) {
     return bad("truncated");
   }
   h.stop = stop != 0;
   h.camera.width = width;
   h.camera.height = height;
-  if (mode > std::uint8_t(Mode::SortLast)) {
+  if (mode > std::uint8_t(Mode::Hybrid)) {
     return bad("unknown mode " + std::to_string(mode));
   }
   h.mode = Mode(mode);
@@ -113,7 +154,7 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
       return bad("truncated strips");
     }
   }
-  if (!r.get(n) || n > std::uint32_t(ranks) + 1) {
+  if (!r.get(n) || n > 2 * std::uint32_t(ranks)) {
     return bad("range count over the rank count");
   }
   h.ranges.resize(n);
@@ -154,48 +195,62 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
   if (h.stop) {
     return h;
   }
-  if (h.mode == Mode::SortFirst) {
-    if (h.splits.size() != std::size_t(ranks) + 1 || h.splits.front() != 0 || h.splits.back() != width ||
-        !std::is_sorted(h.splits.begin(), h.splits.end())) {
-      return bad("strip bounds must be " + std::to_string(ranks + 1) + " columns rising from 0 to " +
-                 std::to_string(width));
-    }
-  } else if (h.mode == Mode::SortLast) {
-    const bool finiteRanges = std::all_of(h.ranges.begin(), h.ranges.end(), [](double v) { return std::isfinite(v); });
-    if (h.ranges.size() != std::size_t(ranks) + 1 || !finiteRanges || h.ranges.front() != 0.0 ||
-        h.ranges.back() != 1.0 || !std::is_sorted(h.ranges.begin(), h.ranges.end())) {
-      return bad("range bounds must be " + std::to_string(ranks + 1) + " values rising from 0 to 1");
-    }
+  if (const std::string wrong = decompositionProblem(h, ranks); !wrong.empty()) {
+    return bad(wrong);
   }
   return h;
 }
 
+std::vector<terrain::RenderTile> stripTiles(const std::vector<terrain::RenderTile>& tiles, int x0, int x1, int height) {
+  std::vector<terrain::RenderTile> out;
+  for (const terrain::RenderTile& t : tiles) {
+    if (t.rect.x0 < x1 && t.rect.x1 > x0 && t.rect.y0 < height && t.rect.y1 > 0) {
+      out.push_back(t);
+    }
+  }
+  return out;
+}
+
+std::vector<terrain::RenderTile> rangeOf(const std::vector<terrain::RenderTile>& tiles, double from, double to,
+                                         int tileParts) {
+  // Ranges are over the tiles by count (the balancer weighs them), `parts`
+  // units a tile: a range that ends inside a tile leaves its rank that part
+  // of the tile's triangles.
+  std::vector<terrain::RenderTile> out;
+  const int parts = std::clamp(tileParts, 1, loadbalance::kMaxTileParts);
+  const auto length = std::int64_t(tiles.size()) * parts;
+  loadbalance::forEachPartIn(rangeUnit(from, length), rangeUnit(to, length), parts,
+                             [&](std::size_t i, const terrain::RenderTile::Part& part) {
+                               out.push_back(tiles[i]);
+                               out.back().part = part;
+                             });
+  return out;
+}
+
+std::vector<terrain::RenderTile> groupTiles(const terrain::RenderingSet& set, const FrameHeader& h, int group) {
+  if (h.groups == 1) {
+    return set.tiles; // one group: sort-last's ranges over the whole set
+  }
+  const auto g = std::size_t(group);
+  return stripTiles(set.tiles, h.splits[g], h.splits[g + 1], h.camera.height);
+}
+
 std::vector<terrain::RenderTile> shareOf(const terrain::RenderingSet& set, const FrameHeader& h, int rank,
                                          int tileParts) {
-  std::vector<terrain::RenderTile> mine;
-  if (h.mode == Mode::SortFirst) {
-    const terrain::ScreenRect strip{h.splits[std::size_t(rank)], 0, h.splits[std::size_t(rank) + 1], h.camera.height};
-    for (const terrain::RenderTile& t : set.tiles) {
-      if (t.rect.x0 < strip.x1 && t.rect.x1 > strip.x0 && t.rect.y0 < strip.y1 && t.rect.y1 > strip.y0) {
-        mine.push_back(t);
-      }
-    }
-  } else if (h.mode == Mode::SortLast) {
-    // Ranges are over the set's tiles by count (the balancer weighs them),
-    // `parts` units a tile: a range that ends inside a tile leaves its rank
-    // that part of the tile's triangles.
-    const int parts = std::clamp(tileParts, 1, loadbalance::kMaxTileParts);
-    const auto length = std::int64_t(set.tiles.size()) * parts;
-    const std::int64_t from = rangeUnit(h.ranges[std::size_t(rank)], length),
-                       to = rangeUnit(h.ranges[std::size_t(rank) + 1], length);
-    loadbalance::forEachPartIn(from, to, parts, [&](std::size_t i, const terrain::RenderTile::Part& part) {
-      mine.push_back(set.tiles[i]);
-      mine.back().part = part;
-    });
-  } else {
-    mine = set.tiles;
+  const int height = h.camera.height;
+  const auto r = std::size_t(rank);
+  switch (h.mode) {
+  case Mode::SortFirst: return stripTiles(set.tiles, h.splits[r], h.splits[r + 1], height);
+  case Mode::SortLast: return rangeOf(set.tiles, h.ranges[r], h.ranges[r + 1], tileParts);
+  case Mode::Hybrid: {
+    const auto size = h.ranges.size() / std::size_t(h.groups) - 1; // ranks per group
+    const std::size_t g = r / size;
+    const std::size_t first = g * (size + 1) + r % size; // this rank's bound in its group's run
+    return rangeOf(groupTiles(set, h, int(g)), h.ranges[first], h.ranges[first + 1], tileParts);
   }
-  return mine;
+  case Mode::Single: break;
+  }
+  return set.tiles;
 }
 
 } // namespace parallel

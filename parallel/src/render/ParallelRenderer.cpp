@@ -1,5 +1,7 @@
 #include <parallel/render/ParallelRenderer.h>
 
+#include <parallel/Decomposition.h>
+
 #include "../Clock.h"
 
 namespace parallel {
@@ -22,6 +24,11 @@ ParallelRenderer::create(Communicator& comm, terrain::gl::TerrainRenderer& rende
 terrain::Result<std::unique_ptr<ParallelRenderer>> ParallelRenderer::create(Communicator& comm, RankRenderer& renderer,
                                                                             const FrameOptions& options,
                                                                             const DrawToggles& toggles) {
+  if (options.mode == Mode::Hybrid) {
+    if (auto layout = hybridLayout(comm.size(), options.groups); !layout) {
+      return terrain::fail(layout.error());
+    }
+  }
   std::unique_ptr<ParallelRenderer> p(new ParallelRenderer(comm, options));
   p->toggles_ = toggles;
   p->toggles_.rankColours = options.rankColours;

@@ -1,6 +1,8 @@
 #include <parallel/render/RankFrame.h>
 
+#include <parallel/Decomposition.h>
 #include <parallel/PixelRegion.h>
+#include <parallel/RankGroup.h>
 
 #include <loadbalance/FillShares.h>
 
@@ -49,10 +51,11 @@ std::vector<std::unique_ptr<Compositor>> compositorCandidates(const CompositorOp
 CompositorOptions compositorOptions(const FrameOptions& config, int ranks) {
   CompositorOptions co;
   co.link = config.link;
-  co.model.width = config.width;
+  // Hybrid: a group composites its strip, about 1/G of the frame's columns.
+  co.model.width = config.mode == Mode::Hybrid ? std::max(1, config.width / std::max(config.groups, 1)) : config.width;
   co.model.height = config.height;
-  co.model.depth = config.mode == Mode::SortLast;
-  co.model.coverage = config.mode == Mode::SortLast ? 1.0 : 1.0 / ranks;
+  co.model.depth = composites(config.mode);
+  co.model.coverage = composites(config.mode) ? 1.0 : 1.0 / ranks;
   co.rootDepth = false; // rank 0 only writes colour: the last step sends no depth (as the thesis does)
   return co;
 }
@@ -87,9 +90,12 @@ terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* 
   w.stats.frame.frame = h.frame;
   w.stats.frame.rank = rank;
   const terrain::Camera& camera = h.camera;
-  w.window = h.mode == Mode::SortFirst
-                 ? terrain::ScreenRect{h.splits[std::size_t(rank)], 0, h.splits[std::size_t(rank) + 1], camera.height}
-                 : terrain::ScreenRect{0, 0, camera.width, camera.height};
+  w.window = terrain::ScreenRect{0, 0, camera.width, camera.height};
+  if (h.mode == Mode::SortFirst || h.mode == Mode::Hybrid) {
+    // Sort-first: this rank's strip; hybrid: its group's.
+    const auto strip = std::size_t(h.mode == Mode::Hybrid ? HybridLayout{comm_.size(), h.groups}.group(rank) : rank);
+    w.window = terrain::ScreenRect{h.splits[strip], 0, h.splits[strip + 1], camera.height};
+  }
   w.partial.width = camera.width;
   w.partial.height = camera.height;
   if (options_.benchmark == Benchmark::transmitOnly) {
@@ -97,7 +103,7 @@ terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* 
     PixelRegion region;
     region.rect = w.window;
     region.rgba.assign(std::size_t(w.window.area()) * 4, 0);
-    if (h.mode == Mode::SortLast) {
+    if (composites(h.mode)) {
       region.depth.assign(std::size_t(w.window.area()), 0.0f);
     }
     w.partial.regions.push_back(std::move(region));
@@ -256,7 +262,7 @@ void RankFrame::readBack(const FrameHeader& h, Work& w) {
   }
   StageTimer readback(w.trace, "readback", slowdown_);
   for (const terrain::ScreenRect& r : rects) {
-    terrain::Image im = renderer_.readBack(r, h.mode == Mode::SortLast);
+    terrain::Image im = renderer_.readBack(r, composites(h.mode));
     PixelRegion region;
     region.rect = r;
     region.rgba = std::move(im.rgba);
@@ -273,7 +279,9 @@ terrain::Result<terrain::Image> RankFrame::composite(const FrameHeader& h, Work&
   c.compositor = std::string(compositor.name());
   c.codec = std::string(codecFor(h.codec).name());
   Trace& trace = w.trace;
-  auto image = compositor.composite(comm_, w.partial, RegionEncoding{h.codec, background_}, 0, trace);
+  auto image = h.mode == Mode::Hybrid
+                   ? compositeHybrid(h, compositor, w)
+                   : compositor.composite(comm_, w.partial, RegionEncoding{h.codec, background_}, 0, trace);
   if (!image) {
     return terrain::fail("rank " + std::to_string(comm_.rank()) + ": compositing: " + image.error());
   }
@@ -293,6 +301,64 @@ terrain::Result<terrain::Image> RankFrame::composite(const FrameHeader& h, Work&
   loadsBefore_ = loads;
   w.stats.frame.frameMs = wallMs() - w.frameStart;
   return image;
+}
+
+namespace {
+
+// The part of `partial` inside `window`, in the window's own coordinates (a viewport window-sized).
+PartialImage inWindow(const PartialImage& partial, terrain::ScreenRect window) {
+  PartialImage out{window.x1 - window.x0, window.y1 - window.y0, {}};
+  for (const PixelRegion& r : partial.regions) {
+    PixelRegion part = detail::clip(r, window);
+    if (part.rect.empty()) {
+      continue;
+    }
+    part.rect = {part.rect.x0 - window.x0, part.rect.y0 - window.y0, part.rect.x1 - window.x0,
+                 part.rect.y1 - window.y0};
+    out.regions.push_back(std::move(part));
+  }
+  return out;
+}
+
+} // namespace
+
+terrain::Result<terrain::Image> RankFrame::compositeHybrid(const FrameHeader& h, Compositor& compositor, Work& w) {
+  // Within the group: depth compositing of the strip, in the strip's own
+  // coordinates, to the group's leader; then the leaders' strips, colour
+  // only, assembled at rank 0 as sort-first's are. Both on groups of this
+  // communicator, their traces naming its ranks.
+  const HybridLayout layout{comm_.size(), h.groups};
+  const int group = layout.group(comm_.rank());
+  const RegionEncoding encoding{h.codec, background_};
+  terrain::Image strip;
+  if (!w.window.empty()) { // every member has the same strip: all of them skip an empty one
+    RankGroup ranks(comm_, layout.members(group));
+    const std::size_t before = w.trace.events.size();
+    auto composited = compositor.composite(ranks, inWindow(w.partial, w.window), encoding, 0, w.trace);
+    ranks.globalPeers(w.trace, before);
+    if (!composited) {
+      return terrain::fail("in group " + std::to_string(group) + ": " + composited.error());
+    }
+    strip = std::move(*composited);
+  }
+  if (layout.indexInGroup(comm_.rank()) != 0 || layout.groups == 1) {
+    return strip; // a member's part ends at its leader; with one group the leader is rank 0
+  }
+  PartialImage piece{h.camera.width, h.camera.height, {}};
+  if (!w.window.empty()) {
+    PixelRegion region;
+    region.rect = w.window;
+    region.rgba = std::move(strip.rgba);
+    piece.regions.push_back(std::move(region));
+  }
+  RankGroup leaders(comm_, layout.leaders());
+  const std::size_t before = w.trace.events.size();
+  auto assembled = compositors_[std::size_t(CompositorId::serial)]->composite(leaders, piece, encoding, 0, w.trace);
+  leaders.globalPeers(w.trace, before);
+  if (!assembled) {
+    return terrain::fail("assembling the groups' strips: " + assembled.error());
+  }
+  return assembled;
 }
 
 RankReport RankFrame::report(const FrameHeader& h, Work& w) {

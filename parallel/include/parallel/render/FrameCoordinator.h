@@ -16,6 +16,7 @@
 
 #include <parallel/CodecChooser.h>
 #include <parallel/Compositor.h>
+#include <parallel/Decomposition.h>
 #include <parallel/LinkModel.h>
 #include <parallel/render/FrameHeader.h>
 #include <parallel/render/RankFrame.h>
@@ -67,26 +68,41 @@ public:
 private:
   // The compositor of the next frame.
   CompositorId pickCompositor(int frame);
-  loadbalance::Frame balanceFrame(const FrameHeader& h, const terrain::RenderingSet& set) const;
+  // A balancer's split of `tiles` into `parts`: strips (columns) or ranges
+  // (tile parts), from the last frame's bounds of the same parts (splits
+  // or ranges; empty: none) and the parts' last reports.
+  struct Split {
+    std::vector<int> bounds; // parts + 1, rising from 0 to length
+    int length = 0;          // the axis
+  };
+  Split split(loadbalance::Balancer& balancer, const std::vector<terrain::RenderTile>& tiles, bool strips, int parts,
+              const std::vector<std::int32_t>& lastSplits, const std::vector<double>& lastRanges,
+              const std::vector<loadbalance::RankReport>& reports, const terrain::Camera& camera) const;
+  // A split's bounds as positions in [0, 1] (equal ranges on an empty axis), appended.
+  static void appendRanges(std::vector<double>& ranges, const Split& split, int parts);
+  // Hybrid: the strips across the groups, then each group's ranges of its strip's tiles.
+  void splitHybrid(FrameHeader& h, const terrain::RenderingSet& set);
   // Records what every checked report brought: mesh counts, fills, the balancing reports.
   void adopt(std::vector<RankReport>& reports);
 
   RankRenderer& renderer_;
   FrameOptions options_;
   int ranks_;
-  std::vector<std::unique_ptr<Compositor>> candidates_; // serial, direct-send, binary-swap
+  std::vector<std::unique_ptr<Compositor>> candidates_; // serial, direct-send, binary-swap, radix-k
   struct Estimate {
     double ms = 0;
     int samples = 0;
     int lastUsed = -1000;
   };
   std::vector<Estimate> estimates_;
-  int planned_ = 0;                    // the link model's first choice (compositor auto)
-  std::optional<CodecChooser> codecs_; // codec = "auto"
-  std::unique_ptr<loadbalance::Balancer> balancer_;
-  std::vector<loadbalance::RankReport> reports_; // every rank's last
-  FrameHeader last_;                             // the last header's bounds
-  loadbalance::FillShares fillShares_;           // fill = "fragments": every rank's measured tiles
+  int planned_ = 0;                                 // the link model's first choice (compositor auto)
+  std::optional<CodecChooser> codecs_;              // codec = "auto"
+  std::unique_ptr<loadbalance::Balancer> balancer_; // sort-first, sort-last; hybrid: the strips
+  std::vector<std::unique_ptr<loadbalance::Balancer>> groupBalancers_; // hybrid: each group's ranges
+  HybridLayout layout_;                                                // hybrid's groups (else 1 group)
+  std::vector<loadbalance::RankReport> reports_;                       // every rank's last
+  FrameHeader last_;                                                   // the last header's bounds
+  loadbalance::FillShares fillShares_; // fill = "fragments": every rank's measured tiles
 };
 
 } // namespace parallel

@@ -38,8 +38,10 @@ struct FrameHeader {
   bool stop = false; // no frame: the run ends
   terrain::Camera camera;
   Mode mode = Mode::Single;
-  std::vector<std::int32_t> splits;               // sort-first: N + 1 column bounds, 0 .. width
-  std::vector<double> ranges;                     // sort-last: N + 1 range bounds, 0 .. 1
+  std::int32_t groups = 1;                        // hybrid: G groups of N / G ranks (HybridLayout); else 1
+  std::vector<std::int32_t> splits;               // sort-first: N + 1 column bounds, 0 .. width; hybrid: G + 1
+  std::vector<double> ranges;                     // sort-last: N + 1 range bounds, 0 .. 1; hybrid: N / G + 1
+                                                  // for each group in turn (its strip's tiles)
   CompositorId compositor = CompositorId::serial; // rank 0 picks it
   CodecId codec = CodecId::none;                  // the codec of every compositing message (rank 0 picks it under auto)
   std::uint16_t probes = 0; // codec = auto: bit c: after the frame every rank tries codec c on its image
@@ -52,9 +54,20 @@ struct FrameHeader {
 // The share of `set` rank `rank` draws under `header`: sort-first the
 // tiles whose screen rectangle meets its strip; sort-last its range of the
 // set's tiles in Z order, `tileParts` units a tile, so a range that ends
-// inside a tile leaves its rank that part of the tile's triangles; single
-// the whole set. The shares cover the set, each tile's parts exactly once.
+// inside a tile leaves its rank that part of the tile's triangles; hybrid
+// its range of its group's strip's tiles; single the whole set. The shares
+// cover the set, each tile's parts exactly once (sort-first, hybrid: once in
+// each strip it meets).
 std::vector<terrain::RenderTile> shareOf(const terrain::RenderingSet& set, const FrameHeader& header, int rank,
+                                         int tileParts);
+// The tiles of `tiles` (in their order) whose screen rectangle meets the
+// strip of columns [x0, x1) and rows [0, height).
+std::vector<terrain::RenderTile> stripTiles(const std::vector<terrain::RenderTile>& tiles, int x0, int x1, int height);
+// Hybrid: the tiles group `group`'s ranks split into ranges: its strip's
+// (stripTiles), or the whole set when there is one group (as sort-last).
+std::vector<terrain::RenderTile> groupTiles(const terrain::RenderingSet& set, const FrameHeader& header, int group);
+// The part of `tiles` a range [from, to) (positions in [0, 1]) takes, `tileParts` units a tile.
+std::vector<terrain::RenderTile> rangeOf(const std::vector<terrain::RenderTile>& tiles, double from, double to,
                                          int tileParts);
 // A sort-last range bound (a position in [0, 1]) in units of an axis `length` long.
 std::int64_t rangeUnit(double position, std::int64_t length);

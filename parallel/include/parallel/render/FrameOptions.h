@@ -33,6 +33,7 @@ terrain::Result<Benchmark> parseBenchmark(std::string_view name);
 
 struct FrameOptions {
   Mode mode = Mode::Single;
+  int groups = 1;   // hybrid: the groups of ranks (HybridLayout); else 1
   int width = 1280; // the viewport the compositors plan for
   int height = 1024;
   std::optional<CompositorId> compositor;       // sort-last; empty: auto (the link model's, then measured per frame)

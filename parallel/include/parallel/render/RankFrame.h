@@ -12,7 +12,8 @@
 //   read back  with ROI only the blocks that hold drawn pixels (Roi.h),
 //              else the whole window: colour, and depth in sort-last;
 //   composite  the frame's compositor brings every rank's pixel regions to
-//              rank 0 in the frame's codec;
+//              rank 0 in the frame's codec (hybrid: within each group to
+//              its leader, then the leaders' strips to rank 0);
 //   report     after the frame (not timed): the codec probes, the
 //              statistics by layer, the balancing report, the new mesh
 //              counts and fill records, and the trace, as a RankReport.
@@ -86,6 +87,8 @@ private:
   void draw(const FrameHeader& h, Work& w);
   void readBack(const FrameHeader& h, Work& w);
   terrain::Result<terrain::Image> composite(const FrameHeader& h, Work& w);
+  // Hybrid: the strip composited within the group, then the groups' strips assembled at rank 0.
+  terrain::Result<terrain::Image> compositeHybrid(const FrameHeader& h, Compositor& compositor, Work& w);
   RankReport report(const FrameHeader& h, Work& w);
   // After the frame: one codec (a bit of the header's probes) on a sample of this rank's own image.
   CodingSample probeCodec(CodecId codec, const PartialImage& partial) const;
