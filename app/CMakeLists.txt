@@ -8,11 +8,12 @@ add_library(app
   src/Run.cpp
   src/RunConfig.cpp
   src/RunFlags.cpp
+  src/Scaling.cpp
   src/Tool.cpp)
 add_library(parterra::app ALIAS app)
 parterra_target(app)
 target_include_directories(app PUBLIC include)
-target_link_libraries(app PUBLIC parallel_render terrain_offscreen loadbalance CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(app PUBLIC parallel_render parallel_model terrain_offscreen loadbalance CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(app PRIVATE TOML_EXCEPTIONS=1)
 
 # parterra-tile's subcommands: the tiler and the store tools, no GL.

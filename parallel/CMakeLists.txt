@@ -39,6 +39,12 @@ target_sources(parallel PRIVATE
   src/codecs/Zstd.cpp)
 target_link_libraries(parallel PRIVATE PkgConfig::LZ4 zstd::libzstd_shared)
 
+# parallel_model: the scaling model (frame times of N nodes from a one-rank trace).
+add_library(parallel_model src/ScalingModel.cpp)
+add_library(parterra::parallel_model ALIAS parallel_model)
+parterra_target(parallel_model)
+target_link_libraries(parallel_model PUBLIC parallel loadbalance)
+
 add_library(parallel_mpi src/MpiCommunicator.cpp)
 add_library(parterra::parallel_mpi ALIAS parallel_mpi)
 parterra_target(parallel_mpi)

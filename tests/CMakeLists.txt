@@ -60,9 +60,10 @@ add_executable(parallel_tests
   parallel/PixelRegionTest.cpp
   parallel/RankChecksTest.cpp
   parallel/RoiTest.cpp
+  parallel/ScalingModelTest.cpp
   parallel/TraceTest.cpp)
 parterra_target(parallel_tests)
-target_link_libraries(parallel_tests PRIVATE parallel GTest::gtest_main)
+target_link_libraries(parallel_tests PRIVATE parallel parallel_model GTest::gtest_main)
 gtest_discover_tests(parallel_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # The codecs on real renders (OSMesa) of a real DEM.
@@ -110,8 +111,9 @@ target_link_libraries(parallel_render_tests
   PRIVATE parallel parallel_render loadbalance terrain_offscreen nlohmann_json::nlohmann_json)
 target_compile_definitions(parallel_render_tests PRIVATE
   PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>"
+  PARTERRA_PREDICT_EXE="$<TARGET_FILE:parterra-predict>"
   PARTERRA_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/parallel-fixtures")
-add_dependencies(parallel_render_tests parterra-render)
+add_dependencies(parallel_render_tests parterra-render parterra-predict)
 
 # Region of interest and codecs under mpirun on N49: every compositor and
 # lossless codec, ROI on and off, equal to the plain run bit for bit.

@@ -10,3 +10,7 @@ target_link_libraries(parterra-render PRIVATE app terrain_offscreen parallel_mpi
 add_executable(parterra-view parterra_view.cpp)
 parterra_target(parterra-view)
 target_link_libraries(parterra-view PRIVATE app_view parallel_mpi CLI11::CLI11)
+
+add_executable(parterra-predict parterra_predict.cpp)
+parterra_target(parterra-predict)
+target_link_libraries(parterra-predict PRIVATE app CLI11::CLI11)

@@ -76,6 +76,7 @@ terrain::Result<parallel::FrameOptions> frameOptions(const RunConfig& config) {
   o.fillWeight = config.fillWeight;
   o.measuredCosts = config.measuredCosts;
   o.tileParts = config.tileParts;
+  o.recordSet = config.recordSet;
   o.slowdown = config.slowdown;
   o.complete = config.complete;
   o.waitForTiles = config.waitForTiles;

@@ -450,7 +450,7 @@ template <auto Member, std::uint64_t Least = kMinBudget> constexpr Field budgetF
 }
 
 // In file order: top-level keys, then [render], then [link].
-constexpr std::array<Field, 33> kFields = {
+constexpr std::array<Field, 34> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME",
@@ -620,6 +620,11 @@ constexpr std::array<Field, 33> kFields = {
          "Each rank's frame waits for its share's tiles, and the wait counts in its time (out-of-core runs)", true}),
     boolField<&RunConfig::rankColours>(
         {"render.rank_colours", "rank-colours", "true|false", "Tint tiles by the rank that draws them", true}),
+    boolField<&RunConfig::recordSet>(
+        {"render.record_set", "record-set", "true|false",
+         "Rank 0's statistics line holds the frame's rendering set (each tile's columns, triangles, bytes, "
+         "footprint): the trace scenarios/predict-scaling.sh predicts from",
+         true}),
     integerField<&RunConfig::every, 0, kMaxFrames>(
         {"render.every", "every", "N", "Write every Nth frame as PNG (0: none)"}),
     Field{{"link.bandwidth", "link-bandwidth", "RATE", "Virtual-cluster link bandwidth, e.g. 115MB/s or 1Gbit/s"},
@@ -990,6 +995,10 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
       problems.push_back("measured_costs = false leaves the lod-aware and cache-aware balancers' costs to the model; "
                          "balancer = " +
                          quotedText(config.balancer) + " does not cost tiles");
+    }
+    if (config.recordSet && !parallel) {
+      problems.push_back("render.record_set = true records the set rank 0 splits; " + mode +
+                         " splits nothing (run mpirun -n 1 parterra-render --mode sort-last)");
     }
     if (config.rankColours && !parallel) {
       problems.push_back("rank_colours = true tints each rank's share; " + mode + " has one rank");

@@ -73,6 +73,7 @@ storage = "hdd"
 complete = true
 wait_for_tiles = true
 rank_colours = true
+record_set = true
 every = 0
 
 [link]
@@ -111,6 +112,7 @@ const std::map<std::string, std::string> kEveryFlag = {
     {"render.complete", "true"},
     {"render.wait_for_tiles", "true"},
     {"render.rank_colours", "true"},
+    {"render.record_set", "true"},
     {"render.every", "0"},
     {"link.bandwidth", "1Gbit/s"},
     {"link.latency_us", "120"},
@@ -196,6 +198,7 @@ TEST(RunConfig, EveryKeySetsItsField) {
   EXPECT_EQ(c.tileParts, 4);
   EXPECT_TRUE(c.waitForTiles);
   EXPECT_TRUE(c.rankColours);
+  EXPECT_TRUE(c.recordSet);
   EXPECT_EQ(c.gl, "egl");
   EXPECT_EQ(c.gpu, 3);
   // complete and wait_for_tiles exclude each other; the rest checks out.

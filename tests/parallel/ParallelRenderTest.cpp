@@ -623,6 +623,57 @@ INSTANTIATE_TEST_SUITE_P(StoresRanksAndGroups, ParallelHybridTest,
                                   std::to_string(std::get<2>(p.param)) + "groups";
                          });
 
+// The scaling model on a real trace: a one-rank run records its sets, the
+// model predicts every configuration from it, and checks itself against a
+// real run of the same frames.
+TEST_F(RealDataTest, TheScalingModelPredictsFromAOneRankTraceAndChecksItselfAgainstRealRuns) {
+  const Store& s = store("n49");
+  const std::string trace = (scratch() / "n49" / "scaling-trace").string();
+  const std::string run = (scratch() / "n49" / "scaling-sort-first-3").string();
+  const std::string frames = " --path turn --frames 4 --size 320x256 --threshold 1 --complete --every 0 -o ";
+  auto c =
+      runCommand(mpirun(1) + kRender + " " + quote(s.path) + frames + quote(trace) + " --mode sort-last --record-set");
+  ASSERT_EQ(c.exitCode, 0) << c.output;
+  c = runCommand(mpirun(3) + kRender + " " + quote(s.path) + frames + quote(run) + " --mode sort-first");
+  ASSERT_EQ(c.exitCode, 0) << c.output;
+  // Every line of the trace's rank 0 holds the set: [key, x0, x1, triangles, bytes, pixels].
+  std::ifstream in(trace + "/stats.jsonl");
+  int lines = 0;
+  for (std::string line; std::getline(in, line); ++lines) {
+    const auto j = nlohmann::json::parse(line);
+    ASSERT_TRUE(j.contains("set_tiles")) << line.substr(0, 200);
+    ASSERT_FALSE(j["set_tiles"].empty());
+    EXPECT_EQ(j["set_tiles"][0].size(), 6u);
+  }
+  EXPECT_EQ(lines, 4);
+  const std::string predict = PARTERRA_PREDICT_EXE;
+  const auto table = runCommand(predict + " " + quote(trace) + " --ranks 1,2,6,64");
+  ASSERT_EQ(table.exitCode, 0) << table.output;
+  for (const char* row : {"| sort-first |", "| sort-last radix-k |", "| hybrid 2/group direct-send |",
+                          "| sort-last, drawing only |", "| **best** |"}) {
+    EXPECT_NE(table.output.find(row), std::string::npos) << row << "\n" << table.output;
+  }
+  const auto checked = runCommand(predict + " " + quote(trace) + " --validate " + quote(run));
+  ASSERT_EQ(checked.exitCode, 0) << checked.output;
+  EXPECT_NE(checked.output.find("| scaling-sort-first-3 | 3 | sort-first 3 |"), std::string::npos) << checked.output;
+  EXPECT_NE(checked.output.find("largest error:"), std::string::npos) << checked.output;
+  // Another flight is no check of the model; a single-rank run records no set.
+  const std::string other = (scratch() / "n49" / "scaling-other").string();
+  c = runCommand(mpirun(2) + kRender + " " + quote(s.path) +
+                 " --path zoom --frames 4 --size 320x256 --threshold 1 --complete --every 0 -o " + quote(other) +
+                 " --mode sort-first");
+  ASSERT_EQ(c.exitCode, 0) << c.output;
+  const auto refused = runCommand(predict + " " + quote(trace) + " --validate " + quote(other));
+  EXPECT_NE(refused.exitCode, 0);
+  EXPECT_NE(refused.output.find("flew other frames than the trace"), std::string::npos) << refused.output;
+  const auto noTrace = runCommand(predict + " " + quote(run));
+  EXPECT_NE(noTrace.exitCode, 0);
+  EXPECT_NE(noTrace.output.find("no set_tiles"), std::string::npos) << noTrace.output;
+  const auto badList = runCommand(predict + " " + quote(trace) + " --ranks 2,,4");
+  EXPECT_NE(badList.exitCode, 0);
+  EXPECT_NE(badList.output.find("--ranks"), std::string::npos) << badList.output;
+}
+
 class ParallelFailureTest : public ParallelRenderTest {};
 
 TEST_F(ParallelFailureTest, AConfigForAnotherRankCountIsRefusedBeforeRendering) {

@@ -85,6 +85,7 @@ struct RunConfig {
   bool complete = false;                    // wait for every wanted tile before each frame (reference renders)
   bool waitForTiles = false; // each rank's frame waits for its share's tiles, and the wait counts in its time
   bool rankColours = false;  // tiles tinted by the rank that draws them
+  bool recordSet = false;    // rank 0's statistics line holds the frame's rendering set (a scaling trace)
   int every = 1;             // write every Nth frame as PNG; 0: none
 
   // [link]: the virtual-cluster model of the network between ranks

@@ -5,6 +5,8 @@
 // bounds, how even the split came out and what it cost. Plain data; the
 // parallel frame fills it, the statistics writer writes it.
 
+#include <loadbalance/Balancer.h>
+
 #include <string>
 #include <vector>
 
@@ -19,6 +21,7 @@ struct BalanceStats {
   double imbalance = 0;       // slowest rank's renderMs over the mean
   double balanceMs = 0;       // the balancer's CPU time for this frame's split
   double fillWeight = 0;      // the fill weight the split used (lod-aware, cache-aware; fitted with auto)
+  std::vector<Tile> setTiles; // FrameOptions::recordSet: the frame's rendering set on sort-first's axis (columns)
 };
 
 } // namespace loadbalance

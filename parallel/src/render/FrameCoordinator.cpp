@@ -119,6 +119,9 @@ FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, c
     pre.frame = frame;
     const double balanceStart = processCpuMs();
     pre.selectMs = balanceStart - selectStart;
+    if (options_.recordSet) {
+      recorded_ = loadbalance::frameOf(pre.set.tiles, true, camera.width, camera.height, renderer_.store(), 1).tiles;
+    }
     if (h.mode == Mode::Hybrid) {
       splitHybrid(h, pre.set);
     } else {
@@ -313,6 +316,7 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
     renderMs.push_back(b.renderMs);
   }
   mine.balance.imbalance = loadbalance::imbalance(renderMs);
+  mine.balance.setTiles = std::move(recorded_);
   if (h.mode == Mode::SortFirst) {
     mine.balance.bounds.assign(h.splits.begin(), h.splits.end());
   } else if (h.mode == Mode::Hybrid) {

@@ -35,6 +35,13 @@ std::string statsLine(const RankStats& stats, const std::vector<std::pair<std::s
       j["balance_ms"] = b.balanceMs;
       j["fill_weight"] = b.fillWeight;
     }
+    if (!b.setTiles.empty()) {
+      nlohmann::ordered_json tiles = nlohmann::ordered_json::array();
+      for (const loadbalance::Tile& t : b.setTiles) {
+        tiles.push_back({t.key, t.begin, t.end, t.triangles, t.bytes, t.pixels});
+      }
+      j["set_tiles"] = std::move(tiles);
+    }
   }
   j["frame_ms"] = stats.frame.frameMs;
   j["virtual_frame_ms"] = c.virtualFrameMs;

@@ -102,7 +102,8 @@ private:
   HybridLayout layout_;                                                // hybrid's groups (else 1 group)
   std::vector<loadbalance::RankReport> reports_;                       // every rank's last
   FrameHeader last_;                                                   // the last header's bounds
-  loadbalance::FillShares fillShares_; // fill = "fragments": every rank's measured tiles
+  std::vector<loadbalance::Tile> recorded_; // options.recordSet: the set of the frame in flight
+  loadbalance::FillShares fillShares_;      // fill = "fragments": every rank's measured tiles
 };
 
 } // namespace parallel

@@ -41,6 +41,7 @@ struct FrameOptions {
   bool lossy = false;                           // auto may pick the lossy codecs
   bool roi = false;                             // region-of-interest read-back (the first frames' toggle)
   bool rankColours = false;                     // tiles tinted by their rank (the first frames' toggle)
+  bool recordSet = false;                       // rank 0's statistics hold each frame's set (BalanceStats::setTiles)
   loadbalance::BalancerId balancer = loadbalance::BalancerId::staticSplit;
   double fillWeight = loadbalance::BalancerOptions::kAutoFill;
   bool measuredCosts = true;

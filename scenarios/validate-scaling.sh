@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The scaling model against real runs (doc/scaling.md): a one-rank trace
+# (sort-last, --record-set) and real runs at 2-6 ranks of every mode and
+# compositor (hybrid at the group counts that divide), the same frames
+# (--complete), then parterra-predict --validate: each run's median virtual
+# frame time beside the prediction from the trace, every cell.
+#   usage: scenarios/validate-scaling.sh STORE [WORK]
+#          (PATHS="turn", FRAMES=8, SIZE=1280x1024, RANKS="2 3 4 5 6", BUILD=build)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+store=${1:?usage: validate-scaling.sh STORE [WORK]}
+work=${2:-out/validate-scaling}
+paths=${PATHS:-turn}
+frames=${FRAMES:-8}
+size=${SIZE:-1280x1024}
+ranks=${RANKS:-2 3 4 5 6}
+build=${BUILD:-build}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+mkdir -p "$work"
+fly() { # DIR RANKS ARGS...
+  local dir=$1 n=$2
+  shift 2
+  mpirun --oversubscribe --bind-to none -n "$n" "$build/tools/parterra-render" "$store" --path "$path" \
+    --frames "$frames" --size "$size" --threshold 1 --complete --every 0 -o "$dir" "$@" >"$dir.log" 2>&1 ||
+    { echo "validate-scaling: $dir failed (see $dir.log)" >&2; exit 1; }
+}
+for path in $paths; do
+  base="$work/$path"
+  mkdir -p "$base"
+  fly "$base/trace" 1 --mode sort-last --record-set
+  runs=()
+  for n in $ranks; do
+    fly "$base/sort-first-$n" "$n" --mode sort-first
+    runs+=("$base/sort-first-$n")
+    for c in serial direct-send binary-swap radix-k; do
+      fly "$base/sort-last-$c-$n" "$n" --mode sort-last --compositor "$c"
+      runs+=("$base/sort-last-$c-$n")
+    done
+    for g in $(seq 2 $((n - 1))); do
+      if [ $((n % g)) -eq 0 ]; then
+        fly "$base/hybrid-$g-groups-$n" "$n" --mode hybrid --groups "$g" --compositor direct-send
+        runs+=("$base/hybrid-$g-groups-$n")
+      fi
+    done
+  done
+  echo "== $store, $path, $frames frames at $size"
+  "$build/tools/parterra-predict" "$base/trace" --validate "${runs[@]}" | tee "$base/validation.md"
+done
