@@ -103,6 +103,7 @@ terrain::Result<RunRecord> loadRun(const std::string& dir) {
     const nlohmann::json stages = j.value("traced_ms", nlohmann::json::object());
     f.selectMs = traced(stages, "select") + traced(stages, "balance");
     f.clearMs = traced(stages, "clear");
+    f.assembleMs = traced(stages, "assemble");
     for (const char* s : {"fetch", "upload", "clear", "draw", "roi", "readback"}) {
       f.renderMs += traced(stages, s);
     }

@@ -463,8 +463,11 @@ void Planner::composite(int at, double pixels, double clearedPixels) {
       stage::composite, 1e-6 * (model_.compositeNsPerPixel * pixels + model_.copyNsPerByte * clearedPixels * 8));
 }
 
-void Planner::assemble(int at, double pixels, bool withDepth) {
-  traces_[std::size_t(at)].compute(stage::assemble, 1e-6 * model_.copyNsPerByte * pixels * (withDepth ? 8 : 4));
+void Planner::assemble(int at, double framePixels, double copiedPixels, bool withDepth) {
+  const double rate = model_.assembleNsPerByte >= 0 ? model_.assembleNsPerByte : model_.copyNsPerByte;
+  const double bytesPerPixel = withDepth ? 8 : 4;
+  traces_[std::size_t(at)].compute(
+      stage::assemble, 1e-6 * bytesPerPixel * (rate * framePixels + model_.copyNsPerByte * copiedPixels));
 }
 
 void Planner::flush(int at) { traces_[std::size_t(at)].flush(0.0); }
@@ -476,11 +479,11 @@ void Planner::sendPiece(int at, int root, int tag, double pixels, bool withDepth
 }
 
 void Planner::assemblePieces(int root, double framePixels, const std::vector<Piece>& pieces, int tag, bool withDepth) {
-  assemble(root, framePixels, withDepth);
+  assemble(root, framePixels, 0, withDepth);
   for (const Piece& piece : pieces) {
     if (piece.from != root) {
       receive(root, piece.from, tag, messageBytes(piece.pixels, withDepth));
-      assemble(root, piece.pixels, withDepth);
+      assemble(root, 0, piece.pixels, withDepth);
     }
   }
   flush(root);

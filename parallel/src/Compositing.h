@@ -217,7 +217,10 @@ public:
   void receive(int at, int from, int tag, std::int64_t bytes);     // receive + decompress
   void clear(int at, double pixels);                               // a new accumulator (stage composite)
   void composite(int at, double pixels, double clearedPixels = 0); // depth tests, after clearing an accumulator
-  void assemble(int at, double pixels, bool withDepth);
+  // Root's image: a frame of `framePixels` made at the assembly rate (the
+  // background and root's own finished part), and `copiedPixels` copied in
+  // at the copy rate (ScheduleModel::assembleNsPerByte, copyNsPerByte).
+  void assemble(int at, double framePixels, double copiedPixels, bool withDepth);
   void flush(int at);
   // The end of a rank other than the root: its finished piece of `pixels`
   // (stage composite) sent to the root.

@@ -91,6 +91,7 @@ CompositorOptions optionsFor(const Scenario& s, const RenderRates& rates, int wi
   CompositorOptions co;
   co.model.compositeNsPerPixel = rates.compositeNsPerPixel;
   co.model.copyNsPerByte = rates.copyNsPerByte;
+  co.model.assembleNsPerByte = rates.assembleNsPerByte;
   co.link = s.link;
   co.model.width = std::max(width, 1);
   co.model.height = height;
@@ -182,6 +183,15 @@ RenderRates fitRates(const std::vector<TraceFrame>& frames) {
   };
   rates.selectMs = median(selects);
   rates.msPerWindowPixel = median(clears);
+  std::vector<double> assembly;
+  for (const TraceFrame& f : frames) {
+    if (f.assembleMs > 0 && f.width > 0 && f.height > 0) {
+      assembly.push_back(1e6 * f.assembleMs / (4.0 * f.width * f.height)); // the final image: 4 bytes a pixel
+    }
+  }
+  if (!assembly.empty()) {
+    rates.assembleNsPerByte = median(assembly);
+  }
 
   // Of the non-negative fits through 0 on triangles and footprint, or one of
   // them, the one with the least squared residual.

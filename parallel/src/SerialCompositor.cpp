@@ -117,9 +117,9 @@ public:
     }
     if (model.depth) {
       p.composite(root, mine * ranks, pixels);
-      p.assemble(root, pixels, rootDepth_);
+      p.assemble(root, pixels, 0, rootDepth_);
     } else {
-      p.assemble(root, pixels + mine * ranks, false); // the background, then each region's copy
+      p.assemble(root, pixels, mine * ranks, false); // the background, then each region's copy
     }
     return p.take();
   }

@@ -60,6 +60,7 @@ struct ScheduleModel {
   bool depth = true;                // the ranks send depth (sort-last)
   double compositeNsPerPixel = 3.0; // CPU to depth-test one incoming pixel (measured here at 1280x1024: 3-4 ns)
   double copyNsPerByte = 0.3;       // CPU to encode, parse or assemble one byte (measured here: 0.2-0.3 ns)
+  double assembleNsPerByte = -1;    // CPU to make one byte of root's image (background, own part); < 0: copyNsPerByte
 };
 
 class Compositor {

@@ -52,6 +52,7 @@ struct TraceFrame {
   double selectMs = 0;                  // CPU: selecting the set
   double renderMs = 0;                  // CPU: upload, clear, draw, ROI, read-back (colour and depth)
   double clearMs = 0;                   // CPU: of which clearing the window
+  double assembleMs = 0;                // CPU: assembling its own frame as the final image (compositing on one rank)
   double triangles() const;
   double pixels() const; // of the tiles' footprints
 };
@@ -62,11 +63,14 @@ struct RenderRates {
   double msPerTriangle = 0;
   double msPerPixel = 0; // filling, per pixel of footprint drawn
   double selectMs = 0;   // every rank selects the whole set (median of the trace)
-  // The compositors' CPU rates (ScheduleModel's, measured here at 1280x1024;
-  // one rank's own compositing, a trace's only one, would price every copy as
-  // its assembly, which measured 2-9x the coding and parsing of messages).
+  // The compositors' CPU rates: ScheduleModel's for merging and for coding
+  // and parsing messages (measured here at 1280x1024); the assembly of root's
+  // image as the trace's own (one rank assembles its frame: 2.6 ns a byte at
+  // 1280x1024 here, 9x the coding's; priced as every copy, it made every
+  // prediction 30-50 % too slow).
   double compositeNsPerPixel = ScheduleModel{}.compositeNsPerPixel;
   double copyNsPerByte = ScheduleModel{}.copyNsPerByte;
+  double assembleNsPerByte = -1; // < 0: copyNsPerByte
   double ms(double windowPixels, double triangles, double pixels) const {
     return msPerWindowPixel * windowPixels + msPerTriangle * triangles + msPerPixel * pixels;
   }
