@@ -64,4 +64,4 @@ add_library(parallel_render
   src/render/RankStats.cpp)
 add_library(parterra::parallel_render ALIAS parallel_render)
 parterra_target(parallel_render)
-target_link_libraries(parallel_render PUBLIC parallel terrain_gl loadbalance)
+target_link_libraries(parallel_render PUBLIC parallel parallel_model terrain_gl loadbalance)

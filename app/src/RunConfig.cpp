@@ -43,7 +43,7 @@ constexpr double kMaxLatencyUs = 1e6;  // one second
 constexpr std::size_t kMaxPathBytes = 4096;
 constexpr std::size_t kMaxProblems = 20; // reported from one file; the rest are counted
 
-constexpr std::array<std::string_view, 4> kModes = {"single", "sort-first", "sort-last", "hybrid"};
+constexpr std::array<std::string_view, 5> kModes = {"single", "sort-first", "sort-last", "hybrid", "auto"};
 constexpr std::array<std::string_view, 5> kCompositors = {"serial", "direct-send", "binary-swap", "radix-k", "auto"};
 // Codec.h's codecNames(), then auto (a test keeps the two lists equal).
 constexpr std::array<std::string_view, 9> kCodecs = {"none",       "rle64", "rle-component", "rle-swizzle", "yuv420",
@@ -454,8 +454,8 @@ constexpr std::array<Field, 34> kFields = {
     integerField<&RunConfig::ranks, 0, kMaxRanks>(
         {"ranks", "ranks", "N", "Ranks the configuration is written for (0: any); must match the launch"}),
     Field{{"mode", "mode", "NAME",
-           "single, sort-first (vertical screen strips), sort-last (data ranges) or hybrid (strips over groups, "
-           "ranges within a group)"},
+           "single, sort-first (vertical screen strips), sort-last (data ranges), hybrid (strips over groups, "
+           "ranges within a group) or auto (rank 0 picks mode, groups and compositor by the scaling model)"},
           Kind::Text,
           [](const RunConfig& c) -> Input { return std::string(modeName(c.mode)); },
           [](RunConfig& c, const Input& in) -> Result<void> {
@@ -953,7 +953,10 @@ Result<void> checkRunConfig(const RunConfig& config, int launchedRanks) {
         }
       }
     }
-    if (config.groups != 0 && config.mode != Mode::Hybrid) {
+    if (config.groups != 0 && config.mode == Mode::Auto) {
+      problems.push_back("groups = " + std::to_string(config.groups) +
+                         ": mode = \"auto\" picks the groups itself (leave groups 0, or set mode = \"hybrid\")");
+    } else if (config.groups != 0 && config.mode != Mode::Hybrid) {
       problems.push_back("groups = " + std::to_string(config.groups) + " groups the ranks of mode = \"hybrid\"; " +
                          mode + " has none");
     }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <initializer_list>
 #include <numeric>
 
 namespace parallel {
@@ -152,6 +153,40 @@ std::optional<std::array<double, 3>> solve(const std::vector<std::array<double, 
   return out;
 }
 
+// Of the non-negative least-squares fits of y on the subsets `subsets` of
+// x's columns (those with at most as many terms as samples), the one with
+// the least squared residual (the earlier on a tie); all 0 when none fits.
+std::array<double, 3> bestFit(const std::vector<std::array<double, 3>>& x, const std::vector<double>& y,
+                              std::initializer_list<std::array<bool, 3>> subsets) {
+  std::array<double, 3> out{};
+  double best = -1;
+  for (const std::array<bool, 3> use : subsets) {
+    const auto terms = std::size_t(use[0]) + std::size_t(use[1]) + std::size_t(use[2]);
+    if (x.size() < terms) {
+      continue; // too few samples to tell the terms apart
+    }
+    const auto c = solve(x, y, use);
+    if (!c || (*c)[0] < 0 || (*c)[1] < 0 || (*c)[2] < 0) {
+      continue;
+    }
+    double residual = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double e = y[i] - ((*c)[0] * x[i][0] + (*c)[1] * x[i][1] + (*c)[2] * x[i][2]);
+      residual += e * e;
+    }
+    if (best < 0 || residual < best * (1 - 1e-9)) {
+      best = residual;
+      out = *c;
+    }
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 } // namespace
 
 double TraceFrame::triangles() const {
@@ -177,10 +212,6 @@ RenderRates fitRates(const std::vector<TraceFrame>& frames) {
     x.push_back({0.0, f.triangles(), f.pixels()});
     y.push_back(std::max(0.0, f.renderMs - f.clearMs));
   }
-  const auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
   rates.selectMs = median(selects);
   rates.msPerWindowPixel = median(clears);
   std::vector<double> assembly;
@@ -193,30 +224,35 @@ RenderRates fitRates(const std::vector<TraceFrame>& frames) {
     rates.assembleNsPerByte = median(assembly);
   }
 
-  // Of the non-negative fits through 0 on triangles and footprint, or one of
-  // them, the one with the least squared residual.
-  double best = -1;
-  for (const std::array<bool, 3> use :
-       {std::array{false, true, true}, std::array{false, true, false}, std::array{false, false, true}}) {
-    const int terms = int(use[0]) + int(use[1]) + int(use[2]);
-    if (int(frames.size()) < terms) {
-      continue; // too few frames to tell the terms apart
-    }
-    const auto c = solve(x, y, use);
-    if (!c || (*c)[0] < 0 || (*c)[1] < 0 || (*c)[2] < 0) {
-      continue;
-    }
-    double residual = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      const double e = y[i] - ((*c)[0] * x[i][0] + (*c)[1] * x[i][1] + (*c)[2] * x[i][2]);
-      residual += e * e;
-    }
-    if (best < 0 || residual < best - 1e-12) {
-      best = residual;
-      rates.msPerTriangle = (*c)[1];
-      rates.msPerPixel = (*c)[2];
-    }
+  // Through 0 on triangles and footprint, or one of them.
+  const std::array<double, 3> c =
+      bestFit(x, y, {std::array{false, true, true}, std::array{false, true, false}, std::array{false, false, true}});
+  rates.msPerTriangle = c[1];
+  rates.msPerPixel = c[2];
+  return rates;
+}
+
+RenderRates fitRates(const std::vector<RankSample>& samples) {
+  RenderRates rates;
+  if (samples.empty()) {
+    return rates;
   }
+  std::vector<double> selects;
+  std::vector<std::array<double, 3>> x;
+  std::vector<double> y;
+  for (const RankSample& s : samples) {
+    selects.push_back(s.selectMs);
+    x.push_back({s.windowPixels, s.triangles, s.pixels});
+    y.push_back(s.renderMs);
+  }
+  rates.selectMs = median(selects);
+  const std::array<double, 3> c =
+      bestFit(x, y,
+              {std::array{true, true, true}, std::array{false, true, true}, std::array{true, true, false},
+               std::array{false, true, false}, std::array{false, false, true}});
+  rates.msPerWindowPixel = c[0];
+  rates.msPerTriangle = c[1];
+  rates.msPerPixel = c[2];
   return rates;
 }
 
@@ -242,6 +278,9 @@ terrain::Result<Prediction> predict(const TraceFrame& f, const RenderRates& rate
     return terrain::fail("scaling model: " + std::to_string(n) + " ranks on a " + std::to_string(w) + "x" +
                          std::to_string(h) + " frame");
   }
+  if (s.mode == Mode::Auto) {
+    return terrain::fail("scaling model: auto is a run's setting, not a frame's mode");
+  }
   if (s.mode == Mode::Single && n != 1) {
     return terrain::fail("scaling model: single runs on 1 rank, not " + std::to_string(n));
   }
@@ -258,7 +297,8 @@ terrain::Result<Prediction> predict(const TraceFrame& f, const RenderRates& rate
   }
   Prediction out;
   switch (s.mode) {
-  case Mode::Single: shares.push_back({frame, f.triangles(), f.pixels()}); break;
+  case Mode::Single:
+  case Mode::Auto: shares.push_back({frame, f.triangles(), f.pixels()}); break;
   case Mode::SortFirst: {
     const loadbalance::Frame columns = columnsFrame(f.tiles, w);
     const std::vector<int> bounds = splitOf(columns, n, s.balancer);

@@ -393,9 +393,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"BudgetLeadingSpace", "[render]\nram_budget = \" 512M\"\n", {"render.ram_budget"}},
         BadValue{"BudgetFractionOfAByte", "[render]\nram_budget = \"100000.5\"\n", {"render.ram_budget"}},
         // Unknown names, with the valid ones.
-        BadValue{"UnknownMode",
-                 "mode = \"sort-middle\"\n",
-                 {"bad.toml:1:8: mode: expected one of single, sort-first, sort-last, hybrid, got \"sort-middle\""}},
+        BadValue{
+            "UnknownMode",
+            "mode = \"sort-middle\"\n",
+            {"bad.toml:1:8: mode: expected one of single, sort-first, sort-last, hybrid, auto, got \"sort-middle\""}},
         BadValue{"UnknownCompositor",
                  "compositor = \"tree\"\n",
                  {"compositor: expected one of serial, direct-send, binary-swap, radix-k, auto, got \"tree\""}},
@@ -654,6 +655,13 @@ TEST(RunConfig, HybridGroupsMustDivideTheRanksAndNeedHybrid) {
   ASSERT_FALSE(check.ok());
   expectErrorNames(check.error(), {"groups = 2 groups the ranks of mode = \"hybrid\"", "mode = \"sort-last\""});
   EXPECT_EQ(app::effectiveGroups(sortLast, 4), 1);
+  RunConfig automatic;
+  automatic.mode = Mode::Auto;
+  EXPECT_TRUE(checkRunConfig(automatic, 5).ok());
+  automatic.groups = 2;
+  auto picked = checkRunConfig(automatic, 4);
+  ASSERT_FALSE(picked.ok());
+  expectErrorNames(picked.error(), {"groups = 2: mode = \"auto\" picks the groups itself"});
 }
 
 TEST(RunConfig, RoiAndCodecsNeedAModeThatSendsPixels) {

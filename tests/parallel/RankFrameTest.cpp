@@ -363,6 +363,40 @@ INSTANTIATE_TEST_SUITE_P(RanksAndGroups, Hybrid,
                                   "groups";
                          });
 
+// mode = "auto": frame 0 runs sort-first, then rank 0 checks the scaling
+// model on the measured ranks and runs its choice; every frame is the one
+// rank's, and the check's frame names the choice and every candidate.
+TEST_P(RankFrameAtRanks, AutoPicksAConfigurationFromTheModelAndKeepsTheFrame) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  const Flown flown = fly(*f, ranks, configFor(parallel::Mode::Auto));
+  expectOneRanksFrames(*f, flown, "auto on " + std::to_string(ranks));
+  ASSERT_EQ(flown.stats.size(), std::size_t(kFrames));
+  EXPECT_TRUE(flown.stats[0].front().balance.autoChoice.empty()) << "frame 0 has nothing measured to choose from";
+  const loadbalance::BalanceStats& checked = flown.stats[1].front().balance;
+  ASSERT_FALSE(checked.autoChoice.empty());
+  // sort-first, and sort-last and hybrid for every divisor with each of the four compositors.
+  int divisors = 0;
+  for (int g = 1; g < ranks; ++g) {
+    divisors += ranks % g == 0 ? 1 : 0;
+  }
+  EXPECT_EQ(checked.autoPredictedMs.size(), std::size_t(1 + 4 * divisors));
+  bool found = false;
+  double least = 1e300;
+  for (const auto& [candidate, ms] : checked.autoPredictedMs) {
+    EXPECT_GT(ms, 0.0) << candidate;
+    least = std::min(least, ms);
+    if (candidate == checked.autoChoice) {
+      found = true;
+      EXPECT_DOUBLE_EQ(ms, least) << "the first check takes the fastest: " << candidate;
+    }
+  }
+  EXPECT_TRUE(found) << checked.autoChoice;
+  EXPECT_TRUE(flown.stats[2].front().balance.autoChoice.empty()) << "the next check is 16 frames on";
+  const std::string line = parallel::statsLine(flown.stats[1].front());
+  EXPECT_NE(line.find("\"auto_predicted_ms\""), std::string::npos) << line;
+}
+
 TEST(Hybrid, RefusesGroupsThatDoNotDivideTheRanks) {
   REQUIRE_FIXTURE(f);
   for (const auto& [ranks, groups] : {std::pair{3, 2}, std::pair{4, 3}, std::pair{2, 3}, std::pair{2, 0}}) {

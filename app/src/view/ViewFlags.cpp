@@ -145,10 +145,11 @@ terrain::Result<void> ViewFlags::resolveAlone(ViewOptions& view) const {
       !set) {
     return set;
   }
-  if (config.mode == Mode::Single || config.mode == Mode::Hybrid) {
-    return terrain::fail("--mode " + std::string(parallel::modeName(config.mode)) +
-                         ": alone, rank colours show sort-first (strips) or sort-last (data ranges)" +
-                         (config.mode == Mode::Hybrid ? "; hybrid runs under mpirun (mpirun -n N parterra-view)" : ""));
+  if (config.mode == Mode::Single || config.mode == Mode::Hybrid || config.mode == Mode::Auto) {
+    const std::string name(parallel::modeName(config.mode));
+    return terrain::fail(
+        "--mode " + name + ": alone, rank colours show sort-first (strips) or sort-last (data ranges)" +
+        (config.mode != Mode::Single ? "; " + name + " runs under mpirun (mpirun -n N parterra-view)" : ""));
   }
   if (config.balancer != "static" && config.balancer != "lod-aware") {
     return terrain::fail("--balancer " + config.balancer +

@@ -8,6 +8,7 @@
 #include <loadbalance/Balancer.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace loadbalance {
@@ -22,6 +23,10 @@ struct BalanceStats {
   double balanceMs = 0;       // the balancer's CPU time for this frame's split
   double fillWeight = 0;      // the fill weight the split used (lod-aware, cache-aware; fitted with auto)
   std::vector<Tile> setTiles; // FrameOptions::recordSet: the frame's rendering set on sort-first's axis (columns)
+  // mode = "auto", on the frames rank 0 checked its choice: what it runs from
+  // this frame on, and each candidate's predicted frame time (ms).
+  std::string autoChoice;
+  std::vector<std::pair<std::string, double>> autoPredictedMs;
 };
 
 } // namespace loadbalance

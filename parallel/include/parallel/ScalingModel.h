@@ -78,6 +78,21 @@ struct RenderRates {
 // Fitted on the frames (see above); with one frame, triangles alone.
 RenderRates fitRates(const std::vector<TraceFrame>& frames);
 
+// What one rank of a parallel frame did: its window, its share, its time.
+struct RankSample {
+  double windowPixels = 0;
+  double triangles = 0;
+  double pixels = 0;   // of its share's footprints in its window
+  double renderMs = 0; // CPU: fetch .. read-back
+  double selectMs = 0;
+};
+// Fitted on a run's own ranks (FrameCoordinator under mode = "auto"): their
+// windows differ (strips), so here the window term is fitted with the
+// others: renderMs = window x a + triangles x b + pixels x c, non-negative,
+// the best of the subsets the samples tell apart. Compositing rates stay
+// ScheduleModel's.
+RenderRates fitRates(const std::vector<RankSample>& samples);
+
 // One configuration of N nodes.
 struct Scenario {
   Mode mode = Mode::SortLast;

@@ -63,6 +63,9 @@ FrameCoordinator::FrameCoordinator(RankRenderer& renderer, const FrameOptions& o
       groupBalancers_.push_back(loadbalance::makeBalancer(options.balancer, balancing));
     }
   }
+  if (options.mode == Mode::Auto) {
+    auto_.emplace();
+  }
   if (!options.codec) {
     std::array<bool, codecCount> eligible{};
     for (int k = 0; k < codecCount; ++k) {
@@ -109,9 +112,8 @@ FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, c
     h.codec = *options_.codec;
   }
   h.camera = camera;
-  h.mode = options_.mode;
+  h.mode = auto_ ? auto_->mode : options_.mode;
   h.toggles = toggles;
-  h.groups = h.mode == Mode::Hybrid ? layout_.groups : 1;
   if (h.mode != Mode::Single) {
     // The set every rank will select, and the balancers' split of it.
     const double selectStart = processCpuMs();
@@ -119,6 +121,12 @@ FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, c
     pre.frame = frame;
     const double balanceStart = processCpuMs();
     pre.selectMs = balanceStart - selectStart;
+    if (auto_) {
+      chooseAuto(frame, pre.set, camera);
+      h.mode = auto_->mode;
+      h.compositor = auto_->compositor;
+    }
+    h.groups = h.mode == Mode::Hybrid ? layout_.groups : 1;
     if (options_.recordSet) {
       recorded_ = loadbalance::frameOf(pre.set.tiles, true, camera.width, camera.height, renderer_.store(), 1).tiles;
     }
@@ -285,6 +293,9 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
     traces.push_back(std::move(r.trace));
     out.ranks.push_back(std::move(r.stats));
   }
+  if (auto_) {
+    sampleRanks(h, reports);
+  }
   adopt(reports);
   auto replayed = replay(traces, options_.link);
   if (!replayed) {
@@ -317,6 +328,11 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
   }
   mine.balance.imbalance = loadbalance::imbalance(renderMs);
   mine.balance.setTiles = std::move(recorded_);
+  if (auto_ && auto_->report) {
+    mine.balance.autoChoice = auto_->choice;
+    mine.balance.autoPredictedMs = auto_->predictedMs;
+    auto_->report = false;
+  }
   if (h.mode == Mode::SortFirst) {
     mine.balance.bounds.assign(h.splits.begin(), h.splits.end());
   } else if (h.mode == Mode::Hybrid) {
@@ -327,6 +343,117 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
     mine.balance.bounds = h.ranges;
   }
   return out;
+}
+
+void FrameCoordinator::sampleRanks(const FrameHeader& h, const std::vector<RankReport>& reports) {
+  constexpr std::size_t kFramesKept = 16;
+  const double height = h.camera.height;
+  const HybridLayout layout{ranks_, h.mode == Mode::Hybrid ? h.groups : 1};
+  std::vector<RankSample> frame;
+  for (std::size_t k = 0; k < reports.size(); ++k) {
+    const RankReport& r = reports[k];
+    RankSample s;
+    s.windowPixels = double(h.camera.width) * height;
+    if (h.mode == Mode::SortFirst || h.mode == Mode::Hybrid) {
+      const auto strip = std::size_t(h.mode == Mode::Hybrid ? layout.group(int(k)) : int(k));
+      s.windowPixels = double(h.splits[strip + 1] - h.splits[strip]) * height;
+    }
+    s.triangles = r.balance.triangles;
+    s.pixels = r.balance.pixels;
+    s.selectMs = r.trace.stageMs("select");
+    s.renderMs = std::max(0.0, r.balance.renderMs - s.selectMs);
+    frame.push_back(s);
+  }
+  auto_->samples.push_back(std::move(frame));
+  if (auto_->samples.size() > kFramesKept) {
+    auto_->samples.erase(auto_->samples.begin());
+  }
+}
+
+void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, const terrain::Camera& camera) {
+  constexpr int kRecheck = 16;
+  constexpr double kHysteresis = 0.05;
+  AutoState& a = *auto_;
+  if (a.samples.empty() || (a.checked >= 0 && frame - a.checked < kRecheck)) {
+    return; // frame 0 runs the first configuration; then a check every 16 frames
+  }
+  std::vector<RankSample> samples;
+  for (const auto& f : a.samples) {
+    samples.insert(samples.end(), f.begin(), f.end());
+  }
+  TraceFrame f;
+  f.frame = frame;
+  f.width = camera.width;
+  f.height = camera.height;
+  f.tiles = loadbalance::frameOf(set.tiles, true, camera.width, camera.height, renderer_.store(), 1).tiles;
+  const RenderRates rates = fitRates(samples);
+  // The candidates: sort-first, and sort-last and hybrid (every group count
+  // that divides) with each compositor (the configured one only, when fixed).
+  std::vector<Scenario> candidates;
+  Scenario base;
+  base.ranks = ranks_;
+  base.balancer = options_.balancer;
+  base.tileParts = options_.tileParts;
+  base.link = options_.link;
+  base.mode = Mode::SortFirst;
+  candidates.push_back(base);
+  std::vector<CompositorId> compositors;
+  for (int id = 0; id < compositorCount; ++id) {
+    if (!options_.compositor || *options_.compositor == CompositorId(id)) {
+      compositors.push_back(CompositorId(id));
+    }
+  }
+  for (int groups = 1; groups < ranks_; ++groups) {
+    if (ranks_ % groups != 0) {
+      continue;
+    }
+    for (const CompositorId c : compositors) {
+      Scenario s = base;
+      s.mode = groups == 1 ? Mode::SortLast : Mode::Hybrid;
+      s.groups = groups;
+      s.compositor = c;
+      candidates.push_back(s);
+    }
+  }
+  a.predictedMs.clear();
+  const Scenario* best = nullptr;
+  double bestMs = 0, currentMs = -1;
+  for (const Scenario& s : candidates) {
+    auto p = predict(f, rates, s);
+    if (!p) {
+      continue; // not reached: every candidate can run on these ranks
+    }
+    a.predictedMs.emplace_back(describe(s), p->frameMs);
+    if (best == nullptr || p->frameMs < bestMs) {
+      best = &s;
+      bestMs = p->frameMs;
+    }
+    const bool current =
+        s.mode == a.mode && s.groups == a.groups && (!composites(s.mode) || s.compositor == a.compositor);
+    currentMs = current ? p->frameMs : currentMs;
+  }
+  if (best != nullptr && (a.checked < 0 || currentMs < 0 || bestMs < currentMs * (1 - kHysteresis))) {
+    a.mode = best->mode;
+    a.groups = best->groups;
+    a.compositor = composites(best->mode) ? *best->compositor : CompositorId::serial;
+  }
+  a.checked = frame;
+  a.report = true;
+  Scenario chosen = base;
+  chosen.mode = a.mode;
+  chosen.groups = a.groups;
+  chosen.compositor = a.compositor;
+  a.choice = describe(chosen);
+  if (a.mode == Mode::Hybrid && (layout_.groups != a.groups || groupBalancers_.size() != std::size_t(a.groups))) {
+    layout_ = HybridLayout{ranks_, a.groups};
+    loadbalance::BalancerOptions balancing;
+    balancing.fillWeight = options_.fillWeight;
+    balancing.measuredCosts = options_.measuredCosts;
+    groupBalancers_.clear();
+    for (int g = 0; g < a.groups; ++g) {
+      groupBalancers_.push_back(loadbalance::makeBalancer(options_.balancer, balancing));
+    }
+  }
 }
 
 } // namespace parallel

@@ -248,7 +248,8 @@ std::vector<terrain::RenderTile> shareOf(const terrain::RenderingSet& set, const
     const std::size_t first = g * (size + 1) + r % size; // this rank's bound in its group's run
     return rangeOf(groupTiles(set, h, int(g)), h.ranges[first], h.ranges[first + 1], tileParts);
   }
-  case Mode::Single: break;
+  case Mode::Single:
+  case Mode::Auto: break; // not a frame's mode (parse refuses it)
   }
   return set.tiles;
 }

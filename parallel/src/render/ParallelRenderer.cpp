@@ -67,7 +67,7 @@ const CodecChooser* ParallelRenderer::codecChooser() const {
 void ParallelRenderer::stop() {
   FrameHeader h;
   h.stop = true;
-  h.mode = options_.mode;
+  h.mode = options_.mode == Mode::Auto ? Mode::Single : options_.mode; // auto is no frame's mode
   std::vector<std::byte> bytes = h.serialise();
   comm_.broadcast(bytes, 0);
 }

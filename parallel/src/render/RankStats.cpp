@@ -35,6 +35,14 @@ std::string statsLine(const RankStats& stats, const std::vector<std::pair<std::s
       j["balance_ms"] = b.balanceMs;
       j["fill_weight"] = b.fillWeight;
     }
+    if (!b.autoChoice.empty()) {
+      j["auto_choice"] = b.autoChoice;
+      nlohmann::ordered_json predicted = nlohmann::ordered_json::object();
+      for (const auto& [candidate, ms] : b.autoPredictedMs) {
+        predicted[candidate] = ms;
+      }
+      j["auto_predicted_ms"] = std::move(predicted);
+    }
     if (!b.setTiles.empty()) {
       nlohmann::ordered_json tiles = nlohmann::ordered_json::array();
       for (const loadbalance::Tile& t : b.setTiles) {

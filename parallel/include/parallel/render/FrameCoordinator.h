@@ -18,6 +18,7 @@
 #include <parallel/Compositor.h>
 #include <parallel/Decomposition.h>
 #include <parallel/LinkModel.h>
+#include <parallel/ScalingModel.h>
 #include <parallel/render/FrameHeader.h>
 #include <parallel/render/RankFrame.h>
 #include <parallel/render/RankRenderer.h>
@@ -41,6 +42,19 @@ namespace parallel {
 struct CollectedFrame {
   std::vector<RankStats> ranks; // in rank order; rank 0's completed with the frame's figures
   double virtualFrameMs = 0;    // the link model's frame time
+};
+
+// mode = "auto": the configuration the frames run now, what chose it, and
+// the ranks' last measurements the model's rates are fitted on.
+struct AutoState {
+  Mode mode = Mode::SortFirst; // frame 0 (nothing measured yet): sort-first, which needs no compositor
+  int groups = 1;
+  CompositorId compositor = CompositorId::serial;
+  int checked = -1;    // the frame of the last check (-1: none yet)
+  bool report = false; // this frame's statistics carry the check
+  std::string choice;  // the check's: what it runs, and each candidate's predicted frame
+  std::vector<std::pair<std::string, double>> predictedMs;
+  std::vector<std::vector<RankSample>> samples; // the last frames', every rank's
 };
 
 // Holds a reference to rank 0's RankRenderer, which must outlive it; owns the
@@ -82,6 +96,12 @@ private:
   static void appendRanges(std::vector<double>& ranges, const Split& split, int parts);
   // Hybrid: the strips across the groups, then each group's ranges of its strip's tiles.
   void splitHybrid(FrameHeader& h, const terrain::RenderingSet& set);
+
+  // Every 16 frames (the first once frame 0 is measured): the candidate with
+  // the least predicted frame time, kept unless it is 5 % slower than another.
+  void chooseAuto(int frame, const terrain::RenderingSet& set, const terrain::Camera& camera);
+  // After a frame: every rank's window, share and time, for the next check's rates.
+  void sampleRanks(const FrameHeader& h, const std::vector<RankReport>& reports);
   // Records what every checked report brought: mesh counts, fills, the balancing reports.
   void adopt(std::vector<RankReport>& reports);
 
@@ -100,6 +120,7 @@ private:
   std::unique_ptr<loadbalance::Balancer> balancer_; // sort-first, sort-last; hybrid: the strips
   std::vector<std::unique_ptr<loadbalance::Balancer>> groupBalancers_; // hybrid: each group's ranges
   HybridLayout layout_;                                                // hybrid's groups (else 1 group)
+  std::optional<AutoState> auto_;                                      // mode = "auto"
   std::vector<loadbalance::RankReport> reports_;                       // every rank's last
   FrameHeader last_;                                                   // the last header's bounds
   std::vector<loadbalance::Tile> recorded_; // options.recordSet: the set of the frame in flight
