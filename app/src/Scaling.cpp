@@ -133,6 +133,16 @@ terrain::Result<parallel::Scenario> scenarioOf(const RunRecord& run) {
   s.tileParts = c.tileParts;
   s.link.bandwidth = c.linkBandwidth;
   s.link.latency = c.linkLatency;
+  if (s.compositor == parallel::CompositorId::radixK) {
+    // The factors the run's radix-k took: the link model's on the compositing alone (radixKFactors).
+    parallel::CompositorOptions co;
+    co.link = s.link;
+    co.model.width = s.mode == parallel::Mode::Hybrid ? std::max(1, c.width / s.groups) : c.width;
+    co.model.height = c.height;
+    co.rootDepth = false;
+    const int ranks = s.mode == parallel::Mode::Hybrid ? s.ranks / s.groups : s.ranks;
+    s.radices = ranks > 1 ? parallel::radixKFactors(ranks, 0, co) : std::vector<int>{};
+  }
   if (c.roi || c.codec != "none") {
     return fail(run.dir + ": roi = " + std::string(c.roi ? "true" : "false") + ", codec = \"" + c.codec +
                 "\": the scaling model sends raw full windows (expected roi = false, codec = \"none\")");

@@ -466,8 +466,8 @@ void Planner::composite(int at, double pixels, double clearedPixels) {
 void Planner::assemble(int at, double framePixels, double copiedPixels, bool withDepth) {
   const double rate = model_.assembleNsPerByte >= 0 ? model_.assembleNsPerByte : model_.copyNsPerByte;
   const double bytesPerPixel = withDepth ? 8 : 4;
-  traces_[std::size_t(at)].compute(
-      stage::assemble, 1e-6 * bytesPerPixel * (rate * framePixels + model_.copyNsPerByte * copiedPixels));
+  traces_[std::size_t(at)].compute(stage::assemble,
+                                   1e-6 * bytesPerPixel * (rate * framePixels + model_.copyNsPerByte * copiedPixels));
 }
 
 void Planner::flush(int at) { traces_[std::size_t(at)].flush(0.0); }

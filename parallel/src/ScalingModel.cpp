@@ -270,32 +270,16 @@ std::string describe(const Scenario& s) {
   return out;
 }
 
-terrain::Result<Prediction> predict(const TraceFrame& f, const RenderRates& rates, const Scenario& s) {
+namespace {
+
+// Each rank's share of `f` under `s` (the modes' splits, as the runs make them).
+std::vector<Share> sharesFor(const TraceFrame& f, const Scenario& s) {
   const int n = s.ranks;
   const int w = f.width;
   const int h = f.height;
-  if (n < 1 || w < 1 || h < 1) {
-    return terrain::fail("scaling model: " + std::to_string(n) + " ranks on a " + std::to_string(w) + "x" +
-                         std::to_string(h) + " frame");
-  }
-  if (s.mode == Mode::Auto) {
-    return terrain::fail("scaling model: auto is a run's setting, not a frame's mode");
-  }
-  if (s.mode == Mode::Single && n != 1) {
-    return terrain::fail("scaling model: single runs on 1 rank, not " + std::to_string(n));
-  }
-  if (s.mode == Mode::Hybrid && (s.groups < 1 || s.groups > n || n % s.groups != 0)) {
-    return terrain::fail("scaling model: " + std::to_string(s.groups) + " groups do not divide " + std::to_string(n) +
-                         " ranks");
-  }
   const int parts = std::clamp(s.tileParts, 1, 64);
   const double frame = double(w) * double(h);
   std::vector<Share> shares;
-  std::vector<Trace> traces(static_cast<std::size_t>(n));
-  for (int r = 0; r < n; ++r) {
-    traces[std::size_t(r)].rank = r;
-  }
-  Prediction out;
   switch (s.mode) {
   case Mode::Single:
   case Mode::Auto: shares.push_back({frame, f.triangles(), f.pixels()}); break;
@@ -335,6 +319,53 @@ terrain::Result<Prediction> predict(const TraceFrame& f, const RenderRates& rate
     break;
   }
   }
+  return shares;
+}
+
+} // namespace
+
+terrain::Result<Prediction> predict(const TraceFrame& f, const RenderRates& rates, const Scenario& s) {
+  const int n = s.ranks;
+  const int w = f.width;
+  const int h = f.height;
+  if (n < 1 || w < 1 || h < 1) {
+    return terrain::fail("scaling model: " + std::to_string(n) + " ranks on a " + std::to_string(w) + "x" +
+                         std::to_string(h) + " frame");
+  }
+  if (s.mode == Mode::Auto) {
+    return terrain::fail("scaling model: auto is a run's setting, not a frame's mode");
+  }
+  if (s.mode == Mode::Single && n != 1) {
+    return terrain::fail("scaling model: single runs on 1 rank, not " + std::to_string(n));
+  }
+  if (s.mode == Mode::Hybrid && (s.groups < 1 || s.groups > n || n % s.groups != 0)) {
+    return terrain::fail("scaling model: " + std::to_string(s.groups) + " groups do not divide " + std::to_string(n) +
+                         " ranks");
+  }
+  const int compositing = s.mode == Mode::Hybrid ? n / s.groups : n; // the ranks one compositor runs on
+  if (composites(s.mode) && s.compositor == CompositorId::radixK && s.radices.empty() && compositing > 1) {
+    // Radix-k's factors chosen on the whole frame (its ranks finish drawing
+    // at different times), not on the compositing alone: each one tried.
+    std::optional<Prediction> best;
+    for (const std::vector<int>& factors : radixKFactorisations(compositing)) {
+      Scenario with = s;
+      with.radices = factors;
+      auto p = predict(f, rates, with);
+      if (!p) {
+        return p;
+      }
+      if (!best || p->frameMs < best->frameMs) {
+        best = *p;
+      }
+    }
+    return *best;
+  }
+  std::vector<Trace> traces(static_cast<std::size_t>(n));
+  for (int r = 0; r < n; ++r) {
+    traces[std::size_t(r)].rank = r;
+  }
+  Prediction out;
+  const std::vector<Share> shares = sharesFor(f, s);
   for (int r = 0; r < n; ++r) {
     const Share& share = shares[std::size_t(r)];
     const double render = rates.ms(share.windowPixels, share.triangles, share.pixels);
@@ -351,12 +382,12 @@ terrain::Result<Prediction> predict(const TraceFrame& f, const RenderRates& rate
     const CompositorOptions co = optionsFor(s, rates, w, h, 1.0, true);
     auto compositor = compositorFor(s, n, co);
     append(traces, compositor->plan(n, 0, co.model), iota(0, n));
-    out.compositor = std::string(compositor->name());
+    out.compositor = std::string(compositor->name()) + (s.radices.empty() ? "" : " " + describeRadices(s.radices));
   } else if (s.mode == Mode::Hybrid) {
     const int size = n / s.groups;
     const CompositorOptions co = optionsFor(s, rates, w / s.groups, h, 1.0, true);
     auto compositor = compositorFor(s, size, co);
-    out.compositor = std::string(compositor->name());
+    out.compositor = std::string(compositor->name()) + (s.radices.empty() ? "" : " " + describeRadices(s.radices));
     for (int g = 0; g < s.groups; ++g) {
       append(traces, compositor->plan(size, 0, co.model), iota(g * size, size));
     }

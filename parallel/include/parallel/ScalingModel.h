@@ -99,7 +99,7 @@ struct Scenario {
   int ranks = 1;
   int groups = 1;                         // hybrid
   std::optional<CompositorId> compositor; // sort-last, hybrid's groups; empty: autoChoice's
-  std::vector<int> radices;               // radix-k: empty, the link model's factorisation
+  std::vector<int> radices; // radix-k: its factors; empty: each factorisation tried, the fastest whole frame kept
   loadbalance::BalancerId balancer = loadbalance::BalancerId::staticSplit;
   int tileParts = 16;
   LinkModel link;
@@ -111,7 +111,7 @@ struct Prediction {
   double frameMs = 0;     // the replayed frame
   double drawMs = 0;      // the slowest rank's select + render
   double bytesSent = 0;   // over every rank
-  std::string compositor; // what composited (auto: its choice)
+  std::string compositor; // what composited (auto: its choice; radix-k with its factors)
 };
 
 // The frame on `s`'s nodes; an error for a scenario that cannot run

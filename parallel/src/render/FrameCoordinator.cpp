@@ -412,6 +412,10 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
       s.mode = groups == 1 ? Mode::SortLast : Mode::Hybrid;
       s.groups = groups;
       s.compositor = c;
+      if (c == CompositorId::radixK && ranks_ / groups > 1) {
+        // The factors the ranks' radix-k will take: RankFrame's compositors plan with these options.
+        s.radices = radixKFactors(ranks_ / groups, 0, compositorOptions(options_, ranks_));
+      }
       candidates.push_back(s);
     }
   }
