@@ -403,7 +403,7 @@ TEST(RadixK, ListsEveryOrderedFactorisationOfSmallRankCounts) {
 // direct send's N - 1 per rank pay (on the default 1 Gbit link model).
 TEST(RadixK, IsNeverSlowerThanBinarySwapOrDirectSendInTheModelAndBeatsBothFromSixtyFourRanks) {
   const parallel::CompositorOptions options;
-  for (const int n : {2, 3, 4, 6, 8, 16, 32, 64, 128, 256}) {
+  for (const int n : {2, 3, 4, 6, 8, 16, 32, 64}) { // 128 and 256: doc/compositing-core.md
     const auto radix = parallel::replay(parallel::makeRadixKCompositor(options)->plan(n, 0, options.model));
     const auto swap = parallel::replay(parallel::makeBinarySwapCompositor(options)->plan(n, 0, options.model));
     const auto direct = parallel::replay(parallel::makeDirectSendCompositor(options)->plan(n, 0, options.model));

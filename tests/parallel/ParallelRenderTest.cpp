@@ -625,8 +625,11 @@ INSTANTIATE_TEST_SUITE_P(StoresRanksAndGroups, ParallelHybridTest,
 
 // The scaling model on a real trace: a one-rank run records its sets, the
 // model predicts every configuration from it, and checks itself against a
-// real run of the same frames.
-TEST_F(RealDataTest, TheScalingModelPredictsFromAOneRankTraceAndChecksItselfAgainstRealRuns) {
+// real run of the same frames. (Parallel in its name: the sanitizer pass
+// checks runs under mpirun for everything but leaks, .ci/sanitizers.sh.)
+class ParallelScalingTest : public RealDataTest {};
+
+TEST_F(ParallelScalingTest, TheModelPredictsFromAOneRankTraceAndChecksItselfAgainstRealRuns) {
   const Store& s = store("n49");
   const std::string trace = (scratch() / "n49" / "scaling-trace").string();
   const std::string run = (scratch() / "n49" / "scaling-sort-first-3").string();
