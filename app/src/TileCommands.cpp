@@ -235,6 +235,7 @@ std::string chooseMemory(const TileCommands::Build& b, bool quiet, std::uint64_t
 
 int runBuild(const TileCommands::Build& b, bool quiet, const datatools::Progress& progress) {
   datatools::TilerOptions options = b.options;
+  options.warn = [](const std::string& w) { std::fprintf(stderr, "parterra-tile: warning: %s\n", w.c_str()); };
   if (b.heightScaleOption->count() > 0) {
     options.source.heightScale = b.heightScale;
   }

@@ -176,6 +176,61 @@ Result<Input> openInput(const std::string& path, const SourceOptions& options) {
   return in;
 }
 
+// Bands after the first, or colours for samples: what an image has and a DEM
+// has not. Heights are still read from band 1; the warning says so.
+void noteBands(const Input& in, std::vector<std::string>& warnings) {
+  const int bands = in.ds->GetRasterCount();
+  const GDALColorInterp colour = in.band->GetColorInterpretation();
+  if (bands > 1) {
+    std::string kinds;
+    for (int b = 1; b <= bands; ++b) {
+      kinds += (b > 1 ? ", " : "") +
+               std::string(GDALGetColorInterpretationName(in.ds->GetRasterBand(b)->GetColorInterpretation()));
+    }
+    warnings.push_back(
+        in.path + ": has " + std::to_string(bands) + " bands (" + kinds + "); heights are read from band 1 alone" +
+        (colour == GCI_RedBand || colour == GCI_PaletteIndex ? ", and bands of colour look like an image, not a DEM"
+                                                             : ""));
+  } else if (colour == GCI_PaletteIndex || in.band->GetColorTable() != nullptr) {
+    warnings.push_back(in.path + ": its band has a colour table: a paletted image, not a DEM? Its indices are read "
+                                 "as heights");
+  }
+}
+
+// Pixels finer than any DEM: 1 cm on the ground, or 1e-7 degrees. The usual
+// cause is a geotransform in degrees under a metric CRS (SRTM's 0.000833 as
+// metres makes a DEM 1 m across) or one edited by hand.
+void notePixelSize(const Input& first, const terrain::Manifest& d, std::vector<std::string>& warnings) {
+  const double width = d.geoTransform[1], height = -d.geoTransform[5];
+  char text[256];
+  if (d.frame == terrain::FrameKind::Projected && std::min(width, height) * d.linearUnit < 0.01) {
+    std::snprintf(text, sizeof text,
+                  "pixels of %.3g x %.3g m in a projected CRS make the whole raster %.3g x %.3g m: finer than any "
+                  "DEM (degree-sized pixels under a metric CRS? check its CRS)",
+                  width * d.linearUnit, height * d.linearUnit, width * d.linearUnit * d.width,
+                  height * d.linearUnit * d.height);
+    warnings.push_back(first.path + ": " + text);
+  } else if (d.frame == terrain::FrameKind::Geographic && std::min(width, height) < 1e-7) {
+    std::snprintf(text, sizeof text,
+                  "pixels of %.3g x %.3g degrees (%.3g m) are finer than any DEM (a damaged geotransform?)", width,
+                  height, width * 111320.0);
+    warnings.push_back(first.path + ": " + text);
+  }
+}
+
+// The same file twice (by name, link or another path) is no mosaic.
+Result<void> checkDistinct(const std::vector<std::string>& paths) {
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    for (std::size_t j = i + 1; j < paths.size(); ++j) {
+      std::error_code ec;
+      if (std::filesystem::equivalent(paths[i], paths[j], ec)) {
+        return fail(paths[j] + ": the same file as " + paths[i] + ", given twice (a mosaic takes each input once)");
+      }
+    }
+  }
+  return {};
+}
+
 // Whether an input has a CRS (`srs`, its own) and a geotransform.
 bool georeferenced(const Input& in, const OGRSpatialReference* srs) {
   return srs != nullptr && !srs->IsEmpty() && in.hasGeoTransform;
@@ -378,6 +433,7 @@ struct DemSource::State {
   int width = 0;
   int height = 0;
   bool mayHaveVoids = false;
+  std::vector<std::string> warnings;
   mutable std::mutex gdal;
 
   // Reads samples [x0, x0+w) x [y0, y0+h) of input `in` (its own pixel
@@ -497,6 +553,7 @@ int DemSource::width() const { return state_->width; }
 int DemSource::height() const { return state_->height; }
 const terrain::Manifest& DemSource::description() const { return state_->description; }
 bool DemSource::mayHaveVoids() const { return state_->mayHaveVoids; }
+const std::vector<std::string>& DemSource::warnings() const { return state_->warnings; }
 
 Result<void> DemSource::read(int x0, int y0, int w, int h, float* raw, std::uint8_t* voids) const {
   const Input& only = state_->inputs.front();
@@ -533,6 +590,9 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
   if (auto r = checkOptions(paths, options); !r) {
     return fail(r.error());
   }
+  if (auto r = checkDistinct(paths); !r) {
+    return fail(r.error());
+  }
   auto s = std::make_unique<State>();
   for (const auto& path : paths) {
     auto in = openInput(path, options);
@@ -541,6 +601,7 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
     }
     s->mayHaveVoids = s->mayHaveVoids || in->hasNodata || in->hasUserNodata || in->type == GDT_Int16 ||
                       in->type == GDT_Float32 || in->type == GDT_Float64;
+    noteBands(*in, s->warnings);
     s->inputs.push_back(std::move(*in));
   }
 
@@ -570,6 +631,7 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
   if (auto r = describeFrame(first, firstSrs, referenced, *grid, options, d); !r) {
     return fail(r.error());
   }
+  notePixelSize(first, d, s->warnings);
   return DemSource(std::move(s));
 }
 

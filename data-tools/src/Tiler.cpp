@@ -742,6 +742,11 @@ Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std
   if (!source) {
     return fail(source.error());
   }
+  for (const std::string& w : source->warnings()) {
+    if (options.warn) {
+      options.warn(w);
+    }
+  }
   const std::string inputList = joinInputs(inputs);
   const terrain::Manifest& description = source->description();
   const int T = options.tileSize;

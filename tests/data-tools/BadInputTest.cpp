@@ -747,3 +747,92 @@ TEST(BadInput, UnderAnAddressSpaceLimitTheDefaultBudgetFollowsItAndNothingCrashe
   const auto over = limited(400000, buildCommand({hgt}, dir / "over") + " --memory 4G");
   EXPECT_NE(over.output.find("--memory 4G is more than"), std::string::npos) << over.output;
 }
+
+namespace {
+
+// A copy of `raster` as `bands` bands of band 1's values, coloured as `colours` (one per band).
+bool writeBands(const std::string& path, const Raster& r, const std::vector<GDALColorInterp>& colours,
+                bool colourTable = false) {
+  GDALAllRegister();
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
+  const int bands = static_cast<int>(colours.size());
+  std::unique_ptr<GDALDataset> ds(driver->Create(path.c_str(), r.width, r.height, bands, GDT_Byte, nullptr));
+  if (!ds) {
+    return false;
+  }
+  auto gt = r.geoTransform;
+  ds->SetGeoTransform(gt.data());
+  OGRSpatialReference srs;
+  srs.importFromEPSG(32610);
+  ds->SetSpatialRef(&srs);
+  auto values = r.values;
+  for (int b = 1; b <= bands; ++b) {
+    GDALRasterBand* band = ds->GetRasterBand(b);
+    band->SetColorInterpretation(colours[std::size_t(b - 1)]);
+    if (colourTable) {
+      GDALColorTable table;
+      const GDALColorEntry grey{128, 128, 128, 255};
+      table.SetColorEntry(0, &grey);
+      band->SetColorTable(&table);
+    }
+    if (band->RasterIO(GF_Write, 0, 0, r.width, r.height, values.data(), r.width, r.height, GDT_Float64, 0, 0,
+                       nullptr) != CE_None) {
+      return false;
+    }
+  }
+  return true;
+}
+
+} // namespace
+
+// Inputs whose meaning is doubtful are tiled, with a warning that names the
+// input and what looks wrong: an image's bands, a palette, pixels finer than
+// any DEM (degree-sized values under a metric CRS, 1e-12-degree pixels). A
+// plain DEM gets no warning.
+TEST(BadInput, DoubtfulInputsAreTiledWithAWarningNamingWhatLooksWrong) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  ScratchDir dir;
+  const Raster base = ramp(64);
+  ASSERT_TRUE(writeBands(dir / "rgb.tif", base, {GCI_RedBand, GCI_GreenBand, GCI_BlueBand}));
+  ASSERT_TRUE(writeBands(dir / "two.tif", base, {GCI_GrayIndex, GCI_Undefined}));
+  ASSERT_TRUE(writeBands(dir / "palette.tif", base, {GCI_PaletteIndex}, true));
+  Raster degrees = base;
+  degrees.geoTransform = {-124.0, 1.0 / 1200, 0, 50.0, 0, -1.0 / 1200};
+  ASSERT_TRUE(writeRaster(dir / "degrees-in-utm.tif", degrees, GDT_Float32, 32610));
+  Raster tiny = base;
+  tiny.geoTransform = {-124.0, 1e-12, 0, 50.0, 0, -1e-12};
+  ASSERT_TRUE(writeRaster(dir / "tiny.tif", tiny, GDT_Float32, 4326));
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"rgb.tif", {"3 bands", "Red", "band 1 alone", "image, not a DEM"}},
+      {"two.tif", {"2 bands", "band 1 alone"}},
+      {"palette.tif", {"colour table", "paletted image"}},
+      {"degrees-in-utm.tif", {"projected CRS", "0.000833", "finer than any DEM", "check its CRS"}},
+      {"tiny.tif", {"1e-12", "degrees", "finer than any DEM"}},
+  };
+  for (const auto& [name, mentions] : cases) {
+    const auto r = runTile(buildCommand({dir / name}, dir / (name + ".store")));
+    EXPECT_EQ(r.exitCode, 0) << name << ": " << r.output;
+    EXPECT_NE(r.output.find("warning: " + (dir / name) + ": "), std::string::npos) << name << r.output;
+    for (const auto& m : mentions) {
+      EXPECT_NE(r.output.find(m), std::string::npos) << name << ": expected '" << m << "' in: " << r.output;
+    }
+  }
+  const auto plain = runTile(buildCommand({hgt}, dir / "plain.store"));
+  EXPECT_EQ(plain.exitCode, 0) << plain.output;
+  EXPECT_EQ(plain.output.find("warning"), std::string::npos) << plain.output;
+}
+
+// The same file twice in a mosaic, by the same name, another spelling of its
+// path or a link to it, is refused before anything is made.
+TEST(BadInput, TheSameFileTwiceInAMosaicIsRefused) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  ScratchDir dir;
+  std::filesystem::create_symlink(west, dir / "link.tif");
+  const std::string spelled = (std::filesystem::path(west).parent_path() / "." / "N49W124.tif").string();
+  for (const std::string& again : {west, spelled, dir / "link.tif"}) {
+    const auto r = runTile(buildCommand({west, east, again}, dir / "out"));
+    expectFailure(r, {again + ": the same file as " + west, "given twice"});
+    expectOnly(dir, {"link.tif"});
+  }
+}

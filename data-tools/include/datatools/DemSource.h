@@ -46,6 +46,10 @@ public:
   const terrain::Manifest& description() const;
   // True when any input declares a no-data value (voids are possible).
   bool mayHaveVoids() const;
+  // What looks wrong with the inputs but may be meant, one sentence each
+  // naming the input: bands after the first (an RGB image is no DEM), pixels
+  // finer than any DEM (degree-sized values in a metric CRS).
+  const std::vector<std::string>& warnings() const;
 
   // Reads the window [x0, x0+w) x [y0, y0+h) (inside the raster) as raw
   // values into `raw` (w*h, row-major); `voids[i]` is set to 1 where no input

@@ -37,6 +37,8 @@ struct TilerOptions {
   bool force = false;                          // replace an existing store
   int voidRadius = 256;                        // void-fill search radius, samples, in [1, kMaxVoidRadius]
   SourceOptions source;                        // spacing and height scale for unreferenced rasters
+  // Told each of DemSource::warnings() before any tile is made; may be empty.
+  std::function<void(const std::string&)> warn;
 };
 
 // What buildStore wrote: the store's manifest, its block layout and the pack's size.
