@@ -282,6 +282,13 @@ std::vector<std::vector<std::byte>> manifestSeeds() {
   unreferenced.crsWkt.clear();
   unreferenced.sampleType = SampleType::Float32;
   unreferenced.codec = Codec::Lz4;
+  // The source bounds the geotransform gives, as the tiler writes them.
+  for (Manifest* m : {&projected, &unreferenced}) {
+    const terrain::GeoFrame frame(*m);
+    const auto nw = frame.sourceXY(0, 0);
+    const auto se = frame.sourceXY(m->width - 1, m->height - 1);
+    m->sourceBounds = {nw[0], se[1], se[0], nw[1]};
+  }
   std::vector<std::vector<std::byte>> out;
   for (const Manifest* m : std::initializer_list<const Manifest*>{&geographic, &projected, &unreferenced}) {
     out.push_back(bytesOf(terrain::manifestToJson(*m)));

@@ -69,8 +69,10 @@ struct VerifyLog {
   }
 };
 
-// Index entries inside the pack and not overlapping. `where` names the store
-// for the problems, "store PATH, tile ".
+// Index entries inside the pack, not overlapping, and covering it: no byte
+// after the header belongs to no tile (bytes appended past the last tile, or
+// a gap, mean the pack is not the one the index was written for). `where`
+// names the store for the problems, "store PATH, tile ".
 void checkSpans(const TileStore& store, const std::string& where, VerifyLog& log) {
   const auto& entries = store.entries();
   std::vector<std::pair<std::uint64_t, std::size_t>> spans;
@@ -78,6 +80,7 @@ void checkSpans(const TileStore& store, const std::string& where, VerifyLog& log
     spans.emplace_back(entries[i].offset, i);
   }
   std::sort(spans.begin(), spans.end());
+  std::uint64_t covered = terrain::kPackHeaderBytes; // every byte before this one belongs to a tile or the header
   for (std::size_t k = 0; k < spans.size(); ++k) {
     const auto& e = entries[spans[k].second];
     if (e.offset + e.storedBytes > store.packBytes()) {
@@ -87,6 +90,51 @@ void checkSpans(const TileStore& store, const std::string& where, VerifyLog& log
     if (k + 1 < spans.size() && e.offset + e.storedBytes > spans[k + 1].first) {
       log.problem(where + e.key.str() + ": payload overlaps tile " + entries[spans[k + 1].second].key.str());
     }
+    if (e.offset > covered) {
+      log.problem(where + e.key.str() + ": pack bytes " + std::to_string(covered) + ".." +
+                  std::to_string(e.offset - 1) + " before its payload belong to no tile");
+    }
+    covered = std::max(covered, e.offset + e.storedBytes);
+  }
+  if (store.packBytes() > covered) {
+    log.problem(where.substr(0, where.size() - std::string(", tile ").size()) + ": tiles.pack holds " +
+                std::to_string(store.packBytes() - covered) + " bytes after the last tile's payload (it ends at byte " +
+                std::to_string(covered) + " of " + std::to_string(store.packBytes()) +
+                "): bytes appended, or a pack the index was not written for");
+  }
+}
+
+// The manifest against its tiles: the codec every entry says, the filled
+// voids the leaf tiles count (each at most once, borders shared), and a CRS
+// GDAL reads as the frame says. `store` names the store for the problems.
+void checkManifestAgainstTiles(const TileStore& store, const std::string& name, VerifyLog& log) {
+  const terrain::Manifest& m = store.manifest();
+  std::int64_t otherCodec = 0;
+  std::string example;
+  std::uint64_t leafVoids = 0, mostInALeaf = 0;
+  const int leaf = store.grid().leafLevel();
+  for (const auto& e : store.entries()) {
+    if (e.codec != m.codec && otherCodec++ == 0) {
+      example = e.key.str() + " is " + toString(e.codec);
+    }
+    if (e.key.level == leaf) {
+      leafVoids += e.filledVoids;
+      mostInALeaf = std::max<std::uint64_t>(mostInALeaf, e.filledVoids);
+    }
+  }
+  const std::string manifest = name + "/" + terrain::kManifestFile;
+  if (otherCodec > 0) {
+    log.problem(manifest + ": codec is " + toString(m.codec) + " but " + std::to_string(otherCodec) +
+                " tiles are stored otherwise (" + example + ")");
+  }
+  const auto samples = static_cast<std::uint64_t>(m.width) * static_cast<std::uint64_t>(m.height);
+  if (m.filledVoids > samples || m.filledVoids > leafVoids || m.filledVoids < mostInALeaf) {
+    log.problem(manifest + ": filled_voids is " + std::to_string(m.filledVoids) + ", the leaf tiles count " +
+                std::to_string(leafVoids) + " (borders counted twice, at most " + std::to_string(mostInALeaf) +
+                " in one) of " + std::to_string(samples) + " samples");
+  }
+  if (auto r = checkStoreCrs(m, manifest); !r) {
+    log.problem(r.error());
   }
 }
 
@@ -189,6 +237,9 @@ bool checkTile(const TileStore& store, const terrain::TileEntry& e, const std::s
   if (e.key.level == grid.leafLevel() && e.error != 0) {
     log.problem(name + format(": leaf tile with error %.3f m (expected 0)", e.error));
   }
+  if (const auto data = static_cast<std::uint32_t>(tile->validX * tile->validY); e.filledVoids > data) {
+    log.problem(name + format(": %u filled voids, more than its %u data samples", e.filledVoids, data));
+  }
   checkNeighbours(store, e, *tile, name, log);
   if (e.key.level < grid.leafLevel()) {
     checkChildren(store, e, *tile, name, log);
@@ -197,6 +248,37 @@ bool checkTile(const TileStore& store, const terrain::TileEntry& e, const std::s
 }
 
 } // namespace
+
+Result<void> checkStoreCrs(const terrain::Manifest& m, const std::string& where) {
+  if (m.crsWkt.empty()) {
+    return {}; // unreferenced: the manifest check holds the frame to it
+  }
+  OGRSpatialReference srs;
+  CPLErrorReset();
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const OGRErr err = srs.importFromWkt(m.crsWkt.c_str());
+  CPLPopErrorHandler();
+  if (err != OGRERR_NONE || srs.Validate() == OGRERR_CORRUPT_DATA) {
+    const char* gdal = CPLGetLastErrorMsg();
+    return fail(where + ": crs_wkt is not a CRS GDAL can read" +
+                (gdal != nullptr && *gdal != 0 ? std::string(" (GDAL: ") + gdal + ")" : std::string()) +
+                ": it begins '" + m.crsWkt.substr(0, 40) + "'");
+  }
+  const bool geographic = srs.IsGeographic() != 0, projected = srs.IsProjected() != 0;
+  if ((m.frame == terrain::FrameKind::Geographic) != geographic ||
+      (m.frame == terrain::FrameKind::Projected) != projected) {
+    return fail(where + ": frame is " + toString(m.frame) + " but crs_wkt is a " +
+                (geographic  ? std::string("geographic")
+                 : projected ? std::string("projected")
+                             : std::string("neither geographic nor projected")) +
+                " CRS (" + (srs.GetName() != nullptr ? srs.GetName() : "unnamed") + ")");
+  }
+  if (projected && std::abs(srs.GetLinearUnits() - m.linearUnit) > 1e-9 * std::abs(m.linearUnit)) {
+    return fail(where + ": linear_unit is " + format("%.9g", m.linearUnit) + " m but the CRS's unit is " +
+                format("%.9g", srs.GetLinearUnits()) + " m");
+  }
+  return {};
+}
 
 std::string describeStore(const TileStore& store) {
   const terrain::Manifest& m = store.manifest();
@@ -241,6 +323,7 @@ VerifyReport verifyStore(const TileStore& store, int threads, const Progress& pr
   const auto& entries = store.entries();
   const std::string where = "store " + store.path() + ", tile ";
   checkSpans(store, where, log);
+  checkManifestAgainstTiles(store, store.path(), log);
   std::atomic<std::size_t> done{0};
   parallelFor(entries.size(), threads, [&](std::size_t i) {
     if (!checkTile(store, entries[i], where, log)) {
@@ -312,6 +395,10 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
   if (std::filesystem::exists(path, ec) && !force) {
     return fail(path + ": already exists (use --force to replace it)");
   }
+  // A GeoTIFF without the CRS would place the heights nowhere.
+  if (auto r = checkStoreCrs(m, store.path() + "/" + terrain::kManifestFile); !r) {
+    return fail(r.error() + "; cannot export " + path + " without it");
+  }
   const int w = static_cast<int>(g.samplesX(level)), h = static_cast<int>(g.samplesY(level));
   const GDALDataType type = m.sampleType == terrain::SampleType::Int16    ? GDT_Int16
                             : m.sampleType == terrain::SampleType::UInt16 ? GDT_UInt16
@@ -342,9 +429,8 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
   ds->SetGeoTransform(levelGt);
   if (!m.crsWkt.empty()) {
     OGRSpatialReference srs;
-    if (srs.importFromWkt(m.crsWkt.c_str()) == OGRERR_NONE) {
-      ds->SetSpatialRef(&srs);
-    }
+    srs.importFromWkt(m.crsWkt.c_str()); // read before the file was made (checkStoreCrs)
+    ds->SetSpatialRef(&srs);
   }
   GDALRasterBand* band = ds->GetRasterBand(1);
   if (m.heightScale != 1.0 || m.heightOffset != 0.0) {

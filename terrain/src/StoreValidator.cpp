@@ -74,6 +74,13 @@ struct EntryLimits {
   std::uint64_t maxPack = 0;
 };
 
+// A number for a message: shortest useful form, never a 300-digit %f.
+std::string shortNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return text;
+}
+
 // What is wrong with an entry, to follow its name ("entry 3 (tile 2/1/0)"); empty when nothing.
 std::string entryProblem(const TileEntry& e, const EntryLimits& limits) {
   const TileGrid& g = limits.grid;
@@ -94,14 +101,20 @@ std::string entryProblem(const TileEntry& e, const EntryLimits& limits) {
     return ": offset " + std::to_string(e.offset) + " outside [" + std::to_string(kPackHeaderBytes) + ", " +
            std::to_string(limits.maxPack) + "], the bytes a pack of this grid can span";
   }
+  // Culling and selection trust these: NaN bounds never cull, a NaN error never refines.
+  if (!(std::isfinite(e.minHeight) && std::isfinite(e.maxHeight) && e.minHeight <= e.maxHeight)) {
+    return ": heights " + shortNumber(e.minHeight) + " .. " + shortNumber(e.maxHeight) +
+           " m (expected finite, min <= max)";
+  }
+  if (!(std::isfinite(e.error) && e.error >= 0)) {
+    return ": error " + shortNumber(e.error) + " m (expected finite, >= 0)";
+  }
+  const auto samples = static_cast<std::uint64_t>(g.tileSize + 1) * static_cast<std::uint64_t>(g.tileSize + 1);
+  if (e.filledVoids > samples) {
+    return ": " + std::to_string(e.filledVoids) + " filled voids, more than the tile's " + std::to_string(samples) +
+           " samples";
+  }
   return {};
-}
-
-// A number for a message: shortest useful form, never a 300-digit %f.
-std::string shortNumber(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.9g", v);
-  return text;
 }
 
 } // namespace
@@ -235,6 +248,10 @@ Result<void> checkManifestFrame(const Manifest& m, const std::string& where) {
       }
     }
   }
+  if ((m.frame == FrameKind::Unreferenced) != m.crsWkt.empty()) {
+    return fail(where + ": frame is " + toString(m.frame) + (m.crsWkt.empty() ? " without a" : " with a") +
+                " crs_wkt (expected a CRS exactly for geographic and projected frames)");
+  }
   const auto& b = m.metricBounds;
   if (!(b[0] <= b[3] && b[1] <= b[4] && b[2] <= b[5])) {
     return fail(where + ": metric_bounds is not min x, y, z then max x, y, z in order");
@@ -252,6 +269,19 @@ Result<void> checkManifestFrame(const Manifest& m, const std::string& where) {
       return fail(where + ": geotransform and frame_origin place sample " + std::to_string(std::lround(col)) + ", " +
                   std::to_string(std::lround(row)) + " at " + shortNumber(p[0]) + ", " + shortNumber(p[1]) + ", " +
                   shortNumber(p[2]) + " m (expected finite, within 1e9 m of the origin)");
+    }
+  }
+  // The bounds the geotransform gives (as the tiler wrote them), to a millionth of a sample.
+  const auto nw = frame.sourceXY(0, 0);
+  const auto se = frame.sourceXY(lastCol, lastRow);
+  const std::array<double, 4> implied{nw[0], se[1], se[0], nw[1]};
+  const double tolerance = 1e-6 * std::max(std::abs(gt[1]), std::abs(gt[5]));
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (!(std::abs(m.sourceBounds[k] - implied[k]) <= tolerance)) {
+      return fail(where + ": source_bounds " + shortNumber(m.sourceBounds[0]) + ", " + shortNumber(m.sourceBounds[1]) +
+                  ", " + shortNumber(m.sourceBounds[2]) + ", " + shortNumber(m.sourceBounds[3]) +
+                  " (west, south, east, north) disagree with the geotransform's " + shortNumber(implied[0]) + ", " +
+                  shortNumber(implied[1]) + ", " + shortNumber(implied[2]) + ", " + shortNumber(implied[3]));
     }
   }
   return {};

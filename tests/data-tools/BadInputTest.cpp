@@ -7,8 +7,12 @@
 #include "RasterFiles.h"
 #include "TestSupport.h"
 
+#include <nlohmann/json.hpp>
+
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <utility>
@@ -835,4 +839,133 @@ TEST(BadInput, TheSameFileTwiceInAMosaicIsRefused) {
     expectFailure(r, {again + ": the same file as " + west, "given twice"});
     expectOnly(dir, {"link.tif"});
   }
+}
+
+namespace {
+
+// Edits a store's manifest as JSON.
+void editManifest(const std::string& store, const std::function<void(nlohmann::json&)>& edit) {
+  std::ifstream in(store + "/manifest.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  edit(j);
+  std::ofstream(store + "/manifest.json") << j.dump(2);
+}
+
+// Edits index entry `entry` (its bytes at `offset`, kIndexEntryBytes each) and
+// writes the index's checksum again, as a careless tool would.
+void editEntry(const std::string& store, std::size_t entry, std::size_t offset, const void* value, std::size_t bytes) {
+  std::ifstream in(store + "/tiles.idx", std::ios::binary);
+  std::vector<std::uint8_t> idx((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::memcpy(idx.data() + terrain::kIndexHeaderBytes + entry * terrain::kIndexEntryBytes + offset, value, bytes);
+  const std::uint32_t crc =
+      terrain::crc32(idx.data() + terrain::kIndexHeaderBytes, idx.size() - terrain::kIndexHeaderBytes);
+  std::memcpy(idx.data() + 20, &crc, 4);
+  std::ofstream(store + "/tiles.idx", std::ios::binary)
+      .write(reinterpret_cast<const char*>(idx.data()), static_cast<std::streamsize>(idx.size()));
+}
+
+} // namespace
+
+// What readers trust is checked: by verify where only a whole read can tell
+// (bytes after the last tile, the manifest's codec, filled voids and CRS
+// against the tiles), by every reader where the index or manifest alone tells
+// (NaN bounds, voids over the samples, the frame without its CRS, bounds
+// that disagree with the geotransform). Export refuses a CRS GDAL cannot read
+// rather than writing a GeoTIFF without one.
+TEST(BadInput, VerifyAndTheReadersCheckWhatTheReadersTrust) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N49W124.tif");
+  ScratchDir dir;
+  const std::string pristine = dir / "pristine";
+  ASSERT_EQ(runTile(buildCommand({hgt}, pristine)).exitCode, 0);
+  ASSERT_EQ(runTile("verify " + quote(pristine)).exitCode, 0);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const std::uint32_t manyVoids = 1000000;
+  struct Case {
+    std::string name;
+    std::function<void(const std::string&)> damage;
+    bool atOpen; // refused by every reader (info), not by verify alone
+    std::vector<std::string> mentions;
+  };
+  const std::vector<Case> cases = {
+      {"appended",
+       [](const std::string& s) { std::ofstream(s + "/tiles.pack", std::ios::app | std::ios::binary) << "trailer"; },
+       false,
+       {"tiles.pack holds 7 bytes after the last tile's payload"}},
+      {"gap",
+       [](const std::string& s) {
+         // The root's payload moved 5 bytes on: a hole before it.
+         auto opened = terrain::TileStore::open(s);
+         const auto& entries = opened->entries();
+         const auto root = static_cast<std::size_t>(
+             std::find_if(entries.begin(), entries.end(), [](const auto& e) { return e.key.level == 0; }) -
+             entries.begin());
+         const std::uint64_t offset = entries[root].offset + 5;
+         editEntry(s, root, 12, &offset, 8);
+       },
+       false,
+       {"belong to no tile"}},
+      {"codec",
+       [](const std::string& s) { editManifest(s, [](auto& j) { j["codec"] = "lz4"; }); },
+       false,
+       {"codec is lz4 but", "zstd"}},
+      {"filled",
+       [](const std::string& s) { editManifest(s, [](auto& j) { j["filled_voids"] = std::uint64_t{1000000000000}; }); },
+       false,
+       {"filled_voids is 1000000000000"}},
+      {"frame",
+       [](const std::string& s) { editManifest(s, [](auto& j) { j["frame"] = "projected"; }); },
+       false,
+       {"frame is projected but crs_wkt is a geographic CRS"}},
+      {"crs",
+       [](const std::string& s) { editManifest(s, [](auto& j) { j["crs_wkt"] = "GEOGCS[\"broken"; }); },
+       false,
+       {"crs_wkt is not a CRS GDAL can read"}},
+      {"nan-bounds",
+       [&](const std::string& s) {
+         editEntry(s, 3, 28, &nan, 4);
+         editEntry(s, 3, 32, &nan, 4);
+       },
+       true,
+       {"tiles.idx: entry 3", "heights nan .. nan m"}},
+      {"nan-error", [&](const std::string& s) { editEntry(s, 3, 36, &nan, 4); }, true, {"entry 3", "error nan"}},
+      {"voids",
+       [&](const std::string& s) { editEntry(s, 5, 40, &manyVoids, 4); },
+       true,
+       {"entry 5", "1000000 filled voids, more than the tile's 4225 samples"}},
+      {"unreferenced",
+       [](const std::string& s) {
+         editManifest(s, [](auto& j) {
+           j["frame"] = "unreferenced";
+           j["spacing"] = 30.0;
+         });
+       },
+       true,
+       {"frame is unreferenced with a crs_wkt"}},
+      {"inverted-bounds",
+       [](const std::string& s) {
+         editManifest(s, [](auto& j) {
+           auto b = j["source_bounds"];
+           j["source_bounds"] = {b[2], b[3], b[0], b[1]};
+         });
+       },
+       true,
+       {"source_bounds", "disagree with the geotransform's -124, 49, -123, 50"}},
+  };
+  for (const Case& c : cases) {
+    const std::string store = dir / c.name;
+    std::filesystem::copy(pristine, store);
+    c.damage(store);
+    const auto info = runTile("info " + quote(store));
+    const auto verify = runTile("verify " + quote(store));
+    if (c.atOpen) {
+      expectFailure(info, c.mentions);
+    } else {
+      EXPECT_EQ(info.exitCode, 0) << c.name << ": " << info.output;
+    }
+    expectFailure(verify, c.mentions);
+    EXPECT_NE(verify.output.find(store), std::string::npos) << c.name << ": " << verify.output;
+  }
+  expectFailure(runTile("export " + quote(dir / "crs") + " " + quote(dir / "crs.tif")),
+                {"crs_wkt is not a CRS GDAL can read", "cannot export"});
+  EXPECT_FALSE(std::filesystem::exists(dir / "crs.tif"));
 }

@@ -27,8 +27,14 @@ struct VerifyReport {
 // tile's samples lie within its [min, max]; a parent's [min, max] holds its
 // children's and its error is never below theirs; a parent's samples are its
 // children's even samples; neighbours share identical border samples; index
-// entries lie inside the pack and do not overlap.
+// entries lie inside the pack, do not overlap and cover it; the manifest's
+// codec, filled voids and CRS agree with the tiles (checkStoreCrs).
 VerifyReport verifyStore(const terrain::TileStore& store, int threads, const Progress& progress);
+
+// The manifest's crs_wkt is a CRS GDAL reads, of the kind its frame says
+// (geographic, projected with the manifest's linear unit); an unreferenced
+// store has none. `where` names the manifest in the error.
+terrain::Result<void> checkStoreCrs(const terrain::Manifest& m, const std::string& where);
 
 // Writes level `level` as a GeoTIFF of its samples (the leaf level is the
 // source grid), through a temporary name renamed when complete.
