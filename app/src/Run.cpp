@@ -133,7 +133,10 @@ bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::Cach
                   const terrain::gl::RenderOptions& options, const std::string& outDir, bool prime, Run& run) {
   // One run writes a folder at a time: its frames and statistics come from one run.
   std::string locked;
-  if (tool.rank == 0) {
+  if (tool.rank == 0 && terrain::isWithin(outDir, run.storePath)) {
+    // Frames in the store would mix with what is read (and a verify would find them).
+    locked = outDir + ": inside the store " + run.storePath + " being read (write the frames elsewhere, -o DIR)";
+  } else if (tool.rank == 0) {
     std::error_code ec;
     std::filesystem::create_directories(outDir, ec);
     auto lock =

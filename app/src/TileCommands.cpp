@@ -6,6 +6,7 @@
 #include <terrain/TileStore.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -115,6 +116,23 @@ CLI::Validator integerIn(long long lo, long long hi, const std::string& unit) {
 
 constexpr std::uint64_t kDefaultMemory = std::uint64_t{1} << 30; // --memory without a limit below it
 constexpr int kMaxLevel = 31; // beyond any store: the library checks the store's own levels
+
+// "" when `path` ends in one of `extensions` (any case), else the error naming
+// the format `what` writes: a GeoTIFF under a .png name misleads every tool.
+std::string checkExtension(const std::string& path, const std::vector<std::string>& extensions,
+                           const std::string& what) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (std::find(extensions.begin(), extensions.end(), ext) != extensions.end()) {
+    return "";
+  }
+  std::string names;
+  for (const auto& e : extensions) {
+    names += (names.empty() ? "" : " or ") + e;
+  }
+  return path + ": " + what + " writes " + (what == "relief" ? "a PNG" : "a GeoTIFF") + "; name it " + names +
+         (ext.empty() ? "" : " (not " + ext + ")");
+}
 
 int failWith(const std::string& message) {
   std::fprintf(stderr, "parterra-tile: error: %s\n", message.c_str());
@@ -270,6 +288,9 @@ int runBuild(const TileCommands::Build& b, bool quiet, const datatools::Progress
 }
 
 int runSynth(const TileCommands::Synth& s, ProgressLine& progressLine) {
+  if (const std::string error = checkExtension(s.output, {".tif", ".tiff"}, "synth"); !error.empty()) {
+    return failWith(error);
+  }
   std::error_code ec;
   if (std::filesystem::exists(s.output, ec) && !s.force) {
     return failWith(s.output + ": already exists (use --force to replace it)");
@@ -344,6 +365,11 @@ int runRead(const TileCommands::Read& r, const datatools::Progress& progress) {
   // An output inside the store would replace what is being read, --force or not.
   if (terrain::isWithin(r.output, r.store)) {
     return failWith(r.output + ": inside the store " + r.store + " being read (write it elsewhere)");
+  }
+  const std::string error = *r.exportLevel ? checkExtension(r.output, {".tif", ".tiff"}, "export")
+                                           : checkExtension(r.output, {".png"}, "relief");
+  if (!error.empty()) {
+    return failWith(error);
   }
   return *r.exportLevel ? runExport(r, store, progress) : runRelief(r, store);
 }

@@ -716,6 +716,17 @@ TEST(BadInput, ReliefSynthAndExportGuardWhatTheyWouldReplace) {
   EXPECT_TRUE(terrain::TileStore::open(store).ok());
   const auto verified = runTile("verify " + quote(store));
   EXPECT_EQ(verified.exitCode, 0) << verified.output;
+  // The name says the format: a GeoTIFF under a .png name (or none) is refused, not written.
+  for (const std::string name : {"heights.png", "heights.jpg", "heights"}) {
+    expectFailure(runTile("synth --size 65 " + quote(dir / name)), {name + ": synth writes a GeoTIFF; name it .tif"});
+    expectFailure(runTile("export " + quote(store) + " " + quote(dir / name)),
+                  {name + ": export writes a GeoTIFF; name it .tif or .tiff"});
+    EXPECT_FALSE(std::filesystem::exists(dir / name)) << name;
+  }
+  expectFailure(runTile("relief " + quote(store) + " " + quote(dir / "relief.tif")),
+                {"relief.tif: relief writes a PNG; name it .png (not .tif)"});
+  EXPECT_FALSE(std::filesystem::exists(dir / "relief.tif"));
+  EXPECT_EQ(runTile("synth --size 65 " + quote(dir / "upper.TIFF")).exitCode, 0);
 }
 
 // Under ulimit -v the default --memory follows the limit (it was a fixed 1G,

@@ -836,6 +836,27 @@ TEST_F(ParallelFailureTest, ASecondRunIntoAFolderInUseIsRefusedNamingTheHolder) 
   EXPECT_FALSE(std::filesystem::exists(out / ".parterra.lock"));
 }
 
+// Frames never land in the store being read (`-o STORE`, or a folder in it):
+// refused before anything is written, alone and at 3 ranks.
+TEST_F(ParallelFailureTest, FramesIntoTheStoreBeingReadAreRefused) {
+  const Store& s = store("n49");
+  const auto copy = scratch() / "store-copy";
+  std::filesystem::create_directories(scratch());
+  std::filesystem::copy(s.path, copy, std::filesystem::copy_options::recursive);
+  const auto before = std::distance(std::filesystem::directory_iterator(copy), {});
+  for (const int ranks : {1, 3}) {
+    for (const auto& out : {copy, copy / "frames"}) {
+      const auto r =
+          runCommand((ranks > 1 ? mpirun(ranks) : std::string()) + kRender + " " + copy.string() +
+                     (ranks > 1 ? " --mode sort-last" : "") + " --frames 2 --size 160x128 -o " + out.string());
+      EXPECT_EQ(r.exitCode, 1) << r.output;
+      EXPECT_NE(r.output.find(out.string() + ": inside the store " + copy.string() + " being read"), std::string::npos)
+          << r.output;
+    }
+  }
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(copy), {}), before);
+}
+
 // Options that do nothing under mpirun are refused or honoured once, never
 // ignored or repeated by every rank: --print-path and --select-only print
 // one copy (rank 0's), --thresholds (one rank's experiment) is refused for
