@@ -17,6 +17,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -28,6 +30,8 @@ namespace {
 struct RenderFlags {
   std::string storePath, outDir = "render-out", configPath, compareTo;
   bool lodColours = false, bounds = false, wireframe = false, dropCache = false, selectOnly = false;
+  std::string thresholdsText; // --thresholds as given, checked item by item (parseThresholds)
+  CLI::Option* thresholdsOption = nullptr;
   std::vector<double> thresholds;
 };
 
@@ -51,10 +55,10 @@ void addFlags(CLI::App& cli, RenderFlags& f, const app::Tool& tool) {
   cli.add_flag("--lod-colours", f.lodColours, "Colour tiles by LOD level");
   cli.add_flag("--bounds", f.bounds, "Draw tile bounds");
   cli.add_flag("--wireframe", f.wireframe, "Draw triangles as lines");
-  cli.add_option("--thresholds", f.thresholds,
-                 "Speed against error: render every frame at these pixel thresholds and at full resolution "
-                 "(the reference), and report frame time, triangles and image error (RMSE, PSNR)")
-      ->delimiter(',');
+  f.thresholdsOption =
+      cli.add_option("--thresholds", f.thresholdsText,
+                     "Speed against error: render every frame at these pixel thresholds (PIXELS,..., each > 0) and at "
+                     "full resolution (the reference), and report frame time, triangles and image error (RMSE, PSNR)");
   cli.add_flag("--select-only", f.selectOnly,
                "No drawing: run LOD selection along the path (all tiles resident) and report triangles per frame");
   cli.add_option("--config", f.configPath,
@@ -64,9 +68,35 @@ void addFlags(CLI::App& cli, RenderFlags& f, const app::Tool& tool) {
                  "that differ and the PSNR");
 }
 
+// "PIXELS,..." as thresholds, each item checked as a scalar would be: a
+// finite number of pixels in (0, 1e6], no empty item; "" or the error.
+std::string parseThresholds(const std::string& text, std::vector<double>& out) {
+  const std::string expected = " (expected pixel thresholds > 0 between commas, e.g. 0.5,1,2)";
+  std::string_view rest = text;
+  do {
+    const std::size_t comma = rest.find(',');
+    const std::string_view item = rest.substr(0, comma);
+    rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+    double v = 0;
+    const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (item.empty() || (comma != std::string_view::npos && rest.empty())) {
+      return "--thresholds: \"" + text + "\" has an empty item" + expected;
+    }
+    if (ec != std::errc{} || end != item.data() + item.size() || !std::isfinite(v)) {
+      return "--thresholds: '" + std::string(item) + "' is not a number of pixels" + expected;
+    }
+    if (!(v > 0 && v <= 1e6)) {
+      return "--thresholds: " + std::string(item) +
+             " is outside (0, 1e6] pixels (full resolution, 0, is always the reference row)";
+    }
+    out.push_back(v);
+  } while (!rest.empty());
+  return "";
+}
+
 // The run configuration in its layers (the file, the flags over it), checked
 // as a whole against the launch; "" or this rank's error.
-std::string resolve(const app::Tool& tool, const RenderFlags& f, const app::RunFlags& flags, app::RunConfig& config) {
+std::string resolve(const app::Tool& tool, RenderFlags& f, const app::RunFlags& flags, app::RunConfig& config) {
   if (!f.configPath.empty()) {
     auto loaded = app::loadRunConfig(f.configPath);
     if (!loaded) {
@@ -76,6 +106,11 @@ std::string resolve(const app::Tool& tool, const RenderFlags& f, const app::RunF
   }
   if (auto set = flags.applyTo(config); !set) {
     return set.error();
+  }
+  if (f.thresholdsOption->count() > 0) {
+    if (const std::string error = parseThresholds(f.thresholdsText, f.thresholds); !error.empty()) {
+      return error;
+    }
   }
   std::error_code same;
   if (!f.compareTo.empty() && std::filesystem::equivalent(f.compareTo, f.outDir, same)) {

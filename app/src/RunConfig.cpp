@@ -348,6 +348,9 @@ Result<std::vector<double>> parseSlowdown(std::string_view text) {
     const std::size_t comma = text.find(',');
     const std::string_view pair = text.substr(0, comma);
     text = comma == std::string_view::npos ? std::string_view{} : text.substr(comma + 1);
+    if (pair.empty() || (comma != std::string_view::npos && text.empty())) {
+      return fail("an empty item");
+    }
     const std::size_t colon = pair.find(':');
     if (colon == std::string_view::npos) {
       return fail("'" + std::string(pair) + "' has no ':'");

@@ -913,8 +913,8 @@ TEST(RunConfig, SlowdownIsCheckedPairByPair) {
   EXPECT_EQ(c.slowdown, (std::vector<double>{1, 1, 3}));
   ASSERT_TRUE(setRunConfigField(c, "slowdown", "").ok());
   EXPECT_TRUE(c.slowdown.empty());
-  for (const char* bad :
-       {"1", "1:", ":2", "1:0.5", "1:nan", "1:inf", "1:2,1:3", "-1:2", "a:2", "1:2x", "99999:2", "1:101"}) {
+  for (const char* bad : {"1", "1:", ":2", "1:0.5", "1:nan", "1:inf", "1:2,1:3", "-1:2", "a:2", "1:2x", "99999:2",
+                          "1:101", "1:2,", ",1:2", "1:2,,2:3", ","}) {
     RunConfig d;
     d.slowdown = {1, 4};
     const auto r = setRunConfigField(d, "slowdown", bad);

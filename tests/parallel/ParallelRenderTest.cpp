@@ -857,6 +857,34 @@ TEST_F(ParallelFailureTest, FramesIntoTheStoreBeingReadAreRefused) {
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(copy), {}), before);
 }
 
+// List options are checked item by item as scalars are: --thresholds takes
+// finite pixel counts > 0 and no empty item (nan, -1, 0 and "" drew extra
+// rows), and --slowdown no empty item ("1:2," was taken). Refused before
+// anything is written.
+TEST_F(ParallelFailureTest, ListOptionsAreCheckedItemByItem) {
+  const Store& s = store("n49");
+  const auto out = scratch() / "lists";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--thresholds nan", "'nan' is not a number of pixels"},
+      {"--thresholds 1,inf", "'inf' is not a number of pixels"},
+      {"--thresholds -1,0", "-1 is outside (0, 1e6] pixels"},
+      {"--thresholds 0", "0 is outside (0, 1e6] pixels"},
+      {"--thresholds ''", "\"\" has an empty item"},
+      {"--thresholds 1,,2", "\"1,,2\" has an empty item"},
+      {"--thresholds 1,", "\"1,\" has an empty item"},
+      {"--thresholds 0.5,2x", "'2x' is not a number of pixels"},
+      {"--slowdown 1:2,", "an empty item"},
+      {"--slowdown ,1:2", "an empty item"},
+  };
+  for (const auto& [flag, message] : cases) {
+    const auto r = runCommand(kRender + " " + s.path + " " + flag + " --frames 1 --size 64x64 -o " + out.string());
+    EXPECT_EQ(r.exitCode, 1) << flag << ": " << r.output;
+    EXPECT_NE(r.output.find("error: " + flag.substr(0, flag.find(' ')) + ": "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << flag << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << flag;
+  }
+}
+
 // Options that do nothing under mpirun are refused or honoured once, never
 // ignored or repeated by every rank: --print-path and --select-only print
 // one copy (rank 0's), --thresholds (one rank's experiment) is refused for
