@@ -92,12 +92,12 @@ CLI::Validator magnitudeIn(double lo, double hi, const std::string& unit) {
 }
 
 // Any finite number.
-CLI::Validator finite() {
+// A sample value: any number, inf, -inf or nan (as float rasters hold them).
+CLI::Validator sampleValue() {
   return {[](std::string& text) -> std::string {
-            const auto v = parseReal(text);
-            return v && std::isfinite(*v) ? std::string() : "expected a finite number, got " + text;
+            return parseReal(text) ? std::string() : "expected a number (or inf, -inf, nan), got " + text;
           },
-          "finite"};
+          "VALUE"};
 }
 
 // An integer in [lo, hi].
@@ -170,8 +170,10 @@ void addBuild(CLI::App& cli, TileCommands::Build& b) {
                    "Metres added after scaling; default from the raster (0 with --height-scale)")
           ->check(realIn(-datatools::kMaxPlausibleHeight, datatools::kMaxPlausibleHeight, Bound::Closed, "metres"));
   b.nodataOption =
-      c.add_option("--nodata", b.nodata, "Raw sample value that is a void, besides the raster's own no-data value")
-          ->check(finite());
+      c.add_option("--nodata", b.nodata,
+                   "Raw sample value that is a void, besides the raster's own no-data value; inf, -inf and nan are "
+                   "taken (NaN is always a void; any declared value makes infinities voids too)")
+          ->check(sampleValue());
   c.add_option("--void-radius", b.options.voidRadius, "Void-fill search radius, samples")
       ->check(integerIn(1, datatools::kMaxVoidRadius, "samples"))
       ->capture_default_str();

@@ -52,6 +52,7 @@ struct Input {
   double nodata = 0;
   GDALDataType type = GDT_Unknown;
 
+  std::string openMessage;    // what GDAL said while opening it (" (GDAL: ...)"), "" when nothing
   bool hasUserNodata = false; // --nodata, on top of the file's own
   float userNodata = 0;
   double scale = 1; // metres per raw unit and offset, for the plausibility check
@@ -91,10 +92,14 @@ struct Input {
     } else {
       std::snprintf(text, sizeof text, "%.8g (raw %.8g)", metres, double(v));
     }
+    // An infinity is declared with --nodata inf (or -inf): then every infinity is a void, as NaN always is.
+    char raw[32];
+    std::snprintf(raw, sizeof raw, "%.9g", double(v));
+    const std::string declare = std::string("--nodata ") + (std::isinf(v) ? (v > 0 ? "inf" : "-inf") : raw);
     return std::filesystem::path(path).filename().string() + ": height " + text + " at column " +
            std::to_string(column) + ", row " + std::to_string(row) + " is not a plausible height (|h| > " +
-           std::to_string(static_cast<int>(kMaxPlausibleHeight)) +
-           " m); declare it no-data (--nodata VALUE) or fix the input (" + path + ")";
+           std::to_string(static_cast<int>(kMaxPlausibleHeight)) + " m); declare it no-data (" + declare +
+           ") or fix the input (" + path + ")";
   }
 };
 
@@ -127,10 +132,37 @@ Result<void> checkOptions(const std::vector<std::string>& paths, const SourceOpt
   if (options.heightOffset && !std::isfinite(*options.heightOffset)) {
     return fail("height offset " + std::to_string(*options.heightOffset) + " is not a finite number");
   }
-  if (options.nodata && !std::isfinite(*options.nodata)) {
-    return fail("no-data value " + std::to_string(*options.nodata) + " is not a finite number (NaN is always a void)");
-  }
   return {};
+}
+
+// For a file GDAL cannot open whose size is an SRTM tile's (1201^2 or 3601^2
+// big-endian Int16): GDAL's SRTM driver reads it only under its NxxEyyy.hgt
+// name, which holds its georeference. "" otherwise.
+std::string srtmNameHint(const std::string& path) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  for (const int side : {1201, 3601}) {
+    if (!ec && bytes == std::uintmax_t(side) * side * 2) {
+      return "; its size (" + std::to_string(bytes) + " bytes) is an SRTM " + (side == 1201 ? "3" : "1") +
+             "-arc-second tile's, which GDAL's SRTM driver reads only under its own name, NxxEyyy.hgt (the name "
+             "holds the tile's position): rename or link it, e.g. as N27E086.hgt";
+    }
+  }
+  return "";
+}
+
+// Why a raster may have lost its georeference: its last row cannot be read
+// (`certain`), or GDAL complained while opening it. "" when neither.
+std::string damage(const Input& in, bool& certain) {
+  std::vector<float> row(static_cast<std::size_t>(in.width));
+  GdalErrors errors;
+  certain = in.band->RasterIO(GF_Read, 0, in.height - 1, in.width, 1, row.data(), in.width, 1, GDT_Float32, 0, 0,
+                              nullptr) != CE_None;
+  if (certain) {
+    return "; it is truncated or damaged: its last row (" + std::to_string(in.height - 1) + ") cannot be read" +
+           GdalErrors::last();
+  }
+  return in.openMessage.empty() ? "" : "; it may be truncated or damaged" + in.openMessage;
 }
 
 // Opens one input and checks that it is a north-up raster of real samples.
@@ -144,8 +176,9 @@ Result<Input> openInput(const std::string& path, const SourceOptions& options) {
   GdalErrors errors;
   in.ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
   if (!in.ds) {
-    return fail(path + ": not a raster GDAL can read" + GdalErrors::last());
+    return fail(path + ": not a raster GDAL can read" + GdalErrors::last() + srtmNameHint(path));
   }
+  in.openMessage = GdalErrors::last();
   if (in.ds->GetRasterCount() < 1) {
     return fail(path + ": has no raster band (expected a one-band elevation raster)");
   }
@@ -246,8 +279,11 @@ Result<void> checkMosaic(const std::vector<Input>& inputs, const OGRSpatialRefer
     const OGRSpatialReference* srs = in.ds->GetSpatialRef();
     const bool ref = georeferenced(in, srs);
     if (!referenced || !ref) {
+      const Input& bare = referenced ? in : first;
+      bool certain = false;
       return fail(in.path + ": cannot mosaic with " + first.path +
-                  ": mosaic inputs must be georeferenced (CRS and geotransform)");
+                  ": mosaic inputs must be georeferenced (CRS and geotransform), and " + bare.path + " is not" +
+                  damage(bare, certain));
     }
     if (!srs->IsSame(firstSrs)) {
       return fail(in.path + ": CRS differs from " + first.path + "'s (mosaic inputs must share one CRS)");
@@ -406,6 +442,13 @@ Result<void> describeFrame(const Input& first, const OGRSpatialReference* srs, b
       return fail(first.path + ": --spacing is for unreferenced rasters; this one is georeferenced");
     }
   } else {
+    // A cut-short GeoTIFF loses its georeference tags first: say so, not "give --spacing".
+    bool certain = false;
+    const std::string damaged = damage(first, certain);
+    if (certain || (!damaged.empty() && options.spacing <= 0)) {
+      return fail(first.path + ": has no georeference" + damaged +
+                  (certain ? "" : "; if it is whole and unreferenced, give --spacing (metres between samples)"));
+    }
     if (options.spacing <= 0) {
       return fail(first.path + ": has no georeference; give --spacing (metres between samples), e.g. "
                                "--spacing 160 --height-scale 0.1 for the Puget Sound 1k heightmap");

@@ -484,7 +484,7 @@ TEST(BadInput, OutOfRangeOptionValuesAreRefusedBeforeAnyOutput) {
       {build + " --spacing 30 --height-scale 1e300", "--height-scale"},
       {build + " --spacing 30 --height-offset inf", "--height-offset"},
       {build + " --spacing 30 --height-offset nan", "--height-offset"},
-      {build + " --spacing 30 --nodata nan", "--nodata"},
+      {build + " --spacing 30 --nodata 12abc", "--nodata"},
       {build + " --spacing 30 --threads 0", "--threads"},
       {build + " --spacing 30 --threads -1", "--threads"},
       {build + " --spacing 30 --void-radius 2147483647", "--void-radius"},
@@ -544,6 +544,30 @@ TEST(BadInput, InfiniteSamplesAreRefusedUnlessNoDataIsDeclared) {
   auto s = terrain::TileStore::open(dir / "store");
   ASSERT_TRUE(s.ok()) << s.error();
   EXPECT_EQ(s->manifest().filledVoids, 1u);
+}
+
+// A raster of NaN and infinities can be tiled: the refusal names the
+// --nodata that declares the infinity (inf or -inf), which --nodata takes,
+// where it named one that --nodata refused. NaN is always a void; any
+// declared no-data value (nan too) makes infinities voids.
+TEST(BadInput, NanAndInfiniteHeightsAreTiledWithTheNoDataTheRefusalNames) {
+  ScratchDir dir;
+  Raster r = ramp(100);
+  r.values[10 * 100 + 4] = std::numeric_limits<double>::quiet_NaN();
+  r.values[30 * 100 + 7] = -std::numeric_limits<double>::infinity();
+  r.values[60 * 100 + 9] = std::numeric_limits<double>::infinity();
+  ASSERT_TRUE(writeRaster(dir / "nan-inf.tif", r, GDT_Float32, 32610));
+  const std::string cmd = buildCommand({dir / "nan-inf.tif"}, dir / "store");
+  expectFailure(runTile(cmd), {"column 7, row 30", "(--nodata -inf)"});
+  expectFailure(runTile(cmd + " --nodata infinity-ish"), {"--nodata", "expected a number (or inf, -inf, nan)"});
+  expectOnly(dir, {"nan-inf.tif"});
+  for (const char* declared : {"inf", "-inf", "nan"}) {
+    const auto out = runTile(cmd + " --force --nodata " + declared);
+    ASSERT_EQ(out.exitCode, 0) << declared << ": " << out.output;
+    auto s = terrain::TileStore::open(dir / "store");
+    ASSERT_TRUE(s.ok()) << s.error();
+    EXPECT_EQ(s->manifest().filledVoids, 3u) << declared;
+  }
 }
 
 TEST(BadInput, HeightsBeyondTwentyKilometresAfterScalingAreRefused) {
@@ -979,4 +1003,31 @@ TEST(BadInput, VerifyAndTheReadersCheckWhatTheReadersTrust) {
   expectFailure(runTile("export " + quote(dir / "crs") + " " + quote(dir / "crs.tif")),
                 {"crs_wkt is not a CRS GDAL can read", "cannot export"});
   EXPECT_FALSE(std::filesystem::exists(dir / "crs.tif"));
+}
+
+// A GeoTIFF cut short loses its georeference tags before its samples: it is
+// told it is truncated or damaged (GDAL's words with it), not to give
+// --spacing, alone or in a mosaic. A valid .hgt under another name is told
+// that GDAL's SRTM driver needs the NxxEyyy name.
+TEST(BadInput, CutShortGeoTiffsAndRenamedHgtFilesAreToldWhatHappened) {
+  PARTERRA_REQUIRE_DATA(tif, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N27E086.hgt");
+  ScratchDir dir;
+  copyPrefix(tif, dir / "cut300.tif", 300);
+  copyPrefix(tif, dir / "cut3000.tif", 3000);
+  const auto cut300 = runTile(buildCommand({dir / "cut300.tif"}, dir / "out"));
+  expectFailure(cut300, {"cut300.tif: has no georeference; it is truncated or damaged: its last row (1200) cannot be "
+                         "read (GDAL: "});
+  EXPECT_EQ(cut300.output.find("give --spacing"), std::string::npos) << cut300.output;
+  expectFailure(runTile(buildCommand({dir / "cut3000.tif"}, dir / "out")),
+                {"cut3000.tif: has no georeference; it may be truncated or damaged (GDAL: ", "IO error"});
+  expectFailure(runTile(buildCommand({tif, dir / "cut300.tif"}, dir / "out")),
+                {"mosaic inputs must be georeferenced", "cut300.tif is not; it is truncated or damaged"});
+  std::filesystem::copy_file(hgt, dir / "everest.hgt");
+  std::filesystem::copy_file(hgt, dir / "dem.bin");
+  for (const std::string name : {"everest.hgt", "dem.bin"}) {
+    expectFailure(runTile(buildCommand({dir / name}, dir / "out")),
+                  {name + ": not a raster GDAL can read", "SRTM 3-arc-second tile's", "NxxEyyy.hgt"});
+  }
+  expectOnly(dir, {"cut300.tif", "cut3000.tif", "dem.bin", "everest.hgt"});
 }

@@ -28,7 +28,7 @@ struct SourceOptions {
   double spacing = 0;                 // metres between samples, for unreferenced rasters only (0: not given)
   std::optional<double> heightScale;  // metres per raw unit (finite, non-zero); default: the band's scale and unit
   std::optional<double> heightOffset; // metres added after scaling (finite); default: the band's offset
-  std::optional<double> nodata;       // raw value that is a void, besides each input's own no-data value
+  std::optional<double> nodata;       // raw value that is a void, besides each input's own (inf: infinities)
 };
 
 class DemSource {
@@ -54,8 +54,8 @@ public:
   // Reads the window [x0, x0+w) x [y0, y0+h) (inside the raster) as raw
   // values into `raw` (w*h, row-major); `voids[i]` is set to 1 where no input
   // holds a valid sample, else 0. NaN, the inputs' no-data values and
-  // SourceOptions::nodata are voids (infinities too where no-data is
-  // declared); any other sample whose height is not finite or is beyond
+  // SourceOptions::nodata (any number, an infinity, or NaN) are voids
+  // (every infinity too where no-data is declared); any other sample whose height is not finite or is beyond
   // kMaxPlausibleHeight is an error naming the input and the sample.
   terrain::Result<void> read(int x0, int y0, int w, int h, float* raw, std::uint8_t* voids) const;
 
