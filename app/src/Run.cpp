@@ -129,6 +129,13 @@ bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& 
   return true;
 }
 
+std::string readFailures(const terrain::TileCache& cache) {
+  const std::size_t failed = cache.errors().size();
+  return failed == 0 ? std::string()
+                     : std::to_string(failed) + " tile read(s) failed (above); the frames draw those tiles from a "
+                                                "coarser level or not at all (parterra-tile verify names each)";
+}
+
 bool openRenderer(const Tool& tool, const RunConfig& config, const terrain::CacheOptions& cache,
                   const terrain::gl::RenderOptions& options, const std::string& outDir, bool prime, Run& run) {
   // One run writes a folder at a time: its frames and statistics come from one run.
@@ -238,11 +245,8 @@ terrain::Result<void> flyOneRank(const Tool& tool, Run& run, const RunConfig& co
     std::fprintf(out, "against %s: %d frame(s), at most %.4f %% of pixels differ in a frame, lowest PSNR %.1f dB\n",
                  compareTo.c_str(), compared->frames, 100.0 * compared->maxDifferingShare, compared->minPsnr);
   }
-  if (const std::size_t failed = run.cache->errors().size(); failed > 0) {
-    // The frames are written, but they are not what the store holds: a failed run, said as one.
-    return terrain::fail(
-        std::to_string(failed) +
-        " tile read(s) failed (above); the frames draw those tiles from a coarser level or not at all");
+  if (const std::string failed = readFailures(*run.cache); !failed.empty()) {
+    return terrain::fail(failed);
   }
   return {};
 }
@@ -268,7 +272,7 @@ int flyRanks(const Tool& tool, Run& run, const RunConfig& config, const terrain:
   if (tool.rank == 0) {
     std::fputs(summary->table.c_str(), stdout);
   }
-  return tool.everyRankOk(run.cache->errors().empty() ? "" : run.cache->errors().front()) ? 0 : 1;
+  return tool.everyRankOk(readFailures(*run.cache)) ? 0 : 1;
 }
 
 } // namespace app

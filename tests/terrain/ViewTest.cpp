@@ -243,3 +243,19 @@ TEST_F(ParterraView, UnderMpirunFlagsOfOneLaunchAndOneRanksErrorsEndEveryRank) {
   EXPECT_NE(noDisplay.output.find("rank 0: GLFW cannot start"), std::string::npos) << noDisplay.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
 }
+
+// A store whose pack is cut short: the viewer, alone and under mpirun, says
+// which reads failed and exits 1 as parterra-render does (it exited 0).
+TEST_F(ParterraView, AStoreWithATruncatedPackEndsTheSessionWithAnError) {
+  const std::string pack = dir / "store" + "/tiles.pack";
+  std::filesystem::resize_file(pack, std::filesystem::file_size(pack) / 2);
+  const std::string xvfb = "xvfb-run -a -s '-screen 0 800x600x24' ";
+  const std::string view = std::string(PARTERRA_VIEW_EXE) + " " + quote(dir / "store") +
+                           " --width 320 --height 256 --frames 5 --screenshot ";
+  for (const int ranks : {1, 3}) {
+    const auto r = runCommand((ranks == 1 ? xvfb : mpirun(ranks, xvfb)) + view + quote(dir / "cut.png"));
+    EXPECT_EQ(r.exitCode, 1) << ranks << " ranks: " << r.output;
+    EXPECT_NE(r.output.find("truncated pack"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("tile read(s) failed (above)"), std::string::npos) << r.output;
+  }
+}

@@ -53,6 +53,11 @@ std::string storeIdentity(const terrain::TileStore& store);
 // the run's size. Before rendering, so a mismatch is an error, not a PSNR.
 terrain::Result<void> checkComparable(const std::string& compareTo, const RunConfig& config);
 
+// The frames are drawn, but they are not what the store holds: a failed
+// run, said as one. "" when every tile read; else the error, its reads
+// named by the warnings before it.
+std::string readFailures(const terrain::TileCache& cache);
+
 // false: a rank failed (rank 0 said why). openStore also checks that every
 // rank opened the same store (storeIdentity).
 bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& config, Run& run);

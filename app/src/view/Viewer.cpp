@@ -422,17 +422,25 @@ int view(const Tool& tool, const ViewOptions& view) {
   }
   if (!s.parallelRun()) {
     previewShares(s);
-    return fly(s);
+    const int status = fly(s);
+    // As parterra-render: frames that lack tiles the store could not give are a failed run.
+    if (const std::string failed = readFailures(*s.run.cache); !failed.empty()) {
+      std::fprintf(stderr, "parterra-view: error: %s\n", failed.c_str());
+      return 1;
+    }
+    return status;
   }
   if (!openParallel(s)) {
     return 1;
   }
+  int status = 0;
   if (tool.rank != 0) {
-    return follow(s);
+    status = follow(s);
+  } else {
+    status = fly(s);
+    s.flight->stop(); // the other ranks' followFrames return
   }
-  const int status = fly(s);
-  s.flight->stop(); // the other ranks' followFrames return
-  return status;
+  return tool.everyRankOk(readFailures(*s.run.cache)) ? status : 1;
 }
 
 } // namespace app
