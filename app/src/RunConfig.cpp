@@ -1,6 +1,7 @@
 #include <app/RunConfig.h>
 
 #include <parallel/Decomposition.h>
+#include <parallel/PixelRegion.h>
 
 #include <terrain/Process.h>
 #include <terrain/TomlText.h>
@@ -585,6 +586,12 @@ constexpr std::array<Field, 34> kFields = {
             if (!v || !inRange(v->first) || !inRange(v->second)) {
               return fail("expected WIDTHxHEIGHT, each in 1.." + std::to_string(kMaxViewport) +
                           ", e.g. \"1280x1024\", got " + describe(in));
+            }
+            // One limit for every mode, checked here: the frames a run composites and sends hold at most this.
+            if (v->first * v->second > parallel::maxImagePixels) {
+              return fail(*s + " is " + std::to_string(v->first * v->second) + " pixels, more than the " +
+                          std::to_string(parallel::maxImagePixels) + " (64 Mi, e.g. 8192x8192 or 16384x4096) a frame " +
+                          "may hold");
             }
             c.width = static_cast<int>(v->first);
             c.height = static_cast<int>(v->second);

@@ -954,3 +954,31 @@ TEST(RunConfig, BalancingKeysNeedRanksToBalance) {
   ASSERT_FALSE(b.ok());
   expectErrorNames(b.error(), {"render.wait_for_tiles", "render.complete"});
 }
+
+// One viewport limit, checked up front for every mode: at most 16384 per
+// side and 64 Mi pixels (16384x4100 was taken, then failed at compositing
+// after the first frame).
+TEST(RunConfig, TheViewportLimitIsOneAndCheckedUpFront) {
+  for (const char* good : {"16384x4096", "8192x8192", "1x16384", "1280x1024"}) {
+    RunConfig c;
+    EXPECT_TRUE(setRunConfigField(c, "render.size", good).ok()) << good;
+  }
+  for (const char* bad : {"16384x4100", "8193x8192", "16384x16384"}) {
+    RunConfig c;
+    const auto r = setRunConfigField(c, "render.size", bad);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_TRUE(contains(r.error(), std::string(bad) + " is ")) << r.error();
+    EXPECT_TRUE(contains(r.error(), "more than the 67108864")) << r.error();
+    EXPECT_EQ(c.width, RunConfig{}.width) << "unchanged on error";
+  }
+  // A configuration built in code (the viewer's --width/--height) meets the same check.
+  for (const Mode mode : {Mode::Single, Mode::SortFirst, Mode::SortLast}) {
+    RunConfig c;
+    c.mode = mode;
+    c.width = 16384;
+    c.height = 4100;
+    const auto checked = checkRunConfig(c, mode == Mode::Single ? 1 : 3);
+    ASSERT_FALSE(checked.ok());
+    EXPECT_TRUE(contains(checked.error(), "16384x4100 is 67174400 pixels")) << checked.error();
+  }
+}
