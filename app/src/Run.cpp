@@ -125,6 +125,11 @@ bool openStore(const Tool& tool, const std::string& storePath, const RunConfig& 
   if (!tool.everyRankOk(path ? "" : path.error())) {
     return false;
   }
+  if (tool.rank == 0) {
+    for (const std::string& w : path->warnings()) {
+      std::fprintf(stderr, "%s: warning: %s\n", tool.name.c_str(), w.c_str());
+    }
+  }
   run.path.emplace(std::move(*path));
   return true;
 }

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -121,6 +122,69 @@ Result<glm::dvec3> keyPoint(const toml::table& p, const std::string& where, cons
     return fail(where + " lands at a non-finite point of the store's frame (coordinates too far from the store)");
   }
   return glm::dvec3(m[0], m[1], m[2]);
+}
+
+// The leaf sample (col, row) and the height above the datum of metric point
+// `p`: toMetric's inverse, by Newton's method in (col, row) at a height,
+// then the height from z, until both settle (linear for projected and
+// unreferenced stores, nearly so for a geographic one). None where it lies
+// outside the store or does not settle.
+std::optional<std::array<double, 3>> sampleAt(const GeoFrame& frame, const Manifest& store, const glm::dvec3& p) {
+  double col = 0.5 * (store.width - 1), row = 0.5 * (store.height - 1), h = 0;
+  for (int iteration = 0; iteration < 64; ++iteration) {
+    const auto q = frame.toMetric(col, row, h), qc = frame.toMetric(col + 1, row, h);
+    const auto qr = frame.toMetric(col, row + 1, h), qh = frame.toMetric(col, row, h + 1);
+    const double a = qc[0] - q[0], b = qr[0] - q[0], c = qc[1] - q[1], d = qr[1] - q[1], dz = qh[2] - q[2];
+    const double det = a * d - b * c;
+    if (!std::isfinite(det) || det == 0 || !(dz > 0)) {
+      return std::nullopt;
+    }
+    const double dx = p.x - q[0], dy = p.y - q[1];
+    const double dc = (d * dx - b * dy) / det, dr = (a * dy - c * dx) / det, dh = (p.z - q[2]) / dz;
+    col += dc;
+    row += dr;
+    h += dh;
+    if (std::abs(dc) < 1e-7 && std::abs(dr) < 1e-7 && std::abs(dh) < 1e-6) {
+      const bool inside = col >= 0 && row >= 0 && col <= store.width - 1 && row <= store.height - 1;
+      return inside ? std::optional<std::array<double, 3>>({col, row, h}) : std::nullopt;
+    }
+  }
+  return std::nullopt;
+}
+
+// What looks wrong with keyframe `where`'s camera, "" when nothing: an eye
+// on its target (no direction to look), or an eye below the ground (the
+// ground where the eye is, from `ground`; unknown outside the store).
+std::string keyframeProblem(const glm::dvec3& eye, const glm::dvec3& target, const std::string& where,
+                            const Manifest& store, const GeoFrame& frame, const GroundHeight& ground) {
+  char text[256];
+  if (glm::length(target - eye) <= 1e-9 * std::max(1.0, glm::length(eye))) {
+    std::snprintf(text, sizeof text,
+                  ": eye and target are the same point (%.2f, %.2f, %.2f m): the camera has no "
+                  "direction to look",
+                  eye.x, eye.y, eye.z);
+    return where + text;
+  }
+  if (!ground) {
+    return "";
+  }
+  const auto sample = sampleAt(frame, store, eye);
+  if (!sample) {
+    return "";
+  }
+  const auto height = ground((*sample)[0], (*sample)[1]);
+  if (!height) {
+    return "";
+  }
+  const double below = *height - (*sample)[2];
+  if (below > 1e-3) {
+    std::snprintf(text, sizeof text,
+                  ": eye is %.1f m below the ground (%.1f m at col %.1f, row %.1f): the camera "
+                  "looks from inside the terrain",
+                  below, *height, (*sample)[0], (*sample)[1]);
+    return where + text;
+  }
+  return "";
 }
 
 } // namespace
@@ -252,6 +316,10 @@ Result<CameraPath> CameraPath::fromToml(const std::string& text, const std::stri
         return fail(point.error());
       }
       (std::string(name) == "eye" ? out.eyes_ : out.targets_).push_back(*point);
+    }
+    if (std::string problem = keyframeProblem(out.eyes_.back(), out.targets_.back(), where, store, frame, ground);
+        !problem.empty()) {
+      out.warnings_.push_back(std::move(problem));
     }
   }
   return out;

@@ -242,6 +242,57 @@ TEST_F(CameraReplayTest, BadAbsoluteKeyframesAreRefusedNamingTheKey) {
   EXPECT_NE(noGround.error().find("agl needs the store's heights"), std::string::npos) << noGround.error();
 }
 
+// Cameras that render without a view are flown, with a warning naming the
+// file and the keyframe: an eye below the ground (geographic, sample and
+// relative points alike, the ground found under the eye), an eye on its
+// target. Cameras above the ground, or on it, get none.
+TEST_F(CameraReplayTest, KeyframesBelowTheGroundOrWithoutADirectionAreWarnedOf) {
+  auto path = load("warned.toml", R"([[keyframe]]
+eye = { lon = -123.5, lat = 49.5, agl = -50 }
+target = { lon = -123.4, lat = 49.5, alt = 0 }
+[[keyframe]]
+eye = { lon = -123.5, lat = 49.6, alt = 3000 }
+target = { lon = -123.5, lat = 49.6, alt = 3000 }
+[[keyframe]]
+eye = { col = 900, row = 300, agl = -0.5 }
+target = { col = 950, row = 300, agl = 0 }
+[[keyframe]]
+eye = { u = 0.5, v = 0.5, h = 0, m = -100 }
+target = { u = 0.6, v = 0.5, h = 0 }
+[[keyframe]]
+eye = { lon = -123.5, lat = 49.5, agl = 100 }
+target = { lon = -123.4, lat = 49.5, alt = 0 }
+[[keyframe]]
+eye = { col = 900, row = 300, agl = 0 }
+target = { col = 950, row = 300, agl = 0 }
+[[keyframe]]
+eye = { u = 0.5, v = 0.5, h = 1, m = 100 }
+target = { u = 0.6, v = 0.5, h = 0 }
+)");
+  ASSERT_TRUE(path.ok()) << path.error();
+  const auto& w = path->warnings();
+  std::string all;
+  for (const auto& text : w) {
+    all += text + "\n";
+  }
+  ASSERT_EQ(w.size(), 4u) << all;
+  auto says = [](const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; };
+  EXPECT_TRUE(says(w[0], "warned.toml: keyframe 1: eye is 50.0 m below the ground")) << w[0];
+  EXPECT_TRUE(says(w[0], "at col 600.0, row 600.0")) << w[0];
+  EXPECT_TRUE(says(w[1], "keyframe 2: eye and target are the same point")) << w[1];
+  EXPECT_TRUE(says(w[2], "keyframe 3: eye is 0.5 m below the ground")) << w[2];
+  EXPECT_TRUE(says(w[2], "at col 900.0, row 300.0")) << w[2];
+  EXPECT_TRUE(says(w[3], "keyframe 4: eye is ")) << w[3];
+  EXPECT_TRUE(says(w[3], "m below the ground")) << w[3];
+  // Without the ground, only the eye on its target can be told.
+  auto noGround = CameraPath::load((dir_ / "warned.toml").string(), store_->manifest());
+  EXPECT_FALSE(noGround.ok()) << "agl needs the ground";
+  // Built-in paths and plain files: no warning.
+  auto turn = CameraPath::load("turn", store_->manifest());
+  ASSERT_TRUE(turn.ok());
+  EXPECT_TRUE(turn->warnings().empty());
+}
+
 // On a store across the antimeridian (N49W124 moved to lon 179.5 .. 180.5),
 // a longitude is the same place modulo 360: lon -179.7 and lon 180.3 give
 // the same camera, above the datum and above the ground (it was refused).

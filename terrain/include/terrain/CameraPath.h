@@ -74,10 +74,15 @@ public:
   // one keyframe per frame replays those cameras).
   Camera at(double t, int width, int height) const;
   const std::vector<glm::dvec3>& eyes() const { return eyes_; }
+  // What looks wrong with a keyframe file's cameras, each naming the file and
+  // the keyframe: an eye on its target, an eye below the ground (where the
+  // reader was given the ground). The path is flown as given.
+  const std::vector<std::string>& warnings() const { return warnings_; }
 
 private:
   std::vector<glm::dvec3> eyes_;
   std::vector<glm::dvec3> targets_;
+  std::vector<std::string> warnings_;
 };
 
 } // namespace terrain
