@@ -14,7 +14,7 @@ frames=${FRAMES:-20}
 size=${SIZE:-1280x1024}
 ranks=${RANKS:-2 3 4 5 6}
 build=${BUILD:-build}
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+. scenarios/lib-fly.sh
 mkdir -p "$work"
 median() { # DIR: rank 0's median virtual frame time over frames 1..
   /usr/bin/python3 - "$1/stats.jsonl" <<'PY'
@@ -23,13 +23,11 @@ rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
 print(f"{statistics.median(r['virtual_frame_ms'] for r in rows if r['rank'] == 0 and r['frame'] > 0):.1f}")
 PY
 }
-fly() { # NAME RANKS ARGS...
-  local dir=$work/$path/$1 n=$2
-  shift 2
-  mpirun --oversubscribe --bind-to none -n "$n" "$build/tools/parterra-render" "$store" --path "$path" \
-    --frames "$frames" --size "$size" --threshold 1 --complete --every 0 -o "$dir" "$@" >"$dir.log" 2>&1 ||
-    { echo "auto-vs-fixed: $dir failed (see $dir.log)" >&2; exit 1; }
-  median "$dir"
+fly() { # NAME RANKS ARGS...: the flight's median
+  local name=$1
+  shift
+  fly_run "$work/$path/$name" "$@"
+  median "$work/$path/$name"
 }
 echo "| path | ranks | auto (ms) | auto's choices | best fixed (ms) | best fixed | auto / best |"
 echo "|---|---|---|---|---|---|---|"

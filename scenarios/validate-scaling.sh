@@ -15,30 +15,23 @@ frames=${FRAMES:-8}
 size=${SIZE:-1280x1024}
 ranks=${RANKS:-2 3 4 5 6}
 build=${BUILD:-build}
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+. scenarios/lib-fly.sh
 mkdir -p "$work"
-fly() { # DIR RANKS ARGS...
-  local dir=$1 n=$2
-  shift 2
-  mpirun --oversubscribe --bind-to none -n "$n" "$build/tools/parterra-render" "$store" --path "$path" \
-    --frames "$frames" --size "$size" --threshold 1 --complete --every 0 -o "$dir" "$@" >"$dir.log" 2>&1 ||
-    { echo "validate-scaling: $dir failed (see $dir.log)" >&2; exit 1; }
-}
 for path in $paths; do
   base="$work/$path"
   mkdir -p "$base"
-  fly "$base/trace" 1 --mode sort-last --record-set
+  fly_run "$base/trace" 1 --mode sort-last --record-set
   runs=()
   for n in $ranks; do
-    fly "$base/sort-first-$n" "$n" --mode sort-first
+    fly_run "$base/sort-first-$n" "$n" --mode sort-first
     runs+=("$base/sort-first-$n")
     for c in serial direct-send binary-swap radix-k; do
-      fly "$base/sort-last-$c-$n" "$n" --mode sort-last --compositor "$c"
+      fly_run "$base/sort-last-$c-$n" "$n" --mode sort-last --compositor "$c"
       runs+=("$base/sort-last-$c-$n")
     done
     for g in $(seq 2 $((n - 1))); do
       if [ $((n % g)) -eq 0 ]; then
-        fly "$base/hybrid-$g-groups-$n" "$n" --mode hybrid --groups "$g" --compositor direct-send
+        fly_run "$base/hybrid-$g-groups-$n" "$n" --mode hybrid --groups "$g" --compositor direct-send
         runs+=("$base/hybrid-$g-groups-$n")
       fi
     done

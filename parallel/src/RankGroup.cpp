@@ -89,13 +89,6 @@ void RankGroup::abort(int code) {
   std::abort(); // not reached: the parent's abort does not return
 }
 
-void RankGroup::globalPeers(Trace& trace, std::size_t from) const {
-  for (std::size_t i = from; i < trace.events.size(); ++i) {
-    TraceEvent& e = trace.events[i];
-    if (e.kind == EventKind::send || e.kind == EventKind::receive) {
-      e.peer = parentRank(e.peer);
-    }
-  }
-}
+void RankGroup::globalPeers(Trace& trace, std::size_t from) const { mapPeers(trace, from, members_); }
 
 } // namespace parallel

@@ -66,16 +66,13 @@ std::vector<Share> sharesOf(const loadbalance::Frame& f, const std::vector<int>&
   return out;
 }
 
-// Appends `plan`'s events (ranks numbered within a group) to `traces`, rank r of the plan being `first + r`.
+// Appends `plan`'s events (ranks numbered within a group) to `traces`, rank r of the plan being ranks[r].
 void append(std::vector<Trace>& traces, const std::vector<Trace>& plan, const std::vector<int>& ranks) {
   for (std::size_t r = 0; r < plan.size(); ++r) {
     Trace& t = traces[std::size_t(ranks[r])];
-    for (TraceEvent e : plan[r].events) {
-      if (e.kind == EventKind::send || e.kind == EventKind::receive) {
-        e.peer = ranks[std::size_t(e.peer)];
-      }
-      t.events.push_back(std::move(e));
-    }
+    const std::size_t from = t.events.size();
+    t.events.insert(t.events.end(), plan[r].events.begin(), plan[r].events.end());
+    mapPeers(t, from, ranks);
   }
 }
 
@@ -90,8 +87,6 @@ std::unique_ptr<Compositor> compositorFor(const Scenario& s, int ranks, const Co
 CompositorOptions optionsFor(const Scenario& s, const RenderRates& rates, int width, int height, double coverage,
                              bool depth) {
   CompositorOptions co;
-  co.model.compositeNsPerPixel = rates.compositeNsPerPixel;
-  co.model.copyNsPerByte = rates.copyNsPerByte;
   co.model.assembleNsPerByte = rates.assembleNsPerByte;
   co.link = s.link;
   co.model.width = std::max(width, 1);

@@ -44,6 +44,15 @@ void Trace::flush(double ms) {
   events.push_back({EventKind::flush, std::string(stage::transmit), duration(ms), -1, -1, 0});
 }
 
+void mapPeers(Trace& trace, std::size_t from, const std::vector<int>& ranks) {
+  for (std::size_t i = from; i < trace.events.size(); ++i) {
+    TraceEvent& e = trace.events[i];
+    if (e.kind == EventKind::send || e.kind == EventKind::receive) {
+      e.peer = ranks.at(std::size_t(e.peer));
+    }
+  }
+}
+
 double Trace::stageMs(std::string_view stageName) const {
   double total = 0;
   for (const TraceEvent& e : events) {

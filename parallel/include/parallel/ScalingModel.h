@@ -63,14 +63,12 @@ struct RenderRates {
   double msPerTriangle = 0;
   double msPerPixel = 0; // filling, per pixel of footprint drawn
   double selectMs = 0;   // every rank selects the whole set (median of the trace)
-  // The compositors' CPU rates: ScheduleModel's for merging and for coding
-  // and parsing messages (measured here at 1280x1024); the assembly of root's
-  // image as the trace's own (one rank assembles its frame: 2.6 ns a byte at
-  // 1280x1024 here, 9x the coding's; priced as every copy, it made every
-  // prediction 30-50 % too slow).
-  double compositeNsPerPixel = ScheduleModel{}.compositeNsPerPixel;
-  double copyNsPerByte = ScheduleModel{}.copyNsPerByte;
-  double assembleNsPerByte = -1; // < 0: copyNsPerByte
+  // The compositors' CPU rates are ScheduleModel's for merging and for
+  // coding and parsing messages (measured here at 1280x1024); the assembly
+  // of root's image is the trace's own (one rank assembles its frame: 2.6 ns
+  // a byte at 1280x1024 here, 9x the coding's; priced as every copy, it made
+  // every prediction 30-50 % too slow).
+  double assembleNsPerByte = -1; // < 0: ScheduleModel's copyNsPerByte
   double ms(double windowPixels, double triangles, double pixels) const {
     return msPerWindowPixel * windowPixels + msPerTriangle * triangles + msPerPixel * pixels;
   }

@@ -78,6 +78,10 @@ struct Trace {
   bool operator==(const Trace&) const = default;
 };
 
+// Renumbers the peers of `trace`'s messages from event `from` on: a peer p
+// of some ranks (a group, a plan) becomes ranks[p] of the whole run.
+void mapPeers(Trace& trace, std::size_t from, const std::vector<int>& ranks);
+
 std::vector<std::byte> toBytes(const Trace& trace);
 // Checks every field: kinds, stage names (printable, <= maxStageName), finite
 // ms >= 0, peers >= -1, byte counts >= 0, no trailing bytes.

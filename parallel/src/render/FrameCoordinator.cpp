@@ -54,14 +54,9 @@ FrameCoordinator::FrameCoordinator(RankRenderer& renderer, const FrameOptions& o
     // Hybrid: what compositing runs on is a group.
     planned_ = int(parseCompositor(autoChoice(layout_.size(), 0, co)).value());
   }
-  loadbalance::BalancerOptions balancing;
-  balancing.fillWeight = options.fillWeight;
-  balancing.measuredCosts = options.measuredCosts;
-  balancer_ = loadbalance::makeBalancer(options.balancer, balancing);
+  balancer_ = loadbalance::makeBalancer(options.balancer, balancerOptions());
   if (options.mode == Mode::Hybrid) {
-    for (int g = 0; g < layout_.groups; ++g) {
-      groupBalancers_.push_back(loadbalance::makeBalancer(options.balancer, balancing));
-    }
+    setGroups(options.groups);
   }
   if (options.mode == Mode::Auto) {
     auto_.emplace();
@@ -121,15 +116,15 @@ FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, c
     pre.frame = frame;
     const double balanceStart = processCpuMs();
     pre.selectMs = balanceStart - selectStart;
+    if (options_.recordSet) {
+      recorded_ = loadbalance::frameOf(pre.set.tiles, true, camera.width, camera.height, renderer_.store(), 1).tiles;
+    }
     if (auto_) {
-      chooseAuto(frame, pre.set, camera);
+      chooseAuto(frame, pre.set, camera, options_.recordSet ? &recorded_ : nullptr);
       h.mode = auto_->mode;
       h.compositor = auto_->compositor;
     }
     h.groups = h.mode == Mode::Hybrid ? layout_.groups : 1;
-    if (options_.recordSet) {
-      recorded_ = loadbalance::frameOf(pre.set.tiles, true, camera.width, camera.height, renderer_.store(), 1).tiles;
-    }
     if (h.mode == Mode::Hybrid) {
       splitHybrid(h, pre.set);
     } else {
@@ -347,17 +342,12 @@ terrain::Result<CollectedFrame> FrameCoordinator::collect(const FrameHeader& h,
 
 void FrameCoordinator::sampleRanks(const FrameHeader& h, const std::vector<RankReport>& reports) {
   constexpr std::size_t kFramesKept = 16;
-  const double height = h.camera.height;
-  const HybridLayout layout{ranks_, h.mode == Mode::Hybrid ? h.groups : 1};
   std::vector<RankSample> frame;
   for (std::size_t k = 0; k < reports.size(); ++k) {
     const RankReport& r = reports[k];
     RankSample s;
-    s.windowPixels = double(h.camera.width) * height;
-    if (h.mode == Mode::SortFirst || h.mode == Mode::Hybrid) {
-      const auto strip = std::size_t(h.mode == Mode::Hybrid ? layout.group(int(k)) : int(k));
-      s.windowPixels = double(h.splits[strip + 1] - h.splits[strip]) * height;
-    }
+    const terrain::ScreenRect window = windowOf(h, int(k), ranks_);
+    s.windowPixels = double(window.x1 - window.x0) * double(window.y1 - window.y0);
     s.triangles = r.balance.triangles;
     s.pixels = r.balance.pixels;
     s.selectMs = r.trace.stageMs("select");
@@ -370,7 +360,8 @@ void FrameCoordinator::sampleRanks(const FrameHeader& h, const std::vector<RankR
   }
 }
 
-void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, const terrain::Camera& camera) {
+void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, const terrain::Camera& camera,
+                                  const std::vector<loadbalance::Tile>* columns) {
   constexpr int kRecheck = 16;
   constexpr double kHysteresis = 0.05;
   AutoState& a = *auto_;
@@ -385,7 +376,9 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
   f.frame = frame;
   f.width = camera.width;
   f.height = camera.height;
-  f.tiles = loadbalance::frameOf(set.tiles, true, camera.width, camera.height, renderer_.store(), 1).tiles;
+  f.tiles = columns != nullptr
+                ? *columns
+                : loadbalance::frameOf(set.tiles, true, camera.width, camera.height, renderer_.store(), 1).tiles;
   const RenderRates rates = fitRates(samples);
   // The candidates: sort-first, and sort-last and hybrid (every group count
   // that divides) with each compositor (the configured one only, when fixed).
@@ -449,14 +442,22 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
   chosen.compositor = a.compositor;
   a.choice = describe(chosen);
   if (a.mode == Mode::Hybrid && (layout_.groups != a.groups || groupBalancers_.size() != std::size_t(a.groups))) {
-    layout_ = HybridLayout{ranks_, a.groups};
-    loadbalance::BalancerOptions balancing;
-    balancing.fillWeight = options_.fillWeight;
-    balancing.measuredCosts = options_.measuredCosts;
-    groupBalancers_.clear();
-    for (int g = 0; g < a.groups; ++g) {
-      groupBalancers_.push_back(loadbalance::makeBalancer(options_.balancer, balancing));
-    }
+    setGroups(a.groups);
+  }
+}
+
+loadbalance::BalancerOptions FrameCoordinator::balancerOptions() const {
+  loadbalance::BalancerOptions balancing;
+  balancing.fillWeight = options_.fillWeight;
+  balancing.measuredCosts = options_.measuredCosts;
+  return balancing;
+}
+
+void FrameCoordinator::setGroups(int groups) {
+  layout_ = HybridLayout{ranks_, groups};
+  groupBalancers_.clear();
+  for (int g = 0; g < groups; ++g) {
+    groupBalancers_.push_back(loadbalance::makeBalancer(options_.balancer, balancerOptions()));
   }
 }
 

@@ -235,6 +235,14 @@ std::vector<terrain::RenderTile> groupTiles(const terrain::RenderingSet& set, co
   return stripTiles(set.tiles, h.splits[g], h.splits[g + 1], h.camera.height);
 }
 
+terrain::ScreenRect windowOf(const FrameHeader& h, int rank, int ranks) {
+  if (h.mode != Mode::SortFirst && h.mode != Mode::Hybrid) {
+    return terrain::ScreenRect{0, 0, h.camera.width, h.camera.height};
+  }
+  const auto strip = std::size_t(h.mode == Mode::Hybrid ? HybridLayout{ranks, h.groups}.group(rank) : rank);
+  return terrain::ScreenRect{h.splits[strip], 0, h.splits[strip + 1], h.camera.height};
+}
+
 std::vector<terrain::RenderTile> shareOf(const terrain::RenderingSet& set, const FrameHeader& h, int rank,
                                          int tileParts) {
   const int height = h.camera.height;

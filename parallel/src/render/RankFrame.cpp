@@ -90,12 +90,7 @@ terrain::Result<RankOutcome> RankFrame::run(const FrameHeader& h, Preselection* 
   w.stats.frame.frame = h.frame;
   w.stats.frame.rank = rank;
   const terrain::Camera& camera = h.camera;
-  w.window = terrain::ScreenRect{0, 0, camera.width, camera.height};
-  if (h.mode == Mode::SortFirst || h.mode == Mode::Hybrid) {
-    // Sort-first: this rank's strip; hybrid: its group's.
-    const auto strip = std::size_t(h.mode == Mode::Hybrid ? HybridLayout{comm_.size(), h.groups}.group(rank) : rank);
-    w.window = terrain::ScreenRect{h.splits[strip], 0, h.splits[strip + 1], camera.height};
-  }
+  w.window = windowOf(h, rank, comm_.size()); // sort-first: this rank's strip; hybrid: its group's
   w.partial.width = camera.width;
   w.partial.height = camera.height;
   if (options_.benchmark == Benchmark::transmitOnly) {

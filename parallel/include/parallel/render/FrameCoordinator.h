@@ -99,11 +99,17 @@ private:
 
   // Every 16 frames (the first once frame 0 is measured): the candidate with
   // the least predicted frame time, kept unless it is 5 % slower than another.
-  void chooseAuto(int frame, const terrain::RenderingSet& set, const terrain::Camera& camera);
+  // `columns`: the set on sort-first's axis where the frame has it already (record_set); else made here.
+  void chooseAuto(int frame, const terrain::RenderingSet& set, const terrain::Camera& camera,
+                  const std::vector<loadbalance::Tile>* columns);
   // After a frame: every rank's window, share and time, for the next check's rates.
   void sampleRanks(const FrameHeader& h, const std::vector<RankReport>& reports);
   // Records what every checked report brought: mesh counts, fills, the balancing reports.
   void adopt(std::vector<RankReport>& reports);
+  // The options every balancer of this coordinator is made with.
+  loadbalance::BalancerOptions balancerOptions() const;
+  // Hybrid in `groups` groups: the layout and a fresh balancer per group's ranges.
+  void setGroups(int groups);
 
   RankRenderer& renderer_;
   FrameOptions options_;

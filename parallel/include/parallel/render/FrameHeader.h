@@ -60,6 +60,10 @@ struct FrameHeader {
 // each strip it meets).
 std::vector<terrain::RenderTile> shareOf(const terrain::RenderingSet& set, const FrameHeader& header, int rank,
                                          int tileParts);
+// The window rank `rank` of `ranks` clears, draws and reads back under
+// `header`: sort-first its strip, hybrid its group's strip, else the whole
+// viewport.
+terrain::ScreenRect windowOf(const FrameHeader& header, int rank, int ranks);
 // The tiles of `tiles` (in their order) whose screen rectangle meets the
 // strip of columns [x0, x1) and rows [0, height).
 std::vector<terrain::RenderTile> stripTiles(const std::vector<terrain::RenderTile>& tiles, int x0, int x1, int height);
