@@ -108,7 +108,7 @@ std::string resolve(const app::Tool& tool, RenderFlags& f, const app::RunFlags& 
     return set.error();
   }
   if (f.thresholdsOption->count() > 0) {
-    if (const std::string error = parseThresholds(f.thresholdsText, f.thresholds); !error.empty()) {
+    if (std::string error = parseThresholds(f.thresholdsText, f.thresholds); !error.empty()) {
       return error;
     }
   }
