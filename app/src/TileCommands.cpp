@@ -20,7 +20,8 @@
 namespace app {
 namespace {
 
-// Progress on stderr: a rewritten line on a terminal, a line per 10 % otherwise.
+// Progress on stderr: a rewritten line on a terminal, a line per 10 % otherwise;
+// with the time spent and, from 2 % and 2 s on, the time left at the pace so far.
 class ProgressLine {
 public:
   explicit ProgressLine(bool quiet) : quiet_(quiet), tty_(::isatty(2) != 0) {}
@@ -29,22 +30,44 @@ public:
       return;
     }
     const int percent = static_cast<int>(fraction * 100);
+    const std::string times = timesAt(fraction);
     if (tty_) {
-      std::fprintf(stderr, "\r%3d%%  %-40s", percent, stage.c_str());
+      std::fprintf(stderr, "\r%3d%%  %-40s %s", percent, stage.c_str(), times.c_str());
       if (fraction >= 1.0) {
         std::fprintf(stderr, "\n");
       }
     } else if (percent / 10 != last_ / 10 || fraction >= 1.0) {
-      std::fprintf(stderr, "%3d%%  %s\n", percent, stage.c_str());
+      std::fprintf(stderr, "%3d%%  %s  %s\n", percent, stage.c_str(), times.c_str());
     }
     last_ = percent;
     std::fflush(stderr);
   }
 
 private:
+  static std::string clock(double seconds) {
+    const auto s = static_cast<long long>(std::lround(std::max(0.0, seconds)));
+    char text[32];
+    if (s >= 3600) {
+      std::snprintf(text, sizeof text, "%lld:%02lld:%02lld", s / 3600, s / 60 % 60, s % 60);
+    } else {
+      std::snprintf(text, sizeof text, "%lld:%02lld", s / 60, s % 60);
+    }
+    return text;
+  }
+  // "0:12 spent, 1:03 left" (the time left only once the pace means something).
+  std::string timesAt(double fraction) const {
+    const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    std::string out = clock(spent) + " spent";
+    if (fraction >= 0.02 && fraction < 1.0 && spent >= 2.0) {
+      out += ", " + clock(spent * (1.0 - fraction) / fraction) + " left";
+    }
+    return out;
+  }
+
   bool quiet_;
   bool tty_;
   int last_ = -100;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 // Checks on option values, run by CLI11 before conversion; CLI11 prefixes
@@ -383,7 +406,8 @@ TileCommands::TileCommands(CLI::App& cli) : cli_(cli) {
   cli.failure_message([](const CLI::App* /*app*/, const CLI::Error& e) {
     return std::string("parterra-tile: error: ") + e.what() + "\n";
   });
-  cli.add_flag("-q,--quiet", quiet_, "No progress output");
+  cli.add_flag("-q,--quiet", quiet_, "No progress output (anywhere on the command line)");
+  cli.fallthrough(); // -q after the subcommand too, as GDAL's tools take it
   addBuild(cli, build_);
   addRead(cli, read_);
   addSynth(cli, synth_);

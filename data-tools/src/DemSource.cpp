@@ -5,6 +5,7 @@
 
 #include <cpl_conv.h>
 #include <cpl_error.h>
+#include <cpl_vsi.h>
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
@@ -135,14 +136,37 @@ Result<void> checkOptions(const std::vector<std::string>& paths, const SourceOpt
   return {};
 }
 
+// A path in one of GDAL's virtual file systems ("/vsizip/...", "/vsimem/...").
+bool isVirtual(const std::string& path) { return path.rfind("/vsi", 0) == 0; }
+
+// The path a manifest records for an input: absolute, also inside an archive
+// (/vsizip/a.zip/x.hgt is /vsizip//abs/a.zip/x.hgt); other virtual paths as given.
+std::string recordedPath(const std::string& path) {
+  if (!isVirtual(path)) {
+    return std::filesystem::absolute(path).string();
+  }
+  for (const std::string prefix : {"/vsizip/", "/vsigzip/", "/vsitar/", "/vsi7z/", "/vsirar/"}) {
+    if (path.rfind(prefix, 0) == 0 && path.size() > prefix.size() && path[prefix.size()] != '/' &&
+        path[prefix.size()] != '{') {
+      return prefix + std::filesystem::absolute(path.substr(prefix.size())).string();
+    }
+  }
+  return path;
+}
+
+// The bytes of an input, real or virtual (0 when unknown).
+std::uint64_t inputBytes(const std::string& path) {
+  VSIStatBufL st{};
+  return VSIStatL(path.c_str(), &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0;
+}
+
 // For a file GDAL cannot open whose size is an SRTM tile's (1201^2 or 3601^2
 // big-endian Int16): GDAL's SRTM driver reads it only under its NxxEyyy.hgt
 // name, which holds its georeference. "" otherwise.
 std::string srtmNameHint(const std::string& path) {
-  std::error_code ec;
-  const auto bytes = std::filesystem::file_size(path, ec);
+  const std::uint64_t bytes = inputBytes(path);
   for (const int side : {1201, 3601}) {
-    if (!ec && bytes == std::uintmax_t(side) * side * 2) {
+    if (bytes == std::uint64_t(side) * side * 2) {
       return "; its size (" + std::to_string(bytes) + " bytes) is an SRTM " + (side == 1201 ? "3" : "1") +
              "-arc-second tile's, which GDAL's SRTM driver reads only under its own name, NxxEyyy.hgt (the name "
              "holds the tile's position): rename or link it, e.g. as N27E086.hgt";
@@ -170,12 +194,19 @@ Result<Input> openInput(const std::string& path, const SourceOptions& options) {
   Input in;
   in.path = path;
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
+  // GDAL's virtual file systems (/vsizip/, /vsigzip/, /vsitar/, /vsimem/,
+  // /vsicurl/, ...) are GDAL's to open: it says what failed.
+  if (!isVirtual(path) && !std::filesystem::is_regular_file(path, ec)) {
     return fail(path + ": " + terrain::pathKind(path) + ", expected a raster file (.hgt, GeoTIFF, PNG, ...)");
   }
   GdalErrors errors;
   in.ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
   if (!in.ds) {
+    VSIStatBufL st{};
+    if (isVirtual(path) && VSIStatL(path.c_str(), &st) != 0) {
+      return fail(path + ": GDAL finds no such file (in its virtual file system " +
+                  path.substr(0, path.find('/', 1) + 1) + ")" + GdalErrors::last());
+    }
     return fail(path + ": not a raster GDAL can read" + GdalErrors::last() + srtmNameHint(path));
   }
   in.openMessage = GdalErrors::last();
@@ -256,7 +287,7 @@ Result<void> checkDistinct(const std::vector<std::string>& paths) {
   for (std::size_t i = 0; i < paths.size(); ++i) {
     for (std::size_t j = i + 1; j < paths.size(); ++j) {
       std::error_code ec;
-      if (std::filesystem::equivalent(paths[i], paths[j], ec)) {
+      if (paths[i] == paths[j] || std::filesystem::equivalent(paths[i], paths[j], ec)) {
         return fail(paths[j] + ": the same file as " + paths[i] + ", given twice (a mosaic takes each input once)");
       }
     }
@@ -407,9 +438,7 @@ void describeSources(const std::vector<Input>& inputs, const MosaicGrid& grid, t
   d.width = grid.width;
   d.height = grid.height;
   for (const Input& in : inputs) {
-    std::error_code ec;
-    const auto bytes = std::filesystem::file_size(in.path, ec);
-    d.sources.push_back({std::filesystem::absolute(in.path).string(), ec ? 0 : bytes, in.width, in.height});
+    d.sources.push_back({recordedPath(in.path), inputBytes(in.path), in.width, in.height});
   }
   switch (inputs.front().type) {
   case GDT_Byte:

@@ -1,11 +1,14 @@
 // Bad input through the CLI: a clear error naming the file, a non-zero exit,
 // and nothing half-written.
 
+#include <datatools/DemSource.h>
 #include <terrain/Process.h>
 #include <terrain/TileStore.h>
 
 #include "RasterFiles.h"
 #include "TestSupport.h"
+
+#include <cpl_vsi.h>
 
 #include <nlohmann/json.hpp>
 
@@ -1030,4 +1033,70 @@ TEST(BadInput, CutShortGeoTiffsAndRenamedHgtFilesAreToldWhatHappened) {
                   {name + ": not a raster GDAL can read", "SRTM 3-arc-second tile's", "NxxEyyy.hgt"});
   }
   expectOnly(dir, {"cut300.tif", "cut3000.tif", "dem.bin", "everest.hgt"});
+}
+
+namespace {
+
+// Copies `from` into GDAL's virtual file `to` (a member of a new zip, a gzip file, /vsimem/).
+bool copyIntoVsi(const std::string& from, const std::string& to) {
+  std::ifstream in(from, std::ios::binary);
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  VSILFILE* f = VSIFOpenL(to.c_str(), "wb");
+  if (f == nullptr) {
+    return false;
+  }
+  const bool written = VSIFWriteL(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  return VSIFCloseL(f) == 0 && written;
+}
+
+std::vector<std::uint8_t> fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+} // namespace
+
+// Any path GDAL opens is taken, as GDAL's tools take it: a member of a zip or
+// tar, a gzip file, a /vsimem/ file (in process), and a mosaic of them; the
+// store holds the same tiles as one built from the plain file, and records
+// the archive's absolute path. A member that is not there, or a URL that
+// cannot be reached, is GDAL's error, named.
+TEST(BadInput, GdalVirtualFileSystemPathsAreTiledAsGdalOpensThem) {
+  PARTERRA_REQUIRE_DATA(hgt, "srtm/N57E011.hgt");
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  ScratchDir dir;
+  GDALAllRegister();
+  ASSERT_TRUE(copyIntoVsi(hgt, "/vsizip/" + (dir / "n57.zip") + "/N57E011.hgt"));
+  ASSERT_TRUE(copyIntoVsi(west, "/vsigzip/" + (dir / "west.tif.gz")));
+  ASSERT_EQ(runCommand("tar -C " + quote(std::filesystem::path(east).parent_path().string()) + " -cf " +
+                       quote(dir / "east.tar") + " N49W123.tif")
+                .exitCode,
+            0);
+  ASSERT_EQ(runTile(buildCommand({hgt}, dir / "plain")).exitCode, 0);
+  const auto zipped = runTile(buildCommand({"/vsizip/" + (dir / "n57.zip") + "/N57E011.hgt"}, dir / "zipped"));
+  ASSERT_EQ(zipped.exitCode, 0) << zipped.output;
+  EXPECT_EQ(fileBytes(dir / "zipped/tiles.pack"), fileBytes(dir / "plain/tiles.pack"));
+  // Relative to the working folder, the archive is recorded by its absolute path.
+  const auto relative = runCommand("cd " + quote(dir / "") + " && " + std::string(PARTERRA_TILE_EXE) +
+                                   " build -q /vsizip/n57.zip/N57E011.hgt -o relative");
+  ASSERT_EQ(relative.exitCode, 0) << relative.output;
+  auto store = terrain::TileStore::open(dir / "relative");
+  ASSERT_TRUE(store.ok()) << store.error();
+  EXPECT_EQ(store->manifest().sources.at(0).path, "/vsizip/" + (dir / "n57.zip") + "/N57E011.hgt");
+  const auto mosaic = runTile(buildCommand(
+      {"/vsigzip/" + (dir / "west.tif.gz"), "/vsitar/" + (dir / "east.tar") + "/N49W123.tif"}, dir / "mosaic"));
+  ASSERT_EQ(mosaic.exitCode, 0) << mosaic.output;
+  EXPECT_NE(mosaic.output.find("2401x1201 samples"), std::string::npos) << mosaic.output;
+  // In process: a /vsimem/ raster.
+  ASSERT_TRUE(copyIntoVsi(hgt, "/vsimem/parterra-test/N57E011.hgt"));
+  auto inMemory = datatools::DemSource::open({"/vsimem/parterra-test/N57E011.hgt"}, {});
+  ASSERT_TRUE(inMemory.ok()) << inMemory.error();
+  EXPECT_EQ(inMemory->width(), 1201);
+  VSIUnlink("/vsimem/parterra-test/N57E011.hgt");
+  expectFailure(runTile(buildCommand({"/vsizip/" + (dir / "n57.zip") + "/missing.hgt"}, dir / "out")),
+                {"missing.hgt: GDAL finds no such file (in its virtual file system /vsizip/)"});
+  expectFailure(runTile(buildCommand({"/vsicurl/http://127.0.0.1:9/dem.tif"}, dir / "out")),
+                {"/vsicurl/http://127.0.0.1:9/dem.tif: GDAL finds no such file", "(GDAL: "});
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
