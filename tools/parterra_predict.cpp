@@ -3,6 +3,7 @@
 // and network; and the model checked against real runs (--validate).
 
 #include <app/Scaling.h>
+#include <app/Usage.h>
 
 #include <CLI/CLI.hpp>
 
@@ -148,7 +149,11 @@ int run(int argc, char** argv) {
   cli.add_option("--validate", validate,
                  "Instead: compare the prediction with these runs' measured virtual frame times (their output "
                  "folders; the same path, frames, size and threshold as the trace)");
-  CLI11_PARSE(cli, argc, argv);
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app::usageStatus(cli.exit(e)); // the help (0), or the message and 2
+  }
   auto trace = app::loadRun(traceDir);
   if (!trace) {
     return failWith(trace.error());

@@ -2,6 +2,7 @@
 // (the subcommands: app/TileCommands.h).
 
 #include <app/TileCommands.h>
+#include <app/Usage.h>
 
 #include <terrain/Process.h>
 
@@ -26,7 +27,11 @@ int run(int argc, char** argv) {
   if (const int status = commands.checkSubcommand(argc, argv); status >= 0) {
     return status;
   }
-  CLI11_PARSE(cli, argc, argv);
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app::usageStatus(cli.exit(e)); // the help (0), or the message and 2
+  }
   return commands.run();
 }
 

@@ -200,6 +200,8 @@ void addBuild(CLI::App& cli, TileCommands::Build& b) {
   c.add_option("--void-radius", b.options.voidRadius, "Void-fill search radius, samples")
       ->check(integerIn(1, datatools::kMaxVoidRadius, "samples"))
       ->capture_default_str();
+  c.add_flag("--refuse-gaps", b.options.source.refuseGaps,
+             "Refuse a mosaic whose inputs leave a gap (default: the gap is no-data, filled from its neighbours)");
   c.add_flag("--force", b.options.force, "Replace an existing store");
 }
 

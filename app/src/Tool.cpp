@@ -34,7 +34,7 @@ int Tool::parse(CLI::App& cli, int argc, char** argv) const {
   }
   const CLI::ParseError* failed = error ? &*error : nullptr;
   if (comm == nullptr) {
-    return failed != nullptr ? cli.exit(*failed) : -1;
+    return failed != nullptr ? usageStatus(cli.exit(*failed)) : -1;
   }
   if (comm->allOk(failed == nullptr)) {
     return -1;
@@ -57,7 +57,7 @@ int Tool::parse(CLI::App& cli, int argc, char** argv) const {
       }
     }
   }
-  return onlyHelp ? 0 : failed != nullptr ? failed->get_exit_code() : 1;
+  return onlyHelp ? 0 : failed != nullptr ? usageStatus(failed->get_exit_code()) : 1;
 }
 
 bool Tool::agree(const std::string& what, const std::string& mine) const {

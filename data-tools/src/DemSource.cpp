@@ -374,29 +374,72 @@ Result<MosaicGrid> placeInputs(std::vector<Input>& inputs) {
   return g;
 }
 
-// No gaps: every cell of the grid of input edges is covered by some input.
-Result<void> checkCoverage(const std::vector<Input>& inputs, int mosaicW, int mosaicH) {
+// The gaps of a mosaic: the cells of the grid of input edges that no input
+// covers, as samples, with the first of them.
+struct Gaps {
+  std::int64_t samples = 0; // in no input
+  std::int64_t total = 0;   // of the mosaic
+  std::string first;        // "mosaic samples X0..X1 x Y0..Y1"
+  int cells = 0;
+};
+
+Gaps findGaps(const std::vector<Input>& inputs, int mosaicW, int mosaicH) {
   std::set<int> xs{0, mosaicW}, ys{0, mosaicH};
   for (const Input& in : inputs) {
     xs.insert({in.ox, in.ox + in.width});
     ys.insert({in.oy, in.oy + in.height});
   }
+  Gaps g;
+  g.total = std::int64_t{mosaicW} * mosaicH;
   for (auto x = xs.begin(); std::next(x) != xs.end(); ++x) {
     for (auto y = ys.begin(); std::next(y) != ys.end(); ++y) {
       const bool covered = std::any_of(inputs.begin(), inputs.end(), [&](const Input& in) {
         return in.ox <= *x && *std::next(x) <= in.ox + in.width && in.oy <= *y && *std::next(y) <= in.oy + in.height;
       });
       if (!covered) {
-        std::string names;
-        for (const Input& in : inputs) {
-          names += (names.empty() ? "" : ", ") + in.path;
+        g.samples += std::int64_t{*std::next(x) - *x} * (*std::next(y) - *y);
+        if (g.cells++ == 0) {
+          g.first = "mosaic samples " + std::to_string(*x) + ".." + std::to_string(*std::next(x) - 1) + " x " +
+                    std::to_string(*y) + ".." + std::to_string(*std::next(y) - 1);
         }
-        return fail(names + ": the inputs leave a gap: mosaic samples " + std::to_string(*x) + ".." +
-                    std::to_string(*std::next(x) - 1) + " x " + std::to_string(*y) + ".." +
-                    std::to_string(*std::next(y) - 1) + " are in no input (the inputs must cover a full rectangle)");
       }
     }
   }
+  return g;
+}
+
+// Gaps in a mosaic are no-data, as gdalbuildvrt makes them (filled from
+// their neighbours, or refused by the void filler beyond its radius), with
+// a warning; refused with --refuse-gaps, and always where the inputs cover
+// less than a tenth of their rectangle (they are no neighbours).
+Result<void> checkCoverage(const std::vector<Input>& inputs, int mosaicW, int mosaicH, bool refuseGaps,
+                           std::vector<std::string>& warnings) {
+  const Gaps g = findGaps(inputs, mosaicW, mosaicH);
+  if (g.cells == 0) {
+    return {};
+  }
+  std::string names;
+  for (const Input& in : inputs) {
+    names += (names.empty() ? "" : ", ") + in.path;
+  }
+  const double share = 100.0 * double(g.samples) / double(g.total);
+  char text[160];
+  std::snprintf(text, sizeof text, "%s%s (%.1f %% of the %dx%d mosaic)", g.first.c_str(),
+                g.cells > 1 ? (" and " + std::to_string(g.cells - 1) + " more rectangle(s)").c_str() : "", share,
+                mosaicW, mosaicH);
+  if (refuseGaps) {
+    return fail(names + ": the inputs leave a gap: " + text +
+                " in no input (--refuse-gaps: the inputs must cover "
+                "a full rectangle)");
+  }
+  if (share > 90.0) {
+    return fail(names + ": the inputs leave " + text +
+                " in no input: too far apart to mosaic (at most 90 % of a "
+                "mosaic may be gap)");
+  }
+  warnings.push_back(names + ": the inputs leave a gap: " + text +
+                     " in no input: no-data there, filled from the neighbours within --void-radius (--refuse-gaps "
+                     "refuses such a mosaic)");
   return {};
 }
 
@@ -687,9 +730,11 @@ Result<DemSource> DemSource::open(const std::vector<std::string>& paths, const S
   if (!grid) {
     return fail(grid.error());
   }
-  if (auto r = checkCoverage(s->inputs, grid->width, grid->height); !r) {
+  const std::size_t warned = s->warnings.size();
+  if (auto r = checkCoverage(s->inputs, grid->width, grid->height, options.refuseGaps, s->warnings); !r) {
     return fail(r.error());
   }
+  s->mayHaveVoids = s->mayHaveVoids || s->warnings.size() > warned; // a gap is voids
   terrain::Manifest& d = s->description;
   if (auto r = setVerticalScale(s->inputs, options, d); !r) {
     return fail(r.error());

@@ -1100,3 +1100,52 @@ TEST(BadInput, GdalVirtualFileSystemPathsAreTiledAsGdalOpensThem) {
                 {"/vsicurl/http://127.0.0.1:9/dem.tif: GDAL finds no such file", "(GDAL: "});
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
+
+// A mosaic with a gap is tiled as gdalbuildvrt makes it: the gap is no-data,
+// filled from its neighbours (one block) with a warning naming the gap, or
+// refused by the void filler where the blocks cannot reach across it;
+// --refuse-gaps keeps the refusal, and inputs too far apart (mostly gap)
+// are refused.
+TEST(BadInput, AMosaicWithAGapHasNoDataThereUnlessGapsAreRefused) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  ScratchDir dir;
+  const Raster full = readRaster(east);
+  Raster half = full;
+  half.height = 600; // the northern half: the south-east quarter of the mosaic is in no input
+  half.values.resize(std::size_t(half.width) * half.height);
+  ASSERT_TRUE(writeRaster(dir / "ne-half.tif", half, GDT_Int16, 4326));
+  const auto gap = runTile(buildCommand({west, dir / "ne-half.tif"}, dir / "gap"));
+  ASSERT_EQ(gap.exitCode, 0) << gap.output;
+  EXPECT_NE(gap.output.find("warning: " + west + ", " + (dir / "ne-half.tif") +
+                            ": the inputs leave a gap: mosaic samples 1201..2400 x 600..1200 (25.0 % of the "
+                            "2401x1201 mosaic) in no input: no-data there"),
+            std::string::npos)
+      << gap.output;
+  auto store = terrain::TileStore::open(dir / "gap");
+  ASSERT_TRUE(store.ok()) << store.error();
+  EXPECT_GE(store->manifest().filledVoids, 1200u * 601u) << "every gap sample is a filled void";
+  EXPECT_EQ(runTile("verify " + quote(dir / "gap")).exitCode, 0);
+  const auto refused = runTile(buildCommand({west, dir / "ne-half.tif"}, dir / "refused") + " --refuse-gaps");
+  expectFailure(refused, {"mosaic samples 1201..2400 x 600..1200", "--refuse-gaps"});
+  const auto blocks = runTile(buildCommand({west, dir / "ne-half.tif"}, dir / "blocks") + " --memory 100M");
+  expectFailure(blocks, {"more than --void-radius 256 samples from any valid one"});
+  expectOnly(dir, {"gap", "ne-half.tif"});
+}
+
+// The exit codes the README documents: 0 done (and --help), 1 an error, 2 a
+// command line that cannot be read, whatever CLI11 calls it (it returned
+// 105-109).
+TEST(BadInput, ExitCodesAreTheDocumentedOnes) {
+  const std::string view = PARTERRA_VIEW_EXE;
+  EXPECT_EQ(runTile("--help").exitCode, 0);
+  EXPECT_EQ(runTile("build --help").exitCode, 0);
+  EXPECT_EQ(runTile("verify /nonexistent-store").exitCode, 1);
+  for (const std::string& line : {std::string("--bogus"), std::string("nosuch"), std::string("build"),
+                                  std::string("build x.tif -o y --tile-size 3"), std::string("info")}) {
+    EXPECT_EQ(runTile(line).exitCode, 2) << line;
+  }
+  EXPECT_EQ(runCommand(view + " --help").exitCode, 0);
+  EXPECT_EQ(runCommand(view + " --bogus").exitCode, 2);
+  EXPECT_EQ(runCommand(view).exitCode, 2) << "the store is required";
+}

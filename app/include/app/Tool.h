@@ -5,6 +5,7 @@
 // a step, rank 0 naming each rank that did not (parallel/RankChecks.h).
 // One per process, on its main thread.
 
+#include <app/Usage.h>
 #include <parallel/Communicator.h>
 
 #include <CLI/CLI.hpp>
@@ -29,7 +30,8 @@ struct Tool {
   // Collective: parses the command line, and ends the parse alike on every
   // rank. Returns -1 when every rank parsed, else the exit status every rank
   // returns: rank 0 prints the help or the error once when the ranks met it
-  // alike, else every rank's error naming the rank. Without mpirun, CLI11's own.
+  // alike, else every rank's error naming the rank. The status is 0 after
+  // --help and --version, else 2 (a usage error: usageStatus).
   int parse(CLI::App& cli, int argc, char** argv) const;
   // Collective: whether every rank's `mine` equals rank 0's (its effective
   // configuration, its store's identity); rank 0 names the rank and the

@@ -2,7 +2,8 @@
 // DemSource: one or more GDAL rasters read as a single grid of raw samples.
 //
 // Several inputs become one mosaic: they must share CRS, sample spacing,
-// sample type and grid alignment, cover a full rectangle without gaps, and
+// sample type and grid alignment (gaps between them are no-data, as
+// gdalbuildvrt makes them, unless SourceOptions::refuseGaps), and
 // agree wherever they overlap (SRTM neighbours share one edge row or column:
 // it appears once in the mosaic, taken from whichever input has it valid).
 // Reading is windowed; the object is safe to read from several threads (GDAL
@@ -29,6 +30,7 @@ struct SourceOptions {
   std::optional<double> heightScale;  // metres per raw unit (finite, non-zero); default: the band's scale and unit
   std::optional<double> heightOffset; // metres added after scaling (finite); default: the band's offset
   std::optional<double> nodata;       // raw value that is a void, besides each input's own (inf: infinities)
+  bool refuseGaps = false;            // a mosaic must cover its rectangle (else its gaps are no-data)
 };
 
 class DemSource {
