@@ -13,15 +13,31 @@ add_library(app
 add_library(parterra::app ALIAS app)
 parterra_target(app)
 target_include_directories(app PUBLIC include)
-target_link_libraries(app PUBLIC parallel_render parallel_model terrain_offscreen loadbalance CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(app PUBLIC parallel_render parallel_model terrain_offscreen loadbalance app_version CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(app PRIVATE TOML_EXCEPTIONS=1)
+
+# --version: the project's version and the commit, regenerated at every
+# build (cmake/GitCommit.cmake writes the header only when it changed).
+set(git_commit_h ${CMAKE_CURRENT_BINARY_DIR}/generated/parterra/GitCommit.h)
+add_custom_target(parterra_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${git_commit_h}
+          -P ${PROJECT_SOURCE_DIR}/cmake/GitCommit.cmake
+  BYPRODUCTS ${git_commit_h}
+  COMMENT "Reading the git commit" VERBATIM)
+add_library(app_version src/Version.cpp ${git_commit_h})
+add_library(parterra::app_version ALIAS app_version)
+parterra_target(app_version)
+add_dependencies(app_version parterra_git_commit)
+target_include_directories(app_version PUBLIC include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(app_version PRIVATE PARTERRA_VERSION="${PROJECT_VERSION}")
+target_link_libraries(app_version PUBLIC terrain)
 
 # parterra-tile's subcommands: the tiler and the store tools, no GL.
 add_library(app_tile src/TileCommands.cpp)
 add_library(parterra::app_tile ALIAS app_tile)
 parterra_target(app_tile)
 target_include_directories(app_tile PUBLIC include)
-target_link_libraries(app_tile PUBLIC datatools CLI11::CLI11)
+target_link_libraries(app_tile PUBLIC datatools app_version CLI11::CLI11)
 
 # parterra-view's session: its flags, the window (GLFW), the overlay.
 find_package(glfw3 REQUIRED)

@@ -10,3 +10,4 @@ add_library(parterra::datatools ALIAS datatools)
 parterra_target(datatools)
 target_include_directories(datatools PUBLIC include PRIVATE /usr/include/stb)
 target_link_libraries(datatools PUBLIC terrain GDAL::GDAL PRIVATE Threads::Threads)
+target_compile_definitions(datatools PRIVATE PARTERRA_VERSION="${PROJECT_VERSION}") # the manifest's generator

@@ -4,6 +4,7 @@
 
 #include <app/Scaling.h>
 #include <app/Usage.h>
+#include <app/Version.h>
 
 #include <CLI/CLI.hpp>
 
@@ -131,6 +132,8 @@ int run(int argc, char** argv) {
   CLI::App cli{"parterra-predict: frame times of N one-core nodes predicted from a one-rank trace (a run of "
                "`mpirun -n 1 parterra-render --mode sort-last --record-set`), for every mode, group size, "
                "compositor and network (doc/scaling.md)."};
+  cli.set_version_flag("--version", app::versionText("parterra-predict"),
+                       "Print the version, the git commit and the store format, and exit");
   std::string traceDir, ranks = "1,2,3,4,5,6,8,10,16,32,64,128,256", modes = "sort-first,sort-last,hybrid";
   std::string compositors, sizes = "2,4,8,16", bandwidth = "115MB/s", csv;
   double latencyUs = 50;

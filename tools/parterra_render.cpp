@@ -9,6 +9,7 @@
 #include <app/RunConfig.h>
 #include <app/RunFlags.h>
 #include <app/Tool.h>
+#include <app/Version.h>
 
 #include <parallel/MpiCommunicator.h>
 
@@ -150,6 +151,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
   const app::Tool tool("parterra-render", comm);
   CLI::App cli{"parterra-render: render a camera path over a tile store offscreen, writing PNG frames and "
                "per-frame statistics (JSON lines)."};
+  cli.set_version_flag("--version", app::versionText("parterra-render"),
+                       "Print the version, the git commit and the store format, and exit");
   RenderFlags f;
   addFlags(cli, f, tool);
   const app::RunFlags flags(cli, app::RunConfig{}, {"ranks"});

@@ -3,6 +3,7 @@
 
 #include <app/TileCommands.h>
 #include <app/Usage.h>
+#include <app/Version.h>
 
 #include <terrain/Process.h>
 
@@ -23,6 +24,8 @@ int failWith(const std::string& message) {
 int run(int argc, char** argv) {
   CLI::App cli{"parterra-tile: turn DEM rasters (SRTM .hgt, GeoTIFF, 16-bit PNG, anything GDAL reads) into a "
                "quadtree LOD tile store, and inspect, verify and export stores."};
+  cli.set_version_flag("--version", app::versionText("parterra-tile"),
+                       "Print the version, the git commit and the store format, and exit");
   app::TileCommands commands(cli); // not const: the parse writes into it
   if (const int status = commands.checkSubcommand(argc, argv); status >= 0) {
     return status;

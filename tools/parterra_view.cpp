@@ -7,6 +7,7 @@
 
 #include <app/RunConfig.h>
 #include <app/Tool.h>
+#include <app/Version.h>
 #include <app/view/ViewFlags.h>
 #include <app/view/Viewer.h>
 
@@ -26,6 +27,8 @@ int run(int argc, char** argv, parallel::Communicator* comm) {
                "that needs no history: static or lod-aware), M full grids (not adaptive meshes), F freeze the "
                "selection, R what region-of-interest read-back and C what the image codec (--codec) would do with "
                "this frame on a rank of a parallel run, P screenshot, Esc quit."};
+  cli.set_version_flag("--version", app::versionText("parterra-view"),
+                       "Print the version, the git commit and the store format, and exit");
   app::ViewFlags flags(cli, comm != nullptr); // not const: the parse writes into it
   // Every rank reaches each start-up check with its own outcome: an error on
   // one rank ends every rank.

@@ -707,7 +707,7 @@ terrain::Manifest storeManifest(const Context& ctx, std::uint64_t filledVoids) {
   const TileGrid& grid = ctx.grid;
   std::vector<terrain::LevelStats>& stats = ctx.stats;
   terrain::Manifest m = ctx.description;
-  m.generator = "parterra-tile 0.1.0";
+  m.generator = "parterra-tile " PARTERRA_VERSION;
   m.created = utcNow();
   m.codec = ctx.options.codec;
   m.tileSize = ctx.options.tileSize;

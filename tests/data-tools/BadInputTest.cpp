@@ -1133,7 +1133,7 @@ TEST(BadInput, AMosaicWithAGapHasNoDataThereUnlessGapsAreRefused) {
   expectOnly(dir, {"gap", "ne-half.tif"});
 }
 
-// The exit codes the README documents: 0 done (and --help), 1 an error, 2 a
+// The exit codes the README documents: 0 done (and --help, --version), 1 an error, 2 a
 // command line that cannot be read, whatever CLI11 calls it (it returned
 // 105-109).
 TEST(BadInput, ExitCodesAreTheDocumentedOnes) {
@@ -1145,6 +1145,15 @@ TEST(BadInput, ExitCodesAreTheDocumentedOnes) {
                                   std::string("build x.tif -o y --tile-size 3"), std::string("info")}) {
     EXPECT_EQ(runTile(line).exitCode, 2) << line;
   }
+  // --version: the version, the commit and the store format, exit 0.
+  const auto version = runTile("--version");
+  EXPECT_EQ(version.exitCode, 0);
+  EXPECT_EQ(version.output.rfind("parterra-tile 0.", 0), 0u) << version.output;
+  EXPECT_NE(version.output.find("(commit "), std::string::npos) << version.output;
+  EXPECT_NE(version.output.find("store format " + std::to_string(terrain::kFormatVersion)), std::string::npos);
+  const auto viewVersion = runCommand(view + " --version");
+  EXPECT_EQ(viewVersion.exitCode, 0);
+  EXPECT_EQ(viewVersion.output.rfind("parterra-view 0.", 0), 0u) << viewVersion.output;
   EXPECT_EQ(runCommand(view + " --help").exitCode, 0);
   EXPECT_EQ(runCommand(view + " --bogus").exitCode, 2);
   EXPECT_EQ(runCommand(view).exitCode, 2) << "the store is required";
