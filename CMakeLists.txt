@@ -36,6 +36,14 @@ function(parterra_target target)
   endif()
 endfunction()
 
+# A target's public headers: its folder's include/ in the build, the
+# prefix's include/parterra/ once installed (cmake/Install.cmake).
+include(GNUInstallDirs)
+function(parterra_public_headers target)
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/parterra>)
+endfunction()
+
 find_package(Threads REQUIRED)
 find_package(GDAL CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -55,6 +63,8 @@ add_subdirectory(parallel)
 add_subdirectory(app)
 add_subdirectory(tools)
 add_subdirectory(bench)
+
+include(cmake/Install.cmake)
 
 if(PARTERRA_BUILD_TESTS)
   enable_testing()

@@ -18,6 +18,7 @@ sources=$(git ls-files '*.cpp' '*.h' 2>/dev/null || find terrain data-tools test
 echo "== clang-format"
 clang-format --dry-run --Werror $sources
 echo "== clang-tidy"
-echo $sources | tr ' ' '\n' | grep '\.cpp$' | xargs -P 2 -n 4 clang-tidy -p build --quiet 2>/dev/null
+# examples/ build against an installed parterra (.ci/package.sh), not in build/'s compile database.
+echo $sources | tr ' ' '\n' | grep '\.cpp$' | grep -v '^examples/' | xargs -P 2 -n 4 clang-tidy -p build --quiet 2>/dev/null
 echo "== tests"
 ctest --preset ci -j2 "$@"

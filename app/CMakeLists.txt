@@ -12,7 +12,7 @@ add_library(app
   src/Tool.cpp)
 add_library(parterra::app ALIAS app)
 parterra_target(app)
-target_include_directories(app PUBLIC include)
+parterra_public_headers(app)
 target_link_libraries(app PUBLIC parallel_render parallel_model terrain_offscreen loadbalance app_version CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(app PRIVATE TOML_EXCEPTIONS=1)
 
@@ -28,7 +28,8 @@ add_library(app_version src/Version.cpp ${git_commit_h})
 add_library(parterra::app_version ALIAS app_version)
 parterra_target(app_version)
 add_dependencies(app_version parterra_git_commit)
-target_include_directories(app_version PUBLIC include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+parterra_public_headers(app_version)
+target_include_directories(app_version PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(app_version PRIVATE PARTERRA_VERSION="${PROJECT_VERSION}")
 target_link_libraries(app_version PUBLIC terrain)
 
@@ -36,7 +37,7 @@ target_link_libraries(app_version PUBLIC terrain)
 add_library(app_tile src/TileCommands.cpp)
 add_library(parterra::app_tile ALIAS app_tile)
 parterra_target(app_tile)
-target_include_directories(app_tile PUBLIC include)
+parterra_public_headers(app_tile)
 target_link_libraries(app_tile PUBLIC datatools app_version CLI11::CLI11)
 
 # parterra-view's session: its flags, the window (GLFW), the overlay.
@@ -44,7 +45,7 @@ find_package(glfw3 REQUIRED)
 add_library(app_view src/view/Overlay.cpp src/view/ViewFlags.cpp src/view/Viewer.cpp)
 add_library(parterra::app_view ALIAS app_view)
 parterra_target(app_view)
-target_include_directories(app_view PUBLIC include)
+parterra_public_headers(app_view)
 target_include_directories(app_view SYSTEM PRIVATE /usr/include/stb)
 # Under mpirun the ranks other than 0 draw offscreen (terrain_offscreen); the
 # window's GL still comes through glfwGetProcAddress, never a linked libGL.

@@ -8,6 +8,7 @@ add_library(datatools
   src/VoidFill.cpp)
 add_library(parterra::datatools ALIAS datatools)
 parterra_target(datatools)
-target_include_directories(datatools PUBLIC include PRIVATE /usr/include/stb)
+parterra_public_headers(datatools)
+target_include_directories(datatools PRIVATE /usr/include/stb)
 target_link_libraries(datatools PUBLIC terrain GDAL::GDAL PRIVATE Threads::Threads)
 target_compile_definitions(datatools PRIVATE PARTERRA_VERSION="${PROJECT_VERSION}") # the manifest's generator

@@ -14,5 +14,5 @@ add_library(loadbalance
   src/TimeBasedBalancer.cpp)
 add_library(parterra::loadbalance ALIAS loadbalance)
 parterra_target(loadbalance)
-target_include_directories(loadbalance PUBLIC include)
+parterra_public_headers(loadbalance)
 target_link_libraries(loadbalance PUBLIC terrain)

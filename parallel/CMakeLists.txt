@@ -18,7 +18,7 @@ add_library(parallel
   src/Trace.cpp)
 add_library(parterra::parallel ALIAS parallel)
 parterra_target(parallel)
-target_include_directories(parallel PUBLIC include)
+parterra_public_headers(parallel)
 target_link_libraries(parallel PUBLIC terrain PRIVATE Threads::Threads)
 
 # The image codecs of the pixel regions (Codec.h), one per file.

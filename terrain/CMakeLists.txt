@@ -19,7 +19,7 @@ add_library(terrain
   src/TomlText.cpp)
 add_library(parterra::terrain ALIAS terrain)
 parterra_target(terrain)
-target_include_directories(terrain PUBLIC include)
+parterra_public_headers(terrain)
 target_link_libraries(terrain PUBLIC glm::glm Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(terrain PRIVATE TOML_EXCEPTIONS=1)
 target_link_libraries(terrain
@@ -49,7 +49,8 @@ add_library(terrain_gl
   ${shaders_h})
 add_library(parterra::terrain_gl ALIAS terrain_gl)
 parterra_target(terrain_gl)
-target_include_directories(terrain_gl PUBLIC include PRIVATE /usr/include/stb ${CMAKE_CURRENT_BINARY_DIR}/generated)
+parterra_public_headers(terrain_gl)
+target_include_directories(terrain_gl PRIVATE /usr/include/stb ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(terrain_gl PUBLIC terrain)
 
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
