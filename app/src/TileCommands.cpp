@@ -91,13 +91,14 @@ std::optional<double> parseReal(const std::string& text) {
   return v;
 }
 
-// A finite number in [lo, hi] (or (lo, hi] with Bound::Open).
-CLI::Validator realIn(double lo, double hi, Bound low, const std::string& unit) {
-  const std::string range =
-      (low == Bound::Open ? "(" : "[") + number(lo) + ", " + number(hi) + "]" + (unit.empty() ? "" : " " + unit);
+// A finite number in [lo, hi] (either end open with Bound::Open: (lo, hi], [lo, hi)).
+CLI::Validator realIn(double lo, double hi, Bound low, const std::string& unit, Bound high = Bound::Closed) {
+  const std::string range = (low == Bound::Open ? "(" : "[") + number(lo) + ", " + number(hi) +
+                            (high == Bound::Open ? ")" : "]") + (unit.empty() ? "" : " " + unit);
   return {[=](std::string& text) -> std::string {
             const auto v = parseReal(text);
-            const bool ok = v && std::isfinite(*v) && (low == Bound::Open ? *v > lo : *v >= lo) && *v <= hi;
+            const bool ok = v && std::isfinite(*v) && (low == Bound::Open ? *v > lo : *v >= lo) &&
+                            (high == Bound::Open ? *v < hi : *v <= hi);
             return ok ? std::string() : "expected a finite number in " + range + ", got " + text;
           },
           "in " + range};
@@ -153,8 +154,8 @@ std::string checkExtension(const std::string& path, const std::vector<std::strin
   for (const auto& e : extensions) {
     names += (names.empty() ? "" : " or ") + e;
   }
-  return path + ": " + what + " writes " + (what == "relief" ? "a PNG" : "a GeoTIFF") + "; name it " + names +
-         (ext.empty() ? "" : " (not " + ext + ")");
+  return path + ": " + what + " writes " + (what == "relief" ? "a GeoTIFF or a PNG" : "a GeoTIFF") + "; name it " +
+         names + (ext.empty() ? "" : " (not " + ext + ")");
 }
 
 int failWith(const std::string& message) {
@@ -223,9 +224,25 @@ void addRead(CLI::App& cli, TileCommands::Read& r) {
   r.exportLevel->add_option("output", r.output, "GeoTIFF to write")->required();
   r.exportLevel->add_flag("--force", r.force, "Replace an existing file");
 
-  r.relief = cli.add_subcommand("relief", "Write a shaded-relief PNG overview of one level");
+  r.relief = cli.add_subcommand("relief", "Write a relief image of one level through GDAL's DEM processing "
+                                          "(gdaldem): a georeferenced GeoTIFF, or a PNG with its .aux.xml");
   r.relief->add_option("store", r.store, "Store directory")->required();
-  r.relief->add_option("output", r.output, "PNG to write")->required();
+  r.relief->add_option("output", r.output, "Image to write: .tif/.tiff (GeoTIFF) or .png (and .png.aux.xml)")
+      ->required();
+  r.relief
+      ->add_option("--mode", r.reliefMode,
+                   "tinted (the renderer's colours shaded by the sun), hillshade, multidirectional (hillshade from "
+                   "several suns) or color-relief")
+      ->capture_default_str();
+  r.relief->add_option("--color-file", r.colourFile,
+                       "gdaldem's colour-relief text (HEIGHT R G B per line, nv for no-data) for tinted and "
+                       "color-relief (default: the renderer's, sea at and below 0 m)");
+  r.relief->add_option("--azimuth", r.azimuth, "Sun azimuth, degrees clockwise from north")
+      ->check(realIn(0, 360, Bound::Closed, "degrees", Bound::Open))
+      ->capture_default_str();
+  r.relief->add_option("--altitude", r.altitude, "Sun altitude above the horizon, degrees")
+      ->check(realIn(0, 90, Bound::Open, "degrees"))
+      ->capture_default_str();
   r.relief->add_option("--level", r.level, "Level to draw (default: the finest with at most --max-side samples)")
       ->check(integerIn(0, kMaxLevel, ""));
   r.relief->add_option("--max-side", r.maxSide, "Largest overview side, samples")
@@ -363,15 +380,29 @@ int runRelief(const TileCommands::Read& r, const terrain::TileStore& store) {
   if (std::filesystem::exists(r.output, ec) && !r.force) {
     return failWith(r.output + ": already exists (use --force to replace it)");
   }
+  datatools::ReliefOptions options;
+  auto mode = datatools::parseReliefMode(r.reliefMode);
+  if (!mode) {
+    return failWith("--mode: " + mode.error());
+  }
+  options.mode = *mode;
+  options.azimuth = r.azimuth;
+  options.altitude = r.altitude;
+  options.colourFile = r.colourFile;
+  if (!r.colourFile.empty() &&
+      (options.mode == datatools::ReliefMode::hillshade || options.mode == datatools::ReliefMode::multidirectional)) {
+    return failWith("--color-file colours tinted and color-relief; --mode " + r.reliefMode + " has no colours");
+  }
   const int level = r.level < 0 ? datatools::overviewLevel(store, r.maxSide) : r.level;
   auto grid = datatools::levelHeights(store, level);
   if (!grid) {
     return failWith(grid.error());
   }
-  if (auto written = datatools::writeShadedRelief(*grid, r.output); !written) {
+  if (auto written = datatools::writeRelief(*grid, options, r.output); !written) {
     return failWith(written.error());
   }
-  std::printf("wrote %s: shaded relief of level %d (%dx%d)\n", r.output.c_str(), level, grid->width, grid->height);
+  std::printf("wrote %s: %s relief of level %d (%dx%d samples)\n", r.output.c_str(), r.reliefMode.c_str(), level,
+              grid->width, grid->height);
   return 0;
 }
 
@@ -394,7 +425,7 @@ int runRead(const TileCommands::Read& r, const datatools::Progress& progress) {
     return failWith(r.output + ": inside the store " + r.store + " being read (write it elsewhere)");
   }
   const std::string error = *r.exportLevel ? checkExtension(r.output, {".tif", ".tiff"}, "export")
-                                           : checkExtension(r.output, {".png"}, "relief");
+                                           : checkExtension(r.output, {".png", ".tif", ".tiff"}, "relief");
   if (!error.empty()) {
     return failWith(error);
   }

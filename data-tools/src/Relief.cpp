@@ -1,194 +1,314 @@
 #include <datatools/Relief.h>
 
+#include <terrain/Process.h>
+
+#include <cpl_conv.h>
+#include <cpl_error.h>
+#include <cpl_string.h>
+#include <cpl_vsi.h>
+#include <gdal_priv.h>
+#include <gdal_utils.h>
+#include <ogr_spatialref.h>
+
 #include <algorithm>
-#include <array>
-#include <climits>
 #include <cmath>
-#include <cstddef>
-#include <cstdint>
-#include <exception>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
-#include <system_error>
-
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wcast-qual"
-#pragma GCC diagnostic ignored "-Wdouble-promotion"
-#endif
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#include <stb/stb_image_write.h>
-
-#include <terrain/Process.h>
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
+#include <memory>
+#include <unistd.h>
 
 namespace datatools {
 namespace {
 
-struct ColourStop {
-  double t;
-  double r;
-  double g;
-  double b;
+using terrain::fail;
+using terrain::Result;
+
+struct Stop {
+  double t; // 0..1 over the land's heights
+  int r, g, b;
+};
+// The renderer's land ramp (terrain.frag), lowland to snow.
+constexpr Stop kLand[] = {
+    {0.00, 46, 107, 51}, {0.25, 120, 153, 77}, {0.50, 158, 128, 82}, {0.80, 133, 115, 107}, {1.00, 245, 245, 250}};
+
+struct DatasetCloser {
+  void operator()(GDALDataset* ds) const { GDALClose(ds); }
+};
+using Dataset = std::unique_ptr<GDALDataset, DatasetCloser>;
+
+// GDAL's messages kept for our error, not printed, while it lives.
+struct QuietGdal {
+  QuietGdal() {
+    CPLErrorReset();
+    CPLPushErrorHandler(CPLQuietErrorHandler);
+  }
+  ~QuietGdal() { CPLPopErrorHandler(); }
+  QuietGdal(const QuietGdal&) = delete;
+  QuietGdal& operator=(const QuietGdal&) = delete;
 };
 
-// Land tint from the lowest to the highest land height.
-constexpr std::array<ColourStop, 8> kLandRamp{{
-    {0.00, 70, 125, 72},   // lowland green
-    {0.10, 104, 150, 82},  // green
-    {0.25, 170, 178, 108}, // yellow-green
-    {0.40, 180, 146, 96},  // light brown
-    {0.55, 146, 106, 74},  // brown
-    {0.70, 132, 120, 110}, // grey-brown
-    {0.85, 186, 184, 182}, // grey
-    {1.00, 255, 255, 255}, // snow
-}};
-
-constexpr ColourStop kShallowSea{0.0, 120, 172, 214};
-constexpr ColourStop kDeepSea{1.0, 36, 78, 150};
-
-ColourStop lerp(const ColourStop& a, const ColourStop& b, double t) {
-  return {t, a.r + (b.r - a.r) * t, a.g + (b.g - a.g) * t, a.b + (b.b - a.b) * t};
+std::string gdalMessage() {
+  const char* m = CPLGetLastErrorMsg();
+  return m != nullptr && *m != 0 ? std::string(" (GDAL: ") + m + ")" : std::string();
 }
 
-ColourStop landColour(double t) {
-  t = std::clamp(t, 0.0, 1.0);
-  for (std::size_t i = 1; i < kLandRamp.size(); ++i) {
-    if (t <= kLandRamp[i].t) {
-      const ColourStop& a = kLandRamp[i - 1];
-      const ColourStop& b = kLandRamp[i];
-      return lerp(a, b, (t - a.t) / (b.t - a.t));
-    }
+// A grid as an in-memory Float32 dataset in metres (no CRS: DEM processing
+// then takes the pixel size as ground metres), NaN as no-data.
+Dataset metricDataset(const std::vector<float>& heights, int w, int h, double sx, double sy) {
+  GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+  Dataset ds(mem->Create("", w, h, 1, GDT_Float32, nullptr));
+  if (!ds) {
+    return ds;
   }
-  return kLandRamp.back();
+  double gt[6] = {0, sx, 0, 0, 0, -sy};
+  ds->SetGeoTransform(gt);
+  GDALRasterBand* band = ds->GetRasterBand(1);
+  band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
+  auto copy = heights;
+  if (band->RasterIO(GF_Write, 0, 0, w, h, copy.data(), w, h, GDT_Float32, 0, 0, nullptr) != CE_None) {
+    return nullptr;
+  }
+  return ds;
 }
 
-std::uint8_t toByte(double v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0))); }
-
-terrain::Result<void> writeImpl(const HeightGrid& grid, const std::string& pngPath) {
-  const int w = grid.width;
-  const int h = grid.height;
-  const std::size_t count = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-
-  // Height range of the finite samples.
-  double minH = std::numeric_limits<double>::infinity();
-  double maxH = -std::numeric_limits<double>::infinity();
-  for (float v : grid.heights) {
-    if (std::isfinite(v)) {
-      minH = std::min(minH, static_cast<double>(v));
-      maxH = std::max(maxH, static_cast<double>(v));
+// Columns resampled (linearly; a void next to a sample takes the sample) so
+// that a pixel is as wide on the ground as it is tall.
+std::vector<float> groundAspect(const HeightGrid& g, int w2) {
+  std::vector<float> out(std::size_t(w2) * g.height);
+  for (int row = 0; row < g.height; ++row) {
+    const float* src = g.heights.data() + std::size_t(row) * g.width;
+    for (int c = 0; c < w2; ++c) {
+      const double x = std::clamp((c + 0.5) * g.width / w2 - 0.5, 0.0, double(g.width - 1));
+      const int i = std::min(static_cast<int>(x), g.width - 2 < 0 ? 0 : g.width - 2);
+      const int j = std::min(i + 1, g.width - 1);
+      const double f = x - i;
+      const float a = src[i], b = src[j];
+      out[std::size_t(row) * w2 + c] = std::isnan(a) ? b : std::isnan(b) ? a : float(a + (b - a) * f);
     }
   }
-  const bool anyFinite = minH <= maxH;
-  // Land is tinted from max(min, 0) to max; sea (below 0) from 0 down to min.
-  const double landLow = anyFinite ? std::max(minH, 0.0) : 0.0;
-  const double landRange = anyFinite && maxH > landLow ? maxH - landLow : 1.0;
-  const double seaDepth = anyFinite && minH < 0.0 ? -minH : 1.0;
+  return out;
+}
 
-  // Sun at azimuth 315 deg (north-west), altitude 45 deg; x = east, y = north, z = up.
-  const double pi = 3.14159265358979323846;
-  const double azimuth = 315.0 * pi / 180.0;
-  const double altitude = 45.0 * pi / 180.0;
-  const double lx = std::sin(azimuth) * std::cos(altitude);
-  const double ly = std::cos(azimuth) * std::cos(altitude);
-  const double lz = std::sin(altitude);
-  const double sx = grid.spacingX > 0.0 && std::isfinite(grid.spacingX) ? grid.spacingX : 1.0;
-  const double sy = grid.spacingY > 0.0 && std::isfinite(grid.spacingY) ? grid.spacingY : 1.0;
+// Runs gdaldem's `processing` on `source` into an in-memory dataset.
+Result<Dataset> demProcessing(GDALDataset* source, const char* processing, const std::vector<std::string>& args,
+                              const std::string& colourFile) {
+  CPLStringList argv;
+  argv.AddString("-of");
+  argv.AddString("MEM");
+  for (const auto& a : args) {
+    argv.AddString(a.c_str());
+  }
+  GDALDEMProcessingOptions* options = GDALDEMProcessingOptionsNew(argv.List(), nullptr);
+  if (options == nullptr) {
+    return fail(std::string("gdaldem ") + processing + ": options refused" + gdalMessage());
+  }
+  int usageError = 0;
+  const QuietGdal quiet;
+  Dataset out(GDALDataset::FromHandle(GDALDEMProcessing("", GDALDataset::ToHandle(source), processing,
+                                                        colourFile.empty() ? nullptr : colourFile.c_str(), options,
+                                                        &usageError)));
+  GDALDEMProcessingOptionsFree(options);
+  if (!out || CPLGetLastErrorType() >= CE_Failure) {
+    return fail(std::string("gdaldem ") + processing + " failed" + gdalMessage());
+  }
+  return out;
+}
 
-  std::vector<std::uint8_t> rgb(count * 3);
-  const float* z = grid.heights.data();
-  auto at = [&](int col, int row) {
-    return z[static_cast<std::size_t>(row) * static_cast<std::size_t>(w) + static_cast<std::size_t>(col)];
-  };
-  for (int row = 0; row < h; ++row) {
-    const int rn = std::max(row - 1, 0); // north neighbour
-    const int rs = std::min(row + 1, h - 1);
-    for (int col = 0; col < w; ++col) {
-      std::uint8_t* px =
-          &rgb[(static_cast<std::size_t>(row) * static_cast<std::size_t>(w) + static_cast<std::size_t>(col)) * 3];
-      const double centre = at(col, row);
-      if (!std::isfinite(centre)) {
-        px[0] = px[1] = px[2] = 0;
-        continue;
-      }
-      const int cw = std::max(col - 1, 0);
-      const int ce = std::min(col + 1, w - 1);
-      auto valueOr = [&](int c, int r) {
-        const double v = at(c, r);
-        return std::isfinite(v) ? v : centre;
-      };
-      const double dzdx = ce > cw ? (valueOr(ce, row) - valueOr(cw, row)) / (static_cast<double>(ce - cw) * sx) : 0.0;
-      // Row index grows southwards, so north-minus-south gives dz/dy with y pointing north.
-      const double dzdy = rs > rn ? (valueOr(col, rn) - valueOr(col, rs)) / (static_cast<double>(rs - rn) * sy) : 0.0;
-      const double nlen = std::sqrt(dzdx * dzdx + dzdy * dzdy + 1.0);
-      const double lambert = std::max(0.0, (-dzdx * lx - dzdy * ly + lz) / nlen);
-      const double shade = 0.25 + 0.75 * lambert;
+// The bytes of band `b` of `ds`.
+std::vector<std::uint8_t> bandBytes(GDALDataset* ds, int b) {
+  const int w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
+  std::vector<std::uint8_t> out(std::size_t(w) * h);
+  if (ds->GetRasterBand(b)->RasterIO(GF_Read, 0, 0, w, h, out.data(), w, h, GDT_Byte, 0, 0, nullptr) != CE_None) {
+    out.clear();
+  }
+  return out;
+}
 
-      ColourStop c;
-      if (centre < 0.0) {
-        c = lerp(kShallowSea, kDeepSea, std::clamp(-centre / seaDepth, 0.0, 1.0));
-      } else {
-        c = landColour((centre - landLow) / landRange);
-      }
-      px[0] = toByte(c.r * shade);
-      px[1] = toByte(c.g * shade);
-      px[2] = toByte(c.b * shade);
+// The image of `options.mode` from the metric heights, as Byte bands.
+Result<std::vector<std::vector<std::uint8_t>>> reliefBands(GDALDataset* heights, const ReliefOptions& options,
+                                                           const std::string& colourFile) {
+  std::vector<std::vector<std::uint8_t>> bands;
+  std::vector<std::uint8_t> shade;
+  if (options.mode != ReliefMode::colorRelief) {
+    std::vector<std::string> args{"-compute_edges", "-alt", std::to_string(options.altitude)};
+    if (options.mode == ReliefMode::multidirectional) {
+      args.push_back("-multidirectional");
+    } else {
+      args.insert(args.end(), {"-az", std::to_string(options.azimuth)});
+    }
+    auto hill = demProcessing(heights, "hillshade", args, "");
+    if (!hill) {
+      return fail(hill.error());
+    }
+    shade = bandBytes(hill->get(), 1);
+    if (options.mode != ReliefMode::tinted) {
+      bands.push_back(std::move(shade));
+      return bands;
     }
   }
-
-  // Encoded in memory, then written with every write checked (stb's file
-  // writer does not report a full disk) under a temporary name and renamed.
-  std::vector<unsigned char> png;
-  auto append = [](void* context, void* data, int size) {
-    auto* out = static_cast<std::vector<unsigned char>*>(context);
-    out->insert(out->end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
-  };
-  if (stbi_write_png_to_func(append, &png, w, h, 3, rgb.data(), w * 3) == 0) {
-    return terrain::fail("relief " + pngPath + ": cannot encode the PNG");
+  auto colour = demProcessing(heights, "color-relief", {}, colourFile);
+  if (!colour) {
+    return fail(colour.error());
   }
-  if (auto written = terrain::writeFileAtomically(
-          pngPath, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
-      !written) {
-    return terrain::fail("relief " + written.error());
+  for (int b = 1; b <= 3; ++b) {
+    bands.push_back(bandBytes(colour->get(), b));
+  }
+  if (options.mode == ReliefMode::tinted) {
+    // The tint lit as the renderer lights it: a quarter ambient, the rest from the sun.
+    for (auto& band : bands) {
+      for (std::size_t i = 0; i < band.size() && i < shade.size(); ++i) {
+        band[i] = static_cast<std::uint8_t>(std::lround(band[i] * (0.25 + 0.75 * shade[i] / 255.0)));
+      }
+    }
+  }
+  return bands;
+}
+
+// Writes `bands` (w x h Byte) with the georeference through `driver` to
+// `path`, under a temporary name; a PNG's .aux.xml goes with it.
+Result<void> writeImage(const std::vector<std::vector<std::uint8_t>>& bands, int w, int h,
+                        const std::array<double, 6>& gt, const std::string& crsWkt, const std::string& driverName,
+                        const std::string& path) {
+  GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+  Dataset image(mem->Create("", w, h, int(bands.size()), GDT_Byte, nullptr));
+  for (std::size_t b = 0; b < bands.size(); ++b) {
+    auto copy = bands[b];
+    if (copy.size() != std::size_t(w) * h ||
+        image->GetRasterBand(int(b) + 1)->RasterIO(GF_Write, 0, 0, w, h, copy.data(), w, h, GDT_Byte, 0, 0, nullptr) !=
+            CE_None) {
+      return fail("relief " + path + ": cannot assemble the image" + gdalMessage());
+    }
+    if (bands.size() == 3) {
+      image->GetRasterBand(int(b) + 1)->SetColorInterpretation(static_cast<GDALColorInterp>(GCI_RedBand + int(b)));
+    }
+  }
+  if (!crsWkt.empty()) {
+    auto g = gt;
+    image->SetGeoTransform(g.data());
+    OGRSpatialReference srs;
+    if (srs.importFromWkt(crsWkt.c_str()) == OGRERR_NONE) {
+      image->SetSpatialRef(&srs);
+    }
+  }
+  const std::string extension = std::filesystem::path(path).extension().string();
+  terrain::PartialFile partial(path + ".partial-" + std::to_string(::getpid()) + extension);
+  terrain::PartialFile partialAux(partial.path() + ".aux.xml");
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName(driverName.c_str());
+  const char* gtiff[] = {"COMPRESS=DEFLATE", "TILED=YES", nullptr};
+  const QuietGdal quiet;
+  Dataset out(driver->CreateCopy(partial.path().c_str(), image.get(), FALSE,
+                                 driverName == "GTiff" ? const_cast<char**>(gtiff) : nullptr, nullptr, nullptr));
+  bool failed = !out || CPLGetLastErrorType() >= CE_Failure;
+  std::string why = gdalMessage();
+  if (out) {
+    CPLErrorReset();
+    out.reset(); // closes: the last bytes (and the .aux.xml) are written here
+    failed = failed || CPLGetLastErrorType() >= CE_Failure;
+    why = why.empty() ? gdalMessage() : why;
+  }
+  if (failed) {
+    return fail("relief " + path + ": write failed" + why);
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial.path(), path, ec);
+  if (ec) {
+    return fail("relief " + path + ": cannot rename into place (" + ec.message() + ")");
+  }
+  partial.keep();
+  if (std::filesystem::exists(partialAux.path())) {
+    std::filesystem::rename(partialAux.path(), path + ".aux.xml", ec);
+    if (ec) {
+      return fail("relief " + path + ".aux.xml: cannot rename into place (" + ec.message() + ")");
+    }
+    partialAux.keep();
+  } else {
+    std::filesystem::remove(path + ".aux.xml", ec); // a stale one would place this image elsewhere
   }
   return {};
 }
 
 } // namespace
 
-terrain::Result<void> writeShadedRelief(const HeightGrid& grid, const std::string& pngPath) {
-  if (grid.width <= 0 || grid.height <= 0) {
-    return terrain::fail("relief " + pngPath + ": empty height grid (" + std::to_string(grid.width) + "x" +
-                         std::to_string(grid.height) + ")");
+Result<ReliefMode> parseReliefMode(const std::string& name) {
+  if (name == "tinted") {
+    return ReliefMode::tinted;
   }
-  const std::size_t count = static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height);
-  if (grid.heights.size() != count) {
-    return terrain::fail("relief " + pngPath + ": height grid is " + std::to_string(grid.width) + "x" +
-                         std::to_string(grid.height) + " but holds " + std::to_string(grid.heights.size()) +
-                         " heights");
+  if (name == "hillshade") {
+    return ReliefMode::hillshade;
   }
-  // stb_image_write encodes the whole PNG in memory with int sizes.
-  if ((static_cast<std::size_t>(grid.width) * 3 + 1) * static_cast<std::size_t>(grid.height) >
-      static_cast<std::size_t>(INT_MAX / 2)) {
-    return terrain::fail("relief " + pngPath + ": " + std::to_string(grid.width) + "x" + std::to_string(grid.height) +
-                         " is too large for a PNG preview (downsample first)");
+  if (name == "multidirectional") {
+    return ReliefMode::multidirectional;
   }
-  try {
-    return writeImpl(grid, pngPath);
-  } catch (const std::exception& e) {
-    return terrain::fail("relief " + pngPath + ": " + e.what());
+  if (name == "color-relief") {
+    return ReliefMode::colorRelief;
   }
+  return fail("'" + name + "' is not a relief mode (expected tinted, hillshade, multidirectional or color-relief)");
+}
+
+std::string defaultColourFile(double minH, double maxH) {
+  const double low = std::max(minH, 0.0), range = std::max(maxH - low, 1.0);
+  std::string text = "nv 0 0 0\n";
+  char line[96];
+  std::snprintf(line, sizeof line, "%.3f 26 46 92\n0 41 82 143\n", std::min(minH, -1.0) - 1.0);
+  text += line; // the sea, at and below 0 m, darker with depth
+  for (const Stop& s : kLand) {
+    std::snprintf(line, sizeof line, "%.3f %d %d %d\n", std::max(low + s.t * range, 0.01 + s.t), s.r, s.g, s.b);
+    text += line;
+  }
+  return text;
+}
+
+Result<void> writeRelief(const HeightGrid& grid, const ReliefOptions& options, const std::string& path) {
+  GDALAllRegister();
+  if (grid.width <= 0 || grid.height <= 0 || grid.heights.size() != std::size_t(grid.width) * grid.height) {
+    return fail("relief " + path + ": empty or inconsistent height grid (" + std::to_string(grid.width) + "x" +
+                std::to_string(grid.height) + ", " + std::to_string(grid.heights.size()) + " heights)");
+  }
+  std::string extension = std::filesystem::path(path).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  const std::string driver = extension == ".png" ? "PNG" : "GTiff";
+  if (!(options.azimuth >= 0 && options.azimuth < 360) || !(options.altitude > 0 && options.altitude <= 90)) {
+    return fail("relief " + path + ": sun azimuth " + std::to_string(options.azimuth) + " and altitude " +
+                std::to_string(options.altitude) + " (expected [0, 360) and (0, 90] degrees)");
+  }
+  std::string colourFile = options.colourFile;
+  const std::string vsiColours = "/vsimem/parterra-relief-colours-" + std::to_string(::getpid()) + ".txt";
+  if (colourFile.empty() && options.mode != ReliefMode::hillshade && options.mode != ReliefMode::multidirectional) {
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (const float v : grid.heights) {
+      lo = std::isnan(v) ? lo : std::min(lo, v);
+      hi = std::isnan(v) ? hi : std::max(hi, v);
+    }
+    const std::string text = defaultColourFile(lo <= hi ? lo : 0.0, lo <= hi ? hi : 1.0);
+    VSILFILE* f = VSIFileFromMemBuffer(vsiColours.c_str(), reinterpret_cast<GByte*>(CPLStrdup(text.c_str())),
+                                       vsi_l_offset(text.size()), TRUE);
+    VSIFCloseL(f);
+    colourFile = vsiColours;
+  } else if (!colourFile.empty() && !std::filesystem::is_regular_file(colourFile)) {
+    return fail("relief: colour file " + colourFile + ": " + terrain::pathKind(colourFile) +
+                ", expected gdaldem's colour-relief text (HEIGHT R G B per line)");
+  }
+  // True ground aspect: as many columns as the ground is wide in rows' units.
+  const double ratio = grid.spacingX / grid.spacingY;
+  const int w2 =
+      std::abs(ratio - 1) > 1e-3 ? std::max(1, static_cast<int>(std::lround(grid.width * ratio))) : grid.width;
+  const std::vector<float> heights = w2 == grid.width ? grid.heights : groundAspect(grid, w2);
+  Dataset metric = metricDataset(heights, w2, grid.height, grid.spacingX * grid.width / w2, grid.spacingY);
+  if (!metric) {
+    VSIUnlink(vsiColours.c_str());
+    return fail("relief " + path + ": cannot hold the heights in memory" + gdalMessage());
+  }
+  auto bands = reliefBands(metric.get(), options, colourFile);
+  VSIUnlink(vsiColours.c_str());
+  if (!bands) {
+    return fail("relief " + path + ": " + bands.error() +
+                (options.colourFile.empty() ? "" : " (colour file " + options.colourFile + ")"));
+  }
+  auto gt = grid.geoTransform;
+  gt[1] *= double(grid.width) / w2;
+  return writeImage(*bands, w2, grid.height, gt, grid.crsWkt, driver, path);
 }
 
 } // namespace datatools

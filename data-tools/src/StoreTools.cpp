@@ -353,6 +353,14 @@ int overviewLevel(const TileStore& store, int maxSide) {
   return level;
 }
 
+std::array<double, 6> levelGeoTransform(const terrain::Manifest& m, std::int64_t step) {
+  // Sample i of the level sits on leaf sample i*step: scale the pixel size
+  // about the centre of leaf pixel 0.
+  const auto& gt = m.geoTransform;
+  const double s = double(step);
+  return {gt[0] + 0.5 * gt[1] * (1 - s), gt[1] * s, 0, gt[3] + 0.5 * gt[5] * (1 - s), 0, gt[5] * s};
+}
+
 Result<HeightGrid> levelHeights(const TileStore& store, int level) {
   const auto& g = store.grid();
   if (auto r = checkLevel(store, level); !r) {
@@ -364,6 +372,8 @@ Result<HeightGrid> levelHeights(const TileStore& store, int level) {
   const auto spacing = terrain::GeoFrame(store.manifest()).sampleSpacing(0.5 * (g.width - 1), 0.5 * (g.height - 1));
   out.spacingX = spacing[0] * double(g.step(level));
   out.spacingY = spacing[1] * double(g.step(level));
+  out.geoTransform = levelGeoTransform(store.manifest(), g.step(level));
+  out.crsWkt = store.manifest().crsWkt;
   out.heights.assign(std::size_t(out.width) * out.height, 0.0f);
   const int T = g.tileSize;
   for (int ty = 0; ty < g.tilesY(level); ++ty) {
@@ -420,13 +430,8 @@ Result<void> exportLevel(const TileStore& store, int level, const std::string& p
     ds.reset(); // closed before the partial file is removed
     return fail(why);
   };
-  // Sample i of the level sits on leaf sample i*step: scale the pixel size
-  // about the centre of leaf pixel 0.
-  const double step = double(g.step(level));
-  const auto& gt = m.geoTransform;
-  double levelGt[6] = {
-      gt[0] + 0.5 * gt[1] * (1 - step), gt[1] * step, 0, gt[3] + 0.5 * gt[5] * (1 - step), 0, gt[5] * step};
-  ds->SetGeoTransform(levelGt);
+  std::array<double, 6> levelGt = levelGeoTransform(m, g.step(level));
+  ds->SetGeoTransform(levelGt.data());
   if (!m.crsWkt.empty()) {
     OGRSpatialReference srs;
     srs.importFromWkt(m.crsWkt.c_str()); // read before the file was made (checkStoreCrs)

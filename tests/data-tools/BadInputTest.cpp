@@ -646,7 +646,7 @@ TEST(BadInput, ReliefOnAFullDiskFailsAndLeavesNoPng) {
   expectOnly(dir, {"store"});
   const auto ok = runTile("relief " + quote(store) + " " + quote(png));
   EXPECT_EQ(ok.exitCode, 0) << ok.output;
-  expectOnly(dir, {"relief.png", "store"});
+  expectOnly(dir, {"relief.png", "relief.png.aux.xml", "store"}); // the PNG's georeference beside it
 }
 
 // Past a file-size limit (ulimit -f) the tiler's writes fail with EFBIG
@@ -750,9 +750,9 @@ TEST(BadInput, ReliefSynthAndExportGuardWhatTheyWouldReplace) {
                   {name + ": export writes a GeoTIFF; name it .tif or .tiff"});
     EXPECT_FALSE(std::filesystem::exists(dir / name)) << name;
   }
-  expectFailure(runTile("relief " + quote(store) + " " + quote(dir / "relief.tif")),
-                {"relief.tif: relief writes a PNG; name it .png (not .tif)"});
-  EXPECT_FALSE(std::filesystem::exists(dir / "relief.tif"));
+  expectFailure(runTile("relief " + quote(store) + " " + quote(dir / "relief.jpg")),
+                {"relief.jpg: relief writes a GeoTIFF or a PNG; name it .png or .tif or .tiff (not .jpg)"});
+  EXPECT_FALSE(std::filesystem::exists(dir / "relief.jpg"));
   EXPECT_EQ(runTile("synth --size 65 " + quote(dir / "upper.TIFF")).exitCode, 0);
 }
 

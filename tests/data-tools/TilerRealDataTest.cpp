@@ -10,8 +10,11 @@
 #include "TileSurface.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <fstream>
 #include <functional>
+#include <memory>
 #include <queue>
 
 using namespace parterra::test;
@@ -20,7 +23,7 @@ using terrain::TileStore;
 
 namespace {
 
-TileStore build(const std::vector<std::string>& inputs, const std::string& out, datatools::TilerOptions o = {}) {
+TileStore build(const std::vector<std::string>& inputs, const std::string& out, const datatools::TilerOptions& o = {}) {
   auto r = datatools::buildStore(inputs, out, o, {});
   EXPECT_TRUE(r.ok()) << r.error();
   auto s = TileStore::open(out);
@@ -420,4 +423,126 @@ TEST(TilerRealData, EveryCodecAndTileSizeMakesAValidStore) {
       expectVerified(s);
     }
   }
+}
+
+namespace {
+
+// Every band of an image, and its georeference.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::vector<double>> bands;
+  std::array<double, 6> geoTransform{};
+  bool georeferenced = false;
+  std::array<double, 3> at(int x, int y) const {
+    const std::size_t i = std::size_t(y) * width + x;
+    return {bands[0][i], bands[std::min<std::size_t>(1, bands.size() - 1)][i],
+            bands[std::min<std::size_t>(2, bands.size() - 1)][i]};
+  }
+};
+
+Image readImage(const std::string& path) {
+  GDALAllRegister();
+  Image out;
+  std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  if (!ds) {
+    return out;
+  }
+  out.width = ds->GetRasterXSize();
+  out.height = ds->GetRasterYSize();
+  out.georeferenced = ds->GetGeoTransform(out.geoTransform.data()) == CE_None && ds->GetSpatialRef() != nullptr;
+  for (int b = 1; b <= ds->GetRasterCount(); ++b) {
+    std::vector<double> v(std::size_t(out.width) * out.height);
+    if (ds->GetRasterBand(b)->RasterIO(GF_Read, 0, 0, out.width, out.height, v.data(), out.width, out.height,
+                                       GDT_Float64, 0, 0, nullptr) != CE_None) {
+      return {};
+    }
+    out.bands.push_back(std::move(v));
+  }
+  return out;
+}
+
+} // namespace
+
+// relief through gdaldem: a georeferenced PNG (its .aux.xml) or GeoTIFF of
+// the store's CRS, a geographic store at true ground aspect (N49W124 at lat
+// 49.5: 0.65 as wide as tall), the sea at 0 m blue as the renderer draws it
+// (the Strait of Georgia came out green), hillshade and multidirectional as
+// one grey band moved by the sun, color-relief in the user's colours; an
+// unreferenced store (Puget Sound) square and without a georeference.
+TEST(TilerRealData, ReliefIsGdaldemsOverTheStoreAtTrueGroundAspect) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  PARTERRA_REQUIRE_DATA(puget, "puget_sound/ps_height_1k.png");
+  ScratchDir dir;
+  ASSERT_EQ(runTile("build -q " + quote(west) + " -o " + quote(dir / "n49w124")).exitCode, 0);
+  auto store = terrain::TileStore::open(dir / "n49w124");
+  ASSERT_TRUE(store.ok()) << store.error();
+  const std::string relief = "relief --level 3 " + quote(dir / "n49w124") + " ";
+  ASSERT_EQ(runTile(relief + quote(dir / "tinted.png")).exitCode, 0);
+  ASSERT_TRUE(std::filesystem::exists(dir / "tinted.png.aux.xml"));
+  const Image tinted = readImage(dir / "tinted.png");
+  ASSERT_EQ(tinted.bands.size(), 3u);
+  const int samples = static_cast<int>(store->grid().samplesX(3));
+  EXPECT_NEAR(double(tinted.width) / tinted.height, std::cos(49.5 * 3.14159265358979 / 180), 0.01);
+  EXPECT_EQ(tinted.height, samples);
+  ASSERT_TRUE(tinted.georeferenced);
+  // Level 3 takes every 4th leaf sample: its pixels are 4 leaf pixels, the first centred on leaf sample 0.
+  const auto step = store->grid().step(3);
+  EXPECT_NEAR(tinted.geoTransform[0], -124.0 - 0.5 * double(step) / 1200, 1e-9);
+  EXPECT_NEAR(tinted.geoTransform[3], 50.0 + 0.5 * double(step) / 1200, 1e-9);
+  EXPECT_NEAR(tinted.geoTransform[1] * tinted.width, double(samples * step) / 1200, 1e-6);
+  // The sea (a level-3 sample at 0 m or below) is blue, the highest land is not.
+  int seaX = -1, seaY = -1, peakX = 0, peakY = 0;
+  double peak = -1e9;
+  for (int y = 0; y < samples; y += 3) {
+    for (int x = 0; x < samples; x += 3) {
+      const double h = store->heightAt(double(x * step), double(y * step)).value();
+      if (h <= 0 && seaX < 0 && x > 4 && y > 4) {
+        seaX = x;
+        seaY = y;
+      }
+      if (h > peak) {
+        peak = h;
+        peakX = x;
+        peakY = y;
+      }
+    }
+  }
+  ASSERT_GE(seaX, 0);
+  const auto pixel = [&](const Image& im, int x, int y) { return im.at(x * im.width / samples, y); };
+  const auto sea = pixel(tinted, seaX, seaY);
+  EXPECT_GT(sea[2], sea[0] + 30) << "sea at " << seaX << ", " << seaY;
+  EXPECT_GT(sea[2], sea[1] + 20);
+  const auto land = pixel(tinted, peakX, peakY);
+  EXPECT_FALSE(land[2] > land[0] + 30 && land[2] > land[1] + 20) << "the peak is not sea-blue";
+  // Hillshade: one band, and the sun moves the light.
+  ASSERT_EQ(runTile(relief + "--mode hillshade --azimuth 90 " + quote(dir / "east.tif")).exitCode, 0);
+  ASSERT_EQ(runTile(relief + "--mode hillshade --azimuth 270 " + quote(dir / "west.tif")).exitCode, 0);
+  ASSERT_EQ(runTile(relief + "--mode multidirectional " + quote(dir / "multi.tif")).exitCode, 0);
+  const Image east = readImage(dir / "east.tif"), westLit = readImage(dir / "west.tif");
+  ASSERT_EQ(east.bands.size(), 1u);
+  EXPECT_TRUE(east.georeferenced);
+  EXPECT_EQ(readImage(dir / "multi.tif").bands.size(), 1u);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < east.bands[0].size(); ++i) {
+    differ += std::abs(east.bands[0][i] - westLit.bands[0][i]) > 40 ? 1 : 0;
+  }
+  EXPECT_GT(differ, east.bands[0].size() / 10) << "a sun from the east lights other slopes than one from the west";
+  // color-relief in the user's colours: 0 m red, 3000 m blue.
+  std::ofstream(dir / "mine.clr") << "0 255 0 0\n3000 0 0 255\n";
+  ASSERT_EQ(
+      runTile(relief + "--mode color-relief --color-file " + quote(dir / "mine.clr") + " " + quote(dir / "mine.png"))
+          .exitCode,
+      0);
+  const auto red = pixel(readImage(dir / "mine.png"), seaX, seaY);
+  EXPECT_EQ(red[0], 255);
+  EXPECT_EQ(red[1], 0);
+  EXPECT_EQ(red[2], 0);
+  // An unreferenced store: square pixels, no georeference to write.
+  ASSERT_EQ(
+      runTile("build -q " + quote(puget) + " --spacing 160 --height-scale 0.1 -o " + quote(dir / "puget")).exitCode, 0);
+  ASSERT_EQ(runTile("relief --level 2 " + quote(dir / "puget") + " " + quote(dir / "puget.png")).exitCode, 0);
+  const Image square = readImage(dir / "puget.png");
+  EXPECT_EQ(square.width, square.height);
+  EXPECT_FALSE(square.georeferenced);
+  EXPECT_FALSE(std::filesystem::exists(dir / "puget.png.aux.xml"));
 }

@@ -46,6 +46,8 @@ public:
     std::string store, output;
     bool json = false, force = false;
     int threads = 2, level = -1, maxSide = 2048;
+    std::string reliefMode = "tinted", colourFile; // relief
+    double azimuth = 315, altitude = 45;
   };
   // A procedural DEM to write (synth).
   struct Synth {

@@ -6,6 +6,7 @@
 #include <terrain/Result.h>
 #include <terrain/TileStore.h>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -41,7 +42,11 @@ terrain::Result<void> checkStoreCrs(const terrain::Manifest& m, const std::strin
 terrain::Result<void> exportLevel(const terrain::TileStore& store, int level, const std::string& path, bool force,
                                   const Progress& progress);
 
-// Level `level` as a height grid in metres (data samples only).
+// The geotransform of a level whose samples are every `step`-th leaf sample
+// (pixel-is-area, as GDAL writes it).
+std::array<double, 6> levelGeoTransform(const terrain::Manifest& m, std::int64_t step);
+
+// Level `level` as a height grid in metres (data samples only), with its georeference.
 terrain::Result<HeightGrid> levelHeights(const terrain::TileStore& store, int level);
 
 // The finest level with at most maxSide samples per side.
