@@ -51,6 +51,7 @@ find_package(zstd REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(TinyGLTF CONFIG REQUIRED) # export-mesh writes glTF through it
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(GEOLIB REQUIRED IMPORTED_TARGET geographiclib)

@@ -3,7 +3,7 @@
 # prefix, the out-of-tree example (examples/select-set, find_package(parterra))
 # built against it and run; cpack -G DEB, its dependencies resolved by apt
 # (simulated), the package unpacked with dpkg -x and its tools run from
-# there (synth, build, render) and its man pages present.
+# there (synth, build, render, export-mesh) and its man pages present.
 #   usage: .ci/package.sh [BUILD_DIR]   (default build)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,7 +31,9 @@ bin=$work/root/usr/bin
 "$bin/parterra-tile" -q synth --size 513 "$work/deb.tif" >/dev/null
 "$bin/parterra-tile" -q build "$work/deb.tif" -o "$work/deb.store" >/dev/null
 "$bin/parterra-render" "$work/deb.store" --frames 2 --size 160x128 -o "$work/frames" 2>/dev/null | tail -1
+"$bin/parterra-tile" -q export-mesh "$work/deb.store" "$work/deb.glb" --error 5
 test -s "$work/frames/frame-0001.png"
+test -s "$work/deb.glb"
 for tool in parterra-tile parterra-render parterra-view parterra-predict; do
   test -s "$work/root/usr/share/man/man1/$tool.1"
 done

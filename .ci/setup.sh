@@ -5,7 +5,7 @@
 PARTERRA_PACKAGES="cmake ninja-build g++ ccache pkg-config libgdal-dev gdal-bin libglfw3-dev libosmesa6-dev \
 libglm-dev libopenmpi-dev openmpi-bin libgeographiclib-dev libstb-dev libgtest-dev libbenchmark-dev xvfb \
 liblz4-dev libzstd-dev zlib1g-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev clang-format clang-tidy \
-python3 python3-matplotlib ffmpeg time help2man"
+python3 python3-matplotlib ffmpeg time help2man libtinygltf-dev"
 
 parterra_install_packages() {
   local missing=()

@@ -63,7 +63,7 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_STRIP_FILES ON) # no debug info in the package
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS
-    "libgdal32, libglfw3, libosmesa6, libopenmpi3, openmpi-bin, libgeographiclib23, liblz4-1, libzstd1, zlib1g, \
+    "libgdal32, libtinygltf2d, libglfw3, libosmesa6, libopenmpi3, openmpi-bin, libgeographiclib23, liblz4-1, libzstd1, zlib1g, \
 libstdc++6, libc6, libgdal-dev, libglm-dev, libopenmpi-dev, libgeographiclib-dev, liblz4-dev, libzstd-dev, \
-zlib1g-dev, libtomlplusplus-dev, libcli11-dev, nlohmann-json3-dev, libglfw3-dev, libosmesa6-dev, pkg-config")
+zlib1g-dev, libtinygltf-dev, libtomlplusplus-dev, libcli11-dev, nlohmann-json3-dev, libglfw3-dev, libosmesa6-dev, pkg-config")
 include(CPack)

@@ -41,6 +41,7 @@ parterra_test(datatools_tests
   data-tools/SynthTest.cpp
   data-tools/TilerRealDataTest.cpp
   data-tools/VoidFillTest.cpp)
+target_link_libraries(datatools_tests PRIVATE TinyGLTF::TinyGLTF) # reads export-mesh's files back
 
 parterra_test(render_tests terrain/RenderTest.cpp terrain/FirstFrameTest.cpp)
 target_link_libraries(render_tests PRIVATE terrain_offscreen)

@@ -1,11 +1,13 @@
 #include <app/TileCommands.h>
 
+#include <datatools/MeshExport.h>
 #include <datatools/Relief.h>
 #include <datatools/StoreTools.h>
 #include <terrain/Process.h>
 #include <terrain/TileStore.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <charconv>
 #include <chrono>
@@ -154,8 +156,10 @@ std::string checkExtension(const std::string& path, const std::vector<std::strin
   for (const auto& e : extensions) {
     names += (names.empty() ? "" : " or ") + e;
   }
-  return path + ": " + what + " writes " + (what == "relief" ? "a GeoTIFF or a PNG" : "a GeoTIFF") + "; name it " +
-         names + (ext.empty() ? "" : " (not " + ext + ")");
+  const std::string format = what == "relief"        ? "a GeoTIFF or a PNG"
+                             : what == "export-mesh" ? "a glTF binary"
+                                                     : "a GeoTIFF";
+  return path + ": " + what + " writes " + format + "; name it " + names + (ext.empty() ? "" : " (not " + ext + ")");
 }
 
 int failWith(const std::string& message) {
@@ -223,6 +227,20 @@ void addRead(CLI::App& cli, TileCommands::Read& r) {
   r.exportLevel->add_option("store", r.store, "Store directory")->required();
   r.exportLevel->add_option("output", r.output, "GeoTIFF to write")->required();
   r.exportLevel->add_flag("--force", r.force, "Replace an existing file");
+
+  r.exportMesh = cli.add_subcommand("export-mesh", "Write the terrain within an error bound as one glTF 2.0 "
+                                                   "binary (.glb): positions in the store's frame, normals, indices");
+  r.exportMesh->add_option("store", r.store, "Store directory")->required();
+  r.exportMesh->add_option("output", r.output, "glTF binary to write (.glb)")->required();
+  r.exportMesh
+      ->add_option("--error", r.meshError,
+                   "Largest vertical distance of any leaf sample from the exported surface, metres")
+      ->check(realIn(0, 1e6, Bound::Open, "metres"))
+      ->required();
+  r.exportMesh->add_option("--bounds", r.bounds,
+                           "WEST,SOUTH,EAST,NORTH in the store's source CRS (lon, lat for a geographic store; "
+                           "default: the whole store)");
+  r.exportMesh->add_flag("--force", r.force, "Replace an existing file");
 
   r.relief = cli.add_subcommand("relief", "Write a relief image of one level through GDAL's DEM processing "
                                           "(gdaldem): a georeferenced GeoTIFF, or a PNG with its .aux.xml");
@@ -406,6 +424,44 @@ int runRelief(const TileCommands::Read& r, const terrain::TileStore& store) {
   return 0;
 }
 
+// "W,S,E,N" as four finite numbers; nullopt and the error otherwise.
+std::optional<std::array<double, 4>> parseBounds(const std::string& text, std::string& error) {
+  std::array<double, 4> b{};
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    const std::size_t comma = k < 3 ? text.find(',', at) : text.size();
+    const auto v = comma == std::string::npos ? std::nullopt : parseReal(text.substr(at, comma - at));
+    if (!v || !std::isfinite(*v)) {
+      error = "--bounds: expected WEST,SOUTH,EAST,NORTH (four finite numbers), got \"" + text + "\"";
+      return std::nullopt;
+    }
+    b[k] = *v;
+    at = comma + 1;
+  }
+  return b;
+}
+
+int runExportMesh(const TileCommands::Read& r, const terrain::TileStore& store, const datatools::Progress& progress) {
+  datatools::MeshExportOptions options;
+  options.errorMetres = r.meshError;
+  options.force = r.force;
+  if (!r.bounds.empty()) {
+    std::string error;
+    options.bounds = parseBounds(r.bounds, error);
+    if (!options.bounds) {
+      return failWith(error);
+    }
+  }
+  auto report = datatools::exportMesh(store, r.output, options, progress);
+  if (!report) {
+    return failWith(report.error());
+  }
+  std::printf("wrote %s: %lld triangles, %lld vertices from %lld tiles (levels up to %d) within %g m\n",
+              r.output.c_str(), static_cast<long long>(report->triangles), static_cast<long long>(report->vertices),
+              static_cast<long long>(report->tiles), report->finestLevel, r.meshError);
+  return 0;
+}
+
 int runRead(const TileCommands::Read& r, const datatools::Progress& progress) {
   auto opened = terrain::TileStore::open(r.store);
   if (!opened) {
@@ -424,10 +480,14 @@ int runRead(const TileCommands::Read& r, const datatools::Progress& progress) {
   if (terrain::isWithin(r.output, r.store)) {
     return failWith(r.output + ": inside the store " + r.store + " being read (write it elsewhere)");
   }
-  const std::string error = *r.exportLevel ? checkExtension(r.output, {".tif", ".tiff"}, "export")
-                                           : checkExtension(r.output, {".png", ".tif", ".tiff"}, "relief");
+  const std::string error = *r.exportLevel  ? checkExtension(r.output, {".tif", ".tiff"}, "export")
+                            : *r.exportMesh ? checkExtension(r.output, {".glb"}, "export-mesh")
+                                            : checkExtension(r.output, {".png", ".tif", ".tiff"}, "relief");
   if (!error.empty()) {
     return failWith(error);
+  }
+  if (*r.exportMesh) {
+    return runExportMesh(r, store, progress);
   }
   return *r.exportLevel ? runExport(r, store, progress) : runRelief(r, store);
 }

@@ -12,10 +12,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <queue>
+#include <unordered_map>
+
+#include <tiny_gltf.h>
 
 using namespace parterra::test;
 using terrain::TileKey;
@@ -545,4 +550,149 @@ TEST(TilerRealData, ReliefIsGdaldemsOverTheStoreAtTrueGroundAspect) {
   EXPECT_EQ(square.width, square.height);
   EXPECT_FALSE(square.georeferenced);
   EXPECT_FALSE(std::filesystem::exists(dir / "puget.png.aux.xml"));
+}
+
+namespace {
+
+// The triangles of a .glb's one primitive, in its positions' frame.
+struct GlbMesh {
+  std::vector<std::array<double, 3>> positions, normals;
+  std::vector<std::uint32_t> indices;
+  tinygltf::Value extras;
+};
+
+template <typename T> std::vector<T> accessorData(const tinygltf::Model& m, int accessor, int components) {
+  const auto& a = m.accessors[std::size_t(accessor)];
+  const auto& v = m.bufferViews[std::size_t(a.bufferView)];
+  const unsigned char* p = m.buffers[std::size_t(v.buffer)].data.data() + v.byteOffset + a.byteOffset;
+  std::vector<T> out(a.count * std::size_t(components));
+  std::memcpy(out.data(), p, out.size() * sizeof(T));
+  return out;
+}
+
+GlbMesh loadGlb(const std::string& path) {
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string error, warning;
+  GlbMesh out;
+  if (!loader.LoadBinaryFromFile(&model, &error, &warning, path) || model.meshes.size() != 1) {
+    ADD_FAILURE() << path << ": " << error;
+    return out;
+  }
+  const auto& prim = model.meshes[0].primitives.at(0);
+  const auto xyz = accessorData<float>(model, prim.attributes.at("POSITION"), 3);
+  const auto n = accessorData<float>(model, prim.attributes.at("NORMAL"), 3);
+  for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) {
+    out.positions.push_back({xyz[i], xyz[i + 1], xyz[i + 2]});
+    out.normals.push_back({n[i], n[i + 1], n[i + 2]});
+  }
+  out.indices = accessorData<std::uint32_t>(model, prim.indices, 1);
+  out.extras = model.asset.extras;
+  return out;
+}
+
+// The largest vertical distance of the leaf samples in [c0, c1] x [r0, r1]
+// from the mesh (the triangle under each sample in x, y), and how many
+// samples no triangle covers.
+std::pair<double, int> worstSample(const GlbMesh& mesh, const terrain::TileStore& store, int c0, int r0, int c1,
+                                   int r1) {
+  constexpr double cell = 250; // metres, the triangles' bins
+  double x0 = 1e300, y0 = 1e300;
+  for (const auto& p : mesh.positions) {
+    x0 = std::min(x0, p[0]), y0 = std::min(y0, p[1]);
+  }
+  std::unordered_map<long long, std::vector<std::size_t>> bins;
+  auto key = [&](double x, double y) {
+    return (long long)std::floor((x - x0) / cell) * 1000003LL + (long long)std::floor((y - y0) / cell);
+  };
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    double lx = 1e300, hx = -1e300, ly = 1e300, hy = -1e300;
+    for (int k = 0; k < 3; ++k) {
+      const auto& p = mesh.positions[mesh.indices[t + std::size_t(k)]];
+      lx = std::min(lx, p[0]), hx = std::max(hx, p[0]), ly = std::min(ly, p[1]), hy = std::max(hy, p[1]);
+    }
+    for (double x = lx; x < hx + cell; x += cell) {
+      for (double y = ly; y < hy + cell; y += cell) {
+        bins[key(std::min(x, hx), std::min(y, hy))].push_back(t);
+      }
+    }
+  }
+  const terrain::GeoFrame frame(store.manifest());
+  double worst = 0;
+  int uncovered = 0;
+  for (int row = r0; row <= r1; ++row) {
+    for (int col = c0; col <= c1; ++col) {
+      const auto p = frame.toMetric(col, row, store.heightAt(col, row).value());
+      double best = 1e300, bestViolation = 1e300;
+      for (const std::size_t t : bins[key(p[0], p[1])]) {
+        const auto& a = mesh.positions[mesh.indices[t]];
+        const auto& b = mesh.positions[mesh.indices[t + 1]];
+        const auto& c = mesh.positions[mesh.indices[t + 2]];
+        const double det = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1]);
+        if (std::abs(det) < 1e-12) {
+          continue;
+        }
+        const double u = ((b[1] - c[1]) * (p[0] - c[0]) + (c[0] - b[0]) * (p[1] - c[1])) / det;
+        const double v = ((c[1] - a[1]) * (p[0] - c[0]) + (a[0] - c[0]) * (p[1] - c[1])) / det;
+        const double w = 1 - u - v;
+        const double violation = -std::min({u, v, w});
+        if (violation < bestViolation) {
+          bestViolation = violation;
+          best = std::abs(u * a[2] + v * b[2] + w * c[2] - p[2]);
+        }
+      }
+      if (bestViolation > 1e-3) {
+        ++uncovered;
+      } else {
+        worst = std::max(worst, best);
+      }
+    }
+  }
+  return {worst, uncovered};
+}
+
+} // namespace
+
+// export-mesh: every leaf sample inside the bounds lies within the error of
+// the exported surface (vertically, in the store's frame: the Earth's
+// curvature counted), at several bounds; a larger error takes fewer
+// triangles; the normals are unit vectors and the georeference is in the
+// asset's extras. (The Khronos validator checks the files in .ci/package.sh.)
+TEST(TilerRealData, ExportMeshHoldsEveryLeafSampleWithinTheError) {
+  PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
+  ScratchDir dir;
+  ASSERT_EQ(runTile("build -q " + quote(west) + " -o " + quote(dir / "n49w124")).exitCode, 0);
+  auto store = terrain::TileStore::open(dir / "n49w124");
+  ASSERT_TRUE(store.ok()) << store.error();
+  std::int64_t lastTriangles = std::numeric_limits<std::int64_t>::max();
+  for (const double error : {2.0, 20.0, 200.0}) {
+    // Mountains and sea, 0.25 x 0.2 degrees: leaf samples 300..600 x 420..660.
+    const std::string glb = dir / ("e" + std::to_string(int(error)) + ".glb");
+    const auto r = runTile("export-mesh -q " + quote(dir / "n49w124") + " " + quote(glb) + " --error " +
+                           std::to_string(error) + " --bounds -123.75,49.45,-123.5,49.65");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    const GlbMesh mesh = loadGlb(glb);
+    ASSERT_FALSE(mesh.indices.empty());
+    const auto [worst, uncovered] = worstSample(mesh, *store, 300, 420, 600, 660);
+    EXPECT_EQ(uncovered, 0) << "error " << error;
+    EXPECT_LE(worst, error + 0.01) << "error " << error;
+    if (error >= 20) { // at 2 m the curvature bound (1.5 m over a leaf tile) leaves little to use
+      EXPECT_GT(worst, 0.05 * error) << "error " << error << ": the mesh should use the error it is given";
+    }
+    const auto triangles = static_cast<std::int64_t>(mesh.indices.size() / 3);
+    EXPECT_LT(triangles, lastTriangles) << "a larger error takes fewer triangles";
+    lastTriangles = triangles;
+    for (const auto& n : mesh.normals) {
+      ASSERT_NEAR(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1.0, 1e-3);
+    }
+    ASSERT_TRUE(mesh.extras.Has("crs_wkt"));
+    EXPECT_NE(mesh.extras.Get("crs_wkt").Get<std::string>().find("WGS 84"), std::string::npos);
+    EXPECT_EQ(mesh.extras.Get("frame").Get<std::string>(), "geographic-enu");
+  }
+  // Refusals name what is wrong, and leave nothing.
+  const std::string mesh = "export-mesh " + quote(dir / "n49w124") + " " + quote(dir / "x.glb");
+  EXPECT_NE(runTile(mesh + " --error 1 --bounds 10,10,11,11").output.find("lie outside the store"), std::string::npos);
+  EXPECT_NE(runTile(mesh + " --error 1 --bounds -123,49").output.find("four finite numbers"), std::string::npos);
+  EXPECT_NE(runTile(mesh + " --error 0").output.find("--error"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
 }

@@ -43,6 +43,9 @@ public:
     CLI::App* verify = nullptr;
     CLI::App* exportLevel = nullptr;
     CLI::App* relief = nullptr;
+    CLI::App* exportMesh = nullptr;
+    double meshError = 1;
+    std::string bounds; // export-mesh --bounds W,S,E,N
     std::string store, output;
     bool json = false, force = false;
     int threads = 2, level = -1, maxSide = 2048;
