@@ -143,7 +143,7 @@ TEST(BadInput, AnOutputUnderAFileSaysItsParentIsAFile) {
 
 TEST(BadInput, AnUnknownSubcommandIsNamedWithTheValidOnes) {
   const auto r = runTile("frobnicate x");
-  expectFailure(r, {"unknown subcommand 'frobnicate'", "build, info, verify, export, relief, synth"});
+  expectFailure(r, {"unknown subcommand 'frobnicate'", "build, info, verify, export, export-mesh, relief, synth"});
 }
 
 TEST(BadInput, AllVoidRasterIsRefusedAndLeavesNoStore) {
