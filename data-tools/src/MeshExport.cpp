@@ -128,7 +128,8 @@ Result<void> emitTile(const terrain::TileStore& store, const terrain::MeshBuilde
     double c0 = 1e300, c1 = -1e300, r0 = 1e300, r1 = -1e300;
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t v = triangles[t + std::size_t(k)];
-      const double c = col0 + double(v % std::uint32_t(vx)) * step, r = row0 + double(v / std::uint32_t(vx)) * step;
+      const std::uint32_t i = v % std::uint32_t(vx), j = v / std::uint32_t(vx); // the vertex's grid column, row
+      const double c = col0 + double(i) * step, r = row0 + double(j) * step;
       c0 = std::min(c0, c), c1 = std::max(c1, c), r0 = std::min(r0, r), r1 = std::max(r1, r);
     }
     if (!rect.meets(c0, r0, c1, r1)) {
