@@ -1,5 +1,7 @@
 #include <datatools/DemSource.h>
 
+#include "GdalErrors.h"
+
 #include <terrain/GeoFrame.h>
 #include <terrain/Process.h>
 
@@ -22,22 +24,6 @@ using terrain::fail;
 using terrain::Result;
 
 namespace {
-
-// Collects GDAL's messages for the error we return instead of printing them.
-class GdalErrors {
-public:
-  GdalErrors() {
-    CPLErrorReset();
-    CPLPushErrorHandler(CPLQuietErrorHandler);
-  }
-  ~GdalErrors() { CPLPopErrorHandler(); }
-  GdalErrors(const GdalErrors&) = delete;
-  GdalErrors& operator=(const GdalErrors&) = delete;
-  static std::string last() {
-    const char* msg = CPLGetLastErrorMsg();
-    return msg != nullptr && *msg != 0 ? std::string(" (GDAL: ") + msg + ")" : std::string();
-  }
-};
 
 struct Input {
   std::string path;

@@ -1,5 +1,7 @@
 #include <datatools/Relief.h>
 
+#include "GdalErrors.h"
+
 #include <terrain/Process.h>
 
 #include <cpl_conv.h>
@@ -36,22 +38,6 @@ struct DatasetCloser {
   void operator()(GDALDataset* ds) const { GDALClose(ds); }
 };
 using Dataset = std::unique_ptr<GDALDataset, DatasetCloser>;
-
-// GDAL's messages kept for our error, not printed, while it lives.
-struct QuietGdal {
-  QuietGdal() {
-    CPLErrorReset();
-    CPLPushErrorHandler(CPLQuietErrorHandler);
-  }
-  ~QuietGdal() { CPLPopErrorHandler(); }
-  QuietGdal(const QuietGdal&) = delete;
-  QuietGdal& operator=(const QuietGdal&) = delete;
-};
-
-std::string gdalMessage() {
-  const char* m = CPLGetLastErrorMsg();
-  return m != nullptr && *m != 0 ? std::string(" (GDAL: ") + m + ")" : std::string();
-}
 
 // A grid as an in-memory Float32 dataset in metres (no CRS: DEM processing
 // then takes the pixel size as ground metres), NaN as no-data.
@@ -101,16 +87,16 @@ Result<Dataset> demProcessing(GDALDataset* source, const char* processing, const
   }
   GDALDEMProcessingOptions* options = GDALDEMProcessingOptionsNew(argv.List(), nullptr);
   if (options == nullptr) {
-    return fail(std::string("gdaldem ") + processing + ": options refused" + gdalMessage());
+    return fail(std::string("gdaldem ") + processing + ": options refused" + GdalErrors::last());
   }
   int usageError = 0;
-  const QuietGdal quiet;
+  const GdalErrors quiet;
   Dataset out(GDALDataset::FromHandle(GDALDEMProcessing("", GDALDataset::ToHandle(source), processing,
                                                         colourFile.empty() ? nullptr : colourFile.c_str(), options,
                                                         &usageError)));
   GDALDEMProcessingOptionsFree(options);
   if (!out || CPLGetLastErrorType() >= CE_Failure) {
-    return fail(std::string("gdaldem ") + processing + " failed" + gdalMessage());
+    return fail(std::string("gdaldem ") + processing + " failed" + GdalErrors::last());
   }
   return out;
 }
@@ -177,7 +163,7 @@ Result<void> writeImage(const std::vector<std::vector<std::uint8_t>>& bands, int
     if (copy.size() != std::size_t(w) * h ||
         image->GetRasterBand(int(b) + 1)->RasterIO(GF_Write, 0, 0, w, h, copy.data(), w, h, GDT_Byte, 0, 0, nullptr) !=
             CE_None) {
-      return fail("relief " + path + ": cannot assemble the image" + gdalMessage());
+      return fail("relief " + path + ": cannot assemble the image" + GdalErrors::last());
     }
     if (bands.size() == 3) {
       image->GetRasterBand(int(b) + 1)->SetColorInterpretation(static_cast<GDALColorInterp>(GCI_RedBand + int(b)));
@@ -196,16 +182,16 @@ Result<void> writeImage(const std::vector<std::vector<std::uint8_t>>& bands, int
   terrain::PartialFile partialAux(partial.path() + ".aux.xml");
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName(driverName.c_str());
   const char* gtiff[] = {"COMPRESS=DEFLATE", "TILED=YES", nullptr};
-  const QuietGdal quiet;
+  const GdalErrors quiet;
   Dataset out(driver->CreateCopy(partial.path().c_str(), image.get(), FALSE,
                                  driverName == "GTiff" ? const_cast<char**>(gtiff) : nullptr, nullptr, nullptr));
   bool failed = !out || CPLGetLastErrorType() >= CE_Failure;
-  std::string why = gdalMessage();
+  std::string why = GdalErrors::last();
   if (out) {
     CPLErrorReset();
     out.reset(); // closes: the last bytes (and the .aux.xml) are written here
     failed = failed || CPLGetLastErrorType() >= CE_Failure;
-    why = why.empty() ? gdalMessage() : why;
+    why = why.empty() ? GdalErrors::last() : why;
   }
   if (failed) {
     return fail("relief " + path + ": write failed" + why);
@@ -298,7 +284,7 @@ Result<void> writeRelief(const HeightGrid& grid, const ReliefOptions& options, c
   Dataset metric = metricDataset(heights, w2, grid.height, grid.spacingX * grid.width / w2, grid.spacingY);
   if (!metric) {
     VSIUnlink(vsiColours.c_str());
-    return fail("relief " + path + ": cannot hold the heights in memory" + gdalMessage());
+    return fail("relief " + path + ": cannot hold the heights in memory" + GdalErrors::last());
   }
   auto bands = reliefBands(metric.get(), options, colourFile);
   VSIUnlink(vsiColours.c_str());
