@@ -1128,8 +1128,10 @@ TEST(BadInput, AMosaicWithAGapHasNoDataThereUnlessGapsAreRefused) {
   EXPECT_EQ(runTile("verify " + quote(dir / "gap")).exitCode, 0);
   const auto refused = runTile(buildCommand({west, dir / "ne-half.tif"}, dir / "refused") + " --refuse-gaps");
   expectFailure(refused, {"mosaic samples 1201..2400 x 600..1200", "--refuse-gaps"});
-  const auto blocks = runTile(buildCommand({west, dir / "ne-half.tif"}, dir / "blocks") + " --memory 100M");
-  expectFailure(blocks, {"more than --void-radius 256 samples from any valid one"});
+  if (!kUnderAddressSanitizer) { // ASan's shadow is resident memory too: 100M is no budget there
+    const auto blocks = runTile(buildCommand({west, dir / "ne-half.tif"}, dir / "blocks") + " --memory 100M");
+    expectFailure(blocks, {"more than --void-radius 256 samples from any valid one"});
+  }
   expectOnly(dir, {"gap", "ne-half.tif"});
 }
 
