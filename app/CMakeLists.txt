@@ -42,7 +42,9 @@ target_link_libraries(app_tile PUBLIC datatools app_version CLI11::CLI11)
 
 # parterra-view's session: its flags, the window (GLFW), the overlay.
 find_package(glfw3 REQUIRED)
-add_library(app_view src/view/Overlay.cpp src/view/ViewFlags.cpp src/view/Viewer.cpp)
+add_library(app_view src/view/Ground.cpp src/view/Navigator.cpp src/view/Overlay.cpp src/view/OverlayLayout.cpp
+                     src/view/ViewFlags.cpp
+                     src/view/Viewer.cpp)
 add_library(parterra::app_view ALIAS app_view)
 parterra_target(app_view)
 parterra_public_headers(app_view)

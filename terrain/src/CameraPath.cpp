@@ -125,31 +125,15 @@ Result<glm::dvec3> keyPoint(const toml::table& p, const std::string& where, cons
 }
 
 // The leaf sample (col, row) and the height above the datum of metric point
-// `p`: toMetric's inverse, by Newton's method in (col, row) at a height,
-// then the height from z, until both settle (linear for projected and
-// unreferenced stores, nearly so for a geographic one). None where it lies
-// outside the store or does not settle.
+// `p` (GeoFrame::toSample); none outside the store or where it does not settle.
 std::optional<std::array<double, 3>> sampleAt(const GeoFrame& frame, const Manifest& store, const glm::dvec3& p) {
-  double col = 0.5 * (store.width - 1), row = 0.5 * (store.height - 1), h = 0;
-  for (int iteration = 0; iteration < 64; ++iteration) {
-    const auto q = frame.toMetric(col, row, h), qc = frame.toMetric(col + 1, row, h);
-    const auto qr = frame.toMetric(col, row + 1, h), qh = frame.toMetric(col, row, h + 1);
-    const double a = qc[0] - q[0], b = qr[0] - q[0], c = qc[1] - q[1], d = qr[1] - q[1], dz = qh[2] - q[2];
-    const double det = a * d - b * c;
-    if (!std::isfinite(det) || det == 0 || !(dz > 0)) {
-      return std::nullopt;
-    }
-    const double dx = p.x - q[0], dy = p.y - q[1];
-    const double dc = (d * dx - b * dy) / det, dr = (a * dy - c * dx) / det, dh = (p.z - q[2]) / dz;
-    col += dc;
-    row += dr;
-    h += dh;
-    if (std::abs(dc) < 1e-7 && std::abs(dr) < 1e-7 && std::abs(dh) < 1e-6) {
-      const bool inside = col >= 0 && row >= 0 && col <= store.width - 1 && row <= store.height - 1;
-      return inside ? std::optional<std::array<double, 3>>({col, row, h}) : std::nullopt;
-    }
+  const auto s = frame.toSample(p.x, p.y, p.z, 0.5 * (store.width - 1), 0.5 * (store.height - 1));
+  if (!s) {
+    return std::nullopt;
   }
-  return std::nullopt;
+  const auto [col, row, h] = *s;
+  const bool inside = col >= 0 && row >= 0 && col <= store.width - 1 && row <= store.height - 1;
+  return inside ? s : std::nullopt;
 }
 
 // What looks wrong with keyframe `where`'s camera, "" when nothing: an eye

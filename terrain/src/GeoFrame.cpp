@@ -59,6 +59,37 @@ std::array<double, 3> GeoFrame::geographicToMetric(double lat, double lon, doubl
   return p;
 }
 
+std::array<double, 3> GeoFrame::metricToGeographic(double x, double y, double z) const {
+  std::array<double, 3> g{};
+  if (enu_) {
+    enu_->Reverse(x, y, z, g[0], g[1], g[2]);
+  }
+  return g;
+}
+
+std::optional<std::array<double, 3>> GeoFrame::toSample(double x, double y, double z, double startCol,
+                                                        double startRow) const {
+  double col = startCol, row = startRow, h = 0;
+  for (int iteration = 0; iteration < 64; ++iteration) {
+    const auto q = toMetric(col, row, h), qc = toMetric(col + 1, row, h);
+    const auto qr = toMetric(col, row + 1, h), qh = toMetric(col, row, h + 1);
+    const double a = qc[0] - q[0], b = qr[0] - q[0], c = qc[1] - q[1], d = qr[1] - q[1], dz = qh[2] - q[2];
+    const double det = a * d - b * c;
+    if (!std::isfinite(det) || det == 0 || !(dz > 0)) {
+      return std::nullopt;
+    }
+    const double dx = x - q[0], dy = y - q[1];
+    const double dc = (d * dx - b * dy) / det, dr = (a * dy - c * dx) / det, dh = (z - q[2]) / dz;
+    col += dc;
+    row += dr;
+    h += dh;
+    if (std::abs(dc) < 1e-7 && std::abs(dr) < 1e-7 && std::abs(dh) < 1e-6) {
+      return std::array<double, 3>{col, row, h};
+    }
+  }
+  return std::nullopt;
+}
+
 std::array<double, 3> GeoFrame::centreOrigin(FrameKind kind, const std::array<double, 6>& gt, int width, int height) {
   const double px = 0.5 * (width - 1) + 0.5;
   const double py = 0.5 * (height - 1) + 0.5;

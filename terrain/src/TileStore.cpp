@@ -203,6 +203,15 @@ std::vector<Result<Tile>> TileStore::readRun(const std::vector<const TileEntry*>
   return tiles;
 }
 
+double Tile::rawSurfaceAt(double fx, double fy) const {
+  const int cx = std::clamp(int(fx), 0, std::max(validX - 2, 0)), cy = std::clamp(int(fy), 0, std::max(validY - 2, 0));
+  const double u = std::clamp(fx - cx, 0.0, 1.0), v = std::clamp(fy - cy, 0.0, 1.0);
+  const int cx1 = std::min(cx + 1, validX - 1), cy1 = std::min(cy + 1, validY - 1);
+  const double a = rawAt(cx, cy), b = rawAt(cx1, cy), c = rawAt(cx, cy1), d = rawAt(cx1, cy1);
+  // The upper-right triangle (u >= v) is a, b, d; the lower-left a, c, d.
+  return u >= v ? a + u * (b - a) + v * (d - b) : a + v * (c - a) + u * (d - c);
+}
+
 Result<double> TileStore::heightAt(double col, double row) const {
   const TileGrid& g = grid();
   if (!(col >= 0 && row >= 0 && col <= g.width - 1 && row <= g.height - 1)) {
@@ -216,14 +225,7 @@ Result<double> TileStore::heightAt(double col, double row) const {
   if (!tile) {
     return fail(tile.error());
   }
-  const double fx = col - double(tx) * g.tileSize, fy = row - double(ty) * g.tileSize;
-  const int cx = std::clamp(int(fx), 0, std::max(tile->validX - 2, 0)),
-            cy = std::clamp(int(fy), 0, std::max(tile->validY - 2, 0));
-  const double u = std::clamp(fx - cx, 0.0, 1.0), v = std::clamp(fy - cy, 0.0, 1.0);
-  const int cx1 = std::min(cx + 1, tile->validX - 1), cy1 = std::min(cy + 1, tile->validY - 1);
-  const double a = tile->rawAt(cx, cy), b = tile->rawAt(cx1, cy), c = tile->rawAt(cx, cy1), d = tile->rawAt(cx1, cy1);
-  // The upper-right triangle (u >= v) is a, b, d; the lower-left a, c, d.
-  const double raw = u >= v ? a + u * (b - a) + v * (d - b) : a + v * (c - a) + u * (d - c);
+  const double raw = tile->rawSurfaceAt(col - double(tx) * g.tileSize, row - double(ty) * g.tileSize);
   return raw * manifest().heightScale + manifest().heightOffset;
 }
 

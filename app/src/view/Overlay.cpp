@@ -3,8 +3,6 @@
 #include <parallel/PixelRegion.h>
 #include <parallel/Roi.h>
 
-#include <stb_easy_font.h>
-
 #include <chrono>
 #include <sstream>
 
@@ -14,8 +12,8 @@ namespace {
 constexpr const char* kVertexShader =
     "#version 450 core\nlayout(location=0) in vec2 p; uniform vec2 uSize;\n"
     "void main(){ gl_Position = vec4(p.x / uSize.x * 2.0 - 1.0, 1.0 - p.y / uSize.y * 2.0, 0, 1); }\n";
-constexpr const char* kFragmentShader =
-    "#version 450 core\nuniform vec3 uColour; out vec4 c; void main(){ c = vec4(uColour, 1); }\n";
+constexpr const char* kFragmentShader = "#version 450 core\nuniform vec3 uColour; uniform float uAlpha; out vec4 c;\n"
+                                        "void main(){ c = vec4(uColour, uAlpha); }\n";
 
 double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
@@ -38,34 +36,48 @@ Overlay::Overlay(const terrain::gl::Functions& gl, GLuint program) : gl_(gl), pr
   gl.BindVertexArray(0);
 }
 
-void Overlay::draw(const std::string& text, int width, int height) {
-  std::vector<float> triangles;
-  float y = 8;
-  std::istringstream lines(text);
-  std::string line;
-  std::vector<char> quads(100000);
-  while (std::getline(lines, line)) {
-    const int n = stb_easy_font_print(8, y, line.data(), nullptr, quads.data(), static_cast<int>(quads.size()));
-    for (int q = 0; q < n; ++q) {
-      const auto* v = reinterpret_cast<const float*>(quads.data() + std::size_t(q) * 64); // 4 vertices of 16 bytes
-      for (const int k : {0, 1, 2, 0, 2, 3}) {
-        triangles.push_back(v[k * 4] * 2.0f); // scaled 2x for legibility
-        triangles.push_back(v[k * 4 + 1] * 2.0f);
-      }
-    }
-    y += 12;
-  }
+void Overlay::draw(const OverlayLayout& layout, int width, int height) {
+  gl_.BindFramebuffer(GL_FRAMEBUFFER, 0); // the window's, whatever a read-back bound
   gl_.Viewport(0, 0, width, height);
   gl_.Disable(GL_DEPTH_TEST);
   gl_.Disable(GL_CULL_FACE); // text quads wind either way
+  gl_.Enable(GL_BLEND);
+  gl_.BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   gl_.UseProgram(program_);
   gl_.Uniform2f(gl_.GetUniformLocation(program_, "uSize"), float(width), float(height));
-  gl_.Uniform3f(gl_.GetUniformLocation(program_, "uColour"), 1.0f, 1.0f, 0.85f);
+  const GLint colour = gl_.GetUniformLocation(program_, "uColour"), alpha = gl_.GetUniformLocation(program_, "uAlpha");
   gl_.BindVertexArray(vao_);
   gl_.BindBuffer(GL_ARRAY_BUFFER, vbo_);
-  gl_.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(triangles.size() * sizeof(float)), triangles.data(), GL_STREAM_DRAW);
-  gl_.DrawArrays(GL_TRIANGLES, 0, GLsizei(triangles.size() / 2));
+  for (const OverlayShape& shape : layout.shapes) {
+    gl_.Uniform3f(colour, shape.colour[0], shape.colour[1], shape.colour[2]);
+    gl_.Uniform1f(alpha, shape.alpha);
+    gl_.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(shape.triangles.size() * sizeof(float)), shape.triangles.data(),
+                   GL_STREAM_DRAW);
+    gl_.DrawArrays(GL_TRIANGLES, 0, GLsizei(shape.triangles.size() / 2));
+  }
   gl_.BindVertexArray(0);
+  gl_.Disable(GL_BLEND);
+}
+
+terrain::Image Overlay::readWindow(int width, int height) const {
+  terrain::Image image;
+  image.width = width;
+  image.height = height;
+  std::vector<std::uint8_t> rows(std::size_t(width) * std::size_t(height) * 4);
+  gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  gl_.ReadBuffer(GL_BACK);
+  gl_.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  gl_.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
+  image.rgba.resize(rows.size());
+  const std::size_t stride = std::size_t(width) * 4;
+  for (int y = 0; y < height; ++y) { // GL's rows run bottom up
+    std::copy_n(rows.data() + std::size_t(height - 1 - y) * stride, stride,
+                image.rgba.data() + std::size_t(y) * stride);
+  }
+  for (std::size_t i = 3; i < image.rgba.size(); i += 4) {
+    image.rgba[i] = 255;
+  }
+  return image;
 }
 
 FramePresenter::FramePresenter(const terrain::gl::Functions& gl, int width, int height)

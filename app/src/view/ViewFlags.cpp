@@ -15,9 +15,9 @@ constexpr std::array<std::string_view, 14> kParallelOnly = {
     "gl",         "gpu",       "ranks", "render.wait_for_tiles", "link.bandwidth", "link.latency_us", "render.every"};
 
 // Keys the viewer does not take from the table: its --frames quits after N
-// frames (the path's frames are the renderer's); it writes no frame series
-// and flies no path (it starts where config.path starts).
-constexpr std::array<std::string_view, 4> kNotViewerFlags = {"ranks", "render.frames", "render.every", "render.path"};
+// frames (a played path has the renderer's render.frames); it writes no
+// frame series.
+constexpr std::array<std::string_view, 3> kNotViewerFlags = {"ranks", "render.frames", "render.every"};
 
 constexpr std::string_view kStartUnderMpi =
     ": configures a parallel run; start parterra-view under mpirun (mpirun -n N parterra-view ...)";
@@ -44,12 +44,18 @@ ViewFlags::ViewFlags(CLI::App& cli, bool parallelRun) : parallelRun_(parallelRun
   heightOption_ =
       cli.add_option("--height", height_, "Window height, pixels (--size's height)")->check(CLI::Range(16, 16384));
   cli.add_option("--screenshot", given_.screenshot, "Where P (and --frames) writes the frame")->capture_default_str();
+  cli.add_flag("--screenshot-overlay", given_.screenshotOverlay,
+               "The screenshot as the window shows it: the overlay (text, compass, scale bar, legend) included");
+  cli.add_option("--record", given_.recordPath,
+                 "Where K writes the keyframes recorded so far (a keyframe file: parterra-render --path FILE flies it)")
+      ->capture_default_str();
   cli.add_option("--frames", given_.frames,
                  "Quit after N frames, writing a screenshot (scripted runs, tests); 0: until the window closes")
       ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
-  cli.add_option("--toggle", toggles_,
-                 "Toggles to start with: any of wireframe,lod,bounds,ranks,full,freeze,roi,codec (comma-separated)");
+  cli.add_option(
+      "--toggle", toggles_,
+      "Toggles to start with: any of wireframe,lod,bounds,ranks,full,freeze,roi,codec,help (comma-separated)");
   ranksOption_ = cli.add_option("--ranks", given_.previewRanks,
                                 "Rank colours ([4], --toggle ranks) alone: ranks that would share the frame "
                                 "(1..8); under mpirun, mpirun's -n")
@@ -67,6 +73,12 @@ ViewFlags::ViewFlags(CLI::App& cli, bool parallelRun) : parallelRun_(parallelRun
 terrain::Result<ViewOptions> ViewFlags::resolve(int ranks) const {
   ViewOptions view = given_;
   view.config = viewDefaults(parallelRun_);
+  for (const RunConfigKey& k : runFlags_->given()) {
+    view.playPath = view.playPath || k.key == "render.path";
+  }
+  for (const std::string& s : settings_) {
+    view.playPath = view.playPath || s.rfind("render.path=", 0) == 0;
+  }
   if (auto toggled = applyToggles(view); !toggled) {
     return terrain::fail(toggled.error());
   }
@@ -91,9 +103,11 @@ terrain::Result<void> ViewFlags::applyToggles(ViewOptions& view) const {
       view.freezeSelection = true;
     } else if (name == "codec") {
       view.showCodec = true;
+    } else if (name == "help") {
+      view.showHelp = true;
     } else if (name != "ranks" && name != "full" && name != "roi" && !name.empty()) {
       return terrain::fail("--toggle: unknown '" + name +
-                           "' (expected wireframe, lod, bounds, ranks, full, freeze, roi, codec)");
+                           "' (expected wireframe, lod, bounds, ranks, full, freeze, roi, codec, help)");
     }
   }
   return {};

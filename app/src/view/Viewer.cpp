@@ -3,16 +3,20 @@
 #include <app/FrameLoop.h>
 #include <app/RankColours.h>
 #include <app/Run.h>
+#include <app/view/Ground.h>
+#include <app/view/Navigator.h>
 #include <app/view/Overlay.h>
 
 #include <loadbalance/Balancer.h>
 #include <terrain/gl/ImageFile.h>
 #include <terrain/gl/OffscreenContext.h>
+#include <terrain/gl/Palette.h>
 
 #define GLFW_INCLUDE_NONE // GL comes from our entry-point table
 #include <GLFW/glfw3.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,10 +29,14 @@ namespace {
 
 void* lookup(const char* name) { return reinterpret_cast<void*>(glfwGetProcAddress(name)); }
 
-// The window (rank 0): GLFW started, and ended when this goes.
+// The window (rank 0): GLFW started, and ended when this goes. Its
+// callbacks queue every key, button, cursor and wheel event, in frame
+// pixels, for the next frame (nothing is polled, so a tap is never lost).
 struct Window {
   GLFWwindow* handle = nullptr;
   bool started = false;
+  EventQueue events;
+  int frameWidth = 0, frameHeight = 0; // the rendered frame's pixels, which events are given in
   Window() = default;
   Window(const Window&) = delete;
   Window& operator=(const Window&) = delete;
@@ -46,6 +54,8 @@ struct Window {
       return "GLFW cannot start (no display? try xvfb-run -a)";
     }
     started = true;
+    frameWidth = width;
+    frameHeight = height;
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
@@ -55,71 +65,49 @@ struct Window {
     }
     glfwMakeContextCurrent(handle);
     glfwSwapInterval(0);
+    listen();
     return "";
   }
-};
-
-// The keyboard, polled once a frame: whether a key is down, and presses
-// (edge-triggered: once per press).
-class Keys {
-public:
-  explicit Keys(GLFWwindow* window) : window_(window) {}
-  bool down(int key) const { return glfwGetKey(window_, key) == GLFW_PRESS; }
-  bool pressed(int key) {
-    const bool isDown = down(key);
-    const bool edge = isDown && !previous_[key];
-    previous_[key] = isDown;
-    return edge;
+  // The cursor in frame pixels.
+  std::array<double, 2> cursor() const {
+    double x = 0, y = 0;
+    glfwGetCursorPos(handle, &x, &y);
+    return toFrame(x, y);
   }
 
 private:
-  GLFWwindow* window_;
-  bool previous_[GLFW_KEY_LAST + 1] = {};
-};
-
-// The camera the keys and the mouse fly: W/S A/D Q/E move (faster the
-// higher above the terrain, Shift 5x), arrows or a left drag look.
-class KeyFlight {
-public:
-  KeyFlight(GLFWwindow* window, const terrain::Camera& start, double minHeight)
-      : window_(window), camera_(start), minHeight_(minHeight) {
-    const glm::dvec3 look = start.forward();
-    yaw_ = std::atan2(look.y, look.x);
-    pitch_ = std::asin(std::clamp(look.z, -1.0, 1.0));
-    glfwGetCursorPos(window, &lastX_, &lastY_);
+  static Window& of(GLFWwindow* w) { return *static_cast<Window*>(glfwGetWindowUserPointer(w)); }
+  std::array<double, 2> toFrame(double x, double y) const {
+    int ww = 0, wh = 0;
+    glfwGetWindowSize(handle, &ww, &wh);
+    return {x * frameWidth / std::max(ww, 1), y * frameHeight / std::max(wh, 1)};
   }
-  const terrain::Camera& camera() const { return camera_; }
-  void step(const Keys& keys, double dt) {
-    const double turn = 1.2 * dt;
-    yaw_ += (keys.down(GLFW_KEY_LEFT) ? turn : 0) - (keys.down(GLFW_KEY_RIGHT) ? turn : 0);
-    pitch_ += (keys.down(GLFW_KEY_UP) ? turn : 0) - (keys.down(GLFW_KEY_DOWN) ? turn : 0);
-    double mx = 0, my = 0;
-    glfwGetCursorPos(window_, &mx, &my);
-    if (glfwGetMouseButton(window_, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
-      yaw_ -= (mx - lastX_) * 0.004;
-      pitch_ -= (my - lastY_) * 0.004;
+  void push(InputEvent e) {
+    if (e.kind != InputEvent::Kind::Key) {
+      const auto [x, y] = e.kind == InputEvent::Kind::Move ? toFrame(e.x, e.y) : cursor();
+      e.x = x;
+      e.y = y;
     }
-    lastX_ = mx;
-    lastY_ = my;
-    pitch_ = std::clamp(pitch_, -1.55, 1.55);
-    const glm::dvec3 forward(std::cos(pitch_) * std::cos(yaw_), std::cos(pitch_) * std::sin(yaw_), std::sin(pitch_));
-    const glm::dvec3 right = glm::normalize(glm::cross(forward, glm::dvec3(0, 0, 1)));
-    double speed = std::max(20.0, 0.5 * (camera_.position.z - minHeight_));
-    if (keys.down(GLFW_KEY_LEFT_SHIFT)) {
-      speed *= 5;
-    }
-    auto key = [&](int k) { return keys.down(k) ? 1.0 : 0.0; };
-    camera_.position += dt * speed *
-                        ((key(GLFW_KEY_W) - key(GLFW_KEY_S)) * forward + (key(GLFW_KEY_D) - key(GLFW_KEY_A)) * right +
-                         (key(GLFW_KEY_E) - key(GLFW_KEY_Q)) * glm::dvec3(0, 0, 1));
-    camera_.target = camera_.position + forward;
+    e.time = glfwGetTime();
+    events.push(e);
   }
-
-private:
-  GLFWwindow* window_;
-  terrain::Camera camera_;
-  double minHeight_;
-  double yaw_ = 0, pitch_ = 0, lastX_ = 0, lastY_ = 0;
+  void listen() {
+    glfwSetWindowUserPointer(handle, this);
+    glfwSetKeyCallback(handle, [](GLFWwindow* w, int key, int, int action, int mods) {
+      of(w).push({InputEvent::Kind::Key, key, action, mods});
+    });
+    glfwSetMouseButtonCallback(handle, [](GLFWwindow* w, int button, int action, int mods) {
+      of(w).push({InputEvent::Kind::Button, button, action, mods});
+    });
+    glfwSetCursorPosCallback(handle, [](GLFWwindow* w, double x, double y) {
+      of(w).push({InputEvent::Kind::Move, 0, 0, 0, x, y});
+    });
+    glfwSetScrollCallback(handle, [](GLFWwindow* w, double, double dy) {
+      InputEvent e{InputEvent::Kind::Scroll};
+      e.scroll = dy;
+      of(w).push(e);
+    });
+  }
 };
 
 // What one rank holds for the session, destroyed in reverse order (the GL
@@ -293,44 +281,190 @@ FrameText drawAlone(Session& s, const terrain::Camera& camera, int fbw, int fbh,
   return text;
 }
 
-// The overlay's line of the keys and what they toggle.
-std::string keysLine(const Session& s) {
+// The overlay's lines of the keys and what they toggle (H shows them).
+std::string keysLine(const Session& s, bool help) {
+  if (!help) {
+    return "\n[H] keys and toggles";
+  }
   const char* oneRank = s.parallelRun() ? " (one rank only)" : "";
   auto on = [](bool b) { return b ? "on" : "off"; };
   std::ostringstream text;
-  text << "\n[1] wireframe " << on(s.options.wireframe) << "  [2] LOD colours " << on(s.options.lodColours)
+  text << "\nleft drag orbit, right drag pan, wheel zoom, double-click fly to, Home start; W/S A/D Q/E move, arrows "
+          "turn, Shift faster"
+       << "\n[1] wireframe " << on(s.options.wireframe) << "  [2] LOD colours " << on(s.options.lodColours)
        << "  [3] bounds " << on(s.options.tileBounds) << "  [F] freeze " << on(s.options.freezeSelection) << oneRank
        << "  [R] ROI " << on(s.showRoi) << "  [C] codec " << on(s.showCodec) << oneRank << "  [4] ranks "
        << on(s.rankColours) << "  [M] meshes " << (s.options.adaptiveMeshes ? "adaptive" : "full") << oneRank
-       << "  [P] screenshot";
+       << "  [K] keyframe  [P] screenshot  [Space] play/pause  [,/.] step  [H] hide";
   return text.str();
 }
 
-// The toggles' keys, once a frame.
-void toggle(Session& s, Keys& keys) {
-  s.options.wireframe ^= keys.pressed(GLFW_KEY_1);
-  s.options.lodColours ^= keys.pressed(GLFW_KEY_2);
-  s.options.tileBounds ^= keys.pressed(GLFW_KEY_3);
-  s.rankColours ^= keys.pressed(GLFW_KEY_4);
-  s.showRoi ^= keys.pressed(GLFW_KEY_R);
-  s.showCodec ^= keys.pressed(GLFW_KEY_C);
+// The toggles' keys, once a frame (each press counts, however short).
+void toggle(Session& s, const KeyState& keys) {
+  auto flips = [&](int key) { return keys.presses(key) % 2 == 1; };
+  s.options.wireframe ^= flips(GLFW_KEY_1);
+  s.options.lodColours ^= flips(GLFW_KEY_2);
+  s.options.tileBounds ^= flips(GLFW_KEY_3);
+  s.rankColours ^= flips(GLFW_KEY_4);
+  s.showRoi ^= flips(GLFW_KEY_R);
+  s.showCodec ^= flips(GLFW_KEY_C);
   if (!s.parallelRun()) { // every rank selects from the camera, with the run's meshes
-    s.options.adaptiveMeshes ^= keys.pressed(GLFW_KEY_M);
-    s.options.freezeSelection ^= keys.pressed(GLFW_KEY_F);
+    s.options.adaptiveMeshes ^= flips(GLFW_KEY_M);
+    s.options.freezeSelection ^= flips(GLFW_KEY_F);
   }
+}
+
+// Rank 0's camera and what it knows around it: the navigation, the ground,
+// the path played (--path) and the keyframes recorded (K).
+struct Cockpit {
+  Cockpit(Session& s, const terrain::Camera& start)
+      : ground(*s.run.store),
+        navigator(
+            start, [this](const glm::dvec3& p) { return ground.clearance(p); }, limitsFor(*s.run.store)),
+        drawn(start) {}
+  static Navigator::Limits limitsFor(const terrain::TileStore& store) {
+    const auto& b = store.manifest().metricBounds;
+    Navigator::Limits limits;
+    limits.maxDistance = 20 * std::max({b[3] - b[0], b[4] - b[1], b[5] - b[2], 1000.0});
+    return limits;
+  }
+  Ground ground;
+  Navigator navigator;
+  KeyState keys;
+  terrain::Camera drawn;                  // the camera of the frame on screen: picks see it
+  terrain::Image frame;                   // under mpirun: the composited frame on screen (its depth, if it has one)
+  bool playing = false;                   // --path: advancing a frame each frame
+  int pathFrame = 0;                      // --path: the frame of the path shown
+  bool help = false;                      // H: the keys' lines
+  std::vector<terrain::Camera> keyframes; // K
+  std::string recorded;                   // what K last said
+};
+
+// The terrain point under frame pixel (x, y) of the frame on screen: the
+// renderer's depth alone, the composited depth under mpirun, or where the
+// composite has none (sort-first strips), the store's heights.
+std::optional<glm::dvec3> pick(Session& s, Cockpit& c, double x, double y) {
+  if (x < 0 || y < 0 || x >= s.config.width || y >= s.config.height) {
+    return std::nullopt;
+  }
+  if (!s.parallelRun()) {
+    const int px = int(x), py = int(y);
+    const terrain::Image one = s.run.renderer->readBack({px, py, px + 1, py + 1}, true);
+    return one.depth.empty() ? std::nullopt : unproject(c.drawn, px + 0.5, py + 0.5, one.depth[0]);
+  }
+  if (!c.frame.depth.empty()) {
+    return pickFromDepth(c.drawn, c.frame, x, y);
+  }
+  return c.ground.march(c.drawn.position, rayThrough(c.drawn, x, y), Cockpit::limitsFor(*s.run.store).maxDistance);
+}
+
+// K: the camera as a keyframe; the file (--record) rewritten whole each time.
+void recordKeyframe(Session& s, Cockpit& c) {
+  c.keyframes.push_back(c.navigator.camera());
+  const std::string text = c.ground.keyframeFile(c.keyframes, "recorded in parterra-view");
+  if (auto written = terrain::writeFileAtomically(s.view.recordPath, text); !written) {
+    c.recorded = "keyframe " + std::to_string(c.keyframes.size()) + " not written: " + written.error();
+    std::fprintf(stderr, "parterra-view: error: %s\n", c.recorded.c_str());
+    return;
+  }
+  c.recorded = std::to_string(c.keyframes.size()) + " keyframes in " + s.view.recordPath +
+               " (parterra-render STORE --path " + s.view.recordPath + ")";
+  std::printf("parterra-view: keyframe %zu written to %s\n", c.keyframes.size(), s.view.recordPath.c_str());
+}
+
+// This frame's events, in order: the navigation, the keys of the session.
+// false: Esc.
+bool applyEvents(Session& s, Cockpit& c) {
+  const Picker picker = [&](double x, double y) { return pick(s, c, x, y); };
+  for (const InputEvent& e : s.window.events.take()) {
+    c.keys.apply(e);
+    if (c.navigator.handle(e, picker)) {
+      c.playing = false; // the user took the camera
+    }
+  }
+  if (c.keys.presses(GLFW_KEY_ESCAPE) > 0) {
+    return false;
+  }
+  toggle(s, c.keys);
+  c.help ^= c.keys.presses(GLFW_KEY_H) % 2 == 1;
+  for (int k = 0; k < c.keys.presses(GLFW_KEY_K); ++k) {
+    recordKeyframe(s, c);
+  }
+  if (s.view.playPath) {
+    const int last = std::max(s.config.frames - 1, 0),
+              step = c.keys.presses(GLFW_KEY_PERIOD) - c.keys.presses(GLFW_KEY_COMMA);
+    c.playing ^= c.keys.presses(GLFW_KEY_SPACE) % 2 == 1;
+    if (step != 0) {
+      c.playing = false;
+    }
+    const int next = std::clamp(c.pathFrame + step + (c.playing ? 1 : 0), 0, last);
+    if (step != 0 || c.playing || c.keys.presses(GLFW_KEY_SPACE) > 0) {
+      c.pathFrame = next;
+      c.navigator.setCamera(
+          s.run.path->at(last > 0 ? double(c.pathFrame) / last : 0.0, s.config.width, s.config.height));
+    }
+    c.playing = c.playing && c.pathFrame < last;
+  }
+  return true;
+}
+
+// The overlay over the frame just drawn: the text, the compass, the scale
+// bar (where the view's centre meets the ground) and the legend.
+OverlayContent overlayContent(Session& s, Cockpit& c, const std::string& frameText) {
+  OverlayContent content;
+  const terrain::Camera& camera = c.drawn;
+  const auto [cx, cy] = s.window.cursor();
+  std::ostringstream text;
+  text << frameText << "\n" << cameraReadout(camera, c.ground) << "\n" << cursorReadout(pick(s, c, cx, cy), c.ground);
+  if (s.view.playPath) {
+    text << "\npath " << s.config.path << ": frame " << c.pathFrame + 1 << "/" << s.config.frames
+         << (c.playing ? " playing" : " paused");
+  }
+  if (!c.recorded.empty()) {
+    text << "\n" << c.recorded;
+  }
+  text << keysLine(s, c.help);
+  content.text = text.str();
+  content.headingDegrees = headingDegrees(camera);
+  if (const auto centre = pick(s, c, 0.5 * s.config.width, 0.5 * s.config.height)) {
+    const double along = glm::dot(*centre - camera.position, camera.forward());
+    content.metresPerPixel = 2 * along * std::tan(0.5 * camera.fovY) / camera.height;
+  }
+  if (s.options.lodColours) {
+    content.legendTitle = "levels";
+    for (int l = 0; l < s.run.store->grid().levels; ++l) {
+      content.legend.push_back({std::to_string(l), terrain::gl::kLevelColours[std::size_t(l) % 8]});
+    }
+  } else if (s.rankColours) {
+    content.legendTitle = "ranks";
+    const int ranks = s.parallelRun() ? s.tool.ranks : s.view.previewRanks;
+    for (int r = 0; r < ranks; ++r) {
+      content.legend.push_back({std::to_string(r), terrain::gl::kRankColours[std::size_t(r) % 8]});
+    }
+  }
+  return content;
+}
+
+// P or the last scripted frame: the frame, or with --screenshot-overlay the window as shown.
+int screenshot(Session& s, const terrain::gl::Image& frame, int fbw, int fbh, bool scripted) {
+  const terrain::Image shown = s.view.screenshotOverlay ? s.overlay->readWindow(fbw, fbh) : terrain::Image{};
+  if (auto r = terrain::gl::writePng(s.view.screenshotOverlay ? shown : frame, s.view.screenshot); !r) {
+    std::fprintf(stderr, "parterra-view: error: %s\n", r.error().c_str());
+    return scripted ? 1 : 0; // a scripted run's screenshot is its output
+  }
+  std::printf("wrote %s\n", s.view.screenshot.c_str());
+  return 0;
 }
 
 // Rank 0's frames until the window closes, Esc, or view.frames are drawn.
 int fly(Session& s) {
   GLFWwindow* const w = s.window.handle;
-  const auto& levels = s.run.store->manifest().levelStats;
-  KeyFlight flight(w, s.run.path->at(0.0, s.config.width, s.config.height),
-                   levels.empty() ? 0.0 : levels.back().minHeight);
-  Keys keys(w);
+  Cockpit c(s, s.run.path->at(0.0, s.config.width, s.config.height));
+  c.playing = s.view.playPath;
+  c.help = s.view.showHelp;
   auto last = std::chrono::steady_clock::now();
   std::size_t reported = 0; // the pool's read errors said so far
   int status = 0;
-  terrain::gl::Image image;
   double fps = 0;
   for (int frame = 0; glfwWindowShouldClose(w) == 0; ++frame) {
     glfwPollEvents();
@@ -338,25 +472,31 @@ int fly(Session& s) {
     const double dt = std::min(0.25, std::chrono::duration<double>(now - last).count());
     last = now;
     fps = 0.9 * fps + 0.1 * (dt > 0 ? 1.0 / dt : 0.0);
-    if (keys.down(GLFW_KEY_ESCAPE)) {
+    if (!applyEvents(s, c)) {
       break;
     }
-    toggle(s, keys);
-    const bool shot = keys.pressed(GLFW_KEY_P);
-    flight.step(keys, dt);
+    if (c.navigator.advance(dt, c.keys)) {
+      c.playing = false;
+    }
+    const bool shot = c.keys.presses(GLFW_KEY_P) > 0;
+    c.keys.endFrame();
     int fbw = 0, fbh = 0;
     glfwGetFramebufferSize(w, &fbw, &fbh);
     const bool lastFrame = s.view.frames > 0 && frame + 1 >= s.view.frames;
-    terrain::gl::Image* keep = shot || lastFrame ? &image : nullptr;
-    const FrameText text = s.parallelRun() ? drawParallel(s, flight.camera(), frame, fbw, fbh, keep)
-                                           : drawAlone(s, flight.camera(), fbw, fbh, keep);
-    std::ostringstream overlay;
-    overlay.precision(1);
-    overlay << std::fixed << "parterra-view  " << fps << " fps" << text.overlay << keysLine(s) << text.preview;
+    terrain::gl::Image image;
+    c.drawn = c.navigator.camera();
+    const FrameText text = s.parallelRun() ? drawParallel(s, c.drawn, frame, fbw, fbh, &c.frame)
+                                           : drawAlone(s, c.drawn, fbw, fbh, shot || lastFrame ? &image : nullptr);
+    std::ostringstream head;
+    head.precision(1);
+    head << std::fixed << "parterra-view  " << fps << " fps" << text.overlay << text.preview;
     if (s.rankColours && !text.perRank.empty()) {
-      overlay << "\n" << text.perRank;
+      head << "\n" << text.perRank;
     }
-    s.overlay->draw(overlay.str(), fbw, fbh);
+    s.overlay->draw(layoutOverlay(overlayContent(s, c, head.str()), fbw, fbh), fbw, fbh);
+    if (shot || lastFrame) {
+      status = std::max(status, screenshot(s, s.parallelRun() ? c.frame : image, fbw, fbh, lastFrame));
+    }
     glfwSwapBuffers(w);
     if (lastFrame && !text.preview.empty()) {
       std::printf("%s\n", text.preview.substr(1).c_str()); // scripted runs see what the overlay showed
@@ -368,14 +508,6 @@ int fly(Session& s) {
     const std::vector<std::string> errors = s.run.cache->errors();
     for (; reported < errors.size(); ++reported) {
       std::fprintf(stderr, "parterra-view: warning: %s\n", errors[reported].c_str());
-    }
-    if (shot || lastFrame) {
-      if (auto r = terrain::gl::writePng(image, s.view.screenshot); !r) {
-        std::fprintf(stderr, "parterra-view: error: %s\n", r.error().c_str());
-        status = lastFrame ? 1 : status; // a scripted run's screenshot is its output
-      } else {
-        std::printf("wrote %s\n", s.view.screenshot.c_str());
-      }
     }
     if (lastFrame) {
       break;

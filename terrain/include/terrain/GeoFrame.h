@@ -15,6 +15,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 
 namespace GeographicLib {
 class LocalCartesian;
@@ -38,6 +39,15 @@ public:
   std::array<double, 2> sampleSpacing(double col, double row) const;
   // Metric position of a geographic point (Geographic frames only).
   std::array<double, 3> geographicToMetric(double lat, double lon, double height) const;
+  // Its inverse: latitude, longitude (degrees) and height above the datum of
+  // metric point (x, y, z) (Geographic frames only; exact, anywhere).
+  std::array<double, 3> metricToGeographic(double x, double y, double z) const;
+  // toMetric's inverse: the leaf sample (col, row) and the height above the
+  // datum of metric point (x, y, z), by Newton's method (linear for
+  // projected and unreferenced frames, nearly so for a geographic one), from
+  // sample (startCol, startRow). None where it does not settle (the point
+  // lies outside the store need not stop it: col and row may lie outside).
+  std::optional<std::array<double, 3>> toSample(double x, double y, double z, double startCol, double startRow) const;
 
   // The origin to use for a frame of this source: the centre sample's
   // lat/lon (Geographic) or source x/y (others).

@@ -28,6 +28,9 @@ struct Tile {
   // the tile cache's loaders for whole tiles, null otherwise.
   std::shared_ptr<const std::vector<float>> splitErrors;
   float rawAt(int col, int row) const { return raw[std::size_t(row) * size + col]; }
+  // The raw surface at (col, row) samples from the tile's north-west sample,
+  // fractional, cells split NW-SE as drawn (clamped to the valid samples).
+  double rawSurfaceAt(double col, double row) const;
 };
 
 class TileStore {

@@ -4,6 +4,8 @@
 // ReadBack.cpp, the CPU mesh building in MeshBuilder (terrain core).
 #include <terrain/gl/TerrainRenderer.h>
 
+#include <terrain/gl/Palette.h>
+
 #include <terrain/Rtin.h>
 #include <terrain/gl/Shaders.h> // generated: the GLSL of src/gl/shaders/
 
@@ -144,6 +146,10 @@ Result<void> TerrainRenderer::init() {
   uStripCount_ = g.GetUniformLocation(program_, "uStripCount");
   uSun_ = g.GetUniformLocation(program_, "uSun");
   uGrid_ = g.GetUniformLocation(program_, "uGrid");
+  g.UseProgram(program_); // the palettes, once: a program keeps its uniforms
+  g.Uniform3fv(g.GetUniformLocation(program_, "uLevels"), GLsizei(kLevelColours.size()), kLevelColours[0].data());
+  g.Uniform3fv(g.GetUniformLocation(program_, "uRanks"), GLsizei(kRankColours.size()), kRankColours[0].data());
+  g.UseProgram(0);
   // Which way a cell's triangles (a, b, d) turn seen from above: east then
   // south is clockwise in a north-up frame. Measured at the centre sample,
   // where a geographic frame's tangent plane touches the surface (far from

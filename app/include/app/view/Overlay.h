@@ -13,23 +13,67 @@
 #include <terrain/FrameStats.h>
 #include <terrain/Image.h>
 #include <terrain/gl/GlFunctions.h>
+#include <terrain/gl/Palette.h>
 #include <terrain/gl/TerrainRenderer.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 namespace app {
 
-// Text in pixel coordinates, top left, 2x easy-font scale, one line per '\n'.
+// What the overlay shows over a frame: its text (lines split at '\n', each
+// wrapped to the window), the compass (heading), the scale bar (metres per
+// pixel where the view's centre meets the ground; 0: none) and a legend.
+struct OverlayContent {
+  std::string text;
+  std::optional<double> headingDegrees; // none: no compass
+  double metresPerPixel = 0;
+  struct Entry {
+    std::string label;
+    terrain::gl::Rgb colour;
+  };
+  std::string legendTitle;
+  std::vector<Entry> legend; // empty: none
+};
+
+// One thing the overlay fills: triangles (x, y pixel pairs, top left) of one colour.
+struct OverlayShape {
+  terrain::gl::Rgb colour{};
+  float alpha = 1;
+  std::vector<float> triangles;
+};
+
+// The overlay laid out for a window: what it fills, back to front, and the
+// box of every line of text (for the tests: nothing outside the window).
+struct OverlayLayout {
+  std::vector<OverlayShape> shapes;
+  std::vector<terrain::ScreenRect> textBoxes;
+  float textScale = 2;
+};
+
+// The easy-font scale that stays readable: 2 from 1000 px wide, else 1.5.
+float overlayTextScale(int width);
+// `text`'s lines wrapped at spaces to at most `width` pixels at `scale`
+// (a word longer than a line is cut).
+std::vector<std::string> wrapText(const std::string& text, int width, float scale);
+// Where everything goes in a window of width x height pixels: the text top
+// left over a dark panel, the compass bottom right, the scale bar and the
+// legend bottom left.
+OverlayLayout layoutOverlay(const OverlayContent& content, int width, int height);
+
+// The overlay's drawing: layouts over whatever the framebuffer holds.
 class Overlay {
 public:
   // The overlay's program; an error if the context cannot build it.
   static terrain::Result<GLuint> buildProgram(const terrain::gl::Functions& gl);
   Overlay(const terrain::gl::Functions& gl, GLuint program);
   // Over whatever the framebuffer of `width` x `height` pixels holds.
-  void draw(const std::string& text, int width, int height);
+  void draw(const OverlayLayout& layout, int width, int height);
+  // The window's framebuffer as drawn so far (the overlay included), top row first.
+  terrain::Image readWindow(int width, int height) const;
 
 private:
   const terrain::gl::Functions& gl_;

@@ -2,8 +2,10 @@
 // ViewFlags: parterra-view's command line. The run configuration's flags come
 // from its table (RunFlags), as parterra-render's do, over the viewer's
 // defaults (viewDefaults); beside them the viewer's own: the store, the
-// screenshot, --frames (quit after N), --toggle, --ranks (rank colours
-// alone), --width/--height (aliases of --size), --config and --set.
+// screenshot (--screenshot-overlay: with the overlay), --frames (quit after
+// N), --record (K's keyframe file), --toggle, --ranks (rank colours alone),
+// --width/--height (aliases of --size), --config and --set. --path plays
+// the path (a built-in or a keyframe file) instead of starting where it starts.
 //
 // Alone, the flags that configure only a parallel run (the compositor, the
 // links, ...) are refused, as --config and --set are; under mpirun the
@@ -31,14 +33,18 @@ namespace app {
 // What one parterra-view run does, resolved from its flags.
 struct ViewOptions {
   std::string storePath;
-  std::string screenshot = "parterra-view.png"; // where P and the last scripted frame write
-  int frames = 0;                               // quit after N frames (a screenshot at the last); 0: never
-  int previewRanks = 4; // alone: ranks whose shares the rank colours show; under mpirun, the launch's
+  std::string screenshot = "parterra-view.png";       // where P and the last scripted frame write
+  int frames = 0;                                     // quit after N frames (a screenshot at the last); 0: never
+  bool screenshotOverlay = false;                     // the screenshot as the window shows it, the overlay included
+  std::string recordPath = "parterra-view-path.toml"; // where K writes the keyframes recorded
+  bool playPath = false; // --path given: play config.path (built-in or keyframe file), Space pauses
+  int previewRanks = 4;  // alone: ranks whose shares the rank colours show; under mpirun, the launch's
   // Alone: the codec the C overlay measures (config.codec, never auto).
   std::optional<parallel::CodecId> previewCodec;
   // Toggles the session starts with; rank colours, ROI and full meshes are
   // the configuration's (render.rank_colours, roi, render.meshes).
   bool wireframe = false, lodColours = false, tileBounds = false, freezeSelection = false, showCodec = false;
+  bool showHelp = false; // the overlay's lines of the keys (H)
   RunConfig config;
 };
 

@@ -60,6 +60,7 @@ using ProcLoader = void* (*)(const char* name);
   X(PFNGLUNIFORM1IPROC, Uniform1i)                                                                                     \
   X(PFNGLUNIFORM1IVPROC, Uniform1iv)                                                                                   \
   X(PFNGLUNIFORM3FPROC, Uniform3f)                                                                                     \
+  X(PFNGLUNIFORM3FVPROC, Uniform3fv)                                                                                   \
   X(PFNGLUNIFORM2FPROC, Uniform2f)                                                                                     \
   X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                                                                         \
   X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)                                                                   \

@@ -20,12 +20,8 @@ vec3 ramp(float t) {
   if (t < 0.8) return mix(c2, c3, (t - 0.5) / 0.3);
   return mix(c3, c4, (t - 0.8) / 0.2);
 }
-const vec3 kLevels[8] = vec3[](vec3(0.90, 0.30, 0.30), vec3(0.95, 0.60, 0.20), vec3(0.90, 0.90, 0.30),
-                               vec3(0.40, 0.80, 0.35), vec3(0.30, 0.75, 0.85), vec3(0.35, 0.45, 0.90),
-                               vec3(0.65, 0.40, 0.85), vec3(0.85, 0.85, 0.85));
-const vec3 kRanks[8] = vec3[](vec3(0.95, 0.25, 0.25), vec3(0.25, 0.55, 0.95), vec3(0.30, 0.85, 0.30),
-                              vec3(0.95, 0.80, 0.20), vec3(0.75, 0.35, 0.90), vec3(0.20, 0.85, 0.85),
-                              vec3(0.95, 0.55, 0.15), vec3(0.90, 0.90, 0.90));
+uniform vec3 uLevels[8]; // terrain/gl/Palette.h: a colour per level of detail
+uniform vec3 uRanks[8];  // and per drawing rank
 vec3 normalAt(int v) {
   int p = int(data[v * 5 + 3]);
   return max(vec3(bitfieldExtract(p, 0, 10), bitfieldExtract(p, 10, 10), bitfieldExtract(p, 20, 10)) / 511.0, -1.0);
@@ -44,7 +40,7 @@ void main() {
   float light = 0.3 + 0.7 * max(dot(n, normalize(uSun)), 0.0);
   vec3 base;
   if ((uFlags & 1) != 0) {
-    base = kLevels[uLevel % 8];
+    base = uLevels[uLevel % 8];
   } else if (vHeight <= 0.0) {
     base = vec3(0.16, 0.32, 0.56);
   } else {
@@ -57,7 +53,7 @@ void main() {
     if (gl_FragCoord.x >= float(uStrips[k]) && gl_FragCoord.x < float(uStrips[k + 1])) tint = k;
   }
   if (tint >= 0) {
-    c = mix(c, kRanks[tint % 8] * light, 0.6);
+    c = mix(c, uRanks[tint % 8] * light, 0.6);
   }
   if ((uFlags & 2) != 0 && vSkirt == 0.0) {
     vec2 d = min(vUv, 1.0 - vUv);
