@@ -46,6 +46,12 @@ target_link_libraries(datatools_tests PRIVATE TinyGLTF::TinyGLTF) # reads export
 parterra_test(render_tests terrain/RenderTest.cpp terrain/FirstFrameTest.cpp)
 target_link_libraries(render_tests PRIVATE terrain_offscreen)
 
+# parterra-view's navigation, ground and overlay on real frames (OSMesa).
+parterra_test(navigator_tests app/NavigatorTest.cpp)
+target_link_libraries(navigator_tests PRIVATE app_view terrain_offscreen)
+target_compile_definitions(navigator_tests PRIVATE PARTERRA_RENDER_EXE="$<TARGET_FILE:parterra-render>")
+add_dependencies(navigator_tests parterra-render)
+
 parterra_test(view_tests terrain/ViewTest.cpp)
 target_link_libraries(view_tests PRIVATE terrain_gl)
 add_dependencies(view_tests parterra-view)

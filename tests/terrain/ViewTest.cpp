@@ -259,3 +259,44 @@ TEST_F(ParterraView, AStoreWithATruncatedPackEndsTheSessionWithAnError) {
     EXPECT_NE(r.output.find("tile read(s) failed (above)"), std::string::npos) << r.output;
   }
 }
+
+// At 640x480 the overlay wraps: the screenshot with it (--screenshot-overlay)
+// holds its text, compass and scale bar, none of it cut at the window's edge;
+// --path plays the path a frame a frame.
+TEST_F(ParterraView, At640x480TheOverlayFitsTheScreenshotAndAPathPlays) {
+  const std::string view = "xvfb-run -a -s '-screen 0 800x600x24' " + std::string(PARTERRA_VIEW_EXE) + " " +
+                           quote(dir / "store") + " --size 640x480 --toggle help,lod --screenshot-overlay";
+  const auto r = runCommand(view + " --frames 3 --screenshot " + quote(dir / "overlay.png"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("camera 27."), std::string::npos) << "the camera readout, in degrees north: " << r.output;
+  const auto shot = terrain::gl::readPng(dir / "overlay.png");
+  ASSERT_TRUE(shot.ok()) << shot.error();
+  ASSERT_EQ(shot->width, 640);
+  ASSERT_EQ(shot->height, 480);
+  // The text's colour (255, 255, 217): many pixels, and none in the last
+  // columns, where a line running past the window would be cut.
+  std::size_t text = 0, atTheEdge = 0, northMark = 0;
+  for (int y = 0; y < shot->height; ++y) {
+    for (int x = 0; x < shot->width; ++x) {
+      const std::uint8_t* p = shot->rgba.data() + (std::size_t(y) * 640 + std::size_t(x)) * 4;
+      const bool isText = p[0] == 255 && p[1] == 255 && p[2] == 217;
+      const bool isNorth = p[0] == 242 && p[1] == 64 && p[2] == 51; // the compass's north half
+      text += isText ? 1 : 0;
+      atTheEdge += isText && x >= 636 ? 1 : 0;
+      northMark += isNorth && x > 560 && y > 400 ? 1 : 0;
+    }
+  }
+  EXPECT_GT(text, 3000u) << "the overlay's text is in the screenshot";
+  EXPECT_EQ(atTheEdge, 0u) << "text reaches the window's right edge: a line was not wrapped";
+  EXPECT_GT(northMark, 20u) << "the compass, bottom right";
+  // The path advances one frame a frame: frame 5 of zoom after 5 frames, a different view.
+  const auto played = runCommand(view + " --path zoom --frames 5 --screenshot " + quote(dir / "played.png"));
+  ASSERT_EQ(played.exitCode, 0) << played.output;
+  EXPECT_NE(played.output.find("path zoom: frame 5/60"), std::string::npos) << played.output;
+  const auto first = runCommand(view + " --path zoom --frames 1 --screenshot " + quote(dir / "first.png"));
+  ASSERT_EQ(first.exitCode, 0) << first.output;
+  EXPECT_NE(first.output.find("path zoom: frame 1/60"), std::string::npos) << first.output;
+  const auto a = terrain::gl::readPng(dir / "played.png"), b = terrain::gl::readPng(dir / "first.png");
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_GT(terrain::imageError(*a, *b).differingShare(), 0.05) << "the camera moved along the path";
+}

@@ -336,6 +336,7 @@ struct Cockpit {
   bool playing = false;                   // --path: advancing a frame each frame
   int pathFrame = 0;                      // --path: the frame of the path shown
   bool help = false;                      // H: the keys' lines
+  bool shown = false;                     // --path: its first frame has been drawn
   std::vector<terrain::Camera> keyframes; // K
   std::string recorded;                   // what K last said
 };
@@ -397,7 +398,8 @@ bool applyEvents(Session& s, Cockpit& c) {
     if (step != 0) {
       c.playing = false;
     }
-    const int next = std::clamp(c.pathFrame + step + (c.playing ? 1 : 0), 0, last);
+    const int next = std::clamp(c.pathFrame + step + (c.playing && c.shown ? 1 : 0), 0, last);
+    c.shown = true; // the path's first frame is drawn before it advances
     if (step != 0 || c.playing || c.keys.presses(GLFW_KEY_SPACE) > 0) {
       c.pathFrame = next;
       c.navigator.setCamera(
@@ -503,6 +505,12 @@ int fly(Session& s) {
     }
     if (lastFrame && !text.perRank.empty() && (s.rankColours || s.parallelRun())) {
       std::printf("%s\n", text.perRank.c_str());
+    }
+    if (lastFrame) { // where the scripted run ended
+      std::printf("%s\n", cameraReadout(c.drawn, c.ground).c_str());
+      if (s.view.playPath) {
+        std::printf("path %s: frame %d/%d\n", s.config.path.c_str(), c.pathFrame + 1, s.config.frames);
+      }
     }
     // A tile that cannot be read is drawn from an ancestor or not at all: say which, once each.
     const std::vector<std::string> errors = s.run.cache->errors();
