@@ -36,13 +36,24 @@ if(PARTERRA_MAN_PAGES AND HELP2MAN)
   set(name_parterra-render "render a camera path over a tile store offscreen, alone or under mpirun")
   set(name_parterra-view "fly over a tile store in a window, alone or under mpirun")
   set(name_parterra-predict "predict the frame times of 1 to 256 nodes from a one-rank trace")
+  # parterra-tile's page holds every subcommand's --help too.
+  set(subcommands_parterra-tile build info verify export export-mesh relief synth)
   foreach(tool ${parterra_tools})
     set(page ${PROJECT_BINARY_DIR}/man/${tool}.1)
+    set(include_args)
+    set(include_commands)
+    if(subcommands_${tool})
+      set(include_file ${PROJECT_BINARY_DIR}/man/${tool}.h2m)
+      set(include_args --include=${include_file})
+      set(include_commands COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:${tool}> -DOUTPUT=${include_file}
+                           "-DSUBCOMMANDS=${subcommands_${tool}}" -P ${PROJECT_SOURCE_DIR}/cmake/SubcommandsSection.cmake)
+    endif()
     add_custom_command(OUTPUT ${page}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/man
-      COMMAND ${HELP2MAN} --no-info --no-discard-stderr --name=${name_${tool}} --output=${page}
+      ${include_commands}
+      COMMAND ${HELP2MAN} --no-info --no-discard-stderr --name=${name_${tool}} ${include_args} --output=${page}
               $<TARGET_FILE:${tool}>
-      DEPENDS ${tool} COMMENT "Man page of ${tool}" VERBATIM)
+      DEPENDS ${tool} ${PROJECT_SOURCE_DIR}/cmake/SubcommandsSection.cmake COMMENT "Man page of ${tool}" VERBATIM)
     list(APPEND pages ${page})
   endforeach()
   add_custom_target(parterra_man_pages ALL DEPENDS ${pages})
