@@ -73,25 +73,21 @@ void addFlags(CLI::App& cli, RenderFlags& f, const app::Tool& tool) {
 // finite number of pixels in (0, 1e6], no empty item; "" or the error.
 std::string parseThresholds(const std::string& text, std::vector<double>& out) {
   const std::string expected = " (expected pixel thresholds > 0 between commas, e.g. 0.5,1,2)";
-  std::string_view rest = text;
-  do {
-    const std::size_t comma = rest.find(',');
-    const std::string_view item = rest.substr(0, comma);
-    rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
-    double v = 0;
-    const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
-    if (item.empty() || (comma != std::string_view::npos && rest.empty())) {
-      return "--thresholds: \"" + text + "\" has an empty item" + expected;
-    }
-    if (ec != std::errc{} || end != item.data() + item.size() || !std::isfinite(v)) {
+  const auto items = terrain::splitList(text);
+  if (!items) {
+    return "--thresholds: \"" + text + "\" has an empty item" + expected;
+  }
+  for (const std::string_view item : *items) {
+    const auto v = terrain::parseNumber(item);
+    if (!v || !std::isfinite(*v)) {
       return "--thresholds: '" + std::string(item) + "' is not a number of pixels" + expected;
     }
-    if (!(v > 0 && v <= 1e6)) {
+    if (!(*v > 0 && *v <= 1e6)) {
       return "--thresholds: " + std::string(item) +
              " is outside (0, 1e6] pixels (full resolution, 0, is always the reference row)";
     }
-    out.push_back(v);
-  } while (!rest.empty());
+    out.push_back(*v);
+  }
   return "";
 }
 

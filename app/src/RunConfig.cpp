@@ -345,27 +345,26 @@ Result<std::uint64_t> budgetIn(const Input& in, std::uint64_t least = kMinBudget
 Result<std::vector<double>> parseSlowdown(std::string_view text) {
   std::vector<double> factors;
   std::vector<bool> named;
-  while (!text.empty()) {
-    const std::size_t comma = text.find(',');
-    const std::string_view pair = text.substr(0, comma);
-    text = comma == std::string_view::npos ? std::string_view{} : text.substr(comma + 1);
-    if (pair.empty() || (comma != std::string_view::npos && text.empty())) {
-      return fail("an empty item");
-    }
+  if (text.empty()) {
+    return factors;
+  }
+  const auto items = terrain::splitList(text);
+  if (!items) {
+    return fail("an empty item");
+  }
+  for (const std::string_view pair : *items) {
     const std::size_t colon = pair.find(':');
     if (colon == std::string_view::npos) {
       return fail("'" + std::string(pair) + "' has no ':'");
     }
     const std::string_view rankText = pair.substr(0, colon), factorText = pair.substr(colon + 1);
     int rank = -1;
-    double factor = 0;
     const auto r = std::from_chars(rankText.data(), rankText.data() + rankText.size(), rank);
-    const auto f = std::from_chars(factorText.data(), factorText.data() + factorText.size(), factor);
+    const double factor = terrain::parseNumber(factorText).value_or(0);
     if (r.ec != std::errc{} || r.ptr != rankText.data() + rankText.size() || rank < 0 || rank >= kMaxRanks) {
       return fail("rank '" + std::string(rankText) + "'");
     }
-    if (f.ec != std::errc{} || f.ptr != factorText.data() + factorText.size() || !std::isfinite(factor) || factor < 1 ||
-        factor > kMaxSlowdown) {
+    if (!std::isfinite(factor) || factor < 1 || factor > kMaxSlowdown) {
       return fail("factor '" + std::string(factorText) + "' of rank " + std::to_string(rank));
     }
     if (std::size_t(rank) >= factors.size()) {

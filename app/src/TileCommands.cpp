@@ -426,19 +426,20 @@ int runRelief(const TileCommands::Read& r, const terrain::TileStore& store) {
 
 // "W,S,E,N" as four finite numbers; nullopt and the error otherwise.
 std::optional<std::array<double, 4>> parseBounds(const std::string& text, std::string& error) {
+  const auto items = terrain::splitList(text);
   std::array<double, 4> b{};
-  std::size_t at = 0;
-  for (std::size_t k = 0; k < 4; ++k) {
-    const std::size_t comma = k < 3 ? text.find(',', at) : text.size();
-    const auto v = comma == std::string::npos ? std::nullopt : parseReal(text.substr(at, comma - at));
+  for (std::size_t k = 0; items && items->size() == 4 && k < 4; ++k) {
+    const auto v = terrain::parseNumber((*items)[k]);
     if (!v || !std::isfinite(*v)) {
-      error = "--bounds: expected WEST,SOUTH,EAST,NORTH (four finite numbers), got \"" + text + "\"";
-      return std::nullopt;
+      break;
     }
     b[k] = *v;
-    at = comma + 1;
+    if (k == 3) {
+      return b;
+    }
   }
-  return b;
+  error = "--bounds: expected WEST,SOUTH,EAST,NORTH (four finite numbers), got \"" + text + "\"";
+  return std::nullopt;
 }
 
 int runExportMesh(const TileCommands::Read& r, const terrain::TileStore& store, const datatools::Progress& progress) {

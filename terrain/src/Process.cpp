@@ -48,6 +48,30 @@ std::uint64_t procStatusBytes(const char* key) {
 
 } // namespace
 
+std::optional<std::vector<std::string_view>> splitList(std::string_view text) {
+  std::vector<std::string_view> items;
+  for (;;) {
+    const std::size_t comma = text.find(',');
+    items.push_back(text.substr(0, comma));
+    if (items.back().empty()) {
+      return std::nullopt;
+    }
+    if (comma == std::string_view::npos) {
+      return items;
+    }
+    text = text.substr(comma + 1);
+  }
+}
+
+std::optional<double> parseNumber(std::string_view text) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc{} || end != text.data() + text.size() || text.empty()) {
+    return std::nullopt;
+  }
+  return v;
+}
+
 std::string lowerAscii(std::string_view s) {
   std::string out(s);
   for (char& c : out) {

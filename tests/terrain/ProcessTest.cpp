@@ -1,5 +1,7 @@
 #include <terrain/Process.h>
 
+#include <cmath>
+
 #include "TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -43,6 +45,21 @@ TEST(ByteSizeTest, RefusesOverflowAndOddNumbers) {
 // A full disk, as a file-size limit makes it (in a child, so the limit and
 // the ignored SIGXFSZ stay there): the write fails naming the file, and what
 // was there before is untouched, with no temporary left beside it.
+TEST(ListOptions, EveryItemIsKeptAndAnEmptyOneIsAnError) {
+  using Items = std::vector<std::string_view>;
+  EXPECT_EQ(terrain::splitList("0.5,1,2"), (Items{"0.5", "1", "2"}));
+  EXPECT_EQ(terrain::splitList("1:2"), (Items{"1:2"}));
+  for (const char* bad : {"", ",", "1,", ",1", "1,,2", ",,"}) {
+    EXPECT_FALSE(terrain::splitList(bad).has_value()) << "'" << bad << "'";
+  }
+  EXPECT_EQ(terrain::parseNumber("-123.25"), -123.25);
+  EXPECT_EQ(terrain::parseNumber("1e3"), 1000.0);
+  EXPECT_TRUE(std::isinf(terrain::parseNumber("inf").value_or(0)));
+  for (const char* bad : {"", " 1", "1 ", "1x", "x", "1,2", "--1"}) {
+    EXPECT_FALSE(terrain::parseNumber(bad).has_value()) << "'" << bad << "'";
+  }
+}
+
 TEST(WriteFileAtomically, ReportsAFullDiskAndKeepsWhatWasThere) {
   const auto dir = std::filesystem::temp_directory_path() / ("parterra-full-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);

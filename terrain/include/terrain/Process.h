@@ -18,6 +18,13 @@ namespace terrain {
 // in any case. No sign, exponent, hex or leading space; nullopt when
 // malformed, a fraction of a byte, or over 2^64 - 1 (never wraps).
 std::optional<std::uint64_t> parseBytes(std::string_view text);
+// The one splitter of list options ("0.5,1,2", "1:2,3:1.5", "W,S,E,N"): the
+// items between commas, in order; nullopt when any is empty ("", "1,,2",
+// "1," and ",1" all are), so a slip is an error, never a dropped item.
+std::optional<std::vector<std::string_view>> splitList(std::string_view text);
+// All of `text` as a number (std::from_chars: no leading space, no trailing
+// text; "inf" and "nan" are numbers, the caller bounds them); nullopt otherwise.
+std::optional<double> parseNumber(std::string_view text);
 // `text` with ASCII letters in lower case (unit suffixes: "MiB", "Gbit").
 std::string lowerAscii(std::string_view text);
 // parseBytes for options that must be positive; false if malformed or 0.
