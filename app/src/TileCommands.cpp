@@ -457,9 +457,11 @@ int runExportMesh(const TileCommands::Read& r, const terrain::TileStore& store, 
   if (!report) {
     return failWith(report.error());
   }
-  std::printf("wrote %s: %lld triangles, %lld vertices from %lld tiles (levels up to %d) within %g m\n",
+  std::printf("wrote %s: %lld triangles, %lld vertices from %lld tiles (levels up to %d; %lld tiles read with their "
+              "neighbours) within %g m\n",
               r.output.c_str(), static_cast<long long>(report->triangles), static_cast<long long>(report->vertices),
-              static_cast<long long>(report->tiles), report->finestLevel, r.meshError);
+              static_cast<long long>(report->tiles), report->finestLevel, static_cast<long long>(report->tilesRead),
+              r.meshError);
   return 0;
 }
 

@@ -86,22 +86,22 @@ struct Gathered {
 
 // Tile `key`'s triangles within the bounds, meshed within `tolerance` metres
 // (negative: its full grid), appended to `out`.
-Result<void> emitTile(const terrain::TileStore& store, const terrain::MeshBuilder& builder, const TileKey& key,
-                      double tolerance, const SampleRect& rect, Gathered& out) {
-  auto tile = store.read(key);
-  if (!tile) {
-    return fail(tile.error());
+Result<void> emitTile(const terrain::TileStore& store, terrain::RecentTiles& tiles, const terrain::MeshBuilder& builder,
+                      const TileKey& key, double tolerance, const SampleRect& rect, Gathered& out) {
+  auto read = tiles.get(key);
+  if (!read) {
+    return fail(read.error());
   }
+  const std::shared_ptr<const terrain::Tile> tile = *read; // kept while its neighbours are read
   terrain::MeshBuilder::Neighbours around;
   for (int side = 0; side < 4; ++side) {
     const TileKey n = terrain::MeshBuilder::neighbourKey(key, side);
     if (store.find(n) != nullptr) {
-      auto t = store.read(n);
+      auto t = tiles.get(n);
       if (!t) {
         return fail(t.error());
       }
-      auto shared = std::make_shared<const terrain::Tile>(std::move(*t));
-      (side == 0 ? around.west : side == 1 ? around.east : side == 2 ? around.north : around.south) = shared;
+      (side == 0 ? around.west : side == 1 ? around.east : side == 2 ? around.north : around.south) = *t;
     }
   }
   const terrain::MeshBuilder::Mesh mesh = builder.build(*tile, around);
@@ -188,6 +188,31 @@ int addAccessor(tinygltf::Model& model, int view, int componentType, std::size_t
   return int(model.accessors.size()) - 1;
 }
 
+// JSON as glTF's extras hold it: arrays as arrays, numbers as numbers.
+tinygltf::Value toValue(const nlohmann::json& j) {
+  if (j.is_array()) {
+    tinygltf::Value::Array a;
+    for (const auto& item : j) {
+      a.push_back(toValue(item));
+    }
+    return tinygltf::Value(std::move(a));
+  }
+  if (j.is_object()) {
+    tinygltf::Value::Object o;
+    for (const auto& [k, v] : j.items()) {
+      o[k] = toValue(v);
+    }
+    return tinygltf::Value(std::move(o));
+  }
+  if (j.is_number()) {
+    return tinygltf::Value(j.get<double>());
+  }
+  if (j.is_boolean()) {
+    return tinygltf::Value(j.get<bool>());
+  }
+  return j.is_string() ? tinygltf::Value(j.get<std::string>()) : tinygltf::Value();
+}
+
 tinygltf::Value georeference(const terrain::TileStore& store, const MeshExportOptions& options) {
   const auto& m = store.manifest();
   nlohmann::json j;
@@ -200,13 +225,7 @@ tinygltf::Value georeference(const terrain::TileStore& store, const MeshExportOp
               "into glTF's y up";
   j["error_metres"] = options.errorMetres;
   j["store"] = store.path();
-  tinygltf::Value::Object o;
-  for (const auto& [k, v] : j.items()) {
-    o[k] = v.is_string()   ? tinygltf::Value(v.get<std::string>())
-           : v.is_number() ? tinygltf::Value(v.get<double>())
-                           : tinygltf::Value(v.dump());
-  }
-  return tinygltf::Value(o);
+  return toValue(j);
 }
 
 Result<void> writeGlb(const Gathered& g, const terrain::TileStore& store, const MeshExportOptions& options,
@@ -290,6 +309,9 @@ Result<MeshExportReport> exportMesh(const terrain::TileStore& store, const std::
   const terrain::TileTable table = terrain::TileTable::fromStore(store);
   const terrain::MeshBuilder builder(store.manifest(), table);
   Gathered out;
+  // The walk is depth first in Z order: a tile's neighbours were mostly read
+  // just before it (64 tiles: a few rows of tiles at any level).
+  terrain::RecentTiles tiles(store, 64);
   std::vector<TileKey> todo;
   for (int y = g.tilesY(0) - 1; y >= 0; --y) {
     for (int x = g.tilesX(0) - 1; x >= 0; --x) {
@@ -312,7 +334,7 @@ Result<MeshExportReport> exportMesh(const terrain::TileStore& store, const std::
     const double slack = options.errorMetres - double(e->error) - curvatureBound(store, k.level);
     if (slack >= 0 || k.level == g.leafLevel()) {
       // The leaf level with no slack left for curvature: its full grid (cells too small to bend).
-      if (auto r = emitTile(store, builder, k, slack >= 0 ? slack : -1.0, *rect, out); !r) {
+      if (auto r = emitTile(store, tiles, builder, k, slack >= 0 ? slack : -1.0, *rect, out); !r) {
         return fail(r.error());
       }
       if (progress && ++visited % 64 == 0) {
@@ -328,6 +350,7 @@ Result<MeshExportReport> exportMesh(const terrain::TileStore& store, const std::
     return fail(path + ": no triangle lies within the bounds");
   }
   out.report.vertices = static_cast<std::int64_t>(out.positions.size() / 3);
+  out.report.tilesRead = static_cast<std::int64_t>(tiles.reads());
   if (auto r = writeGlb(out, store, options, path); !r) {
     return fail(r.error());
   }

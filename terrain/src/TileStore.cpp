@@ -229,4 +229,23 @@ Result<double> TileStore::heightAt(double col, double row) const {
   return raw * manifest().heightScale + manifest().heightOffset;
 }
 
+Result<std::shared_ptr<const Tile>> RecentTiles::get(const TileKey& key) {
+  const auto kept =
+      std::find_if(recent_.begin(), recent_.end(), [&](const std::shared_ptr<const Tile>& t) { return t->key == key; });
+  if (kept != recent_.end()) {
+    std::rotate(recent_.begin(), kept, kept + 1);
+    return recent_.front();
+  }
+  auto tile = store_.read(key);
+  if (!tile) {
+    return fail(tile.error());
+  }
+  ++reads_;
+  recent_.insert(recent_.begin(), std::make_shared<const Tile>(std::move(*tile)));
+  if (recent_.size() > capacity_) {
+    recent_.pop_back();
+  }
+  return recent_.front();
+}
+
 } // namespace terrain

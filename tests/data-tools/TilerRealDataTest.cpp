@@ -657,7 +657,7 @@ std::pair<double, int> worstSample(const GlbMesh& mesh, const terrain::TileStore
 // the exported surface (vertically, in the store's frame: the Earth's
 // curvature counted), at several bounds; a larger error takes fewer
 // triangles; the normals are unit vectors and the georeference is in the
-// asset's extras. (The Khronos validator checks the files in .ci/package.sh.)
+// asset's extras.
 TEST(TilerRealData, ExportMeshHoldsEveryLeafSampleWithinTheError) {
   PARTERRA_REQUIRE_DATA(west, "srtm/N49W124.tif");
   ScratchDir dir;
@@ -688,11 +688,63 @@ TEST(TilerRealData, ExportMeshHoldsEveryLeafSampleWithinTheError) {
     ASSERT_TRUE(mesh.extras.Has("crs_wkt"));
     EXPECT_NE(mesh.extras.Get("crs_wkt").Get<std::string>().find("WGS 84"), std::string::npos);
     EXPECT_EQ(mesh.extras.Get("frame").Get<std::string>(), "geographic-enu");
+    // The georeference's arrays are arrays of numbers, the manifest's.
+    const tinygltf::Value& gt = mesh.extras.Get("geotransform");
+    ASSERT_TRUE(gt.IsArray());
+    ASSERT_EQ(gt.ArrayLen(), 6u);
+    for (int k = 0; k < 6; ++k) {
+      EXPECT_EQ(gt.Get(k).GetNumberAsDouble(), store->manifest().geoTransform[std::size_t(k)]) << k;
+    }
+    ASSERT_TRUE(mesh.extras.Get("frame_origin").IsArray());
+    EXPECT_EQ(mesh.extras.Get("frame_origin").ArrayLen(), 3u);
+    ASSERT_EQ(mesh.extras.Get("source_bounds").ArrayLen(), 4u);
   }
+  // The whole store: each tile is read about once, its neighbours included
+  // (they were read just before it), not once per neighbour (5 reads a tile).
+  const auto whole =
+      runTile("export-mesh -q " + quote(dir / "n49w124") + " " + quote(dir / "whole.glb") + " --error 50");
+  ASSERT_EQ(whole.exitCode, 0) << whole.output;
+  long long triangles = 0, vertices = 0, tiles = 0, read = 0;
+  int level = 0;
+  const auto at = whole.output.find(": ");
+  ASSERT_NE(at, std::string::npos) << whole.output;
+  ASSERT_EQ(std::sscanf(whole.output.c_str() + at + 2,
+                        "%lld triangles, %lld vertices from %lld tiles (levels up to %d; %lld tiles read", &triangles,
+                        &vertices, &tiles, &level, &read),
+            5)
+      << whole.output;
+  EXPECT_GT(tiles, 50);
+  EXPECT_LE(read, 2 * tiles) << whole.output;
   // Refusals name what is wrong, and leave nothing.
   const std::string mesh = "export-mesh " + quote(dir / "n49w124") + " " + quote(dir / "x.glb");
   EXPECT_NE(runTile(mesh + " --error 1 --bounds 10,10,11,11").output.find("lie outside the store"), std::string::npos);
   EXPECT_NE(runTile(mesh + " --error 1 --bounds -123,49").output.find("four finite numbers"), std::string::npos);
   EXPECT_NE(runTile(mesh + " --error 0").output.find("--error"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
+}
+
+// The Khronos glTF validator (npm gltf-validator, through
+// scenarios/validate-gltf.js) finds no error in export-mesh's files, whole
+// and cut by bounds. It needs node and the npm module (PARTERRA_GLTF_VALIDATOR:
+// a folder holding node_modules/gltf-validator); the CI machine reaches only
+// the Debian archive, which has no such package, so there it is skipped.
+TEST(TilerRealData, ExportedMeshesPassTheKhronosValidator) {
+  PARTERRA_REQUIRE_DATA(east, "srtm/N49W123.tif");
+  const std::string validate = "node " + quote(std::string(PARTERRA_SOURCE_DIR) + "/scenarios/validate-gltf.js");
+  if (runCommand(validate + " --available").exitCode != 0) {
+    GTEST_SKIP() << "gltf-validator not installed (npm install gltf-validator; PARTERRA_GLTF_VALIDATOR=that folder)";
+  }
+  ScratchDir dir;
+  ASSERT_EQ(runTile("build -q " + quote(east) + " -o " + quote(dir / "store")).exitCode, 0);
+  std::string files;
+  for (const std::string args : {"--error 30", "--error 5 --bounds -122.9,49.1,-122.6,49.3"}) {
+    const std::string glb = dir / ("m" + std::to_string(files.size()) + ".glb");
+    const auto r = runTile("export-mesh -q " + quote(dir / "store") + " " + quote(glb) + " " + args);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    files += " " + quote(glb);
+  }
+  const auto checked = runCommand(validate + files);
+  EXPECT_EQ(checked.exitCode, 0) << checked.output;
+  EXPECT_NE(checked.output.find(": 0 errors"), std::string::npos) << checked.output;
+  std::printf("%s", checked.output.c_str());
 }

@@ -8,7 +8,7 @@ namespace app {
 
 Ground::Ground(const terrain::TileStore& store)
     : store_(store), frame_(store.manifest()), lastCol_(0.5 * (store.grid().width - 1)),
-      lastRow_(0.5 * (store.grid().height - 1)) {}
+      lastRow_(0.5 * (store.grid().height - 1)), tiles_(store, 16) {}
 
 std::optional<std::array<double, 3>> Ground::sampleOf(const glm::dvec3& p) {
   auto s = frame_.toSample(p.x, p.y, p.z, lastCol_, lastRow_);
@@ -30,20 +30,11 @@ std::optional<double> Ground::heightAt(double col, double row) {
   const int level = g.leafLevel();
   const terrain::TileKey key{level, std::min(int(col) / g.tileSize, g.tilesX(level) - 1),
                              std::min(int(row) / g.tileSize, g.tilesY(level) - 1)};
-  auto kept = std::find_if(tiles_.begin(), tiles_.end(), [&](const terrain::Tile& t) { return t.key == key; });
-  if (kept == tiles_.end()) {
-    auto tile = store_.read(key);
-    if (!tile) {
-      return std::nullopt; // the frames say which tiles could not be read
-    }
-    tiles_.push_front(std::move(*tile));
-    if (tiles_.size() > kKeptTiles) {
-      tiles_.pop_back();
-    }
-  } else if (kept != tiles_.begin()) {
-    tiles_.splice(tiles_.begin(), tiles_, kept);
+  const auto tile = tiles_.get(key);
+  if (!tile) {
+    return std::nullopt; // the frames say which tiles could not be read
   }
-  const terrain::Tile& t = tiles_.front();
+  const terrain::Tile& t = **tile;
   return store_.toMetres(float(t.rawSurfaceAt(col - double(key.x) * g.tileSize, row - double(key.y) * g.tileSize)));
 }
 

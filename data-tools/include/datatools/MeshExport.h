@@ -35,6 +35,7 @@ struct MeshExportReport {
   std::int64_t vertices = 0;
   std::int64_t triangles = 0;
   int finestLevel = 0;
+  std::int64_t tilesRead = 0; // tiles read from the store, their neighbours included (each once while recent)
 };
 
 // Earth's radius the curvature bound takes: the smallest radius of curvature

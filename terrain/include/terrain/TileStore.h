@@ -80,4 +80,22 @@ private:
   std::unique_ptr<State> state_;
 };
 
+// The last few tiles a single-threaded reader read, decoded, for walks that
+// come back to their neighbours (the viewer's ground probe, the mesh
+// export's neighbour tiles): get() reads a tile once while it stays among
+// the `capacity` most recently asked for. Not thread-safe; the store must
+// outlive it.
+class RecentTiles {
+public:
+  RecentTiles(const TileStore& store, std::size_t capacity) : store_(store), capacity_(capacity) {}
+  Result<std::shared_ptr<const Tile>> get(const TileKey& key);
+  std::size_t reads() const { return reads_; } // tiles read from the store so far
+
+private:
+  const TileStore& store_;
+  std::size_t capacity_;
+  std::size_t reads_ = 0;
+  std::vector<std::shared_ptr<const Tile>> recent_; // most recent first
+};
+
 } // namespace terrain

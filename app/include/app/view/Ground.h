@@ -13,7 +13,6 @@
 
 #include <array>
 #include <cstdint>
-#include <list>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,9 +50,8 @@ public:
 private:
   const terrain::TileStore& store_;
   terrain::GeoFrame frame_;
-  double lastCol_, lastRow_;       // where the last inverse settled: the next one starts there
-  std::list<terrain::Tile> tiles_; // the leaf tiles read, most recent first (at most kKeptTiles)
-  static constexpr std::size_t kKeptTiles = 16;
+  double lastCol_, lastRow_;   // where the last inverse settled: the next one starts there
+  terrain::RecentTiles tiles_; // the leaf tiles read lately
 };
 
 // The readouts of the overlay: the camera (where, its altitude above the
