@@ -156,6 +156,14 @@ std::vector<std::array<int, 2>> groundPixels(const gl::Image& frame) {
   return out;
 }
 
+// The Turn camera's frame drawn, and the centre of a pixel of it that shows ground ({-1, -1}: none).
+std::array<double, 2> groundPixelOfTurn(Scene& s) {
+  s.render(CameraPath::builtin("turn", s.store->manifest())->at(0.3, kWidth, kHeight));
+  const auto pixels = groundPixels(s.frame);
+  return pixels.empty() ? std::array<double, 2>{-1, -1}
+                        : std::array<double, 2>{pixels.front()[0] + 0.5, pixels.front()[1] + 0.5};
+}
+
 TEST_F(NavigatorTest, ADoubleClickFliesToTheGroundPointTheDepthBufferShows) {
   for (Scene* s : {n49_, puget_}) {
     app::Ground ground(*s->store);
@@ -198,10 +206,8 @@ TEST_F(NavigatorTest, ADoubleClickFliesToTheGroundPointTheDepthBufferShows) {
 TEST_F(NavigatorTest, AWheelStepMovesTowardThePointUnderTheCursorAndNeverBelowTheGround) {
   for (Scene* s : {n49_, puget_}) {
     app::Ground ground(*s->store);
-    s->render(turnCamera(*s));
-    const auto pixels = groundPixels(s->frame);
-    ASSERT_FALSE(pixels.empty());
-    const double x = pixels.front()[0] + 0.5, y = pixels.front()[1] + 0.5;
+    const auto [x, y] = groundPixelOfTurn(*s);
+    ASSERT_GT(x, 0) << "no ground in the frame";
     app::Navigator nav = navigatorOver(ground, s->camera);
     const auto start = app::pickFromDepth(s->camera, s->frame, x, y);
     ASSERT_TRUE(start.has_value());
@@ -243,10 +249,8 @@ TEST_F(NavigatorTest, AWheelStepMovesTowardThePointUnderTheCursorAndNeverBelowTh
 TEST_F(NavigatorTest, OrbitKeepsThePivotUnderItsPixelAndPanKeepsTheGroundPointUnderTheCursor) {
   for (Scene* s : {n49_, puget_}) {
     app::Ground ground(*s->store);
-    s->render(turnCamera(*s));
-    const auto pixels = groundPixels(s->frame);
-    ASSERT_FALSE(pixels.empty());
-    const double x = pixels.front()[0] + 0.5, y = pixels.front()[1] + 0.5;
+    const auto [x, y] = groundPixelOfTurn(*s);
+    ASSERT_GT(x, 0) << "no ground in the frame";
     const auto pivot = app::pickFromDepth(s->camera, s->frame, x, y);
     ASSERT_TRUE(pivot.has_value());
     app::Navigator nav = navigatorOver(ground, s->camera);
