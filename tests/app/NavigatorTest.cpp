@@ -316,27 +316,31 @@ TEST_F(NavigatorTest, AKeyTappedBetweenTwoFramesStillMovesAndToggles) {
   EXPECT_TRUE(nav.advance(0.1, keys));
 }
 
+// A flight with the keys and the wheel, a keyframe at each of its stops,
+// recorded into the scene's folder as parterra-view's K writes it.
+std::vector<Camera> recordFlight(Scene& s, const fs::path& file) {
+  app::Ground ground(*s.store);
+  app::Navigator nav(CameraPath::builtin("turn", s.store->manifest())->at(0.1, kWidth, kHeight),
+                     [&ground](const glm::dvec3& p) { return ground.clearance(p); }, {});
+  std::vector<Camera> recorded{nav.camera()};
+  for (int stop = 0; stop < 4; ++stop) {
+    app::KeyState keys;
+    keys.apply(key(stop % 2 == 0 ? GLFW_KEY_W : GLFW_KEY_D, GLFW_PRESS));
+    keys.apply(key(GLFW_KEY_LEFT, GLFW_PRESS));
+    for (int f = 0; f < 10; ++f) {
+      nav.advance(0.05, keys);
+    }
+    nav.handle(wheel(stop % 2 == 0 ? 1 : -1, 100, 200), [](double, double) { return std::nullopt; });
+    recorded.push_back(nav.camera());
+  }
+  std::ofstream(file) << ground.keyframeFile(recorded, "test flight");
+  return recorded;
+}
+
 TEST_F(NavigatorTest, RecordedKeyframesReplayToTheSameCamerasWithinOneInAMillion) {
   for (Scene* s : {n49_, puget_}) {
-    app::Ground ground(*s->store);
-    app::Navigator nav = navigatorOver(ground, turnCamera(*s, 0.1));
-    std::vector<Camera> recorded{nav.camera()};
-    // Fly somewhere with the keys and the wheel, a keyframe at each stop.
-    for (int stop = 0; stop < 4; ++stop) {
-      app::KeyState keys;
-      keys.apply(key(stop % 2 == 0 ? GLFW_KEY_W : GLFW_KEY_D, GLFW_PRESS));
-      keys.apply(key(GLFW_KEY_LEFT, GLFW_PRESS));
-      for (int f = 0; f < 10; ++f) {
-        nav.advance(0.05, keys);
-      }
-      nav.handle(wheel(stop % 2 == 0 ? 1 : -1, 100, 200), [](double, double) { return std::nullopt; });
-      recorded.push_back(nav.camera());
-    }
     const fs::path file = s->dir / "recorded.toml";
-    {
-      std::ofstream out(file);
-      out << ground.keyframeFile(recorded, "test flight");
-    }
+    const std::vector<Camera> recorded = recordFlight(*s, file);
     const std::string form = s == n49_ ? "lon = " : "col = ";
     std::ifstream in(file);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -351,15 +355,23 @@ TEST_F(NavigatorTest, RecordedKeyframesReplayToTheSameCamerasWithinOneInAMillion
       EXPECT_LE(glm::length(replayed.position - recorded[k].position), 1e-6 * scale) << "keyframe " << k;
       EXPECT_LE(glm::length(replayed.target - recorded[k].target), 1e-6 * scale) << "keyframe " << k;
     }
-    // parterra-render flies it, alone and under mpirun.
+  }
+}
+
+// (Named Parallel...: the sanitizer pass runs it without leak checks, as
+// every test under mpirun.)
+TEST_F(NavigatorTest, ParallelRunsAndOneRankFlyARecordedPath) {
+  for (Scene* s : {n49_, puget_}) {
+    const fs::path file = s->dir / "flown.toml";
+    recordFlight(*s, file);
     for (const int ranks : {1, 3}) {
+      const fs::path out = s->dir / ("frames-" + std::to_string(ranks));
       const std::string render = std::string(PARTERRA_RENDER_EXE) + " " + quote(s->store->path()) + " --path " +
                                  quote(file.string()) + " --frames 5 --size 96x64 --mode " +
-                                 (ranks == 1 ? "single" : "sort-last") + " -o " +
-                                 quote((s->dir / ("frames-" + std::to_string(ranks))).string());
+                                 (ranks == 1 ? "single" : "sort-last") + " -o " + quote(out.string());
       const auto r = runCommand(ranks == 1 ? render : mpirun(ranks) + render);
       EXPECT_EQ(r.exitCode, 0) << r.output;
-      EXPECT_TRUE(fs::exists(s->dir / ("frames-" + std::to_string(ranks)) / "frame-0004.png")) << r.output;
+      EXPECT_TRUE(fs::exists(out / "frame-0004.png")) << r.output;
     }
   }
 }
