@@ -13,6 +13,9 @@
 #include <gdal.h>
 
 #include <algorithm>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -107,6 +110,30 @@ struct Context {
   int threads;
 };
 
+// The largest |p[ox] - (base + ox * slope)| for ox in [from, to), at least
+// `worst`: two samples at a time (SSE2), each term the same double
+// operations as one at a time, so the largest is the same bit for bit.
+inline double lineDeviation(const float* p, int from, int to, double base, double slope, double worst) {
+  int ox = from;
+#if defined(__SSE2__)
+  if (to - from >= 4) {
+    const __m128d b = _mm_set1_pd(base), s = _mm_set1_pd(slope), sign = _mm_set1_pd(-0.0), two = _mm_set1_pd(2.0);
+    __m128d at = _mm_set_pd(double(ox + 1), double(ox)), best = _mm_set1_pd(worst);
+    for (; ox + 1 < to; ox += 2) {
+      const __m128d x = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + ox))));
+      const __m128d deviation = _mm_andnot_pd(sign, _mm_sub_pd(x, _mm_add_pd(b, _mm_mul_pd(at, s))));
+      best = _mm_max_pd(deviation, best); // a NaN sample leaves best as it was, as std::max(best, NaN) does
+      at = _mm_add_pd(at, two);
+    }
+    worst = std::max(_mm_cvtsd_f64(best), _mm_cvtsd_f64(_mm_unpackhi_pd(best, best)));
+  }
+#endif
+  for (; ox < to; ++ox) {
+    worst = std::max(worst, std::abs(double(p[ox]) - (base + ox * slope)));
+  }
+  return worst;
+}
+
 // The exact geometric error of tile `key` (whose samples are `samples`) per
 // quadrant (TileKey::child order): the largest distance, in raw units,
 // between the leaf samples under it and the surface it draws. The leaf
@@ -133,27 +160,30 @@ std::array<double, 4> exactError(const std::vector<float>& samples, const TileKe
     const float* top = samples.data() + std::size_t(cy) * (T + 1);
     const float* bottom = top + (T + 1);
     const float* row = leaf.raw.data() + std::size_t(y0 + y) * leaf.n + x0;
-    for (int cx = 0; cx * step <= nx && cx < T; ++cx) {
-      const double a = top[cx], b = top[cx + 1], c = bottom[cx], d = bottom[cx + 1];
-      const float* cell = row + std::ptrdiff_t(cx) * step;
-      const int last = std::min(step, nx - cx * step); // inclusive: the shared edge is checked twice
-      // Cells split along the NW-SE diagonal: left of it (u < v) lies
-      // triangle (a, c, d), right of it (a, b, d).
-      const double leftBase = a + v * (c - a), leftSlope = (d - c) * inv;
-      const double rightBase = a + v * (d - b), rightSlope = (b - a) * inv;
-      const int split = std::min(oy, last + 1);
+    // The cells of [from, to) in this row: the largest deviation under them.
+    auto cells = [&](int from, int to) {
       double worst = 0;
-      for (int ox = 0; ox < split; ++ox) {
-        worst = std::max(worst, std::abs(double(cell[ox]) - (leftBase + ox * leftSlope)));
+      for (int cx = from; cx * step <= nx && cx < to; ++cx) {
+        const double a = top[cx], b = top[cx + 1], c = bottom[cx], d = bottom[cx + 1];
+        const float* cell = row + std::ptrdiff_t(cx) * step;
+        const int last = std::min(step, nx - cx * step); // inclusive: the shared edge is checked twice
+        // Cells split along the NW-SE diagonal: left of it (u < v) lies
+        // triangle (a, c, d), right of it (a, b, d).
+        const double leftBase = a + v * (c - a), leftSlope = (d - c) * inv;
+        const double rightBase = a + v * (d - b), rightSlope = (b - a) * inv;
+        const int split = std::min(oy, last + 1);
+        worst = lineDeviation(cell, split, last + 1, rightBase, rightSlope,
+                              lineDeviation(cell, 0, split, leftBase, leftSlope, worst));
       }
-      for (int ox = split; ox <= last; ++ox) {
-        worst = std::max(worst, std::abs(double(cell[ox]) - (rightBase + ox * rightSlope)));
-      }
-      const int q = (cy < T / 2 ? 0 : 2) + (cx < T / 2 ? 0 : 1);
-      quadrant[std::size_t(q)] = std::max(quadrant[std::size_t(q)], worst);
-      if (onSplitRow) {
-        quadrant[std::size_t(q - 2)] = std::max(quadrant[std::size_t(q - 2)], worst);
-      }
+      return worst;
+    };
+    const double west = cells(0, T / 2), east = cells(T / 2, T);
+    const std::size_t q = cy < T / 2 ? 0 : 2; // the row's western quadrant
+    quadrant[q] = std::max(quadrant[q], west);
+    quadrant[q + 1] = std::max(quadrant[q + 1], east);
+    if (onSplitRow) {
+      quadrant[q - 2] = std::max(quadrant[q - 2], west);
+      quadrant[q - 1] = std::max(quadrant[q - 1], east);
     }
   }
   return quadrant;
@@ -163,20 +193,26 @@ std::array<double, 4> exactError(const std::vector<float>& samples, const TileKe
 // `samples`, (T+1)^2) to its parent's surface, whose vertices are the even
 // samples; each parent cell is split along its NW-SE diagonal.
 double parentDeviation(const std::vector<float>& samples, int T, int vx, int vy) {
-  auto s = [&](int i, int j) { return double(samples[std::size_t(j) * (T + 1) + i]); };
+  // Even samples are the parent's own (no deviation); the others lie on a
+  // parent edge (one odd index) or its cell's diagonal (both odd). Row by
+  // row, the largest in a register.
+  const std::size_t stride = std::size_t(T) + 1;
   double deviation = 0;
   for (int j = 0; j < vy; ++j) {
-    for (int i = 0; i < vx; ++i) {
-      const bool oddX = (i & 1) != 0, oddY = (j & 1) != 0;
-      double parent = s(i, j);
-      if (oddX && oddY) {
-        parent = 0.5 * (s(i - 1, j - 1) + s(i + 1, j + 1));
-      } else if (oddX) {
-        parent = 0.5 * (s(i - 1, j) + s(i + 1, j));
-      } else if (oddY) {
-        parent = 0.5 * (s(i, j - 1) + s(i, j + 1));
+    const float* row = samples.data() + std::size_t(j) * stride;
+    if ((j & 1) == 0) {
+      for (int i = 1; i < vx; i += 2) {
+        const double parent = 0.5 * (double(row[i - 1]) + double(row[i + 1]));
+        deviation = std::max(deviation, std::abs(double(row[i]) - parent));
       }
-      deviation = std::max(deviation, std::abs(s(i, j) - parent));
+      continue;
+    }
+    const float* up = row - stride;
+    const float* down = row + stride;
+    for (int i = 0; i < vx; ++i) {
+      const double parent =
+          (i & 1) != 0 ? 0.5 * (double(up[i - 1]) + double(down[i + 1])) : 0.5 * (double(up[i]) + double(down[i]));
+      deviation = std::max(deviation, std::abs(double(row[i]) - parent));
     }
   }
   return deviation;
