@@ -22,6 +22,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <future>
 #include <limits>
 #include <map>
 #include <thread>
@@ -384,16 +385,20 @@ struct PlanInputs {
   std::uint64_t base = 0; // resident already: libraries, GDAL and its cache, the source
 };
 
-// Peak memory of tiling with blocks at `blockLevel`.
-std::uint64_t plannedBytes(const TileGrid& g, int blockLevel, const PlanInputs& in) {
-  const std::uint64_t T1 = std::uint64_t(g.tileSize) + 1, T2 = 2 * std::uint64_t(g.tileSize) + 1;
+// A block's window: raw + void flags, void-fill scratch (all void at
+// worst), the mosaic's per-input scratch.
+std::uint64_t windowBytes(const TileGrid& g, int blockLevel, const PlanInputs& in) {
   const std::int64_t side = std::int64_t{g.tileSize} << (g.leafLevel() - blockLevel);
   const std::int64_t wx = std::min<std::int64_t>(side + 1, g.width) + 2 * in.margin;
   const std::int64_t wy = std::min<std::int64_t>(side + 1, g.height) + 2 * in.margin;
-  // Window: raw + void flags, void-fill scratch (all void at worst), the
-  // mosaic's per-input scratch.
-  const std::uint64_t window =
-      std::uint64_t(wx) * wy * (5 + (in.margin > 0 ? kVoidFillBytesPerVoid : 0) + (in.mosaic ? 4 : 0));
+  return std::uint64_t(wx) * wy * (5 + (in.margin > 0 ? kVoidFillBytesPerVoid : 0) + (in.mosaic ? 4 : 0));
+}
+
+// Peak memory of tiling with blocks at `blockLevel` (one window).
+std::uint64_t plannedBytes(const TileGrid& g, int blockLevel, const PlanInputs& in) {
+  const std::uint64_t T1 = std::uint64_t(g.tileSize) + 1, T2 = 2 * std::uint64_t(g.tileSize) + 1;
+  const std::int64_t side = std::int64_t{g.tileSize} << (g.leafLevel() - blockLevel);
+  const std::uint64_t window = windowBytes(g, blockLevel, in);
   const std::uint64_t pyramid = std::uint64_t(side + 1) * (side + 1) * 7; // raw + fill flags, all levels
   const std::uint64_t output = std::uint64_t(side + 1) * (side + 1) * in.outputPerSample; // one level's tiles
   // Kept block roots, the recursion above them, per-thread codec scratch.
@@ -443,6 +448,10 @@ struct BlockLayout {
   int side = 0;              // leaf samples per block side (cells)
   int tiles = 0;             // leaf tiles per block side
   std::vector<TileKey> keys; // the blocks, in Z-order
+  // Read the next block's window on a thread of its own while this one is
+  // tiled: where the budget holds a second window (the blocks are the same
+  // either way, so the store is too).
+  bool readAhead = false;
 };
 
 // The largest blocks that fit the budget, counting what the process already
@@ -472,6 +481,7 @@ Result<BlockLayout> planBlocks(const TileGrid& grid, const TilerOptions& options
   }
   BlockLayout layout;
   layout.level = blockLevel;
+  layout.readAhead = plannedBytes(grid, blockLevel, plan) + windowBytes(grid, blockLevel, plan) <= options.memoryBytes;
   layout.side = grid.tileSize << (grid.leafLevel() - blockLevel);
   layout.tiles = 1 << (grid.leafLevel() - blockLevel);
   std::vector<std::pair<std::uint64_t, TileKey>> blocks;
@@ -495,10 +505,15 @@ struct BlockInput {
   bool integer;             // integer samples: filled values are rounded
 };
 
-// Buffers reused from block to block: fresh pages cost more than the work.
-struct BlockBuffers {
+// A block's window as read: its samples and their void flags.
+struct WindowBuffers {
   LargeBuffer<float> window;
   LargeBuffer<std::uint8_t> voids;
+};
+
+// Buffers reused from block to block: fresh pages cost more than the work.
+struct BlockBuffers {
+  WindowBuffers windows[2];         // the block tiled, and the next one being read
   std::vector<LevelRaster> pyramid; // one raster per level
 };
 
@@ -532,7 +547,7 @@ BlockWindow blockWindow(const TileGrid& grid, TileKey block, int blockSide, int 
 // Reads block `bi`'s window into buf.window and fills its voids; then
 // buf.voids[i] is 1 where the value was filled, else 0.
 Result<void> readBlockWindow(const BlockInput& in, const BlockWindow& w, std::size_t bi, std::size_t blocks,
-                             const TilerOptions& options, const Progress& progress, BlockBuffers& buf) {
+                             const TilerOptions& options, const Progress& progress, WindowBuffers& buf) {
   buf.window.resize(std::size_t(w.ww) * w.wh);
   buf.voids.resize(buf.window.size());
   if (auto r = in.source.read(w.wx0, w.wy0, w.ww, w.wh, buf.window.data(), buf.voids.data()); !r) {
@@ -576,8 +591,8 @@ Result<void> readBlockWindow(const BlockInput& in, const BlockWindow& w, std::si
 // Copies block `block`'s leaf samples from the window into the leaf raster;
 // returns the filled voids among the samples the block owns.
 std::uint64_t copyLeafSamples(const BlockWindow& w, const TileGrid& grid, const BlockLayout& layout, TileKey block,
-                              BlockBuffers& buf) {
-  LevelRaster& leaf = buf.pyramid[grid.leafLevel()];
+                              const WindowBuffers& buf, std::vector<LevelRaster>& pyramid) {
+  LevelRaster& leaf = pyramid[grid.leafLevel()];
   leaf.level = grid.leafLevel();
   leaf.tx0 = block.x * layout.tiles;
   leaf.ty0 = block.y * layout.tiles;
@@ -624,26 +639,47 @@ Result<BlockRoot> emitBlock(std::vector<LevelRaster>& pyramid, int blockLevel, c
 }
 
 // Tiles every block in Z-order, keeping each block's root in `roots`;
-// returns the filled voids.
+// returns the filled voids. With layout.readAhead the next block's window
+// is read (and its voids filled) on a thread of its own meanwhile.
 Result<std::uint64_t> tileBlocks(const BlockInput& in, const BlockLayout& layout, const Context& ctx,
                                  const Progress& progress, BlockBuffers& buf, BlockRoots& roots) {
   const std::size_t blocks = layout.keys.size();
+  auto windowOf = [&](std::size_t bi) { return blockWindow(ctx.grid, layout.keys[bi], layout.side, in.margin); };
+  WindowBuffers* current = &buf.windows[0];
+  WindowBuffers* next = &buf.windows[1];
+  if (auto r = readBlockWindow(in, windowOf(0), 0, blocks, ctx.options, progress, *current); !r) {
+    return fail(r.error());
+  }
   std::uint64_t filledTotal = 0;
   for (std::size_t bi = 0; bi < blocks; ++bi) {
-    const TileKey block = layout.keys[bi];
     if (progress) {
       progress(double(bi) / double(blocks + 1), "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks));
     }
-    const BlockWindow w = blockWindow(ctx.grid, block, layout.side, in.margin);
-    if (auto r = readBlockWindow(in, w, bi, blocks, ctx.options, progress, buf); !r) {
-      return fail(r.error());
+    // The read ahead says nothing while it runs: the progress line is this thread's.
+    std::future<Result<void>> ahead;
+    if (layout.readAhead && bi + 1 < blocks) {
+      ahead = std::async(std::launch::async, [&, bi] {
+        return readBlockWindow(in, windowOf(bi + 1), bi + 1, blocks, ctx.options, {}, *next);
+      });
     }
-    filledTotal += copyLeafSamples(w, ctx.grid, layout, block, buf);
+    const TileKey block = layout.keys[bi];
+    filledTotal += copyLeafSamples(windowOf(bi), ctx.grid, layout, block, *current, buf.pyramid);
     auto root = emitBlock(buf.pyramid, layout.level, ctx);
     if (!root) {
-      return fail(root.error());
+      return fail(root.error()); // (the read ahead is waited for as `ahead` goes)
     }
     roots[{block.x, block.y}] = std::move(*root);
+    if (bi + 1 < blocks) {
+      auto read = ahead.valid()
+                      ? ahead.get()
+                      : readBlockWindow(in, windowOf(bi + 1), bi + 1, blocks, ctx.options, progress, *current);
+      if (!read) {
+        return fail(read.error());
+      }
+      if (layout.readAhead) { // the next block was read into `next`
+        std::swap(current, next);
+      }
+    }
   }
   return filledTotal;
 }
