@@ -448,10 +448,6 @@ struct BlockLayout {
   int side = 0;              // leaf samples per block side (cells)
   int tiles = 0;             // leaf tiles per block side
   std::vector<TileKey> keys; // the blocks, in Z-order
-  // Read the next block's window on a thread of its own while this one is
-  // tiled: where the budget holds a second window (the blocks are the same
-  // either way, so the store is too).
-  bool readAhead = false;
 };
 
 // The largest blocks that fit the budget, counting what the process already
@@ -481,7 +477,6 @@ Result<BlockLayout> planBlocks(const TileGrid& grid, const TilerOptions& options
   }
   BlockLayout layout;
   layout.level = blockLevel;
-  layout.readAhead = plannedBytes(grid, blockLevel, plan) + windowBytes(grid, blockLevel, plan) <= options.memoryBytes;
   layout.side = grid.tileSize << (grid.leafLevel() - blockLevel);
   layout.tiles = 1 << (grid.leafLevel() - blockLevel);
   std::vector<std::pair<std::uint64_t, TileKey>> blocks;
@@ -513,7 +508,7 @@ struct WindowBuffers {
 
 // Buffers reused from block to block: fresh pages cost more than the work.
 struct BlockBuffers {
-  WindowBuffers windows[2];         // the block tiled, and the next one being read
+  WindowBuffers window;             // the next block's, once this one's leaf samples are copied out
   std::vector<LevelRaster> pyramid; // one raster per level
 };
 
@@ -639,15 +634,15 @@ Result<BlockRoot> emitBlock(std::vector<LevelRaster>& pyramid, int blockLevel, c
 }
 
 // Tiles every block in Z-order, keeping each block's root in `roots`;
-// returns the filled voids. With layout.readAhead the next block's window
-// is read (and its voids filled) on a thread of its own meanwhile.
+// returns the filled voids. Once a block's leaf samples are copied out of
+// the window, the next block's window is read into it (and its voids
+// filled) on a thread of its own while the block is tiled: the memory the
+// plan counted, one window, the store the same.
 Result<std::uint64_t> tileBlocks(const BlockInput& in, const BlockLayout& layout, const Context& ctx,
                                  const Progress& progress, BlockBuffers& buf, BlockRoots& roots) {
   const std::size_t blocks = layout.keys.size();
   auto windowOf = [&](std::size_t bi) { return blockWindow(ctx.grid, layout.keys[bi], layout.side, in.margin); };
-  WindowBuffers* current = &buf.windows[0];
-  WindowBuffers* next = &buf.windows[1];
-  if (auto r = readBlockWindow(in, windowOf(0), 0, blocks, ctx.options, progress, *current); !r) {
+  if (auto r = readBlockWindow(in, windowOf(0), 0, blocks, ctx.options, progress, buf.window); !r) {
     return fail(r.error());
   }
   std::uint64_t filledTotal = 0;
@@ -655,29 +650,23 @@ Result<std::uint64_t> tileBlocks(const BlockInput& in, const BlockLayout& layout
     if (progress) {
       progress(double(bi) / double(blocks + 1), "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks));
     }
+    const TileKey block = layout.keys[bi];
+    filledTotal += copyLeafSamples(windowOf(bi), ctx.grid, layout, block, buf.window, buf.pyramid);
     // The read ahead says nothing while it runs: the progress line is this thread's.
     std::future<Result<void>> ahead;
-    if (layout.readAhead && bi + 1 < blocks) {
+    if (bi + 1 < blocks) {
       ahead = std::async(std::launch::async, [&, bi] {
-        return readBlockWindow(in, windowOf(bi + 1), bi + 1, blocks, ctx.options, {}, *next);
+        return readBlockWindow(in, windowOf(bi + 1), bi + 1, blocks, ctx.options, {}, buf.window);
       });
     }
-    const TileKey block = layout.keys[bi];
-    filledTotal += copyLeafSamples(windowOf(bi), ctx.grid, layout, block, *current, buf.pyramid);
     auto root = emitBlock(buf.pyramid, layout.level, ctx);
     if (!root) {
       return fail(root.error()); // (the read ahead is waited for as `ahead` goes)
     }
     roots[{block.x, block.y}] = std::move(*root);
-    if (bi + 1 < blocks) {
-      auto read = ahead.valid()
-                      ? ahead.get()
-                      : readBlockWindow(in, windowOf(bi + 1), bi + 1, blocks, ctx.options, progress, *current);
-      if (!read) {
+    if (ahead.valid()) {
+      if (auto read = ahead.get(); !read) {
         return fail(read.error());
-      }
-      if (layout.readAhead) { // the next block was read into `next`
-        std::swap(current, next);
       }
     }
   }
