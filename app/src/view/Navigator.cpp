@@ -219,7 +219,8 @@ void Navigator::zoom(const InputEvent& e, const Picker& pick) {
   const double wanted = std::clamp(distance * std::pow(kZoomStep, e.scroll),
                                    std::max(limits_.minClearance, 4 * camera_.nearPlane), limits_.maxDistance);
   const glm::dvec3 towards = point ? glm::normalize(*point - camera_.position) : ray;
-  const double move = distance - wanted; // < 0: away
+  // < 0: away; zooming in never backs off (closer than the limit already: no move).
+  const double move = e.scroll > 0 ? std::max(distance - wanted, 0.0) : std::min(distance - wanted, 0.0);
   // The segment to the point is in the open (the point is the first surface
   // the ray meets); backwards it may not be: the move shrinks until clear.
   for (double share = 1; share > 1e-3; share *= 0.5) {
