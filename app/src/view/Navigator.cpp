@@ -210,15 +210,16 @@ void Navigator::drag(double x, double y) {
 
 void Navigator::zoom(const InputEvent& e, const Picker& pick) {
   flight_.reset();
-  const std::optional<glm::dvec3> point = pick ? pick(e.x, e.y) : std::nullopt;
-  const glm::dvec3 ray = rayThrough(camera_, e.x, e.y);
   // Toward the point (over the sky: along the ray, by the height above the
   // ground), keeping the orientation, so the point stays under the cursor.
-  const double distance = point ? glm::length(*point - camera_.position)
-                                : std::max(50.0, clearance_ ? clearance_(camera_.position).value_or(1000) : 1000.0);
+  glm::dvec3 towards = rayThrough(camera_, e.x, e.y);
+  double distance = std::max(50.0, clearance_ ? clearance_(camera_.position).value_or(1000) : 1000.0);
+  if (const std::optional<glm::dvec3> point = pick ? pick(e.x, e.y) : std::nullopt) {
+    distance = glm::length(*point - camera_.position);
+    towards = (*point - camera_.position) / std::max(distance, 1e-12);
+  }
   const double wanted = std::clamp(distance * std::pow(kZoomStep, e.scroll),
                                    std::max(limits_.minClearance, 4 * camera_.nearPlane), limits_.maxDistance);
-  const glm::dvec3 towards = point ? glm::normalize(*point - camera_.position) : ray;
   // < 0: away; zooming in never backs off (closer than the limit already: no move).
   const double move = e.scroll > 0 ? std::max(distance - wanted, 0.0) : std::min(distance - wanted, 0.0);
   // The segment to the point is in the open (the point is the first surface
