@@ -378,11 +378,13 @@ terrain::Result<Prediction> predict(const TraceFrame& f, const RenderRates& rate
     auto compositor = compositorFor(s, n, co);
     append(traces, compositor->plan(n, 0, co.model), iota(0, n));
     out.compositor = std::string(compositor->name()) + (s.radices.empty() ? "" : " " + describeRadices(s.radices));
+    out.radices = s.radices;
   } else if (s.mode == Mode::Hybrid) {
     const int size = n / s.groups;
     const CompositorOptions co = optionsFor(s, rates, w / s.groups, h, 1.0, true);
     auto compositor = compositorFor(s, size, co);
     out.compositor = std::string(compositor->name()) + (s.radices.empty() ? "" : " " + describeRadices(s.radices));
+    out.radices = s.radices;
     for (int g = 0; g < s.groups; ++g) {
       append(traces, compositor->plan(size, 0, co.model), iota(g * size, size));
     }

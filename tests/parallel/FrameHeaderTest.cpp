@@ -55,7 +55,7 @@ TEST(FrameHeader, TruncatedOrUnknownBytesAreRefused) {
     EXPECT_FALSE(parallel::FrameHeader::parse(cut, 3).ok()) << n << " of " << bytes.size() << " bytes";
   }
   std::vector<std::byte> unknownToggle = bytes;
-  unknownToggle.back() = std::byte{32};
+  unknownToggle[unknownToggle.size() - 2] = std::byte{32}; // the toggles, before the radix-k factor count (0)
   const auto refused = parallel::FrameHeader::parse(unknownToggle, 3);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().find("toggles 32"), std::string::npos) << refused.error();
@@ -63,6 +63,31 @@ TEST(FrameHeader, TruncatedOrUnknownBytesAreRefused) {
   trailing.push_back(std::byte{0});
   EXPECT_FALSE(parallel::FrameHeader::parse(trailing, 3).ok());
   EXPECT_FALSE(parallel::FrameHeader::parse(bytes, 2).ok()) << "4 range bounds are 3 ranks'";
+}
+
+TEST(FrameHeader, RadixKFactorsTravelAndMustMultiplyToTheCompositingRanks) {
+  // Sort-last on 6 ranks: 3x2, 2x3 and 6 travel as given.
+  parallel::FrameHeader h = sortLastHeader();
+  h.compositor = parallel::CompositorId::radixK;
+  h.ranges = {0, 0.2, 0.4, 0.5, 0.6, 0.8, 1};
+  for (const std::vector<std::int32_t>& factors : {std::vector<std::int32_t>{3, 2}, {2, 3}, {6}}) {
+    h.radices = factors;
+    const auto parsed = parallel::FrameHeader::parse(h.serialise(), 6);
+    ASSERT_TRUE(parsed.ok()) << parsed.error();
+    EXPECT_EQ(parsed->radices, factors);
+  }
+  // Refused: a product that is not the ranks', a factor below 2, factors on another compositor.
+  auto refused = [](const parallel::FrameHeader& f, int ranks) {
+    const auto parsed = parallel::FrameHeader::parse(f.serialise(), ranks);
+    return parsed.ok() ? std::string() : parsed.error();
+  };
+  h.radices = {2, 2};
+  EXPECT_NE(refused(h, 6).find("do not multiply to the 6 ranks"), std::string::npos) << refused(h, 6);
+  h.radices = {1, 6};
+  EXPECT_NE(refused(h, 6).find("factor 1"), std::string::npos) << refused(h, 6);
+  h.radices = {3, 2};
+  h.compositor = parallel::CompositorId::binarySwap;
+  EXPECT_NE(refused(h, 6).find("does not composite"), std::string::npos) << refused(h, 6);
 }
 
 namespace {
@@ -146,4 +171,13 @@ TEST(FrameHeader, HybridSharesCoverEachStripsTilesOnceWithinItsGroup) {
   parallel::FrameHeader one = h;
   one.groups = 1;
   EXPECT_EQ(parallel::groupTiles(set, one, 0).size(), 4u) << "one group: the whole set, as sort-last";
+}
+
+TEST(FrameHeader, AHybridGroupsRadixKFactorsMultiplyToTheGroupsRanks) {
+  parallel::FrameHeader h = hybridHeader(); // 6 ranks, 3 groups of 2
+  h.compositor = parallel::CompositorId::radixK;
+  h.radices = {2};
+  EXPECT_EQ(refusal(h, 6), "");
+  h.radices = {3, 2};
+  EXPECT_NE(refusal(h, 6).find("do not multiply to the 2 ranks"), std::string::npos) << refusal(h, 6);
 }

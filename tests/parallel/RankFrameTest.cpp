@@ -295,6 +295,25 @@ TEST_P(RankFrameAtRanks, BalancersSplitFromTheRanksReports) {
   }
 }
 
+TEST_P(RankFrameAtRanks, RadixKCompositesWithTheFactorsRankZeroSendsInTheHeader) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  parallel::FrameOptions c = configFor(parallel::Mode::SortLast);
+  c.compositor = parallel::CompositorId::radixK;
+  const Flown flown = fly(*f, ranks, c);
+  expectOneRanksFrames(*f, flown, "radix-k on " + std::to_string(ranks));
+  // A fixed radix-k's header carries the factors every rank's would choose.
+  const std::string expected =
+      ranks > 1 ? "radix-k " + parallel::describeRadices(parallel::radixKFactors(
+                                   ranks, 0, parallel::compositorOptions(c, ranks)))
+                : "radix-k";
+  for (const auto& frame : flown.stats) {
+    for (const parallel::RankStats& r : frame) {
+      EXPECT_EQ(r.composite.compositor, expected);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(OddAndEvenRankCounts, RankFrameAtRanks, ::testing::Values(1, 2, 3, 5));
 
 // Hybrid on (ranks, groups): strips over the groups, ranges within each.

@@ -125,6 +125,7 @@ FrameHeader FrameCoordinator::header(int frame, const terrain::Camera& camera, c
       h.compositor = auto_->compositor;
     }
     h.groups = h.mode == Mode::Hybrid ? layout_.groups : 1;
+    h.radices = radicesFor(h);
     if (h.mode == Mode::Hybrid) {
       splitHybrid(h, pre.set);
     } else {
@@ -404,26 +405,26 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
       Scenario s = base;
       s.mode = groups == 1 ? Mode::SortLast : Mode::Hybrid;
       s.groups = groups;
-      s.compositor = c;
-      if (c == CompositorId::radixK && ranks_ / groups > 1) {
-        // The factors the ranks' radix-k will take: RankFrame's compositors plan with these options.
-        s.radices = radixKFactors(ranks_ / groups, 0, compositorOptions(options_, ranks_));
-      }
+      s.compositor = c; // radix-k: every factorisation tried, the whole frame's fastest taken (it travels in the header)
       candidates.push_back(s);
     }
   }
   a.predictedMs.clear();
   const Scenario* best = nullptr;
+  std::vector<int> bestRadices;
   double bestMs = 0, currentMs = -1;
   for (const Scenario& s : candidates) {
     auto p = predict(f, rates, s);
     if (!p) {
       continue; // not reached: every candidate can run on these ranks
     }
-    a.predictedMs.emplace_back(describe(s), p->frameMs);
+    Scenario named = s;
+    named.radices = p->radices;
+    a.predictedMs.emplace_back(describe(named), p->frameMs);
     if (best == nullptr || p->frameMs < bestMs) {
       best = &s;
       bestMs = p->frameMs;
+      bestRadices = p->radices;
     }
     const bool current =
         s.mode == a.mode && s.groups == a.groups && (!composites(s.mode) || s.compositor == a.compositor);
@@ -433,6 +434,7 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
     a.mode = best->mode;
     a.groups = best->groups;
     a.compositor = composites(best->mode) ? *best->compositor : CompositorId::serial;
+    a.radices = a.compositor == CompositorId::radixK ? bestRadices : std::vector<int>{};
   }
   a.checked = frame;
   a.report = true;
@@ -440,10 +442,29 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
   chosen.mode = a.mode;
   chosen.groups = a.groups;
   chosen.compositor = a.compositor;
+  chosen.radices = a.radices;
   a.choice = describe(chosen);
   if (a.mode == Mode::Hybrid && (layout_.groups != a.groups || groupBalancers_.size() != std::size_t(a.groups))) {
     setGroups(a.groups);
   }
+}
+
+std::vector<std::int32_t> FrameCoordinator::radicesFor(const FrameHeader& h) const {
+  const int compositing = h.mode == Mode::Hybrid ? ranks_ / std::max(h.groups, 1) : ranks_;
+  if (!composites(h.mode) || h.compositor != CompositorId::radixK || compositing <= 1) {
+    return {};
+  }
+  // Auto's: the model's whole-frame factors; otherwise those of the
+  // compositing alone, as every rank's radix-k would choose them.
+  std::vector<int> factors = auto_ ? auto_->radices : std::vector<int>{};
+  int product = 1;
+  for (const int k : factors) {
+    product *= k;
+  }
+  if (factors.empty() || product != compositing) {
+    factors = radixKFactors(compositing, 0, compositorOptions(options_, ranks_));
+  }
+  return {factors.begin(), factors.end()};
 }
 
 loadbalance::BalancerOptions FrameCoordinator::balancerOptions() const {

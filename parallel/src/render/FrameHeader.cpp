@@ -106,8 +106,47 @@ std::vector<std::byte> FrameHeader::serialise() const {
   w.put(std::uint8_t(codec));
   w.put(probes);
   w.put(toggles.bits());
+  w.put(std::uint8_t(radices.size()));
+  for (const std::int32_t k : radices) {
+    w.put(k);
+  }
   return bytes;
 }
+
+namespace {
+
+// What is wrong with the header's radix-k factors, "" when nothing: they
+// come with radix-k compositing alone, each at least 2, their product the
+// ranks of one compositing.
+std::string radicesProblem(const FrameHeader& h, int ranks) {
+  const bool wanted = composites(h.mode) && h.compositor == CompositorId::radixK;
+  if (h.radices.empty()) {
+    return "";
+  }
+  if (!wanted) {
+    return "radix-k factors on a frame that radix-k does not composite";
+  }
+  const int compositing = h.mode == Mode::Hybrid ? ranks / std::max(h.groups, 1) : ranks;
+  std::int64_t product = 1;
+  std::string list;
+  for (const std::int32_t k : h.radices) {
+    if (k < 2) {
+      return "radix-k factor " + std::to_string(k) + " (expected factors >= 2)";
+    }
+    product *= k;
+    list += (list.empty() ? "" : "x") + std::to_string(k);
+    if (product > compositing) {
+      break;
+    }
+  }
+  if (product != compositing) {
+    return "radix-k factors " + list + " do not multiply to the " + std::to_string(compositing) +
+           " ranks of one compositing";
+  }
+  return "";
+}
+
+} // namespace
 
 terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& bytes, int ranks) {
   detail::ByteReader r(bytes);
@@ -189,6 +228,16 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
     return bad("toggles " + std::to_string(toggles) + " (expected bits 0.." + std::to_string(kToggleBits - 1) + ")");
   }
   h.toggles = DrawToggles::fromBits(toggles);
+  std::uint8_t factors = 0;
+  if (!r.get(factors) || factors > 32) {
+    return bad("radix-k factor count missing or over 32");
+  }
+  h.radices.resize(factors);
+  for (auto& k : h.radices) {
+    if (!r.get(k)) {
+      return bad("truncated radix-k factors");
+    }
+  }
   if (r.remaining() != 0) {
     return bad("trailing bytes");
   }
@@ -196,6 +245,9 @@ terrain::Result<FrameHeader> FrameHeader::parse(const std::vector<std::byte>& by
     return h;
   }
   if (const std::string wrong = decompositionProblem(h, ranks); !wrong.empty()) {
+    return bad(wrong);
+  }
+  if (const std::string wrong = radicesProblem(h, ranks); !wrong.empty()) {
     return bad(wrong);
   }
   return h;

@@ -268,10 +268,25 @@ void RankFrame::readBack(const FrameHeader& h, Work& w) {
   w.stats.frame.readbackMs = readback.end();
 }
 
+Compositor& RankFrame::compositorOf(const FrameHeader& h) {
+  if (h.compositor != CompositorId::radixK || h.radices.empty()) {
+    return *compositors_[std::size_t(h.compositor)];
+  }
+  auto& made = radixK_[h.radices];
+  if (!made) {
+    made = makeRadixKCompositor(compositorOptions(options_, comm_.size()),
+                                std::vector<int>(h.radices.begin(), h.radices.end()));
+  }
+  return *made;
+}
+
 terrain::Result<terrain::Image> RankFrame::composite(const FrameHeader& h, Work& w) {
-  Compositor& compositor = *compositors_[std::size_t(h.compositor)];
+  Compositor& compositor = compositorOf(h);
   CompositeStats& c = w.stats.composite;
   c.compositor = std::string(compositor.name());
+  if (!h.radices.empty()) { // radix-k with the header's factors, e.g. "radix-k 3x2"
+    c.compositor += " " + describeRadices(std::vector<int>(h.radices.begin(), h.radices.end()));
+  }
   c.codec = std::string(codecFor(h.codec).name());
   Trace& trace = w.trace;
   auto image = h.mode == Mode::Hybrid

@@ -50,6 +50,7 @@ struct AutoState {
   Mode mode = Mode::SortFirst; // frame 0 (nothing measured yet): sort-first, which needs no compositor
   int groups = 1;
   CompositorId compositor = CompositorId::serial;
+  std::vector<int> radices; // radix-k: the factors the model found fastest for the whole frame
   int checked = -1;    // the frame of the last check (-1: none yet)
   bool report = false; // this frame's statistics carry the check
   std::string choice;  // the check's: what it runs, and each candidate's predicted frame
@@ -106,6 +107,8 @@ private:
   void sampleRanks(const FrameHeader& h, const std::vector<RankReport>& reports);
   // Records what every checked report brought: mesh counts, fills, the balancing reports.
   void adopt(std::vector<RankReport>& reports);
+  // Radix-k's factors for the frame `h` describes (empty: not radix-k).
+  std::vector<std::int32_t> radicesFor(const FrameHeader& h) const;
   // The options every balancer of this coordinator is made with.
   loadbalance::BalancerOptions balancerOptions() const;
   // Hybrid in `groups` groups: the layout and a fresh balancer per group's ranges.

@@ -45,6 +45,9 @@ struct FrameHeader {
   CompositorId compositor = CompositorId::serial; // rank 0 picks it
   CodecId codec = CodecId::none;                  // the codec of every compositing message (rank 0 picks it under auto)
   std::uint16_t probes = 0; // codec = auto: bit c: after the frame every rank tries codec c on its image
+  // Radix-k: the factors of every compositing (their product the ranks of
+  // one: N, or N / G in a hybrid group), rank 0's choice; empty otherwise.
+  std::vector<std::int32_t> radices;
   DrawToggles toggles;      // how the frame is drawn and read back
   std::vector<std::byte> serialise() const;
   // Checks every field (sizes, finite numbers, bounds in order) against the run.

@@ -37,6 +37,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -90,6 +91,9 @@ private:
   // Hybrid: the strip composited within the group, then the groups' strips assembled at rank 0.
   terrain::Result<terrain::Image> compositeHybrid(const FrameHeader& h, Compositor& compositor, Work& w);
   RankReport report(const FrameHeader& h, Work& w);
+  // The compositor of frame `h`: radix-k with the header's factors (made
+  // once per factorisation), or the candidate of its kind.
+  Compositor& compositorOf(const FrameHeader& h);
   // After the frame: one codec (a bit of the header's probes) on a sample of this rank's own image.
   CodingSample probeCodec(CodecId codec, const PartialImage& partial) const;
 
@@ -97,6 +101,7 @@ private:
   RankRenderer& renderer_;
   FrameOptions options_;
   std::vector<std::unique_ptr<Compositor>> compositors_;
+  std::map<std::vector<std::int32_t>, std::unique_ptr<Compositor>> radixK_; // by the header's factors
   std::array<std::uint8_t, 4> background_;
   bool reportHeld_ = false; // the balancer reads the tiles each rank holds (Balancer::needsResidency)
   double slowdown_ = 1;     // this rank's emulated factor on upload .. read-back
