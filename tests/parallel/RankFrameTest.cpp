@@ -303,10 +303,9 @@ TEST_P(RankFrameAtRanks, RadixKCompositesWithTheFactorsRankZeroSendsInTheHeader)
   const Flown flown = fly(*f, ranks, c);
   expectOneRanksFrames(*f, flown, "radix-k on " + std::to_string(ranks));
   // A fixed radix-k's header carries the factors every rank's would choose.
-  const std::string expected =
-      ranks > 1 ? "radix-k " + parallel::describeRadices(parallel::radixKFactors(
-                                   ranks, 0, parallel::compositorOptions(c, ranks)))
-                : "radix-k";
+  const std::string expected = ranks > 1 ? "radix-k " + parallel::describeRadices(parallel::radixKFactors(
+                                                            ranks, 0, parallel::compositorOptions(c, ranks)))
+                                         : "radix-k";
   for (const auto& frame : flown.stats) {
     for (const parallel::RankStats& r : frame) {
       EXPECT_EQ(r.composite.compositor, expected);

@@ -110,7 +110,8 @@ struct Prediction {
   double drawMs = 0;      // the slowest rank's select + render
   double bytesSent = 0;   // over every rank
   std::string compositor; // what composited (auto: its choice; radix-k with its factors)
-  std::vector<int> radices; // radix-k: the factors replayed (the fastest whole frame's, when the scenario left them open)
+  std::vector<int>
+      radices; // radix-k: the factors replayed (the fastest whole frame's, when the scenario left them open)
 };
 
 // The frame on `s`'s nodes; an error for a scenario that cannot run

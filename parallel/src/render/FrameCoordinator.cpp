@@ -405,7 +405,8 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
       Scenario s = base;
       s.mode = groups == 1 ? Mode::SortLast : Mode::Hybrid;
       s.groups = groups;
-      s.compositor = c; // radix-k: every factorisation tried, the whole frame's fastest taken (it travels in the header)
+      s.compositor =
+          c; // radix-k: every factorisation tried, the whole frame's fastest taken (it travels in the header)
       candidates.push_back(s);
     }
   }

@@ -48,7 +48,7 @@ struct FrameHeader {
   // Radix-k: the factors of every compositing (their product the ranks of
   // one: N, or N / G in a hybrid group), rank 0's choice; empty otherwise.
   std::vector<std::int32_t> radices;
-  DrawToggles toggles;      // how the frame is drawn and read back
+  DrawToggles toggles; // how the frame is drawn and read back
   std::vector<std::byte> serialise() const;
   // Checks every field (sizes, finite numbers, bounds in order) against the run.
   static terrain::Result<FrameHeader> parse(const std::vector<std::byte>& bytes, int ranks);
