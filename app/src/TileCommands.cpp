@@ -429,7 +429,14 @@ std::optional<std::array<double, 4>> parseBounds(const std::string& text, std::s
   const auto items = terrain::splitList(text);
   std::array<double, 4> b{};
   for (std::size_t k = 0; items && items->size() == 4 && k < 4; ++k) {
-    const auto v = terrain::parseNumber((*items)[k]);
+    std::string_view item = (*items)[k]; // "W, S, E, N" as well
+    while (!item.empty() && item.front() == ' ') {
+      item.remove_prefix(1);
+    }
+    while (!item.empty() && item.back() == ' ') {
+      item.remove_suffix(1);
+    }
+    const auto v = terrain::parseNumber(item);
     if (!v || !std::isfinite(*v)) {
       break;
     }

@@ -142,6 +142,10 @@ app::InputEvent wheel(double steps, double x, double y) {
 
 app::InputEvent key(int code, int action) { return {app::InputEvent::Kind::Key, code, action}; }
 
+double pitchDegreesOf(const Camera& c) {
+  return std::asin(std::clamp(c.forward().z, -1.0, 1.0)) * 180 / 3.14159265358979;
+}
+
 // Metres a pixel spans at distance d (the tile error allowed at 1 px).
 double metresPerPixel(const Camera& c, double d) { return 2 * d * std::tan(0.5 * c.fovY) / c.height; }
 
@@ -287,6 +291,67 @@ TEST_F(NavigatorTest, OrbitKeepsThePivotUnderItsPixelAndPanKeepsTheGroundPointUn
   }
 }
 
+TEST_F(NavigatorTest, ACameraPastALimitStillTurnsAndAFlightNeverDipsBelowTheGround) {
+  Scene& s = *n49_;
+  app::Ground ground(*s.store);
+  // A pivot seen at a low angle (0.01 rad, under the orbit's 0.02 limit):
+  // the orbit still turns around it, holding its distance.
+  Camera level;
+  level.position = {0, 0, 1000};
+  level.target = {0, 10000, 900};
+  level.width = kWidth;
+  level.height = kHeight;
+  const glm::dvec3 pivot(0, 10000, 900);
+  app::Navigator nav(level, {}, {});
+  const auto there = [&](double, double) { return std::optional<glm::dvec3>(pivot); };
+  nav.handle(button(GLFW_MOUSE_BUTTON_LEFT, GLFW_PRESS, 160, 128, 0), there);
+  nav.handle(move(200, 128), there);
+  EXPECT_GT(glm::length(nav.camera().position - level.position), 100.0) << "the orbit turned";
+  EXPECT_NEAR(glm::length(nav.camera().position - pivot), glm::length(level.position - pivot), 1e-6);
+  // Straight down (a keyframe file may say so): the arrows turn it up.
+  Camera down = turnCamera(s);
+  down.target = down.position - glm::dvec3(0, 0, 3000);
+  app::Navigator looking = navigatorOver(ground, down);
+  app::KeyState keys;
+  keys.apply(key(GLFW_KEY_UP, GLFW_PRESS));
+  EXPECT_TRUE(looking.advance(0.2, keys));
+  EXPECT_GT(pitchDegreesOf(looking.camera()), -89.9) << "turned up from straight down";
+  // Home on the far side of a ridge, both cameras 50 m up: the straight
+  // line between them runs through the ridge; every frame of the flight
+  // stays above it.
+  const auto ridge = [](const glm::dvec3& p) {
+    return std::optional<double>(p.z - (p.y > 4000 && p.y < 6000 ? 500.0 : 0.0));
+  };
+  Camera home = level, away = level;
+  home.position = {0, 10000, 50};
+  home.target = {0, 11000, 40};
+  away.position = {0, 0, 50};
+  away.target = {0, 1000, 40};
+  app::Navigator flier(home, ridge, {});
+  flier.setCamera(away);
+  flier.flyHome();
+  for (int f = 0; f < 40 && flier.flying(); ++f) {
+    flier.advance(1.0 / 30, app::KeyState{});
+    EXPECT_GE(*ridge(flier.camera().position), 5 - 1e-6) << "frame " << f << " of the flight home";
+  }
+  EXPECT_EQ(flier.camera().position, home.position);
+}
+
+TEST_F(NavigatorTest, AMarchThatMissesTheStoreEndsAtItsBox) {
+  Scene& s = *puget_;
+  app::Ground ground(*s.store);
+  const auto& b = s.store->manifest().metricBounds;
+  const glm::dvec3 outside(b[3] + 5000, b[4] + 5000, b[5] + 100);
+  // Away from the store, and level above it: none, without marching 10^7 m.
+  EXPECT_FALSE(ground.march(outside, glm::normalize(glm::dvec3(1, 1, 0)), 1e7).has_value());
+  EXPECT_FALSE(ground.march(outside, glm::dvec3(0, 0, 1), 1e7).has_value());
+  // Toward its centre and down: it meets the ground.
+  const glm::dvec3 centre(0.5 * (b[0] + b[3]), 0.5 * (b[1] + b[4]), b[2]);
+  const auto hit = ground.march(outside, glm::normalize(centre - outside), 1e7);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_LE(std::abs(ground.clearance(*hit).value_or(1e9)), 0.05);
+}
+
 TEST_F(NavigatorTest, AKeyTappedBetweenTwoFramesStillMovesAndToggles) {
   Scene& s = *n49_;
   app::Ground ground(*s.store);
@@ -430,6 +495,18 @@ TEST(OverlayLayout, At640x480EveryLineFitsTheWindow) {
         EXPECT_GE(shape.triangles[i + 1], -0.5f);
         EXPECT_LE(shape.triangles[i + 1], float(h) + 0.5f);
       }
+    }
+  }
+  // Non-ASCII text (a path's UTF-8, a tab) is drawn as '?', and a short
+  // window leaves lines out rather than draw them over the bottom.
+  content.text += "\nrecorded in /home/user/T\xc3\xa9"
+                  "l\xc3\xa9"
+                  "chargements/keys.toml\t(3 keyframes)";
+  for (const int h : {120, 200, 480}) {
+    const app::OverlayLayout layout = app::layoutOverlay(content, 640, h);
+    for (const ScreenRect& r : layout.textBoxes) {
+      EXPECT_LE(r.y1, h) << "640x" << h;
+      EXPECT_GE(r.y0, 0) << "640x" << h;
     }
   }
   // Wrapping loses no word.

@@ -50,15 +50,35 @@ std::optional<double> Ground::clearance(const glm::dvec3& p) {
 std::optional<glm::dvec3> Ground::march(const glm::dvec3& from, const glm::dvec3& direction, double maxDistance) {
   const auto spacing = frame_.sampleSpacing(0.5 * (store_.grid().width - 1), 0.5 * (store_.grid().height - 1));
   const double fine = 0.5 * std::min(spacing[0], spacing[1]);
-  double t = 0, previous = 0;
-  std::optional<double> above = clearance(from);
-  if (above && *above <= 0) {
-    return from;
+  // Only where the ray crosses the store's box (its metric bounds, a sample
+  // wider): outside it there is no ground to meet.
+  const auto& b = store_.manifest().metricBounds;
+  double enter = 0, leave = maxDistance;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double lo = b[std::size_t(axis)] - 2 * fine, hi = b[std::size_t(axis) + 3] + 2 * fine;
+    const double o = from[axis], d = direction[axis];
+    if (std::abs(d) < 1e-12) {
+      if (o < lo || o > hi) {
+        return std::nullopt;
+      }
+      continue;
+    }
+    const double t0 = (lo - o) / d, t1 = (hi - o) / d;
+    enter = std::max(enter, std::min(t0, t1));
+    leave = std::min(leave, std::max(t0, t1));
   }
-  while (t < maxDistance) {
+  if (!(enter <= leave)) {
+    return std::nullopt;
+  }
+  double t = enter, previous = enter;
+  std::optional<double> above = clearance(from + direction * t);
+  if (above && *above <= 0) {
+    return from + direction * t;
+  }
+  while (t < leave) {
     // Steps of a third of the height above the ground (slopes to 70
-    // degrees are not stepped over), never under half a sample; outside
-    // the store, of 16 samples.
+    // degrees are not stepped over), never under half a sample; where the
+    // inverse finds no sample (a corner of the box outside the data), of 16.
     previous = t;
     t += above ? std::max(fine, *above / 3) : 32 * fine;
     above = clearance(from + direction * t);

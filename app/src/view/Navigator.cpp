@@ -159,8 +159,14 @@ void Navigator::press(const InputEvent& e, const Picker& pick) {
 
 bool Navigator::rotateAbout(const glm::dvec3& pivot, double yaw, double pitch) {
   // Yaw about the vertical through the pivot, then pitch about the view's
-  // horizontal right; a step that would turn the view over, put the eye
-  // below the pivot's horizon (orbiting) or into the ground is halved until it does not.
+  // horizontal right; a step that would turn the view further over, put the
+  // eye further below the pivot's horizon (orbiting) or into the ground is
+  // halved until it does not. Limits are held against where the camera is:
+  // one that starts past a limit (a keyframe looking straight down, a pivot
+  // above the eye) may still move back toward it, and yaw.
+  const bool orbiting = glm::length(camera_.position - pivot) > 1e-9 && pivot != camera_.position;
+  const double pitchNow = std::abs(elevation(camera_.forward()));
+  const double eyeNow = orbiting ? elevation(camera_.position - pivot) : 0;
   for (int tries = 0; tries < 6; ++tries, yaw *= 0.5, pitch *= 0.5) {
     terrain::Camera c = camera_;
     const glm::dvec3 z(0, 0, 1);
@@ -169,9 +175,10 @@ bool Navigator::rotateAbout(const glm::dvec3& pivot, double yaw, double pitch) {
     const glm::dvec3 axis = horizontalRight(c.forward());
     c.position = pivot + rotate(c.position - pivot, axis, pitch);
     c.target = pivot + rotate(c.target - pivot, axis, pitch);
-    const bool orbit = glm::length(c.position - pivot) > 1e-9 && pivot != camera_.position;
-    if (std::abs(elevation(c.forward())) <= kMaxPitch &&
-        (!orbit || elevation(c.position - pivot) >= kMinOrbitElevation) && clear(c)) {
+    const double pitchThen = std::abs(elevation(c.forward()));
+    const bool pitchOk = pitchThen <= kMaxPitch || pitchThen <= pitchNow + 1e-12;
+    const bool eyeOk = !orbiting || elevation(c.position - pivot) >= std::min(kMinOrbitElevation, eyeNow) - 1e-12;
+    if (pitchOk && eyeOk && clear(c)) {
       camera_ = c;
       return true;
     }
@@ -259,6 +266,7 @@ bool Navigator::advance(double dt, const KeyState& keys) {
     const double s = smoothstep(flight_->t);
     camera_.position = glm::mix(flight_->from.position, flight_->to.position, s);
     camera_.target = glm::mix(flight_->from.target, flight_->to.target, s);
+    camera_ = lifted(camera_); // a straight line between two clear cameras may cross a ridge
     if (flight_->t >= 1.0) {
       camera_ = flight_->to;
       flight_.reset();

@@ -14,14 +14,27 @@ constexpr int kMargin = 8;
 constexpr terrain::gl::Rgb kTextColour{1.0f, 1.0f, 0.85f};
 constexpr double kPi = 3.14159265358979;
 
+// easy-font draws printable ASCII alone (it indexes its table by the
+// byte): anything else, a path's UTF-8 or a tab, is shown as '?'.
+std::string printable(std::string s) {
+  for (char& c : s) {
+    if (c != '\n' && (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126)) {
+      c = '?';
+    }
+  }
+  return s;
+}
+
 float textWidth(const std::string& s, float scale) {
-  return float(stb_easy_font_width(const_cast<char*>(s.c_str()))) * scale;
+  std::string shown = printable(s);
+  return float(stb_easy_font_width(shown.data())) * scale;
 }
 
 // The line's glyphs as triangles at (x, y), top left; returns its box.
-terrain::ScreenRect addText(const std::string& line, float x, float y, float scale, std::vector<float>& out) {
+terrain::ScreenRect addText(const std::string& text, float x, float y, float scale, std::vector<float>& out) {
+  std::string line = printable(text);
   std::vector<char> quads(std::max<std::size_t>(4096, line.size() * 64 * 12));
-  const int n = stb_easy_font_print(0, 0, const_cast<char*>(line.c_str()), nullptr, quads.data(), int(quads.size()));
+  const int n = stb_easy_font_print(0, 0, line.data(), nullptr, quads.data(), int(quads.size()));
   for (int q = 0; q < n; ++q) {
     const auto* v = reinterpret_cast<const float*>(quads.data() + std::size_t(q) * 64); // 4 vertices of 16 bytes
     for (const int k : {0, 1, 2, 0, 2, 3}) {
@@ -29,7 +42,7 @@ terrain::ScreenRect addText(const std::string& line, float x, float y, float sca
       out.push_back(y + v[k * 4 + 1] * scale);
     }
   }
-  const float height = float(stb_easy_font_height(const_cast<char*>(line.c_str()))) * scale;
+  const float height = float(stb_easy_font_height(line.data())) * scale;
   return {int(std::floor(x)), int(std::floor(y)), int(std::ceil(x + textWidth(line, scale))),
           int(std::ceil(y + height))};
 }
@@ -98,8 +111,19 @@ OverlayLayout layoutOverlay(const OverlayContent& content, int width, int height
   layout.textScale = scale;
   const float lineHeight = 12 * scale;
   OverlayShape panel{{0, 0, 0}, 0.45f, {}}, text{kTextColour, 1, {}};
-  // The text, top left.
-  const std::vector<std::string> lines = wrapText(content.text, width - 2 * kMargin, scale);
+  // The text, top left, down to what the scale bar and the legend (two
+  // rows) keep at the bottom; lines beyond are left out, the last kept one
+  // saying so.
+  std::vector<std::string> lines = wrapText(content.text, width - 2 * kMargin, scale);
+  const float bottomKept = (content.metresPerPixel > 0 ? lineHeight + 8 * scale : 0) +
+                           (content.legend.empty() ? 0 : 2 * (lineHeight + 2)) + 2 * kMargin;
+  const auto fit = std::size_t(std::max(0.0f, (float(height) - bottomKept - kMargin) / lineHeight));
+  if (lines.size() > fit) {
+    lines.resize(fit);
+    if (!lines.empty()) {
+      lines.back() = "...";
+    }
+  }
   float y = kMargin, widest = 0;
   for (const std::string& line : lines) {
     layout.textBoxes.push_back(addText(line, kMargin, y, scale, text.triangles));
