@@ -342,8 +342,9 @@ struct Cockpit {
 };
 
 // The terrain point under frame pixel (x, y) of the frame on screen: the
-// renderer's depth alone, the composited depth under mpirun, or where the
-// composite has none (sort-first strips), the store's heights.
+// renderer's depth alone; under mpirun the composite's depth where it has
+// one, else (rank 0 receives colour alone: CompositorOptions::rootDepth)
+// the store's heights.
 std::optional<glm::dvec3> pick(Session& s, Cockpit& c, double x, double y) {
   if (x < 0 || y < 0 || x >= s.config.width || y >= s.config.height) {
     return std::nullopt;
