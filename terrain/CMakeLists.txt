@@ -45,6 +45,7 @@ add_library(terrain_gl
   src/gl/GpuResidency.cpp
   src/gl/ImageFile.cpp
   src/gl/ReadBack.cpp
+  src/gl/Shading.cpp
   src/gl/TerrainRenderer.cpp
   ${shaders_h})
 add_library(parterra::terrain_gl ALIAS terrain_gl)

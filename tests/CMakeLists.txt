@@ -43,7 +43,7 @@ parterra_test(datatools_tests
   data-tools/VoidFillTest.cpp)
 target_link_libraries(datatools_tests PRIVATE TinyGLTF::TinyGLTF) # reads export-mesh's files back
 
-parterra_test(render_tests terrain/RenderTest.cpp terrain/FirstFrameTest.cpp)
+parterra_test(render_tests terrain/RenderTest.cpp terrain/FirstFrameTest.cpp terrain/ShadingTest.cpp)
 target_link_libraries(render_tests PRIVATE terrain_offscreen)
 
 # parterra-view's navigation, ground and overlay on real frames (OSMesa).

@@ -26,7 +26,7 @@ std::uint64_t leafMorton(const TileGrid& g, const TileKey& k) {
 TileTable::TileTable(TileGrid grid, std::vector<std::vector<TileInfo>> levels)
     : grid_(grid), levels_(std::move(levels)) {}
 
-TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVertex) {
+TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVertex, std::uint64_t bytesPerSample) {
   const TileGrid& g = store.grid();
   const GeoFrame frame(store.manifest());
   std::vector<std::vector<TileInfo>> levels(g.levels);
@@ -41,11 +41,11 @@ TileTable TileTable::fromStore(const TileStore& store, std::uint64_t bytesPerVer
       info.quadrantError[std::size_t(q)] = e.quadrantErrorMetres(q);
     }
     const int vx = g.validX(e.key), vy = g.validY(e.key);
-    // Cells, plus a two-faced skirt around the tile's four edges.
-    info.triangles = 2LL * (vx - 1) * (vy - 1) + 8LL * (vx - 1) + 8LL * (vy - 1);
-    // Vertices (cells and the skirt ring); indices are shared by every tile of a shape.
-    const std::uint64_t ring = 2ull * (vx + vy - 2);
-    info.bytes = (std::uint64_t(vx) * vy + ring) * bytesPerVertex;
+    // Cells, plus a skirt (its outer face) around the tile's four edges.
+    info.triangles = 2LL * (vx - 1) * (vy - 1) + 4LL * (vx - 1) + 4LL * (vy - 1);
+    // Vertices (cells and the skirt ring) and the samples' texels; indices are shared by every tile of a shape.
+    const std::uint64_t samples = std::uint64_t(vx) * vy, ring = 2ull * (vx + vy - 2);
+    info.bytes = (samples + ring) * bytesPerVertex + samples * bytesPerSample;
     // Box of a lattice of the tile's data area at its lowest and highest
     // heights, padded for the curvature between lattice points.
     const double step = double(g.step(e.key.level));

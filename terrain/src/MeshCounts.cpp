@@ -89,7 +89,7 @@ bool MeshCounts::plausible(const TileKey& key, std::int64_t full, const rtin::Ba
   const bool isWhole = whole(key);
   for (int b = 0; b < rtin::kBands; ++b) {
     const std::uint32_t t = triangles[std::size_t(b)];
-    if (t < 18 || (b > 0 && t > triangles[std::size_t(b) - 1]) || (!isWhole && t != full)) {
+    if (t < 10 || (b > 0 && t > triangles[std::size_t(b) - 1]) || (!isWhole && t != full)) {
       return false;
     }
   }

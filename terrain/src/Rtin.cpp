@@ -195,7 +195,7 @@ BandTriangles trianglesPerBand(const std::vector<float>& errors, int size) {
   for (int band = kBands - 1; band >= 0; --band) {
     b += border[std::size_t(band)];
     v += interior[std::size_t(band)] + border[std::size_t(band)];
-    triangles[std::size_t(band)] = static_cast<std::uint32_t>(2 * v + 3 * b - 2);
+    triangles[std::size_t(band)] = static_cast<std::uint32_t>(2 * v + b - 2);
   }
   return triangles;
 }

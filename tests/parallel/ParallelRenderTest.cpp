@@ -939,7 +939,7 @@ TEST_F(ParallelFailureTest, CompleteFramesThatDoNotFitTheBudgetsFailNamingTheBud
   const auto out = scratch() / "complete-budgets";
   for (const auto& [budget, named] :
        {std::pair{std::string("--gpu-budget 512K"), std::string("raise render.gpu_budget (--gpu-budget)")},
-        {"--gpu-budget 768K", "raise render.gpu_budget (--gpu-budget)"},
+        {"--gpu-budget 600K", "raise render.gpu_budget (--gpu-budget)"},
         {"--ram-budget 64K", "raise render.ram_budget (--ram-budget)"}}) {
     const auto r =
         runCommand(kRender + " " + s.path + " --complete --frames 1 --size 320x256 " + budget + " -o " + out.string());

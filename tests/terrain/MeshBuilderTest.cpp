@@ -18,6 +18,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -103,8 +104,8 @@ TEST_F(MeshBuilderTest, IndicesCoverEveryCellTwiceTrianglesAndTheSkirt) {
     const std::vector<std::uint32_t> ring = MeshBuilder::borderRing(vx, vy);
     ASSERT_EQ(ring.size(), 2 * std::size_t(vx + vy - 2)) << "every border vertex once";
     EXPECT_EQ(ring.front(), 0u) << "from the north-west corner";
-    // Two triangles a cell, then the skirt quad under each border edge, two triangles a face.
-    ASSERT_EQ(indices.size(), 3 * (2 * cells + 4 * ring.size()));
+    // Two triangles a cell, then the skirt quad under each border edge, two triangles.
+    ASSERT_EQ(indices.size(), 3 * (2 * cells + 2 * ring.size()));
     const auto w = std::uint32_t(vx), base = std::uint32_t(vx) * std::uint32_t(vy);
     EXPECT_EQ(*std::max_element(indices.begin(), indices.end()), base + std::uint32_t(ring.size()) - 1)
         << "every lowered vertex is used, and nothing beyond them";
@@ -126,26 +127,33 @@ TEST_F(MeshBuilderTest, IndicesCoverEveryCellTwiceTrianglesAndTheSkirt) {
     }
     EXPECT_EQ(std::count(upper.begin(), upper.end(), 1), std::ptrdiff_t(cells));
     EXPECT_EQ(std::count(lower.begin(), lower.end(), 1), std::ptrdiff_t(cells));
-    // The skirt: each triangle joins the border to its lowered copy, once
-    // wound either way (both faces).
-    std::map<std::array<std::uint32_t, 3>, std::pair<int, int>> faces; // by its vertices: (one way, the other)
+    // The skirt: each triangle joins the border to its lowered copy, once,
+    // facing out of the tile. In (column, row, up) coordinates a cell's
+    // triangle (a, b, d) has the normal (b - a) x (d - a) = up: the face
+    // the camera sees. A crack shows only from the side of the lower edge,
+    // where the higher edge's skirt faces outward: inner faces are hidden
+    // by the tile's own surface, and are not drawn.
+    auto at = [&](std::uint32_t v) {
+      const bool low = v >= base;
+      const std::uint32_t top = low ? ring[v - base] : v;
+      return std::array<double, 3>{double(top % w), double(top / w), low ? -1.0 : 0.0};
+    };
+    const double cx = 0.5 * (vx - 1), cy = 0.5 * (vy - 1);
+    std::set<std::array<std::uint32_t, 3>> faces;
     for (std::size_t t = 2 * cells; t < indices.size() / 3; ++t) {
       const std::uint32_t a = indices[3 * t], b = indices[3 * t + 1], c = indices[3 * t + 2];
       std::array<std::uint32_t, 3> s{a, b, c};
       std::sort(s.begin(), s.end());
       EXPECT_TRUE(s[0] < base && s[2] >= base) << "skirt triangle " << t;
-      // A rotation of the sorted order is one way round, any other order the other.
-      const bool sortedWay = (a == s[0] && b == s[1]) || (b == s[0] && c == s[1]) || (c == s[0] && a == s[1]);
-      if (sortedWay) {
-        ++faces[s].first;
-      } else {
-        ++faces[s].second;
-      }
+      EXPECT_TRUE(faces.insert(s).second) << "skirt triangle " << t << " drawn twice";
+      const auto p = at(a), q = at(b), r = at(c);
+      const double ux = q[0] - p[0], uy = q[1] - p[1], uz = q[2] - p[2];
+      const double vx2 = r[0] - p[0], vy2 = r[1] - p[1], vz = r[2] - p[2];
+      const double nx = uy * vz - uz * vy2, ny = uz * vx2 - ux * vz;
+      const double mx = (p[0] + q[0] + r[0]) / 3 - cx, my = (p[1] + q[1] + r[1]) / 3 - cy;
+      EXPECT_GT(nx * mx + ny * my, 0.0) << "skirt triangle " << t << " faces out of the tile";
     }
     EXPECT_EQ(faces.size(), 2 * ring.size());
-    for (const auto& face : faces) {
-      EXPECT_EQ(face.second, std::make_pair(1, 1));
-    }
   }
 }
 

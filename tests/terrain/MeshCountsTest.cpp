@@ -12,11 +12,11 @@ using namespace terrain;
 
 namespace {
 
-// Counts falling from `first` by `step` a band, never below the 18 of the coarsest mesh.
+// Counts falling from `first` by `step` a band, never below the 10 of the coarsest mesh.
 rtin::BandTriangles falling(std::uint32_t first, std::uint32_t step) {
   rtin::BandTriangles t{};
   for (int b = 0; b < rtin::kBands; ++b) {
-    t[std::size_t(b)] = std::max<std::uint32_t>(18, first - std::min(first, step * std::uint32_t(b)));
+    t[std::size_t(b)] = std::max<std::uint32_t>(10, first - std::min(first, step * std::uint32_t(b)));
   }
   return t;
 }
@@ -31,7 +31,7 @@ TEST(MeshCounts, AKnownTileCostsItsBandsCount) {
   EXPECT_EQ(m.triangles(k, 9216, 0.0), 9000);
   EXPECT_EQ(m.triangles(k, 9216, rtin::bandTolerance(3)), 9000 - 3 * 400);
   EXPECT_EQ(m.triangles(k, 9216, std::nextafter(rtin::bandTolerance(3), 0.0)), 9000 - 2 * 400);
-  EXPECT_EQ(m.triangles(k, 9216, 1e300), 18);
+  EXPECT_EQ(m.triangles(k, 9216, 1e300), 10);
   // A tile's counts do not change: a second record (counted here again) keeps the first.
   m.record(k, 9216, falling(100, 1));
   EXPECT_EQ(m.triangles(k, 9216, 0.0), 9000);
@@ -106,6 +106,6 @@ TEST(MeshCounts, PlausibleCountsFallWithTheToleranceWithinTheFullGrid) {
   rising[7] = rising[6] + 1;
   EXPECT_FALSE(m.plausible(k, 9216, rising));
   rtin::BandTriangles tiny = falling(9000, 300);
-  tiny.back() = 17;
+  tiny.back() = 9;
   EXPECT_FALSE(m.plausible(k, 9216, tiny)) << "fewer than two triangles and their skirt";
 }

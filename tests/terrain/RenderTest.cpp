@@ -6,6 +6,7 @@
 #include <terrain/MeshBuilder.h>
 #include <terrain/TileCache.h>
 #include <terrain/gl/OffscreenContext.h>
+#include <terrain/gl/Shading.h>
 #include <terrain/gl/TerrainRenderer.h>
 
 #include "TestSupport.h"
@@ -292,11 +293,13 @@ TEST_F(RenderTest, CompactMeshKeepsNormalsAndSharesItsIndices) {
     }
   }
   EXPECT_LT(worstDegrees, 0.25) << "10-bit normals against double precision";
-  // The shared triangles: every cell twice, every skirt quad twice, all inside the vertex array.
+  // The shared triangles: every cell twice, every skirt quad twice (one face), all inside the vertex array.
   const auto indices = MeshBuilder::indices(vx, vy);
   EXPECT_EQ(std::int64_t(indices.size() / 3), s.renderer->selector().table().at(key).triangles);
   EXPECT_LT(*std::max_element(indices.begin(), indices.end()), mesh.vertices.size());
-  EXPECT_EQ(s.renderer->selector().table().at(key).bytes, mesh.vertices.size() * sizeof(MeshBuilder::Vertex));
+  // The GPU holds a position a vertex and a colour texel a grid sample.
+  EXPECT_EQ(s.renderer->selector().table().at(key).bytes,
+            mesh.vertices.size() * 3 * sizeof(float) + std::size_t(vx) * vy * sizeof(std::uint32_t));
 }
 
 TEST_F(RenderTest, NeighboursShadeTheirSharedEdgeAlike) {
@@ -328,6 +331,14 @@ TEST_F(RenderTest, NeighboursShadeTheirSharedEdgeAlike) {
     const auto& wb = mb.vertices[std::size_t(j) * std::size_t(tb->validX)];  // b's west edge
     EXPECT_EQ(ea.normal, wb.normal) << "row " << j;
     EXPECT_EQ(ea.height, wb.height);
+  }
+  // So are the colours baked from them: no seam between the tiles' textures.
+  const auto& levels = store.manifest().levelStats;
+  const auto ca = gl::shadeSamples(ma, vx, vy, levels.front().minHeight, levels.front().maxHeight);
+  const auto cb = gl::shadeSamples(mb, tb->validX, vy, levels.front().minHeight, levels.front().maxHeight);
+  for (int j = 0; j < vy; ++j) {
+    EXPECT_EQ(ca[std::size_t(j) * vx + std::size_t(vx - 1)], cb[std::size_t(j) * std::size_t(tb->validX)])
+        << "row " << j;
   }
   // Alone, each tile falls back to one-sided differences on its edges, and
   // says which neighbours it lacked.

@@ -136,10 +136,8 @@ TEST(Rtin, EveryMeshIsConformingAndWithinItsTolerance) {
   }
 }
 
-// What the renderer draws for a band: the mesh, and 4 skirt triangles per border edge.
-std::uint32_t drawn(const rtin::Mesh& mesh) {
-  return std::uint32_t(mesh.triangles.size() / 3 + 2 * mesh.border.size());
-}
+// What the renderer draws for a band: the mesh, and 2 skirt triangles per border edge.
+std::uint32_t drawn(const rtin::Mesh& mesh) { return std::uint32_t(mesh.triangles.size() / 3 + mesh.border.size()); }
 
 TEST(Rtin, BandsAreTheLargestToleranceAtMostTheGivenOne) {
   EXPECT_EQ(rtin::bandFor(0.0), 0);
@@ -176,7 +174,7 @@ TEST(Rtin, BandCountsAreWhatEachBandsMeshDraws) {
             << size << " samples, roughness " << roughness << ", band " << b;
       }
       // No four samples of these are coplanar: band 0 is the full grid.
-      EXPECT_EQ(counts[0], 2u * (size - 1) * (size - 1) + 16u * (size - 1)) << size << " samples";
+      EXPECT_EQ(counts[0], 2u * (size - 1) * (size - 1) + 8u * (size - 1)) << size << " samples";
     }
   }
   // Errors exactly on the bands' tolerances: rounding every error up to

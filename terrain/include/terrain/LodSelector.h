@@ -55,9 +55,12 @@ double verticalErrorFactor(const TileInfo& info, const glm::dvec3& eye);
 // Bounding boxes and costs of every tile of a store. Immutable after construction.
 class TileTable {
 public:
-  // `bytesPerVertex`: GPU bytes of one vertex (for the memory budget; a
-  // tile's cost is its vertices, grid and skirt ring: indices are shared).
-  static TileTable fromStore(const TileStore& store, std::uint64_t bytesPerVertex = 20);
+  // For the memory budget, a tile's GPU bytes: `bytesPerVertex` for each of
+  // its vertices (grid and skirt ring) and `bytesPerSample` more for each
+  // grid sample (indices are shared). The defaults are TerrainRenderer's: a
+  // float position, and an RGBA8 colour texel (gl/Shading.h).
+  static TileTable fromStore(const TileStore& store, std::uint64_t bytesPerVertex = 12,
+                             std::uint64_t bytesPerSample = 4);
   TileTable(TileGrid grid, std::vector<std::vector<TileInfo>> levels);
 
   const TileGrid& grid() const { return grid_; }

@@ -62,18 +62,21 @@ public:
 
   static TileKey neighbourKey(const TileKey& k, int side); // side 0..3: west, east, north, south
   // The triangles of every tile of vx x vy samples: cells split along NW-SE,
-  // then the skirt joining the border ring to its lowered copy, both faces
-  // (back faces are culled).
+  // then the skirt joining the border ring to its lowered copy, its outer
+  // face (appendSkirt).
   static std::vector<std::uint32_t> indices(int vx, int vy);
   // Indices of a tile's border vertices, once round (clockwise from the north-west corner).
   static std::vector<std::uint32_t> borderRing(int vx, int vy);
-  // The skirt under one border edge (top0, top1) to its lowered copy (low0,
-  // low1): two triangles, both faces, since a crack can be seen from either
-  // side of the edge.
+  // The skirt under one border edge (top0, top1, clockwise round the tile
+  // seen from above) to its lowered copy (low0, low1): two triangles facing
+  // out of the tile. A crack between two tiles shows only from the side of
+  // the lower of their edges, through the higher edge's skirt, which faces
+  // that side; a skirt's inner face is always behind its own tile's surface,
+  // so it is not drawn (a tenth of an adaptive frame's triangles).
   template <typename Index>
   static void appendSkirt(std::vector<Index>& out, std::uint32_t top0, std::uint32_t top1, std::uint32_t low0,
                           std::uint32_t low1) {
-    for (const std::uint32_t i : {top0, low0, top1, top1, low0, low1, top0, top1, low0, top1, low1, low0}) {
+    for (const std::uint32_t i : {top0, low0, top1, top1, low0, low1}) {
       out.push_back(static_cast<Index>(i));
     }
   }

@@ -53,7 +53,7 @@ public:
   // Up to `most` queued records, oldest first; the rest stay queued.
   std::vector<Record> takeNew(std::size_t most = SIZE_MAX);
   // Whether `triangles` can be tile `key`'s counts: every band at most the
-  // one before it, band 0 at most `full`, at least the 18 of two triangles
+  // one before it, band 0 at most `full`, at least the 10 of two triangles
   // with their skirt; an edge tile (not whole) its full grid in every band.
   bool plausible(const TileKey& key, std::int64_t full, const rtin::BandTriangles& triangles) const;
 

@@ -70,14 +70,14 @@ constexpr int bandBelow(double error) {
 }
 
 // What each band's mesh of a tile draws: its triangles plus the skirt the
-// renderer hangs on its border edges (4 triangles an edge: two quads' worth,
-// both faces).
+// renderer hangs on its border edges (2 triangles an edge: a quad, its
+// outer face).
 using BandTriangles = std::array<std::uint32_t, kBands>;
 // From the split errors alone, in one pass over the vertices, without
 // extracting: a mesh's vertices are the tile's corners and the split
 // vertices whose error exceeds the tolerance, and a triangulation of a
 // square with V vertices, B of them on its border, has 2V - B - 2 triangles
-// and B border edges (Euler), so a band draws 2V + 3B - 2.
+// and B border edges (Euler), so a band draws 2V + B - 2.
 BandTriangles trianglesPerBand(const std::vector<float>& errors, int size);
 
 } // namespace terrain::rtin

@@ -3,6 +3,8 @@
 // demand, and their eviction within the GPU budget (GpuCachePolicy).
 #include <terrain/gl/TerrainRenderer.h>
 
+#include <terrain/gl/Shading.h>
+
 #include "RendererParts.h"
 
 #include <algorithm>
@@ -56,6 +58,7 @@ void TerrainRenderer::release(const TileKey& key) {
   if (auto it = gpu_.find(key.code()); it != gpu_.end()) {
     gl_.DeleteVertexArrays(1, &it->second.vao);
     gl_.DeleteBuffers(1, &it->second.vbo);
+    gl_.DeleteTextures(1, &it->second.shade);
     for (const Band& b : it->second.bands) {
       gl_.DeleteBuffers(1, &b.ibo);
     }
@@ -76,7 +79,6 @@ bool TerrainRenderer::makeRoom(std::uint64_t need) {
 }
 
 void TerrainRenderer::upload(const Tile& tile) {
-  using Vertex = MeshBuilder::Vertex;
   const MeshBuilder::Mesh m = meshBuilder_.build(tile, residentNeighbours(tile.key));
   const Functions& g = gl_;
   release(tile.key); // a rebuild replaces the old mesh
@@ -85,24 +87,41 @@ void TerrainRenderer::upload(const Tile& tile) {
   t.indices = &indicesFor(tile.validX, tile.validY);
   t.validX = tile.validX;
   t.validY = tile.validY;
+  // The GPU holds positions alone: the shading is the colour texture's.
+  std::vector<float> positions(3 * m.vertices.size());
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    positions[3 * i] = m.vertices[i].x;
+    positions[3 * i + 1] = m.vertices[i].y;
+    positions[3 * i + 2] = m.vertices[i].z;
+  }
   g.GenVertexArrays(1, &t.vao);
   g.BindVertexArray(t.vao);
   g.GenBuffers(1, &t.vbo);
   g.BindBuffer(GL_ARRAY_BUFFER, t.vbo);
-  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.vertices.size() * sizeof(Vertex)), m.vertices.data(), GL_STATIC_DRAW);
+  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(positions.size() * sizeof(float)), positions.data(), GL_STATIC_DRAW);
   g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, t.indices->ibo); // recorded in the vertex array
   // Separate attribute formats (GL 4.3): offsets are integers, not pointers.
-  g.BindVertexBuffer(0, t.vbo, 0, sizeof(Vertex));
-  g.VertexAttribFormat(0, 3, GL_FLOAT, GL_FALSE, offsetof(Vertex, x));
-  g.VertexAttribFormat(1, 4, GL_INT_2_10_10_10_REV, GL_TRUE, offsetof(Vertex, normal));
-  g.VertexAttribFormat(2, 1, GL_FLOAT, GL_FALSE, offsetof(Vertex, height));
-  for (GLuint a = 0; a < 3; ++a) {
-    g.VertexAttribBinding(a, 0);
-    g.EnableVertexAttribArray(a);
-  }
+  g.BindVertexBuffer(0, t.vbo, 0, 3 * sizeof(float));
+  g.VertexAttribFormat(0, 3, GL_FLOAT, GL_FALSE, 0);
+  g.VertexAttribBinding(0, 0);
+  g.EnableVertexAttribArray(0);
   g.BindVertexArray(0);
+  const auto& levels = store_.manifest().levelStats;
+  const std::vector<std::uint32_t> colours =
+      shadeSamples(m, tile.validX, tile.validY, levels.empty() ? 0.0f : levels.front().minHeight,
+                   levels.empty() ? 1.0f : levels.front().maxHeight);
+  g.GenTextures(1, &t.shade);
+  g.BindTexture(GL_TEXTURE_2D, t.shade);
+  g.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, tile.validX, tile.validY);
+  g.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  g.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, tile.validX, tile.validY, GL_RGBA, GL_UNSIGNED_BYTE, colours.data());
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  g.BindTexture(GL_TEXTURE_2D, 0);
   t.origin = m.origin;
-  t.bytes = m.vertices.size() * sizeof(Vertex);
+  t.bytes = positions.size() * sizeof(float) + colours.size() * sizeof(std::uint32_t);
   t.splitErrors = tile.splitErrors;
   if (!meshCounts_.countedHere(tile.key)) {
     // A tile without split errors (an edge tile, or none computed) draws its full grid in every band.
@@ -152,7 +171,7 @@ const TerrainRenderer::Band* TerrainRenderer::meshBand(GpuTile& tile, const Tile
     lowered[ring[k]] = base + std::uint32_t(k);
   }
   std::vector<std::uint32_t> indices(mesh.triangles.begin(), mesh.triangles.end());
-  indices.reserve(indices.size() + 6 * mesh.border.size());
+  indices.reserve(indices.size() + 3 * mesh.border.size());
   for (std::size_t k = 0; k < mesh.border.size(); k += 2) {
     MeshBuilder::appendSkirt(indices, mesh.border[k], mesh.border[k + 1], lowered[mesh.border[k]],
                              lowered[mesh.border[k + 1]]);

@@ -31,11 +31,11 @@ constexpr float kSky[3] = {0.62f, 0.76f, 0.92f};
 // The shaders are files of src/gl/shaders/, embedded as string literals of
 // their exact text (shaders::kTerrainVert ...: NUL-terminated, as
 // buildProgram takes them).
-// terrain.vert, terrain.frag: the terrain. Shading comes from the tile's own
-// vertices (its vertex buffer, read as a shader storage buffer), interpolated
-// on the full grid's NW-SE triangles at the fragment's grid coordinates: an
-// adaptive mesh's large triangles shade exactly as the full grid's cells
-// would, so simplifying moves only the geometry, within its error bound.
+// terrain.vert, terrain.frag: the terrain. Shading comes from the tile's
+// colours baked per sample at upload (Shading.h), one filtered fetch at the
+// fragment's grid coordinates: an adaptive mesh's large triangles shade as
+// the full grid's samples do, so simplifying moves only the geometry,
+// within its error bound.
 // full_screen.vert: a triangle over the whole viewport, from the vertex index alone.
 // occupancy_cells.frag, occupancy_blocks.frag: the occupancy mask in two
 // passes, so that no fragment loops long (an empty block would test all of
@@ -53,11 +53,21 @@ double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
 
+// Whether a draw needs the decorated program: level or rank colours, or tile bounds.
+bool decorates(const RenderOptions& options, const RenderOptions::Tints& tints) {
+  auto tinted = [](int tint) { return tint >= 0; };
+  return options.lodColours || options.tileBounds || options.tint >= 0 || tints.strips.size() > 1 ||
+         std::any_of(tints.perTile.begin(), tints.perTile.end(), tinted) ||
+         std::any_of(tints.cuts.begin(), tints.cuts.end(), [&](const auto& cuts) {
+           return std::any_of(cuts.begin(), cuts.end(), [&](const auto& c) { return tinted(c.tint); });
+         });
+}
+
 } // namespace
 
 TerrainRenderer::TerrainRenderer(const Functions& gl, const TileStore& store, TileCache& cache, int width, int height)
     : gl_(gl), store_(store), cache_(cache), frame_(store.manifest()),
-      selector_(TileTable::fromStore(store, sizeof(MeshBuilder::Vertex))),
+      selector_(TileTable::fromStore(store, 3 * sizeof(float), sizeof(std::uint32_t))),
       meshBuilder_(store.manifest(), selector_.table()), meshCounts_(store.grid()), width_(width), height_(height) {}
 
 Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions& gl, const TileStore& store,
@@ -67,6 +77,38 @@ Result<std::unique_ptr<TerrainRenderer>> TerrainRenderer::create(const Functions
     return fail(ok.error());
   }
   return r;
+}
+
+// The terrain program: plain (the baked colour alone) or decorated (level
+// and rank colours, tile bounds: TERRAIN_DECORATED). Two programs, because
+// llvmpipe runs every fragment through both sides of a branch even on a
+// uniform: the decorations cost a plain frame a sixth of its time.
+Result<TerrainRenderer::TerrainProgram> TerrainRenderer::buildTerrainProgram(bool decorated) const {
+  const Functions& g = gl_;
+  std::string fragment(shaders::kTerrainFrag.data());
+  if (decorated) {
+    fragment.insert(fragment.find('\n') + 1, "#define TERRAIN_DECORATED 1\n"); // after #version
+  }
+  auto id = buildProgram(g, shaders::kTerrainVert.data(), fragment.c_str());
+  if (!id) {
+    return fail(id.error());
+  }
+  TerrainProgram p;
+  p.id = *id;
+  p.uMvp = g.GetUniformLocation(p.id, "uMvp");
+  p.uLevel = g.GetUniformLocation(p.id, "uLevel");
+  p.uFlags = g.GetUniformLocation(p.id, "uFlags");
+  p.uTint = g.GetUniformLocation(p.id, "uTint");
+  p.uStrips = g.GetUniformLocation(p.id, "uStrips");
+  p.uStripCount = g.GetUniformLocation(p.id, "uStripCount");
+  p.uGrid = g.GetUniformLocation(p.id, "uGrid");
+  if (decorated) {
+    g.UseProgram(p.id); // the palettes, once: a program keeps its uniforms
+    g.Uniform3fv(g.GetUniformLocation(p.id, "uLevels"), GLsizei(kLevelColours.size()), kLevelColours[0].data());
+    g.Uniform3fv(g.GetUniformLocation(p.id, "uRanks"), GLsizei(kRankColours.size()), kRankColours[0].data());
+    g.UseProgram(0);
+  }
+  return p;
 }
 
 Result<void> TerrainRenderer::init() {
@@ -118,11 +160,13 @@ Result<void> TerrainRenderer::init() {
   }
   g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
   g.GenVertexArrays(1, &emptyVao_);
-  auto program = buildProgram(g, shaders::kTerrainVert.data(), shaders::kTerrainFrag.data());
-  if (!program) {
-    return fail(program.error());
+  for (const bool decorated : {false, true}) {
+    auto program = buildTerrainProgram(decorated);
+    if (!program) {
+      return fail(program.error());
+    }
+    programs_[decorated ? 1 : 0] = *program;
   }
-  program_ = *program;
   auto cellProgram = buildProgram(g, shaders::kFullScreenVert.data(), shaders::kOccupancyCellsFrag.data());
   if (!cellProgram) {
     return fail(cellProgram.error());
@@ -136,20 +180,6 @@ Result<void> TerrainRenderer::init() {
   uCellWindow_ = g.GetUniformLocation(cellProgram_, "uWindow");
   uBlockCells_ = g.GetUniformLocation(blockProgram_, "uCells");
   uBlockRows_ = g.GetUniformLocation(blockProgram_, "uRows");
-  uMvp_ = g.GetUniformLocation(program_, "uMvp");
-  uLevel_ = g.GetUniformLocation(program_, "uLevel");
-  uMinH_ = g.GetUniformLocation(program_, "uMinH");
-  uMaxH_ = g.GetUniformLocation(program_, "uMaxH");
-  uFlags_ = g.GetUniformLocation(program_, "uFlags");
-  uTint_ = g.GetUniformLocation(program_, "uTint");
-  uStrips_ = g.GetUniformLocation(program_, "uStrips");
-  uStripCount_ = g.GetUniformLocation(program_, "uStripCount");
-  uSun_ = g.GetUniformLocation(program_, "uSun");
-  uGrid_ = g.GetUniformLocation(program_, "uGrid");
-  g.UseProgram(program_); // the palettes, once: a program keeps its uniforms
-  g.Uniform3fv(g.GetUniformLocation(program_, "uLevels"), GLsizei(kLevelColours.size()), kLevelColours[0].data());
-  g.Uniform3fv(g.GetUniformLocation(program_, "uRanks"), GLsizei(kRankColours.size()), kRankColours[0].data());
-  g.UseProgram(0);
   // Which way a cell's triangles (a, b, d) turn seen from above: east then
   // south is clockwise in a north-up frame. Measured at the centre sample,
   // where a geographic frame's tangent plane touches the surface (far from
@@ -167,6 +197,7 @@ TerrainRenderer::~TerrainRenderer() {
   for (auto& [k, t] : gpu_) {
     gl_.DeleteVertexArrays(1, &t.vao);
     gl_.DeleteBuffers(1, &t.vbo);
+    gl_.DeleteTextures(1, &t.shade);
   }
   for (auto& [k, shape] : shapes_) {
     gl_.DeleteBuffers(1, &shape.ibo);
@@ -174,7 +205,9 @@ TerrainRenderer::~TerrainRenderer() {
   if (!queries_.empty()) {
     gl_.DeleteQueries(GLsizei(queries_.size()), queries_.data());
   }
-  gl_.DeleteProgram(program_);
+  for (const TerrainProgram& p : programs_) {
+    gl_.DeleteProgram(p.id);
+  }
   gl_.DeleteProgram(cellProgram_);
   gl_.DeleteProgram(blockProgram_);
   gl_.DeleteTextures(1, &cells_);
@@ -368,7 +401,7 @@ struct FillQuery {
 
 } // namespace
 
-void TerrainRenderer::beginDraw(const ScreenRect& window, const RenderOptions& options) {
+void TerrainRenderer::beginDraw(const ScreenRect& window, const RenderOptions& options, bool decorated) {
   const Functions& g = gl_;
   g.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
   g.Viewport(0, 0, width_, height_);
@@ -383,12 +416,10 @@ void TerrainRenderer::beginDraw(const ScreenRect& window, const RenderOptions& o
   g.CullFace(GL_BACK);
   g.FrontFace(frontFace_);
   g.PolygonMode(GL_FRONT_AND_BACK, options.wireframe ? GL_LINE : GL_FILL);
-  g.UseProgram(program_);
-  const auto& m = store_.manifest();
-  g.Uniform1f(uMinH_, m.levelStats.empty() ? 0.0f : m.levelStats.front().minHeight);
-  g.Uniform1f(uMaxH_, m.levelStats.empty() ? 1.0f : m.levelStats.front().maxHeight);
-  g.Uniform1i(uFlags_, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
-  g.Uniform1i(uTint_, options.tint);
+  program_ = &programs_[decorated ? 1 : 0];
+  g.UseProgram(program_->id);
+  g.Uniform1i(program_->uFlags, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
+  g.Uniform1i(program_->uTint, options.tint);
 }
 
 void TerrainRenderer::drawPart(const GpuTile& tile, const TileKey& key, const RenderTile& rt,
@@ -466,17 +497,16 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
   DrawStats stats;
   const auto t = std::chrono::steady_clock::now();
   const Functions& g = gl_;
-  beginDraw(window, options);
   RenderOptions::Tints tints;
   if (options.tints) {
     tints = options.tints(tiles);
   }
   const int strips = std::min(int(tints.strips.size()) - 1, 8);
+  beginDraw(window, options, decorates(options, tints));
   if (strips > 0) {
-    g.Uniform1iv(uStrips_, strips + 1, tints.strips.data());
+    g.Uniform1iv(program_->uStrips, strips + 1, tints.strips.data());
   }
-  g.Uniform1i(uStripCount_, std::max(strips, 0));
-  g.Uniform3f(uSun_, -0.5f, 0.6f, 0.62f); // from the north-west, 38 degrees up
+  g.Uniform1i(program_->uStripCount, std::max(strips, 0));
   const glm::dmat4 viewProjection = camera.projection() * camera.view();
   const TileGrid& grid = store_.grid();
   const std::vector<std::size_t> order = nearestFirst(tiles);
@@ -489,7 +519,7 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
   for (const std::size_t index : order) {
     const RenderTile& rt = tiles[index];
     if (index < tints.perTile.size()) {
-      g.Uniform1i(uTint_, tints.perTile[index]);
+      g.Uniform1i(program_->uTint, tints.perTile[index]);
     }
     TileKey key;
     const GpuTile* tile = drawable(rt.key, key);
@@ -500,11 +530,11 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     // In double: the translation to the tile's centre is exact here, and
     // only the small tile-relative offsets go through float.
     const glm::mat4 mvp = glm::mat4(viewProjection * glm::translate(glm::dmat4(1.0), tile->origin));
-    g.UniformMatrix4fv(uMvp_, 1, GL_FALSE, glm::value_ptr(mvp));
-    g.Uniform1i(uLevel_, key.level);
-    g.Uniform3f(uGrid_, float(tile->validX), float(tile->validY), float(grid.tileSize));
+    g.UniformMatrix4fv(program_->uMvp, 1, GL_FALSE, glm::value_ptr(mvp));
+    g.Uniform1i(program_->uLevel, key.level);
+    g.Uniform3f(program_->uGrid, float(tile->validX), float(tile->validY), float(grid.tileSize));
     g.BindVertexArray(tile->vao);
-    g.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, tile->vbo); // what the fragments shade with
+    g.BindTexture(GL_TEXTURE_2D, tile->shade); // what the fragments shade with (unit 0)
     if (options.measureFill) {
       measure.begin(queries_[stats.tileFragments.size()]);
       stats.tileFragments.emplace_back(index, 0);
@@ -520,7 +550,7 @@ DrawStats TerrainRenderer::draw(const Camera& camera, const std::vector<RenderTi
     int begin = 0;
     for (const RenderOptions::Tints::Cut& c : tints.cuts[index]) {
       const int end = std::clamp(c.end, begin, tints.parts);
-      g.Uniform1i(uTint_, c.tint);
+      g.Uniform1i(program_->uTint, c.tint);
       drawPart(*tile, key, rt, RenderTile::Part{begin, end, tints.parts}, options.adaptiveMeshes, stats);
       begin = end;
     }

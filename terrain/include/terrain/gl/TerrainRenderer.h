@@ -228,11 +228,12 @@ private:
   static constexpr int kMeshBands = 3; // adaptive meshes kept per tile
   struct GpuTile {
     std::uint32_t vao = 0, vbo = 0;
+    std::uint32_t shade = 0; // RGBA8 texture, a texel per grid sample (Shading.h)
     const SharedIndices* indices = nullptr;
     int validX = 0, validY = 0;
     unsigned missing = 0; // Mesh::missing: rebuilt once those neighbours are resident
     glm::dvec3 origin{0.0};
-    std::uint64_t bytes = 0;                               // vertices (and bands: policy_ holds both)
+    std::uint64_t bytes = 0;                               // positions and colours (and bands: policy_ holds all)
     std::shared_ptr<const std::vector<float>> splitErrors; // null: full grid only
     std::vector<Band> bands;
   };
@@ -251,7 +252,7 @@ private:
   // draw's stages: the GL state and the frame's uniforms; one part of a
   // tile (`key`: the tile drawn for rt, itself or an ancestor), its
   // vertex array bound; the state left as found and the fill queries read.
-  void beginDraw(const ScreenRect& window, const RenderOptions& options);
+  void beginDraw(const ScreenRect& window, const RenderOptions& options, bool decorated);
   void drawPart(const GpuTile& tile, const TileKey& key, const RenderTile& rt, const RenderTile::Part& part,
                 bool adaptive, DrawStats& stats) const;
   void endDraw(bool measureFill, DrawStats& stats);
@@ -267,14 +268,19 @@ private:
   int consumer_ = 0;
   static constexpr int kMinBlock = 16; // the occupancy mask's smallest block
   static constexpr int kCell = 8;      // its first pass's cell side (CELL in the shader)
-  std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0, program_ = 0;
+  std::uint32_t fbo_ = 0, colour_ = 0, depth_ = 0;
   std::uint32_t cellFbo_ = 0, cells_ = 0, maskFbo_ = 0, mask_ = 0, emptyVao_ = 0;
   std::uint32_t cellProgram_ = 0, blockProgram_ = 0;
   std::vector<std::uint32_t> queries_; // occlusion queries, one per tile drawn, grown as needed
   std::int32_t uCellWindow_ = -1, uBlockCells_ = -1, uBlockRows_ = -1;
   std::uint32_t frontFace_ = 0x0900; // GL_CW, set from the store's frame
-  std::int32_t uMvp_ = -1, uLevel_ = -1, uMinH_ = -1, uMaxH_ = -1, uFlags_ = -1, uTint_ = -1, uStrips_ = -1,
-               uStripCount_ = -1, uSun_ = -1, uGrid_ = -1;
+  struct TerrainProgram {
+    std::uint32_t id = 0;
+    std::int32_t uMvp = -1, uLevel = -1, uFlags = -1, uTint = -1, uStrips = -1, uStripCount = -1, uGrid = -1;
+  };
+  Result<TerrainProgram> buildTerrainProgram(bool decorated) const;
+  TerrainProgram programs_[2];                // plain, decorated
+  const TerrainProgram* program_ = programs_; // the draw's
   std::unordered_map<std::uint64_t, GpuTile> gpu_;
   std::unordered_map<std::uint64_t, SharedIndices> shapes_; // by vx << 32 | vy; never evicted
   GpuCachePolicy policy_{1ull << 30};
