@@ -1,9 +1,10 @@
 #pragma once
 // MeshBuilder: a tile's mesh as the renderer uploads it (no GL).
 //
-// A mesh is compact so that the GPU budget buys detail: 20 bytes a vertex
-// (float position relative to the tile's centre, normal packed in 10-bit
-// components, float height) and no indices of its own: every tile of the
+// A mesh is compact: 20 bytes a vertex (float position relative to the
+// tile's centre, normal packed in 10-bit components, float height; the GPU
+// gets the positions and a colour texel a sample baked from the rest,
+// gl/Shading.h) and no indices of its own: every tile of the
 // same shape (samples across and down) draws with one shared index list,
 // indices(). Precision: the origin is in double, only the small offsets go
 // through float.

@@ -13,9 +13,10 @@
 // Depth is reversed-Z into a float buffer (see Camera.h).
 //
 // The GPU cache holds one mesh per tile within a byte budget, least recently
-// drawn evicted first. A mesh (MeshBuilder.h) is compact so that the budget
-// buys detail: 20 bytes a vertex (float position, normal packed in 10-bit
-// components, float height) and no indices of its own: every tile of the
+// drawn evicted first. A tile on the GPU is compact so that the budget buys
+// detail: a float position a vertex (MeshBuilder.h's mesh) and an RGBA8
+// colour texel a grid sample (its shading baked at upload, Shading.h), 16
+// bytes a sample, and no indices of its own: every tile of the
 // same shape (samples across and down) draws with one shared index buffer,
 // 16-bit where the vertices allow. One thread (the context's) uses a renderer.
 // It holds references to the context's `gl`, the store and the cache, which must
