@@ -25,6 +25,7 @@
 #include <future>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <thread>
 
 namespace datatools {
@@ -642,21 +643,27 @@ Result<std::uint64_t> tileBlocks(const BlockInput& in, const BlockLayout& layout
                                  const Progress& progress, BlockBuffers& buf, BlockRoots& roots) {
   const std::size_t blocks = layout.keys.size();
   auto windowOf = [&](std::size_t bi) { return blockWindow(ctx.grid, layout.keys[bi], layout.side, in.margin); };
-  if (auto r = readBlockWindow(in, windowOf(0), 0, blocks, ctx.options, progress, buf.window); !r) {
+  // The read ahead reports its void filling on the same progress line, one
+  // caller at a time.
+  std::mutex progressMutex;
+  const Progress shared = !progress ? Progress{} : [&](double fraction, const std::string& stage) {
+    const std::lock_guard<std::mutex> lock(progressMutex);
+    progress(fraction, stage);
+  };
+  if (auto r = readBlockWindow(in, windowOf(0), 0, blocks, ctx.options, shared, buf.window); !r) {
     return fail(r.error());
   }
   std::uint64_t filledTotal = 0;
   for (std::size_t bi = 0; bi < blocks; ++bi) {
-    if (progress) {
-      progress(double(bi) / double(blocks + 1), "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks));
+    if (shared) {
+      shared(double(bi) / double(blocks + 1), "block " + std::to_string(bi + 1) + "/" + std::to_string(blocks));
     }
     const TileKey block = layout.keys[bi];
     filledTotal += copyLeafSamples(windowOf(bi), ctx.grid, layout, block, buf.window, buf.pyramid);
-    // The read ahead says nothing while it runs: the progress line is this thread's.
     std::future<Result<void>> ahead;
     if (bi + 1 < blocks) {
       ahead = std::async(std::launch::async, [&, bi] {
-        return readBlockWindow(in, windowOf(bi + 1), bi + 1, blocks, ctx.options, {}, buf.window);
+        return readBlockWindow(in, windowOf(bi + 1), bi + 1, blocks, ctx.options, shared, buf.window);
       });
     }
     auto root = emitBlock(buf.pyramid, layout.level, ctx);

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -18,6 +19,8 @@
 #include <limits>
 #include <memory>
 #include <queue>
+#include <set>
+#include <string>
 #include <unordered_map>
 
 #include <tiny_gltf.h>
@@ -363,9 +366,28 @@ TEST(TilerRealData, SmallMemoryBudgetGivesTheSameStoreInManyBlocks) {
   const TileStore whole = build({west, east}, dir / "whole");
   datatools::TilerOptions small;
   small.memoryBytes = 140ull << 20; // blocks of 1024 or 512 cells
-  auto report = datatools::buildStore({west, east}, dir / "blocks", small, {});
+  // Progress comes one call at a time, never backwards, and names the void
+  // filling of the blocks read ahead too, not only the first's.
+  std::atomic<bool> inside{false};
+  bool overlapped = false;
+  double last = 0.0;
+  bool backwards = false;
+  std::set<std::string> filling; // "block K/N" of each block whose voids were filled
+  const datatools::Progress progress = [&](double fraction, const std::string& stage) {
+    overlapped = overlapped || inside.exchange(true);
+    backwards = backwards || fraction < last;
+    last = std::max(last, fraction);
+    if (const auto at = stage.find(": filling "); at != std::string::npos) {
+      filling.insert(stage.substr(0, at));
+    }
+    inside = false;
+  };
+  auto report = datatools::buildStore({west, east}, dir / "blocks", small, progress);
   ASSERT_TRUE(report.ok()) << report.error();
   EXPECT_GT(report->blocks, 4);
+  EXPECT_FALSE(overlapped) << "two progress calls at once";
+  EXPECT_FALSE(backwards);
+  EXPECT_GT(filling.size(), 1u) << "only the first block's void filling was reported";
   auto blocks = TileStore::open(dir / "blocks");
   ASSERT_TRUE(blocks.ok()) << blocks.error();
   ASSERT_EQ(blocks->entries().size(), whole.entries().size());
