@@ -135,8 +135,8 @@ TEST_F(MeshBuilderTest, IndicesCoverEveryCellTwiceTrianglesAndTheSkirt) {
     // by the tile's own surface, and are not drawn.
     auto at = [&](std::uint32_t v) {
       const bool low = v >= base;
-      const std::uint32_t top = low ? ring[v - base] : v;
-      return std::array<double, 3>{double(top % w), double(top / w), low ? -1.0 : 0.0};
+      const std::uint32_t top = low ? ring[v - base] : v, row = top / w, column = top % w;
+      return std::array<double, 3>{double(column), double(row), low ? -1.0 : 0.0};
     };
     const double cx = 0.5 * (vx - 1), cy = 0.5 * (vy - 1);
     std::set<std::array<std::uint32_t, 3>> faces;
