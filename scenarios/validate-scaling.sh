@@ -6,6 +6,10 @@
 # frame time beside the prediction from the trace, every cell.
 #   usage: scenarios/validate-scaling.sh STORE [WORK]
 #          (PATHS="turn", FRAMES=8, SIZE=1280x1024, RANKS="2 3 4 5 6", BUILD=build)
+# With CLUSTER=1 the flights, trace included, run on the emulated 1 Gbit
+# network (scenarios/cluster-1gbit.sh, root) and the prediction is compared
+# with their wall-clock frame times; the doc's runs use LP_NUM_THREADS=0
+# (one-core nodes) and RANKS="2 3", where this machine's two cores keep up.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 store=${1:?usage: validate-scaling.sh STORE [WORK]}
@@ -37,5 +41,8 @@ for path in $paths; do
     done
   done
   echo "== $store, $path, $frames frames at $size"
-  "$build/tools/parterra-predict" "$base/trace" --validate "${runs[@]}" | tee "$base/validation.md"
+  measured=virtual
+  [ -n "${CLUSTER:-}" ] && measured=wall
+  "$build/tools/parterra-predict" "$base/trace" --measured "$measured" --validate "${runs[@]}" |
+    tee "$base/validation.md"
 done

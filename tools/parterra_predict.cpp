@@ -138,6 +138,7 @@ int run(int argc, char** argv) {
   std::string compositors, sizes = "2,4,8,16", bandwidth = "115MB/s", csv;
   double latencyUs = 50;
   std::vector<std::string> validate;
+  std::string measured = "virtual";
   cli.add_option("TRACE", traceDir, "The trace: a parterra-render output folder (run.json, stats.jsonl)")->required();
   cli.add_option("--ranks", ranks, "Rank counts to predict, comma-separated")->capture_default_str();
   cli.add_option("--modes", modes, "Modes: sort-first, sort-last, hybrid")->capture_default_str();
@@ -152,6 +153,11 @@ int run(int argc, char** argv) {
   cli.add_option("--validate", validate,
                  "Instead: compare the prediction with these runs' measured virtual frame times (their output "
                  "folders; the same path, frames, size and threshold as the trace)");
+  cli.add_option("--measured", measured,
+                 "With --validate: the runs' frame time to compare with: virtual (their CPU times replayed on the link "
+                 "model: runs on one machine) or wall (runs on a real or emulated network: scenarios/cluster-1gbit.sh)")
+      ->check(CLI::IsMember({"virtual", "wall"}))
+      ->capture_default_str();
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -174,7 +180,8 @@ int run(int argc, char** argv) {
       runs.push_back(std::move(*r));
     }
     double worst = 0;
-    auto table = app::validationTable(*trace, runs, &worst);
+    auto table = app::validationTable(*trace, runs, &worst,
+                                      measured == "wall" ? app::Measured::wall : app::Measured::virtualTime);
     if (!table) {
       return failWith(table.error());
     }

@@ -83,8 +83,10 @@ terrain::Result<RunRecord> loadRun(const std::string& dir) {
     }
     if (run.virtualMs.size() <= std::size_t(frame)) {
       run.virtualMs.resize(std::size_t(frame) + 1, 0.0);
+      run.wallMs.resize(std::size_t(frame) + 1, 0.0);
     }
     run.virtualMs[std::size_t(frame)] = j.value("virtual_frame_ms", 0.0);
+    run.wallMs[std::size_t(frame)] = j.value("frame_ms", 0.0);
     if (!j.contains("set_tiles")) {
       continue;
     }
@@ -329,12 +331,14 @@ std::string predictionCsv(const std::vector<PredictedCell>& cells) {
 }
 
 terrain::Result<std::string> validationTable(const RunRecord& trace, const std::vector<RunRecord>& runs,
-                                             double* worstError) {
+                                             double* worstError, Measured measured) {
   if (trace.trace.empty()) {
     return fail(trace.dir + ": no frames with set_tiles (record the trace with --record-set)");
   }
   const parallel::RenderRates rates = fitRates(trace.trace);
-  std::string out = "| run | ranks | configuration | measured virtual (ms) | predicted (ms) | error |\n"
+  std::string out = std::string("| run | ranks | configuration | measured ") +
+                    (measured == Measured::wall ? "wall" : "virtual") +
+                    " (ms) | predicted (ms) | error |\n"
                     "|---|---|---|---|---|---|\n";
   double worst = 0;
   for (const RunRecord& run : runs) {
@@ -359,20 +363,21 @@ terrain::Result<std::string> validationTable(const RunRecord& trace, const std::
         predicted[std::size_t(f.frame)] = p->frameMs;
       }
     }
-    const double measured = medianOver(trace.trace, [&](const parallel::TraceFrame& f) {
-      return std::size_t(f.frame) < run.virtualMs.size() ? run.virtualMs[std::size_t(f.frame)] : 0.0;
+    const std::vector<double>& times = measured == Measured::wall ? run.wallMs : run.virtualMs;
+    const double took = medianOver(trace.trace, [&](const parallel::TraceFrame& f) {
+      return std::size_t(f.frame) < times.size() ? times[std::size_t(f.frame)] : 0.0;
     });
     const double model = medianOver(trace.trace, [&](const parallel::TraceFrame& f) {
       return predicted[std::size_t(std::min<std::size_t>(std::size_t(f.frame), predicted.size() - 1))];
     });
-    const double error = measured > 0 ? (model - measured) / measured : 0.0;
+    const double error = took > 0 ? (model - took) / took : 0.0;
     worst = std::max(worst, std::abs(error));
     std::string name = run.dir;
     while (name.size() > 1 && name.back() == '/') {
       name.pop_back();
     }
     name = name.substr(name.find_last_of('/') + 1);
-    out += "| " + name + " | " + std::to_string(run.ranks) + " | " + describe(*s) + " | " + fixed(measured, 1) + " | " +
+    out += "| " + name + " | " + std::to_string(run.ranks) + " | " + describe(*s) + " | " + fixed(took, 1) + " | " +
            fixed(model, 1) + " | " + (error >= 0 ? "+" : "") + fixed(100 * error, 1) + " % |\n";
   }
   if (worstError != nullptr) {

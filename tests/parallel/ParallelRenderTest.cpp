@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -660,6 +661,28 @@ TEST_F(ParallelScalingTest, TheModelPredictsFromAOneRankTraceAndChecksItselfAgai
   ASSERT_EQ(checked.exitCode, 0) << checked.output;
   EXPECT_NE(checked.output.find("| scaling-sort-first-3 | 3 | sort-first 3 |"), std::string::npos) << checked.output;
   EXPECT_NE(checked.output.find("largest error:"), std::string::npos) << checked.output;
+  EXPECT_NE(checked.output.find("| measured virtual (ms) |"), std::string::npos) << checked.output;
+  // Against a run on a network (cluster-1gbit.sh), its wall clock: the
+  // median of rank 0's frame_ms over frames 1-3 (frame 0 compiles shaders).
+  std::vector<double> wall;
+  std::ifstream runStats(run + "/stats.jsonl");
+  for (std::string line; std::getline(runStats, line);) {
+    const auto j = nlohmann::json::parse(line);
+    if (j["rank"] == 0 && j["frame"].get<int>() > 0) {
+      wall.push_back(j["frame_ms"].get<double>());
+    }
+  }
+  ASSERT_EQ(wall.size(), 3u);
+  std::sort(wall.begin(), wall.end());
+  char expected[64];
+  std::snprintf(expected, sizeof expected, "| sort-first 3 | %.1f |", wall[1]);
+  const auto onWall = runCommand(predict + " " + quote(trace) + " --measured wall --validate " + quote(run));
+  ASSERT_EQ(onWall.exitCode, 0) << onWall.output;
+  EXPECT_NE(onWall.output.find("| measured wall (ms) |"), std::string::npos) << onWall.output;
+  EXPECT_NE(onWall.output.find(expected), std::string::npos) << expected << "\n" << onWall.output;
+  const auto badMeasure = runCommand(predict + " " + quote(trace) + " --measured cpu --validate " + quote(run));
+  EXPECT_NE(badMeasure.exitCode, 0);
+  EXPECT_NE(badMeasure.output.find("--measured"), std::string::npos) << badMeasure.output;
   // Another flight is no check of the model; a single-rank run records no set.
   const std::string other = (scratch() / "n49" / "scaling-other").string();
   c = runCommand(mpirun(2) + kRender + " " + quote(s.path) +

@@ -23,6 +23,7 @@ struct RunRecord {
   RunConfig config;                        // run.json's configuration
   int ranks = 0;                           // run.json's rank count
   std::vector<double> virtualMs;           // rank 0's virtual frame time, per frame (index: frame)
+  std::vector<double> wallMs;              // rank 0's wall-clock frame time, per frame
   std::vector<parallel::TraceFrame> trace; // with --record-set: rank 0's sets and stage times, per frame
 };
 // Reads DIR/run.json and DIR/stats.jsonl; an error names the file and line.
@@ -66,11 +67,16 @@ std::string predictionTable(const std::vector<PredictedCell>& cells, const std::
 // One line per cell: row,mode,ranks,groups,compositor,frame_ms,draw_ms,fps,bytes_sent (with a header line).
 std::string predictionCsv(const std::vector<PredictedCell>& cells);
 
-// The model against real runs: each run's median virtual frame time beside
-// the prediction from `trace` for the same frames and configuration, with
-// the error; refused when a run flew other frames (path, frames, size,
+// What a run's frame time is measured as: the virtual frame time (its
+// ranks' CPU times replayed on the link model: a run on one machine), or
+// the wall clock's (a run on a real or emulated network,
+// scenarios/cluster-1gbit.sh).
+enum class Measured { virtualTime, wall };
+// The model against real runs: each run's median measured frame time
+// beside the prediction from `trace` for the same frames and configuration,
+// with the error; refused when a run flew other frames (path, frames, size,
 // threshold) than the trace.
 terrain::Result<std::string> validationTable(const RunRecord& trace, const std::vector<RunRecord>& runs,
-                                             double* worstError = nullptr);
+                                             double* worstError = nullptr, Measured measured = Measured::virtualTime);
 
 } // namespace app
