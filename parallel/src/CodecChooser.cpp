@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <parallel/Codec.h>
 #include <limits>
 #include <string>
 
@@ -204,6 +205,21 @@ terrain::Result<void> CodecChooser::learn(CodecId used, const std::array<CodingS
     lastTrial_ = frames_;
   }
   return {};
+}
+
+std::optional<CodecFigures> CodecChooser::figures(CodecId codec) const {
+  const Figures& p = probed_[std::size_t(codec)];
+  if (p.samples == 0 || !(p.ratio > 0)) {
+    return std::nullopt;
+  }
+  const Figures& c = correction_[std::size_t(codec)];
+  const bool sent = c.samples > 0;
+  CodecFigures f;
+  f.name = std::string(codecNames()[std::size_t(codec)]);
+  f.ratio = p.ratio * (sent && c.ratio > 0 ? c.ratio : 1.0);
+  f.encodeMsPerMB = p.encodeMsPerMB * (sent && c.encodeMsPerMB > 0 ? c.encodeMsPerMB : 1.0);
+  f.decodeMsPerMB = p.decodeMsPerMB * (sent && c.decodeMsPerMB > 0 ? c.decodeMsPerMB : 1.0);
+  return f;
 }
 
 } // namespace parallel

@@ -444,14 +444,24 @@ std::int64_t Planner::messageBytes(double pixels, bool withDepth) {
   return n == 0 ? header : header + regionHeaderBytes + n * (withDepth ? 8 : 4);
 }
 
+std::int64_t Planner::codedBytes(std::int64_t bytes) const {
+  return model_.codecRatio > 0 && model_.codecRatio != 1.0
+             ? std::max<std::int64_t>(1, std::llround(double(bytes) / model_.codecRatio))
+             : bytes;
+}
+
+double Planner::codingMs(double msPerMB, std::int64_t bytes) const {
+  return msPerMB >= 0 ? msPerMB * 1e-6 * double(bytes) : 1e-6 * model_.copyNsPerByte * double(bytes);
+}
+
 void Planner::send(int from, int to, int tag, std::int64_t bytes) {
-  traces_[std::size_t(from)].compute(stage::compress, 1e-6 * model_.copyNsPerByte * double(bytes));
-  traces_[std::size_t(from)].send(to, tag, bytes, 0.0);
+  traces_[std::size_t(from)].compute(stage::compress, codingMs(model_.encodeMsPerMB, bytes));
+  traces_[std::size_t(from)].send(to, tag, codedBytes(bytes), 0.0);
 }
 
 void Planner::receive(int at, int from, int tag, std::int64_t bytes) {
-  traces_[std::size_t(at)].receive(from, tag, bytes, 0.0);
-  traces_[std::size_t(at)].compute(stage::decompress, 1e-6 * model_.copyNsPerByte * double(bytes));
+  traces_[std::size_t(at)].receive(from, tag, codedBytes(bytes), 0.0);
+  traces_[std::size_t(at)].compute(stage::decompress, codingMs(model_.decodeMsPerMB, bytes));
 }
 
 void Planner::clear(int at, double pixels) {

@@ -213,8 +213,11 @@ public:
   const ScheduleModel& model() const { return model_; }
   // The size of a message carrying `pixels` pixels in one region (none when 0).
   static std::int64_t messageBytes(double pixels, bool withDepth);
-  void send(int from, int to, int tag, std::int64_t bytes);        // compress + send
-  void receive(int at, int from, int tag, std::int64_t bytes);     // receive + decompress
+  // A message of `bytes` uncoded: coded (model().encodeMsPerMB) and sent
+  // as codedBytes(bytes); received and decoded (decodeMsPerMB).
+  void send(int from, int to, int tag, std::int64_t bytes);
+  void receive(int at, int from, int tag, std::int64_t bytes);
+  std::int64_t codedBytes(std::int64_t bytes) const; // bytes / model().codecRatio
   void clear(int at, double pixels);                               // a new accumulator (stage composite)
   void composite(int at, double pixels, double clearedPixels = 0); // depth tests, after clearing an accumulator
   // Root's image: a frame of `framePixels` made at the assembly rate (the
@@ -235,6 +238,7 @@ public:
   std::vector<Trace> take() { return std::move(traces_); }
 
 private:
+  double codingMs(double msPerMB, std::int64_t bytes) const;
   ScheduleModel model_;
   std::vector<Trace> traces_;
 };

@@ -94,6 +94,9 @@ CompositorOptions optionsFor(const Scenario& s, const RenderRates& rates, int wi
   co.model.coverage = coverage;
   co.model.depth = depth;
   co.rootDepth = false; // as the runs: rank 0 writes colour only
+  co.model.codecRatio = s.codec.ratio;
+  co.model.encodeMsPerMB = s.codec.encodeMsPerMB;
+  co.model.decodeMsPerMB = s.codec.decodeMsPerMB;
   return co;
 }
 
@@ -261,6 +264,9 @@ std::string describe(const Scenario& s) {
     if (!s.radices.empty()) {
       out += " " + describeRadices(s.radices);
     }
+  }
+  if (s.codec.name != "none") {
+    out += " " + s.codec.name;
   }
   return out;
 }

@@ -415,6 +415,43 @@ TEST_P(RankFrameAtRanks, AutoPicksAConfigurationFromTheModelAndKeepsTheFrame) {
   EXPECT_NE(line.find("\"auto_predicted_ms\""), std::string::npos) << line;
 }
 
+// mode = "auto" with codec = "auto": the candidates are priced with each
+// codec the chooser has probed (after frame 0, all of them), each with its
+// fastest, and named with it; the frames stay the one rank's.
+TEST_P(RankFrameAtRanks, AutoPricesItsCandidatesWithTheProbedCodecs) {
+  REQUIRE_FIXTURE(f);
+  const int ranks = GetParam();
+  if (ranks < 2) {
+    GTEST_SKIP() << "one rank sends nothing";
+  }
+  parallel::FrameOptions c = configFor(parallel::Mode::Auto);
+  c.codec.reset();
+  const Flown flown = fly(*f, ranks, c);
+  expectOneRanksFrames(*f, flown, "auto, codec auto, on " + std::to_string(ranks));
+  const loadbalance::BalanceStats& checked = flown.stats[1].front().balance;
+  ASSERT_FALSE(checked.autoPredictedMs.empty());
+  int coded = 0;
+  double least = 1e300;
+  for (const auto& [candidate, ms] : checked.autoPredictedMs) {
+    least = std::min(least, ms);
+    for (const char* codec : {" rle64", " lz4", " zstd", " rle-component", " rle-swizzle"}) {
+      const std::string_view name(codec);
+      coded += candidate.size() > name.size() && candidate.ends_with(name) ? 1 : 0;
+    }
+  }
+  // At 1 Gbit, a 320x256 window of colour and depth (655 KB, 5.7 ms raw)
+  // codes to a fraction in well under a millisecond: some candidate codes.
+  EXPECT_GT(coded, 0) << checked.autoChoice;
+  bool found = false;
+  for (const auto& [candidate, ms] : checked.autoPredictedMs) {
+    if (candidate == checked.autoChoice) {
+      found = true;
+      EXPECT_DOUBLE_EQ(ms, least) << candidate;
+    }
+  }
+  EXPECT_TRUE(found) << checked.autoChoice;
+}
+
 TEST(Hybrid, RefusesGroupsThatDoNotDivideTheRanks) {
   REQUIRE_FIXTURE(f);
   for (const auto& [ranks, groups] : {std::pair{3, 2}, std::pair{4, 3}, std::pair{2, 3}, std::pair{2, 0}}) {

@@ -157,3 +157,36 @@ TEST(ScalingModel, DescribesEachScenario) {
   a.compositor.reset();
   EXPECT_EQ(parallel::describe(a), "sort-last 8 auto");
 }
+
+// A codec's figures: every message goes as its bytes over the ratio, and the
+// coding costs its CPU time per uncoded MB; raw figures are the default.
+TEST(ScalingModel, ACodecScalesTheBytesSentAndAddsItsCodingTime) {
+  const auto trace = syntheticTrace(2);
+  const parallel::RenderRates r = parallel::fitRates(trace);
+  const parallel::TraceFrame& f = trace[1];
+  for (const auto c : {parallel::CompositorId::serial, parallel::CompositorId::directSend,
+                       parallel::CompositorId::binarySwap, parallel::CompositorId::radixK}) {
+    const parallel::Scenario raw = scenario(parallel::Mode::SortLast, 4, 1, c);
+    parallel::Scenario coded = raw;
+    coded.codec = {"lz4", 4.0, 0.5, 0.25};
+    auto a = parallel::predict(f, r, raw), b = parallel::predict(f, r, coded);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_NEAR(b->bytesSent, a->bytesSent / 4.0, a->bytesSent * 0.01) << parallel::describe(coded);
+    EXPECT_LT(b->frameMs, a->frameMs) << "a quarter of the bytes at 115 MB/s for cheap coding";
+    EXPECT_DOUBLE_EQ(b->drawMs, a->drawMs);
+    // Coding that costs more than the link saves: slower than raw.
+    parallel::Scenario slow = raw;
+    slow.codec = {"zstd", 1.1, 50.0, 50.0};
+    auto s = parallel::predict(f, r, slow);
+    ASSERT_TRUE(s.ok());
+    EXPECT_GT(s->frameMs, a->frameMs) << parallel::describe(slow);
+  }
+  // Sort-first's strips too.
+  parallel::Scenario strips = scenario(parallel::Mode::SortFirst, 4);
+  auto a = parallel::predict(f, r, strips);
+  strips.codec = {"rle64", 2.0, -1, -1};
+  auto b = parallel::predict(f, r, strips);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_NEAR(b->bytesSent, a->bytesSent / 2.0, a->bytesSent * 0.01);
+  EXPECT_EQ(parallel::describe(strips), "sort-first 4 rle64");
+}

@@ -32,12 +32,14 @@
 
 #include <parallel/CodecId.h>
 #include <parallel/LinkModel.h>
+#include <parallel/ScalingModel.h>
 #include <parallel/Trace.h>
 
 #include <terrain/Result.h>
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace parallel {
@@ -86,6 +88,10 @@ public:
   const Figures& asSentOverProbed(CodecId codec) const { return correction_[std::size_t(codec)]; }
   // The last frame's modelled time re-coded with the codec (ms); NaN: not predicted.
   double predictedMs(CodecId codec) const { return predicted_[std::size_t(codec)]; }
+  bool eligible(CodecId codec) const { return eligible_[std::size_t(codec)]; }
+  // A codec as the scaling model prices it: its probed figures corrected by
+  // its messages as sent (when it was sent); nullopt: never probed.
+  std::optional<CodecFigures> figures(CodecId codec) const;
 
 private:
   std::array<bool, codecCount> eligible_{};

@@ -61,6 +61,11 @@ struct ScheduleModel {
   double compositeNsPerPixel = 3.0; // CPU to depth-test one incoming pixel (measured here at 1280x1024: 3-4 ns)
   double copyNsPerByte = 0.3;       // CPU to encode, parse or assemble one byte (measured here: 0.2-0.3 ns)
   double assembleNsPerByte = -1;    // CPU to make one byte of root's image (background, own part); < 0: copyNsPerByte
+  // The messages' codec (the scaling model's scenarios, auto's candidates):
+  // a message of B uncoded bytes goes as B / codecRatio, coded and decoded
+  // at these CPU ms per uncoded MB (< 0: copyNsPerByte, as raw messages).
+  double codecRatio = 1.0;
+  double encodeMsPerMB = -1, decodeMsPerMB = -1;
 };
 
 class Compositor {

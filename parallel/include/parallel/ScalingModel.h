@@ -27,8 +27,9 @@
 //     group's plan on the strip, then the leaders' serial assembly), replayed
 //     on the link model (LinkModel.h: one transfer at a time per link
 //     direction, latency per message, many-to-one into one port).
-// Drawing only: the slowest rank's select + render. Not modelled: ROI and
-// codecs (messages are raw, full windows), fetches (a trace with --complete).
+// Drawing only: the slowest rank's select + render. Codecs by their
+// figures (Scenario::codec: the bytes scaled by its ratio, its coding
+// times); not modelled: ROI (full windows), fetches (a trace with --complete).
 
 #include <parallel/Compositor.h>
 #include <parallel/LinkModel.h>
@@ -91,6 +92,14 @@ struct RankSample {
 // ScheduleModel's.
 RenderRates fitRates(const std::vector<RankSample>& samples);
 
+// A codec as the model prices the messages with it (a run's measured
+// figures: CodecChooser's under codec = "auto").
+struct CodecFigures {
+  std::string name = "none"; // none: raw messages
+  double ratio = 1.0;        // uncoded bytes over coded
+  double encodeMsPerMB = -1, decodeMsPerMB = -1; // CPU ms per uncoded MB; < 0: the copy rate of raw messages
+};
+
 // One configuration of N nodes.
 struct Scenario {
   Mode mode = Mode::SortLast;
@@ -101,8 +110,9 @@ struct Scenario {
   loadbalance::BalancerId balancer = loadbalance::BalancerId::staticSplit;
   int tileParts = 16;
   LinkModel link;
+  CodecFigures codec; // the compositing messages' (sort-first's strips included)
 };
-// "sort-last 6 direct-send", "hybrid 6 (3x2) radix-k" ...
+// "sort-last 6 direct-send", "hybrid 6 (3x2) radix-k", "sort-first 3 lz4" ...
 std::string describe(const Scenario& s);
 
 struct Prediction {

@@ -410,32 +410,59 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
       candidates.push_back(s);
     }
   }
+  // Under codec = "auto", each candidate with each codec the chooser has
+  // figures for, the fastest kept (the chooser still picks each frame's
+  // codec on the frame itself); otherwise raw messages.
+  std::vector<CodecFigures> codecs;
+  for (int c = 0; codecs_ && c < codecCount; ++c) {
+    if (codecs_->eligible(CodecId(c))) {
+      if (auto figures = codecs_->figures(CodecId(c))) {
+        codecs.push_back(*figures);
+      }
+    }
+  }
+  if (codecs.empty()) {
+    codecs.emplace_back();
+  }
   a.predictedMs.clear();
   const Scenario* best = nullptr;
   std::vector<int> bestRadices;
+  CodecFigures bestCodec;
   double bestMs = 0, currentMs = -1;
   for (const Scenario& s : candidates) {
-    auto p = predict(f, rates, s);
+    std::optional<Prediction> p;
+    Scenario named = s;
+    for (const CodecFigures& codec : codecs) {
+      Scenario coded = s;
+      coded.codec = codec;
+      auto q = predict(f, rates, coded);
+      if (q && (!p || q->frameMs < p->frameMs)) {
+        p = *q;
+        named.codec = codec;
+      }
+    }
     if (!p) {
       continue; // not reached: every candidate can run on these ranks
     }
-    Scenario named = s;
     named.radices = p->radices;
     a.predictedMs.emplace_back(describe(named), p->frameMs);
     if (best == nullptr || p->frameMs < bestMs) {
       best = &s;
       bestMs = p->frameMs;
       bestRadices = p->radices;
+      bestCodec = named.codec;
     }
     const bool current =
         s.mode == a.mode && s.groups == a.groups && (!composites(s.mode) || s.compositor == a.compositor);
     currentMs = current ? p->frameMs : currentMs;
+    a.codec = current ? named.codec : a.codec;
   }
   if (best != nullptr && (a.checked < 0 || currentMs < 0 || bestMs < currentMs * (1 - kHysteresis))) {
     a.mode = best->mode;
     a.groups = best->groups;
     a.compositor = composites(best->mode) ? *best->compositor : CompositorId::serial;
     a.radices = a.compositor == CompositorId::radixK ? bestRadices : std::vector<int>{};
+    a.codec = bestCodec;
   }
   a.checked = frame;
   a.report = true;
@@ -444,6 +471,7 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
   chosen.groups = a.groups;
   chosen.compositor = a.compositor;
   chosen.radices = a.radices;
+  chosen.codec = a.codec;
   a.choice = describe(chosen);
   if (a.mode == Mode::Hybrid && (layout_.groups != a.groups || groupBalancers_.size() != std::size_t(a.groups))) {
     setGroups(a.groups);

@@ -51,6 +51,7 @@ struct AutoState {
   int groups = 1;
   CompositorId compositor = CompositorId::serial;
   std::vector<int> radices; // radix-k: the factors the model found fastest for the whole frame
+  CodecFigures codec;       // the codec the choice was priced with (codec = "auto"; else raw)
   int checked = -1;         // the frame of the last check (-1: none yet)
   bool report = false;      // this frame's statistics carry the check
   std::string choice;       // the check's: what it runs, and each candidate's predicted frame
