@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <parallel/Codec.h>
 #include <limits>
+#include <parallel/Codec.h>
 #include <string>
 
 namespace parallel {
@@ -169,6 +169,7 @@ terrain::Result<void> CodecChooser::learn(CodecId used, const std::array<CodingS
     }
     if (usedProbed.samples > 0) {
       blend(correction[std::size_t(used)], now);
+      borrowed_ = now;
     }
   }
   probed_ = probes;
@@ -212,13 +213,13 @@ std::optional<CodecFigures> CodecChooser::figures(CodecId codec) const {
   if (p.samples == 0 || !(p.ratio > 0)) {
     return std::nullopt;
   }
-  const Figures& c = correction_[std::size_t(codec)];
-  const bool sent = c.samples > 0;
+  // A codec never sent borrows the last frame's codec's correction, as learn()'s predictions do.
+  const Figures& c = correction_[std::size_t(codec)].samples > 0 ? correction_[std::size_t(codec)] : borrowed_;
   CodecFigures f;
   f.name = std::string(codecNames()[std::size_t(codec)]);
-  f.ratio = p.ratio * (sent && c.ratio > 0 ? c.ratio : 1.0);
-  f.encodeMsPerMB = p.encodeMsPerMB * (sent && c.encodeMsPerMB > 0 ? c.encodeMsPerMB : 1.0);
-  f.decodeMsPerMB = p.decodeMsPerMB * (sent && c.decodeMsPerMB > 0 ? c.decodeMsPerMB : 1.0);
+  f.ratio = p.ratio * (c.ratio > 0 ? c.ratio : 1.0);
+  f.encodeMsPerMB = p.encodeMsPerMB * (c.encodeMsPerMB > 0 ? c.encodeMsPerMB : 1.0);
+  f.decodeMsPerMB = p.decodeMsPerMB * (c.decodeMsPerMB > 0 ? c.decodeMsPerMB : 1.0);
   return f;
 }
 

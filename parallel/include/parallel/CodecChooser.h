@@ -32,7 +32,6 @@
 
 #include <parallel/CodecId.h>
 #include <parallel/LinkModel.h>
-#include <parallel/ScalingModel.h>
 #include <parallel/Trace.h>
 
 #include <terrain/Result.h>
@@ -40,6 +39,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace parallel {
@@ -53,6 +53,14 @@ struct CodingSample {
   // with raw bytes a coded size between 10^-9 and 10^3 times theirs.
   bool valid() const;
   CodingSample& operator+=(const CodingSample& other);
+};
+
+// A codec as the scaling model prices the messages with it (ScalingModel.h's
+// Scenario::codec; a run's measured figures: figures() below).
+struct CodecFigures {
+  std::string name = "none";                     // none: raw messages
+  double ratio = 1.0;                            // uncoded bytes over coded
+  double encodeMsPerMB = -1, decodeMsPerMB = -1; // CPU ms per uncoded MB; < 0: the copy rate of raw messages
 };
 
 class CodecChooser {
@@ -90,7 +98,8 @@ public:
   double predictedMs(CodecId codec) const { return predicted_[std::size_t(codec)]; }
   bool eligible(CodecId codec) const { return eligible_[std::size_t(codec)]; }
   // A codec as the scaling model prices it: its probed figures corrected by
-  // its messages as sent (when it was sent); nullopt: never probed.
+  // its messages as sent (a codec never sent: by the last frame's codec's,
+  // as the predictions above); nullopt: never probed.
   std::optional<CodecFigures> figures(CodecId codec) const;
 
 private:
@@ -99,6 +108,7 @@ private:
   CodecId pick_ = CodecId::lz4;
   std::array<Figures, codecCount> probed_{};
   std::array<Figures, codecCount> correction_{};
+  Figures borrowed_{1, 1, 1, 0}; // the last frame's codec's correction: a codec never sent takes it
   std::array<double, codecCount> predicted_{};
   int nextProbe_ = 0;
   // Trials (see the top): within 10 % of the best prediction, at most one

@@ -31,6 +31,7 @@
 // figures (Scenario::codec: the bytes scaled by its ratio, its coding
 // times); not modelled: ROI (full windows), fetches (a trace with --complete).
 
+#include <parallel/CodecChooser.h> // CodecFigures
 #include <parallel/Compositor.h>
 #include <parallel/LinkModel.h>
 #include <parallel/Mode.h>
@@ -91,14 +92,6 @@ struct RankSample {
 // the best of the subsets the samples tell apart. Compositing rates stay
 // ScheduleModel's.
 RenderRates fitRates(const std::vector<RankSample>& samples);
-
-// A codec as the model prices the messages with it (a run's measured
-// figures: CodecChooser's under codec = "auto").
-struct CodecFigures {
-  std::string name = "none"; // none: raw messages
-  double ratio = 1.0;        // uncoded bytes over coded
-  double encodeMsPerMB = -1, decodeMsPerMB = -1; // CPU ms per uncoded MB; < 0: the copy rate of raw messages
-};
 
 // One configuration of N nodes.
 struct Scenario {

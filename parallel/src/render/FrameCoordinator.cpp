@@ -361,6 +361,27 @@ void FrameCoordinator::sampleRanks(const FrameHeader& h, const std::vector<RankR
   }
 }
 
+namespace {
+
+// The codecs auto prices its candidates with: those `chooser` has figures
+// for (codec = "auto"), or raw messages alone.
+std::vector<CodecFigures> pricedCodecs(const CodecChooser* chooser) {
+  std::vector<CodecFigures> codecs;
+  for (int c = 0; chooser != nullptr && c < codecCount; ++c) {
+    if (chooser->eligible(CodecId(c))) {
+      if (auto figures = chooser->figures(CodecId(c))) {
+        codecs.push_back(*figures);
+      }
+    }
+  }
+  if (codecs.empty()) {
+    codecs.emplace_back();
+  }
+  return codecs;
+}
+
+} // namespace
+
 void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, const terrain::Camera& camera,
                                   const std::vector<loadbalance::Tile>* columns) {
   constexpr int kRecheck = 16;
@@ -413,17 +434,7 @@ void FrameCoordinator::chooseAuto(int frame, const terrain::RenderingSet& set, c
   // Under codec = "auto", each candidate with each codec the chooser has
   // figures for, the fastest kept (the chooser still picks each frame's
   // codec on the frame itself); otherwise raw messages.
-  std::vector<CodecFigures> codecs;
-  for (int c = 0; codecs_ && c < codecCount; ++c) {
-    if (codecs_->eligible(CodecId(c))) {
-      if (auto figures = codecs_->figures(CodecId(c))) {
-        codecs.push_back(*figures);
-      }
-    }
-  }
-  if (codecs.empty()) {
-    codecs.emplace_back();
-  }
+  const std::vector<CodecFigures> codecs = pricedCodecs(codecs_ ? &*codecs_ : nullptr);
   a.predictedMs.clear();
   const Scenario* best = nullptr;
   std::vector<int> bestRadices;
