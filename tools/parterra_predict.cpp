@@ -151,7 +151,7 @@ int run(int argc, char** argv) {
   cli.add_option("--link-latency-us", latencyUs, "Per-message latency, microseconds")->capture_default_str();
   cli.add_option("--csv", csv, "Also write every cell as CSV to this file (for scenarios/plot-scaling.py)");
   cli.add_option("--validate", validate,
-                 "Instead: compare the prediction with these runs' measured virtual frame times (their output "
+                 "Instead: compare the prediction with these runs' measured frame times (--measured; their output "
                  "folders; the same path, frames, size and threshold as the trace)");
   cli.add_option("--measured", measured,
                  "With --validate: the runs' frame time to compare with: virtual (their CPU times replayed on the link "

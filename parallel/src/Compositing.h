@@ -217,7 +217,7 @@ public:
   // as codedBytes(bytes); received and decoded (decodeMsPerMB).
   void send(int from, int to, int tag, std::int64_t bytes);
   void receive(int at, int from, int tag, std::int64_t bytes);
-  std::int64_t codedBytes(std::int64_t bytes) const; // bytes / model().codecRatio
+  std::int64_t codedBytes(std::int64_t bytes) const;               // bytes / model().codecRatio
   void clear(int at, double pixels);                               // a new accumulator (stage composite)
   void composite(int at, double pixels, double clearedPixels = 0); // depth tests, after clearing an accumulator
   // Root's image: a frame of `framePixels` made at the assembly rate (the

@@ -118,7 +118,7 @@ MeshBuilder::Mesh MeshBuilder::build(const Tile& tile, const Neighbours& neighbo
 std::vector<std::uint32_t> MeshBuilder::indices(int vx, int vy) {
   std::vector<std::uint32_t> out;
   const std::vector<std::uint32_t> ring = borderRing(vx, vy);
-  out.reserve(6 * std::size_t(vx - 1) * std::size_t(vy - 1) + 12 * ring.size());
+  out.reserve(6 * std::size_t(vx - 1) * std::size_t(vy - 1) + 6 * ring.size());
   for (int j = 0; j + 1 < vy; ++j) {
     for (int i = 0; i + 1 < vx; ++i) {
       const auto a = std::uint32_t(j * vx + i), b = a + 1, c = a + std::uint32_t(vx), d = c + 1;

@@ -50,7 +50,9 @@ struct TilerReport {
   std::uint64_t packBytes = 0;
 };
 
-// fraction in [0,1] and a short description of the stage.
+// fraction in [0,1] and a short description of the stage. buildStore may
+// call it from its read-ahead thread too ("block K/N: filling V voids"
+// while block K - 1 is encoded), one call at a time, fractions never falling.
 using Progress = std::function<void(double fraction, const std::string& stage)>;
 
 terrain::Result<TilerReport> buildStore(const std::vector<std::string>& inputs, const std::string& output,

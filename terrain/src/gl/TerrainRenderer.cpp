@@ -418,6 +418,7 @@ void TerrainRenderer::beginDraw(const ScreenRect& window, const RenderOptions& o
   g.PolygonMode(GL_FRONT_AND_BACK, options.wireframe ? GL_LINE : GL_FILL);
   program_ = &programs_[decorated ? 1 : 0];
   g.UseProgram(program_->id);
+  g.ActiveTexture(GL_TEXTURE0); // the tiles' colour textures (uShade, binding 0)
   g.Uniform1i(program_->uFlags, (options.lodColours ? 1 : 0) | (options.tileBounds ? 2 : 0));
   g.Uniform1i(program_->uTint, options.tint);
 }

@@ -54,7 +54,7 @@ struct AutoState {
   CodecFigures codec;       // the codec the choice was priced with (codec = "auto"; else raw)
   int checked = -1;         // the frame of the last check (-1: none yet)
   bool report = false;      // this frame's statistics carry the check
-  std::string choice;       // the check's: what it runs, and each candidate's predicted frame
+  std::string choice; // the check's: what it runs (with the codec it was priced with; the chooser picks each frame's)
   std::vector<std::pair<std::string, double>> predictedMs;
   std::vector<std::vector<RankSample>> samples; // the last frames', every rank's
 };
