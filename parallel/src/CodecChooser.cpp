@@ -1,10 +1,11 @@
 #include <parallel/CodecChooser.h>
 
+#include <parallel/Codec.h>
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
-#include <parallel/Codec.h>
 #include <string>
 
 namespace parallel {
@@ -45,6 +46,12 @@ void blend(CodecChooser::Figures& into, const CodecChooser::Figures& now) {
 CodecChooser::Figures over(const CodecChooser::Figures& sent, const CodecChooser::Figures& probed) {
   return {quotientOr(sent.ratio, probed.ratio, 1.0), quotientOr(sent.encodeMsPerMB, probed.encodeMsPerMB, 1.0),
           quotientOr(sent.decodeMsPerMB, probed.decodeMsPerMB, 1.0), 1};
+}
+
+// A codec's probed figures corrected by how its messages come out as sent.
+CodecChooser::Figures corrected(const CodecChooser::Figures& probed, const CodecChooser::Figures& correction) {
+  return {probed.ratio * correction.ratio, probed.encodeMsPerMB * correction.encodeMsPerMB,
+          probed.decodeMsPerMB * correction.decodeMsPerMB, 1};
 }
 
 // The frame's traces with their messages re-coded: every message's bytes
@@ -159,7 +166,7 @@ terrain::Result<void> CodecChooser::learn(CodecId used, const std::array<CodingS
       Figures codec = frame; // the frame's own codec: replayed as it was
       if (CodecId(c) != used) {
         const Figures& k = correction_[std::size_t(c)].samples > 0 ? correction_[std::size_t(c)] : now;
-        codec = {p.ratio * k.ratio, p.encodeMsPerMB * k.encodeMsPerMB, p.decodeMsPerMB * k.decodeMsPerMB, 1};
+        codec = corrected(p, k);
       }
       auto replayed = replay(recoded(traces, codec, frame), link_);
       if (!replayed) {
@@ -215,12 +222,8 @@ std::optional<CodecFigures> CodecChooser::figures(CodecId codec) const {
   }
   // A codec never sent borrows the last frame's codec's correction, as learn()'s predictions do.
   const Figures& c = correction_[std::size_t(codec)].samples > 0 ? correction_[std::size_t(codec)] : borrowed_;
-  CodecFigures f;
-  f.name = std::string(codecNames()[std::size_t(codec)]);
-  f.ratio = p.ratio * (c.ratio > 0 ? c.ratio : 1.0);
-  f.encodeMsPerMB = p.encodeMsPerMB * (c.encodeMsPerMB > 0 ? c.encodeMsPerMB : 1.0);
-  f.decodeMsPerMB = p.decodeMsPerMB * (c.decodeMsPerMB > 0 ? c.decodeMsPerMB : 1.0);
-  return f;
+  const Figures k = corrected(p, c);
+  return CodecFigures{std::string(codecNames()[std::size_t(codec)]), k.ratio, k.encodeMsPerMB, k.decodeMsPerMB};
 }
 
 } // namespace parallel

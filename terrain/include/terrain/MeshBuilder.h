@@ -73,7 +73,7 @@ public:
   // out of the tile. A crack between two tiles shows only from the side of
   // the lower of their edges, through the higher edge's skirt, which faces
   // that side; a skirt's inner face is always behind its own tile's surface,
-  // so it is not drawn (a tenth of an adaptive frame's triangles).
+  // so it is not drawn (8 % of an adaptive frame's triangles on N49 Turn).
   template <typename Index>
   static void appendSkirt(std::vector<Index>& out, std::uint32_t top0, std::uint32_t top1, std::uint32_t low0,
                           std::uint32_t low1) {
